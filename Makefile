@@ -1,0 +1,38 @@
+# dmpbench — make help lists the targets.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= reports/paper
+
+.PHONY: help install test lint reproduce bench bench-baseline clean
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev,lasa,dask]'
+	touch $(STAMP)
+
+install: $(STAMP) ## create .venv and install dmpbench (editable) with dev extras
+
+lint: $(STAMP) ## ruff check and format check
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+test: $(STAMP) lint ## ruff + the test suite
+	$(BIN)/python -m pytest -q
+
+reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
+	$(BIN)/dmpbench reproduce --out $(OUT)
+
+bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
+	$(BIN)/python -m pytest benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
+
+bench-baseline: $(STAMP) ## refresh the committed benchmark baseline
+	$(BIN)/python -m pytest benchmarks -q --benchmark-only --benchmark-json=benchmarks/baseline.json
+
+clean: ## remove the virtual environment and caches
+	rm -rf $(VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info

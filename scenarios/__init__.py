@@ -1,0 +1,1 @@
+"""Scenarios: declarative generalization tasks that drive the variants."""

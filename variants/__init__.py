@@ -1,0 +1,45 @@
+"""DMP variants behind one interface.
+
+>>> import variants
+>>> sorted(variants.available())[:2]
+['dmp', 'dmp_pp']
+"""
+
+from variants.base import (
+    CAPABILITIES,
+    Changes,
+    Demo,
+    State,
+    StoppingRule,
+    Trajectory,
+    UnsupportedFeature,
+    Variant,
+)
+from variants.dmp import ClassicalDMP, ForcingTermDMP
+from variants.dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
+from variants.registry import available, create, get, register, unregister
+
+for _cls in (ClassicalDMP, DMPPlusPlus):
+    register(_cls)
+
+__all__ = [
+    "CAPABILITIES",
+    "PAPER_TOLERANCES",
+    "SIMULATION_TOLERANCES",
+    "Changes",
+    "ClassicalDMP",
+    "DMPPlusPlus",
+    "Demo",
+    "ForcingTermDMP",
+    "State",
+    "StoppingRule",
+    "Tolerances",
+    "Trajectory",
+    "UnsupportedFeature",
+    "Variant",
+    "available",
+    "create",
+    "get",
+    "register",
+    "unregister",
+]

@@ -1,0 +1,516 @@
+"""DMP++ (Sidiropoulos & Doulgeri): online recursive weight adaptation.
+
+Implements the paper's eqs. (1), (5), (10)-(15) with Remarks 1-5 as the spec
+(§5) describes the version that produced the figures ([M]); the paper's own
+values are available as options.
+
+Model (eq. (1), spec §5.1)::
+
+    y'' = y_s'' - D (y' - y_s') - K (y - y_s)
+    y_s(s) = K_s (W^T phi(s) - yhat_d0) + y_0          (translated form, K_s = I by default)
+
+Problem solved at every control cycle i (eq. (11))::
+
+    min_W  sum_j || W_0^T phi''(s_j) - W^T phi''(s_j) ||^2
+    s.t.   initial state (11b), final state (11c), via-points (11d),
+           all current and past states (11e)
+
+recursively (eqs. (12)-(15)) with :func:`variants.rls.rls_update`:
+
+* init (spec §5.8): position/velocity/acceleration at s = 0 and s = 1;
+* each cycle (spec §5.9): downdate the previous final position, then add the
+  current position and velocity at s and the acceleration at the previous
+  phase (the current-state constraints, never removed) and the new final
+  position.  When the goal did not change, the downdate and the re-added final
+  position cancel exactly (Theorem 5) and both are skipped;
+* via-point groups (spec §5.10): removal by downdate, backward phase search
+  against the updated reference, addition as one batch.
+
+Position constraint values are mapped to weight space by
+``z <- K_s^-1 (z - y_0) + yhat_d0``; velocities and accelerations by ``K_s^-1``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from variants.base import (
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    Variant,
+    as_vector,
+    store_params,
+)
+from variants.canonical import CanonicalSystem, LinearPhase
+from variants.gmp import GMP, acceleration_prior
+from variants.rls import rls_update
+from variants.scaling import Scaling, make_scaling
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Per-constraint ε of the recursive update (spec §5.7, Remark 4).
+
+    Attributes
+    ----------
+    initial, final : tuple of float
+        Position, velocity, acceleration ε at s = 0 and s = 1.
+    state : tuple of float
+        Position, velocity, acceleration ε of the current-state constraints.
+    via : float
+        Via-point position ε.
+    """
+
+    initial: tuple[float, float, float]
+    final: tuple[float, float, float]
+    state: tuple[float, float, float]
+    via: float
+
+    def __post_init__(self) -> None:
+        for name in ("initial", "final", "state"):
+            vals = getattr(self, name)
+            if len(vals) != 3 or any(not (v > 0) for v in vals):
+                raise ValueError(f"Tolerances.{name} must be three values > 0, got {vals!r}")
+        if not self.via > 0:
+            raise ValueError(f"Tolerances.via must be > 0, got {self.via!r}")
+
+
+#: ε of the authors' MATLAB simulations (reproduce the figures).
+SIMULATION_TOLERANCES = Tolerances(
+    (1e-10, 1e-7, 1e-7), (1e-10, 1e-7, 1e-7), (1e-7, 1e-7, 1e-6), 1e-8
+)
+#: ε printed in the paper (and used in its experiments).
+PAPER_TOLERANCES = Tolerances((1e-9, 1e-7, 1e-7), (1e-9, 1e-7, 1e-7), (1e-6, 1e-6, 1e-4), 1e-7)
+_TOLERANCES = {"simulation": SIMULATION_TOLERANCES, "paper": PAPER_TOLERANCES}
+
+
+@dataclass
+class _Group:
+    phases: FloatArray  # (L,)
+    H: FloatArray  # (N, L) position regressors
+    Z: FloatArray  # (L, n) values in weight space
+    r: FloatArray  # (L,)
+
+
+class DMPPlusPlus(Variant):
+    """DMP++: a DMP whose weights are adapted online to goal, via-point and state constraints.
+
+    Parameters
+    ----------
+    n_kernels : int
+        Number of Gaussian kernels ``N`` (25).
+    kernel_width : float
+        Kernel std scaling ``a_h`` (1.5).
+    stiffness : float
+        ``K`` of eq. (1) (300, [M]).
+    damping : float, optional
+        ``D`` of eq. (1); default ``2 sqrt(K + 10)``.
+    d1, d2, k2 : float
+        Canonical system gains of eq. (5) (30, 100, 2000).
+    metric : {"acceleration", "velocity", "position"}
+        Distance minimised in eq. (11a) (Remark 5 for "position").
+    prior_grid : int
+        Number of phases in [0, 1] for ``P_0`` (101, [M]).
+    prior_reg : float
+        Regulariser λ of ``P_0`` (0.1, [M]).
+    tolerances : {"simulation", "paper"} or Tolerances
+        ε per constraint type (spec §5.7): the MATLAB simulation values
+        (default, reproduce the figures) or the paper's/experiments' values.
+    n_search : int
+        Samples of the backward via-point phase search (60, [M]; the paper
+        suggests 80).
+    scaling : {"none", "classical", "rot"} or Scaling
+        Spatial scaling ``K_s`` of the reference (paper Sec. 4.2); fixed at
+        :meth:`start` from the initial goal.
+    execution : {"online", "reference"}
+        ``"online"``: per-cycle recursive update and integration of eq. (1)
+        with the canonical system (Figs. 1, 3, 4).  ``"reference"``: one init
+        batch (Remark 2) and the reference output at ``s = t/T_f`` (Fig. 2).
+    adapt_to_state : bool
+        Use the measured state given by :meth:`set_measured_state` in the
+        current-state constraints (the paper's robot-state adaptation); the
+        ε of the state constraints then default to the paper's values.
+    warm_start : bool
+        Start each execution from the adapted weights of the previous one
+        (Remark 1) instead of the trained ``W_0``.
+    record_constraints : bool
+        Keep the net set of active constraints (for verification against the
+        one-batch solution, :meth:`active_constraints`).
+    """
+
+    name = "dmp_pp"
+    label = "DMP++"
+    capabilities = frozenset({"online_goal", "via_points", "reverse"})
+
+    def __init__(
+        self,
+        n_kernels: int = 25,
+        kernel_width: float = 1.5,
+        stiffness: float = 300.0,
+        damping: float | None = None,
+        d1: float = 30.0,
+        d2: float = 100.0,
+        k2: float = 2000.0,
+        metric: str = "acceleration",
+        prior_grid: int = 101,
+        prior_reg: float = 0.1,
+        tolerances: str | Tolerances = "simulation",
+        n_search: int = 60,
+        scaling: str | Scaling = "none",
+        execution: str = "online",
+        adapt_to_state: bool = False,
+        warm_start: bool = False,
+        record_constraints: bool = False,
+    ) -> None:
+        super().__init__()
+        store_params(self, locals())
+        if not stiffness > 0:
+            raise ValueError(f"stiffness must be > 0, got {stiffness!r}")
+        if execution not in ("online", "reference"):
+            raise ValueError(f"execution must be 'online' or 'reference', got {execution!r}")
+        if int(n_search) != n_search or n_search < 2:
+            raise ValueError(f"n_search must be an integer >= 2, got {n_search!r}")
+        if isinstance(tolerances, str):
+            if tolerances not in _TOLERANCES:
+                raise ValueError(
+                    f"unknown tolerances '{tolerances}' (use 'simulation', 'paper' or Tolerances)"
+                )
+            if adapt_to_state and tolerances == "simulation":
+                tolerances = "paper"
+            tolerances = _TOLERANCES[tolerances]
+        self.n_kernels = int(n_kernels)
+        self.kernel_width = float(kernel_width)
+        self.K = float(stiffness)
+        self.D = float(2.0 * np.sqrt(stiffness + 10.0) if damping is None else damping)
+        self.metric = metric
+        self.prior_grid = int(prior_grid)
+        self.prior_reg = float(prior_reg)
+        self.tol = tolerances
+        self.n_search = int(n_search)
+        self.scaling = make_scaling(scaling)
+        self.execution = execution
+        self.adapt_to_state = bool(adapt_to_state)
+        self.warm_start = bool(warm_start)
+        self.record_constraints = bool(record_constraints)
+        self._canonical_gains = (float(d1), float(d2), float(k2))
+        if metric not in ("acceleration", "velocity", "position"):
+            raise ValueError(
+                f"unknown DMP++ metric '{metric}' (use 'acceleration', 'velocity' or 'position')"
+            )
+
+    # ------------------------------------------------------------------ fit
+    def _fit(self, demo: Demo) -> None:
+        self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
+        self.basis_ = self.gmp_.basis
+        self.W0_ = self.gmp_.W.copy()
+        self.P0_ = acceleration_prior(self.basis_, self.metric, self.prior_grid, self.prior_reg)
+        self.yd0_ = self.gmp_.y0
+        self.gd_ = self.gmp_.goal
+        phi1, dphi1, ddphi1 = self.basis_.derivatives(1.0)
+        phi0, dphi0, ddphi0 = self.basis_.derivatives(0.0)
+        self._phi0, self._dphi0, self._ddphi0 = phi0, dphi0, ddphi0
+        self._phi1, self._dphi1, self._ddphi1 = phi1, dphi1, ddphi1
+        self._H_final_pos = phi1[:, None].copy()
+        self._W_last: FloatArray | None = None
+
+    # ---------------------------------------------------------------- start
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        n = y0.shape[0]
+        self.Ks_ = self.scaling.matrix(self.gd_ - self.yd0_, goal - y0)
+        try:
+            self.Ks_inv_ = np.linalg.inv(self.Ks_)
+        except np.linalg.LinAlgError:
+            raise ValueError(
+                f"scaling '{self.scaling.name}' gives a singular K_s for y0={y0}, goal={goal}"
+            ) from None
+        self._KsT = self.Ks_.T.copy()
+        self._KsinvT = self.Ks_inv_.T.copy()
+        if self.warm_start and self._W_last is not None:
+            self.W = self._W_last.copy()
+        else:
+            self.W = self.W0_.copy()
+        self.P = self.P0_.copy()
+        self._groups: dict[str, _Group] = {}
+        self._ledger: dict[Any, tuple[FloatArray, FloatArray, float]] | None = (
+            {} if self.record_constraints else None
+        )
+        self._n_state = 0
+        self._reversing = False
+        self._measured: tuple[FloatArray, FloatArray] | None = None
+        self._t = 0.0
+        self._phase = (
+            CanonicalSystem(*self._canonical_gains) if self.execution == "online" else LinearPhase()
+        )
+        self._phase.reset(duration)
+        sd = self._phase.sdot
+        # Init batch (spec §5.8, eqs. (11b), (11c)): state at s = 0 and s = 1.
+        gw = self._to_weight_space(goal)
+        zeros = np.zeros(n)
+        H = np.column_stack(
+            [
+                self._phi0,
+                self._dphi0 * sd,
+                self._ddphi0 * sd * sd,
+                self._dphi1 * sd,
+                self._ddphi1 * sd * sd,
+                self._phi1,
+            ]
+        )
+        Z = np.vstack([self._to_weight_space(y0), zeros, zeros, zeros, zeros, gw])
+        ti, tf = self.tol.initial, self.tol.final
+        r = np.array([ti[0], ti[1], ti[2], tf[1], tf[2], tf[0]])
+        self._apply(H, Z, r, keys=["init_p", "init_v", "init_a", "final_v", "final_a", "final_p"])
+        self._gw = gw
+        self._s_prev, self._sdot_prev = 0.0, sd
+        self._y = y0.copy()
+        self._dy = np.zeros(n)
+        self._cache_kernels()
+        self._ddphi_prev_s = self._cur[2]
+        return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
+
+    # ------------------------------------------------------------- helpers
+    def _to_weight_space(self, z: FloatArray) -> FloatArray:
+        """Map a position (n,) or positions (L, n) to weight space."""
+        return (z - self._y0) @ self._KsinvT + self.yd0_
+
+    def _from_weight_space(self, w: FloatArray) -> FloatArray:
+        return (w - self.yd0_) @ self._KsT + self._y0
+
+    def _apply(
+        self, H: FloatArray, Z: FloatArray, r: FloatArray, keys: list[Any] | None = None
+    ) -> None:
+        rls_update(self.W, self.P, H, Z, r)
+        if self._ledger is not None and keys is not None:
+            for j, key in enumerate(keys):
+                if r[j] > 0:
+                    self._ledger[key] = (H[:, j].copy(), Z[j].copy(), float(r[j]))
+                else:
+                    self._ledger.pop(key, None)
+
+    def _cache_kernels(self) -> None:
+        self._cur = self.basis_.derivatives(self._phase.s)
+
+    def reference(
+        self, s: ArrayLike, sdot: float | None = None, sddot: float = 0.0
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Reference ``(y_s, y_s', y_s'')`` in time at phase(s) ``s`` with the current weights.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Phase(s).
+        sdot : float, optional
+            Phase speed (default ``1/T_f``).
+        sddot : float
+            Phase acceleration.
+        """
+        self._require_started()
+        sd = 1.0 / self._duration if sdot is None else float(sdot)
+        phi, d1, d2 = self.basis_.derivatives(np.asarray(s, dtype=float))
+        pos = self._from_weight_space(phi @ self.W)
+        vel = (d1 * sd) @ self.W @ self._KsT
+        acc = (d2 * sd * sd + d1 * sddot) @ self.W @ self._KsT
+        return pos, vel, acc
+
+    def predicted_path(self, n: int = 40) -> FloatArray:
+        """Reference positions on ``n`` phases from the current phase to 1 (Fig. 3's prediction)."""
+        self._require_started()
+        s = np.linspace(min(self._phase.s, 1.0), 1.0, n)
+        return self._from_weight_space(self.basis_.values(s) @ self.W)
+
+    @property
+    def weights(self) -> FloatArray:
+        """Current weights ``W`` (N, n) (a copy)."""
+        return self.W.copy()
+
+    @property
+    def via_point_phases(self) -> dict[str, FloatArray]:
+        """Assigned phases of the active via-point groups."""
+        return {k: g.phases.copy() for k, g in self._groups.items()}
+
+    def active_constraints(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The net set of active constraints ``(H (N, m), Z (m, n), r (m,))``.
+
+        Needs ``record_constraints=True``.  Applying them in one batch to
+        ``(W_0, P_0)`` (:func:`variants.rls.batch_solution`) gives the current
+        weights (paper Theorem 2).
+        """
+        if self._ledger is None:
+            raise RuntimeError(
+                "construct DMPPlusPlus(record_constraints=True) to record constraints"
+            )
+        items = list(self._ledger.values())
+        H = np.column_stack([h for h, _, _ in items])
+        Z = np.vstack([z for _, z, _ in items])
+        r = np.array([e for _, _, e in items])
+        return H, Z, r
+
+    def set_measured_state(self, y: ArrayLike, dy: ArrayLike) -> None:
+        """Give the robot's measured state for the next cycle's current-state constraints.
+
+        Only used with ``adapt_to_state=True`` (spec §5.9 step 1, optional mode):
+        the measured values replace the reference's own unless they are within
+        5e-4 (position) / 1e-3 (velocity) of it.
+        """
+        if not self.adapt_to_state:
+            raise RuntimeError(
+                "construct DMPPlusPlus(adapt_to_state=True) to adapt to the robot state"
+            )
+        self._require_started()
+        n = self.n_dof
+        self._measured = (as_vector(y, "measured y", n), as_vector(dy, "measured dy", n))
+
+    # ----------------------------------------------------------------- step
+    def _step(self, dt: float, changes: Changes) -> State:
+        if self._reversing:
+            if changes:
+                raise RuntimeError(
+                    "dmp_pp: goal and via-point changes are not accepted while reversing"
+                )
+            return self._advance(dt)
+        for name in changes.removed:
+            self._remove_group(name)
+        if self.execution == "online":
+            self._cycle_update(changes.goal)
+        elif changes.goal is not None:
+            self._replace_goal(changes.goal)
+        for name, (points, phases) in changes.added.items():
+            self._add_group(name, points, phases)
+        return self._advance(dt)
+
+    def _replace_goal(self, goal: FloatArray) -> None:
+        gw = self._to_weight_space(goal)
+        H = np.column_stack([self._phi1, self._phi1])
+        Z = np.vstack([self._gw, gw])
+        rf = self.tol.final[0]
+        rls_update(self.W, self.P, H[:, :1], Z[:1], np.array([-rf]))
+        self._apply(H[:, 1:], Z[1:], np.array([rf]), keys=["final_p"])
+        self._gw = gw
+
+    def _cycle_update(self, goal: FloatArray | None) -> None:
+        """Spec §5.9 / eqs. (12)-(15): downdate the old target, add state and new target."""
+        s, sd = self._phase.s, self._phase.sdot
+        phi, d1, _ = self._cur
+        dphi = d1 * sd
+        ddphi_prev = self._ddphi_prev_s * (self._sdot_prev * self._sdot_prev)
+        W = self.W
+        p = phi @ W
+        v = dphi @ W
+        a = ddphi_prev @ W
+        if self._measured is not None:
+            y_m, dy_m = self._measured
+            yw = self._to_weight_space(y_m)
+            vw = dy_m @ self._KsinvT
+            if np.linalg.norm(self._from_weight_space(p) - y_m) >= 5e-4:
+                p = yw
+            if np.linalg.norm((v - vw) @ self._KsT) >= 1e-3:
+                v = vw
+            self._measured = None
+        rs = self.tol.state
+        k = self._n_state
+        self._n_state += 1
+        keys = [("state_p", k), ("state_v", k), ("state_a", k)]
+        if goal is None:
+            H = np.column_stack([phi, dphi, ddphi_prev])
+            Z = np.vstack([p, v, a])
+            r = np.array(rs)
+        else:
+            gw = self._to_weight_space(goal)
+            rf = self.tol.final[0]
+            rls_update(W, self.P, self._H_final_pos, self._gw[None, :], np.array([-rf]))
+            H = np.column_stack([phi, dphi, ddphi_prev, self._phi1])
+            Z = np.vstack([p, v, a, gw])
+            r = np.array([rs[0], rs[1], rs[2], rf])
+            keys.append("final_p")
+            self._gw = gw
+        self._apply(H, Z, r, keys)
+        self._s_prev, self._sdot_prev = s, sd
+        self._ddphi_prev_s = self._cur[2]
+
+    def _search_phases(self, zw: FloatArray, s_now: float) -> FloatArray:
+        """Backward sequential phase search (spec §5.10, [M]) in weight space."""
+        L = zw.shape[0]
+        phases = np.empty(L)
+        s_hi = 1.0
+        s_lo = min(max(s_now, 0.0), 1.0)
+        for ell in range(L - 1, -1, -1):
+            grid = np.linspace(s_hi, s_lo, self.n_search)
+            path = self.basis_.values(grid) @ self.W
+            d = np.linalg.norm(path - zw[ell], axis=1)
+            s_hi = float(grid[int(np.argmin(d))])
+            phases[ell] = s_hi
+        return phases
+
+    def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
+        zw = self._to_weight_space(points)
+        if phases is None:
+            phases = self._search_phases(zw, self._phase.s)
+        H = self.basis_.values(phases).T.copy()
+        r = np.full(points.shape[0], self.tol.via)
+        self._apply(H, zw, r, keys=[("via", name, j) for j in range(points.shape[0])])
+        self._groups[name] = _Group(phases.copy(), H, zw, r)
+
+    def _remove_group(self, name: str) -> None:
+        g = self._groups.pop(name)
+        self._apply(g.H, g.Z, -g.r, keys=[("via", name, j) for j in range(g.Z.shape[0])])
+
+    def _advance(self, dt: float) -> State:
+        """Eq. (1) with the updated weights, then Euler and phase steps (spec §5.11)."""
+        ph = self._phase
+        phi, d1, d2 = self._cur
+        sd, sdd = ph.sdot, ph.sddot
+        W = self.W
+        KsT = self._KsT
+        ys = (phi @ W - self.yd0_) @ KsT + self._y0
+        dys = (d1 @ W) @ KsT * sd
+        ddys = (d2 @ W) @ KsT * (sd * sd) + (d1 @ W) @ KsT * sdd
+        y, dy = self._y, self._dy
+        if self.execution == "reference" and not self._reversing:
+            ph.step(dt)
+            self._t += dt
+            self._cache_kernels()
+            ys, dys, ddys = (
+                self._from_weight_space(self._cur[0] @ W),
+                (self._cur[1] @ W) @ KsT * ph.sdot,
+                (self._cur[2] @ W) @ KsT * (ph.sdot * ph.sdot),
+            )
+            self._y, self._dy = ys, dys
+            return State(self._t, ph.s, ys.copy(), dys.copy(), ddys)
+        ddy = ddys + self.D * (dys - dy) + self.K * (ys - y)
+        self._y = y + dt * dy
+        self._dy = dy + dt * ddy
+        ph.step(dt)
+        self._t += dt
+        self._cache_kernels()
+        phi, d1, d2 = self._cur
+        sd, sdd = ph.sdot, ph.sddot
+        ys = (phi @ W - self.yd0_) @ KsT + self._y0
+        dWs = (d1 @ W) @ KsT
+        dys = dWs * sd
+        ddys = (d2 @ W) @ KsT * (sd * sd) + dWs * sdd
+        ddy_next = ddys + self.D * (dys - self._dy) + self.K * (ys - self._y)
+        if not self._reversing:
+            self._W_last = W
+        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), ddy_next)
+
+    # -------------------------------------------------------------- reverse
+    def _reverse(self, duration: float) -> State:
+        """Retrace the adapted path backwards (weights frozen; phase 1 -> 0).
+
+        The accumulated current-state constraints pin the reference to the
+        executed path, so following it with decreasing phase retraces it.
+        """
+        self._reversing = True
+        s0 = self._phase.s
+        self._phase = CanonicalSystem(*self._canonical_gains)
+        self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
+        self._cache_kernels()
+        self._goal = self._from_weight_space(self._phi0 @ self.W)
+        st = self.state
+        return State(st.t, self._phase.s, st.y.copy(), st.dy.copy(), st.ddy.copy())

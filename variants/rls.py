@@ -1,0 +1,62 @@
+"""The recursive least-squares update primitive (paper eqs. (12)-(15), spec §5.5).
+
+Given a batch of ``m`` constraints with regressor columns ``H`` (N, m), target
+values ``Z`` (m, n) and variances ``r`` (m,) (``r > 0`` adds a constraint,
+``r = -eps`` removes one added earlier with ``+eps``)::
+
+    S = H^T P H + diag(r)                       (m x m)
+    G = P H S^-1                                (eqs. (12c), (14c))
+    W <- W + G (Z - H^T W)                      (eqs. (12a), (14a))
+    P <- P - G H^T P                            (eqs. (12b), (14b))
+
+One ``P`` (N, N) is shared by all DoFs.  Processing constraints in several
+batches or in one gives the same result (RLS with block-diagonal R, paper
+Theorems 2 and 5); :func:`batch_solution` is the one-batch form used to check it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import solve
+
+from variants.base import FloatArray
+
+
+def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> None:
+    """Apply one batch of constraints to ``W`` (N, n) and ``P`` (N, N) in place.
+
+    Parameters
+    ----------
+    W : numpy.ndarray, shape (N, n)
+        Weights, updated in place.
+    P : numpy.ndarray, shape (N, N)
+        Inverse information matrix, updated in place (kept symmetric).
+    H : numpy.ndarray, shape (N, m)
+        Regressor columns of the constraints.
+    Z : numpy.ndarray, shape (m, n)
+        Constraint values.
+    r : numpy.ndarray, shape (m,)
+        Per-constraint variances (negative to remove a constraint).
+    """
+    PH = P @ H
+    S = H.T @ PH
+    S[np.diag_indices_from(S)] += r
+    if S.shape[0] == 1:
+        G = PH / S[0, 0]
+    else:
+        G = solve(S, PH.T, assume_a="sym", check_finite=False).T
+    W += G @ (Z - H.T @ W)
+    P -= G @ PH.T
+    P += P.T
+    P *= 0.5
+
+
+def batch_solution(
+    W0: FloatArray, P0: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray
+) -> FloatArray:
+    """Weights of the one-shot solution with every constraint at once (Theorem 2, eq. (35)).
+
+    ``W = W0 + P0 H (R + H^T P0 H)^-1 (Z - H^T W0)``.
+    """
+    S = H.T @ P0 @ H + np.diag(r)
+    return W0 + P0 @ H @ np.linalg.solve(S, Z - H.T @ W0)
