@@ -29,10 +29,11 @@ reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 	$(BIN)/dmpbench reproduce --out $(OUT)
 
 bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
-	$(BIN)/python -m pytest benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
+	mkdir -p .benchmarks
+	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
 
 bench-baseline: $(STAMP) ## refresh the committed benchmark baseline
-	$(BIN)/python -m pytest benchmarks -q --benchmark-only --benchmark-json=benchmarks/baseline.json
+	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=tests/benchmarks/baseline.json
 
 clean: ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info

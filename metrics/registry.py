@@ -1,0 +1,84 @@
+"""The metric registry.
+
+A metric is a pure function of one :class:`scenarios.scenario.CellResult`
+(trajectory, scenario, demo, step times) returning a float or a mapping of
+sub-names to floats (``{"x": 1.0}`` from metric ``amplitude_ratio`` becomes the
+row ``amplitude_ratio.x``).  A metric that does not apply to a cell raises
+:class:`NotApplicable` with the reason; the runner records NaN and the note.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from scenarios.scenario import CellResult
+
+MetricValue = float | Mapping[str, float]
+MetricFn = Callable[[CellResult], MetricValue]
+
+
+class NotApplicable(Exception):
+    """A metric does not apply to a cell; the message says why."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A registered metric."""
+
+    name: str
+    fn: MetricFn
+    description: str
+    units: str
+
+
+_METRICS: dict[str, Metric] = {}
+
+
+def metric(name: str, description: str = "", units: str = "") -> Callable[[MetricFn], MetricFn]:
+    """Decorator registering ``fn`` as metric ``name``."""
+
+    def deco(fn: MetricFn) -> MetricFn:
+        _METRICS[name] = Metric(name, fn, description or (fn.__doc__ or "").strip(), units)
+        return fn
+
+    return deco
+
+
+def get(name: str) -> Metric:
+    """Return the metric ``name``; ``ValueError`` lists the known ones."""
+    try:
+        return _METRICS[name]
+    except KeyError:
+        raise ValueError(f"unknown metric '{name}'; available: {', '.join(available())}") from None
+
+
+def available() -> list[str]:
+    """Sorted metric names."""
+    return sorted(_METRICS)
+
+
+def evaluate(cell: CellResult, names: list[str] | None = None) -> list[tuple[str, float, str]]:
+    """Compute metrics for ``cell`` as ``(metric, value, note)`` rows.
+
+    Cells that did not run give one NaN row per metric with the cell's note.
+    A metric raising :class:`NotApplicable` gives NaN with its reason.
+    """
+    rows: list[tuple[str, float, str]] = []
+    for name in names or available():
+        m = _METRICS[name] if name in _METRICS else get(name)
+        if cell.status != "ok" or cell.trajectory is None:
+            rows.append((name, math.nan, cell.note or cell.status))
+            continue
+        try:
+            value = m.fn(cell)
+        except NotApplicable as exc:
+            rows.append((name, math.nan, str(exc)))
+            continue
+        if isinstance(value, Mapping):
+            for sub, v in value.items():
+                rows.append((f"{name}.{sub}", float(v), ""))
+        else:
+            rows.append((name, float(value), ""))
+    return rows

@@ -1,0 +1,251 @@
+"""Declarative scenarios and the record of one executed cell.
+
+A :class:`Scenario` is data: which demo, start, goal, duration, control
+period, timed :class:`Event` s (goal change, via-point group set or removed),
+the stopping rule and per-variant settings.  The runner applies events only
+through the public :class:`variants.Variant` interface, so every variant,
+plug-ins included, runs on every scenario whose capabilities it declares.
+
+Scenarios register by name in a module-level registry (:func:`register`),
+and suites are named groups of scenarios (:func:`register_suite`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from variants import Demo, StoppingRule, Trajectory
+
+EventKind = Literal["goal", "via_points", "clear_via_points"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """A change applied during execution, before the first step starting at/after ``t``.
+
+    Attributes
+    ----------
+    t : float
+        Event time [s].
+    kind : {"goal", "via_points", "clear_via_points"}
+        What changes.
+    goal : tuple of float, optional
+        New goal (``kind == "goal"``).
+    group : str, optional
+        Via-point group name (via-point kinds).
+    points : tuple of tuple of float, optional
+        Via-points (L, n) in traversal order (``kind == "via_points"``).
+    phases : tuple of float, optional
+        Explicit phases of the points (searched by the variant when None).
+    strict : bool
+        Fire at the first step with ``t_k > t`` instead of ``t_k >= t``
+        (the paper's "first step with t > 1.8 s").
+    """
+
+    t: float
+    kind: EventKind
+    goal: tuple[float, ...] | None = None
+    group: str | None = None
+    points: tuple[tuple[float, ...], ...] | None = None
+    phases: tuple[float, ...] | None = None
+    strict: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("goal", "via_points", "clear_via_points"):
+            raise ValueError(f"unknown event kind '{self.kind}'")
+        if self.kind == "goal" and self.goal is None:
+            raise ValueError("a 'goal' event needs a goal")
+        if self.kind != "goal" and not self.group:
+            raise ValueError(f"a '{self.kind}' event needs a group name")
+        if self.kind == "via_points" and not self.points:
+            raise ValueError("a 'via_points' event needs points")
+
+    def due(self, t: float, dt: float) -> bool:
+        """True when the event fires before a step that starts at ``t``."""
+        tol = 1e-9 * max(dt, 1e-12)
+        return t > self.t + tol if self.strict else t >= self.t - tol
+
+    @property
+    def capability(self) -> str:
+        """The variant capability this event needs."""
+        return "online_goal" if self.kind == "goal" else "via_points"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One generalization task.
+
+    Attributes
+    ----------
+    name : str
+        Registry id.
+    demo : str
+        Demo name for :func:`scenarios.demos.load`.
+    goal : tuple of float
+        Initial goal.
+    dt : float
+        Control period [s].
+    y0 : tuple of float, optional
+        Start (default: the demo's first sample).
+    duration : float, optional
+        Commanded duration ``T_f`` (default: the demo duration).
+    events : tuple of Event
+        Timed changes, applied in time order.
+    stopping : StoppingRule, optional
+        Stopping rule (default: each variant's own).
+    variant_params : mapping
+        Per-variant constructor keywords (e.g. the baselines' paper settings),
+        keyed by variant name.
+    requires : frozenset of str
+        Capabilities needed beyond those implied by the events.
+    description : str
+        One line for ``dmpbench list`` and reports.
+    figure : str
+        The paper figure it reproduces, if any.
+    extras : mapping
+        Scenario data used by metrics and figures (obstacle/box geometry,
+        limits, ...).
+    """
+
+    name: str
+    demo: str
+    goal: tuple[float, ...]
+    dt: float
+    y0: tuple[float, ...] | None = None
+    duration: float | None = None
+    events: tuple[Event, ...] = ()
+    stopping: StoppingRule | None = None
+    variant_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    requires: frozenset[str] = frozenset()
+    description: str = ""
+    figure: str = ""
+    extras: Mapping[str, Any] = field(default_factory=dict)
+    demo_derivative: str = "forward"
+
+    def __post_init__(self) -> None:
+        if not self.dt > 0:
+            raise ValueError(f"scenario '{self.name}': dt must be > 0, got {self.dt!r}")
+        if self.duration is not None and not self.duration > 0:
+            raise ValueError(f"scenario '{self.name}': duration must be > 0")
+        object.__setattr__(self, "events", tuple(sorted(self.events, key=lambda e: e.t)))
+
+    @property
+    def capabilities(self) -> frozenset[str]:
+        """Every capability a variant needs to run this scenario."""
+        return frozenset(self.requires) | {e.capability for e in self.events}
+
+    def load_demo(self) -> Demo:
+        """Load the scenario's demonstration."""
+        from scenarios import demos
+
+        return demos.load(self.demo, derivative=self.demo_derivative)
+
+    def start(self, demo: Demo) -> np.ndarray:
+        """The start position ``y0`` (the demo's first sample by default)."""
+        return demo.y0 if self.y0 is None else np.asarray(self.y0, dtype=float)
+
+    def commanded_duration(self, demo: Demo) -> float:
+        """``T_f`` (the demo duration by default)."""
+        return demo.duration if self.duration is None else float(self.duration)
+
+    def final_goal(self) -> np.ndarray:
+        """The goal after the last goal event."""
+        g = self.goal
+        for e in self.events:
+            if e.kind == "goal":
+                g = e.goal  # type: ignore[assignment]
+        return np.asarray(g, dtype=float)
+
+    def params_for(self, variant: str) -> dict[str, Any]:
+        """Constructor keywords this scenario sets for ``variant``."""
+        return dict(self.variant_params.get(variant, {}))
+
+
+@dataclass
+class CellResult:
+    """What one (scenario, variant) execution produced; metrics read this.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    variant : str
+        Variant name.
+    demo : variants.Demo
+    trajectory : variants.Trajectory or None
+        The executed trajectory (None when not applicable or failed).
+    step_times : numpy.ndarray
+        Wall time of each control step [s].
+    params : dict
+        Variant hyper-parameters used.
+    status : {"ok", "not_applicable", "failed"}
+    note : str
+        Why a cell is not applicable or failed.
+    info : dict
+        Variant-specific extras (e.g. assigned via-point phases per event).
+    """
+
+    scenario: Scenario
+    variant: str
+    demo: Demo
+    trajectory: Trajectory | None
+    step_times: np.ndarray
+    params: dict[str, Any] = field(default_factory=dict)
+    status: str = "ok"
+    note: str = ""
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- #
+# registries
+# --------------------------------------------------------------------------- #
+_SCENARIOS: dict[str, Scenario] = {}
+_SUITES: dict[str, Callable[[], list[str]]] = {}
+
+
+def register(scenario: Scenario) -> Scenario:
+    """Register ``scenario`` under its name (re-registering the same name replaces it)."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"register() expects a Scenario, got {type(scenario).__name__}")
+    _SCENARIOS[scenario.name] = scenario
+    return scenario
+
+
+def get(name: str) -> Scenario:
+    """Return the scenario ``name``; ``ValueError`` lists the known ones."""
+    try:
+        return _SCENARIOS[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown scenario '{name}'; available: {', '.join(available())}"
+        ) from None
+
+
+def available() -> list[str]:
+    """Sorted scenario names."""
+    return sorted(_SCENARIOS)
+
+
+def register_suite(name: str, members: Iterable[str] | Callable[[], list[str]]) -> None:
+    """Register a suite: a fixed list of scenario names or a callable returning one."""
+    if callable(members):
+        _SUITES[name] = members  # type: ignore[assignment]
+    else:
+        fixed = list(members)
+        _SUITES[name] = lambda: fixed
+
+
+def suite(name: str) -> list[str]:
+    """Scenario names of suite ``name``."""
+    try:
+        return _SUITES[name]()
+    except KeyError:
+        raise ValueError(f"unknown suite '{name}'; available: {', '.join(suites())}") from None
+
+
+def suites() -> list[str]:
+    """Sorted suite names."""
+    return sorted(_SUITES)
