@@ -36,6 +36,13 @@ class Metric:
 _METRICS: dict[str, Metric] = {}
 
 
+def _load_plugins() -> None:
+    """Discover the ``dmpbench.metrics`` entry points once (lazily, on first lookup)."""
+    from metrics.plugins import load_metric_plugins
+
+    load_metric_plugins()
+
+
 def metric(name: str, description: str = "", units: str = "") -> Callable[[MetricFn], MetricFn]:
     """Decorator registering ``fn`` as metric ``name``."""
 
@@ -48,6 +55,8 @@ def metric(name: str, description: str = "", units: str = "") -> Callable[[Metri
 
 def get(name: str) -> Metric:
     """Return the metric ``name``; ``ValueError`` lists the known ones."""
+    if name not in _METRICS:
+        _load_plugins()
     try:
         return _METRICS[name]
     except KeyError:
@@ -55,7 +64,8 @@ def get(name: str) -> Metric:
 
 
 def available() -> list[str]:
-    """Sorted metric names."""
+    """Sorted metric names (built-ins and plug-ins)."""
+    _load_plugins()
     return sorted(_METRICS)
 
 

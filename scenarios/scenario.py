@@ -206,6 +206,13 @@ _SCENARIOS: dict[str, Scenario] = {}
 _SUITES: dict[str, Callable[[], list[str]]] = {}
 
 
+def _load_plugins() -> None:
+    """Discover the ``dmpbench.scenarios`` entry points once (lazily, on first lookup)."""
+    from scenarios.plugins import load_scenario_plugins
+
+    load_scenario_plugins()
+
+
 def register(scenario: Scenario) -> Scenario:
     """Register ``scenario`` under its name (re-registering the same name replaces it)."""
     if not isinstance(scenario, Scenario):
@@ -216,6 +223,8 @@ def register(scenario: Scenario) -> Scenario:
 
 def get(name: str) -> Scenario:
     """Return the scenario ``name``; ``ValueError`` lists the known ones."""
+    if name not in _SCENARIOS:
+        _load_plugins()
     try:
         return _SCENARIOS[name]
     except KeyError:
@@ -225,7 +234,8 @@ def get(name: str) -> Scenario:
 
 
 def available() -> list[str]:
-    """Sorted scenario names."""
+    """Sorted scenario names (built-ins and plug-ins)."""
+    _load_plugins()
     return sorted(_SCENARIOS)
 
 

@@ -15,6 +15,13 @@ V = TypeVar("V", bound=type[Variant])
 _REGISTRY: dict[str, type[Variant]] = {}
 
 
+def _load_plugins() -> None:
+    """Discover the ``dmpbench.variants`` entry points once (lazily, on first lookup)."""
+    from variants.plugins import load_variant_plugins
+
+    load_variant_plugins()
+
+
 def register(cls: V) -> V:
     """Register a :class:`Variant` subclass under ``cls.name`` (usable as a decorator).
 
@@ -58,6 +65,8 @@ def get(name: str) -> type[Variant]:
     ValueError
         If no variant has that name (the message lists the available ones).
     """
+    if name not in _REGISTRY:
+        _load_plugins()
     try:
         return _REGISTRY[name]
     except KeyError:
@@ -70,5 +79,6 @@ def create(name: str, **params: Any) -> Variant:
 
 
 def available() -> list[str]:
-    """Sorted names of the registered variants."""
+    """Sorted names of the registered variants (built-ins and plug-ins)."""
+    _load_plugins()
     return sorted(_REGISTRY)
