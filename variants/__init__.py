@@ -15,6 +15,7 @@ from variants.base import (
     UnsupportedFeature,
     Variant,
 )
+from variants.check import check_variant
 from variants.dmp import ClassicalDMP, ForcingTermDMP
 from variants.dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
 from variants.registry import available, create, get, register, unregister
@@ -38,6 +39,7 @@ __all__ = [
     "UnsupportedFeature",
     "Variant",
     "available",
+    "check_variant",
     "create",
     "get",
     "register",
