@@ -7,6 +7,8 @@
 
 from variants.base import (
     CAPABILITIES,
+    CONVERGE,
+    FIXED_DURATION,
     Changes,
     Demo,
     State,
@@ -25,6 +27,8 @@ for _cls in (ClassicalDMP, DMPPlusPlus):
 
 __all__ = [
     "CAPABILITIES",
+    "CONVERGE",
+    "FIXED_DURATION",
     "PAPER_TOLERANCES",
     "SIMULATION_TOLERANCES",
     "Changes",

@@ -49,7 +49,7 @@ from variants.base import (
 )
 from variants.canonical import CanonicalSystem, LinearPhase
 from variants.gmp import GMP, acceleration_prior
-from variants.rls import rls_update
+from variants.rls import replace_values, rls_update
 from variants.scaling import Scaling, make_scaling
 
 
@@ -216,8 +216,8 @@ class DMPPlusPlus(Variant):
         phi0, dphi0, ddphi0 = self.basis_.derivatives(0.0)
         self._phi0, self._dphi0, self._ddphi0 = phi0, dphi0, ddphi0
         self._phi1, self._dphi1, self._ddphi1 = phi1, dphi1, ddphi1
-        self._H_final_pos = phi1[:, None].copy()
-        self._W_last: FloatArray | None = None
+        if hasattr(self, "W"):
+            del self.W
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
@@ -231,10 +231,12 @@ class DMPPlusPlus(Variant):
             ) from None
         self._KsT = self.Ks_.T.copy()
         self._KsinvT = self.Ks_inv_.T.copy()
-        if self.warm_start and self._W_last is not None:
-            self.W = self._W_last.copy()
-        else:
-            self.W = self.W0_.copy()
+        self._identity_scaling = bool(np.array_equal(self.Ks_, np.eye(n)))
+        self._offset = y0 - self.yd0_ @ self._KsT
+        self._Ht = np.empty((3, self.basis_.n_kernels))
+        self._r_state = np.array(self.tol.state)
+        previous = getattr(self, "W", None)
+        self.W = previous.copy() if self.warm_start and previous is not None else self.W0_.copy()
         self.P = self.P0_.copy()
         self._groups: dict[str, _Group] = {}
         self._ledger: dict[Any, tuple[FloatArray, FloatArray, float]] | None = (
@@ -270,8 +272,8 @@ class DMPPlusPlus(Variant):
         self._s_prev, self._sdot_prev = 0.0, sd
         self._y = y0.copy()
         self._dy = np.zeros(n)
-        self._cache_kernels()
-        self._ddphi_prev_s = self._cur[2]
+        self._cur = self.basis_.stacked(self._phase.s)
+        self._ddphi_prev = self._cur[2].copy()
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     # ------------------------------------------------------------- helpers
@@ -292,9 +294,6 @@ class DMPPlusPlus(Variant):
                     self._ledger[key] = (H[:, j].copy(), Z[j].copy(), float(r[j]))
                 else:
                     self._ledger.pop(key, None)
-
-    def _cache_kernels(self) -> None:
-        self._cur = self.basis_.derivatives(self._phase.s)
 
     def reference(
         self, s: ArrayLike, sdot: float | None = None, sddot: float = 0.0
@@ -379,59 +378,62 @@ class DMPPlusPlus(Variant):
         if self.execution == "online":
             self._cycle_update(changes.goal)
         elif changes.goal is not None:
-            self._replace_goal(changes.goal)
+            self._move_final_position(changes.goal)
         for name, (points, phases) in changes.added.items():
             self._add_group(name, points, phases)
         return self._advance(dt)
 
-    def _replace_goal(self, goal: FloatArray) -> None:
-        gw = self._to_weight_space(goal)
-        H = np.column_stack([self._phi1, self._phi1])
-        Z = np.vstack([self._gw, gw])
-        rf = self.tol.final[0]
-        rls_update(self.W, self.P, H[:, :1], Z[:1], np.array([-rf]))
-        self._apply(H[:, 1:], Z[1:], np.array([rf]), keys=["final_p"])
-        self._gw = gw
-
     def _cycle_update(self, goal: FloatArray | None) -> None:
-        """Spec §5.9 / eqs. (12)-(15): downdate the old target, add state and new target."""
-        s, sd = self._phase.s, self._phase.sdot
-        phi, d1, _ = self._cur
-        dphi = d1 * sd
-        ddphi_prev = self._ddphi_prev_s * (self._sdot_prev * self._sdot_prev)
+        """Spec §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.
+
+        Current-state constraints (11e): position and velocity at the current
+        ``(s, sdot)`` and acceleration at the previous ``(s_prev, sdot_prev, 0)``,
+        valued with the current weights (or the measured state, when adapting).
+        """
+        sd = self._phase.sdot
+        cur = self._cur
+        Ht = self._Ht
+        Ht[0] = cur[0]
+        np.multiply(cur[1], sd, out=Ht[1])
+        np.multiply(self._ddphi_prev, self._sdot_prev * self._sdot_prev, out=Ht[2])
         W = self.W
-        p = phi @ W
-        v = dphi @ W
-        a = ddphi_prev @ W
+        Z = Ht @ W  # p, v, a valued with the current weights W_{i-1}
         if self._measured is not None:
-            y_m, dy_m = self._measured
-            yw = self._to_weight_space(y_m)
-            vw = dy_m @ self._KsinvT
-            if np.linalg.norm(self._from_weight_space(p) - y_m) >= 5e-4:
-                p = yw
-            if np.linalg.norm((v - vw) @ self._KsT) >= 1e-3:
-                v = vw
-            self._measured = None
-        rs = self.tol.state
-        k = self._n_state
+            self._use_measured_state(Z)
+        if goal is not None:
+            self._move_final_position(goal)
+        keys = None
+        if self._ledger is not None:
+            k = self._n_state
+            keys = [("state_p", k), ("state_v", k), ("state_a", k)]
         self._n_state += 1
-        keys = [("state_p", k), ("state_v", k), ("state_a", k)]
-        if goal is None:
-            H = np.column_stack([phi, dphi, ddphi_prev])
-            Z = np.vstack([p, v, a])
-            r = np.array(rs)
-        else:
-            gw = self._to_weight_space(goal)
-            rf = self.tol.final[0]
-            rls_update(W, self.P, self._H_final_pos, self._gw[None, :], np.array([-rf]))
-            H = np.column_stack([phi, dphi, ddphi_prev, self._phi1])
-            Z = np.vstack([p, v, a, gw])
-            r = np.array([rs[0], rs[1], rs[2], rf])
-            keys.append("final_p")
-            self._gw = gw
-        self._apply(H, Z, r, keys)
-        self._s_prev, self._sdot_prev = s, sd
-        self._ddphi_prev_s = self._cur[2]
+        self._apply(Ht.T, Z, self._r_state, keys)
+        self._s_prev, self._sdot_prev = self._phase.s, sd
+        self._ddphi_prev = cur[2].copy()
+
+    def _move_final_position(self, goal: FloatArray) -> None:
+        """Downdate the old final position and add the new one (eqs. (12)-(15)).
+
+        Done as the exact rank-1 value replacement of
+        :func:`variants.rls.replace_values` (P is unchanged by the pair).
+        """
+        gw = self._to_weight_space(goal)
+        rf = self.tol.final[0]
+        replace_values(self.W, self.P, self._phi1, gw - self._gw, rf)
+        self._gw = gw
+        if self._ledger is not None:
+            self._ledger["final_p"] = (self._phi1.copy(), gw.copy(), rf)
+
+    def _use_measured_state(self, Z: FloatArray) -> None:
+        """Replace the reference's own p, v by the measured state unless they are close."""
+        assert self._measured is not None
+        y_m, dy_m = self._measured
+        self._measured = None
+        if np.linalg.norm(self._from_weight_space(Z[0]) - y_m) >= 5e-4:
+            Z[0] = self._to_weight_space(y_m)
+        vw = dy_m @ self._KsinvT
+        if np.linalg.norm((Z[1] - vw) @ self._KsT) >= 1e-3:
+            Z[1] = vw
 
     def _search_phases(self, zw: FloatArray, s_now: float) -> FloatArray:
         """Backward sequential phase search (spec §5.10, [M]) in weight space."""
@@ -460,43 +462,39 @@ class DMPPlusPlus(Variant):
         g = self._groups.pop(name)
         self._apply(g.H, g.Z, -g.r, keys=[("via", name, j) for j in range(g.Z.shape[0])])
 
+    def _reference_now(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(y_s, y_s', y_s'')`` at the current phase with the current weights."""
+        ph = self._phase
+        R = self._cur @ self.W  # f, f', f'' in weight space
+        if self._identity_scaling:
+            ys = R[0] + self._offset
+            dR, ddR = R[1], R[2]
+        else:
+            R = R @ self._KsT
+            ys = R[0] + self._offset
+            dR, ddR = R[1], R[2]
+        return ys, dR * ph.sdot, ddR * (ph.sdot * ph.sdot) + dR * ph.sddot
+
     def _advance(self, dt: float) -> State:
         """Eq. (1) with the updated weights, then Euler and phase steps (spec §5.11)."""
         ph = self._phase
-        phi, d1, d2 = self._cur
-        sd, sdd = ph.sdot, ph.sddot
-        W = self.W
-        KsT = self._KsT
-        ys = (phi @ W - self.yd0_) @ KsT + self._y0
-        dys = (d1 @ W) @ KsT * sd
-        ddys = (d2 @ W) @ KsT * (sd * sd) + (d1 @ W) @ KsT * sdd
-        y, dy = self._y, self._dy
         if self.execution == "reference" and not self._reversing:
             ph.step(dt)
             self._t += dt
-            self._cache_kernels()
-            ys, dys, ddys = (
-                self._from_weight_space(self._cur[0] @ W),
-                (self._cur[1] @ W) @ KsT * ph.sdot,
-                (self._cur[2] @ W) @ KsT * (ph.sdot * ph.sdot),
-            )
+            self._cur = self.basis_.stacked(ph.s)
+            ys, dys, ddys = self._reference_now()
             self._y, self._dy = ys, dys
             return State(self._t, ph.s, ys.copy(), dys.copy(), ddys)
+        ys, dys, ddys = self._reference_now()
+        y, dy = self._y, self._dy
         ddy = ddys + self.D * (dys - dy) + self.K * (ys - y)
         self._y = y + dt * dy
         self._dy = dy + dt * ddy
         ph.step(dt)
         self._t += dt
-        self._cache_kernels()
-        phi, d1, d2 = self._cur
-        sd, sdd = ph.sdot, ph.sddot
-        ys = (phi @ W - self.yd0_) @ KsT + self._y0
-        dWs = (d1 @ W) @ KsT
-        dys = dWs * sd
-        ddys = (d2 @ W) @ KsT * (sd * sd) + dWs * sdd
+        self._cur = self.basis_.stacked(ph.s)
+        ys, dys, ddys = self._reference_now()
         ddy_next = ddys + self.D * (dys - self._dy) + self.K * (ys - self._y)
-        if not self._reversing:
-            self._W_last = W
         return State(self._t, ph.s, self._y.copy(), self._dy.copy(), ddy_next)
 
     # -------------------------------------------------------------- reverse
@@ -510,7 +508,7 @@ class DMPPlusPlus(Variant):
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
-        self._cache_kernels()
+        self._cur = self.basis_.stacked(self._phase.s)
         self._goal = self._from_weight_space(self._phi0 @ self.W)
         st = self.state
         return State(st.t, self._phase.s, st.y.copy(), st.dy.copy(), st.ddy.copy())

@@ -72,12 +72,14 @@ class GaussianBasis:
             reach = math.sqrt(-math.log(truncate) / self.h)
         self.s_min = float(self.centers[0] - reach)
         self.s_max = float(self.centers[-1] + reach)
+        self._rows = np.empty((3, self.n_kernels))
 
     def values(self, s: FloatArray | float) -> FloatArray:
         """``phi(s)``, shape (N,) for scalar ``s`` or (M, N) for an array."""
-        s_arr = np.asarray(s, dtype=float)
-        phi = self._all(np.clip(s_arr, self.s_min, self.s_max), order=0)[0]
-        return phi
+        return self.derivatives(s)[0] if self.truncate is not None else self._values(s)
+
+    def _values(self, s: FloatArray | float) -> FloatArray:
+        return self._all(np.clip(np.asarray(s, dtype=float), self.s_min, self.s_max), order=0)[0]
 
     def derivatives(self, s: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(phi, phi', phi'')`` with respect to ``s`` (each (N,) or (M, N)).
@@ -86,12 +88,54 @@ class GaussianBasis:
         derivatives are zero (spec §1).
         """
         s_arr = np.asarray(s, dtype=float)
-        phi, d1, d2 = self._all(np.clip(s_arr, self.s_min, self.s_max), order=2)
-        outside = (s_arr < self.s_min) | (s_arr > self.s_max)
+        below, above = s_arr < self.s_min, s_arr > self.s_max
+        outside = below | above
+        phi, d1, d2 = self._all(np.where(outside, 0.5, s_arr), order=2)
         if np.any(outside):
+            ends = np.zeros_like(phi)
+            ends[..., 0] = below
+            ends[..., -1] = above
+            phi = np.where(outside[..., None], ends, phi)
             d1 = np.where(outside[..., None], 0.0, d1)
             d2 = np.where(outside[..., None], 0.0, d2)
         return phi, d1, d2
+
+    def stacked(self, s: float) -> FloatArray:
+        """Rows ``(phi, phi', phi'')`` at one phase, shape (3, N): the per-step fast path.
+
+        With ``a = psi``, ``b = (s - c) psi``, ``c2 = (s - c)^2 psi``:
+        ``psi' = -2h b``, ``psi'' = -2h a + 4h^2 c2``, and the normalisation
+        ``phi = psi/S``, ``phi' = (psi' - phi S')/S``,
+        ``phi'' = (psi'' - 2 phi' S' - phi S'')/S`` is one 3x3 linear map of
+        ``(a, b, c2)``, so the whole evaluation is a handful of vector operations.
+        """
+        s = float(s)
+        if not (self.s_min <= s <= self.s_max):
+            return np.vstack(self.derivatives(s))
+        M = self._rows
+        d = M[1]
+        np.subtract(s, self.centers, out=d)
+        np.multiply(d, d, out=M[2])
+        np.multiply(M[2], -self.h, out=M[0])
+        np.exp(M[0], out=M[0])
+        if self.truncate is not None:
+            M[0][M[0] < self.truncate] = 0.0
+        M[1] *= M[0]
+        M[2] *= M[0]
+        sa, sb, sc = M.sum(axis=1).tolist()
+        h = self.h
+        S = sa + self.normalizer_eps
+        dS = -2.0 * h * sb
+        ddS = -2.0 * h * sa + 4.0 * h * h * sc
+        iS = 1.0 / S
+        # phi' = (-2h b)/S - (S'/S^2) a
+        t10, t11 = -dS * iS * iS, -2.0 * h * iS
+        # phi'' = (-2h a + 4h^2 c2 - 2 S' phi' - S'' phi)/S
+        t20 = (-2.0 * h - 2.0 * dS * t10 - ddS * iS) * iS
+        t21 = -2.0 * dS * t11 * iS
+        t22 = 4.0 * h * h * iS
+        T = np.array([[iS, 0.0, 0.0], [t10, t11, 0.0], [t20, t21, t22]])
+        return T @ M
 
     def _all(self, s: FloatArray, order: int) -> tuple[FloatArray, ...]:
         # psi' = -2h (s - c) psi ;  psi'' = -2h (psi + (s - c) psi')
@@ -136,3 +180,44 @@ def least_squares_weights(phi: FloatArray, targets: FloatArray) -> FloatArray:
     """
     W, *_ = np.linalg.lstsq(phi, targets, rcond=None)
     return W
+
+
+class MollifierBasis:
+    r"""Normalized mollifier (finite-support bump) kernels, DMP-bio+ (Ginesi et al. 2021; spec §4).
+
+    Centres ``c_i = (i-1)/(N-1)`` on [0, 1] (uniform, as in the MATLAB
+    re-implementation), ``h = 1/\Delta c`` and::
+
+        r_i(s)   = |h (s - c_i)|
+        psi_i(s) = exp(-1 / (1 - r_i^2))   if r_i < 1,   else 0
+        phi_i(s) = psi_i(s) / (sum_k psi_k(s) + 1e-16)
+
+    The support radius equals the centre spacing, so at most two kernels are
+    active at any ``s`` and exactly one at a centre; each ``psi_i`` is
+    infinitely differentiable, so the ``phi_i`` are smooth on [0, 1] where they
+    form a partition of unity.  Outside ``(-\Delta c, 1 + \Delta c)`` every
+    ``phi_i`` is exactly zero.
+
+    Parameters
+    ----------
+    n_kernels : int
+        Number of kernels ``N`` (>= 2).
+    """
+
+    def __init__(self, n_kernels: int) -> None:
+        if int(n_kernels) != n_kernels or n_kernels < 2:
+            raise ValueError(f"n_kernels must be an integer >= 2, got {n_kernels!r}")
+        self.n_kernels = int(n_kernels)
+        self.centers = np.linspace(0.0, 1.0, self.n_kernels)
+        self.h = float(self.n_kernels - 1)  # 1 / Δc
+        self.normalizer_eps = 1e-16
+
+    def values(self, s: FloatArray | float) -> FloatArray:
+        """``phi(s)``, shape (N,) for scalar ``s`` or (M, N) for an array of M phases."""
+        s_arr = np.asarray(s, dtype=float)
+        r = self.h * (s_arr[..., None] - self.centers)
+        q = 1.0 - r * r
+        inside = q > 0.0
+        psi = np.zeros_like(q)
+        psi[inside] = np.exp(-1.0 / q[inside])
+        return psi / (psi.sum(axis=-1, keepdims=True) + self.normalizer_eps)

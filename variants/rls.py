@@ -17,9 +17,11 @@ Theorems 2 and 5); :func:`batch_solution` is the one-batch form used to check it
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve
+from scipy.linalg import lapack
 
 from variants.base import FloatArray
+
+_gesv = lapack.dgesv  # LU solve; S may be indefinite when constraints are removed
 
 
 def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> None:
@@ -40,15 +42,34 @@ def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Fl
     """
     PH = P @ H
     S = H.T @ PH
-    S[np.diag_indices_from(S)] += r
-    if S.shape[0] == 1:
+    m = S.shape[0]
+    S.flat[:: m + 1] += r
+    if m == 1:
         G = PH / S[0, 0]
     else:
-        G = solve(S, PH.T, assume_a="sym", check_finite=False).T
+        _, _, Gt, info = _gesv(S, PH.T)
+        if info != 0:
+            raise np.linalg.LinAlgError(
+                f"singular innovation matrix S in the RLS update (info={info})"
+            )
+        G = Gt.T
     W += G @ (Z - H.T @ W)
     P -= G @ PH.T
     P += P.T
     P *= 0.5
+
+
+def replace_values(W: FloatArray, P: FloatArray, h: FloatArray, dz: FloatArray, r: float) -> None:
+    """Change the value of one active constraint ``(h, z, r)`` to ``z + dz``, in place.
+
+    Removing the constraint (``r -> -r``) and adding it back with the new value
+    leaves ``P`` unchanged and moves the weights by ``P h dz^T / r``
+    (information form of Theorems 2 and 5: ``P^-1`` keeps the term
+    ``h h^T / r`` and only the data term ``h z^T / r`` changes).  This is the
+    downdate/update pair of eqs. (12)-(15) for the final position in one exact
+    rank-1 step, without the cancellation of a near-singular downdate.
+    """
+    W += np.outer(P @ h, dz / r)
 
 
 def batch_solution(

@@ -1,0 +1,46 @@
+"""Shared fixtures: the shipped paper demos and small synthetic demos."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+from scenarios import demos
+from variants import Demo
+
+
+@pytest.fixture(scope="session")
+def demo_1d() -> Demo:
+    """Fig. 1b/1c demo (1 DoF)."""
+    return demos.load("demo_data1")
+
+
+@pytest.fixture(scope="session")
+def demo_close() -> Demo:
+    """Fig. 1a demo whose start and end nearly coincide."""
+    return demos.load("same_start_goal")
+
+
+@pytest.fixture(scope="session")
+def demo_3d() -> Demo:
+    """Fig. 2 demo (3 DoF)."""
+    return demos.load("comp_scalings")
+
+
+@pytest.fixture(scope="session")
+def demo_vp() -> Demo:
+    """Figs. 3-4 demo (2 DoF, T = 6 s)."""
+    return demos.load("vp")
+
+
+@pytest.fixture(scope="session")
+def demo_synthetic_2d() -> Demo:
+    """A smooth 2-D arc, 2 s long."""
+    t = np.linspace(0.0, 2.0, 401)
+    u = t / 2.0
+    y = np.column_stack([u**2 * (3 - 2 * u), 0.3 * np.sin(np.pi * u)])
+    return Demo(t, y)

@@ -1,0 +1,280 @@
+"""DMP++ against the paper: constraints, recursion = batch, Fig. 1, continuity, reverse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import variants
+from variants import Demo, Trajectory
+from variants.rls import batch_solution
+
+
+def time_normalized_rmse(traj: Trajectory, demo: Demo, duration: float, q: int = 500) -> np.ndarray:
+    """Per-DoF RMSE on normalized time (metrics.md L1), samples after T_f excluded."""
+    u = np.linspace(0.0, 1.0, q)
+    keep = traj.t <= duration + 1e-9
+    gen = np.column_stack(
+        [np.interp(u, traj.t[keep] / duration, traj.y[keep, i]) for i in range(demo.n_dof)]
+    )
+    ref = np.column_stack([np.interp(u, demo.phase, demo.y[:, i]) for i in range(demo.n_dof)])
+    return np.sqrt(np.mean((gen - ref) ** 2, axis=0))
+
+
+def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance from each point (P, n) to the polyline through ``path`` (M, n)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    ap = points[:, None, :] - a[None]
+    u = np.clip((ap * ab[None]).sum(axis=2) / L2, 0.0, 1.0)
+    closest = a[None] + u[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - closest, axis=2).min(axis=1)
+
+
+def overscaling(traj: Trajectory, demo: Demo) -> float:
+    """M4: max ||y - y0|| / max ||y_d - y_d0||."""
+    num = np.max(np.linalg.norm(traj.y - traj.y[0], axis=1))
+    return float(num / np.max(np.linalg.norm(demo.y - demo.y[0], axis=1)))
+
+
+def residual_correlation(traj: Trajectory, demo: Demo, goal: float, q: int = 500) -> float:
+    """M5 alternative: correlation of the residuals about the start-goal line (1 DoF)."""
+    u = np.linspace(0.0, 1.0, q)
+    T = traj.t[-1]
+    y = np.interp(u, traj.t / T, traj.y[:, 0])
+    yd = np.interp(u, demo.phase, demo.y[:, 0])
+    r = y - (y[0] + u * (goal - y[0]))
+    rd = yd - (yd[0] + u * (demo.y[-1, 0] - yd[0]))
+    return float(np.corrcoef(r, rd)[0, 1])
+
+
+# --------------------------------------------------------------- constraints
+def test_reference_meets_initial_and_final_state_after_start(demo_3d: Demo) -> None:
+    v = variants.create("dmp_pp").fit(demo_3d)
+    y0 = demo_3d.y0 + [0.05, -0.02, 0.0]
+    g = demo_3d.goal + [0.1, 0.1, 0.0]
+    v.start(y0, g, demo_3d.duration)
+    pos, vel, acc = v.reference(np.array([0.0, 1.0]))
+    np.testing.assert_allclose(pos[0], y0, atol=1e-4)
+    np.testing.assert_allclose(pos[1], g, atol=1e-4)
+    assert np.abs(vel).max() < 1e-4 and np.abs(acc).max() < 1e-4
+
+
+def test_active_via_point_is_met_at_its_phase(demo_vp: Demo) -> None:
+    v = variants.create("dmp_pp").fit(demo_vp)
+    v.start([0.0, 0.0], [0.9, 0.0], 6.0)
+    v.set_via_points("obstacle", [[0.4, 0.4], [0.6, 0.4]])
+    v.set_via_points("fixed", [[0.7, 0.3]], phases=[0.75])
+    v.step(0.004)
+    phases = v.via_point_phases
+    assert 0 < phases["obstacle"][0] <= phases["obstacle"][1] <= 1
+    assert phases["fixed"][0] == 0.75
+    pos, _, _ = v.reference(phases["obstacle"])
+    np.testing.assert_allclose(pos, [[0.4, 0.4], [0.6, 0.4]], atol=1e-3)
+    np.testing.assert_allclose(v.reference(0.75)[0], [0.7, 0.3], atol=1e-3)
+
+
+def _dynamic_run(v: variants.DMPPlusPlus, steps: int, check_every: int | None = None):
+    """Fig. 3-like run with goal changes and via-point groups added, moved, removed."""
+    dt = 0.004
+    v.start([0.0, 0.0], [0.9, 0.0], 6.0)
+    v.set_via_points("obstacle", [[0.4, 0.4], [0.6, 0.4]])
+    v.set_via_points("target", [[0.9, 0.24], [0.9, 0.12]])
+    errors = []
+    for k in range(steps):
+        if k == 60:
+            v.set_via_points("obstacle", [[0.55, 0.6], [0.75, 0.6]])
+        if k == 120:
+            v.set_goal([1.15, 0.1])
+            v.set_via_points("target", [[1.15, 0.34], [1.15, 0.22]])
+        if k == 150:
+            v.clear_via_points("obstacle")
+        if 160 <= k < 170:
+            v.set_goal([1.15 + 0.002 * (k - 160), 0.1])
+        v.step(dt)
+        if check_every and k % check_every == check_every - 1:
+            H, Z, r = v.active_constraints()
+            Wb = batch_solution(v.W0_, v.P0_, H, Z, r)
+            errors.append(np.abs(Wb - v.weights).max() / np.abs(v.weights).max())
+    return errors
+
+
+def test_recursive_weights_equal_batch_solution(demo_vp: Demo) -> None:
+    """Theorem 2 form: the recursion equals the one-shot solution of all active constraints."""
+    v = variants.create("dmp_pp", record_constraints=True).fit(demo_vp)
+    errors = _dynamic_run(v, 200, check_every=40)
+    assert len(errors) == 5
+    assert max(errors) < 1e-6
+
+
+# ------------------------------------------------------------- reproduction
+@pytest.mark.parametrize("name", ["dmp", "dmp_pp"])
+@pytest.mark.parametrize("demo_name", ["demo_1d", "demo_3d"])
+def test_reproduces_demo_at_its_own_endpoints(name: str, demo_name: str, request) -> None:
+    demo = request.getfixturevalue(demo_name)
+    v = variants.create(name).fit(demo)
+    traj = v.rollout(demo.y0, demo.goal, demo.duration, 0.005)
+    rng = demo.y.max(axis=0) - demo.y.min(axis=0)
+    assert np.all(time_normalized_rmse(traj, demo, demo.duration) <= 0.01 * rng)
+
+
+# -------------------------------------------------------------------- Fig. 1
+def test_fig1a_close_endpoints(demo_close: Demo) -> None:
+    g = demo_close.goal - 0.1
+    dmp = (
+        variants.create("dmp").fit(demo_close).rollout(demo_close.y0, g, demo_close.duration, 0.005)
+    )
+    pp = (
+        variants.create("dmp_pp")
+        .fit(demo_close)
+        .rollout(demo_close.y0, g, demo_close.duration, 0.005)
+    )
+    assert overscaling(dmp, demo_close) > 500  # spec: K_s ≈ 1080, peak ≈ 310
+    assert dmp.y.max() == pytest.approx(309.7, rel=0.02)
+    assert 0.5 < overscaling(pp, demo_close) <= 1.2
+    assert pp.y.max() == pytest.approx(0.2285, rel=0.02)
+    assert abs(pp.y[-1, 0] - g[0]) < 1e-3
+    assert residual_correlation(pp, demo_close, g[0]) > 0.9
+
+
+def test_fig1b_goal_at_start(demo_1d: Demo) -> None:
+    g = demo_1d.y0
+    dmp = variants.create("dmp").fit(demo_1d).rollout(demo_1d.y0, g, demo_1d.duration, 0.005)
+    pp = variants.create("dmp_pp").fit(demo_1d).rollout(demo_1d.y0, g, demo_1d.duration, 0.005)
+    assert np.abs(dmp.y - g).max() == 0.0 and np.abs(dmp.dy).max() == 0.0  # no motion
+    assert np.abs(pp.y - g).max() == pytest.approx(0.286, rel=0.03)  # hump that returns
+    assert abs(pp.y[-1, 0] - g[0]) < 1e-3
+    assert residual_correlation(pp, demo_1d, g[0]) > 0.9
+
+
+def test_fig1c_mirroring(demo_1d: Demo) -> None:
+    g = -demo_1d.goal
+    dmp = variants.create("dmp").fit(demo_1d).rollout(demo_1d.y0, g, demo_1d.duration, 0.005)
+    pp = variants.create("dmp_pp").fit(demo_1d).rollout(demo_1d.y0, g, demo_1d.duration, 0.005)
+    assert dmp.y.min() == pytest.approx(-0.418, rel=0.02)  # mirrored
+    assert residual_correlation(dmp, demo_1d, g[0]) < -0.9
+    assert pp.y.max() == pytest.approx(0.162, rel=0.03)  # keeps the upward hump
+    assert residual_correlation(pp, demo_1d, g[0]) > 0.5
+    assert abs(pp.y[-1, 0] - g[0]) < 1e-3
+
+
+# ---------------------------------------------------------------- continuity
+def test_abrupt_target_jump_keeps_state_continuous(demo_1d: Demo) -> None:
+    dt = 0.005
+    v = variants.create("dmp_pp").fit(demo_1d)
+    states = [v.start(demo_1d.y0, demo_1d.goal, demo_1d.duration)]
+    k_jump = 250
+    for k in range(700):
+        if k == k_jump:
+            v.set_goal(demo_1d.goal + 0.3)
+        states.append(v.step(dt))
+    traj = Trajectory.from_states(states)
+    dddy = np.abs(np.diff(traj.ddy[:, 0]))
+    typical = np.median(dddy[dddy > 0])
+    window = dddy[k_jump - 3 : k_jump + 3]
+    assert window.max() < 20 * typical
+    assert np.abs(np.diff(traj.dy[:, 0])).max() <= np.abs(traj.ddy[:, 0]).max() * dt * 1.01
+    assert abs(traj.y[-1, 0] - (demo_1d.goal[0] + 0.3)) < 1e-3
+
+
+# ------------------------------------------------------------------- reverse
+def test_reverse_retraces_forward_path(demo_vp: Demo) -> None:
+    dt = 0.004
+    v = variants.create("dmp_pp").fit(demo_vp)
+    fwd = [v.start([0.0, 0.0], [0.9, 0.0], 6.0)]
+    v.set_via_points("obstacle", [[0.4, 0.4], [0.6, 0.4]])
+    for k in range(1600):
+        if k == 700:
+            v.set_goal([1.0, 0.1])
+        fwd.append(v.step(dt))
+    rev = [v.reverse()]
+    for _ in range(1700):
+        rev.append(v.step(dt))
+    fwd_y = np.array([s.y for s in fwd])
+    rev_y = np.array([s.y for s in rev])
+    # every reverse sample lies on the forward path, and it ends at the start
+    assert distance_to_polyline(rev_y, fwd_y).max() < 1e-3
+    assert np.linalg.norm(rev_y[-1] - fwd_y[0]) < 1e-3
+
+
+# ------------------------------------------------------------------- options
+def test_warm_start_reuses_adapted_weights(demo_vp: Demo) -> None:
+    v = variants.create("dmp_pp", warm_start=True).fit(demo_vp)
+    v.start([0.0, 0.0], [0.9, 0.0], 6.0)
+    v.set_via_points("obstacle", [[0.5, 0.5]])
+    for _ in range(10):
+        v.step(0.004)
+    adapted = v.weights
+    v.start([0.0, 0.0], [0.9, 0.0], 6.0)
+    assert np.abs(v.weights - v.W0_).max() > 1e-3
+    cold = variants.create("dmp_pp").fit(demo_vp)
+    cold.start([0.0, 0.0], [0.9, 0.0], 6.0)
+    assert np.abs(cold.weights - v.W0_).max() < np.abs(adapted - v.W0_).max()
+
+
+def test_position_metric_and_paper_tolerances_meet_constraints(demo_1d: Demo) -> None:
+    for params in ({"metric": "position"}, {"tolerances": "paper"}):
+        v = variants.create("dmp_pp", **params).fit(demo_1d)
+        traj = v.rollout(demo_1d.y0, demo_1d.goal + 0.2, demo_1d.duration, 0.005)
+        assert abs(traj.y[-1, 0] - demo_1d.goal[0] - 0.2) < 1e-3
+
+
+def test_constraint_residuals_scale_with_epsilon(demo_3d: Demo) -> None:
+    """Remark 3/4: ε relaxes the constraints; tighter ε gives smaller end-velocity residuals."""
+    g = demo_3d.goal + [-0.5, 0.6, 0.0]
+    residual = []
+    for eps_v in (1e-7, 1e-9):
+        tol = variants.Tolerances(
+            (1e-10, eps_v, eps_v), (1e-10, eps_v, eps_v), (1e-7, 1e-7, 1e-6), 1e-8
+        )
+        v = variants.create("dmp_pp", tolerances=tol).fit(demo_3d)
+        v.start(demo_3d.y0, g, demo_3d.duration)
+        residual.append(np.abs(v.reference(np.array([0.0, 1.0]))[1]).max())
+    assert residual[1] < 0.1 * residual[0]
+    assert residual[0] < 1e-3
+
+
+def test_adapt_to_measured_state(demo_1d: Demo) -> None:
+    """A persistent offset of the measured robot state pulls the reference towards it."""
+    offsets = []
+    for adapt in (False, True):
+        v = variants.create("dmp_pp", adapt_to_state=adapt).fit(demo_1d)
+        v.start(demo_1d.y0, demo_1d.goal, demo_1d.duration)
+        for k in range(200):
+            if adapt and k >= 100:
+                v.set_measured_state(v.state.y + 0.01, v.state.dy)
+            st = v.step(0.005)
+        offsets.append(float(v.reference(st.s)[0][0] - st.y[0]))
+    assert abs(offsets[0]) < 5e-4  # plain tracking lag of eq. (1)
+    assert offsets[0] + 2e-3 < offsets[1] < 0.01
+    with pytest.raises(RuntimeError, match="adapt_to_state=True"):
+        variants.create("dmp_pp").fit(demo_1d).set_measured_state([0.0], [0.0])
+
+
+def test_reference_execution_matches_single_batch(demo_3d: Demo) -> None:
+    """Fig. 2 mode: one init batch, reference output at s = t/T_f, exact at the end."""
+    v = variants.create("dmp_pp", execution="reference").fit(demo_3d)
+    g = demo_3d.goal + [-0.5, 0.6, 0.0]
+    traj = v.rollout(
+        demo_3d.y0, g, demo_3d.duration, 0.005, stopping=variants.StoppingRule(fixed_duration=True)
+    )
+    assert np.linalg.norm(traj.y[-1] - g) < 1e-6
+    z = traj.y[:, 2]
+    assert z.max() == pytest.approx(0.2028, abs=2e-3)  # spec table (a): z-max unchanged
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"execution": "offline"}, "execution must be"),
+        ({"tolerances": "tight"}, "unknown tolerances"),
+        ({"metric": "jerk"}, "unknown DMP\\+\\+ metric"),
+        ({"stiffness": -1.0}, "stiffness must be > 0"),
+        ({"scaling": "weird"}, "unknown scaling"),
+        ({"n_kernels": 1}, "n_kernels must be an integer >= 2"),
+    ],
+)
+def test_bad_hyper_parameters(params: dict, message: str, demo_1d: Demo) -> None:
+    with pytest.raises(ValueError, match=message):
+        variants.create("dmp_pp", **params).fit(demo_1d)
