@@ -1,0 +1,56 @@
+"""Benchmarks of the foundation (issue 2): one DMP++ control cycle and one classical DMP step.
+
+Run with ``make bench``.  The DMP++ cycle is the paper's online loop body
+(spec §5.9-§5.11): 3 DoF, 30 kernels, the target moved every cycle, two
+via-point groups with 5 points active.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import variants
+from scenarios import demos
+
+DT = 0.002
+
+
+def _dmp_pp_running():
+    demo = demos.load("comp_scalings")
+    v = variants.create("dmp_pp", n_kernels=30).fit(demo)
+    v.start(demo.y0, demo.goal, 10.0)
+    v.set_via_points("obstacle", demo.y[[300, 400, 500]])
+    v.set_via_points("target", demo.y[[800, 900]])
+    v.step(DT)
+    return v, demo.goal
+
+
+def test_bench_dmp_pp_cycle(benchmark) -> None:
+    v, goal = _dmp_pp_running()
+    offsets = np.linspace(0.0, 0.05, 997)[:, None] * np.array([1.0, -1.0, 0.5])
+    k = [0]
+
+    def cycle() -> None:
+        v.set_goal(goal + offsets[k[0] % 997])
+        v.step(DT)
+        k[0] += 1
+
+    benchmark(cycle)
+    assert v.via_point_groups == ("obstacle", "target")
+
+
+def test_bench_dmp_pp_fit(benchmark) -> None:
+    demo = demos.load("comp_scalings")
+    benchmark(lambda: variants.create("dmp_pp", n_kernels=30).fit(demo))
+
+
+def test_bench_dmp_step(benchmark) -> None:
+    demo = demos.load("comp_scalings")
+    v = variants.create("dmp").fit(demo)
+    v.start(demo.y0, demo.goal, 1e6)  # long duration: every benchmarked step is a regular one
+    benchmark(v.step, DT)
+
+
+def test_bench_dmp_fit(benchmark) -> None:
+    demo = demos.load("comp_scalings")
+    benchmark(lambda: variants.create("dmp").fit(demo))
