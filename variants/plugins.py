@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import os
 import sys
 import warnings
 from collections.abc import Callable
@@ -38,6 +39,10 @@ from variants.base import Variant
 
 #: Entry-point group of variant plug-ins.
 VARIANTS_GROUP = "dmpbench.variants"
+#: Plug-in files loaded so far (``os.pathsep``-separated).  :func:`load_plugin_file`
+#: sets it so that worker processes of a parallel sweep, which inherit the
+#: environment, load the same files on their first registry lookup.
+PLUGIN_FILES_ENV = "DMPBENCH_PLUGIN_FILES"
 
 
 class PluginWarning(UserWarning):
@@ -112,6 +117,7 @@ class EntryPointGroup:
         if self._loaded:
             return self.errors
         self._loaded = True
+        _load_env_files()
         for ep in _entry_points(self.group):
             try:
                 obj = ep.load()
@@ -144,7 +150,7 @@ def _entry_points(group: str) -> list[EntryPoint]:
 
 def plugin_errors() -> list[PluginError]:
     """Every plug-in failure recorded so far, over all groups that have been loaded."""
-    return [err for g in _GROUPS.values() for err in g.errors]
+    return _FILE_ERRORS + [err for g in _GROUPS.values() for err in g.errors]
 
 
 def load_all() -> list[PluginError]:
@@ -156,6 +162,7 @@ def load_all() -> list[PluginError]:
 
 def reset() -> None:
     """Make every group rediscover its entry points on next use."""
+    _FILE_ERRORS.clear()
     for g in _GROUPS.values():
         g.reset()
 
@@ -187,15 +194,31 @@ def load_variant_plugins() -> list[PluginError]:
 # module files
 # --------------------------------------------------------------------------- #
 _FILES: dict[Path, ModuleType] = {}
+_FILE_ERRORS: list[PluginError] = []
+
+
+def _load_env_files() -> None:
+    """Load the files named in :data:`PLUGIN_FILES_ENV` (a parent process loaded them)."""
+    for entry in os.environ.get(PLUGIN_FILES_ENV, "").split(os.pathsep):
+        if not entry or Path(entry) in _FILES:
+            continue
+        try:
+            load_plugin_file(entry)
+        except Exception as exc:
+            err = PluginError("file", Path(entry).name, entry, f"{type(exc).__name__}: {exc}")
+            if err not in _FILE_ERRORS:
+                _FILE_ERRORS.append(err)
+                warnings.warn(str(err), PluginWarning, stacklevel=3)
 
 
 def load_plugin_file(path: str | Path) -> ModuleType:
     """Import the Python file ``path`` so that it registers its variants, scenarios, metrics.
 
     The module is imported under a private name (``dmpbench_plugin_<stem>_<hash>``)
-    and kept in ``sys.modules`` (so pickling its classes works in worker
-    processes that load the same file).  Loading the same file twice returns
-    the module imported the first time.
+    and kept in ``sys.modules``; loading the same file twice returns the module
+    imported the first time.  The resolved path is appended to the environment
+    variable :data:`PLUGIN_FILES_ENV`, so that child processes (the workers of
+    ``dmpbench run --jobs N``) load it too, under the same module name.
 
     Parameters
     ----------
@@ -237,4 +260,7 @@ def load_plugin_file(path: str | Path) -> ModuleType:
             f"plug-in file '{path}' failed: {type(exc).__name__}: {exc}", path=str(p)
         ) from exc
     _FILES[p] = module
+    listed = os.environ.get(PLUGIN_FILES_ENV, "")
+    if str(p) not in listed.split(os.pathsep):
+        os.environ[PLUGIN_FILES_ENV] = os.pathsep.join(x for x in (listed, str(p)) if x)
     return module

@@ -1,0 +1,91 @@
+"""``dmpbench check``: the conformance suite from the command line, and ``--plugin``.
+
+``dmpbench check NAME ...`` runs :func:`variants.check_variant` on each named
+variant (default: all registered ones), prints each report and exits 1 if any
+check failed.  :func:`add_plugin_argument` / :func:`load_plugins` give any
+subcommand a repeatable ``--plugin FILE.py`` option that imports module files
+registering variants, scenarios or metrics (:func:`variants.plugins.load_plugin_file`),
+and report entry-point plug-ins that failed to load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from reports.cli import CLIError, Command, register_command
+
+#: Exit code when a variant does not conform.
+EXIT_NONCONFORMING = 1
+
+
+def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--plugin FILE`` (repeatable) to a subcommand's parser."""
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        type=Path,
+        default=[],
+        metavar="FILE",
+        help="import a .py file that registers variants/scenarios/metrics (repeatable)",
+    )
+
+
+def load_plugins(args: argparse.Namespace) -> list[str]:
+    """Import the ``--plugin`` files and every plug-in layer; return plug-in failures.
+
+    A ``--plugin`` file that cannot be imported is a user error (``CLIError``);
+    a broken *installed* plug-in is only reported (one line per plug-in on
+    stderr), so that the rest of the suite stays usable.
+    """
+    from variants import plugins
+
+    for path in getattr(args, "plugin", None) or []:
+        try:
+            plugins.load_plugin_file(path)
+        except (ValueError, ImportError) as exc:
+            raise CLIError(str(exc)) from exc
+    import metrics.registry
+    import scenarios.scenario
+    import variants
+
+    variants.available()
+    scenarios.scenario.available()
+    metrics.registry.available()
+    errors = [str(e) for e in plugins.plugin_errors()]
+    for line in errors:
+        print(f"dmpbench: warning: plug-in {line}", file=sys.stderr)
+    return errors
+
+
+def _check_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("names", nargs="*", metavar="NAME", help="variants to check (default: all)")
+    p.add_argument("--quiet", action="store_true", help="print failures and the verdict only")
+    add_plugin_argument(p)
+
+
+def _check(args: argparse.Namespace) -> int:
+    import variants
+    from variants import check_variant
+
+    load_plugins(args)
+    names = args.names or variants.available()
+    if not names:
+        raise CLIError("no variants registered")
+    reports = [check_variant(name) for name in names]
+    for rep in reports:
+        if args.quiet:
+            lines = rep.format().splitlines()
+            fails = [ln for ln in lines[1:-1] if ln.lstrip().startswith("FAIL")]
+            print("\n".join([lines[0], *fails, lines[-1]]))
+        else:
+            print(rep.format())
+    return 0 if all(r.passed for r in reports) else EXIT_NONCONFORMING
+
+
+register_command(
+    Command(
+        "check", "check variants against the Variant contract (conformance)", _check_args, _check
+    )
+)
