@@ -1,0 +1,343 @@
+"""The ``dmpbench`` command line.
+
+Subcommands are registered modularly: a :class:`Command` is a name, a one-line
+help, a function adding its arguments to an ``argparse`` sub-parser and a
+function running it.  Built-in commands are defined here; another module adds
+one with :func:`register_command` and is listed in :data:`COMMAND_MODULES`
+(imported lazily when the parser is built; a listed module that does not exist
+yet is skipped)::
+
+    from reports.cli import Command, register_command
+    register_command(Command("check", "verify ...", add_arguments, run))
+
+Errors a user can cause (unknown names, missing directories, bad values) are
+reported on stderr as ``dmpbench: error: ...`` with exit code 2, without a
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+#: Modules that register extra subcommands (``check``, ``compare``, ``bench-gate``, ...).
+COMMAND_MODULES: list[str] = [
+    "reports.check",
+    "reports.compare",
+    "reports.bench_gate",
+]
+
+#: Exit code of usage and input errors.
+EXIT_USAGE = 2
+
+
+class CLIError(Exception):
+    """A user error: printed without traceback, exit code 2."""
+
+
+@dataclass(frozen=True)
+class Command:
+    """One ``dmpbench`` subcommand.
+
+    Attributes
+    ----------
+    name : str
+        The subcommand (``dmpbench <name>``).
+    help : str
+        One line for ``dmpbench --help``.
+    add_arguments : callable
+        ``add_arguments(parser)`` adds the subcommand's arguments.
+    run : callable
+        ``run(args) -> int`` executes it and returns the exit code.
+    """
+
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+_COMMANDS: dict[str, Command] = {}
+
+
+def register_command(command: Command) -> Command:
+    """Add (or replace) a subcommand."""
+    if not command.name or " " in command.name:
+        raise ValueError(f"invalid command name {command.name!r}")
+    _COMMANDS[command.name] = command
+    return command
+
+
+def commands() -> list[Command]:
+    """The registered subcommands, extra modules included, in registration order."""
+    for mod in COMMAND_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:  # the module exists but one of its imports is missing
+                raise
+    return list(_COMMANDS.values())
+
+
+# --------------------------------------------------------------------------- #
+# helpers
+# --------------------------------------------------------------------------- #
+def _load_registries() -> None:
+    """Import the packages whose import registers variants, scenarios and metrics."""
+    import metrics  # noqa: F401
+    import scenarios  # noqa: F401
+    import variants  # noqa: F401
+
+
+def _select_scenarios(args: argparse.Namespace) -> list[str]:
+    from scenarios import scenario as sc
+
+    names: list[str] = []
+    for suite in args.suite or []:
+        names += sc.suite(suite)
+    for name in args.scenario or []:
+        sc.get(name)
+        names.append(name)
+    if not names:
+        raise CLIError("choose scenarios with --suite NAME or --scenario NAME ...")
+    return list(dict.fromkeys(names))
+
+
+def _select_variants(args: argparse.Namespace) -> list[str]:
+    import variants
+
+    names = args.variant or variants.available()
+    for name in names:
+        variants.get(name)
+    return list(dict.fromkeys(names))
+
+
+def _sweep(
+    scenario_names: list[str],
+    variant_names: list[str],
+    out: Path,
+    jobs: int,
+    resume: bool,
+    progress: bool = True,
+) -> None:
+    from metrics.registry import evaluate
+    from scenarios.runner import run_sweep
+
+    records = run_sweep(
+        scenario_names,
+        variant_names,
+        out,
+        jobs=jobs,
+        resume=resume,
+        evaluate=evaluate,
+        progress=progress,
+    )
+    failed = [r for r in records if r["status"] == "failed"]
+    for r in failed:
+        print(
+            f"dmpbench: cell {r['scenario']} x {r['variant']} failed: {r['note']}", file=sys.stderr
+        )
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value == 0 or value < -1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer or -1, got {value}")
+    return value
+
+
+# --------------------------------------------------------------------------- #
+# built-in commands
+# --------------------------------------------------------------------------- #
+def _run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", action="append", metavar="NAME", help="run a suite (repeatable)")
+    p.add_argument("--scenario", nargs="+", metavar="NAME", help="scenarios to run")
+    p.add_argument("--variant", nargs="+", metavar="NAME", help="variants (default: all)")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="results directory")
+    p.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="parallel worker processes (-1: all cores)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep finished cells in DIR and compute only the others",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _run(args: argparse.Namespace) -> int:
+    _load_registries()
+    names = _select_scenarios(args)
+    var = _select_variants(args)
+    _sweep(names, var, args.out, args.jobs, args.resume, progress=not args.quiet)
+    print(f"results: {args.out / 'results.csv'}")
+    return 0
+
+
+def _list_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "what",
+        nargs="?",
+        default="all",
+        choices=("all", "variants", "scenarios", "suites", "metrics"),
+    )
+
+
+def _list(args: argparse.Namespace) -> int:
+    _load_registries()
+    import variants
+    from metrics import registry as mreg
+    from scenarios import scenario as sc
+
+    out: list[str] = []
+    if args.what in ("all", "variants"):
+        out.append("variants:")
+        for name in variants.available():
+            cls = variants.get(name)
+            caps = ", ".join(sorted(cls.capabilities)) or "-"
+            out.append(f"  {name:<16} {cls.label:<12} capabilities: {caps}")
+    if args.what in ("all", "scenarios"):
+        out.append("scenarios:")
+        for name in sc.available():
+            s = sc.get(name)
+            needs = ", ".join(sorted(s.capabilities)) or "-"
+            fig = f"[{s.figure}] " if s.figure else ""
+            out.append(f"  {name:<22} {fig}{s.description} (needs: {needs})")
+    if args.what in ("all", "suites"):
+        out.append("suites:")
+        for name in sc.suites():
+            out.append(f"  {name:<16} {', '.join(sc.suite(name))}")
+    if args.what in ("all", "metrics"):
+        out.append("metrics:")
+        for name in mreg.available():
+            m = mreg.get(name)
+            units = f" [{m.units}]" if m.units else ""
+            first = m.description.splitlines()[0] if m.description else ""
+            out.append(f"  {name:<28} {first}{units}")
+    print("\n".join(out))
+    return 0
+
+
+def _report_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("results", type=Path, metavar="DIR", help="a results directory of 'run'")
+    p.add_argument("--out", required=True, type=Path, metavar="OUT", help="report directory")
+
+
+def _report(args: argparse.Namespace) -> int:
+    from reports.report import build_report
+
+    index = build_report(args.results, args.out)
+    print(f"report: {index}")
+    return 0
+
+
+def _reproduce_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reports/paper"),
+        metavar="DIR",
+        help="report directory (default: reports/paper)",
+    )
+    p.add_argument(
+        "--keep-run",
+        type=Path,
+        metavar="RUNDIR",
+        help="keep the raw run (trajectories, step times) in RUNDIR",
+    )
+    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    """Run the ``paper`` suite with every variant and write its report."""
+    _load_registries()
+    import variants
+    from reports.report import build_report
+    from scenarios import scenario as sc
+
+    t0 = time.perf_counter()
+    tmp = None
+    if args.keep_run is None:
+        tmp = tempfile.mkdtemp(prefix="dmpbench-run-")
+        run_dir = Path(tmp)
+    else:
+        run_dir = args.keep_run
+    try:
+        _sweep(
+            sc.suite("paper"),
+            variants.available(),
+            run_dir,
+            args.jobs,
+            False,
+            progress=not args.quiet,
+        )
+        index = build_report(run_dir, args.out)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    print(f"report: {index} ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+for _cmd in (
+    Command("run", "run scenarios x variants into a results directory", _run_args, _run),
+    Command("list", "list variants, scenarios, suites and metrics", _list_args, _list),
+    Command(
+        "report", "tables, figures and index.md from a results directory", _report_args, _report
+    ),
+    Command("reproduce", "run the paper suite and write its report", _reproduce_args, _reproduce),
+):
+    register_command(_cmd)
+
+
+# --------------------------------------------------------------------------- #
+# entry point
+# --------------------------------------------------------------------------- #
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="dmpbench",
+        description="Benchmark DMP variants on generalization scenarios (DMP++ paper grid).",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for cmd in commands():
+        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
+        cmd.add_arguments(p)
+        p.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``dmpbench`` with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except (CLIError, ValueError, KeyError, FileNotFoundError, NotADirectoryError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"dmpbench: error: {msg}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(
+            "dmpbench: interrupted (finished cells are kept; rerun with --resume)", file=sys.stderr
+        )
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,223 @@
+"""Assemble a report directory from a results directory.
+
+``build_report(run_dir, out_dir)`` writes::
+
+    out_dir/index.md          headline table, figures with one line of reading each,
+                              tables, per-cell status, provenance
+    out_dir/results.csv       copy of the run's tidy results
+    out_dir/meta.json         copy of the run's provenance (code, packages, machine)
+    out_dir/tables/...        reports.tables.write_tables output (Markdown, CSV)
+    out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4)
+
+Everything is read from files (``results.csv``, ``meta.json``, trajectory CSVs,
+cell records); no live objects.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from reports.figures import FigureResult, write_figures
+from scenarios.runner import META_FILE, RESULTS_FILE
+
+INDEX = "index.md"
+TABLES_DIR = "tables"
+FIGURES_DIR = "figures"
+#: Metric families that measure wall time (not reproducible bit-for-bit).
+TIMING_METRICS = frozenset({"us_per_step"})
+
+
+def read_results(run_dir: str | Path) -> pd.DataFrame:
+    """Read ``results.csv`` of a results directory (notes as strings, NaN kept)."""
+    path = Path(run_dir) / RESULTS_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: not a dmpbench results directory")
+    df = pd.read_csv(path, dtype={"note": str}, keep_default_na=False, na_values={"value": [""]})
+    df["value"] = pd.to_numeric(df["value"], errors="coerce")
+    return df
+
+
+def is_timing_metric(metric: str) -> bool:
+    """True for metrics that measure wall time (excluded from reproducibility checks)."""
+    return metric.split(".", 1)[0] in TIMING_METRICS
+
+
+def _copy(src: Path, dst: Path) -> None:
+    if src.resolve() != dst.resolve():
+        shutil.copyfile(src, dst)
+
+
+def _md_escape(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _status_table(meta: dict[str, Any]) -> str:
+    cells = meta.get("cells", {})
+    scenarios = list(meta.get("scenarios", {}))
+    variant_names = list(meta.get("variants", {}))
+    mark = {"ok": "ok", "not_applicable": "n/a", "failed": "**failed**"}
+    lines = [
+        "| scenario | " + " | ".join(variant_names) + " |",
+        "|---|" + "---|" * len(variant_names),
+    ]
+    notes: list[str] = []
+    for sc in scenarios:
+        row = []
+        for v in variant_names:
+            rec = cells.get(f"{sc}__{v}")
+            status = rec["status"] if rec else "missing"
+            row.append(mark.get(status, status))
+            if rec and status != "ok":
+                notes.append(f"- `{sc}` × `{v}`: {status} — {_md_escape(rec.get('note', ''))}")
+        lines.append(f"| {sc} | " + " | ".join(row) + " |")
+    return "\n".join(lines + ([""] + notes if notes else []))
+
+
+def _provenance(meta: dict[str, Any]) -> str:
+    code = meta.get("code", {})
+    commit = code.get("git_commit") or "n/a"
+    dirty = " (with uncommitted changes)" if code.get("git_dirty") else ""
+    mach = meta.get("machine", {})
+    pk = meta.get("packages", {})
+    pkgs = ", ".join(f"{k} {v}" for k, v in pk.items())
+    return (
+        f"- code: dmpbench {code.get('package_version', '?')}, git commit `{commit}`{dirty}\n"
+        f"- run: {meta.get('started', '?')} → {meta.get('finished', '?')}\n"
+        f"- machine: {mach.get('platform', '?')}, {mach.get('cpu_count', '?')} CPUs\n"
+        f"- packages: {pkgs}"
+    )
+
+
+def _figure_section(figs: Iterable[FigureResult], out: Path) -> str:
+    parts = []
+    for f in figs:
+        rel = f.path.relative_to(out).as_posix()
+        parts.append(f"### {f.title}\n\n{f.reading}\n\n![{f.title}]({rel})\n")
+    return "\n".join(parts) if parts else "_No figure scenarios in this run._\n"
+
+
+def _tables_section(paths: Iterable[Path], out: Path) -> str:
+    """Inline links to the Markdown tables (CSV and LaTeX versions sit alongside)."""
+    links = []
+    for p in map(Path, paths):
+        if p.suffix != ".md":
+            continue
+        try:
+            rel = p.resolve().relative_to(out.resolve()).as_posix()
+        except ValueError:
+            rel = p.as_posix()
+        links.append(f"[{p.stem}]({rel})")
+    if not links:
+        return "_No tables._"
+    return "One table per metric (Markdown; `.csv` and `.tex` alongside): " + ", ".join(links) + "."
+
+
+def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
+    """Write the report of results directory ``run_dir`` into ``out_dir``.
+
+    Parameters
+    ----------
+    run_dir : path
+        Output of ``dmpbench run`` / :func:`scenarios.runner.run_sweep`.
+    out_dir : path
+        Report directory (created).
+
+    Returns
+    -------
+    pathlib.Path
+        The ``index.md`` written.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
+    """
+    from reports.tables import headline_table, write_tables
+
+    run = Path(run_dir)
+    out = Path(out_dir)
+    df = read_results(run)
+    meta_path = run / META_FILE
+    if not meta_path.is_file():
+        raise FileNotFoundError(f"{meta_path} not found: not a dmpbench results directory")
+    meta = json.loads(meta_path.read_text())
+    out.mkdir(parents=True, exist_ok=True)
+    _copy(run / RESULTS_FILE, out / RESULTS_FILE)
+    _copy(meta_path, out / META_FILE)
+    figs = write_figures(run, out / FIGURES_DIR)
+    tables = write_tables(df, out / TABLES_DIR)
+    n_cells = len(meta.get("cells", {}))
+    n_ok = sum(1 for c in meta.get("cells", {}).values() if c["status"] == "ok")
+    n_nan = int(df["value"].isna().sum())
+    n_rows = len(df)
+    index = f"""# dmpbench report
+
+Scenarios: {", ".join(f"`{s}`" for s in meta.get("scenarios", {}))}.
+Variants: {", ".join(f"`{v}`" for v in meta.get("variants", {}))}.
+{n_ok} of {n_cells} cells ran; {n_rows} metric rows, {n_nan} of them NaN (not applicable, with
+the reason in the `note` column of [results.csv](results.csv)).
+
+This directory is generated; do not edit it by hand.  The copy committed at
+`reports/paper/` is the `paper` suite with every variant, regenerated by
+`dmpbench reproduce --out reports/paper` (or `make reproduce`);
+`tests/test_report.py` re-runs the suite and checks that the committed numbers
+still match (timing metrics excluded).
+
+## Headline
+
+{headline_table(df)}
+
+## Figures
+
+{_figure_section(figs, out)}
+## Tables
+
+{_tables_section(tables, out)}
+
+## Cells
+
+{_status_table(meta)}
+
+## Provenance
+
+{_provenance(meta)}
+
+Files: [results.csv](results.csv) (tidy `scenario,variant,metric,value,note`),
+[meta.json](meta.json) (code version, packages, machine, scenario definitions,
+per-cell parameters).
+"""
+    index_path = out / INDEX
+    index_path.write_text(index)
+    return index_path
+
+
+def compare_results(
+    a: pd.DataFrame, b: pd.DataFrame, rtol: float = 1e-6, atol: float = 1e-12
+) -> list[str]:
+    """Differences between two results tables on deterministic metrics.
+
+    Returns
+    -------
+    list of str
+        One line per row present in only one table, or whose values differ by
+        more than ``atol + rtol·|b|`` (NaN equals NaN).  Timing metrics are skipped.
+    """
+    key = ["scenario", "variant", "metric"]
+    a = a[~a["metric"].map(is_timing_metric)].set_index(key)["value"]
+    b = b[~b["metric"].map(is_timing_metric)].set_index(key)["value"]
+    diffs = [f"only in first: {k}" for k in a.index.difference(b.index)]
+    diffs += [f"only in second: {k}" for k in b.index.difference(a.index)]
+    for k in a.index.intersection(b.index):
+        x, y = float(a[k]), float(b[k])
+        if math.isnan(x) and math.isnan(y):
+            continue
+        if math.isnan(x) != math.isnan(y) or abs(x - y) > atol + rtol * abs(y):
+            diffs.append(f"{k}: {x!r} != {y!r}")
+    return diffs
