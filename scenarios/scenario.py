@@ -204,6 +204,20 @@ class CellResult:
 # --------------------------------------------------------------------------- #
 _SCENARIOS: dict[str, Scenario] = {}
 _SUITES: dict[str, Callable[[], list[str]]] = {}
+_PROVIDERS: dict[str, Callable[[], Iterable[Scenario]]] = {}
+
+
+def register_provider(prefix: str, provide: Callable[[], Iterable[Scenario]]) -> None:
+    """Register scenarios lazily: ``provide()`` runs once, when a name starting with
+    ``prefix`` is looked up or the full list is asked for (large data-driven grids)."""
+    _PROVIDERS[prefix] = provide
+
+
+def _expand(prefix: str | None = None) -> None:
+    for key in [k for k in _PROVIDERS if prefix is None or prefix.startswith(k)]:
+        provide = _PROVIDERS.pop(key)
+        for scenario in provide():
+            register(scenario)
 
 
 def _load_plugins() -> None:
@@ -224,6 +238,8 @@ def register(scenario: Scenario) -> Scenario:
 def get(name: str) -> Scenario:
     """Return the scenario ``name``; ``ValueError`` lists the known ones."""
     if name not in _SCENARIOS:
+        _expand(name)
+    if name not in _SCENARIOS:
         _load_plugins()
     try:
         return _SCENARIOS[name]
@@ -234,7 +250,8 @@ def get(name: str) -> Scenario:
 
 
 def available() -> list[str]:
-    """Sorted scenario names (built-ins and plug-ins)."""
+    """Sorted scenario names (built-ins, lazily provided grids and plug-ins)."""
+    _expand()
     _load_plugins()
     return sorted(_SCENARIOS)
 

@@ -1,0 +1,62 @@
+"""The LASA demo source and the ``lasa`` suite grid (issue 7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scenarios import demos, lasa
+from scenarios import scenario as registry
+from scenarios.runner import run_cell
+
+
+def test_lasa_demo_source_loads_in_metres() -> None:
+    demo = demos.load("lasa:Angle")
+    assert demo.n_dof == 2 and demo.y.shape == (1000, 2)
+    np.testing.assert_allclose(demo.goal, [0.0, 0.0], atol=1e-9)  # every LASA shape ends at 0
+    assert 0.01 < np.linalg.norm(demo.y0) < 0.2  # tens of mm, in metres
+    other = demos.load("lasa:Angle/3")
+    assert not np.allclose(other.y, demo.y)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [("lasa:NoSuchShape", "unknown LASA shape"), ("lasa:Angle/9", "demonstrations 0..6")],
+)
+def test_lasa_bad_names_are_clear_errors(spec: str, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        demos.load(spec)
+
+
+def test_suite_covers_every_shape_with_the_configured_grid() -> None:
+    cfg = lasa.grid_config()
+    names = registry.suite("lasa")
+    per_shape = cfg["grid"]["ring"]["count"] + len(cfg["grid"]["line"]["alphas"]) + 2
+    assert len(lasa.shapes()) == 30
+    assert len(names) == 30 * per_shape
+    cases = {registry.get(n).extras["case"] for n in names}
+    assert cases == {"ring", "line", "dynamic_goal", "via_point"}
+
+
+def test_ring_goals_lie_on_the_configured_circle() -> None:
+    demo = demos.load("lasa:Sine")
+    span = np.linalg.norm(demo.goal - demo.y0)
+    radius = lasa.grid_config()["grid"]["ring"]["radius"] * span
+    goals = [registry.get(f"lasa_Sine_ring{k:02d}").goal for k in range(16)]
+    np.testing.assert_allclose(np.linalg.norm(np.array(goals) - demo.goal, axis=1), radius)
+
+
+def test_via_point_comes_from_the_second_demonstration() -> None:
+    sc = registry.get("lasa_Sine_via_point")
+    second = demos.load("lasa:Sine/1")
+    via = np.array(sc.events[0].points[0])
+    assert np.min(np.linalg.norm(second.y - via, axis=1)) < 1e-3
+    assert sc.capabilities == {"via_points"}
+
+
+def test_lasa_cells_run_and_reach_their_goals() -> None:
+    for name in ("lasa_Angle_line02", "lasa_Angle_dynamic_goal", "lasa_Angle_via_point"):
+        sc = registry.get(name)
+        cell = run_cell(sc, "dmp_pp")
+        assert cell.status == "ok", cell.note
+        assert np.linalg.norm(cell.trajectory.y[-1] - sc.final_goal()) < 1e-3
