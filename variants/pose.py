@@ -1,0 +1,399 @@
+"""Cartesian pose (position + unit quaternion) for any position variant (paper Sec. 2, eq. (9)).
+
+Orientation is encoded as a 3-D "position" ``η = log(Q * Q̄_0)`` (paper Sec. 2,
+spec quaternions.md §3) and run by an unchanged position variant; the result
+is decoded with ``Q = exp(η) * Q_0``, ``ω = J_η η̇`` and ``ω̇ = J_η η̈ + J̇_η η̇``
+(eqs. (20), (21), (25)).  The paper's alternative, integrating eq. (9)
+``ω̇ = ω̇_s - D(ω - ω_s) - K log(Q * Q̄_s)`` on S³, is equivalent for a
+velocity-resolved robot and is not implemented (spec §3 (b)).
+
+Array convention (the variant interface and the runner's CSV carry arrays only)
+----------------------------------------------------------------------------
+* A **pose** is the 7-vector ``[x, y, z, q_w, q_x, q_y, q_z]`` (scalar-first
+  quaternion).  :meth:`Variant.start`, :meth:`Variant.set_goal` and
+  :meth:`Variant.set_via_points` of the pose variants take poses (via-points
+  ``(L, 7)``); quaternions are normalised and sign-aligned, a wrong length or a
+  (near) zero quaternion raises ``ValueError``.
+* ``State.y`` is the pose; ``State.dy`` and ``State.ddy`` are its **time
+  derivatives** ``[ṗ, Q̇]`` and ``[p̈, Q̈]`` (7-vectors, so ``dy`` has the shape
+  of ``y`` and finite differences of ``y`` approximate ``dy``).  The angular
+  rates follow losslessly: ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``
+  (:func:`split_pose_rates`); :class:`PoseState` also stores them.
+* :class:`OrientationVariant` alone uses the 4-vector ``Q`` the same way.
+
+Variants
+--------
+``dmp_pp_pose`` (DMP++) and ``dmp_pose`` (classical DMP, for a fair comparison)
+run one position instance and one orientation instance of the same variant with
+identical phase laws.  Via-point phases found by the position instance's
+search are given to the orientation instance (spec quaternions.md §5.6, the
+default it suggests).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from variants import quaternion as qt
+from variants.base import (
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    Trajectory,
+    Variant,
+    as_finite_array,
+    store_params,
+)
+from variants.dmp import ClassicalDMP
+from variants.dmp_pp import DMPPlusPlus
+
+POSE_DIM = 7
+_PASSED = frozenset({"online_goal", "via_points"})
+
+
+# --------------------------------------------------------------------------- #
+# pose arrays
+# --------------------------------------------------------------------------- #
+def as_poses(value: ArrayLike, name: str, ref: ArrayLike | None = None) -> FloatArray:
+    """Validate pose(s) ``(..., 7)``: finite, unit quaternion (normalised), optionally sign-aligned.
+
+    Parameters
+    ----------
+    value : array_like, shape (7,) or (L, 7)
+        ``[x, y, z, q_w, q_x, q_y, q_z]``.
+    name : str
+        Used in error messages.
+    ref : array_like, shape (4,), optional
+        Quaternions are flipped to the hemisphere of ``ref``.
+    """
+    arr = as_finite_array(value, name)
+    if arr.shape[-1:] != (POSE_DIM,):
+        raise ValueError(
+            f"{name} must be pose 7-vectors [x, y, z, qw, qx, qy, qz], got shape {arr.shape}"
+        )
+    q = qt.normalize(arr[..., 3:], f"quaternion of {name}")
+    if ref is not None:
+        q = qt.align(q, ref)
+    return np.concatenate([arr[..., :3], q], axis=-1)
+
+
+def pose_vector(position: ArrayLike, quaternion: ArrayLike) -> FloatArray:
+    """Stack position ``(..., 3)`` and quaternion ``(..., 4)`` into poses ``(..., 7)``."""
+    p = np.asarray(position, dtype=float)
+    return as_poses(np.concatenate([p, np.asarray(quaternion, dtype=float)], axis=-1), "pose")
+
+
+def split_pose_rates(
+    y: ArrayLike, dy: ArrayLike, ddy: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``(p, Q, ṗ, ω, p̈, ω̇)`` from pose arrays ``y, dy, ddy`` of shape ``(..., 7)``."""
+    y, dy, ddy = (np.asarray(a, dtype=float) for a in (y, dy, ddy))
+    q = y[..., 3:]
+    return (
+        y[..., :3],
+        q,
+        dy[..., :3],
+        qt.angular_velocity(q, dy[..., 3:]),
+        ddy[..., :3],
+        qt.angular_acceleration(q, ddy[..., 3:]),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class PoseDemo(Demo):
+    """A demonstration whose ``y`` is the pose ``(m, 7)`` (positions then quaternions).
+
+    The quaternion columns are normalised and made sign-continuous
+    (:func:`variants.quaternion.unwrap`) before the derivatives are taken.
+    Build one with :meth:`from_arrays`.
+    """
+
+    def __post_init__(self) -> None:
+        y = as_finite_array(self.y, "PoseDemo.y", ndim=2)
+        if y.shape[1] != POSE_DIM:
+            raise ValueError(f"PoseDemo.y must have shape (m, 7), got {y.shape}")
+        q = qt.unwrap(qt.normalize(y[:, 3:], "PoseDemo quaternions"))
+        object.__setattr__(self, "y", np.column_stack([y[:, :3], q]))
+        super().__post_init__()
+
+    @classmethod
+    def from_arrays(
+        cls, t: ArrayLike, position: ArrayLike, quaternion: ArrayLike, derivative: str = "central"
+    ) -> PoseDemo:
+        """Build from times ``(m,)``, positions ``(m, 3)`` and quaternions ``(m, 4)``."""
+        p = as_finite_array(position, "PoseDemo position", ndim=2)
+        q = as_finite_array(quaternion, "PoseDemo quaternion", ndim=2)
+        if p.shape[1] != 3 or q.shape[1] != 4 or p.shape[0] != q.shape[0]:
+            raise ValueError(
+                f"need positions (m, 3) and quaternions (m, 4), got {p.shape}, {q.shape}"
+            )
+        return cls(t, np.column_stack([p, q]), derivative=derivative)
+
+    @property
+    def position(self) -> FloatArray:
+        """Positions ``(m, 3)``."""
+        return self.y[:, :3]
+
+    @property
+    def quaternion(self) -> FloatArray:
+        """Unit quaternions ``(m, 4)`` (sign-continuous)."""
+        return self.y[:, 3:]
+
+
+@dataclass
+class PoseState(State):
+    """A :class:`State` with the angular rates of its quaternion part.
+
+    Attributes
+    ----------
+    omega, domega : numpy.ndarray, shape (3,)
+        Spatial angular velocity and acceleration.
+    """
+
+    omega: FloatArray = field(default_factory=lambda: np.zeros(3))
+    domega: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def position(self) -> FloatArray:
+        """Position part (empty for an orientation-only state)."""
+        return self.y[:-4]
+
+    @property
+    def quaternion(self) -> FloatArray:
+        """Unit quaternion ``[w, x, y, z]``."""
+        return self.y[-4:]
+
+
+@dataclass
+class PoseTrajectory:
+    """Named views of a pose :class:`Trajectory` (columns as in the module docstring)."""
+
+    t: FloatArray
+    s: FloatArray
+    position: FloatArray
+    quaternion: FloatArray
+    velocity: FloatArray
+    omega: FloatArray
+    acceleration: FloatArray
+    domega: FloatArray
+
+    @classmethod
+    def from_trajectory(cls, traj: Trajectory) -> PoseTrajectory:
+        """Split a trajectory whose ``y`` is ``(M, 7)`` poses."""
+        if traj.y.shape[1] != POSE_DIM:
+            raise ValueError(f"a pose trajectory has 7 columns in y, got {traj.y.shape[1]}")
+        p, q, dp, w, ddp, dw = split_pose_rates(traj.y, traj.dy, traj.ddy)
+        return cls(traj.t, traj.s, p, q, dp, w, ddp, dw)
+
+
+# --------------------------------------------------------------------------- #
+# orientation through any position variant
+# --------------------------------------------------------------------------- #
+class OrientationVariant(Variant):
+    """Run a 3-DoF position variant on ``η = log(Q * Q̄_0)`` (paper Sec. 2).
+
+    ``y`` is the unit quaternion ``Q`` (4,), ``dy = Q̇``, ``ddy = Q̈``.  The demo
+    (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
+    sample with :func:`variants.quaternion.log_sequence`; an execution from
+    ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
+    ``logdiff(Q_g, Q_0)``; via-points map the same way (spec quaternions.md §3).
+
+    Parameters
+    ----------
+    inner : Variant
+        An unfitted 3-DoF position variant.
+    """
+
+    name = "orientation"
+    label = "orientation"
+    capabilities: ClassVar[frozenset[str]] = frozenset({"orientation"})
+
+    def __init__(self, inner: Variant) -> None:
+        super().__init__()
+        if not isinstance(inner, Variant):
+            raise TypeError(f"inner must be a Variant, got {type(inner).__name__}")
+        self.inner = inner
+        self.capabilities = frozenset(inner.capabilities & _PASSED) | {"orientation"}
+        self.stopping = inner.stopping
+        self.label = f"{inner.label or inner.name} (orientation)"
+
+    # ------------------------------------------------------------ validation
+    def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
+        """Start at quaternion ``y0`` towards quaternion ``goal`` (both normalised)."""
+        q0 = qt.normalize(as_finite_array(y0, "y0"), "y0")
+        return super().start(q0, qt.align(qt.normalize(goal, "goal"), q0), duration)
+
+    def set_goal(self, goal: ArrayLike) -> None:
+        """Change the goal orientation (normalised, sign-aligned with ``Q_0``)."""
+        self._require_started()
+        super().set_goal(qt.align(qt.normalize(goal, "goal"), self._q0))
+
+    def set_via_points(
+        self, group: str, points: ArrayLike, phases: ArrayLike | None = None
+    ) -> None:
+        """Set via-point orientations ``(L, 4)`` (normalised and sign-aligned)."""
+        self._require_started()
+        pts = as_finite_array(points, f"via-points of group '{group}'")
+        if pts.size:
+            pts = qt.align(qt.normalize(pts, f"via-point quaternions of '{group}'"), self._q0)
+        super().set_via_points(group, pts, phases)
+
+    # ---------------------------------------------------------------- hooks
+    def _fit(self, demo: Demo) -> None:
+        if demo.n_dof != 4:
+            raise ValueError(f"orientation demo must have quaternions (m, 4), got n = {demo.n_dof}")
+        q = qt.normalize(demo.y, "demo quaternions")
+        eta = qt.log_sequence(q, q[0])
+        self.inner.fit(Demo(demo.t, eta, derivative=demo.derivative))
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._q0 = y0
+        st = self.inner.start(np.zeros(3), qt.logdiff(goal, y0), duration)
+        return self._decode(st)
+
+    def encode(self, q: ArrayLike) -> FloatArray:
+        """``logdiff(Q, Q_0)`` of orientation(s) ``(..., 4)`` for the running execution."""
+        return qt.logdiff(q, self._q0)
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        inner = self.inner
+        if changes.goal is not None:
+            inner.set_goal(self.encode(changes.goal))
+        for name in changes.removed:
+            if name not in changes.added:
+                inner.clear_via_points(name)
+        for name, (pts, ph) in changes.added.items():
+            inner.set_via_points(name, self.encode(pts), ph)
+        return self._decode(inner.step(dt))
+
+    def _decode(self, st: State) -> PoseState:
+        q, w, dw = qt.log_to_quat_state(st.y, st.dy, st.ddy, self._q0)
+        dq, ddq = qt.quat_derivatives(q, w, dw)
+        return PoseState(st.t, st.s, q, dq, ddq, omega=w, domega=dw)
+
+
+# --------------------------------------------------------------------------- #
+# position + orientation
+# --------------------------------------------------------------------------- #
+class PoseVariant(Variant):
+    """Position and orientation together: 7-vector poses through one interface.
+
+    Subclasses set :attr:`position_class`; both the position and the
+    orientation instance are built from it with the constructor keywords
+    (``orientation_params`` overrides them for the orientation).
+
+    Parameters
+    ----------
+    orientation_params : dict, optional
+        Keywords overriding ``params`` for the orientation instance.
+    **params
+        Hyper-parameters of the underlying position variant.
+    """
+
+    position_class: ClassVar[type[Variant]]
+
+    def __init__(self, orientation_params: dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__()
+        store_params(self, {"orientation_params": orientation_params, **params})
+        self.position_variant = self.position_class(**params)
+        self.orientation_variant = OrientationVariant(
+            self.position_class(**{**params, **(orientation_params or {})})
+        )
+        self.stopping = self.position_variant.stopping
+
+    # ------------------------------------------------------------ validation
+    def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
+        """Start at pose ``y0`` towards pose ``goal`` (7-vectors)."""
+        y0 = as_poses(y0, "y0")
+        return super().start(y0, as_poses(goal, "goal", ref=y0[3:]), duration)
+
+    def set_goal(self, goal: ArrayLike) -> None:
+        """Change the goal pose (7-vector); takes effect at the next step."""
+        self._require_started()
+        super().set_goal(as_poses(goal, "goal", ref=self._y0[3:]))
+
+    def set_via_points(
+        self, group: str, points: ArrayLike, phases: ArrayLike | None = None
+    ) -> None:
+        """Set via-point poses ``(L, 7)``; phases are searched on position when omitted."""
+        self._require_started()
+        pts = as_finite_array(points, f"via-points of group '{group}'")
+        if pts.size:
+            pts = as_poses(np.atleast_2d(pts), f"via-points of group '{group}'", self._y0[3:])
+        super().set_via_points(group, pts, phases)
+
+    @property
+    def via_point_phases(self) -> dict[str, FloatArray]:
+        """Assigned via-point phases (of the position instance, shared by orientation)."""
+        return dict(getattr(self.position_variant, "via_point_phases", {}))
+
+    # ---------------------------------------------------------------- hooks
+    def _fit(self, demo: Demo) -> None:
+        if demo.n_dof != POSE_DIM:
+            raise ValueError(f"pose demo must have y of shape (m, 7), got n = {demo.n_dof}")
+        self.position_variant.fit(
+            Demo(demo.t, demo.y[:, :3], demo.dy[:, :3], demo.ddy[:, :3], demo.derivative)
+        )
+        self.orientation_variant.fit(Demo(demo.t, demo.y[:, 3:], derivative=demo.derivative))
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        sp = self.position_variant.start(y0[:3], goal[:3], duration)
+        so = self.orientation_variant.start(y0[3:], goal[3:], duration)
+        return self._merge(sp, so)
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        pos, ori = self.position_variant, self.orientation_variant
+        if changes.goal is not None:
+            pos.set_goal(changes.goal[:3])
+        for name in changes.removed:
+            if name not in changes.added:
+                pos.clear_via_points(name)
+        for name, (pts, ph) in changes.added.items():
+            pos.set_via_points(name, pts[:, :3], ph)
+        sp = pos.step(dt)
+        # Orientation after position, so that searched phases can be shared (spec §5.6).
+        found = getattr(pos, "via_point_phases", None) or {}
+        if changes.goal is not None:
+            ori.set_goal(changes.goal[3:])
+        for name in changes.removed:
+            if name not in changes.added:
+                ori.clear_via_points(name)
+        for name, (pts, ph) in changes.added.items():
+            ori.set_via_points(name, pts[:, 3:], found.get(name) if ph is None else ph)
+        so = ori.step(dt)
+        return self._merge(sp, so)
+
+    @staticmethod
+    def _merge(sp: State, so: PoseState) -> PoseState:
+        return PoseState(
+            sp.t,
+            sp.s,
+            np.concatenate([sp.y, so.y]),
+            np.concatenate([sp.dy, so.dy]),
+            np.concatenate([sp.ddy, so.ddy]),
+            omega=so.omega,
+            domega=so.domega,
+        )
+
+
+class DMPPlusPlusPose(PoseVariant):
+    """DMP++ on Cartesian pose (paper Sec. 5): position and ``log(Q * Q̄_0)`` orientation."""
+
+    name = "dmp_pp_pose"
+    label = "DMP++ (pose)"
+    capabilities = frozenset({"online_goal", "via_points", "orientation"})
+    position_class = DMPPlusPlus
+
+
+class ClassicalDMPPose(PoseVariant):
+    """The classical DMP on Cartesian pose, orientation in ``log(Q * Q̄_0)`` (for comparison)."""
+
+    name = "dmp_pose"
+    label = "DMP (pose)"
+    capabilities = frozenset({"online_goal", "orientation"})
+    position_class = ClassicalDMP
