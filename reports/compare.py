@@ -1,0 +1,270 @@
+"""Results history: compare two run directories (``dmpbench compare RUN_A RUN_B``).
+
+Every run directory is self-describing (``results.csv`` with tidy rows
+``scenario, variant, metric, value, note`` and ``meta.json``).  The comparison
+joins the two on ``(scenario, variant, metric)`` and, per row, reports the old
+value, the new value, the change and a verdict:
+
+* ``regression`` -- the new value is worse by more than the relative
+  threshold (and more than ``atol``), or a value turned into NaN (a cell that
+  ran before no longer does);
+* ``improvement`` -- the same in the good direction;
+* ``unchanged``, ``added`` (only in B), ``removed`` (only in A).
+
+"Worse" follows the metric's direction (:func:`direction`): most metrics are
+errors (lower is better), a few are scores (higher is better: LDLJ) and the
+ratios to the demo are best at 1.  Timing metrics are ignored by default
+(``--ignore``): machines differ, and timing regressions are gated by
+``dmpbench bench-gate`` with calibrated ratios instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: Metric name patterns where higher is better.
+HIGHER_IS_BETTER: tuple[str, ...] = ("jerk.ldlj*", "*.ldlj", "mirroring.*", "mirroring")
+#: Metric name patterns whose ideal value is 1 (ratios to the demonstration).
+BEST_AT_ONE: tuple[str, ...] = (
+    "amplitude_ratio*",
+    "peak_velocity_ratio*",
+    "peak_acceleration_ratio*",
+    "path_length_ratio*",
+)
+#: Patterns ignored unless ``--ignore`` is given explicitly.
+DEFAULT_IGNORE: tuple[str, ...] = ("us_per_step*",)
+
+KEYS = ["scenario", "variant", "metric"]
+
+
+def direction(metric: str) -> str:
+    """``"lower"``, ``"higher"`` or ``"one"``: which way is better for ``metric``."""
+    if any(fnmatch.fnmatch(metric, p) for p in HIGHER_IS_BETTER):
+        return "higher"
+    if any(fnmatch.fnmatch(metric, p) for p in BEST_AT_ONE):
+        return "one"
+    return "lower"
+
+
+def _badness(value: float, how: str) -> float:
+    if how == "higher":
+        return -value
+    if how == "one":
+        return abs(value - 1.0)
+    return value
+
+
+def _verdict(old: float, new: float, how: str, threshold: float, atol: float) -> str:
+    old_nan, new_nan = math.isnan(old), math.isnan(new)
+    if old_nan and new_nan:
+        return "unchanged"
+    if new_nan:
+        return "regression"
+    if old_nan:
+        return "improvement"
+    b_old, b_new = _badness(old, how), _badness(new, how)
+    delta = b_new - b_old
+    if abs(delta) <= atol or abs(delta) <= threshold * abs(b_old):
+        return "unchanged"
+    return "regression" if delta > 0 else "improvement"
+
+
+@dataclass
+class Comparison:
+    """The joined table and the settings that produced it."""
+
+    table: pd.DataFrame
+    threshold: float
+    run_a: Path
+    run_b: Path
+
+    @property
+    def regressions(self) -> pd.DataFrame:
+        """Rows flagged as regressions."""
+        return self.table[self.table["verdict"] == "regression"]
+
+    def summary(self) -> str:
+        """One line counting the verdicts."""
+        counts = self.table["verdict"].value_counts()
+        parts = [f"{counts.get(k, 0)} {k}" for k in ("regression", "improvement", "unchanged")]
+        parts += [f"{counts.get(k, 0)} {k}" for k in ("added", "removed") if counts.get(k, 0)]
+        return f"{len(self.table)} rows compared: " + ", ".join(parts)
+
+
+def read_results(run: str | Path) -> pd.DataFrame:
+    """Read ``run/results.csv`` (validating the columns)."""
+    path = Path(run) / "results.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run} is not a run directory: {path} does not exist")
+    df = pd.read_csv(path, keep_default_na=True)
+    missing = set([*KEYS, "value"]) - set(df.columns)
+    if missing:
+        raise ValueError(f"{path} lacks the columns {sorted(missing)}")
+    df["value"] = pd.to_numeric(df["value"], errors="coerce")
+    return df
+
+
+def compare_runs(
+    run_a: str | Path,
+    run_b: str | Path,
+    threshold: float = 0.1,
+    atol: float = 1e-9,
+    ignore: tuple[str, ...] = DEFAULT_IGNORE,
+) -> Comparison:
+    """Join two runs and give each ``(scenario, variant, metric)`` a verdict.
+
+    Parameters
+    ----------
+    run_a, run_b : path
+        The old and the new run directory.
+    threshold : float
+        Relative change (of the metric's badness) that counts as a change.
+    atol : float
+        Absolute changes at or below this are never flagged.
+    ignore : tuple of str
+        ``fnmatch`` patterns of metric names to leave out.
+
+    Returns
+    -------
+    Comparison
+    """
+    if not threshold >= 0:
+        raise ValueError(f"threshold must be >= 0, got {threshold!r}")
+
+    def kept(df: pd.DataFrame) -> pd.DataFrame:
+        drop = df["metric"].map(lambda m: any(fnmatch.fnmatch(m, p) for p in ignore))
+        return df[~drop.astype(bool)]
+
+    a, b = kept(read_results(run_a)), kept(read_results(run_b))
+    merged = pd.merge(
+        a[[*KEYS, "value"]],
+        b[[*KEYS, "value"]],
+        on=KEYS,
+        how="outer",
+        suffixes=("_old", "_new"),
+        indicator=True,
+    )
+    verdicts = []
+    for old, new, side, metric in zip(
+        merged["value_old"], merged["value_new"], merged["_merge"], merged["metric"], strict=True
+    ):
+        if side == "left_only":
+            verdicts.append("removed")
+        elif side == "right_only":
+            verdicts.append("added")
+        else:
+            verdicts.append(_verdict(float(old), float(new), direction(metric), threshold, atol))
+    merged["verdict"] = verdicts
+    old, new = merged["value_old"].to_numpy(float), merged["value_new"].to_numpy(float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        merged["change"] = new - old
+        merged["relative"] = np.where(old != 0, (new - old) / np.abs(old), np.nan)
+    order = {"regression": 0, "improvement": 1, "added": 2, "removed": 3, "unchanged": 4}
+    merged["_o"] = merged["verdict"].map(order)
+    table = (
+        merged.sort_values(["_o", *KEYS])
+        .drop(columns=["_merge", "_o"])
+        .rename(columns={"value_old": "old", "value_new": "new"})
+        .reset_index(drop=True)
+    )
+    return Comparison(table, threshold, Path(run_a), Path(run_b))
+
+
+def _fmt(x: float) -> str:
+    return "n/a" if isinstance(x, float) and math.isnan(x) else f"{x:.6g}"
+
+
+def to_markdown(cmp: Comparison, changed_only: bool = False) -> str:
+    """The comparison as a Markdown document (header with both runs' code versions)."""
+    lines = [f"# Comparison of `{cmp.run_a}` (old) and `{cmp.run_b}` (new)", ""]
+    for label, run in (("old", cmp.run_a), ("new", cmp.run_b)):
+        meta = Path(run) / "meta.json"
+        if meta.is_file():
+            info = json.loads(meta.read_text())
+            version = info.get("code_version", info.get("code", {}))
+            lines.append(f"- {label}: `{json.dumps(version, sort_keys=True)}`")
+    lines += ["", cmp.summary() + f" (threshold {cmp.threshold:g} relative).", ""]
+    lines.append("| scenario | variant | metric | old | new | change | verdict |")
+    lines.append("|---|---|---|---|---|---|---|")
+    for row in _rows(cmp, changed_only):
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _rows(cmp: Comparison, changed_only: bool) -> list[list[str]]:
+    t = cmp.table
+    if changed_only:
+        t = t[t["verdict"] != "unchanged"]
+    return [
+        [r.scenario, r.variant, r.metric, _fmt(r.old), _fmt(r.new), _fmt(r.change), r.verdict]
+        for r in t.itertuples()
+    ]
+
+
+def to_text(cmp: Comparison, changed_only: bool = False) -> str:
+    """A fixed-width table for the terminal, regressions first."""
+    header = ["scenario", "variant", "metric", "old", "new", "change", "verdict"]
+    rows = _rows(cmp, changed_only)
+    widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(header)]
+    out = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    out.append(cmp.summary())
+    return "\n".join(out) + "\n"
+
+
+# --------------------------------------------------------------------------- #
+# CLI
+# --------------------------------------------------------------------------- #
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``dmpbench compare``."""
+    p.add_argument("run_a", type=Path, help="the old run directory")
+    p.add_argument("run_b", type=Path, help="the new run directory")
+    p.add_argument("--threshold", type=float, default=0.1, help="relative change flagged (0.1)")
+    p.add_argument("--atol", type=float, default=1e-9, help="absolute changes ignored (1e-9)")
+    p.add_argument(
+        "--ignore",
+        action="append",
+        default=None,
+        metavar="PATTERN",
+        help="metric name pattern to leave out (repeatable; default: us_per_step*)",
+    )
+    p.add_argument("--changed-only", action="store_true", help="print only changed rows")
+    p.add_argument("--markdown", type=Path, help="also write the comparison as Markdown here")
+    p.add_argument(
+        "--fail-on-regression", action="store_true", help="exit with status 1 on any regression"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute ``dmpbench compare``."""
+    from reports.cli import CLIError
+
+    ignore = tuple(args.ignore) if args.ignore is not None else DEFAULT_IGNORE
+    try:
+        cmp = compare_runs(args.run_a, args.run_b, args.threshold, args.atol, ignore)
+    except (FileNotFoundError, ValueError) as exc:
+        raise CLIError(str(exc)) from exc
+    print(to_text(cmp, args.changed_only), end="")
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(to_markdown(cmp, args.changed_only))
+    return 1 if args.fail_on_regression and len(cmp.regressions) else 0
+
+
+def _register() -> None:
+    from reports.cli import Command, register_command
+
+    register_command(
+        Command("compare", "compare two run directories metric by metric", add_arguments, run)
+    )
+
+
+_register()

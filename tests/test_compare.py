@@ -1,0 +1,118 @@
+"""Results history: ``dmpbench compare`` (issue 7)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import metrics
+import variants
+from reports.cli import main
+from reports.compare import compare_runs, direction, to_markdown
+from scenarios.runner import run_sweep
+from variants.dmp_pp import DMPPlusPlus
+
+
+def _write_run(path: Path, rows: list[tuple[str, str, str, float]]) -> Path:
+    path.mkdir(parents=True)
+    pd.DataFrame(rows, columns=["scenario", "variant", "metric", "value"]).assign(note="").to_csv(
+        path / "results.csv", index=False
+    )
+    return path
+
+
+def test_directions() -> None:
+    assert direction("goal_error") == "lower"
+    assert direction("jerk.ldlj") == "higher"
+    assert direction("amplitude_ratio.z") == "one"
+
+
+def test_synthetic_runs_give_the_expected_verdicts(tmp_path: Path) -> None:
+    a = _write_run(
+        tmp_path / "a",
+        [
+            ("s", "v", "goal_error", 1e-3),
+            ("s", "v", "jerk.ldlj", -5.0),
+            ("s", "v", "amplitude_ratio.z", 1.05),
+            ("s", "v", "rmse_demo", 0.01),
+            ("s", "v", "frechet", 0.2),
+            ("s", "v", "us_per_step", 10.0),
+            ("s", "w", "goal_error", 1e-3),
+        ],
+    )
+    b = _write_run(
+        tmp_path / "b",
+        [
+            ("s", "v", "goal_error", 2e-3),  # error doubled -> regression
+            ("s", "v", "jerk.ldlj", -4.0),  # higher is better -> improvement
+            ("s", "v", "amplitude_ratio.z", 0.96),  # |0.96-1| < |1.05-1| -> improvement
+            ("s", "v", "rmse_demo", 0.0101),  # 1 % change, under threshold
+            ("s", "v", "frechet", math.nan),  # cell stopped producing -> regression
+            ("s", "v", "us_per_step", 100.0),  # timing ignored by default
+            ("s", "x", "goal_error", 1e-3),
+        ],
+    )
+    cmp = compare_runs(a, b)
+    verdict = {(r.variant, r.metric): r.verdict for r in cmp.table.itertuples()}
+    assert verdict[("v", "goal_error")] == "regression"
+    assert verdict[("v", "jerk.ldlj")] == "improvement"
+    assert verdict[("v", "amplitude_ratio.z")] == "improvement"
+    assert verdict[("v", "rmse_demo")] == "unchanged"
+    assert verdict[("v", "frechet")] == "regression"
+    assert ("v", "us_per_step") not in verdict
+    assert verdict[("w", "goal_error")] == "removed" and verdict[("x", "goal_error")] == "added"
+    assert list(cmp.table["verdict"][:2]) == ["regression", "regression"]  # regressions first
+    md = to_markdown(cmp)
+    assert "| s | v | goal_error | 0.001 | 0.002 | 0.001 | regression |" in md
+
+
+def test_cli_compare_exit_codes_and_markdown(tmp_path: Path, capsys) -> None:
+    a = _write_run(tmp_path / "a", [("s", "v", "goal_error", 1e-3)])
+    b = _write_run(tmp_path / "b", [("s", "v", "goal_error", 5e-3)])
+    assert main(["compare", str(a), str(a), "--fail-on-regression"]) == 0
+    assert main(["compare", str(a), str(b)]) == 0
+    md = tmp_path / "cmp.md"
+    assert main(["compare", str(a), str(b), "--fail-on-regression", "--markdown", str(md)]) == 1
+    assert "regression" in md.read_text()
+    assert main(["compare", str(a), str(tmp_path / "nope")]) == 2
+    assert "is not a run directory" in capsys.readouterr().err
+
+
+class _DegradedDMPPlusPlus(DMPPlusPlus):
+    """DMP++ with a deliberately mis-set goal (1 cm off): a regression to catch."""
+
+    name = "dmp_pp_degraded"
+    label = "DMP++ (degraded)"
+
+    def _start(self, y0, goal, duration):
+        return super()._start(y0, goal + 0.01, duration)
+
+
+@pytest.fixture
+def degraded_variant():
+    variants.register(_DegradedDMPPlusPlus)
+    yield _DegradedDMPPlusPlus.name
+    variants.unregister(_DegradedDMPPlusPlus.name)
+
+
+def test_real_runs_self_comparison_and_degraded_variant(
+    tmp_path: Path, degraded_variant: str
+) -> None:
+    scen = ["close_endpoints", "goal_at_start"]
+    good = tmp_path / "good"
+    run_sweep(scen, ["dmp_pp"], good, evaluate=metrics.registry.evaluate, progress=False)
+    same = compare_runs(good, good)
+    assert (same.table["verdict"] == "unchanged").all() and len(same.table) > 10
+    bad = tmp_path / "bad"
+    run_sweep(scen, [degraded_variant], bad, evaluate=metrics.registry.evaluate, progress=False)
+    df = pd.read_csv(bad / "results.csv")
+    df["variant"] = "dmp_pp"  # compare the degraded code under the same variant name
+    df.to_csv(bad / "results.csv", index=False)
+    cmp = compare_runs(good, bad)
+    flagged = set(cmp.regressions["metric"])
+    assert any(m.startswith("goal_error") for m in flagged)
+    assert np.isfinite(cmp.table["old"]).any()
