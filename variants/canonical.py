@@ -23,12 +23,12 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
 
 @lru_cache(maxsize=64)
 def _tail_transition(d2: float, k2: float, tau: float) -> tuple[float, float, float, float]:
+    from scipy.linalg import expm
+
     a = expm(np.array([[0.0, 1.0], [-k2, -d2]]) * tau)
     return float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1])
 
@@ -103,6 +103,8 @@ class CanonicalSystem:
                 if v == self.sdot_d:
                     tau = (self.s_f - s) / v
                 else:
+                    from scipy.optimize import brentq
+
                     tau = brentq(lambda x: self._drive(s, v, x)[0] - self.s_f, 0.0, dt)
                 _, vc = self._drive(s, v, tau)
                 s1, v1 = self._tail(self.s_f, vc, dt - tau)
