@@ -1,7 +1,8 @@
 """Conformance checks for variants, in the spirit of scikit-learn's ``check_estimator``.
 
 :func:`check_variant` runs a variant through the :class:`~variants.base.Variant`
-contract on small synthetic demos (1-D and 2-D) and returns a
+contract on small synthetic demos (1-D and 2-D; a 7-D pose demo for variants
+claiming ``orientation``) and returns a
 :class:`CheckReport` listing every check by name with pass / fail / skip and
 why.  It checks the *contract*, not the quality: a crude but honest baseline
 (e.g. a straight minimum-jerk line that ignores the demo's shape) passes.
@@ -37,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from variants.base import (
     CAPABILITIES,
@@ -59,6 +61,10 @@ VIA_TOL = 1e-2
 DT_TOL = 5e-2
 #: Identical means equal up to this, relative to ``||g - y0||`` (round-off only).
 IDENTICAL_TOL = 1e-12
+
+#: DoFs of a pose ``[x, y, z, q_w, q_x, q_y, q_z]``: variants claiming ``orientation`` are
+#: checked on :func:`synthetic_pose_demo` instead of the 1-D and 2-D demos.
+POSE_DOF = 7
 
 #: Control period and commanded duration used by the checks [s].
 DT = 0.01
@@ -170,9 +176,9 @@ class CheckReport:
 def synthetic_demo(n_dof: int, n_samples: int = 201, duration: float = 1.0) -> Demo:
     """A smooth point-to-point demo with a sideways bump and exact derivatives.
 
-    ``y(t) = y0 + (g - y0) σ(τ) + b sin(π τ)``, ``τ = t / T``,
+    ``y(t) = y0 + (g - y0) σ(τ) + b sin²(π τ)``, ``τ = t / T``,
     ``σ(τ) = 10τ³ - 15τ⁴ + 6τ⁵`` (minimum jerk), so the motion starts and
-    ends at rest.  ``n_dof`` is 1 or 2.
+    ends with zero velocity.  ``n_dof`` is 1 or 2.
     """
     if n_dof not in (1, 2):
         raise ValueError(f"synthetic demos have 1 or 2 DoFs, got {n_dof!r}")
@@ -185,10 +191,55 @@ def synthetic_demo(n_dof: int, n_samples: int = 201, duration: float = 1.0) -> D
     y0 = np.array([0.0, 0.5])[:n_dof]
     g = np.array([1.0, -0.3])[:n_dof]
     b = np.array([0.3, 0.4])[:n_dof]
-    y = y0 + np.outer(sig, g - y0) + np.outer(np.sin(w * t), b)
-    dy = np.outer(dsig, g - y0) + np.outer(w * np.cos(w * t), b)
-    ddy = np.outer(ddsig, g - y0) - np.outer(w * w * np.sin(w * t), b)
+    y = y0 + np.outer(sig, g - y0) + np.outer(np.sin(w * t) ** 2, b)
+    dy = np.outer(dsig, g - y0) + np.outer(w * np.sin(2 * w * t), b)
+    ddy = np.outer(ddsig, g - y0) + np.outer(2 * w * w * np.cos(2 * w * t), b)
     return Demo(t, y, dy, ddy)
+
+
+def _axis_angle(axis: ArrayLike, angle: ArrayLike) -> FloatArray:
+    """Unit quaternions ``[cos(θ/2), sin(θ/2) k]`` (scalar first), shape ``(..., 4)``."""
+    k = np.asarray(axis, dtype=float)
+    k = k / np.linalg.norm(k)
+    half = 0.5 * np.asarray(angle, dtype=float)[..., None]
+    return np.concatenate([np.cos(half), np.sin(half) * k], axis=-1)
+
+
+def _qmul(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Hamilton product ``a * b`` of scalar-first quaternions."""
+    aw, av = a[..., :1], a[..., 1:]
+    bw, bv = b[..., :1], b[..., 1:]
+    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
+    v = aw * bv + bw * av + np.cross(av, bv)
+    return np.concatenate([w, v], axis=-1)
+
+
+def synthetic_pose_demo(n_samples: int = 201, duration: float = 1.0) -> Demo:
+    """A pose demo ``[x, y, z, q_w, q_x, q_y, q_z]`` for variants claiming ``orientation``.
+
+    The position moves like :func:`synthetic_demo` in 3-D; the orientation
+    rotates by ``θ(t) = 1.2 σ(τ)`` rad about a fixed axis ``k``:
+    ``Q = [cos(θ/2), sin(θ/2) k]``, ``Q̇ = θ̇ dQ/dθ``,
+    ``Q̈ = θ̈ dQ/dθ - θ̇² Q / 4`` (exact derivatives, zero velocity at both ends).
+    """
+    t = np.linspace(0.0, duration, n_samples)
+    tau = t / duration
+    sig = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    dsig = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / duration
+    ddsig = (60 * tau - 180 * tau**2 + 120 * tau**3) / duration**2
+    w = np.pi / duration
+    p0, pg = np.array([0.0, 0.5, 0.2]), np.array([1.0, -0.3, 0.4])
+    b = np.array([0.3, 0.4, -0.2])
+    p = p0 + np.outer(sig, pg - p0) + np.outer(np.sin(w * t) ** 2, b)
+    dp = np.outer(dsig, pg - p0) + np.outer(w * np.sin(2 * w * t), b)
+    ddp = np.outer(ddsig, pg - p0) + np.outer(2 * w * w * np.cos(2 * w * t), b)
+    k = np.array([1.0, 2.0, 2.0]) / 3.0
+    theta, dtheta, ddtheta = 1.2 * sig, 1.2 * dsig, 1.2 * ddsig
+    q = _axis_angle(k, theta)
+    dq_dtheta = 0.5 * np.column_stack([-np.sin(theta / 2), np.outer(np.cos(theta / 2), k)])
+    dq = dtheta[:, None] * dq_dtheta
+    ddq = ddtheta[:, None] * dq_dtheta - 0.25 * (dtheta**2)[:, None] * q
+    return Demo(t, np.hstack([p, q]), np.hstack([dp, dq]), np.hstack([ddp, ddq]))
 
 
 @dataclass(frozen=True)
@@ -199,6 +250,8 @@ class _Task:
     y0: FloatArray
     goal: FloatArray
     other_goal: FloatArray  # for goal changes and leak checks
+    via: FloatArray  # (1, n) a via-point off the nominal path
+    via_phases: tuple[float, ...] | None  # explicit phases, or None: the variant searches
 
     @property
     def n(self) -> int:
@@ -210,12 +263,30 @@ class _Task:
         return float(np.linalg.norm(self.goal - self.y0))
 
 
+def _pose(p: ArrayLike, q: FloatArray) -> FloatArray:
+    return np.concatenate([np.asarray(p, dtype=float), q / np.linalg.norm(q)])
+
+
 def _task(n_dof: int) -> _Task:
+    """The execution request on the 1-D, 2-D or pose (7) demo."""
+    if n_dof == POSE_DOF:
+        demo = synthetic_pose_demo()
+        q0, qd = demo.y0[3:], demo.goal[3:]
+        y0 = _pose(demo.y0[:3] + 0.1, _qmul(_axis_angle([0, 0, 1], 0.3), q0))
+        goal = _pose(demo.goal[:3] + [0.5, 0.3, -0.2], _qmul(_axis_angle([1, 0, 0], 0.4), qd))
+        other = _pose(demo.goal[:3] + [-0.2, 0.4, 0.1], _qmul(_axis_angle([0, 1, 0], -0.3), qd))
+        mid = 0.5 * (y0 + goal)
+        scale = float(np.linalg.norm(goal - y0))
+        return _Task(demo, y0, goal, other, _pose(mid[:3] + 0.2 * scale, mid[3:])[None, :], None)
     demo = synthetic_demo(n_dof)
     y0 = demo.y0 + np.array([0.1, 0.1])[:n_dof]
     goal = demo.goal + np.array([0.5, 0.3])[:n_dof]
     other = demo.goal + np.array([-0.2, 0.4])[:n_dof]
-    return _Task(demo, y0, goal, other)
+    scale = float(np.linalg.norm(goal - y0))
+    if n_dof == 1:
+        # any in-range 1-D value is passed trivially: overshoot the goal at phase 0.6
+        return _Task(demo, y0, goal, other, (goal + 0.25 * (goal - y0))[None, :], (0.6,))
+    return _Task(demo, y0, goal, other, (0.5 * (y0 + goal) + 0.2 * scale)[None, :], None)
 
 
 # --------------------------------------------------------------------------- #
@@ -264,6 +335,11 @@ class _Context:
     def capabilities(self) -> frozenset[str]:
         return frozenset(self.cls.capabilities)
 
+    @property
+    def main(self) -> _Task:
+        """The task with the most DoFs (used by single-task checks)."""
+        return self.tasks[max(self.tasks)]
+
     def claims(self, feature: str) -> bool:
         return feature in self.cls.capabilities
 
@@ -305,6 +381,19 @@ def _execute(
         f"execution did not stop within {_max_steps(v, duration, dt)} steps "
         f"(t = {state.t!r}; expected at most ~{duration * rule.max_factor:g} s)"
     )
+
+
+def _path_distance(y: FloatArray, p: FloatArray) -> float:
+    """Distance from ``p`` to the polyline through the samples ``y (M, n)``.
+
+    Segments, not samples: at the check's ``dt`` a sample can be half a step
+    (about 1 % of the motion) from the point the path actually passes.
+    """
+    a, ab = y[:-1], np.diff(y, axis=0)
+    den = np.einsum("ij,ij->i", ab, ab)
+    u = np.einsum("ij,ij->i", p - a, ab) / np.where(den > 0, den, 1.0)
+    closest = a + np.clip(u, 0.0, 1.0)[:, None] * ab
+    return float(np.linalg.norm(closest - p, axis=1).min())
 
 
 def _max_diff(a: Trajectory, b: Trajectory) -> float:
@@ -396,7 +485,7 @@ def _fit(ctx: _Context) -> str:
             raise CheckFailed(f"fit() returned {out!r}, not self")
         if v.n_dof != n:
             raise CheckFailed(f"n_dof is {v.n_dof} after fitting a {n}-DoF demo")
-    return "returns self (1-D and 2-D)"
+    return f"returns self (demos with {' and '.join(str(n) for n in ctx.tasks)} DoFs)"
 
 
 @_check("interface.start")
@@ -449,15 +538,15 @@ def _rollout(ctx: _Context) -> str:
         last = State(float(tr.t[-1]), float(tr.s[-1]), tr.y[-1], tr.dy[-1], tr.ddy[-1])
         if not v.stopping.done(last, task.goal, DURATION):
             raise CheckFailed(f"rollout() stopped at t = {tr.t[-1]:.4g} before its stopping rule")
-    return f"Trajectory with consistent shapes ({m} samples in 2-D)"
+    return f"Trajectory with consistent shapes ({m} samples for {n} DoFs)"
 
 
 # --------------------------------------------------------------------------- #
 # capabilities
 # --------------------------------------------------------------------------- #
-def _started(ctx: _Context, n: int = 2) -> tuple[Variant, _Task]:
-    task = ctx.tasks[n]
-    v = ctx.new(n)
+def _started(ctx: _Context) -> tuple[Variant, _Task]:
+    task = ctx.main
+    v = ctx.new(task.n)
     v.start(task.y0, task.goal, DURATION)
     v.step(DT)
     return v, task
@@ -492,10 +581,6 @@ def _capability_check(
     return f"declared: {', '.join(w for w, _ in calls)} accepted"
 
 
-def _via_point(task: _Task) -> FloatArray:
-    return (0.5 * (task.y0 + task.goal) + 0.2 * task.scale)[None, :]
-
-
 @_check("capabilities.online_goal")
 def _cap_goal(ctx: _Context) -> str:
     return _capability_check(
@@ -509,7 +594,7 @@ def _cap_via(ctx: _Context) -> str:
         ctx,
         "via_points",
         [
-            ("set_via_points()", lambda v, t: v.set_via_points("check", _via_point(t))),
+            ("set_via_points()", lambda v, t: v.set_via_points("check", t.via)),
             ("clear_via_points()", lambda v, t: v.clear_via_points("check")),
         ],
     )
@@ -531,14 +616,14 @@ def _bad(task: _Task, which: str) -> FloatArray:
 
 @_check("validation.start_inputs")
 def _val_start(ctx: _Context) -> str:
-    task = ctx.tasks[2]
-    v = ctx.new(2)
+    task = ctx.main
+    v = ctx.new(task.n)
     y0, g = task.y0, task.goal
     cases = [
         ("start() with NaN y0", lambda: v.start(_bad(task, "nan"), g, DURATION)),
         ("start() with NaN goal", lambda: v.start(y0, _bad(task, "nan"), DURATION)),
-        ("start() with y0 of 3 DoFs", lambda: v.start(_bad(task, "shape"), g, DURATION)),
-        ("start() with goal of 3 DoFs", lambda: v.start(y0, _bad(task, "shape"), DURATION)),
+        ("start() with y0 of n + 1 DoFs", lambda: v.start(_bad(task, "shape"), g, DURATION)),
+        ("start() with goal of n + 1 DoFs", lambda: v.start(y0, _bad(task, "shape"), DURATION)),
         ("start() with duration 0", lambda: v.start(y0, g, 0.0)),
         ("start() with duration -1", lambda: v.start(y0, g, -1.0)),
         ("start() with duration NaN", lambda: v.start(y0, g, math.nan)),
@@ -550,8 +635,8 @@ def _val_start(ctx: _Context) -> str:
 
 @_check("validation.dt")
 def _val_dt(ctx: _Context) -> str:
-    task = ctx.tasks[1]
-    v = ctx.new(1)
+    task = ctx.main
+    v = ctx.new(task.n)
     v.start(task.y0, task.goal, DURATION)
     _expect_value_error("step(0)", lambda: v.step(0.0))
     _expect_value_error("step(-0.01)", lambda: v.step(-0.01))
@@ -566,7 +651,7 @@ def _val_goal(ctx: _Context) -> str:
         raise CheckSkipped("variant does not claim 'online_goal'")
     v, task = _started(ctx)
     _expect_value_error("set_goal() with NaN", lambda: v.set_goal(_bad(task, "nan")))
-    _expect_value_error("set_goal() with 3 DoFs", lambda: v.set_goal(_bad(task, "shape")))
+    _expect_value_error("set_goal() with n + 1 DoFs", lambda: v.set_goal(_bad(task, "shape")))
     return "NaN and wrongly shaped goals raise ValueError"
 
 
@@ -575,9 +660,9 @@ def _val_via(ctx: _Context) -> str:
     if not ctx.claims("via_points"):
         raise CheckSkipped("variant does not claim 'via_points'")
     v, task = _started(ctx)
-    pt = _via_point(task)
+    pt = task.via
     _expect_value_error(
-        "set_via_points() with 3-D points for 2 DoFs",
+        f"set_via_points() with {task.n + 1}-D points for {task.n} DoFs",
         lambda: v.set_via_points("bad", np.hstack([pt, pt[:, :1]])),
     )
     nan = pt.copy()
@@ -612,7 +697,7 @@ def _disturb(ctx: _Context, task: _Task) -> Callable[[Variant, State, int], None
         if k == 20 and ctx.claims("online_goal"):
             v.set_goal(task.other_goal)
         if k == 30 and ctx.claims("via_points"):
-            v.set_via_points("leak", _via_point(task))
+            v.set_via_points("leak", task.via)
 
     return events
 
@@ -674,7 +759,8 @@ def _goal_reached(ctx: _Context) -> str:
                 f"ends {err:.2%} of the motion away from the goal ({n}-D, tol {tol:.0%})"
             )
         worst = max(worst, err)
-    return f"final error {worst:.2%} of the motion (tol {_goal_tol(ctx.new(1)):.0%})"
+    tol = GOAL_TOL_FIXED if ctx.cls.stopping.fixed_duration else GOAL_TOL
+    return f"final error {worst:.2%} of the motion (tol {tol:.0%})"
 
 
 @_check("behaviour.goal_change_reached")
@@ -706,13 +792,10 @@ def _via_met(ctx: _Context) -> str:
     if not ctx.claims("via_points"):
         raise CheckSkipped("variant does not claim 'via_points'")
     results = []
-    # 2-D: a point off the demo path, phase searched by the variant; 1-D: an
-    # overshoot beyond the goal at an explicit phase (any in-range value is trivial).
+    # 2-D / pose: a point off the demo path, phase searched by the variant; 1-D: an
+    # overshoot beyond the goal at an explicit phase (see _task).
     for n, task in ctx.tasks.items():
-        if n == 2:
-            pt, phases = _via_point(task), None
-        else:
-            pt, phases = (task.goal + 0.25 * (task.goal - task.y0))[None, :], [0.6]
+        pt, phases = task.via, task.via_phases
 
         def events(v: Variant, state: State, k: int, pt=pt, phases=phases) -> None:
             if k == 0:
@@ -720,7 +803,7 @@ def _via_met(ctx: _Context) -> str:
 
         v = ctx.new(n)
         tr = _execute(v, task.y0, task.goal, events=events)
-        d = float(np.linalg.norm(tr.y - pt[0], axis=1).min()) / task.scale
+        d = _path_distance(tr.y, pt[0]) / task.scale
         if d > VIA_TOL:
             raise CheckFailed(
                 f"path passes {d:.2%} of the motion from the via-point ({n}-D, tol {VIA_TOL:.0%})"
@@ -736,8 +819,8 @@ def _via_met(ctx: _Context) -> str:
 def _reverse_returns(ctx: _Context) -> str:
     if not ctx.claims("reverse"):
         raise CheckSkipped("variant does not claim 'reverse'")
-    task = ctx.tasks[2]
-    v = ctx.new(2)
+    task = ctx.main
+    v = ctx.new(task.n)
     _execute(v, task.y0, task.goal)
     v.reverse()
     steps = _max_steps(v, DURATION, DT)
@@ -799,7 +882,8 @@ def check_variant(
         )
     caps = cls.capabilities if isinstance(cls.capabilities, frozenset) else frozenset()
     report = CheckReport(cls.name or cls.__name__, caps)
-    ctx = _Context(cls, dict(params or {}), {n: _task(n) for n in (1, 2)})
+    dofs = (POSE_DOF,) if "orientation" in caps else (1, 2)
+    ctx = _Context(cls, dict(params or {}), {n: _task(n) for n in dofs})
     for name, fn in _CHECKS:
         try:
             result = CheckResult(name, "pass", fn(ctx))

@@ -1,0 +1,267 @@
+"""The conformance suite: built-ins pass, deliberately broken variants fail the right checks."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import variants
+from variants import Changes, Demo, State, Variant, check_variant
+from variants.base import FloatArray
+from variants.check import (
+    CheckReport,
+    ConformanceError,
+    check_names,
+    synthetic_demo,
+    synthetic_pose_demo,
+)
+
+
+class PointAttractor(Variant):
+    """A crude but honest baseline: a critically damped spring to the goal.
+
+    ``ÿ = ω² (g - y) - 2ω ẏ`` with ``ω = 10 / T``, semi-implicit Euler; it
+    ignores the demo's shape entirely.
+    """
+
+    name = "test_attractor"
+    label = "Attractor"
+    capabilities = frozenset({"online_goal"})
+
+    def _fit(self, demo: Demo) -> None:
+        pass
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._t, self._y, self._dy, self._g = 0.0, y0, np.zeros_like(y0), goal
+        self._w = 10.0 / duration
+        return self._state_now()
+
+    def _acc(self) -> FloatArray:
+        return self._w**2 * (self._g - self._y) - 2 * self._w * self._dy
+
+    def _state_now(self) -> State:
+        s = min(self._t * self._w / 10.0, 1.0)
+        return State(self._t, s, self._y.copy(), self._dy.copy(), self._acc())
+
+    def _integrate(self, h: float) -> None:
+        self._dy = self._dy + h * self._acc()
+        self._y = self._y + h * self._dy
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        if changes.goal is not None:
+            self._g = changes.goal
+        self._integrate(dt)
+        self._t += dt
+        return self._state_now()
+
+
+class IgnoresDt(PointAttractor):
+    """Reports t + dt but always integrates 10 ms."""
+
+    name = "test_ignores_dt"
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        if changes.goal is not None:
+            self._g = changes.goal
+        self._integrate(0.01)
+        self._t += dt
+        return self._state_now()
+
+
+class FrozenClock(PointAttractor):
+    """Never advances t (a rollout would loop forever: the checks must not)."""
+
+    name = "test_frozen_clock"
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        self._integrate(dt)
+        return self._state_now()
+
+
+class LeaksState(PointAttractor):
+    """Keeps the velocity of the previous execution."""
+
+    name = "test_leaks_state"
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        dy = getattr(self, "_dy", np.zeros_like(y0))
+        st = super()._start(y0, goal, duration)
+        if dy.shape == y0.shape:
+            self._dy = dy
+        return st
+
+
+class FakeViaPoints(PointAttractor):
+    """Claims via-points; the base class validates them, the variant ignores them."""
+
+    name = "test_fake_via"
+    capabilities = frozenset({"online_goal", "via_points"})
+
+
+class AcceptsNaN(PointAttractor):
+    """Bypasses the validation of start()."""
+
+    name = "test_accepts_nan"
+
+    def start(self, y0, goal, duration) -> State:  # type: ignore[override]
+        y0, goal = np.asarray(y0, float), np.asarray(goal, float)
+        self._y0, self._goal, self._duration = y0, goal, abs(float(duration)) or 1.0
+        self._active_groups, self._pending_goal, self._pending_groups = set(), None, {}
+        self._state = self._start(y0.copy(), goal.copy(), self._duration)
+        return self._state
+
+
+class SilentGoal(PointAttractor):
+    """Does not declare online_goal but silently accepts set_goal()."""
+
+    name = "test_silent_goal"
+    capabilities = frozenset()
+
+    def set_goal(self, goal) -> None:  # type: ignore[override]
+        self._pending_goal = np.asarray(goal, float)
+
+
+class Noisy(PointAttractor):
+    """Non-deterministic: noise from the OS entropy pool."""
+
+    name = "test_noisy"
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        rng = np.random.default_rng(int.from_bytes(os.urandom(8), "little"))
+        return super()._start(y0, goal + 1e-3 * rng.standard_normal(goal.shape), duration)
+
+
+class WrongShapes(PointAttractor):
+    """Returns positions of shape (1, n)."""
+
+    name = "test_wrong_shapes"
+
+    def _state_now(self) -> State:
+        st = super()._state_now()
+        return State(st.t, st.s, st.y[None, :], st.dy, st.ddy)
+
+
+class NoLabel(PointAttractor):
+    name = "test_no_label"
+    label = ""
+
+
+class FallsShort(PointAttractor):
+    """Heads for a point 80 % of the way to the goal (online goal changes are honest)."""
+
+    name = "test_falls_short"
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        return super()._start(y0, y0 + 0.8 * (goal - y0), duration)
+
+
+# --------------------------------------------------------------------------- #
+@pytest.mark.parametrize("name", variants.available())
+def test_every_registered_variant_conforms(name: str) -> None:
+    report = check_variant(name)
+    assert report.passed, report.format()
+    assert [r.name for r in report] == check_names()
+
+
+def test_a_crude_but_honest_baseline_passes() -> None:
+    report = check_variant(PointAttractor)
+    assert report.passed, report.format()
+    assert report["behaviour.via_points_met"].status == "skip"
+    assert report["capabilities.via_points"].status == "pass"
+
+
+@pytest.mark.parametrize(
+    ("cls", "expected"),
+    [
+        (IgnoresDt, {"behaviour.dt_convergence"}),
+        (LeaksState, {"behaviour.no_state_leak"}),
+        (FakeViaPoints, {"behaviour.via_points_met"}),
+        (AcceptsNaN, {"validation.start_inputs"}),
+        (SilentGoal, {"capabilities.online_goal"}),
+        (Noisy, {"behaviour.determinism", "behaviour.no_state_leak"}),
+        (NoLabel, {"interface.attributes"}),
+        (FallsShort, {"behaviour.goal_reached"}),
+    ],
+    ids=lambda x: x.__name__ if isinstance(x, type) else "",
+)
+def test_broken_variants_fail_exactly_the_right_checks(cls: type, expected: set[str]) -> None:
+    report = check_variant(cls)
+    assert not report.passed
+    assert report.failed_names == expected, report.format()
+
+
+def test_wrong_shapes_fail_the_interface_checks() -> None:
+    report = check_variant(WrongShapes)
+    assert {"interface.start", "interface.step"} <= report.failed_names
+    assert "shape (1,), got (1, 1)" in report["interface.start"].message
+
+
+def test_a_frozen_clock_fails_instead_of_hanging() -> None:
+    report = check_variant(FrozenClock)
+    assert {"interface.step", "interface.rollout", "behaviour.goal_reached"} <= report.failed_names
+    assert "did not stop" in report["behaviour.goal_reached"].message
+
+
+def test_report_formatting_and_raising() -> None:
+    good, bad = check_variant("dmp"), check_variant(IgnoresDt)
+    text = bad.format()
+    for name in check_names():
+        assert name in text
+    assert "FAIL  behaviour.dt_convergence" in text
+    assert text.splitlines()[-1] == "DOES NOT CONFORM: 16 checks passed, 1 failed, 3 not applicable"
+    good.raise_for_failures()
+    with pytest.raises(ConformanceError, match="dt_convergence"):
+        bad.raise_for_failures()
+    with pytest.raises(KeyError):
+        good["no.such.check"]
+    assert isinstance(good, CheckReport) and good.variant == "dmp"
+
+
+def test_constructor_parameters_are_used() -> None:
+    report = check_variant("dmp", params={"n_kernels": -3})
+    assert "interface.constructor" in report.failed_names
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="unknown variant"):
+        check_variant("no_such_variant")
+    with pytest.raises(TypeError, match="Variant subclass"):
+        check_variant(42)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_synthetic_demo_is_smooth_point_to_point(n: int) -> None:
+    d = synthetic_demo(n)
+    assert d.n_dof == n
+    np.testing.assert_allclose(d.dy[[0, -1]], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.gradient(d.y, d.t, axis=0)[5:-5], d.dy[5:-5], atol=1e-3)
+    with pytest.raises(ValueError, match="1 or 2 DoFs"):
+        synthetic_demo(3)
+
+
+def test_synthetic_pose_demo_has_unit_quaternions_and_exact_derivatives() -> None:
+    d = synthetic_pose_demo()
+    assert d.n_dof == 7
+    np.testing.assert_allclose(np.linalg.norm(d.y[:, 3:], axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.gradient(d.y, d.t, axis=0)[5:-5], d.dy[5:-5], atol=1e-3)
+    np.testing.assert_allclose(np.gradient(d.dy, d.t, axis=0)[5:-5], d.ddy[5:-5], atol=1e-2)
+    np.testing.assert_allclose(d.dy[[0, -1]], 0.0, atol=1e-12)
+
+
+class PoseAttractor(PointAttractor):
+    """Claims orientation: it must be checked on 7-D poses (it treats them as vectors)."""
+
+    name = "test_pose_attractor"
+    capabilities = frozenset({"online_goal", "orientation"})
+
+    def _fit(self, demo: Demo) -> None:
+        if demo.n_dof != 7:
+            raise ValueError(f"pose demo must have 7 columns, got {demo.n_dof}")
+
+
+def test_orientation_variants_are_checked_on_the_pose_demo() -> None:
+    report = check_variant(PoseAttractor)
+    assert report.passed, report.format()
+    assert "7 DoFs" in report["interface.fit"].message
