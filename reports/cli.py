@@ -31,7 +31,7 @@ from pathlib import Path
 COMMAND_MODULES: list[str] = [
     "reports.check",
     "reports.compare",
-    "reports.bench_gate",
+    "reports.benchgate",
 ]
 
 #: Exit code of usage and input errors.
@@ -94,6 +94,19 @@ def _load_registries() -> None:
     import metrics  # noqa: F401
     import scenarios  # noqa: F401
     import variants  # noqa: F401
+
+
+def _add_plugin_argument(p: argparse.ArgumentParser) -> None:
+    from reports.check import add_plugin_argument
+
+    add_plugin_argument(p)
+
+
+def _load_plugins(args: argparse.Namespace) -> list[str]:
+    """Import ``--plugin`` files and report broken installed plug-ins (:mod:`reports.check`)."""
+    from reports.check import load_plugins
+
+    return load_plugins(args)
 
 
 def _select_scenarios(args: argparse.Namespace) -> list[str]:
@@ -177,10 +190,12 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         help="keep finished cells in DIR and compute only the others",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_plugin_argument(p)
 
 
 def _run(args: argparse.Namespace) -> int:
     _load_registries()
+    _load_plugins(args)
     names = _select_scenarios(args)
     var = _select_variants(args)
     _sweep(names, var, args.out, args.jobs, args.resume, progress=not args.quiet)
@@ -195,10 +210,12 @@ def _list_args(p: argparse.ArgumentParser) -> None:
         default="all",
         choices=("all", "variants", "scenarios", "suites", "metrics"),
     )
+    _add_plugin_argument(p)
 
 
 def _list(args: argparse.Namespace) -> int:
     _load_registries()
+    broken = _load_plugins(args)
     import variants
     from metrics import registry as mreg
     from scenarios import scenario as sc
@@ -228,6 +245,8 @@ def _list(args: argparse.Namespace) -> int:
             units = f" [{m.units}]" if m.units else ""
             first = m.description.splitlines()[0] if m.description else ""
             out.append(f"  {name:<28} {first}{units}")
+    if broken:
+        out += ["broken plug-ins:", *(f"  {line}" for line in broken)]
     print("\n".join(out))
     return 0
 
