@@ -1,1 +1,11 @@
-"""Metrics computed from executed trajectories."""
+"""Metrics computed from executed trajectories.
+
+Importing :mod:`metrics` registers the built-in metrics (:mod:`metrics.builtin`;
+its docstring states the derivative, alignment and naming conventions).  Use
+:func:`metrics.registry.evaluate` to compute them for a cell.
+"""
+
+from metrics import builtin
+from metrics.registry import NotApplicable, available, evaluate, get, metric
+
+__all__ = ["NotApplicable", "available", "builtin", "evaluate", "get", "metric"]

@@ -1,0 +1,307 @@
+"""Report tables from the tidy results (``scenario, variant, metric, value, note``).
+
+:func:`write_tables` writes, for every metric, a variant × scenario table as
+CSV, Markdown and LaTeX (booktabs); :func:`headline_table` condenses the most
+telling metrics into one Markdown table per (scenario, variant) for the README.
+Missing values print as ``n/a``; the Markdown tables list the notes explaining
+them (e.g. "variant does not support via_points").  Row and column order is
+the order of first appearance in ``results`` (the runner's order).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+#: Columns of the runner's ``results.csv``.
+REQUIRED_COLUMNS = ("scenario", "variant", "metric", "value", "note")
+#: How missing values print.
+NA = "n/a"
+
+#: (metric row, column label) of the README headline table, in column order.
+HEADLINE: tuple[tuple[str, str], ...] = (
+    ("goal_error.position", "‖y−g‖ end [m]"),
+    ("goal_error.overrun", "t_reach−T_f [s]"),
+    ("amplitude_ratio.overscaling", "O"),
+    ("mirroring.corr", "corr(r, r_d)"),
+    ("motion_extent", "max‖y−y0‖ [m]"),
+    ("shape_error.norm", "E_shape [m]"),
+    ("acceleration_profile_error", "E_acc"),
+    ("via_point_error.max", "via-point err [m]"),
+    ("peak_velocity_ratio.ratio", "v_max ratio"),
+    ("peak_acceleration_ratio.ratio", "a_max ratio"),
+    ("acceleration_jump.ratio", "Δa at events / typical"),
+    ("jerk.ldlj", "LDLJ"),
+    ("us_per_step.median", "µs/step"),
+)
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+}
+
+
+# --------------------------------------------------------------------------- #
+# validation and pivoting
+# --------------------------------------------------------------------------- #
+def _validated(results: pd.DataFrame) -> pd.DataFrame:
+    if not isinstance(results, pd.DataFrame):
+        raise TypeError(f"results must be a pandas DataFrame, got {type(results).__name__}")
+    missing = [c for c in REQUIRED_COLUMNS if c not in results.columns]
+    if missing:
+        raise ValueError(f"results lack the column(s) {missing}; need {list(REQUIRED_COLUMNS)}")
+    df = results.loc[:, list(REQUIRED_COLUMNS)].copy()
+    for col in ("scenario", "variant", "metric"):
+        df[col] = df[col].astype(str)
+    df["value"] = pd.to_numeric(df["value"], errors="coerce").astype(float)
+    df["note"] = df["note"].fillna("").astype(str)
+    dup = df.duplicated(["scenario", "variant", "metric"], keep=False)
+    if dup.any():
+        first = df.loc[dup].iloc[0]
+        raise ValueError(
+            f"results have {int(dup.sum())} duplicate rows, e.g. scenario "
+            f"'{first.scenario}', variant '{first.variant}', metric '{first.metric}'"
+        )
+    return df
+
+
+def metric_table(results: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """Variant × scenario table of ``metric`` (NaN where missing).
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results with columns ``scenario, variant, metric, value, note``.
+    metric : str
+        A value of the ``metric`` column (e.g. ``"goal_error.position"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``variant``, columns ``scenario``, in first-appearance order of
+        all variants and scenarios in ``results``.
+    """
+    df = _validated(results)
+    if metric not in set(df["metric"]):
+        raise ValueError(f"metric '{metric}' not in results")
+    return _pivot(df, metric)
+
+
+def _pivot(df: pd.DataFrame, metric: str) -> pd.DataFrame:
+    rows = list(dict.fromkeys(df["variant"]))
+    cols = list(dict.fromkeys(df["scenario"]))
+    sub = df[df["metric"] == metric]
+    table = sub.pivot(index="variant", columns="scenario", values="value")
+    table = table.reindex(index=rows, columns=cols).astype(float)
+    table.index.name, table.columns.name = "variant", "scenario"
+    return table
+
+
+# --------------------------------------------------------------------------- #
+# formatting
+# --------------------------------------------------------------------------- #
+def format_value(value: float, digits: int = 4) -> str:
+    """``digits`` significant digits; integers without decimals; NaN as ``n/a``."""
+    v = float(value)
+    if math.isnan(v):
+        return NA
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if v == int(v) and abs(v) < 1e6:
+        return str(int(v))
+    return f"{v:.{digits}g}"
+
+
+def latex_escape(text: str) -> str:
+    """Escape LaTeX special characters in ``text``."""
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in str(text))
+
+
+def _md_cell(text: str) -> str:
+    return str(text).replace("|", r"\|").replace("\n", " ")
+
+
+def markdown_grid(header: Sequence[str], rows: Sequence[Sequence[str]], n_label: int = 1) -> str:
+    """A GitHub Markdown table; the first ``n_label`` columns left-, others right-aligned."""
+    if any(len(r) != len(header) for r in rows):
+        raise ValueError("every row needs one cell per header column")
+    align = [":---" if i < n_label else "---:" for i in range(len(header))]
+    lines = [
+        "| " + " | ".join(_md_cell(h) for h in header) + " |",
+        "| " + " | ".join(align) + " |",
+    ]
+    lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def to_markdown(table: pd.DataFrame, digits: int = 4) -> str:
+    """Markdown for a variant × scenario table (values via :func:`format_value`)."""
+    header = [str(table.index.name or ""), *map(str, table.columns)]
+    rows = [
+        [str(idx), *(format_value(v, digits) for v in row)]
+        for idx, row in zip(table.index, table.to_numpy(), strict=True)
+    ]
+    return markdown_grid(header, rows)
+
+
+def _latex_value(value: float, digits: int) -> str:
+    text = format_value(value, digits)
+    if text in ("inf", "-inf"):
+        return "$\\infty$" if text == "inf" else "$-\\infty$"
+    return latex_escape(text)
+
+
+def to_latex(
+    table: pd.DataFrame, caption: str | None = None, label: str | None = None, digits: int = 4
+) -> str:
+    """A booktabs ``table`` environment for a variant × scenario table (names escaped)."""
+    ncol = len(table.columns)
+    lines = ["\\begin{table}[ht]", "\\centering"]
+    if caption:
+        lines.append(f"\\caption{{{latex_escape(caption)}}}")
+    if label:
+        lines.append(f"\\label{{{label}}}")
+    lines += [
+        f"\\begin{{tabular}}{{l{'r' * ncol}}}",
+        "\\toprule",
+        " & ".join([latex_escape(table.index.name or ""), *map(latex_escape, table.columns)])
+        + " \\\\",
+        "\\midrule",
+    ]
+    for idx, row in zip(table.index, table.to_numpy(), strict=True):
+        cells = [latex_escape(idx), *(_latex_value(v, digits) for v in row)]
+        lines.append(" & ".join(cells) + " \\\\")
+    lines += ["\\bottomrule", "\\end{tabular}", "\\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def _describe(metric: str) -> str:
+    """``metric [units]: description`` from the metric registry, when registered."""
+    try:
+        import metrics  # noqa: F401  (registers the built-in metrics)
+        from metrics.registry import get
+
+        m = get(metric.split(".", 1)[0])
+    except (ImportError, ValueError):
+        return metric
+    units = f" [{m.units}]" if m.units else ""
+    return f"{metric}{units}: {m.description}" if m.description else f"{metric}{units}"
+
+
+def _notes(df: pd.DataFrame, metric: str) -> list[str]:
+    sub = df[(df["metric"] == metric) & df["value"].isna() & (df["note"] != "")]
+    by_note: dict[str, list[str]] = {}
+    for r in sub.itertuples():
+        by_note.setdefault(r.note, []).append(f"{r.variant} × {r.scenario}")
+    return [f"- {NA} ({', '.join(cells)}): {note}" for note, cells in by_note.items()]
+
+
+def _safe_stem(metric: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", metric).strip("._") or "metric"
+
+
+# --------------------------------------------------------------------------- #
+# public writers
+# --------------------------------------------------------------------------- #
+def write_tables(
+    results: pd.DataFrame, out_dir: Path, metrics: list[str] | None = None
+) -> list[Path]:
+    """Write ``<metric>.csv``, ``<metric>.md`` and ``<metric>.tex`` per metric.
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results with columns ``scenario, variant, metric, value, note``
+        (the runner's ``results.csv``).
+    out_dir : pathlib.Path
+        Directory to write into (created if needed).
+    metrics : list of str, optional
+        Metric rows to tabulate (default: every one in ``results``, in order of
+        appearance).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, three per metric (csv, md, tex).
+
+    Raises
+    ------
+    ValueError
+        If columns are missing, a (scenario, variant, metric) repeats or a
+        requested metric is absent.
+    """
+    df = _validated(results)
+    present = list(dict.fromkeys(df["metric"]))
+    names = present if metrics is None else list(dict.fromkeys(metrics))
+    unknown = [m for m in names if m not in set(present)]
+    if unknown:
+        raise ValueError(f"metric(s) {unknown} not in results")
+    stems: dict[str, str] = {}
+    for m in names:
+        stem = _safe_stem(m)
+        if stem in stems:
+            raise ValueError(f"metrics '{stems[stem]}' and '{m}' map to one file name '{stem}'")
+        stems[stem] = m
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for stem, m in stems.items():
+        table = _pivot(df, m)
+        caption = _describe(m)
+        csv_path = out / f"{stem}.csv"
+        table.to_csv(csv_path, na_rep=NA, float_format="%.10g")
+        md_path = out / f"{stem}.md"
+        notes = _notes(df, m)
+        md = f"### {_md_cell(caption)}\n\n" + to_markdown(table)
+        if notes:
+            md += "\n" + "\n".join(notes) + "\n"
+        md_path.write_text(md, encoding="utf-8")
+        tex_path = out / f"{stem}.tex"
+        tex_path.write_text(to_latex(table, caption=caption, label=f"tab:{stem}"), encoding="utf-8")
+        written += [csv_path, md_path, tex_path]
+    return written
+
+
+def headline_table(
+    results: pd.DataFrame, columns: Sequence[tuple[str, str]] = HEADLINE, digits: int = 3
+) -> str:
+    """Compact Markdown table of the most telling metrics per (scenario, variant).
+
+    A column appears only when its metric has at least one value in
+    ``results``; rows follow the order of first appearance.
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results (see :func:`write_tables`).
+    columns : sequence of (metric, label)
+        Metric rows to show and their column headers (default :data:`HEADLINE`).
+    digits : int
+        Significant digits.
+    """
+    df = _validated(results)
+    if df.empty:
+        raise ValueError("results are empty")
+    have = df.dropna(subset=["value"])
+    shown = [(m, lab) for m, lab in columns if m in set(have["metric"])]
+    wide = df.pivot(index=["scenario", "variant"], columns="metric", values="value")
+    order = list(dict.fromkeys(zip(df["scenario"], df["variant"], strict=True)))
+    wide = wide.reindex(index=pd.MultiIndex.from_tuples(order, names=["scenario", "variant"]))
+    header = ["scenario", "variant", *(lab for _, lab in shown)]
+    rows = [
+        [sc, var, *(format_value(wide.at[(sc, var), m], digits) for m, _ in shown)]
+        for sc, var in order
+    ]
+    return markdown_grid(header, rows, n_label=2)
