@@ -1,0 +1,405 @@
+"""Plug-ins: entry-point discovery, broken plug-ins, plug-in files and the example package."""
+
+from __future__ import annotations
+
+import csv
+import importlib
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+import tomllib
+import warnings
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+import metrics.registry as mreg
+import scenarios.scenario as sreg
+import variants
+from variants import plugins
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
+
+GOOD_VARIANT = '''
+import numpy as np
+from variants import Changes, Demo, State, Variant
+
+
+class Hold(Variant):
+    """Jumps to the goal: crude, but it keeps the contract."""
+
+    name = "{name}"
+    label = "Hold"
+
+    def _fit(self, demo: Demo) -> None:
+        pass
+
+    def _start(self, y0, goal, duration) -> State:
+        self._t, self._g = 0.0, goal
+        z = np.zeros_like(y0)
+        return State(0.0, 0.0, y0.copy(), z, z.copy())
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        self._t += dt
+        z = np.zeros_like(self._g)
+        return State(self._t, min(self._t, 1.0), self._g.copy(), z, z.copy())
+'''
+
+
+def install_fake_distribution(
+    site: Path,
+    dist: str,
+    entry_points: dict[str, dict[str, str]],
+    modules: dict[str, str],
+) -> None:
+    """Write ``modules`` and a ``<dist>-0.1.dist-info`` that importlib.metadata reads."""
+    for mod, source in modules.items():
+        path = site / Path(*mod.split(".")).with_suffix(".py")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(textwrap.dedent(source))
+    info = site / f"{dist}-0.1.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
+    lines = []
+    for group, eps in entry_points.items():
+        lines.append(f"[{group}]")
+        lines += [f"{name} = {target}" for name, target in eps.items()]
+    (info / "entry_points.txt").write_text("\n".join(lines) + "\n")
+
+
+@pytest.fixture
+def site(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """A fresh directory on sys.path; registries and discovery restored afterwards."""
+    site = tmp_path / "site"
+    site.mkdir()
+    monkeypatch.syspath_prepend(str(site))
+    monkeypatch.delenv(plugins.PLUGIN_FILES_ENV, raising=False)
+    before = (set(variants.available()), set(sreg.available()), set(mreg.available()))
+    mods_before = set(sys.modules)
+    importlib.invalidate_caches()
+    plugins.reset()
+    yield site
+    for name in set(variants.available()) - before[0]:
+        variants.unregister(name)
+    for name in set(sreg.available()) - before[1]:
+        sreg._SCENARIOS.pop(name)
+    for name in set(mreg.available()) - before[2]:
+        mreg._METRICS.pop(name)
+    for mod in set(sys.modules) - mods_before:
+        if mod.startswith(("fakeplug", "dmpbench_plugin_", "dmpbench_linear")):
+            del sys.modules[mod]
+    plugins.reset()
+
+
+# --------------------------------------------------------------------------- #
+# entry points
+# --------------------------------------------------------------------------- #
+def test_entry_point_variant_is_found_lazily_and_conforms(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {"dmpbench.variants": {"fake_hold": "fakeplug_hold:Hold"}},
+        {"fakeplug_hold": GOOD_VARIANT.format(name="fake_hold")},
+    )
+    assert "fakeplug_hold" not in sys.modules  # nothing imported before the first lookup
+    assert "fake_hold" in variants.available()
+    assert {"dmp", "dmp_pp"} <= set(variants.available())
+    v = variants.create("fake_hold")
+    assert type(v).__module__ == "fakeplug_hold"
+    assert variants.check_variant("fake_hold").passed
+    assert plugins.plugin_errors() == []
+
+
+def test_get_discovers_plugins_without_available(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {"dmpbench.variants": {"fake_hold2": "fakeplug_hold2:Hold"}},
+        {"fakeplug_hold2": GOOD_VARIANT.format(name="fake_hold2")},
+    )
+    assert variants.get("fake_hold2").name == "fake_hold2"
+
+
+def test_broken_plugins_are_reported_by_name_and_do_not_take_the_suite_down(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {
+            "dmpbench.variants": {
+                "missing": "fakeplug_nowhere:Thing",
+                "raises": "fakeplug_raises:Thing",
+                "not_a_variant": "fakeplug_obj:OBJ",
+                "wrong_name": "fakeplug_wrong:Hold",
+                "good": "fakeplug_good:Hold",
+            }
+        },
+        {
+            "fakeplug_raises": "raise RuntimeError('boom at import')\n",
+            "fakeplug_obj": "OBJ = 42\n",
+            "fakeplug_wrong": GOOD_VARIANT.format(name="other_name"),
+            "fakeplug_good": GOOD_VARIANT.format(name="good"),
+        },
+    )
+    with pytest.warns(plugins.PluginWarning) as record:
+        names = variants.available()
+    assert "good" in names and "dmp" in names
+    assert "other_name" not in names
+    errors = {e.name: e for e in plugins.plugin_errors()}
+    assert set(errors) == {"missing", "raises", "not_a_variant", "wrong_name"}
+    assert "ModuleNotFoundError" in errors["missing"].error
+    assert "RuntimeError: boom at import" in errors["raises"].error
+    assert "Variant subclass" in errors["not_a_variant"].error
+    assert "differs from" in errors["wrong_name"].error
+    assert errors["raises"].target == "fakeplug_raises:Thing"
+    assert errors["raises"].group == "dmpbench.variants"
+    assert len(record) == 4 and all("dmpbench.variants" in str(w.message) for w in record)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        variants.available()  # reported once, not on every lookup
+    assert len(plugins.plugin_errors()) == 4
+
+
+def test_scenario_and_metric_entry_points(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {
+            "dmpbench.scenarios": {
+                "one": "fakeplug_sc:ONE",
+                "many": "fakeplug_sc:make",
+                "bad": "fakeplug_sc:not_scenarios",
+            },
+            "dmpbench.metrics": {"mod": "fakeplug_metrics", "peak": "fakeplug_metrics:peak"},
+        },
+        {
+            "fakeplug_sc": """
+                from scenarios.scenario import Scenario
+
+                ONE = Scenario("fake_one", demo="vp", goal=(0.0, 0.0), dt=0.01)
+
+                def make():
+                    return [Scenario(f"fake_{k}", demo="vp", goal=(0.0, k), dt=0.01)
+                            for k in (2, 3)]
+
+                def not_scenarios():
+                    return 7
+                """,
+            "fakeplug_metrics": """
+                from metrics.registry import metric
+
+                @metric("fake_registered", "registered on import", "m")
+                def registered(cell):
+                    return 1.0
+
+                def peak(cell):
+                    return 2.0
+                """,
+        },
+    )
+    with pytest.warns(plugins.PluginWarning, match="'bad'"):
+        assert {"fake_one", "fake_2", "fake_3"} <= set(sreg.available())
+    assert sreg.get("fake_2").goal == (0.0, 2)
+    assert [e.name for e in plugins.plugin_errors()] == ["bad"]
+    assert {"fake_registered", "peak"} <= set(mreg.available())
+    assert mreg.get("fake_registered").units == "m"
+    assert mreg.get("peak").fn(None) == 2.0
+
+
+def test_generic_loader_runs_each_group_once(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {"dmpbench.testgroup": {"a": "fakeplug_obj2:A", "b": "fakeplug_obj2:B"}},
+        {"fakeplug_obj2": "A = 1\nB = 2\n"},
+    )
+    seen: list[tuple[str, object]] = []
+    group = plugins.EntryPointGroup("dmpbench.testgroup", lambda n, o: seen.append((n, o)))
+    try:
+        assert group.load() == []
+        assert group.load() == []
+        assert seen == [("a", 1), ("b", 2)]
+        group.reset()
+        group.load()
+        assert len(seen) == 4
+    finally:
+        plugins._GROUPS.pop("dmpbench.testgroup")
+
+
+# --------------------------------------------------------------------------- #
+# plug-in files
+# --------------------------------------------------------------------------- #
+def _plugin_file(tmp_path: Path, name: str = "fileplug_hold") -> Path:
+    path = tmp_path / "my_plugin.py"
+    path.write_text(
+        GOOD_VARIANT.format(name=name)
+        + "\nimport variants\nvariants.register(Hold)\n"
+        + "from scenarios.scenario import Scenario, register\n"
+        + "register(Scenario('fileplug_scenario', demo='vp', goal=(0.0, 0.0), dt=0.01))\n"
+    )
+    return path
+
+
+def test_load_plugin_file_registers_and_is_idempotent(site: Path, tmp_path: Path) -> None:
+    path = _plugin_file(tmp_path)
+    mod = plugins.load_plugin_file(path)
+    assert "fileplug_hold" in variants.available()
+    assert "fileplug_scenario" in sreg.available()
+    assert plugins.load_plugin_file(str(path)) is mod
+    assert sys.modules[mod.__name__] is mod
+    assert str(path.resolve()) in os.environ[plugins.PLUGIN_FILES_ENV].split(os.pathsep)
+
+
+def test_load_plugin_file_errors(site: Path, tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="does not exist"):
+        plugins.load_plugin_file(tmp_path / "nope.py")
+    txt = tmp_path / "plugin.txt"
+    txt.write_text("x = 1\n")
+    with pytest.raises(ValueError, match=r"not a \.py file"):
+        plugins.load_plugin_file(txt)
+    bad = tmp_path / "bad_plugin.py"
+    bad.write_text("import variants\nraise KeyError('oops')\n")
+    with pytest.raises(ImportError, match=r"bad_plugin\.py' failed: KeyError") as info:
+        plugins.load_plugin_file(bad)
+    assert isinstance(info.value.__cause__, KeyError)
+    assert not any(m.startswith("dmpbench_plugin_bad_plugin") for m in sys.modules)
+
+
+def test_worker_processes_load_plugin_files_from_the_environment(
+    site: Path, tmp_path: Path
+) -> None:
+    plugins.load_plugin_file(_plugin_file(tmp_path))
+    code = "import variants; print(variants.get('fileplug_hold').__module__)"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
+    )
+    assert out.stdout.strip().startswith("dmpbench_plugin_my_plugin_")
+
+
+# --------------------------------------------------------------------------- #
+# the example package, installed, through the CLI
+# --------------------------------------------------------------------------- #
+def install_example(target: Path) -> None:
+    """Install the example into ``target`` as pip lays out a wheel: package + dist-info.
+
+    The dist-info is written from the example's own ``pyproject.toml`` (name,
+    version, entry points), so the test exercises exactly what it declares,
+    without network, build back-end or changes to the test environment.
+    """
+    meta = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
+    shutil.copytree(EXAMPLE / "src" / "dmpbench_linear", target / "dmpbench_linear")
+    dist = meta["name"].replace("-", "_")
+    info = target / f"{dist}-{meta['version']}.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        f"Metadata-Version: 2.1\nName: {meta['name']}\nVersion: {meta['version']}\n"
+    )
+    lines = []
+    for group, eps in meta["entry-points"].items():
+        lines.append(f"[{group}]")
+        lines += [f"{k} = {v}" for k, v in eps.items()]
+    (info / "entry_points.txt").write_text("\n".join(lines) + "\n")
+
+
+def _cli(target: Path, cwd: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
+    env = {**os.environ, "PYTHONPATH": str(target), "MPLBACKEND": "Agg"}
+    env.pop(plugins.PLUGIN_FILES_ENV, None)
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-c", "import sys; from reports.cli import main; sys.exit(main())"]
+            + list(args),
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=cwd,
+            timeout=120,
+        )
+
+    return run
+
+
+def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
+    target = tmp_path / "site-packages"
+    target.mkdir()
+    install_example(target)
+    cli = _cli(target, tmp_path)
+
+    listed = cli("list", "variants")
+    assert listed.returncode == 0, listed.stderr
+    line = next(ln for ln in listed.stdout.splitlines() if ln.split()[:1] == ["linear"])
+    assert "Min-jerk line" in line and "online_goal" in line
+
+    checked = cli("check", "linear")
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+    assert "CONFORMS" in checked.stdout and "FAIL" not in checked.stdout
+
+    out = tmp_path / "results"
+    ran = cli("run", "--scenario", "mirroring", "--variant", "linear", "dmp", "--out", str(out))
+    assert ran.returncode == 0, ran.stderr
+    with (out / "results.csv").open() as fh:
+        rows = [r for r in csv.DictReader(fh) if r["variant"] == "linear"]
+    assert rows and all(r["scenario"] == "mirroring" for r in rows)
+    assert any(r["value"] not in ("", "nan") for r in rows)
+
+
+def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:
+    target = tmp_path / "site-packages"
+    target.mkdir()
+    install_fake_distribution(
+        target,
+        "fakeplug",
+        {"dmpbench.variants": {"broken": "fakeplug_boom:X"}},
+        {"fakeplug_boom": "raise ImportError('needs a missing library')\n"},
+    )
+    cli = _cli(target, tmp_path)
+    path = _plugin_file(tmp_path, name="cli_hold")
+
+    listed = cli("list", "variants", "--plugin", str(path))
+    assert listed.returncode == 0, listed.stderr
+    assert any(ln.split()[:1] == ["cli_hold"] for ln in listed.stdout.splitlines())
+    assert "broken plug-ins:" in listed.stdout
+    assert "'broken' (fakeplug_boom:X) failed: ImportError: needs a missing library" in (
+        listed.stdout
+    )
+    assert "warning: plug-in dmpbench.variants: 'broken'" in listed.stderr
+
+    checked = cli("check", "cli_hold", "--plugin", str(path), "--quiet")
+    assert checked.returncode == 0, checked.stdout + checked.stderr
+
+    leaky = tmp_path / "leaky.py"
+    leaky.write_text(
+        GOOD_VARIANT.format(name="unused")
+        + textwrap.dedent(
+            """
+            class Leaky(Hold):
+                name = "cli_leaky"
+
+                def _start(self, y0, goal, duration):
+                    st = super()._start(y0, goal, duration)
+                    self._g = getattr(self, "_g_prev", goal)  # keeps the previous goal
+                    self._g_prev = goal
+                    return st
+
+            import variants
+            variants.register(Leaky)
+            """
+        )
+    )
+    failing = cli("check", "cli_leaky", "--plugin", str(leaky), "--quiet")
+    assert failing.returncode == 1, failing.stdout + failing.stderr
+    assert "FAIL  interface.step" not in failing.stdout
+    assert "FAIL  behaviour.no_state_leak" in failing.stdout
+    assert "DOES NOT CONFORM" in failing.stdout
+
+    missing = cli("check", "dmp", "--plugin", str(tmp_path / "nope.py"))
+    assert missing.returncode == 2 and "does not exist" in missing.stderr
+
+    out = tmp_path / "results"
+    ran = cli("run", "--plugin", str(path), "--scenario", "mirroring", "--variant", "cli_hold",
+              "--out", str(out), "--jobs", "2", "--quiet")  # fmt: skip
+    assert ran.returncode == 0, ran.stderr
+    assert "cli_hold" in (out / "results.csv").read_text()
