@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import shutil
 import sys
 import tempfile
@@ -264,6 +265,17 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def paper_variants() -> list[str]:
+    """The variants ``reproduce`` runs: every registered position-space variant.
+
+    The paper's figures are position trajectories; variants declaring the
+    ``orientation`` capability work on poses and are left out.
+    """
+    import variants
+
+    return [v for v in variants.available() if "orientation" not in variants.get(v).capabilities]
+
+
 def _reproduce_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out",
@@ -278,14 +290,19 @@ def _reproduce_args(p: argparse.ArgumentParser) -> None:
         metavar="RUNDIR",
         help="keep the raw run (trajectories, step times) in RUNDIR",
     )
-    p.add_argument("--jobs", type=_positive_int, default=1, metavar="N")
+    p.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=min(2, os.cpu_count() or 1),
+        metavar="N",
+        help="parallel worker processes (default: 2)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    """Run the ``paper`` suite with every variant and write its report."""
+    """Run the ``paper`` suite with :func:`paper_variants` and write its report."""
     _load_registries()
-    import variants
     from reports.report import build_report
     from scenarios import scenario as sc
 
@@ -299,7 +316,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     try:
         _sweep(
             sc.suite("paper"),
-            variants.available(),
+            paper_variants(),
             run_dir,
             args.jobs,
             False,
@@ -319,7 +336,12 @@ for _cmd in (
     Command(
         "report", "tables, figures and index.md from a results directory", _report_args, _report
     ),
-    Command("reproduce", "run the paper suite and write its report", _reproduce_args, _reproduce),
+    Command(
+        "reproduce",
+        "run the paper suite (position variants) and write its report",
+        _reproduce_args,
+        _reproduce,
+    ),
 ):
     register_command(_cmd)
 

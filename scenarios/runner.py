@@ -9,7 +9,8 @@ Results directory layout (read by :mod:`reports` and other tools)
 ----------------------------------------------------------------
 ``results.csv``
     Tidy rows ``scenario,variant,metric,value,note`` (NaN value plus a note
-    where a metric does not apply or the cell did not run), in grid order.
+    where a metric does not apply or the cell did not run; every NaN has a
+    note), in grid order.
 ``trajectories/<scenario>/<variant>.csv``
     The executed trajectory: columns ``t, s, y_0..y_{n-1}, dy_0.., ddy_0..``
     (one row per logged state, the initial state included).
@@ -64,6 +65,8 @@ TRAJECTORIES_DIR = "trajectories"
 STEP_TIMES_DIR = "step_times"
 RESULTS_FILE = "results.csv"
 META_FILE = "meta.json"
+#: Note given to a NaN metric value that came without one.
+NAN_NOTE = "metric value is NaN (undefined for this run)"
 #: Samples of the predicted path recorded around events (Fig. 3 uses 40).
 PREDICTED_PATH_SAMPLES = 40
 
@@ -373,7 +376,10 @@ def _run_and_store(spec: CellSpec, out_dir: str, evaluate: Evaluator | None) -> 
     t0 = time.perf_counter()
     cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
     wall = time.perf_counter() - t0
-    rows = list(evaluate(cell)) if evaluate is not None else []
+    rows = [
+        (m, float(val), note or (NAN_NOTE if math.isnan(float(val)) else ""))
+        for m, val, note in (evaluate(cell) if evaluate is not None else [])
+    ]
     sc, v = spec.scenario.name, spec.variant
     traj_path = out / TRAJECTORIES_DIR / sc / f"{v}.csv"
     times_path = out / STEP_TIMES_DIR / sc / f"{v}.npy"

@@ -44,3 +44,19 @@ def demo_synthetic_2d() -> Demo:
     u = t / 2.0
     y = np.column_stack([u**2 * (3 - 2 * u), 0.3 * np.sin(np.pi * u)])
     return Demo(t, y)
+
+
+@pytest.fixture(scope="session")
+def paper_run(tmp_path_factory: pytest.TempPathFactory) -> tuple:
+    """The ``paper`` suite with every variant, run once per session by ``dmpbench reproduce``.
+
+    Returns ``(run_dir, report_dir)``: the kept raw run (results.csv, trajectories,
+    cell records, meta.json) and the generated report.
+    """
+    from reports.cli import main
+
+    base = tmp_path_factory.mktemp("paper")
+    run_dir, report_dir = base / "run", base / "report"
+    code = main(["reproduce", "--out", str(report_dir), "--keep-run", str(run_dir), "--quiet"])
+    assert code == 0, "dmpbench reproduce failed"
+    return run_dir, report_dir
