@@ -23,7 +23,7 @@ Conventions (spec metrics.md §0; shared by every metric below)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -139,28 +139,34 @@ def goal_error(cell: CellResult) -> dict[str, float]:
     }
 
 
-def _assigned_phase(cell: CellResult, via: viapoints.ViaPoint, t_ref: float) -> float | None:
-    """The phase the variant assigned to ``via``, in force at ``t_ref``.
+def _with_assigned_phases(
+    cell: CellResult, vias: list[viapoints.ViaPoint]
+) -> list[viapoints.ViaPoint]:
+    """Fill in the phases the variant assigned to via-points given without one.
 
-    Read from ``cell.info["via_point_phases"]`` (the runner's records
-    ``{"t": t, "phases": {group: [s_1, ...]}}`` after each event step): the last
-    record at or after the via-point's activation and not after ``t_ref``.
+    Read from ``cell.info["via_point_phases"]``, the runner's records
+    ``{"t": t, "phases": {group: [s_1, ...]}}`` after each event step: a point
+    takes its group's phase from the first record at or after its activation
+    and before its deactivation.
     """
     records = cell.info.get("via_point_phases")
     if not isinstance(records, list):
-        return None
-    tol = 1e-9 * max(1.0, abs(t_ref))
-    best = None
-    for rec in records:
-        try:
-            t_rec = float(rec["t"])
-            phases = rec["phases"][via.group]
-            value = float(phases[via.index])
-        except (KeyError, IndexError, TypeError, ValueError):
-            continue
-        if via.t_on - tol <= t_rec <= t_ref + tol and t_rec < via.t_off - tol:
-            best = value
-    return best
+        return vias
+    out = []
+    for via in vias:
+        tol = 1e-9 * max(1.0, abs(via.t_on))
+        phase = via.phase
+        for rec in records if phase is None else ():
+            try:
+                t_rec = float(rec["t"])
+                value = float(rec["phases"][via.group][via.index])
+            except (KeyError, IndexError, TypeError, ValueError):
+                continue
+            if via.t_on - tol <= t_rec < via.t_off - tol:
+                phase = value
+                break
+        out.append(via if phase == via.phase else replace(via, phase=phase))
+    return out
 
 
 @metric(
@@ -174,6 +180,7 @@ def via_point_error(cell: CellResult) -> dict[str, float]:
     vias = viapoints.schedule(cell.scenario.events)
     if not vias:
         raise NotApplicable("scenario has no via-point events")
+    vias = _with_assigned_phases(cell, vias)
     run = _run(cell)
     errs = viapoints.via_point_errors(run.t, run.y, vias, run.s)
     counted = [e for e in errs if e.counted]
@@ -186,14 +193,7 @@ def via_point_error(cell: CellResult) -> dict[str, float]:
         "n_skipped": float(len(errs) - len(counted)),
         "passed": float(worst <= viapoints.PASS_TOL),
     }
-    phase = []
-    for e in counted:
-        err = e.phase_error
-        if err is None:
-            assigned = _assigned_phase(cell, e.via, e.t_closest)
-            err = viapoints.phase_error(run.t, run.y, run.s, e.via, assigned)
-        if err is not None:
-            phase.append(err)
+    phase = [e.phase_error for e in counted if e.phase_error is not None]
     if phase:
         out["phase_max"] = max(phase)
     for e in counted:

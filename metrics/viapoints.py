@@ -5,15 +5,23 @@ Schedule.  Scenario events define when each via-point is *active*: a
 and deactivates the points ``G`` had before; ``clear_via_points`` deactivates
 them.  Points never replaced stay active until the end of the run.
 
-Reached.  The path error of a via-point is the distance from the point to the
-executed path's polyline (linear interpolation between samples), over the part
-of the run during which the point was active.  A point is *reached while
-active* when it stays active until the end, or when that closest approach lies
-strictly before the deactivation, i.e. the robot had already started to move
-away from it.  A point whose distance was still shrinking when it was displaced
-(the closest approach is the last active sample) was displaced before being
-reached and is not counted (M9: "via-points that were displaced before being
-reached are not counted").
+Path error.  The distance from the point to the executed path's polyline
+(linear interpolation between samples) over the part of the run during which
+the point was active (from the sample at or before activation).  With one DoF
+it only says that the value was crossed; the phase error below is then the
+informative one.
+
+Reached.  A point counts (M9: "via-points that were displaced before being
+reached are not counted") when it is *reached while active*:
+
+1. it stays active until the end of the run; otherwise
+2. with a known phase ``s_v`` that the logged phase reaches: ``s(t) = s_v``
+   happens before the deactivation (the variant's own notion of passing it);
+3. otherwise, geometrically: the closest approach over the rest of the run
+   (activation to end) happens before the deactivation, and is not the last
+   active sample.  The second condition rejects a point that the robot was
+   still approaching when it moved; the first one rejects a far point whose
+   distance merely has a local minimum while it is active.
 
 Phase error.  With a known phase ``s_v`` (explicit in the event, or the
 one the variant assigned) and a logged phase that starts below it,
@@ -188,9 +196,16 @@ def via_point_errors(
         k0 = max(int(k[0]) - 1, 0) if t[k[0]] > via.t_on + tol else int(k[0])
         seg = slice(k0, int(k[-1]) + 1)
         dist, tc, at_end = closest_approach(t[seg], y[seg], via.point)
-        counted = math.isinf(via.t_off) or not at_end
+        tv = None if via.phase is None or sv is None else phase_time(t, sv, via.phase)
+        if math.isinf(via.t_off):
+            counted = True
+        elif tv is not None:
+            counted = tv <= via.t_off + tol
+        else:
+            _, t_global, _ = closest_approach(t[k0:], y[k0:], via.point)
+            counted = not at_end and t_global < via.t_off - tol
         phase_err = None
-        if via.phase is not None and sv is not None:
+        if tv is not None and sv is not None:
             phase_err = phase_error(t, y, sv, via)
         out.append(ViaPointError(via, dist, tc, counted, phase_err))
     return out

@@ -121,3 +121,26 @@ def test_phase_time_conventions() -> None:
     assert viapoints.phase_time(t, 0.5 * t, 0.9) is None  # never reached
     overshoot = np.minimum(t * 1.2, 1.05)
     assert viapoints.phase_time(t, overshoot, 0.6) == pytest.approx(0.5)
+
+
+def test_a_far_point_with_a_local_distance_minimum_is_not_counted() -> None:
+    """The distance to (0.5, 2) dips on a small bump at t = 1; a later bump passes closer."""
+    t = np.linspace(0.0, 4.0, 401)
+    bumps = 0.8 * np.exp(-((t - 1.0) ** 2) / 0.05) + 1.8 * np.exp(-((t - 3.0) ** 2) / 0.05)
+    y = np.column_stack([t / 2, bumps])
+    far = viapoints.ViaPoint("g", 0, (0.5, 2.0), None, 0.0, t_off=2.0)
+    (err,) = viapoints.via_point_errors(t, y, [far])
+    assert err.t_closest == pytest.approx(1.0, abs=0.05)  # interior minimum while active
+    assert err.distance == pytest.approx(1.2, abs=1e-3)
+    assert err.counted is False  # ...but the robot had not reached it
+
+
+def test_a_known_phase_decides_whether_a_point_was_reached() -> None:
+    t, y = _straight_run()
+    s = t / 4.0
+    behind = viapoints.ViaPoint("o", 0, (1.0, 0.02), 0.25, 0.0, t_off=2.0)  # s = 0.25 at t = 1
+    ahead = viapoints.ViaPoint("o", 1, (1.0, 0.02), 0.75, 0.0, t_off=2.0)  # s = 0.75 at t = 3
+    errs = viapoints.via_point_errors(t, y, [behind, ahead], s)
+    assert [e.counted for e in errs] == [True, False]
+    assert errs[0].phase_error == pytest.approx(0.02)
+    assert errs[1].phase_error is None  # its phase came after it was displaced
