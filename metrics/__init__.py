@@ -6,6 +6,8 @@ its docstring states the derivative, alignment and naming conventions).  Use
 """
 
 from metrics import builtin
+from metrics import limits as limits  # Fig. 6 limit metrics (M14)
+from metrics import pose as pose  # orientation metrics
 from metrics.registry import NotApplicable, available, evaluate, get, metric
 
 __all__ = ["NotApplicable", "available", "builtin", "evaluate", "get", "metric"]

@@ -19,10 +19,13 @@ from variants.base import (
 )
 from variants.check import check_variant
 from variants.dmp import ClassicalDMP, ForcingTermDMP
+from variants.dmp_bio_plus import DMPBioPlus
 from variants.dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
+from variants.dmp_rot import DMPRot
 from variants.registry import available, create, get, register, unregister
+from variants.vmp import VMP
 
-for _cls in (ClassicalDMP, DMPPlusPlus):
+for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
     register(_cls)
 
 __all__ = [
@@ -31,9 +34,12 @@ __all__ = [
     "FIXED_DURATION",
     "PAPER_TOLERANCES",
     "SIMULATION_TOLERANCES",
+    "VMP",
     "Changes",
     "ClassicalDMP",
+    "DMPBioPlus",
     "DMPPlusPlus",
+    "DMPRot",
     "Demo",
     "ForcingTermDMP",
     "State",

@@ -25,7 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 #: Capabilities a variant may declare.
-CAPABILITIES: frozenset[str] = frozenset({"online_goal", "via_points", "reverse", "orientation"})
+CAPABILITIES: frozenset[str] = frozenset(
+    {"online_goal", "via_points", "reverse", "orientation", "kinematic_limits"}
+)
 
 
 class UnsupportedFeature(NotImplementedError):

@@ -1,0 +1,113 @@
+"""Kinematic limits through the MPC (paper Sec. 4.4, Fig. 6; spec variants §7, scenarios §4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import metrics
+import variants
+from scenarios import demos
+from scenarios import limits as fig6
+from scenarios.runner import run_cell
+from scenarios.scenario import get
+from variants.limits import KinematicLimits, MPCFailure
+
+
+@pytest.fixture(scope="module")
+def cells():
+    sc = get("kinematic_limits")
+    return {v: run_cell(sc, v) for v in ("mpc_dmp_pp", "mpc_classical")}
+
+
+def _within(x: np.ndarray, lo: float, hi: float, tol: float = 0.0) -> bool:
+    return bool(np.all(x >= lo - tol) and np.all(x <= hi + tol))
+
+
+def test_scenario_is_fig6_and_only_limit_variants_apply():
+    sc = get("kinematic_limits")
+    demo = sc.load_demo()
+    assert sc.goal[0] == pytest.approx(demo.goal[0] + 0.3)
+    assert sc.dt == 0.002 and "kinematic_limits" in sc.capabilities
+    assert "kinematic_limits" in sc.extras["suites"] or "paper" in sc.extras["suites"]
+    assert run_cell(sc, "dmp_pp").status == "not_applicable"
+
+
+def test_dmp_pp_stays_within_hard_limits_passes_via_points_and_reaches_goal(cells):
+    cell = cells["mpc_dmp_pp"]
+    assert cell.status == "ok", cell.note
+    tr, lim = cell.trajectory, KinematicLimits.from_spec(fig6.LIMITS, 1)
+    for o, x in enumerate((tr.y, tr.dy, tr.ddy)):
+        assert _within(x, lim.hard_lower[o, 0], lim.hard_upper[o, 0]), f"order {o}"
+    T = cell.info["duration"]
+    for s_v, y_v in fig6.VIA_POINTS:
+        k = int(np.argmin(np.abs(tr.t - s_v * T)))
+        assert abs(tr.y[k, 0] - y_v) <= 1e-3  # phase error at t_v
+    assert abs(tr.y[-1, 0] - cell.scenario.goal[0]) < 1e-3
+    assert cell.info["converged"]
+
+
+def test_classical_scaling_saturates_outside_the_soft_limits(cells):
+    dmp, cls = cells["mpc_dmp_pp"], cells["mpc_classical"]
+    assert cls.status == "ok", cls.note
+    f_cls = metrics.get("time_outside_soft_limits").fn(cls)
+    f_dmp = metrics.get("time_outside_soft_limits").fn(dmp)
+    assert f_cls["vel"] > 0.02 and f_cls["acc"] > 0.05
+    assert f_cls["any"] > 2 * f_dmp["any"]
+    v_cls = metrics.get("limit_violation_soft").fn(cls)
+    v_dmp = metrics.get("limit_violation_soft").fn(dmp)
+    assert v_cls["acc"] > v_dmp["acc"]
+
+
+def test_limit_metrics_are_consistent(cells):
+    cell = cells["mpc_dmp_pp"]
+    hard = metrics.get("limit_violation_hard").fn(cell)
+    soft = metrics.get("limit_violation_soft").fn(cell)
+    assert hard["max"] == 0.0
+    assert soft["max"] == max(soft["pos"], soft["vel"], soft["acc"]) >= hard["max"]
+
+
+def test_infeasible_limits_raise_a_clear_error_and_the_runner_records_it():
+    demo = demos.load("demo_data3")
+    goal = demo.goal + 0.3
+    v = variants.create("mpc_dmp_pp", limits={"position": (-0.1, 0.3)})
+    v.fit(demo)
+    with pytest.raises(ValueError, match="outside the hard position limits"):
+        v.start(demo.y0, goal, demo.duration)
+    # too slow to reach the goal in T_f: the QP becomes infeasible on the way
+    slow = {"velocity": (-0.05, 0.05), "slack": (0.0, 0.0, 0.0)}
+    v = variants.create("mpc_classical", limits=slow)
+    v.fit(demo)
+    v.start(demo.y0, goal, demo.duration)
+    with pytest.raises(MPCFailure, match="infeasible"):
+        for _ in range(int(demo.duration / 0.002)):
+            v.step(0.002)
+    assert v.info["solver_failures"] == 1
+    cell = run_cell(get("kinematic_limits"), "mpc_classical", extra_params={"limits": slow})
+    assert cell.status == "failed" and "MPCFailure" in cell.note
+
+
+def test_qp_is_built_once_and_warm_started():
+    demo = demos.load("demo_data3")
+    v = variants.create("mpc_classical", limits=fig6.LIMITS)
+    v.fit(demo)
+    v.start(demo.y0, demo.goal + 0.3, demo.duration)
+    v.step(0.002)
+    solver = v.mpc._solver
+    for _ in range(20):
+        v.step(0.002)
+    assert v.mpc._solver is solver
+    assert v.info["solver_failures"] == 0 and sum(v.info["solver_statuses"].values()) == 21
+
+
+def test_limits_validation():
+    with pytest.raises(ValueError, match="unknown limit keys"):
+        KinematicLimits.from_spec({"jerk": (-1, 1)}, 1)
+    with pytest.raises(ValueError, match="exceeds"):
+        KinematicLimits.from_spec({"position": (1.0, 0.0)}, 1)
+    with pytest.raises(ValueError, match="slack"):
+        KinematicLimits.from_spec({"slack": (-1.0, 0.0, 0.0)}, 1)
+    with pytest.raises(ValueError, match="on_failure"):
+        variants.create("mpc_dmp_pp", on_failure="ignore")
+    lim = KinematicLimits.from_spec(fig6.LIMITS, 1)
+    np.testing.assert_allclose(lim.hard_upper[:, 0], [0.72, 0.55, 1.0])

@@ -1,0 +1,103 @@
+"""Pose (position + unit quaternion) variants and the packing scenarios (paper Sec. 2, Sec. 5)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import metrics
+import variants
+from scenarios.pose import packing_demo
+from scenarios.runner import run_cell
+from scenarios.scenario import get
+from variants import quaternion as qt
+from variants.pose import OrientationVariant, PoseDemo, PoseTrajectory
+
+DT = 0.004  # twice the scenario's 2 ms, to keep the tests fast
+
+
+@pytest.fixture(scope="module")
+def packing():
+    sc = dataclasses.replace(get("pose_packing"), dt=DT)
+    cell = run_cell(sc, "dmp_pp_pose")
+    assert cell.status == "ok", cell.note
+    return sc, cell, PoseTrajectory.from_trajectory(cell.trajectory)
+
+
+def test_pose_variant_meets_position_and_orientation_goal(packing):
+    sc, cell, tr = packing
+    g = sc.final_goal()
+    assert np.linalg.norm(tr.position[-1] - g[:3]) < 1e-3
+    assert metrics.get("orientation_goal_error_deg").fn(cell) < 0.05
+    assert qt.angle(sc.goal[3:], g[3:]) > np.deg2rad(20)  # the goal orientation did move
+
+
+def test_pose_variant_passes_the_final_box_via_points_with_their_orientation(packing):
+    sc, _, tr = packing
+    final = [e for e in sc.events if e.kind == "via_points" and e.group == "target"][-1]
+    for vp in np.asarray(final.points):
+        k = int(np.argmin(np.linalg.norm(tr.position - vp[:3], axis=1)))
+        assert np.linalg.norm(tr.position[k] - vp[:3]) < 1e-3
+        assert np.rad2deg(qt.angle(tr.quaternion[k], vp[3:])) < 0.1
+
+
+def test_orientation_is_continuous_through_the_goal_changes(packing):
+    _, _, tr = packing
+    assert np.all(np.abs(np.linalg.norm(tr.quaternion, axis=1) - 1) < 1e-12)
+    assert np.all(np.sum(tr.quaternion[1:] * tr.quaternion[:-1], axis=1) > 0)  # no sign flips
+    step_angle = qt.angle(tr.quaternion[1:], tr.quaternion[:-1])
+    assert np.max(step_angle) <= 1.01 * DT * np.max(np.linalg.norm(tr.omega, axis=1)) + 1e-9
+    # ω changes by at most dt·max||ω̇|| per step (no jumps at the 30 Hz box updates)
+    dw = np.linalg.norm(np.diff(tr.omega, axis=0), axis=1)
+    assert np.max(dw) <= 1.05 * DT * np.max(np.linalg.norm(tr.domega, axis=1)) + 1e-9
+    # the stored rates are the time derivatives of the stored quaternion
+    fd = np.gradient(tr.quaternion, tr.t, axis=0)
+    q_dot = 0.5 * qt.product(np.column_stack([np.zeros(len(tr.t)), tr.omega]), tr.quaternion)
+    assert np.max(np.abs(fd[1:-1] - q_dot[1:-1])) < 2e-3
+
+
+def test_classical_pose_dmp_runs_the_goal_change_scenario():
+    sc = dataclasses.replace(get("pose_box_displaced"), dt=DT)
+    assert run_cell(get("pose_packing"), "dmp_pose").status == "not_applicable"  # no via-points
+    cell = run_cell(sc, "dmp_pose")
+    assert cell.status == "ok", cell.note
+    assert metrics.get("orientation_goal_error_deg").fn(cell) < 0.5
+    assert metrics.get("angular_velocity_peak").fn(cell) > 0
+    assert run_cell(sc, "dmp_pp").status == "not_applicable"  # position variants lack it
+
+
+def test_pose_inputs_are_validated_and_normalised():
+    demo = packing_demo()
+    v = variants.create("dmp_pp_pose")
+    v.fit(demo)
+    y0 = demo.y[0].copy()
+    y0[3:] *= -3.0  # same orientation, other sign and scale
+    st = v.start(y0, demo.y[-1], 5.0)
+    np.testing.assert_allclose(st.y[3:], -demo.y[0, 3:], atol=1e-15)  # normalised, sign kept
+    assert v.goal[3:] @ st.y[3:] > 0  # the goal is moved to the start's hemisphere
+    with pytest.raises(ValueError, match="7-vectors"):
+        v.set_goal([0.0, 0.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="zero norm"):
+        v.set_goal([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="7-vectors"):
+        v.set_via_points("box", np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="7"):
+        PoseDemo(np.arange(3.0), np.zeros((3, 3)))
+
+
+def test_orientation_wrapper_on_any_position_variant_reaches_the_goal():
+    demo = packing_demo()
+    q = demo.quaternion
+    ori = OrientationVariant(variants.create("dmp_pp"))
+    assert ori.supports("orientation") and ori.supports("via_points")
+    ori.fit(variants.Demo(demo.t, q))
+    goal = qt.product(qt.exp(np.array([0.0, 0.0, 0.4])), q[-1])
+    traj = ori.rollout(q[0], -goal, 3.0, 0.005)  # the goal's sign does not matter
+    assert np.rad2deg(qt.angle(traj.y[-1], goal)) < 0.05
+    # with unchanged goal the wrapper reproduces the demo's orientation path
+    same = ori.rollout(q[0], q[-1], demo.duration, 0.01)
+    k = np.searchsorted(same.t, demo.duration / 2)
+    mid = q[np.searchsorted(demo.t, same.t[k])]
+    assert np.rad2deg(qt.angle(same.y[k], mid)) < 1.0

@@ -1,0 +1,696 @@
+"""Kinematic limits through a velocity-tracking MPC (paper Sec. 4.4, Fig. 5-6; spec variants.md §7).
+
+A reference generator (DMP++, or the GMP with classical scaling
+``y_s = K_s (W^T φ - ŷ_d0) + y_0``, ``K_s = diag((g - y_0)/(ĝ_d - ŷ_d0))``)
+gives ``(y_s, ẏ_s)`` on a horizon; the MPC of [21] re-plans every control
+cycle the weights ``w`` of a separate truncated GMP (30 kernels, a_h = 1.5,
+``ψ < 1e-8`` set to 0) plus one slack per derivative order and DoF::
+
+    min  Σ_k q_v ||φ̇_kᵀ w - ẏ_s(s_k)||² + q_p ||φ_kᵀ w - y_s(s_k)||²   (final state if s_k ≥ 1)
+         + N_h σᵀ diag(1e5, 1e2, 1) σ + 1e-6 ||x||²
+         + 1e3 (φ(1)ᵀw - g)² + 1e2 (φ̇(1)ᵀw)² + 1e1 (φ̈(1)ᵀw)² + 1e3 Σ_v (φ(s_v)ᵀw - y_v)²
+    s.t. lb_o ≤ φ_k^(o)ᵀ w - σ_o ≤ ub_o   (o = pos, vel, acc; k = 1..N_h)   soft limits
+         |σ_o| ≤ σ̄_o                                                       hard = soft ± σ̄
+         |φ^(o)(1)ᵀ w - [g, 0, 0]_o| ≤ (1e-4, 1e-3, 1e-1)_o                   final state (ṡ_d)
+         [φ, φ̇, φ̈](s)ᵀ w = [y, ẏ, ÿ]                                         current state
+         |φ(s_v)ᵀ w - y_v| ≤ 1e-3, φ̇(s_v)ᵀw, φ̈(s_v)ᵀw within the soft limits (first 3 with s_v ≥ s)
+
+The horizon phases come from the canonical system (eq. (5)) integrated from
+the current ``(s, ṡ)`` at 0, 0.1, ..., 0.9 s.  The sparse QP is built ONCE;
+each cycle only the values of ``P``, ``A``, ``q``, ``l``, ``u`` are updated
+(fixed sparsity: dense kernel rows) and OSQP (eps_abs 1e-3, eps_rel 1e-5,
+max_iter 12000) is warm-started from the previous primal/dual solution.
+
+Deviation from spec §7 (``MPCSettings.relax_current_limits``, on by default):
+the limit rows of the first horizon point (k = 0, the current phase) are
+widened to contain the current state.  That point is pinned by the state
+equality, so its limit rows are either redundant or -- once the plant's
+PD correction has pushed ``ÿ`` past a hard limit by the solver tolerance
+(eps_abs = 1e-3 times the gain 300) -- make the QP infeasible although the
+plan could recover.  Measured: without it the classical-scaling run fails
+(primal infeasible) at t = 0.74 s when ``ÿ`` reaches 1.01 > 1.0.  Set it to
+False for the strict formulation.
+
+Plant (spec §7): ``ÿ = 300 (y_mpc - y) + 60 (ẏ_mpc - ẏ) + ÿ_mpc`` with the MPC
+solution at the current ``(s, ṡ, s̈)``, then Euler.  A solver failure
+(status other than solved / solved-inaccurate, or a slack beyond its limit by
+more than 5e-4) raises :class:`MPCFailure` (default) or, with
+``on_failure="record"``, is counted in :attr:`LimitedVariant.info` while the
+last feasible plan is kept -- it is never silent.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from variants.base import (
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    StoppingRule,
+    Variant,
+    store_params,
+)
+from variants.canonical import CanonicalSystem
+from variants.dmp_pp import DMPPlusPlus
+from variants.gmp import GMP
+from variants.kernels import GaussianBasis
+from variants.scaling import make_scaling
+
+ORDERS = ("position", "velocity", "acceleration")
+_OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+class MPCFailure(RuntimeError):
+    """The kinematic-limits MPC found no admissible solution (infeasible limits, slack overrun)."""
+
+    def __init__(self, message: str, status: str, t: float) -> None:
+        super().__init__(message)
+        self.status = status
+        self.t = t
+
+
+# --------------------------------------------------------------------------- #
+# limits
+# --------------------------------------------------------------------------- #
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Soft limits and slack bounds per order (rows: position, velocity, acceleration).
+
+    Attributes
+    ----------
+    lower, upper : numpy.ndarray, shape (3, n)
+        Soft limits (``±inf`` where unlimited).
+    slack : numpy.ndarray, shape (3, n)
+        Slack bound ``σ̄``: the hard limits are ``lower - σ̄`` and ``upper + σ̄``.
+    """
+
+    lower: FloatArray
+    upper: FloatArray
+    slack: FloatArray
+
+    @classmethod
+    def from_spec(cls, spec: Mapping[str, Any] | KinematicLimits | None, n: int) -> KinematicLimits:
+        """Build from a mapping of ``(lower, upper)`` per order and ``"slack": (σp, σv, σa)``.
+
+        Keys: ``"position"``, ``"velocity"``, ``"acceleration"``, ``"slack"``.
+
+        Missing orders are unlimited; bounds may be scalars or per-DoF sequences.
+
+        Raises
+        ------
+        ValueError
+            For unknown keys, lower > upper or a negative slack.
+        """
+        if isinstance(spec, KinematicLimits):
+            return spec
+        spec = dict(spec or {})
+        unknown = set(spec) - {*ORDERS, "slack"}
+        if unknown:
+            raise ValueError(f"unknown limit keys {sorted(unknown)}; use {[*ORDERS, 'slack']}")
+        lo = np.full((3, n), -np.inf)
+        hi = np.full((3, n), np.inf)
+        for o, key in enumerate(ORDERS):
+            if key in spec:
+                pair = spec[key]
+                if len(pair) != 2:
+                    raise ValueError(f"limits['{key}'] must be (lower, upper), got {pair!r}")
+                lo[o] = np.broadcast_to(np.asarray(pair[0], dtype=float), (n,))
+                hi[o] = np.broadcast_to(np.asarray(pair[1], dtype=float), (n,))
+        slack = np.zeros((3, n))
+        if "slack" in spec:
+            s = np.asarray(spec["slack"], dtype=float)
+            if s.shape[0] != 3:
+                raise ValueError(f"limits['slack'] needs 3 values (pos, vel, acc), got {s.shape}")
+            slack[:] = s.reshape(3, -1) if s.ndim == 2 else s[:, None]
+        if np.any(lo > hi):
+            raise ValueError("a lower kinematic limit exceeds its upper limit")
+        if np.any(slack < 0) or not np.all(np.isfinite(slack)):
+            raise ValueError("slack limits must be finite and >= 0")
+        return cls(lo, hi, slack)
+
+    @property
+    def hard_lower(self) -> FloatArray:
+        """``lower - slack``."""
+        return self.lower - self.slack
+
+    @property
+    def hard_upper(self) -> FloatArray:
+        """``upper + slack``."""
+        return self.upper + self.slack
+
+
+# --------------------------------------------------------------------------- #
+# the MPC
+# --------------------------------------------------------------------------- #
+@dataclass(frozen=True)
+class MPCSettings:
+    """Weights and tolerances of the MPC (spec §7 / scenarios.md §4 defaults)."""
+
+    n_kernels: int = 30
+    kernel_width: float = 1.5
+    truncate: float = 1e-8
+    horizon: int = 10
+    horizon_dt: float = 0.1
+    q_pos: float = 0.0
+    q_vel: float = 1.0
+    slack_cost: tuple[float, float, float] = (1e5, 1e2, 1.0)
+    regularization: float = 1e-6
+    final_cost: tuple[float, float, float] = (1e3, 1e2, 1e1)
+    final_tol: tuple[float, float, float] = (1e-4, 1e-3, 1e-1)
+    via_cost: float = 1e3
+    via_tol: float = 1e-3
+    max_via: int = 3
+    eps_abs: float = 1e-3
+    eps_rel: float = 1e-5
+    max_iter: int = 12000
+    slack_violation_tol: float = 5e-4
+    polishing: bool = False
+    relax_current_limits: bool = True
+
+
+@dataclass
+class MPCSolution:
+    """One MPC solve: weights ``w`` (N, n), slacks (3, n), OSQP status and wall time."""
+
+    w: FloatArray
+    slack: FloatArray
+    status: str
+    ok: bool
+    solve_time: float
+    iterations: int
+
+
+class KinematicLimitsMPC:
+    """The QP of the module docstring, built once and updated in place every cycle.
+
+    Parameters
+    ----------
+    n_dof : int
+        Number of DoFs.
+    limits : KinematicLimits
+        Soft limits and slack bounds.
+    sdot_d : float
+        Nominal phase speed ``1/T_f`` (for the final-state rows).
+    settings : MPCSettings
+    """
+
+    def __init__(
+        self, n_dof: int, limits: KinematicLimits, sdot_d: float, settings: MPCSettings
+    ) -> None:
+        self.n = n = int(n_dof)
+        self.cfg = cfg = settings
+        self.limits = limits
+        self.basis = GaussianBasis(cfg.n_kernels, cfg.kernel_width, truncate=cfg.truncate)
+        N, H, V = cfg.n_kernels, cfg.horizon, cfg.max_via
+        self.N = N
+        self.nw = N * n
+        self.nx = self.nw + 3 * n
+        # row layout per DoF block (all DoFs share the regressors)
+        self._r_lim, self._r_fin, self._r_cur, self._r_via = 0, 3 * H, 3 * H + 3, 3 * H + 6
+        self.rows_per_dof = 3 * H + 6 + 3 * V
+        self.m = self.rows_per_dof * n + 3 * n
+        self._dense_A = np.zeros((self.m, self.nx))
+        self._dense_P = np.zeros((self.nx, self.nx))
+        # constant parts: slack columns of the limit rows, slack box rows, slack cost
+        for d in range(n):
+            base = d * self.rows_per_dof
+            for o in range(3):
+                self._dense_A[base + o * H : base + (o + 1) * H, self.nw + o * n + d] = -1.0
+        for j in range(3 * n):
+            self._dense_A[self.rows_per_dof * n + j, self.nw + j] = 1.0
+        sc = 2.0 * (H * np.repeat(np.asarray(cfg.slack_cost, dtype=float), n) + cfg.regularization)
+        self._dense_P[self.nw :, self.nw :] = np.diag(sc)
+        phi1, d1, d2 = self.basis.derivatives(1.0)
+        self._final_rows = np.vstack([phi1, d1 * sdot_d, d2 * sdot_d * sdot_d])
+        fc = np.asarray(cfg.final_cost, dtype=float)
+        self._P_final = self._final_rows.T @ (fc[:, None] * self._final_rows)
+        # sparsity: dense kernel blocks, fixed for the whole run
+        pattern_A = self._dense_A != 0
+        for d in range(n):
+            base = d * self.rows_per_dof
+            pattern_A[base : base + self.rows_per_dof, d * N : (d + 1) * N] = True
+        pattern_P = np.zeros((self.nx, self.nx), dtype=bool)
+        for d in range(n):
+            pattern_P[d * N : (d + 1) * N, d * N : (d + 1) * N] = True
+        pattern_P[self.nw :, self.nw :] = np.eye(3 * n, dtype=bool)
+        pattern_P = np.triu(pattern_P)
+        self._A_idx = self._csc_index(pattern_A)
+        self._P_idx = self._csc_index(pattern_P)
+        self._A_csc = sp.csc_matrix(pattern_A.astype(float))
+        self._P_csc = sp.csc_matrix(pattern_P.astype(float))
+        self._l = np.zeros(self.m)
+        self._u = np.zeros(self.m)
+        self._q = np.zeros(self.nx)
+        sl = limits.slack.ravel()  # order-major, matches the slack columns
+        self._l[self.rows_per_dof * n :] = -sl
+        self._u[self.rows_per_dof * n :] = sl
+        self._solver: osqp.OSQP | None = None
+        self.goal = np.zeros(n)
+
+    @staticmethod
+    def _csc_index(pattern: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = sp.csc_matrix(pattern.astype(float))
+        cols = np.repeat(np.arange(pattern.shape[1]), np.diff(m.indptr))
+        return m.indices.copy(), cols
+
+    def regressors(
+        self, s: FloatArray, sdot: FloatArray, sddot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``φ, φ̇, φ̈`` in time at phases ``s`` (M,) with speeds/accelerations (M,)."""
+        phi, d1, d2 = self.basis.derivatives(np.asarray(s, dtype=float))
+        sd = np.asarray(sdot, dtype=float)[..., None]
+        sdd = np.asarray(sddot, dtype=float)[..., None]
+        return phi, d1 * sd, d2 * sd * sd + d1 * sdd
+
+    def evaluate(
+        self, w: FloatArray, s: float, sdot: float, sddot: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Position, velocity, acceleration of the planned GMP ``w`` (N, n) at one phase."""
+        phi, dphi, ddphi = self.regressors(np.array(s), np.array(sdot), np.array(sddot))
+        return phi @ w, dphi @ w, ddphi @ w
+
+    def solve(
+        self,
+        s_h: FloatArray,
+        sdot_h: FloatArray,
+        sddot_h: FloatArray,
+        ref_pos: FloatArray,
+        ref_vel: FloatArray,
+        current: tuple[float, float, float, FloatArray, FloatArray, FloatArray],
+        via: list[tuple[float, FloatArray]],
+    ) -> MPCSolution:
+        """Update the QP for this cycle and solve it (warm-started).
+
+        Parameters
+        ----------
+        s_h, sdot_h, sddot_h : numpy.ndarray, shape (N_h,)
+            Horizon phases, phase speeds and accelerations.
+        ref_pos, ref_vel : numpy.ndarray, shape (N_h, n)
+            Reference position and velocity at the horizon phases.
+        current : tuple
+            ``(s, ṡ, s̈, y, ẏ, ÿ)`` of the plant now.
+        via : list of (s_v, y_v)
+            Active via-points with ``s_v >= s`` (at most ``max_via`` are used).
+        """
+        cfg, n, N, H = self.cfg, self.n, self.N, self.cfg.horizon
+        lim = self.limits
+        s, sd, sdd, y, dy, ddy = current
+        past = s_h >= 1.0
+        ref_pos = np.where(past[:, None], self.goal, ref_pos)
+        ref_vel = np.where(past[:, None], 0.0, ref_vel)
+        Rp, Rv, Ra = self.regressors(s_h, sdot_h, sddot_h)
+        cp, cv, ca = self.regressors(np.array([s]), np.array([sd]), np.array([sdd]))
+        via = sorted(via, key=lambda v: v[0])[: cfg.max_via]
+        Pw = cfg.q_vel * (Rv.T @ Rv) + self._P_final + cfg.regularization * np.eye(N)
+        if cfg.q_pos:
+            Pw += cfg.q_pos * (Rp.T @ Rp)
+        qw = -(cfg.q_vel * (Rv.T @ ref_vel) + cfg.q_pos * (Rp.T @ ref_pos))  # (N, n)
+        qw -= cfg.final_cost[0] * np.outer(self._final_rows[0], self.goal)
+        via_rows = []
+        for sv, yv in via:
+            pv, vv, av = self.regressors(np.array([sv]), np.array([sd]), np.array([0.0]))
+            Pw += cfg.via_cost * np.outer(pv[0], pv[0])
+            qw -= cfg.via_cost * np.outer(pv[0], yv)
+            via_rows.append((pv[0], vv[0], av[0], yv))
+        A, lo, up = self._dense_A, self._l, self._u
+        inf = np.inf
+        for d in range(n):
+            b = d * self.rows_per_dof
+            cols = slice(d * N, (d + 1) * N)
+            self._dense_P[cols, cols] = 2.0 * Pw
+            self._q[cols] = 2.0 * qw[:, d]
+            for o, R in enumerate((Rp, Rv, Ra)):
+                A[b + o * H : b + (o + 1) * H, cols] = R
+                lo[b + o * H : b + (o + 1) * H] = lim.lower[o, d]
+                up[b + o * H : b + (o + 1) * H] = lim.upper[o, d]
+                if cfg.relax_current_limits:  # k = 0 is pinned by the state equality
+                    x_now = (y, dy, ddy)[o][d]
+                    lo[b + o * H] = min(lim.lower[o, d], x_now)
+                    up[b + o * H] = max(lim.upper[o, d], x_now)
+            f = b + self._r_fin
+            A[f : f + 3, cols] = self._final_rows
+            tol = np.asarray(cfg.final_tol)
+            lo[f : f + 3] = np.array([self.goal[d], 0.0, 0.0]) - tol
+            up[f : f + 3] = np.array([self.goal[d], 0.0, 0.0]) + tol
+            c = b + self._r_cur
+            A[c : c + 3, cols] = np.vstack([cp[0], cv[0], ca[0]])
+            lo[c : c + 3] = up[c : c + 3] = (y[d], dy[d], ddy[d])
+            for j in range(cfg.max_via):
+                r = b + self._r_via + 3 * j
+                if j < len(via_rows):
+                    pv, vv, av, yv = via_rows[j]
+                    A[r : r + 3, cols] = np.vstack([pv, vv, av])
+                    lo[r : r + 3] = (yv[d] - cfg.via_tol, lim.lower[1, d], lim.lower[2, d])
+                    up[r : r + 3] = (yv[d] + cfg.via_tol, lim.upper[1, d], lim.upper[2, d])
+                else:
+                    A[r : r + 3, cols] = 0.0
+                    lo[r : r + 3] = -inf
+                    up[r : r + 3] = inf
+        Ax = A[self._A_idx]
+        Px = self._dense_P[self._P_idx]
+        if self._solver is None:
+            self._A_csc.data[:] = Ax
+            self._P_csc.data[:] = Px
+            self._solver = osqp.OSQP()
+            self._solver.setup(
+                self._P_csc,
+                self._q,
+                self._A_csc,
+                lo,
+                up,
+                eps_abs=cfg.eps_abs,
+                eps_rel=cfg.eps_rel,
+                max_iter=cfg.max_iter,
+                warm_starting=True,
+                polishing=cfg.polishing,
+                verbose=False,
+            )
+        else:
+            self._solver.update(q=self._q, l=lo, u=up, Px=Px, Ax=Ax)
+        t0 = time.perf_counter()
+        res = self._solver.solve(raise_error=False)
+        elapsed = time.perf_counter() - t0
+        status = res.info.status_val
+        ok = status in _OK and res.x is not None and np.all(np.isfinite(res.x))
+        x = res.x if ok else np.full(self.nx, np.nan)
+        w = x[: self.nw].reshape(n, N).T.copy()
+        slack = x[self.nw :].reshape(3, n).copy()
+        if ok and np.any(np.abs(slack) > lim.slack + cfg.slack_violation_tol):
+            ok = False
+            status_name = "slack limit exceeded"
+        else:
+            status_name = str(res.info.status)
+        return MPCSolution(w, slack, status_name, bool(ok), elapsed, int(res.info.iter))
+
+
+# --------------------------------------------------------------------------- #
+# reference generators
+# --------------------------------------------------------------------------- #
+class ReferenceGenerator(Protocol):
+    """What the limits MPC needs from a reference (spec §7: only ``y_s`` and ``ẏ_s``)."""
+
+    def fit(self, demo: Demo) -> None: ...
+    def start(self, y0: FloatArray, goal: FloatArray, duration: float) -> None: ...
+    def set_goal(self, goal: FloatArray) -> None: ...
+    def add_via_point(self, key: str, s: float, y: FloatArray) -> None: ...
+    def remove_via_point(self, key: str) -> None: ...
+    def update(self, dt: float) -> None: ...
+    def reference(self, s: FloatArray, sdot: FloatArray) -> tuple[FloatArray, FloatArray]: ...
+
+
+class DMPPlusPlusReference:
+    """DMP++ (spec §5) as reference; via-points enter with their known phase (spec §5.10)."""
+
+    def __init__(self, **params: Any) -> None:
+        self.dmp = DMPPlusPlus(**params)
+
+    def fit(self, demo: Demo) -> None:
+        self.dmp.fit(demo)
+
+    def start(self, y0: FloatArray, goal: FloatArray, duration: float) -> None:
+        self.dmp.start(y0, goal, duration)
+
+    def set_goal(self, goal: FloatArray) -> None:
+        self.dmp.set_goal(goal)
+
+    def add_via_point(self, key: str, s: float, y: FloatArray) -> None:
+        self.dmp.set_via_points(key, y[None, :], [s])
+
+    def remove_via_point(self, key: str) -> None:
+        self.dmp.clear_via_points(key)
+
+    def update(self, dt: float) -> None:
+        """Per-cycle DMP++ update (goal, via-points, current state; spec §5.9)."""
+        self.dmp.step(dt)
+
+    def reference(self, s: FloatArray, sdot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``y_s(s)`` and ``ẏ_s(s; ṡ)`` with the current weights."""
+        pos, vel_s, _ = self.dmp.reference(s, sdot=1.0)
+        return pos, vel_s * np.asarray(sdot)[:, None]
+
+
+class ClassicalScalingReference:
+    """GMP with classical scaling ``y_s = K_s (W^T φ - ŷ_d0) + y_0`` (spec §7); no via-points."""
+
+    def __init__(self, n_kernels: int = 25, kernel_width: float = 1.5) -> None:
+        self.n_kernels, self.kernel_width = int(n_kernels), float(kernel_width)
+        self.scaling = make_scaling("classical")
+
+    def fit(self, demo: Demo) -> None:
+        self.gmp = GMP.fit(demo, self.n_kernels, self.kernel_width)
+
+    def start(self, y0: FloatArray, goal: FloatArray, duration: float) -> None:
+        self.y0 = y0.copy()
+        self.set_goal(goal)
+
+    def set_goal(self, goal: FloatArray) -> None:
+        """``K_s = diag((g - y_0)/(ĝ_d - ŷ_d0))`` with the learned endpoints."""
+        self.KsT = self.scaling.matrix(self.gmp.goal - self.gmp.y0, goal - self.y0).T.copy()
+
+    def add_via_point(self, key: str, s: float, y: FloatArray) -> None:
+        return None  # ignored: only the MPC enforces via-points (spec §7)
+
+    def remove_via_point(self, key: str) -> None:
+        return None
+
+    def update(self, dt: float) -> None:
+        return None
+
+    def reference(self, s: FloatArray, sdot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        phi, d1, _ = self.gmp.basis.derivatives(s)
+        pos = (phi @ self.gmp.W - self.gmp.y0) @ self.KsT + self.y0
+        vel = (d1 @ self.gmp.W) @ self.KsT * np.asarray(sdot)[:, None]
+        return pos, vel
+
+
+# --------------------------------------------------------------------------- #
+# the executable variants
+# --------------------------------------------------------------------------- #
+@dataclass
+class _Via:
+    s: float
+    y: FloatArray
+    active: bool = False
+
+
+class LimitedVariant(Variant):
+    """Reference generator + kinematic-limits MPC + plant, as one :class:`Variant`.
+
+    Each :meth:`step`: apply goal/via-point changes, activate via-points whose
+    phase is within ``lookahead`` seconds (``s_v - lookahead/T_f ≤ s ≤ s_v``),
+    update the reference, solve the MPC on the horizon, then integrate the
+    plant ``ÿ = K_p (y_mpc - y) + K_d (ẏ_mpc - ẏ) + ÿ_mpc`` (Euler) and the
+    canonical system.
+
+    Parameters
+    ----------
+    limits : mapping or KinematicLimits, optional
+        ``{"position": (lo, hi), "velocity": ..., "acceleration": ..., "slack": (σp, σv, σa)}``;
+        unlimited when omitted.
+    lookahead : float
+        Via-point activation time ahead of its phase [s] (1.0, spec §7).
+    plant_gains : (float, float)
+        ``K_p, K_d`` of the plant (300, 60).
+    d1, d2, k2 : float
+        Canonical system gains (30, 100, 2000).
+    on_failure : {"raise", "record"}
+        Raise :class:`MPCFailure`, or count the failure and keep the last plan.
+    reference_params : dict, optional
+        Keywords of the reference generator.
+    **mpc : Any
+        Overrides of :class:`MPCSettings` fields.
+    """
+
+    capabilities: ClassVar[frozenset[str]] = frozenset(
+        {"online_goal", "via_points", "kinematic_limits"}
+    )
+    stopping = StoppingRule(extra_time=0.0)
+
+    def __init__(
+        self,
+        limits: Mapping[str, Any] | KinematicLimits | None = None,
+        lookahead: float = 1.0,
+        plant_gains: tuple[float, float] = (300.0, 60.0),
+        d1: float = 30.0,
+        d2: float = 100.0,
+        k2: float = 2000.0,
+        on_failure: str = "raise",
+        reference_params: Mapping[str, Any] | None = None,
+        **mpc: Any,
+    ) -> None:
+        super().__init__()
+        store_params(self, locals())
+        if on_failure not in ("raise", "record"):
+            raise ValueError(f"on_failure must be 'raise' or 'record', got {on_failure!r}")
+        unknown = set(mpc) - set(MPCSettings.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown MPC settings {sorted(unknown)}")
+        self.limits_spec = limits
+        self.lookahead = float(lookahead)
+        self.Kp, self.Kd = (float(g) for g in plant_gains)
+        self.settings = MPCSettings(**mpc)
+        self.on_failure = on_failure
+        self._gains = (float(d1), float(d2), float(k2))
+        self.reference_generator = self._make_reference(dict(reference_params or {}))
+
+    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+        raise NotImplementedError
+
+    @property
+    def info(self) -> dict[str, Any]:
+        """Solver statistics of the running execution (for ``CellResult.info``)."""
+        times = np.asarray(self._solve_times) if getattr(self, "_solve_times", None) else None
+        out: dict[str, Any] = {
+            "solver_failures": int(getattr(self, "_failures", 0)),
+            "solver_statuses": dict(getattr(self, "_statuses", {})),
+            "max_slack": getattr(self, "_max_slack", np.zeros(0)).tolist(),
+        }
+        if times is not None:
+            out["solve_time_median_s"] = float(np.median(times))
+            out["solve_time_p99_s"] = float(np.percentile(times, 99))
+        return out
+
+    # ---------------------------------------------------------------- hooks
+    def _fit(self, demo: Demo) -> None:
+        self.reference_generator.fit(demo)
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        n = y0.shape[0]
+        self.limits_ = KinematicLimits.from_spec(self.limits_spec, n)
+        if np.any(y0 < self.limits_.hard_lower[0]) or np.any(y0 > self.limits_.hard_upper[0]):
+            raise ValueError(f"start {y0} lies outside the hard position limits")
+        self._check_goal(goal)
+        self.reference_generator.start(y0, goal, duration)
+        self._phase = CanonicalSystem(*self._gains)
+        self._phase.reset(duration)
+        self._pred = CanonicalSystem(*self._gains)
+        self._pred.reset(duration)
+        self.mpc = KinematicLimitsMPC(n, self.limits_, 1.0 / duration, self.settings)
+        self.mpc.goal = goal.copy()
+        self._vias: dict[str, list[_Via]] = {}
+        self._y, self._dy, self._ddy = y0.copy(), np.zeros(n), np.zeros(n)
+        self._t = 0.0
+        self._w: FloatArray | None = None
+        self._solve_times: list[float] = []
+        self._failures = 0
+        self._statuses: dict[str, int] = {}
+        self._max_slack = np.zeros((3, n))
+        return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._ddy.copy())
+
+    def _check_goal(self, goal: FloatArray) -> None:
+        lim = self.limits_
+        if np.any(goal < lim.hard_lower[0]) or np.any(goal > lim.hard_upper[0]):
+            raise ValueError(
+                f"goal {goal} lies outside the hard position limits "
+                f"[{lim.hard_lower[0]}, {lim.hard_upper[0]}]: the MPC is infeasible"
+            )
+
+    def _horizon(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        H, h = self.settings.horizon, self.settings.horizon_dt
+        p = self._pred
+        p.s, p.sdot, p.sddot = self._phase.s, self._phase.sdot, self._phase.sddot
+        s, sd, sdd = np.empty(H), np.empty(H), np.empty(H)
+        for k in range(H):
+            if k:
+                p.step(h)
+            s[k], sd[k], sdd[k] = p.s, p.sdot, p.sddot
+        return s, sd, sdd
+
+    def _search(self, points: FloatArray) -> FloatArray:
+        """Forward sequential nearest-point phase search on the reference (60 samples)."""
+        lo = min(self._phase.s, 1.0)
+        out = np.empty(points.shape[0])
+        for j, y in enumerate(points):
+            grid = np.linspace(lo, 1.0, 60)
+            pos, _ = self.reference_generator.reference(grid, np.full(60, self._phase.sdot_d))
+            lo = float(grid[int(np.argmin(np.linalg.norm(pos - y, axis=1)))])
+            out[j] = lo
+        return out
+
+    def _apply_changes(self, changes: Changes) -> None:
+        ref = self.reference_generator
+        if changes.goal is not None:
+            self._check_goal(changes.goal)
+            ref.set_goal(changes.goal)
+            self.mpc.goal = changes.goal.copy()
+        for name in changes.removed:
+            for j, v in enumerate(self._vias.pop(name, [])):
+                if v.active:
+                    ref.remove_via_point(f"{name}#{j}")
+        for name, (pts, phases) in changes.added.items():
+            ph = self._search(pts) if phases is None else phases
+            self._vias[name] = [_Via(float(s), y.copy()) for s, y in zip(ph, pts, strict=True)]
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        self._apply_changes(changes)
+        ph = self._phase
+        s, sd, sdd = ph.s, ph.sdot, ph.sddot
+        ahead = self.lookahead * ph.sdot_d
+        ref = self.reference_generator
+        active: list[tuple[float, FloatArray]] = []
+        for name, vias in self._vias.items():
+            for j, v in enumerate(vias):
+                if not v.active and v.s - ahead <= s <= v.s:
+                    ref.add_via_point(f"{name}#{j}", v.s, v.y)
+                    v.active = True
+                if v.active and v.s >= s:
+                    active.append((v.s, v.y))
+        ref.update(dt)
+        s_h, sd_h, sdd_h = self._horizon()
+        pos, vel = ref.reference(s_h, sd_h)
+        sol = self.mpc.solve(
+            s_h, sd_h, sdd_h, pos, vel, (s, sd, sdd, self._y, self._dy, self._ddy), active
+        )
+        self._solve_times.append(sol.solve_time)
+        self._statuses[sol.status] = self._statuses.get(sol.status, 0) + 1
+        if sol.ok:
+            self._w = sol.w
+            self._max_slack = np.maximum(self._max_slack, np.abs(sol.slack))
+        else:
+            self._failures += 1
+            if self.on_failure == "raise" or self._w is None:
+                raise MPCFailure(
+                    f"{self.name}: kinematic-limits MPC failed at t = {self._t:.4g} s "
+                    f"(s = {s:.4g}): OSQP status '{sol.status}' -- limits infeasible?",
+                    sol.status,
+                    self._t,
+                )
+        w = self._w
+        ym, dym, ddym = self.mpc.evaluate(w, s, sd, sdd)
+        ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
+        self._y = self._y + dt * self._dy
+        self._dy = self._dy + dt * ddy
+        ph.step(dt)
+        self._t += dt
+        ym, dym, ddym = self.mpc.evaluate(w, ph.s, ph.sdot, ph.sddot)
+        self._ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
+        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._ddy.copy())
+
+
+class MPCDMPPlusPlus(LimitedVariant):
+    """DMP++ feeding the kinematic-limits MPC (paper Fig. 5, blue curve of Fig. 6)."""
+
+    name = "mpc_dmp_pp"
+    label = "DMP++ + MPC"
+
+    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+        return DMPPlusPlusReference(**params)
+
+
+class MPCClassical(LimitedVariant):
+    """GMP with classical scaling feeding the kinematic-limits MPC (mustard curve of Fig. 6)."""
+
+    name = "mpc_classical"
+    label = "DMP (classical scaling) + MPC"
+
+    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+        return ClassicalScalingReference(**params)

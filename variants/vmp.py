@@ -1,0 +1,331 @@
+"""VMP (Zhou et al. 2019) as adapted in the DMP++ paper (eq. (18)) and its MATLAB code (spec §6).
+
+Model (paper eq. (18))::
+
+    y(s) = f_p(s) + A^T phi_2(s),      phi_2(s) = [1, s, s^2, s^3, s^4, s^5]^T
+
+with ``f_p = W^T phi(s)`` the GMP of spec §1 (N = 25, a_h = 1.5, least
+squares) *without* any scaling or offset, and ``A`` (6, n) re-solved
+
+* at :meth:`VMP.start`, between ``(0, y_0, 0, 0)`` and ``(1, g, 0, 0)``;
+* at every control step, with the **continuity rule**: the left end is the
+  current point ``s_1 = s`` (or ``s_1 = s_2 - 5e-3`` if ``|s_1 - s_2| < 5e-3``)
+  with position, velocity and acceleration taken from the current reference
+  (the old ``A``); the right end is the next entry ``i_2`` of the via-point list
+  (start, goal and all registered via-points, sorted by phase), the first from
+  the second entry on with ``s_{v,i_2} > s`` (the last one if there is none);
+* right after a via-point group is added.
+
+``A`` is the exact solution of the 6x6 system "position, velocity and
+acceleration of ``A^T phi_2`` at ``s_1`` and ``s_2`` equal the residuals
+``h = y_v - f_p``, ``dh = dy_v - df_p``, ``ddh = ddy_v - ddf_p``" (rows taken
+with the current ``sdot`` and ``sddot = 0``).  Every row and its value carry
+the same factor ``sdot`` or ``sdot^2``, so the system is solved in the phase
+domain, where it is independent of ``sdot``.  Registered via-points carry the
+demo's velocity and acceleration at their phase (``W^T phi'(s_v) sdot``,
+``W^T phi''(s_v) sdot^2``), i.e. zero derivative residuals; the start and
+the goal carry zero velocity and acceleration.
+
+Numerics (our implementation choice, not a change of the model): the quintic
+``A^T phi_2(s)`` is stored in the equivalent local basis
+``sum_k b_k sigma^k`` with ``sigma = (s - s_1)/(s_2 - s_1)``.  There the 6x6
+system is triangular up to one constant 3x3 block whose inverse is computed
+once, so a re-solve is a few vector operations, exact, and well conditioned
+even for the 5e-3 minimum gap (the monomial system has a condition number
+around 1e13 there).  :attr:`VMP.A` returns the monomial coefficients.
+
+Via-point phases (spec §6, differs from DMP++): a *forward* sequential search,
+for ``l = 1..L`` over 60 samples from the previous phase (initially the
+current one) to 1, of the closest point of the classically scaled demo
+``K_s (f_p(s) - f_p(0)) + y_0``, ``K_s = diag((g - y_0) ./ (f_p(1) - f_p(0)))``.
+Removing a group just deletes its entries.
+
+Execution is kinematic: the state is the reference at the current
+``(s, sdot, sddot)`` of the canonical system (paper eq. (5), d1 = 30), no
+transformation system is integrated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from variants.base import Changes, Demo, FloatArray, State, Variant, store_params
+from variants.canonical import CanonicalSystem
+from variants.gmp import GMP
+from variants.scaling import DiagonalScaling
+
+#: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
+_HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
+_HERMITE_RIGHT_INV = np.linalg.inv(_HERMITE_RIGHT)
+#: d^j/dsigma^j sigma^k at sigma = 1 for k = 0, 1, 2 and j = 0, 1, 2.
+_HERMITE_LEFT_AT_1 = np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 2.0], [0.0, 0.0, 2.0]])
+
+
+def poly_basis(s: float) -> FloatArray:
+    """Rows ``(phi_2(s), phi_2'(s), phi_2''(s))`` of the quintic, shape (3, 6) (eq. (18))."""
+    p = s ** np.arange(6.0)
+    d1 = np.array([0.0, 1.0, 2.0 * s, 3.0 * p[2], 4.0 * p[3], 5.0 * p[4]])
+    d2 = np.array([0.0, 0.0, 2.0, 6.0 * s, 12.0 * p[2], 20.0 * p[3]])
+    return np.vstack([p, d1, d2])
+
+
+@dataclass
+class _Quintic:
+    """``q(s) = sum_k b_k ((s - s1)/gap)^k``: the polynomial part ``A^T phi_2(s)``."""
+
+    s1: float
+    gap: float
+    b: FloatArray  # (6, n)
+
+    def rows(self, s: float) -> FloatArray:
+        """Rows mapping ``b`` to ``(q, q', q'')`` (s-derivatives) at ``s``, shape (3, 6)."""
+        x = (s - self.s1) / self.gap
+        ig = 1.0 / self.gap
+        p = x ** np.arange(6.0)
+        return np.array(
+            [
+                p,
+                [0.0, ig, 2.0 * x * ig, 3.0 * p[2] * ig, 4.0 * p[3] * ig, 5.0 * p[4] * ig],
+                np.array([0.0, 0.0, 2.0, 6.0 * x, 12.0 * p[2], 20.0 * p[3]]) * (ig * ig),
+            ]
+        )
+
+    def eval(self, s: float) -> FloatArray:
+        """``(q, q', q'')`` at ``s``, shape (3, n)."""
+        return self.rows(s) @ self.b
+
+    @classmethod
+    def hermite(cls, s1: float, left: FloatArray, s2: float, right: FloatArray) -> _Quintic:
+        """The quintic with value/first/second s-derivative ``left`` at ``s1``, ``right`` at ``s2``.
+
+        ``left`` and ``right`` are (3, n).  This is the unique solution of the
+        6x6 system of spec §6, written in ``sigma = (s - s1)/(s2 - s1)``: the
+        three left conditions give ``b_0..b_2`` directly and the right ones a
+        constant 3x3 system for ``b_3..b_5``.
+        """
+        gap = s2 - s1
+        b = np.empty((6, left.shape[1]))
+        b[0] = left[0]
+        b[1] = left[1] * gap
+        b[2] = left[2] * (0.5 * gap * gap)
+        scale = np.array([1.0, gap, gap * gap])[:, None]
+        b[3:] = _HERMITE_RIGHT_INV @ (right * scale - _HERMITE_LEFT_AT_1 @ b[:3])
+        return cls(s1, gap, b)
+
+    def monomial(self) -> FloatArray:
+        """The same polynomial in the monomial basis ``phi_2(s)``: ``A`` (6, n)."""
+        # sigma^k = ((s - s1)/gap)^k expanded with the binomial theorem.
+        A = np.zeros_like(self.b)
+        for k in range(6):
+            for j in range(k + 1):
+                A[j] += self.b[k] * comb(k, j) * (-self.s1) ** (k - j) / self.gap**k
+        return A
+
+
+@dataclass
+class _ViaGroup:
+    phases: FloatArray  # (L,)
+    points: FloatArray  # (L, n)
+    residuals: FloatArray  # (L, 3, n): (y_v - f_p, 0, 0) in the phase domain
+
+
+class VMP(Variant):
+    """Via-point movement primitive: GMP plus a re-solved 5th-order polynomial (spec §6).
+
+    Parameters
+    ----------
+    n_kernels : int
+        Number of Gaussian kernels of ``f_p`` (25).
+    kernel_width : float
+        Kernel std scaling ``a_h`` (1.5).
+    d1, d2, k2 : float
+        Canonical system gains of eq. (5) (30, 100, 2000).
+    n_search : int
+        Samples of the forward via-point phase search (60).
+    min_gap : float
+        Minimum phase distance of the left end from the right end (5e-3).
+    continuity : bool
+        Re-solve from the current point at every step (the paper's rule;
+        default).  ``False`` solves between the two via-points enclosing the
+        current phase (the original, static VMP).
+    """
+
+    name = "vmp"
+    label = "VMP"
+    capabilities = frozenset({"online_goal", "via_points"})
+
+    def __init__(
+        self,
+        n_kernels: int = 25,
+        kernel_width: float = 1.5,
+        d1: float = 30.0,
+        d2: float = 100.0,
+        k2: float = 2000.0,
+        n_search: int = 60,
+        min_gap: float = 5e-3,
+        continuity: bool = True,
+    ) -> None:
+        super().__init__()
+        store_params(self, locals())
+        if int(n_search) != n_search or n_search < 2:
+            raise ValueError(f"n_search must be an integer >= 2, got {n_search!r}")
+        if not 0.0 < min_gap < 1.0:
+            raise ValueError(f"min_gap must be in (0, 1), got {min_gap!r}")
+        self.n_kernels = int(n_kernels)
+        self.kernel_width = float(kernel_width)
+        self.n_search = int(n_search)
+        self.min_gap = float(min_gap)
+        self.continuity = bool(continuity)
+        self._canonical_gains = (float(d1), float(d2), float(k2))
+        CanonicalSystem(*self._canonical_gains)  # validate the gains now
+
+    # ------------------------------------------------------------------ fit
+    def _fit(self, demo: Demo) -> None:
+        self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
+        self.basis_ = self.gmp_.basis
+        self.W_ = self.gmp_.W
+        self._fp_rows0 = np.vstack(self.basis_.derivatives(0.0)) @ self.W_  # (3, n)
+        self._fp_rows1 = np.vstack(self.basis_.derivatives(1.0)) @ self.W_
+        self._search_scaling = DiagonalScaling()
+
+    # ---------------------------------------------------------------- start
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._phase = CanonicalSystem(*self._canonical_gains)
+        self._phase.reset(duration)
+        self._t = 0.0
+        self._groups: dict[str, _ViaGroup] = {}
+        self._start_res = -self._fp_rows0
+        self._start_res[0] += y0
+        self._set_goal(goal)
+        # init (spec §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
+        self._poly = _Quintic.hermite(0.0, self._start_res, 1.0, self._goal_res)
+        self._cur = np.vstack(self.basis_.derivatives(self._phase.s))
+        return self._state_now()
+
+    def _set_goal(self, goal: FloatArray) -> None:
+        self._g = goal
+        self._goal_res = -self._fp_rows1
+        self._goal_res[0] += goal
+        self._rebuild_list()
+
+    def _rebuild_list(self) -> None:
+        """The sorted via-point list: phases (m,) and residuals (m, 3, n)."""
+        phases = [np.array([0.0, 1.0])]
+        res = [np.stack([self._start_res, self._goal_res])]
+        for g in self._groups.values():
+            phases.append(g.phases)
+            res.append(g.residuals)
+        ph = np.concatenate(phases)
+        order = np.argsort(ph, kind="stable")
+        self._list_phases = ph[order]
+        self._list_res = np.concatenate(res)[order]
+
+    # ------------------------------------------------------------- helpers
+    def _state_now(self) -> State:
+        ph = self._phase
+        q = self._poly.eval(ph.s)
+        f = self._cur @ self.W_
+        y = f[0] + q[0]
+        ds = f[1] + q[1]
+        dy = ds * ph.sdot
+        ddy = (f[2] + q[2]) * (ph.sdot * ph.sdot) + ds * ph.sddot
+        self._y = y
+        return State(self._t, ph.s, y, dy, ddy)
+
+    def _solve(self, s: float) -> None:
+        """Re-solve ``A`` at phase ``s`` (continuity rule, spec §6)."""
+        phases = self._list_phases
+        m = phases.shape[0]
+        i2 = int(np.searchsorted(phases[1:], s, side="right")) + 1
+        i2 = min(i2, m - 1)
+        s2 = float(phases[i2])
+        if self.continuity:
+            s1 = s2 - self.min_gap if abs(s - s2) < self.min_gap else s
+            left = self._poly.eval(s1)
+        else:
+            s1 = float(phases[i2 - 1])
+            left = self._list_res[i2 - 1]
+        self._poly = _Quintic.hermite(s1, left, s2, self._list_res[i2])
+
+    def _search_phases(self, points: FloatArray, s_now: float) -> FloatArray:
+        """Forward sequential search against the classically scaled demo (spec §6)."""
+        fp0 = self._fp_rows0[0]
+        Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, self._g - self._y0)
+        k = np.diag(Ks)
+        phases = np.empty(points.shape[0])
+        s_lo = min(max(s_now, 0.0), 1.0)
+        for ell, point in enumerate(points):
+            grid = np.linspace(s_lo, 1.0, self.n_search)
+            path = (self.basis_.values(grid) @ self.W_ - fp0) * k + self._y0
+            s_lo = float(grid[int(np.argmin(np.linalg.norm(path - point, axis=1)))])
+            phases[ell] = s_lo
+        return phases
+
+    def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
+        if phases is None:
+            phases = self._search_phases(points, self._phase.s)
+        res = np.zeros((points.shape[0], 3, points.shape[1]))
+        res[:, 0] = points - self.basis_.values(phases) @ self.W_
+        self._groups[name] = _ViaGroup(phases.copy(), points.copy(), res)
+
+    # ----------------------------------------------------------- public info
+    def reference(
+        self, s: ArrayLike, sdot: float | None = None, sddot: float = 0.0
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Current VMP reference ``f_p + A^T phi_2`` and its time derivatives at phase(s) ``s``.
+
+        Uses the current ``A``, i.e. the segment being executed; beyond its
+        right end the polynomial is extrapolated.
+        """
+        self._require_started()
+        sd = 1.0 / self._duration if sdot is None else float(sdot)
+        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+        phi, d1, d2 = self.basis_.derivatives(s_arr)
+        q = np.stack([self._poly.eval(float(x)) for x in s_arr])  # (M, 3, n)
+        pos = phi @ self.W_ + q[:, 0]
+        ds = d1 @ self.W_ + q[:, 1]
+        vel = ds * sd
+        acc = (d2 @ self.W_ + q[:, 2]) * (sd * sd) + ds * sddot
+        if np.ndim(s) == 0:
+            return pos[0], vel[0], acc[0]
+        return pos, vel, acc
+
+    @property
+    def A(self) -> FloatArray:
+        """The current polynomial coefficients ``A`` (6, n) of eq. (18) (monomial basis)."""
+        self._require_started()
+        return self._poly.monomial()
+
+    @property
+    def segment(self) -> tuple[float, float]:
+        """Phases ``(s_1, s_2)`` of the segment the current ``A`` was solved on."""
+        self._require_started()
+        return self._poly.s1, self._poly.s1 + self._poly.gap
+
+    @property
+    def via_point_phases(self) -> dict[str, FloatArray]:
+        """Assigned phases of the active via-point groups."""
+        return {k: g.phases.copy() for k, g in self._groups.items()}
+
+    # ----------------------------------------------------------------- step
+    def _step(self, dt: float, changes: Changes) -> State:
+        for name in changes.removed:
+            del self._groups[name]
+        if changes.goal is not None:
+            self._set_goal(changes.goal)
+        elif changes.removed:
+            self._rebuild_list()
+        s = self._phase.s
+        self._solve(s)
+        for name, (points, phases) in changes.added.items():
+            self._add_group(name, points, phases)  # each addition re-solves at once ([M])
+            self._rebuild_list()
+            self._solve(s)
+        self._phase.step(dt)
+        self._t += dt
+        self._cur = np.vstack(self.basis_.derivatives(self._phase.s))
+        return self._state_now()
