@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from metrics import constraints, reaching, shape, similarity, smoothness, timing, viapoints
+from metrics import reaching, shape, similarity, smoothness, timing, viapoints
 from metrics.alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
 from metrics.alignment import resample_normalized as _resample
 from metrics.registry import NotApplicable, metric
@@ -443,38 +443,6 @@ def swept_area(cell: CellResult) -> dict[str, float]:
     area = similarity.swept_area(a.y, a.yd)
     ld = shape.path_length(cell.demo.y)
     return {"area": area, "normalized": area / ld if ld > 0 else float("nan")}
-
-
-# --------------------------------------------------------------------------- #
-# kinematic limits (M14)
-# --------------------------------------------------------------------------- #
-_ORDERS = (("position", "y"), ("velocity", "dy"), ("acceleration", "ddy"))
-
-
-@metric(
-    "limit_violation",
-    "M14: per order (position, velocity, acceleration) max violation of the soft and hard "
-    "limits, time fraction outside the soft limits and integrated soft violation; needs "
-    "scenario.extras['limits'] = {order: (lower, upper), 'slack': (sp, sv, sa)}",
-    "m, m/s, m/s^2 (times integrated; fraction 1)",
-)
-def limit_violation(cell: CellResult) -> dict[str, float]:
-    """Soft/hard limit violations of the logged position, velocity and acceleration."""
-    limits = cell.scenario.extras.get("limits")
-    if not limits:
-        raise NotApplicable("scenario defines no kinematic limits")
-    run = _run(cell)
-    slack = limits.get("slack", (0.0, 0.0, 0.0))
-    out: dict[str, float] = {}
-    for i, (order, attr) in enumerate(_ORDERS):
-        if order not in limits:
-            continue
-        lo, hi = limits[order]
-        res = constraints.limit_violations(run.t, getattr(run, attr), lo, hi, slack[i])
-        out.update({f"{order}.{k}": v for k, v in res.items()})
-    if not out:
-        raise NotApplicable("scenario limits name no position, velocity or acceleration")
-    return out
 
 
 # --------------------------------------------------------------------------- #

@@ -35,7 +35,7 @@ HEADLINE: tuple[tuple[str, str], ...] = (
     ("peak_velocity_ratio.ratio", "v_max ratio"),
     ("peak_acceleration_ratio.ratio", "a_max ratio"),
     ("acceleration_jump.ratio", "Δa at events / typical"),
-    ("limit_violation.velocity.soft", "vel. limit excess [m/s]"),
+    ("limit_violation_soft.vel", "vel. limit excess [m/s]"),
     ("jerk.ldlj", "LDLJ"),
     ("us_per_step.median", "µs/step"),
 )
