@@ -11,8 +11,8 @@ Conventions (spec metrics.md §0; shared by every metric below)
   is the central difference of the logged acceleration.
 * Alignment.  Point-by-point comparisons with the demo use normalized time
   ``u = t / T`` (``T = T_f`` for the execution, ``T_d`` for the demo) on
-  ``Q = 500`` points (300 for DTW, Fréchet and SEA, whose cost is O(Q²) or uses
-  the same grid); derivatives are rescaled by ``T`` (velocity) and ``T²``
+  ``Q = 500`` points (300 for DTW and Fréchet, whose cost is O(Q²), and for
+  SEA); derivatives are rescaled by ``T`` (velocity) and ``T²``
   (acceleration).  The convergence tail after ``T_f`` is excluded there.
   Extremum-based metrics (amplitude, overscaling, extent, peaks), reaching,
   jerk and path length use the whole run, tail included.
@@ -371,7 +371,11 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
     "m/s^2 (ratio 1)",
 )
 def acceleration_jump(cell: CellResult) -> dict[str, float]:
-    """``Δa_e`` per event, ``max``, ``typical`` and ``ratio = max / typical``."""
+    """``Δa_e`` per event, ``max``, ``typical`` and ``ratio = max / typical``.
+
+    Events are the scenario's event times after the start (``t_e > dt/2``);
+    set-up events at ``t = 0`` have no "before" and are skipped.
+    """
     return _jumps(cell, 2)
 
 
