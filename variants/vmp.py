@@ -85,12 +85,20 @@ class _Quintic:
         """Rows mapping ``b`` to ``(q, q', q'')`` (s-derivatives) at ``s``, shape (3, 6)."""
         x = (s - self.s1) / self.gap
         ig = 1.0 / self.gap
-        p = x ** np.arange(6.0)
+        x2 = x * x
+        x3 = x2 * x
         return np.array(
             [
-                p,
-                [0.0, ig, 2.0 * x * ig, 3.0 * p[2] * ig, 4.0 * p[3] * ig, 5.0 * p[4] * ig],
-                np.array([0.0, 0.0, 2.0, 6.0 * x, 12.0 * p[2], 20.0 * p[3]]) * (ig * ig),
+                [1.0, x, x2, x3, x3 * x, x3 * x2],
+                [0.0, ig, 2.0 * x * ig, 3.0 * x2 * ig, 4.0 * x3 * ig, 5.0 * x3 * x * ig],
+                [
+                    0.0,
+                    0.0,
+                    2.0 * ig * ig,
+                    6.0 * x * ig * ig,
+                    12.0 * x2 * ig * ig,
+                    20.0 * x3 * ig * ig,
+                ],
             ]
         )
 
@@ -203,7 +211,7 @@ class VMP(Variant):
         self._set_goal(goal)
         # init (spec §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
         self._poly = _Quintic.hermite(0.0, self._start_res, 1.0, self._goal_res)
-        self._cur = np.vstack(self.basis_.derivatives(self._phase.s))
+        self._cur = self.basis_.stacked(self._phase.s)
         return self._state_now()
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -233,7 +241,6 @@ class VMP(Variant):
         ds = f[1] + q[1]
         dy = ds * ph.sdot
         ddy = (f[2] + q[2]) * (ph.sdot * ph.sdot) + ds * ph.sddot
-        self._y = y
         return State(self._t, ph.s, y, dy, ddy)
 
     def _solve(self, s: float) -> None:
@@ -327,5 +334,5 @@ class VMP(Variant):
             self._solve(s)
         self._phase.step(dt)
         self._t += dt
-        self._cur = np.vstack(self.basis_.derivatives(self._phase.s))
+        self._cur = self.basis_.stacked(self._phase.s)
         return self._state_now()
