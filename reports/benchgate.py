@@ -1,0 +1,344 @@
+"""Timing regression gate for CI: compare a pytest-benchmark run with the committed baseline.
+
+Raw timings do not survive a change of machine, or a busy one, so the gate
+compares *ratios*: each benchmark's median divided by the median of the
+calibration benchmark (``tests/benchmarks/test_bench_calibration.py``, a fixed
+numpy workload) measured **in the same run**.  A machine twice as slow doubles
+both and leaves the ratio unchanged; a change that makes one benchmark twice
+as slow doubles its ratio.
+
+For each benchmark ``b``::
+
+    r_b     = median_b / c_b                           (same run)
+    change  = r_b(current) / r_b(baseline)
+
+``c_b`` is the *local* calibration recorded next to ``b`` by
+``tests/benchmarks/conftest.py`` (the fastest of a few calibration workloads
+timed just before and after ``b``, in ``extra_info["calibration"]``) when both
+runs have it, so that load that comes and goes during a run affects ``b`` and
+``c_b`` alike; otherwise it is the median of the run's calibration benchmark.
+
+The gate fails (exit code 1) when ``change > threshold`` for any benchmark
+(default :data:`DEFAULT_THRESHOLD` = 1.5, i.e. 50 % slower relative to the
+machine, which is above the run-to-run noise of quick CI runs on a shared
+2-core machine and well below the 2-3x slow-downs it is meant to catch).
+Benchmarks missing from the baseline are reported as ``new`` and
+benchmarks missing from the run as ``missing``; neither fails the gate.
+
+Usage::
+
+    python -m pytest tests/benchmarks --benchmark-only --benchmark-min-rounds=5 \\
+        --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
+    python -m reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
+
+Refresh the baseline with ``make bench-baseline`` after an intended change.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: Largest allowed growth of a benchmark's calibrated ratio.
+DEFAULT_THRESHOLD = 1.5
+#: Test name of the calibration benchmark.
+DEFAULT_CALIBRATION = "test_bench_calibration"
+#: The committed baseline.
+DEFAULT_BASELINE = Path("tests/benchmarks/baseline.json")
+
+EXIT_OK, EXIT_REGRESSION, EXIT_USAGE = 0, 1, 2
+
+
+def benchmark_key(fullname: str) -> str:
+    """``file.py::test[param]`` from a pytest-benchmark ``fullname`` (directory dropped).
+
+    The directory part depends on where pytest was started; benchmark files
+    are unique by name within ``tests/benchmarks``.
+    """
+    path, sep, rest = fullname.partition("::")
+    return f"{path.replace(chr(92), '/').rsplit('/', 1)[-1]}{sep}{rest}"
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One benchmark of one run: its median [s] and its local calibration [s], if recorded."""
+
+    median: float
+    calibration: float | None = None
+
+
+def load_medians(path: str | Path) -> dict[str, float]:
+    """Median time [s] of every benchmark in a pytest-benchmark JSON file (see :func:`load_run`)."""
+    return {k: m.median for k, m in load_run(path).items()}
+
+
+def load_run(path: str | Path) -> dict[str, Measurement]:
+    """Median and local calibration of every benchmark in a pytest-benchmark JSON file.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a pytest-benchmark JSON or has no benchmarks.
+    FileNotFoundError
+        If it does not exist.
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p}: not valid JSON ({exc})") from exc
+    benches = data.get("benchmarks") if isinstance(data, dict) else None
+    if not isinstance(benches, list):
+        raise ValueError(f"{p}: not a pytest-benchmark JSON file (no 'benchmarks' list)")
+    out: dict[str, Measurement] = {}
+    for b in benches:
+        try:
+            name = benchmark_key(b.get("fullname") or b["name"])
+            median = float(b["stats"]["median"])
+            cal = (b.get("extra_info") or {}).get("calibration")
+            cal = None if cal is None else float(cal)
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise ValueError(f"{p}: malformed benchmark entry {b!r:.80}") from exc
+        for what, x in (("median", median), ("calibration", cal)):
+            if x is not None and not (math.isfinite(x) and x > 0):
+                raise ValueError(f"{p}: benchmark '{name}' has {what} {x!r}")
+        out[name] = Measurement(median, cal)
+    if not out:
+        raise ValueError(f"{p}: contains no benchmarks")
+    return out
+
+
+def find_calibration(medians: Mapping[str, object], calibration: str, where: str) -> str:
+    """The key of the calibration benchmark (by full key or test name)."""
+    hits = [k for k in medians if k == calibration or k.partition("::")[2] == calibration]
+    if len(hits) != 1:
+        found = "none" if not hits else ", ".join(hits)
+        raise ValueError(
+            f"{where}: need exactly one calibration benchmark '{calibration}', found {found}"
+        )
+    return hits[0]
+
+
+@dataclass(frozen=True)
+class GateRow:
+    """One benchmark in the comparison.
+
+    Attributes
+    ----------
+    name : str
+        Benchmark key (``file.py::test``).
+    old_ratio, new_ratio : float or None
+        Calibrated ratios in the baseline and the current run (None: absent).
+    status : {"ok", "faster", "REGRESSION", "new", "missing"}
+    calibration : {"local", "run"}
+        Which calibration the ratios use (see the module docstring).
+    """
+
+    name: str
+    old_ratio: float | None
+    new_ratio: float | None
+    status: str
+    calibration: str = "run"
+
+    @property
+    def change(self) -> float | None:
+        """``new_ratio / old_ratio`` (None unless both exist)."""
+        if self.old_ratio is None or self.new_ratio is None:
+            return None
+        return self.new_ratio / self.old_ratio
+
+
+@dataclass
+class GateResult:
+    """The outcome of :func:`compare`."""
+
+    rows: list[GateRow]
+    threshold: float
+    calibration: str
+    calibration_medians: tuple[float, float]  # (baseline, current) [s]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def regressions(self) -> list[GateRow]:
+        """Rows whose ratio grew beyond the threshold."""
+        return [r for r in self.rows if r.status == "REGRESSION"]
+
+    @property
+    def passed(self) -> bool:
+        """True when no benchmark regressed."""
+        return not self.regressions
+
+    def format(self) -> str:
+        """The table (old ratio, new ratio, change, status per benchmark) and the verdict."""
+        old_c, new_c = self.calibration_medians
+        lines = [
+            f"calibration '{self.calibration}': baseline {old_c * 1e3:.3f} ms, "
+            f"this run {new_c * 1e3:.3f} ms (machine factor {new_c / old_c:.2f})",
+            f"ratio = median / calibration (local: timed next to the benchmark; run: the "
+            f"calibration benchmark); fail if change > {self.threshold:g}x",
+            "",
+        ]
+        width = max([len(r.name) for r in self.rows] + [9])
+        lines.append(f"{'benchmark':<{width}}  {'old ratio':>10}  {'new ratio':>10}  "
+                     f"{'change':>7}  {'cal.':<5}  status")  # fmt: skip
+
+        def fmt(x: float | None) -> str:
+            return "-" if x is None else f"{x:.4g}"
+
+        for r in self.rows:
+            change = "-" if r.change is None else f"{r.change:.2f}x"
+            lines.append(
+                f"{r.name:<{width}}  {fmt(r.old_ratio):>10}  {fmt(r.new_ratio):>10}  "
+                f"{change:>7}  {r.calibration:<5}  {r.status}"
+            )
+        lines += self.notes
+        n_bad = len(self.regressions)
+        lines.append(
+            f"bench-gate: FAILED, {n_bad} benchmark(s) slower than {self.threshold:g}x the baseline"
+            if n_bad
+            else f"bench-gate: passed ({len(self.rows)} benchmarks, threshold {self.threshold:g}x)"
+        )
+        return "\n".join(lines)
+
+
+def _measurements(run: Mapping[str, float | Measurement]) -> dict[str, Measurement]:
+    return {k: v if isinstance(v, Measurement) else Measurement(float(v)) for k, v in run.items()}
+
+
+def compare(
+    baseline: Mapping[str, float | Measurement],
+    current: Mapping[str, float | Measurement],
+    calibration: str = DEFAULT_CALIBRATION,
+    threshold: float = DEFAULT_THRESHOLD,
+) -> GateResult:
+    """Compare calibrated ratios of ``current`` with ``baseline``.
+
+    Parameters
+    ----------
+    baseline, current : mapping
+        Benchmark key -> :class:`Measurement` (:func:`load_run`) or median [s].
+    calibration : str
+        Calibration benchmark (key or test name), present in both.
+    threshold : float
+        Fail when a ratio grows by more than this factor (> 1).
+
+    Returns
+    -------
+    GateResult
+    """
+    if not (math.isfinite(threshold) and threshold > 1.0):
+        raise ValueError(f"threshold must be a finite number > 1, got {threshold!r}")
+    base, cur = _measurements(baseline), _measurements(current)
+    kb = find_calibration(base, calibration, "baseline")
+    kc = find_calibration(cur, calibration, "current run")
+    cb, cc = base[kb].median, cur[kc].median
+    rows: list[GateRow] = []
+    for name in sorted(set(base) | set(cur)):
+        if name in (kb, kc):
+            continue
+        mb, mc = base.get(name), cur.get(name)
+        local = (
+            mb is not None
+            and mc is not None
+            and mb.calibration is not None
+            and mc.calibration is not None
+        )
+        old = None if mb is None else mb.median / (mb.calibration if local else cb)  # type: ignore[operator]
+        new = None if mc is None else mc.median / (mc.calibration if local else cc)  # type: ignore[operator]
+        if old is None:
+            status = "new"
+        elif new is None:
+            status = "missing"
+        elif new / old > threshold:
+            status = "REGRESSION"
+        elif new / old < 1.0 / threshold:
+            status = "faster"
+        else:
+            status = "ok"
+        rows.append(GateRow(name, old, new, status, "local" if local else "run"))
+    notes = []
+    if any(r.status == "new" for r in rows):
+        notes.append("new: not in the baseline (refresh it with `make bench-baseline`)")
+    if any(r.status == "missing" for r in rows):
+        notes.append("missing: in the baseline but not in this run")
+    return GateResult(rows, threshold, kc, (cb, cc), notes)
+
+
+def gate(
+    current: str | Path,
+    baseline: str | Path = DEFAULT_BASELINE,
+    calibration: str = DEFAULT_CALIBRATION,
+    threshold: float = DEFAULT_THRESHOLD,
+) -> GateResult:
+    """:func:`compare` two pytest-benchmark JSON files."""
+    return compare(load_run(baseline), load_run(current), calibration, threshold)
+
+
+# --------------------------------------------------------------------------- #
+# command line
+# --------------------------------------------------------------------------- #
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``dmpbench bench-gate`` / ``python -m reports.benchgate``."""
+    p.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
+    p.add_argument(
+        "--baseline",
+        type=Path,
+        default=DEFAULT_BASELINE,
+        help=f"committed baseline JSON (default: {DEFAULT_BASELINE})",
+    )
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=DEFAULT_THRESHOLD,
+        help=f"fail when a calibrated ratio grows by more than this (default {DEFAULT_THRESHOLD})",
+    )
+    p.add_argument(
+        "--calibration",
+        default=DEFAULT_CALIBRATION,
+        help=f"calibration benchmark name (default {DEFAULT_CALIBRATION})",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the comparison table; return 0 (pass) or 1 (regression)."""
+    result = gate(args.current, args.baseline, args.calibration, args.threshold)
+    print(result.format())
+    return EXIT_OK if result.passed else EXIT_REGRESSION
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m reports.benchgate``: exit 0 pass, 1 regression, 2 bad input."""
+    parser = argparse.ArgumentParser(
+        prog="python -m reports.benchgate", description=__doc__.splitlines()[0]
+    )
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"bench-gate: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def _register() -> None:
+    from reports.cli import Command, register_command
+
+    register_command(
+        Command(
+            "bench-gate",
+            "fail on timing regressions against the committed benchmark baseline",
+            add_arguments,
+            run,
+        )
+    )
+
+
+_register()
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Local calibration for the timing gate.
+
+Before and after every benchmark, the fixed calibration workload
+(:func:`test_bench_calibration.calibration_workload`) is timed a few times and
+the fastest time is stored as ``extra_info["calibration"]`` in the
+pytest-benchmark JSON.  :mod:`reports.benchgate` divides each benchmark's
+median by this *local* calibration when both runs have it, so that load that
+comes and goes during a run (other processes on a shared CI machine) affects
+the benchmark and its calibration alike.  Without it, the gate falls back to
+the calibration benchmark of the run.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+_spec = importlib.util.spec_from_file_location(
+    "_dmpbench_calibration", Path(__file__).with_name("test_bench_calibration.py")
+)
+assert _spec is not None and _spec.loader is not None
+_calibration = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_calibration)
+
+#: Timed repetitions of the calibration workload before and after each benchmark.
+REPEATS = 3
+
+
+def _calibrate() -> float:
+    best = float("inf")
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        _calibration.calibration_workload()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+@pytest.fixture(autouse=True)
+def _local_calibration(request: pytest.FixtureRequest) -> Iterator[None]:
+    if "benchmark" not in request.fixturenames:
+        yield
+        return
+    bench = request.getfixturevalue("benchmark")  # skips here under --benchmark-skip
+    before = _calibrate()
+    yield
+    bench.extra_info["calibration"] = min(before, _calibrate())
+
+
+def pytest_benchmark_update_json(config, benchmarks, output_json) -> None:
+    """Keep the JSON small (the committed baseline): statistics only, no raw round timings."""
+    for bench in output_json.get("benchmarks", []):
+        bench.get("stats", {}).pop("data", None)

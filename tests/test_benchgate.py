@@ -1,0 +1,206 @@
+"""The timing gate: calibrated ratios, thresholds, reporting, and a real slowed-down run."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from reports import benchgate
+from reports.benchgate import benchmark_key, compare, gate, load_medians, main
+
+ROOT = Path(__file__).resolve().parents[1]
+CALIBRATION_FILE = ROOT / "tests" / "benchmarks" / "test_bench_calibration.py"
+CAL = "test_bench_calibration"
+
+
+def write_run(path: Path, medians: dict[str, float], local: dict[str, float] | None = None) -> Path:
+    """A minimal pytest-benchmark JSON with the given medians and local calibrations [s]."""
+    benches = [
+        {
+            "name": name,
+            "fullname": f"tests/benchmarks/test_bench_{'calibration' if name == CAL else 'x'}.py"
+            f"::{name}",
+            "extra_info": {"calibration": local[name]} if local and name in local else {},
+            "stats": {"median": m, "min": m, "mean": m, "rounds": 5},
+        }
+        for name, m in medians.items()
+    ]
+    path.write_text(json.dumps({"machine_info": {}, "benchmarks": benches}))
+    return path
+
+
+BASE = {CAL: 0.010, "test_a": 0.020, "test_b": 0.001}
+
+
+def test_a_uniformly_slower_machine_passes(tmp_path: Path) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    slow = write_run(tmp_path / "slow.json", {k: 2.5 * v for k, v in BASE.items()})
+    result = gate(slow, base)
+    assert result.passed
+    assert [r.status for r in result.rows] == ["ok", "ok"]
+    assert all(r.change == pytest.approx(1.0) for r in result.rows)
+    assert "machine factor 2.50" in result.format()
+
+
+def test_one_benchmark_three_times_slower_fails(tmp_path: Path, capsys) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    cur = write_run(tmp_path / "cur.json", {**BASE, "test_b": 0.003})
+    assert main([str(cur), "--baseline", str(base)]) == 1
+    out = capsys.readouterr().out
+    row = next(ln for ln in out.splitlines() if ln.startswith("test_bench_x.py::test_b"))
+    assert row.split() == ["test_bench_x.py::test_b", "0.1", "0.3", "3.00x", "run", "REGRESSION"]
+    assert "FAILED, 1 benchmark(s)" in out
+
+
+@pytest.mark.parametrize(
+    ("factor", "threshold", "status"),
+    [(1.49, 1.5, "ok"), (1.51, 1.5, "REGRESSION"), (1.9, 2.0, "ok"), (0.5, 1.5, "faster")],
+)
+def test_threshold(tmp_path: Path, factor: float, threshold: float, status: str) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    cur = write_run(tmp_path / "cur.json", {**BASE, "test_a": BASE["test_a"] * factor})
+    row = next(r for r in gate(cur, base, threshold=threshold).rows if r.name.endswith("test_a"))
+    assert row.status == status
+    assert row.change == pytest.approx(factor)
+
+
+def test_local_calibration_follows_load_that_comes_and_goes(tmp_path: Path) -> None:
+    # test_a ran while the machine was 3x busier: its local calibration saw it, the run's not.
+    local = {CAL: 0.010, "test_a": 0.010, "test_b": 0.010}
+    base = write_run(tmp_path / "base.json", BASE, local)
+    busy = write_run(tmp_path / "busy.json", {**BASE, "test_a": 0.060}, {**local, "test_a": 0.030})
+    result = gate(busy, base)
+    assert result.passed, result.format()
+    row = next(r for r in result.rows if r.name.endswith("test_a"))
+    assert (row.calibration, row.change) == ("local", pytest.approx(1.0))
+    # a real 3x slow-down under the same local calibration still fails
+    slow = write_run(tmp_path / "slow.json", {**BASE, "test_a": 0.060}, local)
+    assert [r.name for r in gate(slow, base).regressions] == ["test_bench_x.py::test_a"]
+    # without a local calibration in one run, the run's calibration benchmark is used
+    plain = write_run(tmp_path / "plain.json", BASE)
+    assert {r.calibration for r in gate(plain, base).rows} == {"run"}
+
+
+def test_new_and_missing_benchmarks_are_reported_not_failed(tmp_path: Path) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    cur = write_run(tmp_path / "cur.json", {CAL: 0.01, "test_a": 0.02, "test_new": 0.5})
+    result = gate(cur, base)
+    status = {r.name.partition("::")[2]: r.status for r in result.rows}
+    assert status == {"test_a": "ok", "test_b": "missing", "test_new": "new"}
+    assert result.passed
+    text = result.format()
+    assert "new: not in the baseline" in text and "missing: in the baseline" in text
+
+
+def test_bad_inputs_exit_2(tmp_path: Path, capsys) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    no_cal = write_run(tmp_path / "nocal.json", {"test_a": 0.02})
+    assert main([str(no_cal), "--baseline", str(base)]) == 2
+    assert "calibration benchmark 'test_bench_calibration'" in capsys.readouterr().err
+    (tmp_path / "junk.json").write_text("{not json")
+    assert main([str(tmp_path / "junk.json"), "--baseline", str(base)]) == 2
+    assert main([str(tmp_path / "absent.json"), "--baseline", str(base)]) == 2
+    (tmp_path / "empty.json").write_text(json.dumps({"benchmarks": []}))
+    with pytest.raises(ValueError, match="no benchmarks"):
+        load_medians(tmp_path / "empty.json")
+    with pytest.raises(ValueError, match="threshold"):
+        compare(BASE, BASE, CAL, threshold=1.0)
+
+
+def test_benchmark_keys_do_not_depend_on_the_directory() -> None:
+    assert (
+        benchmark_key("tests/benchmarks/test_bench_x.py::test_a[p]") == "test_bench_x.py::test_a[p]"
+    )
+    assert benchmark_key("test_bench_x.py::test_a") == "test_bench_x.py::test_a"
+    assert benchmark_key("C:\\w\\tests\\test_bench_x.py::t") == "test_bench_x.py::t"
+
+
+def test_dmpbench_bench_gate_subcommand(tmp_path: Path) -> None:
+    from reports.cli import main as cli_main
+
+    base = write_run(tmp_path / "base.json", BASE)
+    cur = write_run(tmp_path / "cur.json", {**BASE, "test_a": 0.1})
+    assert cli_main(["bench-gate", str(base), "--baseline", str(base)]) == 0
+    assert cli_main(["bench-gate", str(cur), "--baseline", str(base)]) == 1
+
+
+def test_committed_baseline_is_usable() -> None:
+    medians = load_medians(ROOT / benchgate.DEFAULT_BASELINE)
+    benchgate.find_calibration(medians, CAL, "baseline")
+    assert "test_bench_cell.py::test_bench_cell_dynamic_via_points_dmp_pp" in medians
+
+
+# --------------------------------------------------------------------------- #
+# a real run: the gate passes on unchanged code and fails on an injected slowdown
+# --------------------------------------------------------------------------- #
+PROBE = '''
+import os
+import time
+
+import numpy as np
+
+import variants
+from variants import Demo
+
+SLEEP = float(os.environ.get("BENCHGATE_PROBE_SLEEP", "0"))
+
+
+class MaybeSlowDMP(variants.ClassicalDMP):
+    """The classical DMP, with an optional sleep injected into every step."""
+
+    name = "probe_dmp"
+
+    def _step(self, dt, changes):
+        if SLEEP:
+            time.sleep(SLEEP)
+        return super()._step(dt, changes)
+
+
+t = np.linspace(0.0, 1.0, 101)
+DEMO = Demo(t, np.column_stack([t**2, np.sin(t)]))
+
+
+def test_bench_probe_rollout(benchmark):
+    v = MaybeSlowDMP().fit(DEMO)
+    benchmark(v.rollout, [0.0, 0.0], [1.2, 0.5], 1.0, 0.02)
+'''
+
+
+def _bench_run(tmp_path: Path, name: str, sleep: float) -> Path:
+    out = tmp_path / f"{name}.json"
+    env = {**os.environ, "BENCHGATE_PROBE_SLEEP": str(sleep)}
+    cmd = [sys.executable, "-m", "pytest", str(tmp_path), "-q",
+           "-p", "no:cacheprovider", "--benchmark-only", "--benchmark-min-rounds=15",
+           "--benchmark-max-time=0.2", f"--benchmark-json={out}"]  # fmt: skip
+    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out
+
+
+def test_gate_passes_unchanged_code_and_fails_an_injected_slowdown(tmp_path: Path) -> None:
+    # the real calibration benchmark and conftest (local calibration) next to a probe
+    shutil.copy(CALIBRATION_FILE, tmp_path)
+    shutil.copy(CALIBRATION_FILE.with_name("conftest.py"), tmp_path)
+    (tmp_path / "test_bench_probe.py").write_text(textwrap.dedent(PROBE))
+    baseline = _bench_run(tmp_path, "baseline", 0.0)
+    unchanged = _bench_run(tmp_path, "unchanged", 0.0)
+    # 50 steps: ~1 ms of work; 50 x 0.2 ms of sleep makes the rollout > 3x slower.
+    slowed = _bench_run(tmp_path, "slowed", 2e-4)
+
+    ok = gate(unchanged, baseline)
+    assert ok.passed, ok.format()
+    assert [(r.name, r.calibration) for r in ok.rows] == [
+        ("test_bench_probe.py::test_bench_probe_rollout", "local")
+    ]
+    bad = gate(slowed, baseline)
+    assert not bad.passed, bad.format()
+    (row,) = bad.regressions
+    assert row.name == "test_bench_probe.py::test_bench_probe_rollout"
+    assert row.change is not None and row.change > 3.0
