@@ -106,9 +106,10 @@ def test_no_overscaling_when_one_axis_barely_moves(demo_3d) -> None:
     assert np.linalg.norm(tr.y[-1] - g) < 1e-3
 
 
-def test_goal_equal_to_start_is_rejected_not_frozen(bio3d, demo_3d) -> None:
-    with pytest.raises(ValueError, match="zero length"):
-        bio3d.start(demo_3d.y0, demo_3d.y0, demo_3d.duration)
+def test_goal_equal_to_start_gives_the_formulations_zero_scaling(bio3d, demo_3d) -> None:
+    """g = y0: M = 0 and the -K(g - y0)u term vanishes, so y stays at y0."""
+    traj = bio3d.rollout(demo_3d.y0, demo_3d.y0, demo_3d.duration, DT)
+    assert np.abs(traj.y - demo_3d.y0).max() < 1e-12
 
 
 def test_no_mirroring_in_3d() -> None:

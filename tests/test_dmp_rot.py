@@ -74,10 +74,14 @@ def test_no_overscaling_when_one_axis_barely_moves(demo_3d) -> None:
     assert np.linalg.norm(rot.y[-1] - g) < 1e-3
 
 
-def test_goal_equal_to_start_is_rejected_not_frozen(rot3d, demo_3d) -> None:
-    """g = y0: the direction of g - y0 is undefined; DMP-rot says so instead of not moving."""
-    with pytest.raises(ValueError, match="zero length"):
-        rot3d.start(demo_3d.y0, demo_3d.y0, demo_3d.duration)
+def test_goal_equal_to_start_gives_the_formulations_zero_scaling(rot3d, demo_3d) -> None:
+    """g = y0: K_s = (0/||x_d||) R = 0 for any R, so the forcing vanishes and y stays at y0.
+
+    This is the continuous limit of the scaling as g -> y0 (no direction is needed)."""
+    traj = rot3d.rollout(demo_3d.y0, demo_3d.y0, demo_3d.duration, DT)
+    assert np.abs(traj.y - demo_3d.y0).max() == 0.0
+    near = rot3d.rollout(demo_3d.y0, demo_3d.y0 + 1e-9, demo_3d.duration, DT)
+    assert np.abs(near.y - demo_3d.y0).max() < 1e-6
 
 
 def test_antiparallel_target_is_rotated_not_mirrored() -> None:

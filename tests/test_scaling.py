@@ -124,12 +124,15 @@ def test_one_dof_reduces_to_classical_scaling() -> None:
 
 
 @pytest.mark.parametrize("scaling", [ROT, RD])
-@pytest.mark.parametrize("zero", ["demo", "new"])
-def test_zero_length_vectors_raise(scaling, zero: str) -> None:
-    v, z = np.array([0.3, -0.1, 0.2]), np.zeros(3)
-    args = (z, v) if zero == "demo" else (v, z)
+def test_zero_length_demo_vector_raises(scaling) -> None:
     with pytest.raises(ValueError, match="zero length"):
-        scaling.matrix(*args)
+        scaling.matrix(np.zeros(3), np.array([0.3, -0.1, 0.2]))
+
+
+@pytest.mark.parametrize("scaling", [ROT, RD])
+def test_goal_at_start_gives_zero_scaling(scaling) -> None:
+    """x = 0: the scale factor ||x||/||x_d|| is 0, so K_s = 0 whatever the rotation."""
+    np.testing.assert_array_equal(scaling.matrix(np.array([0.3, -0.1, 0.2]), np.zeros(3)), 0.0)
 
 
 # --------------------------------------------------------------------------- properties

@@ -148,16 +148,22 @@ class RotationScaling(Scaling):
     ``n = 1``).  So ``K_s x_d = x``, ``K_s`` is a positive multiple of a proper
     rotation for ``n >= 2`` and ``K_s^-1 = (||x_d||/||x||) R^T``.
 
+    When the new goal equals the start (``x = 0``) the scale factor is 0 and
+    ``K_s = 0`` whatever the rotation: the forcing term vanishes and the DMP
+    does not move -- the formulation's own answer, as for the classical DMP.
+
     Raises
     ------
     ValueError
-        If ``x_d`` or ``x`` has zero length (the direction is undefined).
+        If ``x_d`` has zero length (the demo's direction is undefined).
     """
 
     name = "rot"
 
     def matrix(self, x_demo: FloatArray, x_new: FloatArray) -> FloatArray:
         u, nd = _unit(x_demo, "the demo's start-to-goal vector g_d - y_d0")
+        if _norm(x_new) == 0.0:
+            return np.zeros((x_demo.shape[0], x_demo.shape[0]))
         v, nn = _unit(x_new, "the new start-to-goal vector g - y_0")
         return (nn / nd) * minimum_rotation(u, v)
 
@@ -210,16 +216,21 @@ class RotoDilatation(Scaling):
     :class:`RotationScaling`.  For ``n = 1``, ``M = |x| / |x_d|`` (no sign: it
     cannot mirror or reverse).
 
+    As for :class:`RotationScaling`, ``x = 0`` (goal at the start) gives
+    ``M = 0``.
+
     Raises
     ------
     ValueError
-        If ``x_d`` or ``x`` has zero length.
+        If ``x_d`` has zero length.
     """
 
     name = "rotodilation"
 
     def matrix(self, x_demo: FloatArray, x_new: FloatArray) -> FloatArray:
         _, nd = _unit(x_demo, "the demo's start-to-goal vector g_d - y_d0")
+        if _norm(x_new) == 0.0:
+            return np.zeros((x_demo.shape[0], x_demo.shape[0]))
         _, nn = _unit(x_new, "the new start-to-goal vector g - y_0")
         return (nn / nd) * (givens_alignment(x_new).T @ givens_alignment(x_demo))
 
