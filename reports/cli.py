@@ -140,19 +140,30 @@ def _sweep(
     jobs: int,
     resume: bool,
     progress: bool = True,
+    executor: str = "local",
+    scheduler: str | None = None,
 ) -> None:
     from metrics.registry import evaluate
+    from scenarios.executors import make_executor
     from scenarios.runner import run_sweep
 
-    records = run_sweep(
-        scenario_names,
-        variant_names,
-        out,
-        jobs=jobs,
-        resume=resume,
-        evaluate=evaluate,
-        progress=progress,
-    )
+    try:
+        pool = make_executor(executor, jobs, scheduler)
+    except (ValueError, OSError, TimeoutError) as exc:
+        raise CLIError(f"cannot start the {executor} executor: {exc}") from exc
+    try:
+        records = run_sweep(
+            scenario_names,
+            variant_names,
+            out,
+            jobs=jobs,
+            resume=resume,
+            evaluate=evaluate,
+            progress=progress,
+            executor=pool,
+        )
+    finally:
+        pool.close()
     failed = [r for r in records if r["status"] == "failed"]
     for r in failed:
         print(
@@ -191,6 +202,17 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         help="keep finished cells in DIR and compute only the others",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="where cells run: local processes (joblib, --jobs) or a Dask cluster (--scheduler)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="dask.distributed scheduler address, e.g. tcp://10.0.0.5:8786 (with --executor dask)",
+    )
     _add_plugin_argument(p)
 
 
@@ -199,7 +221,18 @@ def _run(args: argparse.Namespace) -> int:
     _load_plugins(args)
     names = _select_scenarios(args)
     var = _select_variants(args)
-    _sweep(names, var, args.out, args.jobs, args.resume, progress=not args.quiet)
+    if args.executor == "dask" and not args.scheduler:
+        raise CLIError("--executor dask needs --scheduler ADDRESS")
+    _sweep(
+        names,
+        var,
+        args.out,
+        args.jobs,
+        args.resume,
+        progress=not args.quiet,
+        executor=args.executor,
+        scheduler=args.scheduler,
+    )
     print(f"results: {args.out / 'results.csv'}")
     return 0
 

@@ -45,6 +45,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from functools import partial
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -52,6 +53,7 @@ from typing import Any
 import numpy as np
 
 import variants
+from scenarios.executors import Executor, LocalExecutor
 from scenarios.scenario import CellResult, Event, Scenario
 from scenarios.scenario import get as get_scenario
 from variants import StoppingRule, Trajectory, Variant
@@ -120,11 +122,18 @@ def run_cell(
         return _failed_cell(scenario, variant_name, None, params, exc)
     cell = CellResult(scenario, variant_name, demo, None, np.empty(0), params=params)
     missing = scenario.capabilities - frozenset(cls.capabilities)
+    unmet = frozenset(cls.requires) - scenario.capabilities
     if missing:
         have = ", ".join(sorted(cls.capabilities)) or "none"
         cell.status = "not_applicable"
         cell.note = (
             f"needs capability {', '.join(sorted(missing))} (variant '{variant_name}' has: {have})"
+        )
+        return cell
+    if unmet:
+        cell.status = "not_applicable"
+        cell.note = (
+            f"variant '{variant_name}' runs only on scenarios with {', '.join(sorted(unmet))}"
         )
         return cell
     try:
@@ -223,6 +232,9 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
             raise FloatingPointError(f"non-finite state at t = {state.t:.6g} s")
     cell.trajectory = Trajectory.from_states(states)
     cell.step_times = np.asarray(step_times, dtype=float)
+    extra = getattr(variant, "info", None)  # variant statistics, e.g. the MPC's solver failures
+    if isinstance(extra, Mapping):
+        cell.info.update(extra)
     cell.info.update(
         {
             "stopping": dataclasses.asdict(rule),
@@ -370,28 +382,25 @@ class CellSpec:
         return _fingerprint(self.scenario, self.variant, self.extra_params)
 
 
-def _run_and_store(spec: CellSpec, out_dir: str, evaluate: Evaluator | None) -> dict[str, Any]:
-    """Worker: run one cell, evaluate it and write its files (record last)."""
-    out = Path(out_dir)
+@dataclasses.dataclass
+class CellOutput:
+    """Everything a finished cell produced, computed without touching the disk."""
+
+    record: dict[str, Any]
+    rows: list[tuple[str, float, str]]
+    trajectory: Trajectory | None
+    step_times: np.ndarray
+
+
+def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutput:
+    """Run one cell and evaluate it; pure (no files), so it runs on any worker."""
     t0 = time.perf_counter()
     cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
     wall = time.perf_counter() - t0
-    rows = [
-        (m, float(val), note or (NAN_NOTE if math.isnan(float(val)) else ""))
-        for m, val, note in (evaluate(cell) if evaluate is not None else [])
-    ]
-    sc, v = spec.scenario.name, spec.variant
-    traj_path = out / TRAJECTORIES_DIR / sc / f"{v}.csv"
-    times_path = out / STEP_TIMES_DIR / sc / f"{v}.npy"
-    if cell.trajectory is not None:
-        write_trajectory(traj_path, cell.trajectory)
-        _atomic_write(times_path, lambda p: _save_npy(p, cell.step_times))
-    else:
-        for stale in (traj_path, times_path):
-            stale.unlink(missing_ok=True)
+    rows = list(evaluate(cell)) if evaluate is not None else []
     record = {
-        "scenario": sc,
-        "variant": v,
+        "scenario": spec.scenario.name,
+        "variant": spec.variant,
         "status": cell.status,
         "note": cell.note,
         "fingerprint": spec.fingerprint,
@@ -402,10 +411,24 @@ def _run_and_store(spec: CellSpec, out_dir: str, evaluate: Evaluator | None) -> 
         "finished": _now(),
         "info": _jsonable(cell.info),
     }
+    return CellOutput(record, rows, cell.trajectory, cell.step_times)
+
+
+def _store_cell(out: Path, spec: CellSpec, result: CellOutput) -> dict[str, Any]:
+    """Write a finished cell's files (the metric rows last: they mark it finished)."""
+    sc, v = spec.scenario.name, spec.variant
+    traj_path = out / TRAJECTORIES_DIR / sc / f"{v}.csv"
+    times_path = out / STEP_TIMES_DIR / sc / f"{v}.npy"
+    if result.trajectory is not None:
+        write_trajectory(traj_path, result.trajectory)
+        _atomic_write(times_path, lambda p: _save_npy(p, result.step_times))
+    else:
+        for stale in (traj_path, times_path):
+            stale.unlink(missing_ok=True)
     cells = out / CELLS_DIR
-    _write_text(cells / f"{spec.key}.json", json.dumps(record, indent=1))
-    _write_text(cells / f"{spec.key}.csv", _rows_to_csv((sc, v, *r) for r in rows))
-    return record
+    _write_text(cells / f"{spec.key}.json", json.dumps(result.record, indent=1))
+    _write_text(cells / f"{spec.key}.csv", _rows_to_csv((sc, v, *r) for r in result.rows))
+    return result.record
 
 
 def _load_record(out: Path, spec: CellSpec) -> dict[str, Any] | None:
@@ -450,6 +473,7 @@ def run_sweep(
     evaluate: Evaluator | None = None,
     extra_params: Mapping[str, Mapping[str, Any]] | None = None,
     progress: bool = True,
+    executor: Executor | None = None,
 ) -> list[dict[str, Any]]:
     """Run every (scenario, variant) cell and write the results directory.
 
@@ -475,6 +499,11 @@ def run_sweep(
         Per-variant constructor keywords applied to every scenario.
     progress : bool
         Show a tqdm progress bar on stderr.
+    executor : Executor, optional
+        Where the cells run (default: :class:`~scenarios.executors.LocalExecutor`
+        with ``jobs`` processes; e.g. a :class:`~scenarios.executors.DaskExecutor`).
+        Cells are computed on the workers and written here, so the results
+        are the same whichever executor runs them.
 
     Returns
     -------
@@ -483,8 +512,8 @@ def run_sweep(
     """
     from tqdm import tqdm
 
-    if not isinstance(jobs, int) or jobs == 0 or jobs < -1:
-        raise ValueError(f"jobs must be a positive integer or -1, got {jobs!r}")
+    if executor is None:
+        executor = LocalExecutor(jobs)
     scs = _resolve_scenarios(scenarios)
     names = _resolve_variants(variant_names)
     extra = {k: dict(v) for k, v in (extra_params or {}).items()}
@@ -510,20 +539,12 @@ def run_sweep(
         disable=not progress,
     )
     computed: list[str] = []
+    by_key = {s.key: s for s in todo}
     try:
-        if jobs == 1 or len(todo) <= 1:
-            results: Iterable[dict[str, Any]] = (
-                _run_and_store(s, str(out), evaluate) for s in todo
-            )
-        else:
-            from joblib import Parallel, delayed
-
-            results = Parallel(n_jobs=jobs, return_as="generator_unordered")(
-                delayed(_run_and_store)(s, str(out), evaluate) for s in todo
-            )
-        for rec in results:
+        for result in executor.map_unordered(partial(compute_cell, evaluate=evaluate), todo):
+            rec = result.record
             key = cell_key(rec["scenario"], rec["variant"])
-            records[key] = rec
+            records[key] = _store_cell(out, by_key[key], result)
             computed.append(key)
             bar.set_postfix_str(key, refresh=False)
             bar.update(1)
@@ -531,7 +552,7 @@ def run_sweep(
         bar.close()
     ordered = [records[s.key] for s in specs]
     _assemble_results(out, specs)
-    _write_meta(out, scs, names, jobs, resume, started, ordered, computed)
+    _write_meta(out, scs, names, executor.describe(), resume, started, ordered, computed)
     return ordered
 
 
@@ -620,7 +641,7 @@ def _write_meta(
     out: Path,
     scs: Sequence[Scenario],
     names: Sequence[str],
-    jobs: int,
+    execution: Mapping[str, Any],
     resume: bool,
     started: str,
     records: Sequence[dict[str, Any]],
@@ -636,7 +657,7 @@ def _write_meta(
         {
             "started": started,
             "finished": _now(),
-            "jobs": jobs,
+            **execution,
             "resume": resume,
             "computed_cells": list(computed),
         }

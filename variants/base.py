@@ -362,6 +362,10 @@ class Variant(ABC):
     name: ClassVar[str] = ""
     label: ClassVar[str] = ""
     capabilities: ClassVar[frozenset[str]] = frozenset()
+    #: Scenario features this variant needs (e.g. ``"kinematic_limits"`` for a
+    #: limits controller, ``"orientation"`` for a pose variant): it is not
+    #: applicable to scenarios that do not ask for them.
+    requires: ClassVar[frozenset[str]] = frozenset()
     #: The rule :meth:`rollout` uses unless told otherwise.
     stopping: ClassVar[StoppingRule] = CONVERGE
 

@@ -513,6 +513,7 @@ class LimitedVariant(Variant):
     capabilities: ClassVar[frozenset[str]] = frozenset(
         {"online_goal", "via_points", "kinematic_limits"}
     )
+    requires: ClassVar[frozenset[str]] = frozenset({"kinematic_limits"})
     stopping = StoppingRule(extra_time=0.0)
 
     def __init__(

@@ -296,6 +296,8 @@ class PoseVariant(Variant):
     """
 
     position_class: ClassVar[type[Variant]]
+    #: Pose variants run on pose scenarios only (7-vector goals and via-points).
+    requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
 
     def __init__(self, orientation_params: dict[str, Any] | None = None, **params: Any) -> None:
         super().__init__()
