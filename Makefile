@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= reports/paper
 
-.PHONY: help install test lint reproduce bench bench-baseline clean
+.PHONY: help install test lint reproduce bench bench-gate bench-baseline clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
@@ -31,6 +31,11 @@ reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
 	mkdir -p .benchmarks
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
+
+bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/baseline.json (fails on >1.5x)
+	mkdir -p .benchmarks
+	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-min-rounds=5 --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
+	$(BIN)/python -m reports.benchgate .benchmarks/ci.json --baseline tests/benchmarks/baseline.json
 
 bench-baseline: $(STAMP) ## refresh the committed benchmark baseline
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=tests/benchmarks/baseline.json

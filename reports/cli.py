@@ -414,4 +414,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # ``python -m reports.cli``: run the imported module's main, where extra
+    # subcommand modules register themselves (not this ``__main__`` copy).
+    from reports.cli import main as _main
+
+    sys.exit(_main())
