@@ -618,6 +618,8 @@ class Variant(ABC):
     # ------------------------------------------------------------ internal
     def _take_changes(self) -> Changes:
         goal = self._pending_goal
+        if goal is None and not self._pending_groups:
+            return Changes()
         removed: list[str] = []
         added: dict[str, tuple[FloatArray, FloatArray | None]] = {}
         for name, spec in self._pending_groups.items():
