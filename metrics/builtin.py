@@ -12,8 +12,9 @@ Conventions (spec metrics.md §0; shared by every metric below)
 * Alignment.  Point-by-point comparisons with the demo use normalized time
   ``u = t / T`` (``T = T_f`` for the execution, ``T_d`` for the demo) on
   ``Q = 500`` points (300 for DTW and Fréchet, whose cost is O(Q²), and for
-  SEA); derivatives are rescaled by ``T`` (velocity) and ``T²``
-  (acceleration).  The convergence tail after ``T_f`` is excluded there.
+  SEA; 50 for their ``_coarse`` versions used by large sweeps); derivatives
+  are rescaled by ``T`` (velocity) and ``T²`` (acceleration).  The convergence
+  tail after ``T_f`` is excluded there.
   Extremum-based metrics (amplitude, overscaling, extent, peaks), reaching,
   jerk and path length use the whole run, tail included.
 * Goal.  ``g`` is the final (possibly displaced) goal of the scenario.
@@ -36,6 +37,10 @@ from variants.base import FloatArray
 
 #: Grid size for the O(Q²) curve distances and SEA.
 SIMILARITY_GRID = 300
+#: Grid size of the coarse curve distances ``dtw_coarse`` and ``frechet_coarse``, for
+#: sweeps of thousands of cells (e.g. the ``lasa`` suite) where the 300-point ones
+#: (~55 ms each per cell, pure-Python O(Q²) recursions) dominate the run time.
+COARSE_GRID = 50
 
 
 def dof_labels(n: int) -> list[str]:
@@ -115,6 +120,15 @@ def _aligned(cell: CellResult, n_points: int = DEFAULT_GRID) -> _Aligned:
         dyd=_resample(d.t, dyd, T_d, n_points, order=1),
         ddyd=_resample(d.t, ddyd, T_d, n_points, order=2),
     )
+
+
+def _aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, FloatArray]:
+    """Execution and demo positions only, on the grid of :func:`_aligned` (cheaper)."""
+    run = _run(cell)
+    if not covers(run.t, run.T_f):
+        raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
+    d = cell.demo
+    return _resample(run.t, run.y, run.T_f, n_points), _resample(d.t, d.y, d.duration, n_points)
 
 
 # --------------------------------------------------------------------------- #
@@ -431,6 +445,26 @@ def frechet(cell: CellResult) -> float:
     """Dog-leash distance; sensitive to overscaling."""
     a = _aligned(cell, SIMILARITY_GRID)
     return similarity.frechet(a.y, a.yd)
+
+
+@metric(
+    "dtw_coarse",
+    f"L2 on a coarse grid for large sweeps: as dtw, on {COARSE_GRID} normalized-time points",
+    "m",
+)
+def dtw_coarse(cell: CellResult) -> float:
+    """:func:`dtw` at ``COARSE_GRID`` points (cost O(Q²), ~36x cheaper than 300)."""
+    return similarity.dtw(*_aligned_positions(cell, COARSE_GRID))[1]
+
+
+@metric(
+    "frechet_coarse",
+    f"L3 on a coarse grid for large sweeps: as frechet, on {COARSE_GRID} normalized-time points",
+    "m",
+)
+def frechet_coarse(cell: CellResult) -> float:
+    """:func:`frechet` at ``COARSE_GRID`` points (cost O(Q²), ~36x cheaper than 300)."""
+    return similarity.frechet(*_aligned_positions(cell, COARSE_GRID))
 
 
 @metric(
