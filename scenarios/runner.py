@@ -397,7 +397,10 @@ def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutpu
     t0 = time.perf_counter()
     cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
     wall = time.perf_counter() - t0
-    rows = list(evaluate(cell)) if evaluate is not None else []
+    rows = [
+        (m, float(val), note or (NAN_NOTE if math.isnan(float(val)) else ""))
+        for m, val, note in (evaluate(cell) if evaluate is not None else [])
+    ]
     record = {
         "scenario": spec.scenario.name,
         "variant": spec.variant,
