@@ -142,7 +142,10 @@ def _sweep(
     progress: bool = True,
     executor: str = "local",
     scheduler: str | None = None,
+    metric_names: list[str] | None = None,
 ) -> None:
+    from functools import partial
+
     from metrics.registry import evaluate
     from scenarios.executors import make_executor
     from scenarios.runner import run_sweep
@@ -158,7 +161,7 @@ def _sweep(
             out,
             jobs=jobs,
             resume=resume,
-            evaluate=evaluate,
+            evaluate=evaluate if metric_names is None else partial(evaluate, names=metric_names),
             progress=progress,
             executor=pool,
         )
@@ -309,13 +312,91 @@ def paper_variants() -> list[str]:
     return [v for v in variants.available() if "orientation" not in variants.get(v).capabilities]
 
 
+def suite_variants(scenario_names: Sequence[str]) -> list[str]:
+    """The :func:`paper_variants` that can run at least one of ``scenario_names``.
+
+    A variant whose ``requires`` (scenario features it cannot run without, e.g.
+    the MPC variants' ``kinematic_limits``) no scenario offers is left out
+    rather than filling the report with not-applicable cells.
+    """
+    import variants
+    from scenarios import scenario as sc
+
+    offered = [sc.get(name).capabilities for name in scenario_names]
+    return [
+        v for v in paper_variants() if any(variants.get(v).requires <= caps for caps in offered)
+    ]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """A suite ``dmpbench reproduce --suite NAME`` runs, and how it is reported.
+
+    Attributes
+    ----------
+    suite : str
+        The scenario suite.
+    out : pathlib.Path
+        Default report directory.
+    variants : callable
+        ``variants(scenario_names) -> [variant, ...]``.
+    metrics : callable
+        ``metrics() -> [metric, ...]`` evaluated per cell, or None for every metric.
+    report : str
+        ``"module:function"`` building the report: ``function(run_dir, out_dir) -> index``.
+    """
+
+    suite: str
+    out: Path
+    variants: Callable[[Sequence[str]], list[str]]
+    metrics: Callable[[], list[str] | None]
+    report: str
+
+    def build_report(self, run_dir: Path, out_dir: Path) -> Path:
+        """Write the report of ``run_dir`` into ``out_dir``; return its index."""
+        module, _, fn = self.report.partition(":")
+        return Path(getattr(importlib.import_module(module), fn)(run_dir, out_dir))
+
+
+def _lasa_metrics() -> list[str]:
+    from scenarios.lasa import grid_config
+
+    return [str(m) for m in grid_config()["metrics"]]
+
+
+#: The suites ``reproduce`` knows.  ``paper``: every position variant, every
+#: metric; ``lasa``: the variants that apply, the metrics of ``lasa.toml``.
+REPRODUCTIONS: dict[str, Reproduction] = {
+    "paper": Reproduction(
+        "paper",
+        Path("reports/paper"),
+        lambda _names: paper_variants(),
+        lambda: None,
+        "reports.report:build_report",
+    ),
+    "lasa": Reproduction(
+        "lasa",
+        Path("reports/lasa"),
+        suite_variants,
+        _lasa_metrics,
+        "reports.lasa_report:build_lasa_report",
+    ),
+}
+
+
 def _reproduce_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--suite",
+        default="paper",
+        metavar="NAME",
+        help=f"suite to reproduce: {', '.join(REPRODUCTIONS)} (default: paper)",
+    )
     p.add_argument(
         "--out",
         type=Path,
-        default=Path("reports/paper"),
+        default=None,
         metavar="DIR",
-        help="report directory (default: reports/paper)",
+        help="report directory (default: reports/<suite>)",
     )
     p.add_argument(
         "--keep-run",
@@ -334,11 +415,16 @@ def _reproduce_args(p: argparse.ArgumentParser) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    """Run the ``paper`` suite with :func:`paper_variants` and write its report."""
+    """Run a :data:`REPRODUCTIONS` suite (default ``paper``) and write its report."""
+    repro = REPRODUCTIONS.get(args.suite)
+    if repro is None:
+        raise CLIError(
+            f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
+        )
     _load_registries()
-    from reports.report import build_report
     from scenarios import scenario as sc
 
+    out = args.out if args.out is not None else repro.out
     t0 = time.perf_counter()
     tmp = None
     if args.keep_run is None:
@@ -347,15 +433,17 @@ def _reproduce(args: argparse.Namespace) -> int:
     else:
         run_dir = args.keep_run
     try:
+        names = sc.suite(repro.suite)
         _sweep(
-            sc.suite("paper"),
-            paper_variants(),
+            names,
+            repro.variants(names),
             run_dir,
             args.jobs,
             False,
             progress=not args.quiet,
+            metric_names=repro.metrics(),
         )
-        index = build_report(run_dir, args.out)
+        index = repro.build_report(run_dir, out)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -371,7 +459,7 @@ for _cmd in (
     ),
     Command(
         "reproduce",
-        "run the paper suite (position variants) and write its report",
+        "run the paper suite (or --suite lasa) with the position variants, write its report",
         _reproduce_args,
         _reproduce,
     ),

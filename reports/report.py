@@ -80,7 +80,8 @@ def _status_table(meta: dict[str, Any]) -> str:
     return "\n".join(lines + ([""] + notes if notes else []))
 
 
-def _provenance(meta: dict[str, Any]) -> str:
+def provenance(meta: dict[str, Any]) -> str:
+    """Markdown bullet lines: code version, run times, machine and packages of ``meta.json``."""
     code = meta.get("code", {})
     commit = code.get("git_commit") or "n/a"
     dirty = " (with uncommitted changes)" if code.get("git_dirty") else ""
@@ -187,7 +188,7 @@ still match (timing metrics excluded).
 
 ## Provenance
 
-{_provenance(meta)}
+{provenance(meta)}
 
 Files: [results.csv](results.csv) (tidy `scenario,variant,metric,value,note`),
 [meta.json](meta.json) (code version, packages, machine, scenario definitions,
