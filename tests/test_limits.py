@@ -11,7 +11,8 @@ from scenarios import demos
 from scenarios import limits as fig6
 from scenarios.runner import run_cell
 from scenarios.scenario import get
-from variants.limits import KinematicLimits, MPCFailure
+from variants.check import synthetic_demo
+from variants.limits import KinematicLimits, MPCFailure, MPCSettings, horizon_grid
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +112,92 @@ def test_limits_validation():
         variants.create("mpc_dmp_pp", on_failure="ignore")
     lim = KinematicLimits.from_spec(fig6.LIMITS, 1)
     np.testing.assert_allclose(lim.hard_upper[:, 0], [0.72, 0.55, 1.0])
+
+
+# --------------------------------------------------------------------------- #
+# short motions (the conformance suite's regime): see the deviations in variants.limits
+# --------------------------------------------------------------------------- #
+def _short_task(n_dof: int = 2):
+    demo = synthetic_demo(n_dof)
+    y0 = demo.y0 + 0.1
+    goal = demo.goal + np.array([0.5, 0.3])[:n_dof]
+    return demo, y0, goal
+
+
+def _run(name: str, dt: float, duration: float, **params):
+    demo, y0, goal = _short_task()
+    v = variants.create(name, **params).fit(demo)
+    return v, v.rollout(y0, goal, duration, dt), goal
+
+
+def test_horizon_grid_resolves_the_kernels_and_keeps_the_spec_grid_for_fig6():
+    cfg = MPCSettings()
+    assert horizon_grid(cfg, 1 / 5.0) == (10, 0.1, 1.0)  # Fig. 6: spec grid unchanged
+    dc = 1.0 / (cfg.n_kernels - 1)
+    for T in (0.6, 1.0, 2.0):
+        H, h, c = horizon_grid(cfg, 1.0 / T)
+        assert (H - 1) * h == pytest.approx(0.9)  # same 0.9-s window
+        assert h / T <= dc < 0.9 / T / (H - 2)  # the coarsest grid that resolves Δc
+        assert c == pytest.approx(h / 0.1)
+    assert horizon_grid(MPCSettings(resolve_kernels=False), 1.0) == (10, 0.1, 1.0)
+    with pytest.raises(ValueError, match="horizon"):
+        MPCSettings(horizon=1)
+
+
+def test_short_motion_converges_with_dt_and_reaches_the_goal():
+    _, coarse, goal = _run("mpc_dmp_pp", 0.01, 1.0)
+    v, fine, _ = _run("mpc_dmp_pp", 0.005, 1.0)
+    assert v.info["horizon_points"] == 28 and v.info["solver_failures"] == 0
+    yf = np.column_stack([np.interp(coarse.t, fine.t, fine.y[:, k]) for k in range(2)])
+    scale = np.linalg.norm(goal - coarse.y[0])
+    keep = coarse.t <= min(coarse.t[-1], fine.t[-1])
+    assert np.abs(coarse.y[keep] - yf[keep]).max() < 0.01 * scale
+    assert np.linalg.norm(fine.y[-1] - goal) < 1e-3
+
+
+def test_sampling_the_spec_grid_on_a_short_motion_is_ill_posed():
+    """Without ``resolve_kernels`` the 1-s rollout does not converge as dt is halved."""
+    rolls = [
+        _run("mpc_dmp_pp", dt, 1.0, resolve_kernels=False, on_failure="record")[1]
+        for dt in (0.005, 0.0025)
+    ]
+    a, b = rolls
+    yb = np.column_stack([np.interp(a.t, b.t, b.y[:, k]) for k in range(2)])
+    keep = a.t <= min(a.t[-1], b.t[-1])
+    assert np.abs(a.y[keep] - yb[keep]).max() > 0.03
+
+
+def test_final_state_box_is_released_at_the_end_instead_of_failing():
+    # 0.6 s at dt = 7 ms: the last cycle before s = 1 is at s = 0.9917
+    v, tr, goal = _run("mpc_classical", 0.007, 0.6)
+    assert v.info["solver_failures"] == 0
+    tail = tr.s >= 1.0
+    err = np.linalg.norm(tr.y - goal, axis=1)
+    assert tail.sum() > 10 and err[-1] < 0.5 * err[tail][0]  # the tail converges to g
+    # only cycles with s < 1 are solved; the tail (s >= 1) is commanded the final state
+    assert sum(v.info["solver_statuses"].values()) == int(np.sum(tr.s[:-1] < 1.0))
+    with pytest.raises(MPCFailure):
+        _run("mpc_classical", 0.007, 0.6, release_boxes=False)
+
+
+def test_via_point_box_is_released_inside_the_control_period():
+    demo, y0, goal = _short_task()
+    via = 0.5 * (y0 + goal) + 0.2 * np.linalg.norm(goal - y0)
+    for release in (True, False):
+        v = variants.create("mpc_classical", release_boxes=release).fit(demo)
+        v.start(y0, goal, 2.0)
+
+        def run(v=v):
+            for k in range(300):
+                if k == 20:
+                    v.set_goal(demo.goal + np.array([-0.2, 0.4]))
+                if k == 30:
+                    v.set_via_points("p", via[None, :])
+                v.step(0.01)
+
+        if release:
+            run()
+            assert v.info["solver_failures"] == 0
+        else:  # s_v coincides with a cycle: the via box contradicts the pinned state
+            with pytest.raises(MPCFailure, match=r"s = 0\.625"):
+                run()

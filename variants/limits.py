@@ -16,20 +16,11 @@ cycle the weights ``w`` of a separate truncated GMP (30 kernels, a_h = 1.5,
          |φ(s_v)ᵀ w - y_v| ≤ 1e-3, φ̇(s_v)ᵀw, φ̈(s_v)ᵀw within the soft limits (first 3 with s_v ≥ s)
 
 The horizon phases come from the canonical system (eq. (5)) integrated from
-the current ``(s, ṡ)`` at 0, 0.1, ..., 0.9 s.  The sparse QP is built ONCE;
-each cycle only the values of ``P``, ``A``, ``q``, ``l``, ``u`` are updated
-(fixed sparsity: dense kernel rows) and OSQP (eps_abs 1e-3, eps_rel 1e-5,
-max_iter 12000) is warm-started from the previous primal/dual solution.
-
-Deviation from spec §7 (``MPCSettings.relax_current_limits``, on by default):
-the limit rows of the first horizon point (k = 0, the current phase) are
-widened to contain the current state.  That point is pinned by the state
-equality, so its limit rows are either redundant or -- once the plant's
-PD correction has pushed ``ÿ`` past a hard limit by the solver tolerance
-(eps_abs = 1e-3 times the gain 300) -- make the QP infeasible although the
-plan could recover.  Measured: without it the classical-scaling run fails
-(primal infeasible) at t = 0.74 s when ``ÿ`` reaches 1.01 > 1.0.  Set it to
-False for the strict formulation.
+the current ``(s, ṡ)`` at 0, 0.1, ..., 0.9 s.  The sparse QP is built ONCE
+per execution; each cycle only the values of ``P``, ``A``, ``q``, ``l``,
+``u`` are updated (fixed sparsity: dense kernel rows) and OSQP (eps_abs 1e-3,
+eps_rel 1e-5, max_iter 12000) is warm-started from the previous primal/dual
+solution.
 
 Plant (spec §7): ``ÿ = 300 (y_mpc - y) + 60 (ẏ_mpc - ẏ) + ÿ_mpc`` with the MPC
 solution at the current ``(s, ṡ, s̈)``, then Euler.  A solver failure
@@ -37,10 +28,67 @@ solution at the current ``(s, ṡ, s̈)``, then Euler.  A solver failure
 more than 5e-4) raises :class:`MPCFailure` (default) or, with
 ``on_failure="record"``, is counted in :attr:`LimitedVariant.info` while the
 last feasible plan is kept -- it is never silent.
+
+Deviations from spec §7 (switches of :class:`MPCSettings`; ``False`` gives the
+spec's formulation).  The spec's numbers were made for the 5-s motion of
+Fig. 6; on short motions (the conformance suite runs 0.6-2 s) the formulation
+as written is ill-posed or infeasible:
+
+1. ``resolve_kernels`` (True): the horizon is sampled at the kernel
+   resolution.  10 points 0.1 s apart are ``0.1 ṡ_d`` apart in phase, finer
+   than the kernel spacing ``Δc = 1/29`` only for ``T_f > 2.9 s``.  For a
+   shorter motion the tracking cost does not see the kernels between two
+   horizon points, which are then fixed by the 1e-6 regularization alone: the
+   plan oscillates between the samples and the rollout depends on ``dt``
+   without converging (measured on the suite's 1-s 2-DoF task, DMP++: dt =
+   0.01 vs 0.005 differ by up to 8.5 % of the motion, 0.005 vs 0.0025 by 8.9 %).  The 0.9-s
+   window is kept and sampled with ``⌈0.9 ṡ_d / Δc⌉ + 1`` points
+   (:func:`horizon_grid`; 28 for ``T_f = 1 s``), each point's tracking and
+   slack costs weighted by ``h / 0.1`` (a quadrature of the same window, so the
+   slack cost stays "×10").  Fig. 6 (``T_f = 5 s``) keeps the 10-point grid.
+   Measured after the fix (the suite's check, dt = 0.01 vs 0.005): 0.2-0.4 %
+   (DMP++) and 0.3-1.6 % (classical scaling) for ``T_f`` = 0.6-2 s.
+2. ``release_boxes`` (True): tolerance boxes already decided by the
+   current-state equality are released; their *cost* terms stay, so the plan
+   is still pulled to the goal and the via-points.  The final-state box at
+   ``s = 1`` is released once ``1 - s < max(Δc, ṡ Δt)``: within the last
+   kernel spacing the rows at ``s`` and at ``1`` involve the same few
+   (truncated, one-sided) kernels, and the 1e-4 box contradicts the pinned
+   state as soon as the plant is off the plan by more than the box (OSQP's
+   eps_abs is 1e-3; the Euler step adds ``dt² ÿ / 2``).  Measured: "primal
+   infeasible" at s = 0.97-1.0 on 0.6-1 s motions.  A via-point box is
+   released once ``s_v`` falls inside the current control period
+   (``s_v - s < ṡ Δt``), where its row coincides with the current-state row
+   (measured: "maximum iterations" at ``s = s_v`` with the plant 2.8e-3 from
+   the point).  Releasing via boxes a whole kernel spacing ahead was tried and
+   rejected: Fig. 6 then misses its first via-point by 1.03e-3 (> 1e-3).
+   Mid-motion infeasibility (e.g. limits too tight to reach the goal in time)
+   is still reported as a failure.
+3. Terminal command (always): once ``s >= 1`` the whole horizon lies at or
+   past the final phase, where the spec replaces every target by the final
+   state, and the phase-parametrized plan degenerates (``ṡ -> 0`` in the tail
+   of eq. (5): the velocity row ``φ' ṡ w = ẏ`` has no solution for ``ẏ ≠ 0``;
+   measured: "maximum iterations" at s = 1.006).  The MPC is then not solved
+   any more and the plant is commanded the final state ``(g, 0, 0)``.  Limits
+   are not enforced on this PD tail; Fig. 6 has converged at ``t = T_f`` and
+   never enters it.
+4. ``relax_current_limits`` (True): the limit rows of the first horizon point
+   (k = 0, the current phase) are widened to contain the current state.  That
+   point is pinned by the state equality, so its limit rows are either
+   redundant or -- once the plant's PD correction has pushed ``ÿ`` past a hard
+   limit by the solver tolerance (eps_abs = 1e-3 times the gain 300) -- make
+   the QP infeasible although the plan could recover.  Measured: without it
+   the classical-scaling run fails (primal infeasible) at t = 0.74 s when
+   ``ÿ`` reaches 1.01 > 1.0.
+5. ``eps_dual_inf`` = 1e-10 (OSQP's default is 1e-4).  ``P ⪰ 2e-6 I`` makes
+   the QP strictly convex, so it is never dual infeasible; with the default
+   threshold OSQP reported spurious "dual infeasible" (directions seen only by
+   the 1e-6 regularization) on the suite's 2-s motion.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -153,7 +201,11 @@ class KinematicLimits:
 # --------------------------------------------------------------------------- #
 @dataclass(frozen=True)
 class MPCSettings:
-    """Weights and tolerances of the MPC (spec §7 / scenarios.md §4 defaults)."""
+    """Weights and tolerances of the MPC (spec §7 / scenarios.md §4 defaults).
+
+    ``resolve_kernels``, ``release_boxes``, ``relax_current_limits`` and
+    ``eps_dual_inf`` are the documented deviations of the module docstring.
+    """
 
     n_kernels: int = 30
     kernel_width: float = 1.5
@@ -173,8 +225,17 @@ class MPCSettings:
     eps_rel: float = 1e-5
     max_iter: int = 12000
     slack_violation_tol: float = 5e-4
+    eps_dual_inf: float = 1e-10
     polishing: bool = False
     relax_current_limits: bool = True
+    resolve_kernels: bool = True
+    release_boxes: bool = True
+
+    def __post_init__(self) -> None:
+        if int(self.horizon) != self.horizon or self.horizon < 2:
+            raise ValueError(f"MPC horizon must be an integer >= 2, got {self.horizon!r}")
+        if not self.horizon_dt > 0:
+            raise ValueError(f"MPC horizon_dt must be > 0, got {self.horizon_dt!r}")
 
 
 @dataclass
@@ -199,8 +260,17 @@ class KinematicLimitsMPC:
     limits : KinematicLimits
         Soft limits and slack bounds.
     sdot_d : float
-        Nominal phase speed ``1/T_f`` (for the final-state rows).
+        Nominal phase speed ``1/T_f`` (for the final-state rows and the horizon grid).
     settings : MPCSettings
+
+    Attributes
+    ----------
+    horizon : int
+        Number of horizon points ``N_h`` actually used (see :func:`horizon_grid`).
+    horizon_dt : float
+        Their spacing in time [s].
+    point_weight : float
+        Quadrature weight of each horizon point in the tracking and slack costs.
     """
 
     def __init__(
@@ -210,14 +280,18 @@ class KinematicLimitsMPC:
         self.cfg = cfg = settings
         self.limits = limits
         self.basis = GaussianBasis(cfg.n_kernels, cfg.kernel_width, truncate=cfg.truncate)
-        N, H, V = cfg.n_kernels, cfg.horizon, cfg.max_via
+        self.horizon, self.horizon_dt, self.point_weight = horizon_grid(cfg, sdot_d)
+        N, H, V = cfg.n_kernels, self.horizon, cfg.max_via
         self.N = N
+        self.kernel_spacing = 1.0 / (N - 1)
         self.nw = N * n
-        self.nx = self.nw + 3 * n
-        # row layout per DoF block (all DoFs share the regressors)
+        self.nx = self.nw + 3 * n  # w, then the slacks σ order-major (column nw + o n + d)
+        # row layout per DoF block (all DoFs share the regressors):
+        # limits (3 N_h) | final state (3) | current state (3) | via-points (3 V)
         self._r_lim, self._r_fin, self._r_cur, self._r_via = 0, 3 * H, 3 * H + 3, 3 * H + 6
         self.rows_per_dof = 3 * H + 6 + 3 * V
-        self.m = self.rows_per_dof * n + 3 * n
+        self._r_box = self.rows_per_dof * n  # |σ| <= σ̄ (3n)
+        self.m = self._r_box + 3 * n
         self._dense_A = np.zeros((self.m, self.nx))
         self._dense_P = np.zeros((self.nx, self.nx))
         # constant parts: slack columns of the limit rows, slack box rows, slack cost
@@ -226,9 +300,9 @@ class KinematicLimitsMPC:
             for o in range(3):
                 self._dense_A[base + o * H : base + (o + 1) * H, self.nw + o * n + d] = -1.0
         for j in range(3 * n):
-            self._dense_A[self.rows_per_dof * n + j, self.nw + j] = 1.0
-        sc = 2.0 * (H * np.repeat(np.asarray(cfg.slack_cost, dtype=float), n) + cfg.regularization)
-        self._dense_P[self.nw :, self.nw :] = np.diag(sc)
+            self._dense_A[self._r_box + j, self.nw + j] = 1.0
+        slack_w = H * self.point_weight * np.repeat(np.asarray(cfg.slack_cost, dtype=float), n)
+        self._dense_P[self.nw :, self.nw :] = np.diag(2.0 * (slack_w + cfg.regularization))
         phi1, d1, d2 = self.basis.derivatives(1.0)
         self._final_rows = np.vstack([phi1, d1 * sdot_d, d2 * sdot_d * sdot_d])
         fc = np.asarray(cfg.final_cost, dtype=float)
@@ -251,8 +325,8 @@ class KinematicLimitsMPC:
         self._u = np.zeros(self.m)
         self._q = np.zeros(self.nx)
         sl = limits.slack.ravel()  # order-major, matches the slack columns
-        self._l[self.rows_per_dof * n :] = -sl
-        self._u[self.rows_per_dof * n :] = sl
+        self._l[self._r_box :] = -sl
+        self._u[self._r_box :] = sl
         self._solver: osqp.OSQP | None = None
         self.goal = np.zeros(n)
 
@@ -287,21 +361,27 @@ class KinematicLimitsMPC:
         ref_vel: FloatArray,
         current: tuple[float, float, float, FloatArray, FloatArray, FloatArray],
         via: list[tuple[float, FloatArray]],
+        period: float = 0.0,
     ) -> MPCSolution:
         """Update the QP for this cycle and solve it (warm-started).
 
         Parameters
         ----------
         s_h, sdot_h, sddot_h : numpy.ndarray, shape (N_h,)
-            Horizon phases, phase speeds and accelerations.
+            Horizon phases, phase speeds and accelerations (``N_h`` = :attr:`horizon`).
         ref_pos, ref_vel : numpy.ndarray, shape (N_h, n)
             Reference position and velocity at the horizon phases.
         current : tuple
             ``(s, ṡ, s̈, y, ẏ, ÿ)`` of the plant now.
         via : list of (s_v, y_v)
             Active via-points with ``s_v >= s`` (at most ``max_via`` are used).
+        period : float
+            Phase advance ``ṡ Δt`` of this control period.  With
+            ``release_boxes`` a via-point box with ``s_v - s < ṡ Δt`` and the
+            final-state box once ``1 - s < max(Δc, ṡ Δt)`` are released (their
+            cost terms stay; see the module docstring).
         """
-        cfg, n, N, H = self.cfg, self.n, self.N, self.cfg.horizon
+        cfg, n, N, H = self.cfg, self.n, self.N, self.horizon
         lim = self.limits
         s, sd, sdd, y, dy, ddy = current
         past = s_h >= 1.0
@@ -310,19 +390,25 @@ class KinematicLimitsMPC:
         Rp, Rv, Ra = self.regressors(s_h, sdot_h, sddot_h)
         cp, cv, ca = self.regressors(np.array([s]), np.array([sd]), np.array([sdd]))
         via = sorted(via, key=lambda v: v[0])[: cfg.max_via]
-        Pw = cfg.q_vel * (Rv.T @ Rv) + self._P_final + cfg.regularization * np.eye(N)
+        via_release = period if cfg.release_boxes else 0.0
+        final_release = max(self.kernel_spacing, period) if cfg.release_boxes else 0.0
+        c = self.point_weight
+        Pw = (c * cfg.q_vel) * (Rv.T @ Rv) + self._P_final + cfg.regularization * np.eye(N)
+        qw = -(c * cfg.q_vel) * (Rv.T @ ref_vel)  # (N, n)
         if cfg.q_pos:
-            Pw += cfg.q_pos * (Rp.T @ Rp)
-        qw = -(cfg.q_vel * (Rv.T @ ref_vel) + cfg.q_pos * (Rp.T @ ref_pos))  # (N, n)
+            Pw += (c * cfg.q_pos) * (Rp.T @ Rp)
+            qw -= (c * cfg.q_pos) * (Rp.T @ ref_pos)
         qw -= cfg.final_cost[0] * np.outer(self._final_rows[0], self.goal)
         via_rows = []
         for sv, yv in via:
             pv, vv, av = self.regressors(np.array([sv]), np.array([sd]), np.array([0.0]))
             Pw += cfg.via_cost * np.outer(pv[0], pv[0])
             qw -= cfg.via_cost * np.outer(pv[0], yv)
-            via_rows.append((pv[0], vv[0], av[0], yv))
+            if sv - s >= via_release:
+                via_rows.append((pv[0], vv[0], av[0], yv))
         A, lo, up = self._dense_A, self._l, self._u
         inf = np.inf
+        tol = np.asarray(cfg.final_tol) if 1.0 - s >= final_release else np.full(3, inf)
         for d in range(n):
             b = d * self.rows_per_dof
             cols = slice(d * N, (d + 1) * N)
@@ -338,12 +424,12 @@ class KinematicLimitsMPC:
                     up[b + o * H] = max(lim.upper[o, d], x_now)
             f = b + self._r_fin
             A[f : f + 3, cols] = self._final_rows
-            tol = np.asarray(cfg.final_tol)
-            lo[f : f + 3] = np.array([self.goal[d], 0.0, 0.0]) - tol
-            up[f : f + 3] = np.array([self.goal[d], 0.0, 0.0]) + tol
-            c = b + self._r_cur
-            A[c : c + 3, cols] = np.vstack([cp[0], cv[0], ca[0]])
-            lo[c : c + 3] = up[c : c + 3] = (y[d], dy[d], ddy[d])
+            target = np.array([self.goal[d], 0.0, 0.0])
+            lo[f : f + 3] = target - tol
+            up[f : f + 3] = target + tol
+            r = b + self._r_cur
+            A[r : r + 3, cols] = np.vstack([cp[0], cv[0], ca[0]])
+            lo[r : r + 3] = up[r : r + 3] = (y[d], dy[d], ddy[d])
             for j in range(cfg.max_via):
                 r = b + self._r_via + 3 * j
                 if j < len(via_rows):
@@ -372,6 +458,7 @@ class KinematicLimitsMPC:
                 max_iter=cfg.max_iter,
                 warm_starting=True,
                 polishing=cfg.polishing,
+                eps_dual_inf=cfg.eps_dual_inf,
                 verbose=False,
             )
         else:
@@ -390,6 +477,27 @@ class KinematicLimitsMPC:
         else:
             status_name = str(res.info.status)
         return MPCSolution(w, slack, status_name, bool(ok), elapsed, int(res.info.iter))
+
+
+def horizon_grid(settings: MPCSettings, sdot_d: float) -> tuple[int, float, float]:
+    """Horizon points ``N_h``, their spacing ``h`` [s] and quadrature weight ``h / h_spec``.
+
+    Spec §7: ``N_h = 10`` points ``h_spec = 0.1 s`` apart, a window of
+    ``T_h = (N_h - 1) h_spec = 0.9 s``.  With ``resolve_kernels`` the window is
+    kept but sampled at least once per kernel spacing ``Δc = 1/(N - 1)`` in
+    phase: ``N_h' = ⌈T_h ṡ_d / Δc⌉ + 1`` points ``h = T_h / (N_h' - 1)``
+    apart whenever ``ṡ_d h_spec > Δc`` (motions shorter than
+    ``h_spec / Δc = 2.9 s`` for 30 kernels), else the spec grid unchanged.
+    Each point's tracking and slack costs are weighted by ``h / h_spec``
+    (the same quadrature of the window's time integral as the spec's grid).
+    """
+    H, h = int(settings.horizon), float(settings.horizon_dt)
+    dc = 1.0 / (settings.n_kernels - 1)
+    if settings.resolve_kernels and sdot_d * h > dc:
+        span = (H - 1) * h
+        H = math.ceil(span * sdot_d / dc - 1e-9) + 1
+        h = span / (H - 1)
+    return H, h, h / settings.horizon_dt
 
 
 # --------------------------------------------------------------------------- #
@@ -487,9 +595,9 @@ class LimitedVariant(Variant):
 
     Each :meth:`step`: apply goal/via-point changes, activate via-points whose
     phase is within ``lookahead`` seconds (``s_v - lookahead/T_f ≤ s ≤ s_v``),
-    update the reference, solve the MPC on the horizon, then integrate the
-    plant ``ÿ = K_p (y_mpc - y) + K_d (ẏ_mpc - ẏ) + ÿ_mpc`` (Euler) and the
-    canonical system.
+    update the reference, solve the MPC on the horizon (while ``s < 1``; the
+    final state is commanded afterwards), then integrate the plant
+    ``ÿ = K_p (y_mpc - y) + K_d (ẏ_mpc - ẏ) + ÿ_mpc`` (Euler) and the canonical system.
 
     Parameters
     ----------
@@ -554,6 +662,7 @@ class LimitedVariant(Variant):
             "solver_failures": int(getattr(self, "_failures", 0)),
             "solver_statuses": dict(getattr(self, "_statuses", {})),
             "max_slack": getattr(self, "_max_slack", np.zeros(0)).tolist(),
+            "horizon_points": int(self.mpc.horizon) if hasattr(self, "mpc") else 0,
         }
         if times is not None:
             out["solve_time_median_s"] = float(np.median(times))
@@ -596,7 +705,7 @@ class LimitedVariant(Variant):
             )
 
     def _horizon(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        H, h = self.settings.horizon, self.settings.horizon_dt
+        H, h = self.mpc.horizon, self.mpc.horizon_dt
         p = self._pred
         p.s, p.sdot, p.sddot = self._phase.s, self._phase.sdot, self._phase.sddot
         s, sd, sdd = np.empty(H), np.empty(H), np.empty(H)
@@ -646,35 +755,56 @@ class LimitedVariant(Variant):
                 if v.active and v.s >= s:
                     active.append((v.s, v.y))
         ref.update(dt)
+        if s < 1.0:
+            self._plan(s, sd, sdd, active, dt)
+        ym, dym, ddym = self._command(s, sd, sdd)
+        ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
+        self._y = self._y + dt * self._dy
+        self._dy = self._dy + dt * ddy
+        ph.step(dt)
+        self._t += dt
+        ym, dym, ddym = self._command(ph.s, ph.sdot, ph.sddot)
+        self._ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
+        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._ddy.copy())
+
+    def _plan(
+        self, s: float, sd: float, sdd: float, active: list[tuple[float, FloatArray]], dt: float
+    ) -> None:
+        """Re-solve the MPC from the plant's state at ``(s, ṡ, s̈)``; keep the plan if it fails."""
         s_h, sd_h, sdd_h = self._horizon()
-        pos, vel = ref.reference(s_h, sd_h)
+        pos, vel = self.reference_generator.reference(s_h, sd_h)
         sol = self.mpc.solve(
-            s_h, sd_h, sdd_h, pos, vel, (s, sd, sdd, self._y, self._dy, self._ddy), active
+            s_h,
+            sd_h,
+            sdd_h,
+            pos,
+            vel,
+            (s, sd, sdd, self._y, self._dy, self._ddy),
+            active,
+            period=sd * dt,
         )
         self._solve_times.append(sol.solve_time)
         self._statuses[sol.status] = self._statuses.get(sol.status, 0) + 1
         if sol.ok:
             self._w = sol.w
             self._max_slack = np.maximum(self._max_slack, np.abs(sol.slack))
-        else:
-            self._failures += 1
-            if self.on_failure == "raise" or self._w is None:
-                raise MPCFailure(
-                    f"{self.name}: kinematic-limits MPC failed at t = {self._t:.4g} s "
-                    f"(s = {s:.4g}): OSQP status '{sol.status}' -- limits infeasible?",
-                    sol.status,
-                    self._t,
-                )
-        w = self._w
-        ym, dym, ddym = self.mpc.evaluate(w, s, sd, sdd)
-        ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
-        self._y = self._y + dt * self._dy
-        self._dy = self._dy + dt * ddy
-        ph.step(dt)
-        self._t += dt
-        ym, dym, ddym = self.mpc.evaluate(w, ph.s, ph.sdot, ph.sddot)
-        self._ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
-        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._ddy.copy())
+            return
+        self._failures += 1
+        if self.on_failure == "raise" or self._w is None:
+            raise MPCFailure(
+                f"{self.name}: kinematic-limits MPC failed at t = {self._t:.4g} s "
+                f"(s = {s:.4g}): OSQP status '{sol.status}' -- limits infeasible?",
+                sol.status,
+                self._t,
+            )
+
+    def _command(self, s: float, sd: float, sdd: float) -> tuple[FloatArray, ...]:
+        """``(y_mpc, ẏ_mpc, ÿ_mpc)``: the plan at ``(s, ṡ, s̈)``; the final state once ``s >= 1``."""
+        if s >= 1.0:
+            g = self.mpc.goal
+            return g, np.zeros_like(g), np.zeros_like(g)
+        assert self._w is not None
+        return self.mpc.evaluate(self._w, s, sd, sdd)
 
 
 class MPCDMPPlusPlus(LimitedVariant):
