@@ -160,26 +160,7 @@ class FallsShort(PointAttractor):
 # --------------------------------------------------------------------------- #
 #: Built-in variants with known contract violations, and exactly which checks they fail.
 #: Found by this suite; fixing a variant makes its test fail until the entry is removed.
-#: - mpc_classical: OSQP stops ("maximum iterations" / "dual infeasible") near s = 1 on the
-#:   unconstrained synthetic tasks, so executions raise MPCFailure before the goal.
-#: - mpc_dmp_pp: OSQP "primal/dual infeasible" without limits on a 0.6 s execution and with a
-#:   via-point; rollouts with dt and dt/2 differ by ~6 % of the motion (tol 5 %).
-KNOWN_NONCONFORMING: dict[str, set[str]] = {
-    "mpc_classical": {
-        "interface.rollout",
-        "behaviour.determinism",
-        "behaviour.no_state_leak",
-        "behaviour.dt_convergence",
-        "behaviour.goal_reached",
-        "behaviour.goal_change_reached",
-        "behaviour.via_points_met",
-    },
-    "mpc_dmp_pp": {
-        "behaviour.no_state_leak",
-        "behaviour.dt_convergence",
-        "behaviour.via_points_met",
-    },
-}
+KNOWN_NONCONFORMING: dict[str, set[str]] = {}
 
 
 @pytest.mark.parametrize("name", variants.available())
