@@ -158,16 +158,11 @@ class FallsShort(PointAttractor):
 
 
 # --------------------------------------------------------------------------- #
-#: Built-in variants with known contract violations, and exactly which checks they fail.
-#: Found by this suite; fixing a variant makes its test fail until the entry is removed.
-KNOWN_NONCONFORMING: dict[str, set[str]] = {}
-
-
 @pytest.mark.parametrize("name", variants.available())
 def test_every_registered_variant_conforms(name: str) -> None:
     report = check_variant(name)
     assert [r.name for r in report] == check_names()
-    assert report.failed_names == KNOWN_NONCONFORMING.get(name, set()), report.format()
+    assert report.passed, report.format()
 
 
 def test_a_crude_but_honest_baseline_passes() -> None:
