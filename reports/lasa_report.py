@@ -64,10 +64,10 @@ LASA_METRICS: tuple[tuple[str, str, str], ...] = (
     ("rmse_demo.norm", "RMSE to the demo [m]", "RMSE"),
     ("dtw_coarse", "DTW distance to the demo [m]", "DTW"),
     ("frechet_coarse", "Fréchet distance to the demo [m]", "Fréchet"),
-    ("amplitude_ratio.overscaling", "overscaling O (ideal 1)", "O"),
-    ("peak_velocity_ratio.ratio", "peak velocity ratio (ideal 1)", "v_max"),
-    ("peak_acceleration_ratio.ratio", "peak acceleration ratio (ideal 1)", "a_max"),
-    ("jerk.ldlj", "LDLJ (higher is smoother)", "LDLJ"),
+    ("amplitude_ratio.overscaling", "overscaling O", "O"),
+    ("peak_velocity_ratio.ratio", "peak velocity ratio", "v_max"),
+    ("peak_acceleration_ratio.ratio", "peak acceleration ratio", "a_max"),
+    ("jerk.ldlj", "smoothness LDLJ", "LDLJ"),
 )
 #: Metric row that picks the representative shapes of the small multiples.
 SHAPE_METRIC = "shape_error.norm"
@@ -241,6 +241,9 @@ def box_plot(
         ax.legend(loc="best", fontsize=8)
     ax.set_ylabel(metric)
     ax.set_title(f"{title} -- {_BETTER[how]}", fontsize=10)
+    missing = [v for v in variants if v not in data]
+    if missing:
+        ax.set_xlabel(f"not applicable: {', '.join(_label(v) for v in missing)}", fontsize=8)
     ax.grid(axis="y", alpha=0.3, which="both")
     fig.tight_layout()
     _save(fig, path)
@@ -256,7 +259,6 @@ def box_plot(
             f"Best median: {_label(best)} ({format_value(-med[best], 3)}); "
             f"worst: {_label(worst)} ({format_value(-med[worst], 3)})"
         )
-    missing = [v for v in variants if v not in data]
     if missing:
         reading += f"; no value for {', '.join(_label(v) for v in missing)} (not applicable)"
     return FigureResult(path, title, reading + ".")
@@ -481,6 +483,10 @@ def build_lasa_report(
             f"the results hold none of the LASA metrics {[m for m, _, _ in LASA_METRICS]}"
         )
     columns = {m: c for m, _, c in LASA_METRICS}
+    # the rows used below: the chosen metric rows and their families' NaN rows of
+    # cells that did not run (so every cell of every variant is still counted)
+    used = {m for m, _ in chosen} | {m.split(".", 1)[0] for m, _ in chosen}
+    df = df[df["metric"].isin(used)].reset_index(drop=True)
     out.mkdir(parents=True, exist_ok=True)
     tables_dir, figures_dir = out / TABLES_DIR, out / FIGURES_DIR
     if Path(run_dir).resolve() != out.resolve():
@@ -532,6 +538,8 @@ def build_lasa_report(
         "farthest in the bad direction; ranks order the mean badness "
         "(error, −LDLJ, |ratio − 1|).\n",
         "## Headline: rank per metric (1 = best)\n",
+        "Mean rank over the metrics a variant has values for (the via-point rank only for "
+        "variants with via-point support).\n",
         _headline(summary, columns),
         f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
         f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
