@@ -328,6 +328,13 @@ def suite_variants(scenario_names: Sequence[str]) -> list[str]:
     ]
 
 
+def pose_variants(_scenario_names: Sequence[str]) -> list[str]:
+    """The variants that work on poses (declare ``orientation``)."""
+    import variants
+
+    return [v for v in variants.available() if "orientation" in variants.get(v).capabilities]
+
+
 @dataclass(frozen=True)
 class Reproduction:
     """A suite ``dmpbench reproduce --suite NAME`` runs, and how it is reported.
@@ -371,6 +378,13 @@ REPRODUCTIONS: dict[str, Reproduction] = {
         "paper",
         Path("reports/paper"),
         lambda _names: paper_variants(),
+        lambda: None,
+        "reports.report:build_report",
+    ),
+    "pose": Reproduction(
+        "pose",
+        Path("reports/pose"),
+        pose_variants,
         lambda: None,
         "reports.report:build_report",
     ),

@@ -427,12 +427,70 @@ def figure_4(run: RunData, out_dir: Path) -> FigureResult | None:
     return FigureResult(path, "Fig. 4: DMP++ vs VMP, paths and speed/acceleration norms", reading)
 
 
-#: The figures of a report, in order.
-FIGURES: Sequence[Callable[[RunData, Path], FigureResult | None]] = (
+# --------------------------------------------------------------------------- #
+# Fig. 6 and the pose experiments (drawn by reports.figures_limits / figures_pose)
+# --------------------------------------------------------------------------- #
+LIMITS_SCENARIO = "kinematic_limits"
+LIMITS_VARIANTS = ("mpc_dmp_pp", "mpc_classical")
+POSE_VARIANT = "dmp_pp_pose"
+
+
+def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
+    """Fig. 6: DMP++ and classical-scaling references through the kinematic-limits MPC."""
+    from reports.figures_limits import figure_limits
+
+    if not run.has(LIMITS_SCENARIO):
+        return None
+    sc = run.scenarios[LIMITS_SCENARIO]
+    trs = {v: run.trajectory(LIMITS_SCENARIO, v) for v in LIMITS_VARIANTS}
+    trs = {v: tr for v, tr in trs.items() if tr is not None}
+    if not trs:
+        return None
+    extras = sc.get("extras", {})
+    limits = extras["limits"]
+    demo = run.demo(LIMITS_SCENARIO)
+    duration = sc.get("duration") or demo.duration
+    path = out_dir / "fig6_kinematic_limits.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig = figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path)
+    plt.close(fig)
+    vmax = limits["velocity"][1]
+    parts = [
+        f"{_style(v, label=v)['label']}: peak |ẏ| {np.abs(tr.dy).max():.3g} m/s "
+        f"(soft limit {vmax:g}), peak |ÿ| {np.abs(tr.ddy).max():.3g} m/s²"
+        for v, tr in trs.items()
+    ]
+    return FigureResult(path, "Fig. 6: kinematic limits with the MPC", "; ".join(parts) + ".")
+
+
+def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
+    """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms."""
+    from reports.figures_pose import figure_pose as draw
+
+    results = []
+    for name, sc in run.scenarios.items():
+        tr = run.trajectory(name, POSE_VARIANT)
+        if "orientation" not in sc.get("requires", ()) or tr is None:
+            continue
+        vias = [np.asarray(e["points"]) for e in sc.get("events", []) if e["kind"] == "via_points"]
+        path = out_dir / f"pose_{name}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig = draw(tr, run.demo(name), sc.get("extras"), vias[-1] if vias else None, path=path)
+        plt.close(fig)
+        err = float(np.linalg.norm(tr.y[-1, :3] - _final_goal(sc)[:3]))
+        reading = f"{sc.get('description', name)}: DMP++ ends {err:.1e} m from the final target."
+        results.append(FigureResult(path, f"Pose: {name}", reading))
+    return results
+
+
+#: The figures of a report, in order (a function returns one result, a list, or None).
+FIGURES: Sequence[Callable[[RunData, Path], FigureResult | list[FigureResult] | None]] = (
     figure_1,
     figure_2,
     figure_3,
     figure_4,
+    figure_6,
+    figure_pose,
 )
 
 
@@ -443,6 +501,8 @@ def write_figures(run_dir: str | Path, out_dir: str | Path) -> list[FigureResult
     results = []
     for fn in FIGURES:
         res = fn(run, out)
-        if res is not None:
+        if isinstance(res, FigureResult):
             results.append(res)
+        elif res:
+            results.extend(res)
     return results

@@ -218,7 +218,7 @@ def test_coarse_curve_distances_stay_close_to_the_300_point_ones(name: str) -> N
 def test_reproduce_unknown_suite_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["reproduce", "--suite", "no_such_suite", "--quiet"]) == cli.EXIT_USAGE
     err = capsys.readouterr().err
-    assert "unknown suite 'no_such_suite'" in err and "paper, lasa" in err
+    assert "unknown suite 'no_such_suite'" in err and "paper, pose, lasa" in err
 
 
 def test_reproduce_defaults_to_the_paper_suite() -> None:
