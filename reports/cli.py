@@ -28,6 +28,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+# The variants work on tiny matrices (N ~ 30): BLAS threads only add overhead and
+# oversubscribe the cores that the sweep's worker processes use.  Set before numpy
+# is imported; a value the user exported wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 #: Modules that register extra subcommands (``check``, ``compare``, ``bench-gate``, ...).
 COMMAND_MODULES: list[str] = [
     "reports.check",
