@@ -49,7 +49,7 @@ from variants.base import (
 )
 from variants.canonical import CanonicalSystem, LinearPhase
 from variants.gmp import GMP, acceleration_prior
-from variants.rls import replace_values, rls_update
+from variants.rls import replace_values, rls_update, rls_update_satisfied
 from variants.scaling import Scaling, make_scaling
 
 
@@ -233,6 +233,7 @@ class DMPPlusPlus(Variant):
         self._KsinvT = self.Ks_inv_.T.copy()
         self._identity_scaling = bool(np.array_equal(self.Ks_, np.eye(n)))
         self._offset = y0 - self.yd0_ @ self._KsT
+        self._K_offset = self.K * self._offset
         self._Ht = np.empty((3, self.basis_.n_kernels))
         self._r_state = np.array(self.tol.state)
         previous = getattr(self, "W", None)
@@ -274,6 +275,7 @@ class DMPPlusPlus(Variant):
         self._dy = np.zeros(n)
         self._cur = self.basis_.stacked(self._phase.s)
         self._ddphi_prev = self._cur[2].copy()
+        self._acc: FloatArray | None = None
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     # ------------------------------------------------------------- helpers
@@ -288,7 +290,13 @@ class DMPPlusPlus(Variant):
         self, H: FloatArray, Z: FloatArray, r: FloatArray, keys: list[Any] | None = None
     ) -> None:
         rls_update(self.W, self.P, H, Z, r)
-        if self._ledger is not None and keys is not None:
+        self._acc = None
+        if keys is not None:
+            self._record(H, Z, r, keys)
+
+    def _record(self, H: FloatArray, Z: FloatArray, r: FloatArray, keys: list[Any]) -> None:
+        """Keep the net constraint set (``record_constraints=True``)."""
+        if self._ledger is not None:
             for j, key in enumerate(keys):
                 if r[j] > 0:
                     self._ledger[key] = (H[:, j].copy(), Z[j].copy(), float(r[j]))
@@ -396,18 +404,25 @@ class DMPPlusPlus(Variant):
         Ht[0] = cur[0]
         np.multiply(cur[1], sd, out=Ht[1])
         np.multiply(self._ddphi_prev, self._sdot_prev * self._sdot_prev, out=Ht[2])
-        W = self.W
-        Z = Ht @ W  # p, v, a valued with the current weights W_{i-1}
-        if self._measured is not None:
-            self._use_measured_state(Z)
-        if goal is not None:
-            self._move_final_position(goal)
         keys = None
         if self._ledger is not None:
             k = self._n_state
             keys = [("state_p", k), ("state_v", k), ("state_a", k)]
         self._n_state += 1
-        self._apply(Ht.T, Z, self._r_state, keys)
+        if self._measured is not None:
+            Z = Ht @ self.W
+            self._use_measured_state(Z)
+            self._apply(Ht.T, Z, self._r_state, keys)
+        else:
+            # Valued with the current weights W_{i-1}, the constraints have zero
+            # residual: eq. (14a) leaves W unchanged and only P shrinks (eq. (14b)).
+            rls_update_satisfied(self.P, Ht.T, self._r_state)
+            if keys is not None:
+                self._record(Ht.T, Ht @ self.W, self._r_state, keys)
+        if goal is not None:
+            # After the state constraints (batches commute: Theorems 2, 5), so the
+            # rank-1 replacement uses the final P_i.
+            self._move_final_position(goal)
         self._s_prev, self._sdot_prev = self._phase.s, sd
         self._ddphi_prev = cur[2].copy()
 
@@ -420,6 +435,7 @@ class DMPPlusPlus(Variant):
         gw = self._to_weight_space(goal)
         rf = self.tol.final[0]
         replace_values(self.W, self.P, self._phi1, gw - self._gw, rf)
+        self._acc = None
         self._gw = gw
         if self._ledger is not None:
             self._ledger["final_p"] = (self._phi1.copy(), gw.copy(), rf)
@@ -485,17 +501,29 @@ class DMPPlusPlus(Variant):
             ys, dys, ddys = self._reference_now()
             self._y, self._dy = ys, dys
             return State(self._t, ph.s, ys.copy(), dys.copy(), ddys)
-        ys, dys, ddys = self._reference_now()
-        y, dy = self._y, self._dy
-        ddy = ddys + self.D * (dys - dy) + self.K * (ys - y)
-        self._y = y + dt * dy
-        self._dy = dy + dt * ddy
+        ddy = self._acc if self._acc is not None else self._acceleration()
+        self._y = self._y + dt * self._dy
+        self._dy = self._dy + dt * ddy
         ph.step(dt)
         self._t += dt
         self._cur = self.basis_.stacked(ph.s)
-        ys, dys, ddys = self._reference_now()
-        ddy_next = ddys + self.D * (dys - self._dy) + self.K * (ys - self._y)
-        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), ddy_next)
+        self._acc = self._acceleration()  # applied at the next step unless W changes
+        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._acc.copy())
+
+    def _acceleration(self) -> FloatArray:
+        """Eq. (1) at the current state: ``y_s'' + D (y_s' - y') + K (y_s - y)``.
+
+        With ``f^(k) = W^T phi^(k)`` the reference terms combine into one row:
+        ``K y_s + D y_s' + y_s'' = K_s (c^T [f; f'; f'']) + K offset`` with
+        ``c = (K, D sdot + sddot, sdot^2)``.
+        """
+        ph = self._phase
+        sd = ph.sdot
+        c = np.array([self.K, self.D * sd + ph.sddot, sd * sd])
+        f = (c @ self._cur) @ self.W
+        if not self._identity_scaling:
+            f = f @ self._KsT
+        return f + self._K_offset - self.D * self._dy - self.K * self._y
 
     # -------------------------------------------------------------- reverse
     def _reverse(self, duration: float) -> State:
@@ -509,6 +537,7 @@ class DMPPlusPlus(Variant):
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
         self._cur = self.basis_.stacked(self._phase.s)
+        self._acc = None
         self._goal = self._from_weight_space(self._phi0 @ self.W)
         st = self.state
         return State(st.t, self._phase.s, st.y.copy(), st.dy.copy(), st.ddy.copy())

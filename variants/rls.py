@@ -24,6 +24,27 @@ from variants.base import FloatArray
 _gesv = lapack.dgesv  # LU solve; S may be indefinite when constraints are removed
 
 
+def _gain(P: FloatArray, H: FloatArray, r: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``G = P H (H^T P H + diag(r))^-1`` and ``P H`` (eqs. (12c), (14c))."""
+    PH = P @ H
+    S = H.T @ PH
+    m = S.shape[0]
+    S.flat[:: m + 1] += r
+    if m == 1:
+        return PH / S[0, 0], PH
+    _, _, Gt, info = _gesv(S, PH.T)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular innovation matrix S in the RLS update (info={info})")
+    return Gt.T, PH
+
+
+def _downdate_covariance(P: FloatArray, G: FloatArray, PH: FloatArray) -> None:
+    """``P <- P - G H^T P`` (eqs. (12b), (14b)), kept symmetric."""
+    P -= G @ PH.T
+    P += P.T
+    P *= 0.5
+
+
 def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> None:
     """Apply one batch of constraints to ``W`` (N, n) and ``P`` (N, N) in place.
 
@@ -40,23 +61,19 @@ def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Fl
     r : numpy.ndarray, shape (m,)
         Per-constraint variances (negative to remove a constraint).
     """
-    PH = P @ H
-    S = H.T @ PH
-    m = S.shape[0]
-    S.flat[:: m + 1] += r
-    if m == 1:
-        G = PH / S[0, 0]
-    else:
-        _, _, Gt, info = _gesv(S, PH.T)
-        if info != 0:
-            raise np.linalg.LinAlgError(
-                f"singular innovation matrix S in the RLS update (info={info})"
-            )
-        G = Gt.T
+    G, PH = _gain(P, H, r)
     W += G @ (Z - H.T @ W)
-    P -= G @ PH.T
-    P += P.T
-    P *= 0.5
+    _downdate_covariance(P, G, PH)
+
+
+def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
+    """Add constraints the weights already meet (``Z = H^T W``): only ``P`` changes.
+
+    With a zero residual eq. (14a) leaves ``W`` as it is; this is the case of
+    DMP++'s current-state constraints, valued with the current weights.
+    """
+    G, PH = _gain(P, H, r)
+    _downdate_covariance(P, G, PH)
 
 
 def replace_values(W: FloatArray, P: FloatArray, h: FloatArray, dz: FloatArray, r: float) -> None:
