@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from variants.canonical import CanonicalSystem, LinearPhase
 from variants.gmp import acceleration_prior
 from variants.kernels import GaussianBasis
-from variants.rls import batch_solution, replace_values, rls_update
+from variants.rls import batch_solution, replace_values, rls_update, rls_update_satisfied
 
 
 # ----------------------------------------------------------------- canonical
@@ -181,3 +181,18 @@ def test_replace_values_equals_downdate_then_update(seed: int) -> None:
     replace_values(W2, P2, h, dz, r)
     np.testing.assert_allclose(W2, W1, atol=1e-9)
     np.testing.assert_allclose(P2, P1, atol=1e-9)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10_000))
+def test_satisfied_constraints_change_only_p(seed: int) -> None:
+    """Eq. (14a) with zero residual: W stays, P shrinks exactly as in the full update."""
+    rng = np.random.default_rng(seed)
+    W0, P0 = _random_problem(rng)
+    H, r = rng.normal(size=(12, 3)), rng.uniform(1e-3, 1.0, 3)
+    W1, P1 = W0.copy(), P0.copy()
+    rls_update(W1, P1, H, H.T @ W0, r)
+    P2 = P0.copy()
+    rls_update_satisfied(P2, H, r)
+    np.testing.assert_allclose(W1, W0, atol=1e-12)
+    np.testing.assert_allclose(P2, P1, atol=1e-12)
