@@ -306,3 +306,52 @@ def headline_table(
         for sc, var in order
     ]
     return markdown_grid(header, rows, n_label=2)
+
+
+#: The README's summary of the paper suite: (scenario, metric, what it shows).
+PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
+    ("close_endpoints", "amplitude_ratio.overscaling", "Fig. 1a overscaling O (1 = demo size)"),
+    ("goal_at_start", "motion_extent", "Fig. 1b motion max‖y−y0‖ [m] (0 = frozen)"),
+    ("mirroring", "mirroring.corr", "Fig. 1c shape correlation (−1 = mirrored)"),
+    ("displaced_target_a", "amplitude_ratio.z", "Fig. 2a z-amplitude ratio (1 = demo height)"),
+    ("displaced_target_b", "amplitude_ratio.z", "Fig. 2b z-amplitude ratio"),
+    ("displaced_target_c", "shape_error.norm", "Fig. 2c shape error E_shape [m]"),
+    ("displaced_target_d", "shape_error.norm", "Fig. 2d shape error E_shape [m]"),
+    ("dynamic_via_points", "via_point_error.max", "Figs. 3-4 via-point error [m]"),
+    ("dynamic_via_points", "goal_error.position", "Figs. 3-4 final goal error [m]"),
+    ("dynamic_via_points", "peak_acceleration_ratio.ratio", "Figs. 3-4 peak ‖ÿ‖ / demo's"),
+    ("kinematic_limits", "time_outside_soft_limits.any", "Fig. 6 time outside soft limits"),
+    ("kinematic_limits", "limit_violation_hard.max", "Fig. 6 hard-limit violation"),
+)
+
+
+def summary_table(
+    results: pd.DataFrame,
+    rows: Sequence[tuple[str, str, str]] = PAPER_SUMMARY,
+    variant_columns: Sequence[tuple[Sequence[str], str]] = (
+        (("dmp_pp", "mpc_dmp_pp"), "DMP++"),
+        (("dmp", "mpc_classical"), "DMP"),
+        (("dmp_rot",), "DMP-rot"),
+        (("dmp_bio_plus",), "DMP-bio+"),
+        (("vmp",), "VMP"),
+    ),
+    digits: int = 3,
+) -> str:
+    """One Markdown row per (scenario, metric), one column per variant family.
+
+    A column lists candidate variant names (e.g. DMP++ is ``dmp_pp``, or
+    ``mpc_dmp_pp`` in the kinematic-limits scenario); the first one with a
+    value is shown, ``n/a`` when none applies.
+    """
+    df = _validated(results)
+    values = {(r.scenario, r.variant, r.metric): r.value for r in df.itertuples()}
+    header = ["what", *(label for _, label in variant_columns)]
+    body = []
+    for scenario, metric, label in rows:
+        cells = [label]
+        for names, _ in variant_columns:
+            found = [values.get((scenario, v, metric), math.nan) for v in names]
+            shown = next((x for x in found if not math.isnan(x)), math.nan)
+            cells.append(format_value(shown, digits))
+        body.append(cells)
+    return markdown_grid(header, body, n_label=1)
