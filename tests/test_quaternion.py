@@ -80,8 +80,14 @@ def test_diff_selects_shortest_rotation_and_is_antipodal_invariant(q1, q2):
     d = qt.diff(q1, q2)
     assert d[0] >= 0.0
     assert np.linalg.norm(qt.logdiff(q1, q2)) <= np.pi + 1e-12
-    # Q and -Q are the same orientation: the log difference does not change
-    np.testing.assert_allclose(qt.logdiff(q1, -q2), qt.logdiff(q1, q2), atol=1e-12)
+    # Q and -Q are the same orientation: the log difference does not change -- except
+    # exactly at 180 degrees, where +pi k and -pi k are the same rotation (spec §5.3)
+    a, b = qt.logdiff(q1, -q2), qt.logdiff(q1, q2)
+    if abs(float(np.dot(q1, q2))) > 1e-9:
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    else:
+        ea, eb = qt.exp(a), qt.exp(b)
+        assert min(np.abs(ea - eb).max(), np.abs(ea + eb).max()) < 1e-12
     np.testing.assert_allclose(qt.angle(-q1, q2), qt.angle(q1, q2), atol=1e-12)
 
 
