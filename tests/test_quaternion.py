@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -75,6 +75,7 @@ def test_log_exp_at_identity_and_vectorized():
 
 
 @given(quat, quat)
+@example(np.array([1.0, 0.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0, 0.0]))  # exactly 180 degrees
 def test_diff_selects_shortest_rotation_and_is_antipodal_invariant(q1, q2):
     q1, q2 = q1 / np.linalg.norm(q1), q2 / np.linalg.norm(q2)
     d = qt.diff(q1, q2)
