@@ -6,11 +6,18 @@ import os
 
 import numpy as np
 import pytest
-
-os.environ.setdefault("MPLBACKEND", "Agg")
+from hypothesis import settings
 
 from scenarios import demos
 from variants import Demo
+
+# CI (CI=true) runs the property tests on a fixed, reproducible set of examples;
+# locally each run draws new ones and can find new counterexamples.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+settings.register_profile("dev", deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
+
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 @pytest.fixture(scope="session")
