@@ -253,7 +253,16 @@ def _list_args(p: argparse.ArgumentParser) -> None:
         default="all",
         choices=("all", "variants", "scenarios", "suites", "metrics"),
     )
+    p.add_argument(
+        "--all",
+        action="store_true",
+        help=f"list every scenario of large suites (over {LIST_SUITE_LIMIT} members) too",
+    )
     _add_plugin_argument(p)
+
+
+#: Suites with more members than this are summarised in one line by ``list``.
+LIST_SUITE_LIMIT = 50
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -269,18 +278,26 @@ def _list(args: argparse.Namespace) -> int:
         for name in variants.available():
             cls = variants.get(name)
             caps = ", ".join(sorted(cls.capabilities)) or "-"
-            out.append(f"  {name:<16} {cls.label:<12} capabilities: {caps}")
+            out.append(f"  {name:<16} {cls.label:<30} capabilities: {caps}")
+    members = {name: sc.suite(name) for name in sc.suites()}
+    large = {n: m for n, m in members.items() if len(m) > LIST_SUITE_LIMIT and not args.all}
+    hidden = {x for m in large.values() for x in m}
     if args.what in ("all", "scenarios"):
         out.append("scenarios:")
         for name in sc.available():
+            if name in hidden:
+                continue
             s = sc.get(name)
             needs = ", ".join(sorted(s.capabilities)) or "-"
             fig = f"[{s.figure}] " if s.figure else ""
             out.append(f"  {name:<22} {fig}{s.description} (needs: {needs})")
+        for name, m in large.items():
+            out.append(f"  ({len(m)} scenarios of suite '{name}': dmpbench list scenarios --all)")
     if args.what in ("all", "suites"):
         out.append("suites:")
-        for name in sc.suites():
-            out.append(f"  {name:<16} {', '.join(sc.suite(name))}")
+        for name, m in members.items():
+            shown = ", ".join(m) if name not in large else f"{len(m)} scenarios ({m[0]}, ...)"
+            out.append(f"  {name:<16} {shown}")
     if args.what in ("all", "metrics"):
         out.append("metrics:")
         for name in mreg.available():
