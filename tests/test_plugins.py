@@ -5,11 +5,9 @@ from __future__ import annotations
 import csv
 import importlib
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
-import tomllib
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -283,25 +281,18 @@ def test_worker_processes_load_plugin_files_from_the_environment(
 # the example package, installed, through the CLI
 # --------------------------------------------------------------------------- #
 def install_example(target: Path) -> None:
-    """Install the example into ``target`` as pip lays out a wheel: package + dist-info.
+    """``pip install`` the example package into ``target`` (no network, no build isolation).
 
-    The dist-info is written from the example's own ``pyproject.toml`` (name,
-    version, entry points), so the test exercises exactly what it declares,
-    without network, build back-end or changes to the test environment.
+    pip builds the wheel with the environment's setuptools and installs the
+    package and its ``dist-info`` (with the entry points the example's
+    ``pyproject.toml`` declares) exactly as into a site-packages directory.
     """
-    meta = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
-    shutil.copytree(EXAMPLE / "src" / "dmpbench_linear", target / "dmpbench_linear")
-    dist = meta["name"].replace("-", "_")
-    info = target / f"{dist}-{meta['version']}.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text(
-        f"Metadata-Version: 2.1\nName: {meta['name']}\nVersion: {meta['version']}\n"
-    )
-    lines = []
-    for group, eps in meta["entry-points"].items():
-        lines.append(f"[{group}]")
-        lines += [f"{k} = {v}" for k, v in eps.items()]
-    (info / "entry_points.txt").write_text("\n".join(lines) + "\n")
+    cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps"]
+    cmd += ["--no-build-isolation", "--no-index", "--target", str(target), str(EXAMPLE)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (target / "dmpbench_linear" / "variant.py").is_file()
+    assert list(target.glob("dmpbench_linear_baseline-*.dist-info/entry_points.txt"))
 
 
 def _cli(target: Path, cwd: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
