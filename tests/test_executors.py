@@ -34,6 +34,7 @@ def test_executor_factory_and_validation() -> None:
 
 def test_dask_local_cluster_equals_local_executor(tmp_path: Path) -> None:
     from dask import distributed  # installed by make install (the dask extra)
+
     local = tmp_path / "local"
     run_sweep(SCENARIOS, VARIANTS, local, evaluate=metrics.registry.evaluate, progress=False)
     with distributed.LocalCluster(
