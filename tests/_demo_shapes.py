@@ -55,3 +55,14 @@ def chord_excursion(y: np.ndarray, start: np.ndarray, goal: np.ndarray) -> float
     u = (goal - start) / np.linalg.norm(goal - start)
     w = y - start
     return float(np.linalg.norm(w - np.outer(w @ u, u), axis=1).max())
+
+
+def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Distance from each point (P, n) to the polyline through ``path`` (M, n)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    ap = points[:, None, :] - a[None]
+    u = np.clip((ap * ab[None]).sum(axis=2) / L2, 0.0, 1.0)
+    closest = a[None] + u[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - closest, axis=2).min(axis=1)

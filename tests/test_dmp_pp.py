@@ -6,30 +6,9 @@ import numpy as np
 import pytest
 
 import variants
+from tests._demo_shapes import distance_to_polyline, time_normalized_rmse
 from variants import Demo, Trajectory
 from variants.rls import batch_solution
-
-
-def time_normalized_rmse(traj: Trajectory, demo: Demo, duration: float, q: int = 500) -> np.ndarray:
-    """Per-DoF RMSE on normalized time (metrics.md L1), samples after T_f excluded."""
-    u = np.linspace(0.0, 1.0, q)
-    keep = traj.t <= duration + 1e-9
-    gen = np.column_stack(
-        [np.interp(u, traj.t[keep] / duration, traj.y[keep, i]) for i in range(demo.n_dof)]
-    )
-    ref = np.column_stack([np.interp(u, demo.phase, demo.y[:, i]) for i in range(demo.n_dof)])
-    return np.sqrt(np.mean((gen - ref) ** 2, axis=0))
-
-
-def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Distance from each point (P, n) to the polyline through ``path`` (M, n)."""
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    L2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
-    ap = points[:, None, :] - a[None]
-    u = np.clip((ap * ab[None]).sum(axis=2) / L2, 0.0, 1.0)
-    closest = a[None] + u[..., None] * ab[None]
-    return np.linalg.norm(points[:, None, :] - closest, axis=2).min(axis=1)
 
 
 def overscaling(traj: Trajectory, demo: Demo) -> float:
@@ -115,8 +94,7 @@ def test_reproduces_demo_at_its_own_endpoints(name: str, demo_name: str, request
     demo = request.getfixturevalue(demo_name)
     v = variants.create(name).fit(demo)
     traj = v.rollout(demo.y0, demo.goal, demo.duration, 0.005)
-    rng = demo.y.max(axis=0) - demo.y.min(axis=0)
-    assert np.all(time_normalized_rmse(traj, demo, demo.duration) <= 0.01 * rng)
+    assert np.all(time_normalized_rmse(traj, demo, demo.duration) <= 0.01)  # of the range
 
 
 # -------------------------------------------------------------------- Fig. 1
