@@ -32,10 +32,17 @@ bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
 	mkdir -p .benchmarks
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
 
+QUICK_BENCH := $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-min-rounds=5 --benchmark-max-time=0.05
+GATE        := $(BIN)/python -m reports.benchgate --baseline tests/benchmarks/baseline.json
+
+# A failing first run is measured once more; a regression must show in both (noise bursts do not).
 bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/baseline.json (fails on >1.5x)
 	mkdir -p .benchmarks
-	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-min-rounds=5 --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
-	$(BIN)/python -m reports.benchgate .benchmarks/ci.json --baseline tests/benchmarks/baseline.json
+	$(QUICK_BENCH) --benchmark-json=.benchmarks/ci.json
+	$(GATE) .benchmarks/ci.json || { \
+	  echo "bench-gate: measuring again to tell a regression from noise"; \
+	  $(QUICK_BENCH) --benchmark-json=.benchmarks/ci-2.json && \
+	  $(GATE) .benchmarks/ci.json .benchmarks/ci-2.json; }
 
 bench-baseline: $(STAMP) ## refresh the committed benchmark baseline
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=tests/benchmarks/baseline.json

@@ -25,11 +25,18 @@ machine, which is above the run-to-run noise of quick CI runs on a shared
 Benchmarks missing from the baseline are reported as ``new`` and
 benchmarks missing from the run as ``missing``; neither fails the gate.
 
+Given several runs of the same code (``gate([run1, run2], ...)``, or several
+files on the command line), a benchmark regresses only if it does so in
+**every** run: each benchmark's row is taken from the run where its change is
+smallest.  ``make bench-gate`` uses this to tell a real slow-down from a noise
+burst: when the first quick run fails, it measures once more and gates on both.
+
 Usage::
 
     python -m pytest tests/benchmarks --benchmark-only --benchmark-min-rounds=5 \\
         --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
     python -m reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
+    python -m reports.benchgate .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
 
 Refresh the baseline with ``make bench-baseline`` after an intended change.
 """
@@ -269,14 +276,64 @@ def compare(
     return GateResult(rows, threshold, kc, (cb, cc), notes)
 
 
+def combine(results: Sequence[GateResult]) -> GateResult:
+    """One result from several runs of the same code: a regression must show in every run.
+
+    Each benchmark's row is the one with the smallest change among the runs
+    that measured it (rows without a change, ``new``/``missing``, come from
+    the first run that has the benchmark).  The calibration medians reported
+    are those of the first run.
+
+    Raises
+    ------
+    ValueError
+        If ``results`` is empty or the results used different thresholds.
+    """
+    if not results:
+        raise ValueError("combine needs at least one gate result")
+    if len({r.threshold for r in results}) != 1:
+        raise ValueError("cannot combine gate results with different thresholds")
+    best: dict[str, GateRow] = {}
+    for result in results:
+        for row in result.rows:
+            held = best.get(row.name)
+            if held is None or (
+                row.change is not None and (held.change is None or row.change < held.change)
+            ):
+                best[row.name] = row
+    first = results[0]
+    notes = list(dict.fromkeys(n for r in results for n in r.notes))
+    if len(results) > 1:
+        notes.append(
+            f"{len(results)} runs: each benchmark shows its smallest change "
+            "(a regression must appear in every run)"
+        )
+    rows = [best[k] for k in sorted(best)]
+    return GateResult(rows, first.threshold, first.calibration, first.calibration_medians, notes)
+
+
 def gate(
-    current: str | Path,
+    current: str | Path | Sequence[str | Path],
     baseline: str | Path = DEFAULT_BASELINE,
     calibration: str = DEFAULT_CALIBRATION,
     threshold: float = DEFAULT_THRESHOLD,
 ) -> GateResult:
-    """:func:`compare` two pytest-benchmark JSON files."""
-    return compare(load_run(baseline), load_run(current), calibration, threshold)
+    """:func:`compare` pytest-benchmark JSON files with the baseline.
+
+    Parameters
+    ----------
+    current : path or sequence of paths
+        One run, or several runs of the same code (:func:`combine`).
+    baseline : path
+        The baseline run.
+    calibration, threshold
+        As in :func:`compare`.
+    """
+    runs = [current] if isinstance(current, str | Path) else list(current)
+    if not runs:
+        raise ValueError("gate needs at least one current run")
+    base = load_run(baseline)
+    return combine([compare(base, load_run(r), calibration, threshold) for r in runs])
 
 
 # --------------------------------------------------------------------------- #
@@ -284,7 +341,13 @@ def gate(
 # --------------------------------------------------------------------------- #
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``dmpbench bench-gate`` / ``python -m reports.benchgate``."""
-    p.add_argument("current", type=Path, help="pytest-benchmark JSON of this run")
+    p.add_argument(
+        "current",
+        type=Path,
+        nargs="+",
+        help="pytest-benchmark JSON of this run (several: runs of the same code; a regression "
+        "must appear in every one)",
+    )
     p.add_argument(
         "--baseline",
         type=Path,

@@ -88,6 +88,30 @@ def test_local_calibration_follows_load_that_comes_and_goes(tmp_path: Path) -> N
     assert {r.calibration for r in gate(plain, base).rows} == {"run"}
 
 
+def test_a_regression_must_show_in_every_run(tmp_path: Path, capsys) -> None:
+    base = write_run(tmp_path / "base.json", BASE)
+    burst = write_run(tmp_path / "burst.json", {**BASE, "test_a": 0.06})  # noise: 3x once
+    calm = write_run(tmp_path / "calm.json", {**BASE, "test_a": 0.021})
+    real = write_run(tmp_path / "real.json", {**BASE, "test_b": 0.004})  # 4x, in both runs
+    real2 = write_run(tmp_path / "real2.json", {**BASE, "test_b": 0.0035, "test_a": 0.06})
+    assert not gate(burst, base).passed
+    confirmed = gate([burst, calm], base)
+    assert confirmed.passed, confirmed.format()
+    row = next(r for r in confirmed.rows if r.name.endswith("test_a"))
+    assert row.change == pytest.approx(1.05)
+    assert "2 runs: each benchmark shows its smallest change" in confirmed.format()
+    both = gate([real, real2], base)
+    assert [(r.name, round(r.change or 0, 2)) for r in both.regressions] == [
+        ("test_bench_x.py::test_b", 3.5)
+    ]
+    # the command line takes several runs too
+    assert main([str(burst), str(calm), "--baseline", str(base)]) == 0
+    assert main([str(real), str(real2), "--baseline", str(base)]) == 1
+    capsys.readouterr()
+    with pytest.raises(ValueError, match="at least one"):
+        gate([], base)
+
+
 def test_new_and_missing_benchmarks_are_reported_not_failed(tmp_path: Path) -> None:
     base = write_run(tmp_path / "base.json", BASE)
     cur = write_run(tmp_path / "cur.json", {CAL: 0.01, "test_a": 0.02, "test_new": 0.5})
@@ -191,16 +215,21 @@ def test_gate_passes_unchanged_code_and_fails_an_injected_slowdown(tmp_path: Pat
     (tmp_path / "test_bench_probe.py").write_text(textwrap.dedent(PROBE))
     baseline = _bench_run(tmp_path, "baseline", 0.0)
     unchanged = _bench_run(tmp_path, "unchanged", 0.0)
-    # 50 steps: ~1 ms of work; 50 x 0.2 ms of sleep makes the rollout > 3x slower.
-    slowed = _bench_run(tmp_path, "slowed", 2e-4)
+    # 50 steps: ~1 ms of work; 50 x 2 ms of sleep makes the rollout ~100x slower.
+    slowed = _bench_run(tmp_path, "slowed", 2e-3)
 
-    ok = gate(unchanged, baseline)
+    # This test runs on noisy shared machines (CI saw an unchanged probe drift 1.54x between
+    # two back-to-back runs), so it checks the real pipeline -- pytest-benchmark JSON, local
+    # calibration, gate -- with margins noise cannot cross: unchanged code stays within 4x,
+    # the injected slowdown is far beyond it.  The 1.5x threshold itself is tested exactly
+    # on synthetic runs above.
+    ok = gate(unchanged, baseline, threshold=4.0)
     assert ok.passed, ok.format()
     assert [(r.name, r.calibration) for r in ok.rows] == [
         ("test_bench_probe.py::test_bench_probe_rollout", "local")
     ]
-    bad = gate(slowed, baseline)
-    assert not bad.passed, bad.format()
-    (row,) = bad.regressions
-    assert row.name == "test_bench_probe.py::test_bench_probe_rollout"
-    assert row.change is not None and row.change > 3.0
+    for result in (gate(slowed, baseline), gate([slowed, slowed], baseline, threshold=4.0)):
+        assert not result.passed, result.format()
+        (row,) = result.regressions
+        assert row.name == "test_bench_probe.py::test_bench_probe_rollout"
+        assert row.change is not None and row.change > 10.0
