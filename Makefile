@@ -44,8 +44,13 @@ bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/basel
 	  $(QUICK_BENCH) --benchmark-json=.benchmarks/ci-2.json && \
 	  $(GATE) .benchmarks/ci.json .benchmarks/ci-2.json; }
 
-bench-baseline: $(STAMP) ## refresh the committed benchmark baseline
-	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=tests/benchmarks/baseline.json
+# Three full runs; per benchmark the run with the median ratio (one lucky or noisy run is outvoted).
+bench-baseline: $(STAMP) ## refresh the committed benchmark baseline (on a quiet machine)
+	mkdir -p .benchmarks
+	for i in 1 2 3; do \
+	  $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/baseline-$$i.json || exit 1; \
+	done
+	$(BIN)/python -m reports.benchgate .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
 
 clean: ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info

@@ -13,7 +13,7 @@ For each benchmark ``b``::
     change  = r_b(current) / r_b(baseline)
 
 ``c_b`` is the *local* calibration recorded next to ``b`` by
-``tests/benchmarks/conftest.py`` (the fastest of a few calibration workloads
+``tests/benchmarks/conftest.py`` (the median of a few calibration workloads
 timed just before and after ``b``, in ``extra_info["calibration"]``) when both
 runs have it, so that load that comes and goes during a run affects ``b`` and
 ``c_b`` alike; otherwise it is the median of the run's calibration benchmark.
@@ -38,7 +38,10 @@ Usage::
     python -m reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
     python -m reports.benchgate .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
 
-Refresh the baseline with ``make bench-baseline`` after an intended change.
+Refresh the baseline with ``make bench-baseline`` after an intended change, on
+a quiet machine: it measures three full runs and keeps, per benchmark, the one
+with the median ratio (:func:`merge_runs`), so that one lucky-fast or slow
+measurement does not become the reference.
 """
 
 from __future__ import annotations
@@ -336,6 +339,59 @@ def gate(
     return combine([compare(base, load_run(r), calibration, threshold) for r in runs])
 
 
+def merge_runs(paths: Sequence[str | Path], calibration: str = DEFAULT_CALIBRATION) -> dict:
+    """A baseline from several runs: per benchmark, the entry with the median calibrated ratio.
+
+    One run can catch a benchmark in a lucky-fast or a noisy-slow moment; a
+    baseline that is too fast makes every later run look slower.  The median
+    over an odd number of runs is robust to one such outlier.  The ratio used
+    to rank a benchmark's entries is its median over the local calibration
+    recorded next to it, or over its run's calibration benchmark when the entry
+    has none; the calibration benchmark itself is ranked by its median.
+
+    Parameters
+    ----------
+    paths : sequence of path
+        pytest-benchmark JSON files of the same code on the same machine.
+    calibration : str
+        Calibration benchmark (key or test name), present in every run.
+
+    Returns
+    -------
+    dict
+        pytest-benchmark JSON data (the first run's metadata, the chosen
+        entries), with a ``dmpbench_merged`` record of how it was made.
+
+    Raises
+    ------
+    ValueError
+        If ``paths`` is empty or a run is malformed or lacks the calibration benchmark.
+    """
+    if not paths:
+        raise ValueError("merge needs at least one run")
+    datas = [json.loads(Path(p).read_text()) for p in paths]
+    runs = [load_run(p) for p in paths]
+    cal_keys = [find_calibration(r, calibration, str(p)) for r, p in zip(runs, paths, strict=True)]
+    candidates: dict[str, list[tuple[float, dict]]] = {}
+    for data, run, kc in zip(datas, runs, cal_keys, strict=True):
+        for entry in data["benchmarks"]:
+            key = benchmark_key(entry.get("fullname") or entry["name"])
+            m = run[key]
+            rank = m.median if key == kc else m.median / (m.calibration or run[kc].median)
+            candidates.setdefault(key, []).append((rank, entry))
+    chosen = []
+    for key in sorted(candidates):
+        ranked = sorted(candidates[key], key=lambda c: c[0])
+        chosen.append(ranked[(len(ranked) - 1) // 2][1])
+    merged = {k: v for k, v in datas[0].items() if k != "benchmarks"}
+    merged["benchmarks"] = chosen
+    merged["dmpbench_merged"] = {
+        "runs": len(paths),
+        "rule": "per benchmark, the run with the median calibrated ratio",
+    }
+    return merged
+
+
 # --------------------------------------------------------------------------- #
 # command line
 # --------------------------------------------------------------------------- #
@@ -365,10 +421,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_CALIBRATION,
         help=f"calibration benchmark name (default {DEFAULT_CALIBRATION})",
     )
+    p.add_argument(
+        "--merge-into",
+        type=Path,
+        metavar="OUT",
+        help="do not gate: write a baseline made of the given runs to OUT (per benchmark, the "
+        "run with the median calibrated ratio; `make bench-baseline` uses three runs)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the comparison table; return 0 (pass) or 1 (regression)."""
+    """Print the comparison table; return 0 (pass) or 1 (regression); or write a merged baseline."""
+    if args.merge_into is not None:
+        merged = merge_runs(args.current, args.calibration)
+        args.merge_into.write_text(json.dumps(merged, indent=4) + "\n")
+        print(f"bench-gate: wrote {args.merge_into} from {len(args.current)} run(s), "
+              f"{len(merged['benchmarks'])} benchmarks")  # fmt: skip
+        return EXIT_OK
     result = gate(args.current, args.baseline, args.calibration, args.threshold)
     print(result.format())
     return EXIT_OK if result.passed else EXIT_REGRESSION

@@ -13,7 +13,14 @@ from pathlib import Path
 import pytest
 
 from reports import benchgate
-from reports.benchgate import benchmark_key, compare, gate, load_medians, main
+from reports.benchgate import (
+    DEFAULT_THRESHOLD,
+    benchmark_key,
+    compare,
+    gate,
+    load_medians,
+    main,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 CALIBRATION_FILE = ROOT / "tests" / "benchmarks" / "test_bench_calibration.py"
@@ -110,6 +117,32 @@ def test_a_regression_must_show_in_every_run(tmp_path: Path, capsys) -> None:
     capsys.readouterr()
     with pytest.raises(ValueError, match="at least one"):
         gate([], base)
+
+
+def test_baseline_from_three_runs_takes_each_benchmarks_median_run(tmp_path: Path) -> None:
+    local = {"test_a": 0.010, "test_b": 0.010}
+    runs = [
+        write_run(tmp_path / "r1.json", {**BASE, "test_a": 0.010}, local),  # lucky-fast test_a
+        write_run(tmp_path / "r2.json", {**BASE, "test_b": 0.002}, local),  # noisy-slow test_b
+        write_run(tmp_path / "r3.json", {CAL: 0.012, "test_a": 0.021, "test_b": 0.0011}, local),
+    ]
+    merged = benchgate.merge_runs(runs)
+    assert merged["dmpbench_merged"]["runs"] == 3
+    out = tmp_path / "baseline.json"
+    out.write_text(json.dumps(merged))
+    assert load_medians(out) == {
+        f"test_bench_calibration.py::{CAL}": 0.010,
+        "test_bench_x.py::test_a": 0.020,
+        "test_bench_x.py::test_b": 0.0011,
+    }
+    # the command line writes the same file and does not gate
+    cli_out = tmp_path / "cli.json"
+    assert main([*map(str, runs), "--merge-into", str(cli_out)]) == 0
+    assert load_medians(cli_out) == load_medians(out)
+    with pytest.raises(ValueError, match="at least one"):
+        benchgate.merge_runs([])
+    assert main([str(write_run(tmp_path / "nocal.json", {"test_a": 1.0})), "--merge-into",
+                 str(cli_out)]) == 2  # fmt: skip
 
 
 def test_new_and_missing_benchmarks_are_reported_not_failed(tmp_path: Path) -> None:
@@ -218,17 +251,18 @@ def test_gate_passes_unchanged_code_and_fails_an_injected_slowdown(tmp_path: Pat
     # 50 steps: ~1 ms of work; 50 x 2 ms of sleep makes the rollout ~100x slower.
     slowed = _bench_run(tmp_path, "slowed", 2e-3)
 
-    # This test runs on noisy shared machines (CI saw an unchanged probe drift 1.54x between
-    # two back-to-back runs), so it checks the real pipeline -- pytest-benchmark JSON, local
-    # calibration, gate -- with margins noise cannot cross: unchanged code stays within 4x,
-    # the injected slowdown is far beyond it.  The 1.5x threshold itself is tested exactly
-    # on synthetic runs above.
-    ok = gate(unchanged, baseline, threshold=4.0)
+    # As `make bench-gate` does on noisy shared machines: a failing run is measured again and
+    # only a regression in every run fails (CI once saw an unchanged probe at 1.54x).
+    runs = [unchanged]
+    while not (ok := gate(runs, baseline)).passed and len(runs) < 3:
+        runs.append(_bench_run(tmp_path, f"unchanged-{len(runs) + 1}", 0.0))
+    print(ok.format())
     assert ok.passed, ok.format()
     assert [(r.name, r.calibration) for r in ok.rows] == [
         ("test_bench_probe.py::test_bench_probe_rollout", "local")
     ]
-    for result in (gate(slowed, baseline), gate([slowed, slowed], baseline, threshold=4.0)):
+    for threshold in (DEFAULT_THRESHOLD, 4.0):
+        result = gate(slowed, baseline, threshold=threshold)
         assert not result.passed, result.format()
         (row,) = result.regressions
         assert row.name == "test_bench_probe.py::test_bench_probe_rollout"

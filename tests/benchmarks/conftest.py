@@ -2,17 +2,20 @@
 
 Before and after every benchmark, the fixed calibration workload
 (:func:`test_bench_calibration.calibration_workload`) is timed a few times and
-the fastest time is stored as ``extra_info["calibration"]`` in the
+the median of those times is stored as ``extra_info["calibration"]`` in the
 pytest-benchmark JSON.  :mod:`reports.benchgate` divides each benchmark's
 median by this *local* calibration when both runs have it, so that load that
 comes and goes during a run (other processes on a shared CI machine) affects
-the benchmark and its calibration alike.  Without it, the gate falls back to
-the calibration benchmark of the run.
+the benchmark and its calibration alike.  It is a median, like the benchmark's
+own statistic, so that steady load inflates both alike (a fastest time would
+dodge the load the benchmark's median sees, and the ratio would grow with it).
+Without it, the gate falls back to the calibration benchmark of the run.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import statistics
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -27,16 +30,16 @@ _calibration = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_calibration)
 
 #: Timed repetitions of the calibration workload before and after each benchmark.
-REPEATS = 3
+REPEATS = 5
 
 
-def _calibrate() -> float:
-    best = float("inf")
+def _calibrate() -> list[float]:
+    times = []
     for _ in range(REPEATS):
         t0 = time.perf_counter()
         _calibration.calibration_workload()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        times.append(time.perf_counter() - t0)
+    return times
 
 
 @pytest.fixture(autouse=True)
@@ -47,7 +50,7 @@ def _local_calibration(request: pytest.FixtureRequest) -> Iterator[None]:
     bench = request.getfixturevalue("benchmark")  # skips here under --benchmark-skip
     before = _calibrate()
     yield
-    bench.extra_info["calibration"] = min(before, _calibrate())
+    bench.extra_info["calibration"] = statistics.median(before + _calibrate())
 
 
 def pytest_benchmark_update_json(config, benchmarks, output_json) -> None:
