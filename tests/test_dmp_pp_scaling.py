@@ -121,3 +121,23 @@ def test_singular_scaling_is_reported(demo_vp) -> None:
     m = variants.create("dmp_pp", scaling="classical").fit(demo_vp)
     with pytest.raises(ValueError, match="singular"):
         m.start(Y0, np.array([0.9, 0.0]), T_F)  # g_y = y0_y: classical K_s has a zero
+
+
+@pytest.mark.parametrize("scaling", SCALINGS)
+def test_phase_search_measures_task_space_distance(scaling: str, demo_vp) -> None:
+    """Spec §5.10: s_l = first argmin ||y_s(s_k) - y_v,l|| on the reference, backwards."""
+    model = variants.create("dmp_pp", scaling=scaling).fit(demo_vp)
+    model.start(Y0, np.array([0.9, 0.3]), T_F)  # classical K_s = diag(1.0, 6.2): not a rotation
+    for _ in range(50):
+        model.step(DT)
+    points = np.array([[0.35, 0.45], [0.55, 0.40], [0.80, 0.30]])
+    s_now = model.state.s
+    expected, s_hi = [], 1.0
+    for p in points[::-1]:  # brute force on the task-space reference
+        grid = np.linspace(s_hi, s_now, model.n_search)
+        d = np.linalg.norm(model.reference(grid)[0] - p, axis=1)
+        s_hi = float(grid[int(np.argmin(d))])
+        expected.append(s_hi)
+    model.set_via_points("group", points)
+    model.step(DT)
+    np.testing.assert_allclose(model.via_point_phases["group"], expected[::-1], rtol=0, atol=1e-12)

@@ -452,7 +452,15 @@ class DMPPlusPlus(Variant):
             Z[1] = vw
 
     def _search_phases(self, zw: FloatArray, s_now: float) -> FloatArray:
-        """Backward sequential phase search (spec §5.10, [M]) in weight space."""
+        """Backward sequential phase search (spec §5.10, [M]).
+
+        For l = L..1, ``s_l = argmin_{s_k} ||y_s(s_k) - y_{v,l}||`` over ``n_search``
+        phases from ``s_hi`` down to ``s_now`` (first minimizer), then ``s_hi <- s_l``.
+        The distance is the task-space one: with ``y_s = y0 + K_s (W^T phi - yhat_d0)``
+        and ``zw = K_s^-1 (y_v - y0) + yhat_d0`` it is ``||K_s (W^T phi(s_k) - zw)||``
+        (a weight-space distance would differ for a non-orthogonal K_s such as the
+        classical diagonal one).
+        """
         L = zw.shape[0]
         phases = np.empty(L)
         s_hi = 1.0
@@ -460,7 +468,10 @@ class DMPPlusPlus(Variant):
         for ell in range(L - 1, -1, -1):
             grid = np.linspace(s_hi, s_lo, self.n_search)
             path = self.basis_.values(grid) @ self.W
-            d = np.linalg.norm(path - zw[ell], axis=1)
+            diff = path - zw[ell]
+            if not self._identity_scaling:
+                diff = diff @ self._KsT
+            d = np.linalg.norm(diff, axis=1)
             s_hi = float(grid[int(np.argmin(d))])
             phases[ell] = s_hi
         return phases
