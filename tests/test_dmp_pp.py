@@ -89,12 +89,40 @@ def test_recursive_weights_equal_batch_solution(demo_vp: Demo) -> None:
 
 # ------------------------------------------------------------- reproduction
 @pytest.mark.parametrize("name", ["dmp", "dmp_pp"])
-@pytest.mark.parametrize("demo_name", ["demo_1d", "demo_3d"])
+@pytest.mark.parametrize("demo_name", ["demo_1d", "demo_close", "demo_3d", "demo_vp"])
 def test_reproduces_demo_at_its_own_endpoints(name: str, demo_name: str, request) -> None:
     demo = request.getfixturevalue(demo_name)
-    v = variants.create(name).fit(demo)
+    # the coarse 6 s vp demo needs finer kernels for DMP++ (next test); 25 elsewhere
+    params = {"n_kernels": 60} if (name, demo_name) == ("dmp_pp", "demo_vp") else {}
+    v = variants.create(name, **params).fit(demo)
     traj = v.rollout(demo.y0, demo.goal, demo.duration, 0.005)
     assert np.all(time_normalized_rmse(traj, demo, demo.duration) <= 0.01)  # of the range
+
+
+def test_vp_demo_at_25_kernels_is_limited_by_the_rest_constraints(demo_vp: Demo) -> None:
+    """Why DMP++ needs more kernels on the vp demo (measured, not a tuning).
+
+    The 25-kernel LS fit itself reproduces the demo to < 0.05 % of the range, but
+    its accelerations at s = 0 and s = 1 are 6-14 % of the demo's peak.  The init
+    batch (spec §5.8) imposes zero velocity and acceleration at both ends, and
+    under the acceleration metric P0 (§5.6) the cheapest correction is a smooth,
+    global one: RMSE 0.9 % / 2.6 %.  With 60 kernels the correction stays local.
+    """
+    from variants.gmp import GMP
+
+    u = (demo_vp.t - demo_vp.t[0]) / demo_vp.duration
+    fit = GMP.fit(demo_vp, n_kernels=25, width=1.5)
+    fit_rmse = np.sqrt(np.mean((fit.position(u) - demo_vp.y) ** 2, axis=0)) / np.ptp(demo_vp.y, 0)
+    assert np.all(fit_rmse < 5e-4)
+    end_acc = np.abs(fit.evaluate(np.array([0.0, 1.0]), 1 / demo_vp.duration, 0.0)[2])
+    assert end_acc.max(axis=0).min() > 0.05 * np.abs(demo_vp.ddy).max(axis=0).min()
+    rmse = {}
+    for n in (25, 60):
+        v = variants.create("dmp_pp", n_kernels=n).fit(demo_vp)
+        traj = v.rollout(demo_vp.y0, demo_vp.goal, demo_vp.duration, 0.005)
+        rmse[n] = time_normalized_rmse(traj, demo_vp, demo_vp.duration)
+    assert 0.01 < rmse[25].max() < 0.03
+    assert rmse[60].max() < 0.1 * rmse[25].max()
 
 
 # -------------------------------------------------------------------- Fig. 1
@@ -133,25 +161,38 @@ def test_fig1c_mirroring(demo_1d: Demo) -> None:
     assert dmp.y.min() == pytest.approx(-0.418, rel=0.02)  # mirrored
     assert residual_correlation(dmp, demo_1d, g[0]) < -0.9
     assert pp.y.max() == pytest.approx(0.162, rel=0.03)  # keeps the upward hump
-    assert residual_correlation(pp, demo_1d, g[0]) > 0.5
+    assert residual_correlation(pp, demo_1d, g[0]) > 0.85  # measured 0.92
+    amplitude = np.ptp(pp.y[:, 0]) / np.ptp(demo_1d.y[:, 0])  # M4
+    assert 0.5 < amplitude < 1.5
     assert abs(pp.y[-1, 0] - g[0]) < 1e-3
 
 
 # ---------------------------------------------------------------- continuity
-def test_abrupt_target_jump_keeps_state_continuous(demo_1d: Demo) -> None:
-    dt = 0.005
-    v = variants.create("dmp_pp").fit(demo_1d)
-    states = [v.start(demo_1d.y0, demo_1d.goal, demo_1d.duration)]
-    k_jump = 250
+def _target_jump(name: str, demo: Demo, k_jump: int, dt: float) -> tuple[Trajectory, float]:
+    """Roll out with the target moved by +0.3 at step ``k_jump``.
+
+    Returns the trajectory and the largest acceleration step around the jump
+    as a multiple of the run's typical (median non-zero) acceleration step.
+    """
+    v = variants.create(name).fit(demo)
+    states = [v.start(demo.y0, demo.goal, demo.duration)]
     for k in range(700):
         if k == k_jump:
-            v.set_goal(demo_1d.goal + 0.3)
+            v.set_goal(demo.goal + 0.3)
         states.append(v.step(dt))
     traj = Trajectory.from_states(states)
     dddy = np.abs(np.diff(traj.ddy[:, 0]))
     typical = np.median(dddy[dddy > 0])
-    window = dddy[k_jump - 3 : k_jump + 3]
-    assert window.max() < 20 * typical
+    return traj, float(dddy[k_jump - 3 : k_jump + 3].max() / typical)
+
+
+def test_abrupt_target_jump_keeps_state_continuous(demo_1d: Demo) -> None:
+    dt, k_jump = 0.005, 250
+    traj, jump = _target_jump("dmp_pp", demo_1d, k_jump, dt)
+    assert jump < 3.0  # measured 0.93: no visible step in acceleration
+    _, classical_jump = _target_jump("dmp", demo_1d, k_jump, dt)
+    assert classical_jump > 100.0  # the classical DMP's acceleration steps (measured ~1600x)
+    # velocity and position follow the (bounded) acceleration: no steps either
     assert np.abs(np.diff(traj.dy[:, 0])).max() <= np.abs(traj.ddy[:, 0]).max() * dt * 1.01
     assert abs(traj.y[-1, 0] - (demo_1d.goal[0] + 0.3)) < 1e-3
 
