@@ -117,7 +117,7 @@ def test_shape_metrics_are_invariant_to_the_commanded_duration(stretch: float) -
 
 
 def test_a_scaled_copy_scores_its_scale() -> None:
-    """y-axis doubled: A_y = 2, peak velocity/acceleration ratios > 1, E_acc known."""
+    """y-axis doubled: A_y = 2, peak velocity/acceleration ratios and E_acc known."""
     T_f = T_D
     v = values(cell_for(timed(arc, T_f, scale=np.array([1.0, 2.0])), T_f))
     assert v["amplitude_ratio.x"] == pytest.approx(1.0)
@@ -130,6 +130,20 @@ def test_a_scaled_copy_scores_its_scale() -> None:
     # the path through the doubled hump: residual is the extra hump
     assert v["shape_error.y"] == pytest.approx(0.3 * math.sqrt(0.5), rel=1e-2)
     assert v["shape_error.x"] == pytest.approx(0.0, abs=1e-5)
+    # peak ratios: max ||(f_x', 2 f_y')|| / max ||f'||, and the same for f'' (same T).
+    # The velocity peak moves to the doubled hump (1.257); the acceleration peak stays
+    # at u = 0, where f'' = (6, 0) is untouched by the doubling (exactly 1).
+    u = np.linspace(0, 1, 20001)
+    _, df, ddf = arc(u)
+    doubled = np.array([1.0, 2.0])
+    expected = {
+        key: np.linalg.norm(d * doubled, axis=1).max() / np.linalg.norm(d, axis=1).max()
+        for key, d in (("peak_velocity_ratio", df), ("peak_acceleration_ratio", ddf))
+    }
+    assert expected["peak_velocity_ratio"] == pytest.approx(1.2566, abs=1e-4)
+    assert expected["peak_acceleration_ratio"] == 1.0
+    for key, ratio in expected.items():
+        assert v[f"{key}.ratio"] == pytest.approx(ratio, rel=3e-3), key
 
 
 def hump1d(u: np.ndarray):
