@@ -15,18 +15,18 @@ from scenarios import demos
 DT = 0.002
 
 
-def _dmp_pp_running():
+def _dmp_pp_running(scaling: str = "none"):
     demo = demos.load("comp_scalings")
-    v = variants.create("dmp_pp", n_kernels=30).fit(demo)
-    v.start(demo.y0, demo.goal, 10.0)
+    v = variants.create("dmp_pp", n_kernels=30, scaling=scaling).fit(demo)
+    v.start(demo.y0, demo.goal + np.array([-0.3, 0.4, 0.1]) * (scaling != "none"), 10.0)
     v.set_via_points("obstacle", demo.y[[300, 400, 500]])
     v.set_via_points("target", demo.y[[800, 900]])
     v.step(DT)
     return v, demo.goal
 
 
-def test_bench_dmp_pp_cycle(benchmark) -> None:
-    v, goal = _dmp_pp_running()
+def _cycle_benchmark(benchmark, scaling: str) -> None:
+    v, goal = _dmp_pp_running(scaling)
     offsets = np.linspace(0.0, 0.05, 997)[:, None] * np.array([1.0, -1.0, 0.5])
     k = [0]
 
@@ -37,6 +37,15 @@ def test_bench_dmp_pp_cycle(benchmark) -> None:
 
     benchmark(cycle)
     assert v.via_point_groups == ("obstacle", "target")
+
+
+def test_bench_dmp_pp_cycle(benchmark) -> None:
+    _cycle_benchmark(benchmark, "none")
+
+
+def test_bench_dmp_pp_cycle_rot(benchmark) -> None:
+    """The same cycle with a rotation K_s (its own reference path through K_s)."""
+    _cycle_benchmark(benchmark, "rot")
 
 
 def test_bench_dmp_pp_fit(benchmark) -> None:

@@ -1,4 +1,4 @@
-"""MPC solve time per control cycle of the Fig. 6 stack (target: < 2 ms median)."""
+"""MPC variants (Fig. 6 stack): fit, and time per control cycle (target: < 2 ms median)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def _running(name: str, steps: int):
     return v
 
 
-def test_bench_mpc_cycle_dmp_pp(benchmark):
+def test_bench_mpc_dmp_pp_cycle(benchmark):
     """One full control cycle (DMP++ update + horizon + MPC solve + plant) mid-motion."""
     v = _running("mpc_dmp_pp", 900)
     benchmark.pedantic(v.step, args=(0.002,), rounds=400, iterations=1)
@@ -30,7 +30,7 @@ def test_bench_mpc_cycle_dmp_pp(benchmark):
     assert v.info["solver_failures"] == 0
 
 
-def test_bench_mpc_cycle_classical(benchmark):
+def test_bench_mpc_classical_cycle(benchmark):
     """One full control cycle with the classical-scaling reference (saturating run)."""
     v = _running("mpc_classical", 900)
     benchmark.pedantic(v.step, args=(0.002,), rounds=400, iterations=1)
@@ -38,3 +38,16 @@ def test_bench_mpc_cycle_classical(benchmark):
     benchmark.extra_info["osqp_solve_median_ms"] = float(np.median(times) * 1e3)
     benchmark.extra_info["osqp_solve_p99_ms"] = float(np.percentile(times, 99) * 1e3)
     assert v.info["solver_failures"] == 0
+
+
+def _bench_fit(benchmark, name: str) -> None:
+    demo = demos.load("demo_data3")
+    benchmark(lambda: variants.create(name, limits=fig6.LIMITS).fit(demo))
+
+
+def test_bench_mpc_dmp_pp_fit(benchmark):
+    _bench_fit(benchmark, "mpc_dmp_pp")
+
+
+def test_bench_mpc_classical_fit(benchmark):
+    _bench_fit(benchmark, "mpc_classical")

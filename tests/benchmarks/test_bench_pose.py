@@ -1,0 +1,52 @@
+"""Benchmarks of the pose variants (issue 6): fit and one step on the packing demo (7-D poses).
+
+The steps are regular mid-motion steps (long commanded duration) towards a
+target displaced in position and rotated about z, so the orientation part
+(quaternion log/exp maps and their Jacobians) does real work every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import variants
+from scenarios.pose import packing_demo
+from variants import quaternion as qt
+
+DT = 0.002
+
+
+def _goal(demo) -> np.ndarray:
+    goal = demo.goal.copy()
+    goal[:3] += np.array([0.1, -0.05, 0.02])
+    goal[3:] = qt.product(qt.exp(np.array([0.0, 0.0, 0.2])), goal[3:])
+    return goal
+
+
+def _bench_fit(benchmark, name: str) -> None:
+    demo = packing_demo()
+    benchmark(lambda: variants.create(name).fit(demo))
+
+
+def _bench_step(benchmark, name: str) -> None:
+    demo = packing_demo()
+    v = variants.create(name).fit(demo)
+    v.start(demo.y0, _goal(demo), 1e4)
+    v.step(DT)
+    benchmark(v.step, DT)
+
+
+def test_bench_dmp_pose_fit(benchmark) -> None:
+    _bench_fit(benchmark, "dmp_pose")
+
+
+def test_bench_dmp_pose_step(benchmark) -> None:
+    _bench_step(benchmark, "dmp_pose")
+
+
+def test_bench_dmp_pp_pose_fit(benchmark) -> None:
+    _bench_fit(benchmark, "dmp_pp_pose")
+
+
+def test_bench_dmp_pp_pose_step(benchmark) -> None:
+    _bench_step(benchmark, "dmp_pp_pose")
