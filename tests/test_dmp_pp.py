@@ -297,3 +297,40 @@ def test_reference_execution_matches_single_batch(demo_3d: Demo) -> None:
 def test_bad_hyper_parameters(params: dict, message: str, demo_1d: Demo) -> None:
     with pytest.raises(ValueError, match=message):
         variants.create("dmp_pp", **params).fit(demo_1d)
+
+
+# ------------------------------------------------- order of pending changes
+def test_pending_changes_apply_removed_then_cycle_then_added(demo_vp: Demo) -> None:
+    """Spec §5.10 order: remove the old group, update with the new target, then search and
+    add the new group against the updated reference (Fig. 3's target move)."""
+    import copy
+
+    v = variants.create("dmp_pp").fit(demo_vp)
+    v.start(np.zeros(2), demo_vp.goal, demo_vp.duration)
+    v.set_via_points("target", demo_vp.goal + np.array([[0.0, 0.24], [0.0, 0.12]]))
+    for _ in range(300):
+        v.step(0.004)
+    new_goal = demo_vp.goal + np.array([0.3, 0.1])
+    new_points = new_goal + np.array([[0.0, 0.24], [0.0, 0.12]])
+
+    # the same sequence by hand, on a copy, one building block at a time
+    manual = copy.deepcopy(v)
+    manual._remove_group("target")
+    manual._cycle_update(new_goal)
+    updated_reference = manual.reference(np.linspace(manual.state.s, 1.0, 200))[0]
+    manual._add_group("target", new_points, None)
+
+    # the wrong order: search against the reference that still has the old target
+    stale = copy.deepcopy(v)
+    stale._remove_group("target")
+    stale._add_group("target", new_points, None)
+
+    v.set_via_points("target", new_points)  # user order: via-points first, then the goal
+    v.set_goal(new_goal)
+    v.step(0.004)
+    manual._advance(0.004)
+
+    np.testing.assert_allclose(v.weights, manual.weights, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(v.via_point_phases["target"], manual.via_point_phases["target"])
+    assert not np.array_equal(v.via_point_phases["target"], stale.via_point_phases["target"])
+    assert np.abs(updated_reference[-1] - new_goal).max() < 1e-4  # searched on the new target

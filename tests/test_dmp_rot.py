@@ -151,3 +151,17 @@ def test_unsupported_features_raise(rot3d, demo_3d) -> None:
         rot3d.set_via_points("obstacle", [[0.1, 0.2, 0.3]])
     with pytest.raises(UnsupportedFeature):
         rot3d.reverse()
+
+
+@pytest.mark.parametrize("name", ["dmp_rot", "dmp_bio_plus"])
+def test_a_short_demo_vector_still_overscales_by_the_norm_ratio(name: str, demo_close) -> None:
+    """The scope of the claim above: when the *whole* demo start-goal vector is short
+    (Fig. 1a's demo, 1 DoF, ||x_d|| ~ 1e-4), K_s = (||x|| / ||x_d||) R is as large as the
+    classical one, and so is the motion (the README table's Fig. 1a row: O ~ 1e3)."""
+    g = demo_close.goal - 0.1
+    T = demo_close.duration
+    ratio = np.linalg.norm(g - demo_close.y0) / np.linalg.norm(demo_close.goal - demo_close.y0)
+    assert ratio > 500
+    tr = variants.create(name).fit(demo_close).rollout(demo_close.y0, g, T, DT)
+    excursion = np.abs(tr.y - demo_close.y0).max() / np.abs(demo_close.y - demo_close.y0).max()
+    assert excursion == pytest.approx(ratio, rel=0.2)
