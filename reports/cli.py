@@ -152,9 +152,12 @@ def _sweep(
 ) -> None:
     from functools import partial
 
-    from metrics.registry import evaluate
+    from metrics.registry import available, evaluate
     from scenarios.executors import make_executor
     from scenarios.runner import run_sweep
+
+    # the explicit metric list is stored with every cell: resume refuses another one
+    metric_names = list(metric_names) if metric_names is not None else available()
 
     try:
         pool = make_executor(executor, jobs, scheduler)
@@ -167,9 +170,10 @@ def _sweep(
             out,
             jobs=jobs,
             resume=resume,
-            evaluate=evaluate if metric_names is None else partial(evaluate, names=metric_names),
+            evaluate=partial(evaluate, names=metric_names),
             progress=progress,
             executor=pool,
+            metric_names=metric_names,
         )
     finally:
         pool.close()
@@ -279,7 +283,13 @@ def _list(args: argparse.Namespace) -> int:
             cls = variants.get(name)
             caps = ", ".join(sorted(cls.capabilities)) or "-"
             out.append(f"  {name:<16} {cls.label:<30} capabilities: {caps}")
-    members = {name: sc.suite(name) for name in sc.suites()}
+    members: dict[str, list[str]] = {}
+    unavailable: dict[str, str] = {}
+    for name in sc.suites():
+        try:
+            members[name] = sc.suite(name)
+        except ValueError as exc:  # e.g. an optional data package is not installed
+            unavailable[name] = str(exc)
     large = {n: m for n, m in members.items() if len(m) > LIST_SUITE_LIMIT and not args.all}
     hidden = {x for m in large.values() for x in m}
     if args.what in ("all", "scenarios"):
@@ -298,6 +308,8 @@ def _list(args: argparse.Namespace) -> int:
         for name, m in members.items():
             shown = ", ".join(m) if name not in large else f"{len(m)} scenarios ({m[0]}, ...)"
             out.append(f"  {name:<16} {shown}")
+        for name, why in unavailable.items():
+            out.append(f"  {name:<16} (unavailable: {why})")
     if args.what in ("all", "metrics"):
         out.append("metrics:")
         for name in mreg.available():

@@ -181,9 +181,27 @@ def all_scenarios() -> list[Scenario]:
 def _provide() -> list[Scenario]:
     try:
         return all_scenarios()
-    except ImportError:  # optional dependency missing: the suite is simply empty
+    except ImportError:  # optional dependency missing: listed as empty, see _suite
         return []
 
 
+def _suite() -> list[str]:
+    """The suite's scenario names.
+
+    Raises
+    ------
+    ValueError
+        Naming the optional dependency to install, when the LASA data package is missing
+        (``dmpbench list`` shows the suite as unavailable; ``run``/``reproduce`` stop).
+    """
+    names = tagged(SUITE)
+    if not names:
+        try:
+            _dataset_module()
+        except ImportError as exc:
+            raise ValueError(f"suite '{SUITE}' is empty: {exc}") from exc
+    return names
+
+
 register_provider(PREFIX, _provide)
-register_suite(SUITE, lambda: tagged(SUITE))
+register_suite(SUITE, _suite)
