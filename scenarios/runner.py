@@ -8,12 +8,13 @@ interrupted sweep.
 Results directory layout (read by :mod:`reports` and other tools)
 ----------------------------------------------------------------
 ``results.csv``
-    Tidy rows ``scenario,variant,metric,value,note`` (NaN value plus a note
-    where a metric does not apply or the cell did not run; every NaN has a
-    note), in grid order.
+    Tidy rows ``scenario,variant,metric,value,note`` in grid order.  A metric
+    that does not apply, or a cell that did not run, has the literal value
+    ``NaN`` and a note saying why (every NaN has a note).
 ``trajectories/<scenario>/<variant>.csv``
-    The executed trajectory: columns ``t, s, y_0..y_{n-1}, dy_0.., ddy_0..``
-    (one row per logged state, the initial state included).
+    The executed trajectory: columns ``t, y_0..y_{n-1}, dy_0.., ddy_0..``
+    (the contract) followed by the phase ``s``; one row per logged state, the
+    initial state included.  Read columns by name (:func:`read_trajectory`).
 ``step_times/<scenario>/<variant>.npy``
     Wall time [s] of each ``step(dt)`` call (float64, one per step, i.e. one
     fewer than the trajectory rows), measured with ``time.perf_counter``.
@@ -28,7 +29,10 @@ Results directory layout (read by :mod:`reports` and other tools)
 Every file is written to a temporary name and moved into place with
 :func:`os.replace`, so a killed sweep leaves only complete files;
 ``resume=True`` recomputes exactly the cells without a finished record whose
-fingerprint (scenario definition, variant, parameters) still matches.
+fingerprint (scenario definition, variant, parameters) still matches.  Each
+record also stores the run's metric list and the dmpbench version; resuming
+with either changed raises a ``ValueError`` naming the difference, so one
+results directory never mixes metric lists or code versions.
 """
 
 from __future__ import annotations
@@ -286,9 +290,24 @@ def cell_key(scenario: str, variant: str) -> str:
     return f"{scenario}__{variant}"
 
 
-def _fingerprint(scenario: Scenario, variant: str, extra: Mapping[str, Any]) -> str:
+def _fingerprint(
+    scenario: Scenario,
+    variant: str,
+    extra: Mapping[str, Any],
+    metrics: Sequence[str] | None,
+    version: str,
+) -> str:
+    """Hash of everything a cell's files depend on: its definition, the metric list, the code."""
     blob = json.dumps(
-        [scenario_to_dict(scenario), variant, _jsonable(extra)], sort_keys=True, default=repr
+        [
+            scenario_to_dict(scenario),
+            variant,
+            _jsonable(extra),
+            None if metrics is None else list(metrics),
+            version,
+        ],
+        sort_keys=True,
+        default=repr,
     )
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -320,26 +339,30 @@ def _csv_field(value: Any) -> str:
     return s
 
 
+#: How a NaN value is written in ``results.csv`` (pandas reads it back as NaN by default).
+NAN_TEXT = "NaN"
+
+
 def _rows_to_csv(rows: Iterable[Sequence[Any]]) -> str:
     lines = [",".join(RESULT_COLUMNS)]
     for scenario, variant, metric, value, note in rows:
         v = float(value)
-        vs = "" if math.isnan(v) else repr(v)
+        vs = NAN_TEXT if math.isnan(v) else repr(v)
         lines.append(",".join(_csv_field(x) for x in (scenario, variant, metric, vs, note)))
     return "\n".join(lines) + "\n"
 
 
 def trajectory_columns(n_dof: int) -> list[str]:
-    """Column names of a trajectory CSV."""
-    cols = ["t", "s"]
+    """Trajectory CSV columns: ``t, y_i.., dy_i.., ddy_i..`` (the contract), then ``s``."""
+    cols = ["t"]
     for prefix in ("y", "dy", "ddy"):
         cols += [f"{prefix}_{i}" for i in range(n_dof)]
-    return cols
+    return [*cols, "s"]
 
 
 def write_trajectory(path: Path, traj: Trajectory) -> None:
     """Write ``traj`` as a trajectory CSV (full double precision)."""
-    data = np.column_stack([traj.t, traj.s, traj.y, traj.dy, traj.ddy])
+    data = np.column_stack([traj.t, traj.y, traj.dy, traj.ddy, traj.s])
     header = ",".join(trajectory_columns(traj.n_dof))
     _atomic_write(
         path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g")
@@ -347,18 +370,30 @@ def write_trajectory(path: Path, traj: Trajectory) -> None:
 
 
 def read_trajectory(path: str | Path) -> Trajectory:
-    """Read a trajectory CSV written by :func:`write_trajectory`."""
+    """Read a trajectory CSV written by :func:`write_trajectory`.
+
+    Columns are selected by name, so their order does not matter.
+
+    Raises
+    ------
+    ValueError
+        If a column of :func:`trajectory_columns` is missing.
+    """
     path = Path(path)
     with path.open() as fh:
         header = fh.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    index = {name: i for i, name in enumerate(header)}
     n = sum(1 for h in header if h.startswith("y_"))
+    missing = [c for c in trajectory_columns(n) if c not in index]
+    if missing:
+        raise ValueError(f"{path}: trajectory CSV lacks the columns {missing}")
+
+    def cols(prefix: str) -> np.ndarray:
+        return data[:, [index[f"{prefix}_{i}"] for i in range(n)]]
+
     return Trajectory(
-        t=data[:, 0],
-        s=data[:, 1],
-        y=data[:, 2 : 2 + n],
-        dy=data[:, 2 + n : 2 + 2 * n],
-        ddy=data[:, 2 + 2 * n : 2 + 3 * n],
+        t=data[:, index["t"]], s=data[:, index["s"]], y=cols("y"), dy=cols("dy"), ddy=cols("ddy")
     )
 
 
@@ -372,6 +407,10 @@ class CellSpec:
     scenario: Scenario
     variant: str
     extra_params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    #: Metric names the sweep evaluates (None: not declared by the caller).
+    metrics: tuple[str, ...] | None = None
+    #: dmpbench version computing the cell.
+    version: str = dataclasses.field(default_factory=lambda: package_version())
 
     @property
     def key(self) -> str:
@@ -379,7 +418,9 @@ class CellSpec:
 
     @property
     def fingerprint(self) -> str:
-        return _fingerprint(self.scenario, self.variant, self.extra_params)
+        return _fingerprint(
+            self.scenario, self.variant, self.extra_params, self.metrics, self.version
+        )
 
 
 @dataclasses.dataclass
@@ -407,6 +448,8 @@ def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutpu
         "status": cell.status,
         "note": cell.note,
         "fingerprint": spec.fingerprint,
+        "metrics": None if spec.metrics is None else list(spec.metrics),
+        "package_version": spec.version,
         "params": _jsonable(cell.params),
         "extra_params": _jsonable(spec.extra_params),
         "n_states": 0 if cell.trajectory is None else len(cell.trajectory),
@@ -435,7 +478,14 @@ def _store_cell(out: Path, spec: CellSpec, result: CellOutput) -> dict[str, Any]
 
 
 def _load_record(out: Path, spec: CellSpec) -> dict[str, Any] | None:
-    """The finished record of ``spec`` in ``out``, or None if absent or stale."""
+    """The finished record of ``spec`` in ``out``, or None if absent or stale.
+
+    Raises
+    ------
+    ValueError
+        If the record was computed with another metric list or dmpbench version
+        (these apply to the whole run: resuming would mix results).
+    """
     rec_path = out / CELLS_DIR / f"{spec.key}.json"
     if not (out / CELLS_DIR / f"{spec.key}.csv").exists() or not rec_path.exists():
         return None
@@ -443,7 +493,45 @@ def _load_record(out: Path, spec: CellSpec) -> dict[str, Any] | None:
         record = json.loads(rec_path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    return record if record.get("fingerprint") == spec.fingerprint else None
+    if record.get("fingerprint") == spec.fingerprint:
+        return record
+    clash = _run_settings_clash(record, spec)
+    if clash:
+        raise ValueError(
+            f"cannot resume in {out}: cell {spec.key} was computed {clash}; "
+            "start over without resume ('dmpbench run' without --resume) "
+            "or write to another directory"
+        )
+    return None  # the cell's own definition changed: recompute it
+
+
+def _run_settings_clash(record: Mapping[str, Any], spec: CellSpec) -> str:
+    """What differs between the run-wide settings of ``record`` and ``spec`` ("" if nothing)."""
+    parts = []
+    want = None if spec.metrics is None else list(spec.metrics)
+    if "metrics" not in record:
+        parts.append("by a dmpbench that did not record its metric list")
+    elif record["metrics"] != want:
+        had = record["metrics"]
+        if had is None or want is None:
+            parts.append(f"with metrics {_names(had)} but this run evaluates {_names(want)}")
+        elif set(had) == set(want):
+            parts.append(f"with the same metrics in another order {_names(had)}")
+        else:
+            dropped = [m for m in had if m not in want]
+            added = [m for m in want if m not in had]
+            parts.append(
+                f"with another metric list (not evaluated now: {', '.join(dropped) or '-'}; "
+                f"new: {', '.join(added) or '-'})"
+            )
+    have = record.get("package_version")
+    if have != spec.version:
+        parts.append(f"with dmpbench {have or 'of unknown version'} but this is {spec.version}")
+    return "; and ".join(parts)
+
+
+def _names(metrics: Sequence[str] | None) -> str:
+    return "(not declared)" if metrics is None else "[" + ", ".join(metrics) + "]"
 
 
 def _resolve_scenarios(scenarios: Iterable[str | Scenario]) -> list[Scenario]:
@@ -456,6 +544,18 @@ def _resolve_scenarios(scenarios: Iterable[str | Scenario]) -> list[Scenario]:
     if not out:
         raise ValueError("no scenarios to run")
     return list(out.values())
+
+
+def _resolve_metric_names(
+    names: Sequence[str] | None, evaluate: Evaluator | None
+) -> tuple[str, ...] | None:
+    if names is None:
+        return None
+    if evaluate is None:
+        raise ValueError("metric_names given without an evaluate function")
+    if isinstance(names, str) or not all(isinstance(n, str) and n for n in names):
+        raise ValueError(f"metric_names must be a sequence of non-empty names, got {names!r}")
+    return tuple(names)
 
 
 def _resolve_variants(names: Iterable[str]) -> list[str]:
@@ -477,6 +577,7 @@ def run_sweep(
     extra_params: Mapping[str, Mapping[str, Any]] | None = None,
     progress: bool = True,
     executor: Executor | None = None,
+    metric_names: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every (scenario, variant) cell and write the results directory.
 
@@ -493,8 +594,8 @@ def run_sweep(
         on it.
     resume : bool
         Keep finished cells of a previous (interrupted) sweep in ``out_dir``
-        and compute only the others.  Without it, earlier cell files in
-        ``out_dir`` are discarded.
+        and compute only the others (and those whose definition changed).
+        Without it, earlier cell files in ``out_dir`` are discarded.
     evaluate : callable, optional
         ``evaluate(cell) -> [(metric, value, note), ...]`` (the CLI passes
         :func:`metrics.registry.evaluate`); no metric rows when omitted.
@@ -507,11 +608,22 @@ def run_sweep(
         with ``jobs`` processes; e.g. a :class:`~scenarios.executors.DaskExecutor`).
         Cells are computed on the workers and written here, so the results
         are the same whichever executor runs them.
+    metric_names : sequence of str, optional
+        The metrics ``evaluate`` computes, in order.  Stored with every cell
+        (with the dmpbench version) so that ``resume`` refuses a directory
+        computed with another metric list.
 
     Returns
     -------
     list of dict
         The per-cell records, in grid order.
+
+    Raises
+    ------
+    ValueError
+        For unknown names, bad ``jobs``, ``metric_names`` without ``evaluate``,
+        or (``resume``) finished cells computed with another metric list or
+        dmpbench version.
     """
     from tqdm import tqdm
 
@@ -520,12 +632,14 @@ def run_sweep(
     scs = _resolve_scenarios(scenarios)
     names = _resolve_variants(variant_names)
     extra = {k: dict(v) for k, v in (extra_params or {}).items()}
+    metrics = _resolve_metric_names(metric_names, evaluate)
+    version = package_version()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     started = _now()
     if not resume:
         _clear_outputs(out)
-    specs = [CellSpec(sc, v, extra.get(v, {})) for sc in scs for v in names]
+    specs = [CellSpec(sc, v, extra.get(v, {}), metrics, version) for sc in scs for v in names]
     records: dict[str, dict[str, Any]] = {}
     if resume:
         for spec in specs:
@@ -589,13 +703,21 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
+def package_version() -> str:
+    """The installed dmpbench version (``"unknown"`` when run from an uninstalled tree)."""
+    try:
+        return metadata.version("dmpbench")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def code_version() -> dict[str, Any]:
     """The dmpbench version: package version and, in a git checkout, the commit."""
-    try:
-        version = metadata.version("dmpbench")
-    except metadata.PackageNotFoundError:
-        version = "unknown"
-    info: dict[str, Any] = {"package_version": version, "git_commit": None, "git_dirty": None}
+    info: dict[str, Any] = {
+        "package_version": package_version(),
+        "git_commit": None,
+        "git_dirty": None,
+    }
     root = Path(__file__).resolve().parent.parent
     if (root / ".git").exists():
         try:
@@ -697,7 +819,7 @@ def _write_meta(
         },
         "layout": {
             "results": RESULTS_FILE,
-            "trajectories": f"{TRAJECTORIES_DIR}/<scenario>/<variant>.csv (t, s, y_i, dy_i, ddy_i)",
+            "trajectories": f"{TRAJECTORIES_DIR}/<scenario>/<variant>.csv (t, y_i, dy_i, ddy_i, s)",
             "step_times": f"{STEP_TIMES_DIR}/<scenario>/<variant>.npy (seconds per step)",
             "cells": f"{CELLS_DIR}/<scenario>__<variant>.json|.csv",
         },

@@ -65,7 +65,7 @@ def _expected_stats(rows: list[dict[str, str]], metric: str, variant: str, how: 
     vals = [
         float(r["value"])
         for r in rows
-        if r["metric"] == metric and r["variant"] == variant and r["value"] != ""  # "" is NaN
+        if r["metric"] == metric and r["variant"] == variant and r["value"] != "NaN"
     ]
     if not vals:
         return {"n": 0}

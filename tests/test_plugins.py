@@ -334,7 +334,7 @@ def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
     with (out / "results.csv").open() as fh:
         rows = [r for r in csv.DictReader(fh) if r["variant"] == "linear"]
     assert rows and all(r["scenario"] == "mirroring" for r in rows)
-    assert any(r["value"] not in ("", "nan") for r in rows)
+    assert any(r["value"] != "NaN" for r in rows)
 
 
 def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:

@@ -29,5 +29,5 @@ def test_readme_summary_matches_the_committed_paper_report() -> None:
     start, end = "<!-- paper-summary:start -->\n", "<!-- paper-summary:end -->"
     block = text[text.index(start) + len(start) : text.index(end)]
     results = README.parent / "reports" / "paper" / "results.csv"
-    fresh = summary_table(pd.read_csv(results, keep_default_na=False, na_values=[""]))
+    fresh = summary_table(pd.read_csv(results, keep_default_na=False, na_values=["", "NaN"]))
     assert block == fresh

@@ -12,12 +12,14 @@ import pytest
 import variants
 from metrics.registry import evaluate as evaluate_metrics
 from reports.report import compare_results
+from scenarios import runner
 from scenarios import scenario as sc
 from scenarios.runner import (
     read_trajectory,
     run_cell,
     run_sweep,
     trajectory_columns,
+    write_trajectory,
 )
 from scenarios.scenario import CellResult
 from variants.base import Changes, Demo, State, Variant
@@ -134,15 +136,20 @@ def test_sweep_output_contract(tmp_path, boom_variant):
     assert status[("goal_at_start", boom_variant)] == "failed"
     assert status[("dynamic_via_points", "dmp_pp")] == "ok"
 
-    df = pd.read_csv(tmp_path / "results.csv", keep_default_na=False, na_values={"value": [""]})
+    text = (tmp_path / "results.csv").read_text()
+    assert "\ndynamic_via_points,dmp,final_error,NaN,needs capability via_points" in text
+    df = pd.read_csv(tmp_path / "results.csv")  # pandas' defaults read the literal NaN
     assert list(df.columns) == ["scenario", "variant", "metric", "value", "note"]
-    assert len(df) == 2 * len(scs) * len(vs)
+    assert df.value.dtype == float and len(df) == 2 * len(scs) * len(vs)
     na = df[(df.scenario == "dynamic_via_points") & (df.variant == "dmp")]
     assert na.value.isna().all() and na.note.str.contains("via_points").all()
+    assert df.note[df.value.isna()].str.len().gt(0).all()  # every NaN has a note
 
-    # trajectories: t, s, y_i, dy_i, ddy_i; round trip equals the live cell
+    # trajectories: the contract's t, y_i, dy_i, ddy_i by position, then the phase s
     path = tmp_path / "trajectories" / "dynamic_via_points" / "dmp_pp.csv"
-    assert path.read_text().splitlines()[0].split(",") == trajectory_columns(2)
+    header = path.read_text().splitlines()[0].split(",")
+    assert header == ["t", "y_0", "y_1", "dy_0", "dy_1", "ddy_0", "ddy_1", "s"]
+    assert header == trajectory_columns(2)
     traj = read_trajectory(path)
     live = run_cell(sc.get("dynamic_via_points"), "dmp_pp").trajectory
     for attr in ("t", "s", "y", "dy", "ddy"):
@@ -225,6 +232,89 @@ def test_resume_recomputes_cells_whose_definition_changed(tmp_path):
     assert seen == ["goal_at_start__dmp"]
 
 
+def _sweep_metrics(out, names, **kw):
+    """A sweep evaluating the named registry metrics (as ``dmpbench run`` does)."""
+    from functools import partial
+
+    evaluate = partial(evaluate_metrics, names=list(names))
+    return run_sweep(
+        ["goal_at_start", "mirroring"],
+        ["dmp"],
+        out,
+        evaluate=evaluate,
+        metric_names=names,
+        progress=False,
+        **kw,
+    )
+
+
+def test_resume_refuses_another_metric_list(tmp_path):
+    _sweep_metrics(tmp_path, ["goal_error", "motion_extent"])
+    before = (tmp_path / "results.csv").read_text()
+    rec = json.loads((tmp_path / "cells" / "goal_at_start__dmp.json").read_text())
+    assert rec["metrics"] == ["goal_error", "motion_extent"] and rec["package_version"]
+    with pytest.raises(ValueError, match="another metric list") as exc:
+        _sweep_metrics(tmp_path, ["goal_error", "path_length_ratio"], resume=True)
+    msg = str(exc.value)
+    assert "not evaluated now: motion_extent; new: path_length_ratio" in msg
+    assert str(tmp_path) in msg and "goal_at_start__dmp" in msg
+    assert (tmp_path / "results.csv").read_text() == before  # nothing was touched
+    with pytest.raises(ValueError, match=r"another order \[goal_error, motion_extent\]"):
+        _sweep_metrics(tmp_path, ["motion_extent", "goal_error"], resume=True)
+    # the same list resumes; without resume another list starts over
+    _sweep_metrics(tmp_path, ["goal_error", "motion_extent"], resume=True)
+    assert (tmp_path / "results.csv").read_text() == before
+    _sweep_metrics(tmp_path, ["goal_error"])
+    metrics = set(pd.read_csv(tmp_path / "results.csv").metric)
+    assert "goal_error.position" in metrics and not any("motion" in m for m in metrics)
+
+
+def test_resume_refuses_another_dmpbench_version(tmp_path, monkeypatch):
+    _sweep_metrics(tmp_path, ["goal_error"])
+    installed = runner.package_version()
+    monkeypatch.setattr(runner, "package_version", lambda: "999.0")
+    with pytest.raises(ValueError, match=f"with dmpbench {installed} but this is 999.0"):
+        _sweep_metrics(tmp_path, ["goal_error"], resume=True)
+
+
+def test_resume_refuses_records_without_run_settings(tmp_path):
+    _sweep_metrics(tmp_path, ["goal_error"])
+    path = tmp_path / "cells" / "mirroring__dmp.json"
+    rec = json.loads(path.read_text())
+    del rec["metrics"], rec["package_version"]  # written before these were stored,
+    rec["fingerprint"] = "0123456789abcdef"  # with a hash that did not cover them
+    path.write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="did not record its metric list"):
+        _sweep_metrics(tmp_path, ["goal_error"], resume=True)
+
+
+def test_metric_names_need_an_evaluator(tmp_path):
+    with pytest.raises(ValueError, match="without an evaluate"):
+        run_sweep(["goal_at_start"], ["dmp"], tmp_path, metric_names=["goal_error"])
+    with pytest.raises(ValueError, match="metric_names"):
+        run_sweep(
+            ["goal_at_start"], ["dmp"], tmp_path, evaluate=evaluate_metrics, metric_names="ab"
+        )
+
+
+def test_read_trajectory_selects_columns_by_name(tmp_path):
+    traj = run_cell(sc.get("mirroring"), "dmp").trajectory
+    path = tmp_path / "a.csv"
+    write_trajectory(path, traj)
+    header, *rows = path.read_text().splitlines()
+    names = header.split(",")
+    order = [names.index(c) for c in ["s", "ddy_0", "t", "dy_0", "y_0"]]  # shuffled
+    path.write_text(
+        "\n".join(",".join(line.split(",")[i] for i in order) for line in [header, *rows]) + "\n"
+    )
+    back = read_trajectory(path)
+    for attr in ("t", "s", "y", "dy", "ddy"):
+        np.testing.assert_array_equal(getattr(back, attr), getattr(traj, attr))
+    path.write_text("t,y_0,dy_0,s\n0,1,2,3\n")
+    with pytest.raises(ValueError, match="ddy_0"):
+        read_trajectory(path)
+
+
 def test_without_resume_earlier_cells_are_discarded(tmp_path):
     run_sweep(["goal_at_start"], ["dmp"], tmp_path, evaluate=_simple_metrics, progress=False)
     run_sweep(["mirroring"], ["dmp"], tmp_path, evaluate=_simple_metrics, progress=False)
@@ -238,8 +328,8 @@ def test_jobs_2_equals_jobs_1(tmp_path):
     one, two = tmp_path / "one", tmp_path / "two"
     run_sweep(scs, vs, one, jobs=1, evaluate=evaluate_metrics, progress=False)
     run_sweep(scs, vs, two, jobs=2, evaluate=evaluate_metrics, progress=False)
-    a = pd.read_csv(one / "results.csv", keep_default_na=False, na_values={"value": [""]})
-    b = pd.read_csv(two / "results.csv", keep_default_na=False, na_values={"value": [""]})
+    a = pd.read_csv(one / "results.csv", keep_default_na=False, na_values={"value": ["NaN"]})
+    b = pd.read_csv(two / "results.csv", keep_default_na=False, na_values={"value": ["NaN"]})
     assert list(a[["scenario", "variant", "metric"]].itertuples(index=False)) == list(
         b[["scenario", "variant", "metric"]].itertuples(index=False)
     )
