@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import importlib
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -280,19 +281,24 @@ def test_worker_processes_load_plugin_files_from_the_environment(
 # --------------------------------------------------------------------------- #
 # the example package, installed, through the CLI
 # --------------------------------------------------------------------------- #
-def install_example(target: Path) -> None:
-    """``pip install`` the example package into ``target`` (no network, no build isolation).
+def install_example(target: Path) -> Path:
+    """``pip install`` a copy of the example package into ``target`` (no network, no build
+    isolation); return the copy (its ``tests/`` are the plug-in author's own tests).
 
     pip builds the wheel with the environment's setuptools and installs the
     package and its ``dist-info`` (with the entry points the example's
-    ``pyproject.toml`` declares) exactly as into a site-packages directory.
+    ``pyproject.toml`` declares) exactly as into a site-packages directory.  It
+    builds from a copy so that no ``build/`` or ``*.egg-info`` lands in the repository.
     """
+    source = target.parent / "example-source"
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info"))
     cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps"]
-    cmd += ["--no-build-isolation", "--no-index", "--target", str(target), str(EXAMPLE)]
+    cmd += ["--no-build-isolation", "--no-index", "--target", str(target), str(source)]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     assert (target / "dmpbench_linear" / "variant.py").is_file()
     assert list(target.glob("dmpbench_linear_baseline-*.dist-info/entry_points.txt"))
+    return source
 
 
 def _cli(target: Path, cwd: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
@@ -316,8 +322,17 @@ def _cli(target: Path, cwd: Path) -> Callable[..., subprocess.CompletedProcess[s
 def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
     target = tmp_path / "site-packages"
     target.mkdir()
-    install_example(target)
+    source = install_example(target)
     cli = _cli(target, tmp_path)
+
+    # the plug-in author's own tests pass against the installed package
+    env = {**os.environ, "PYTHONPATH": str(target), "MPLBACKEND": "Agg"}
+    own = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(source / "tests")],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120,
+    )  # fmt: skip
+    assert own.returncode == 0, own.stdout + own.stderr
+    assert "2 passed" in own.stdout
 
     listed = cli("list", "variants")
     assert listed.returncode == 0, listed.stderr
@@ -334,7 +349,14 @@ def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
     with (out / "results.csv").open() as fh:
         rows = [r for r in csv.DictReader(fh) if r["variant"] == "linear"]
     assert rows and all(r["scenario"] == "mirroring" for r in rows)
-    assert any(r["value"] != "NaN" for r in rows)
+    assert any(r["value"] not in ("", "NaN") for r in rows)
+
+    # ... and it has its row in the report
+    report = tmp_path / "report"
+    made = cli("report", str(out), "--out", str(report))
+    assert made.returncode == 0, made.stderr
+    index = (report / "index.md").read_text()
+    assert any(ln.startswith("| mirroring | linear |") for ln in index.splitlines())
 
 
 def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:
