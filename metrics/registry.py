@@ -43,14 +43,44 @@ def _load_plugins() -> None:
     load_metric_plugins()
 
 
+def _qualified(fn: Callable[..., object]) -> str:
+    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+
+
 def metric(name: str, description: str = "", units: str = "") -> Callable[[MetricFn], MetricFn]:
-    """Decorator registering ``fn`` as metric ``name``."""
+    """Decorator registering ``fn`` as metric ``name``.
+
+    Registering the same function again (or, after a module reload, the
+    module-level function of the same module and qualified name) replaces the
+    entry; lambdas and nested functions must be the identical object.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is empty, or another function is already registered under
+        it (a plug-in must not silently change a metric reports are built on).
+    """
+    if not name or not isinstance(name, str):
+        raise ValueError(f"a metric needs a non-empty name, got {name!r}")
 
     def deco(fn: MetricFn) -> MetricFn:
+        existing = _METRICS.get(name)
+        if existing is not None and existing.fn is not fn:
+            where = _qualified(fn)
+            if "<" in where or _qualified(existing.fn) != where:  # <lambda>, <locals>
+                raise ValueError(
+                    f"metric name '{name}' is already registered by {_qualified(existing.fn)}; "
+                    f"cannot register {where} under it"
+                )
         _METRICS[name] = Metric(name, fn, description or (fn.__doc__ or "").strip(), units)
         return fn
 
     return deco
+
+
+def unregister(name: str) -> None:
+    """Remove the metric ``name`` from the registry (for tests and plug-in reloading)."""
+    _METRICS.pop(name, None)
 
 
 def get(name: str) -> Metric:

@@ -13,7 +13,7 @@ and suites are named groups of scenarios (:func:`register_suite`).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -227,12 +227,53 @@ def _load_plugins() -> None:
     load_scenario_plugins()
 
 
+def _same_value(a: Any, b: Any) -> bool:
+    """Structural equality that also compares numpy arrays (``==`` on them is ambiguous)."""
+    if a is b:
+        return True
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, np.ndarray):
+        return a.shape == b.shape and bool(np.array_equal(a, b))
+    if is_dataclass(a):
+        return all(_same_value(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
+    if isinstance(a, Mapping):
+        return a.keys() == b.keys() and all(_same_value(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
 def register(scenario: Scenario) -> Scenario:
-    """Register ``scenario`` under its name (re-registering the same name replaces it)."""
+    """Register ``scenario`` under its name.
+
+    Registering an equal definition again (a module reload, a plug-in group
+    discovered twice) is a no-op.
+
+    Raises
+    ------
+    TypeError
+        If ``scenario`` is not a :class:`Scenario`.
+    ValueError
+        If another definition is already registered under the name (a plug-in
+        must not silently replace a scenario that reports are built on).
+    """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"register() expects a Scenario, got {type(scenario).__name__}")
+    existing = _SCENARIOS.get(scenario.name)
+    if existing is not None and not _same_value(existing, scenario):
+        what = f" ({existing.description})" if existing.description else ""
+        raise ValueError(
+            f"scenario name '{scenario.name}' is already registered with another "
+            f"definition{what}; choose another name"
+        )
     _SCENARIOS[scenario.name] = scenario
     return scenario
+
+
+def unregister(name: str) -> None:
+    """Remove the scenario ``name`` from the registry (for tests and plug-in reloading)."""
+    _SCENARIOS.pop(name, None)
 
 
 def get(name: str) -> Scenario:

@@ -1,0 +1,187 @@
+"""Scenario and metric registries refuse a name clash (a plug-in cannot change paper results)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import sys
+import textwrap
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import metrics.registry as mreg
+import scenarios.scenario as sreg
+from tests.test_plugins import install_fake_distribution
+from tests.test_plugins import site as site  # the fixture, re-exported
+from variants import plugins
+
+
+@pytest.fixture
+def scratch() -> Iterator[list[str]]:
+    """Names a test registers; removed from both registries afterwards."""
+    names: list[str] = []
+    yield names
+    for name in names:
+        sreg.unregister(name)
+        mreg.unregister(name)
+
+
+# --------------------------------------------------------------------------- #
+# scenarios
+# --------------------------------------------------------------------------- #
+def test_scenario_name_clash_raises_and_keeps_the_original() -> None:
+    original = sreg.get("mirroring")
+    impostor = dataclasses.replace(original, goal=tuple(g + 1.0 for g in original.goal))
+    with pytest.raises(ValueError, match="scenario name 'mirroring' is already registered"):
+        sreg.register(impostor)
+    assert sreg.get("mirroring") is original
+
+
+def test_registering_the_same_scenario_again_is_allowed(scratch: list[str]) -> None:
+    original = sreg.get("mirroring")
+    assert sreg.register(original) is original
+    copy = dataclasses.replace(original)  # what a module reload creates: equal, not identical
+    assert copy is not original
+    sreg.register(copy)
+    assert sreg.get("mirroring") == original
+
+
+def test_scenario_equality_compares_numpy_extras(scratch: list[str]) -> None:
+    def make(corner: list[float]) -> sreg.Scenario:
+        extras = {"box": {"corner": np.array(corner)}, "tags": ("x",)}
+        return sreg.Scenario("_test_np_extras", demo="vp", goal=(0.0, 0.0), dt=0.01, extras=extras)
+
+    scratch.append("_test_np_extras")
+    sreg.register(make([0.0, 1.0]))
+    sreg.register(make([0.0, 1.0]))  # equal arrays: the same definition
+    with pytest.raises(ValueError, match="'_test_np_extras'"):
+        sreg.register(make([0.0, 2.0]))
+    with pytest.raises(ValueError, match="'_test_np_extras'"):
+        sreg.register(make([0.0, 1.0, 2.0]))
+
+
+# --------------------------------------------------------------------------- #
+# metrics
+# --------------------------------------------------------------------------- #
+def test_metric_name_clash_raises_naming_both_functions() -> None:
+    original = mreg.get("goal_error")
+
+    def goal_error(cell):  # a plug-in's function under a built-in name
+        return 0.0
+
+    with pytest.raises(ValueError, match="metric name 'goal_error' is already registered") as exc:
+        mreg.metric("goal_error")(goal_error)
+    msg = str(exc.value)
+    assert "metrics.builtin.goal_error" in msg
+    assert "test_metric_name_clash_raises_naming_both_functions.<locals>.goal_error" in msg
+    assert mreg.get("goal_error") is original
+
+
+def test_lambdas_with_one_qualified_name_still_clash(scratch: list[str]) -> None:
+    scratch.append("_test_lambda")
+    mreg.metric("_test_lambda")(lambda cell: 1.0)
+    with pytest.raises(ValueError, match="'_test_lambda'"):
+        mreg.metric("_test_lambda")(lambda cell: 2.0)
+
+
+def test_metric_needs_a_name() -> None:
+    with pytest.raises(ValueError, match="non-empty name"):
+        mreg.metric("")
+
+
+def test_re_registering_a_metric_function_is_allowed(
+    scratch: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    scratch.append("_test_reloaded")
+    (tmp_path / "_dmpbench_test_metric_mod.py").write_text(
+        textwrap.dedent(
+            """
+            from metrics.registry import metric
+
+            @metric("_test_reloaded", "first", "m")
+            def reloaded(cell):
+                return 1.0
+            """
+        )
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        mod = importlib.import_module("_dmpbench_test_metric_mod")
+        mreg.metric("_test_reloaded", "again", "m")(mod.reloaded)  # the identical function
+        assert mreg.get("_test_reloaded").description == "again"
+        mod = importlib.reload(mod)  # a new function object of the same module and name
+        assert mreg.get("_test_reloaded").fn is mod.reloaded
+    finally:
+        sys.modules.pop("_dmpbench_test_metric_mod", None)
+
+
+# --------------------------------------------------------------------------- #
+# plug-ins: a clash is a broken plug-in, named, and the built-ins survive
+# --------------------------------------------------------------------------- #
+def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None:
+    builtin_metric = mreg.get("goal_error")
+    builtin_scenario = sreg.get("mirroring")
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {
+            "dmpbench.scenarios": {"shadow_sc": "fakeplug_clash:MIRRORING"},
+            "dmpbench.metrics": {
+                "goal_error": "fakeplug_clash:my_goal_error",
+                "shadow_mod": "fakeplug_clash_mod",
+            },
+        },
+        {
+            "fakeplug_clash": """
+                from scenarios.scenario import Scenario
+
+                MIRRORING = Scenario("mirroring", demo="vp", goal=(0.0, 0.0), dt=0.01)
+
+                def my_goal_error(cell):
+                    return 0.0
+                """,
+            "fakeplug_clash_mod": """
+                from metrics.registry import metric
+
+                @metric("mirroring")
+                def mirroring(cell):
+                    return 0.0
+                """,
+        },
+    )
+    with pytest.warns(plugins.PluginWarning):
+        sreg.available()
+        mreg.available()
+    errors = {e.name: e for e in plugins.plugin_errors()}
+    assert set(errors) == {"shadow_sc", "goal_error", "shadow_mod"}
+    assert "scenario name 'mirroring' is already registered" in errors["shadow_sc"].error
+    assert "metric name 'goal_error' is already registered" in errors["goal_error"].error
+    assert "metric name 'mirroring' is already registered" in errors["shadow_mod"].error
+    assert errors["goal_error"].group == "dmpbench.metrics"
+    assert errors["shadow_sc"].group == "dmpbench.scenarios"
+    assert mreg.get("goal_error") is builtin_metric
+    assert mreg.get("mirroring").fn.__module__ == "metrics.builtin"
+    assert sreg.get("mirroring") is builtin_scenario
+
+
+def test_rediscovering_plugin_scenarios_is_not_a_clash(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {"dmpbench.scenarios": {"fresh": "fakeplug_fresh:make"}},
+        {
+            "fakeplug_fresh": """
+                from scenarios.scenario import Scenario
+
+                def make():  # new, equal objects on every call
+                    return [Scenario("fake_fresh", demo="vp", goal=(0.0, 1.0), dt=0.01)]
+                """
+        },
+    )
+    assert "fake_fresh" in sreg.available()
+    plugins.reset()  # discovery runs again (tests, new installs)
+    assert "fake_fresh" in sreg.available()
+    assert plugins.plugin_errors() == []
