@@ -6,11 +6,17 @@
                               tables, per-cell status, provenance
     out_dir/results.csv       copy of the run's tidy results
     out_dir/meta.json         copy of the run's provenance (code, packages, machine)
-    out_dir/tables/...        reports.tables.write_tables output (Markdown, CSV)
-    out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4)
+    out_dir/tables/...        reports.tables.write_tables output (CSV, Markdown, LaTeX)
+    out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
 
 Everything is read from files (``results.csv``, ``meta.json``, trajectory CSVs,
 cell records); no live objects.
+
+The report owns ``out_dir/tables/`` and ``out_dir/figures/``: before writing,
+it deletes the files of the kinds it generates there (:data:`GENERATED`), so
+after a rebuild into an existing directory the output set is exactly what this
+run produces -- a metric or figure the results no longer have leaves no stale
+file behind.  Other files in those directories are left alone.
 """
 
 from __future__ import annotations
@@ -30,6 +36,11 @@ from scenarios.runner import META_FILE, RESULTS_FILE
 INDEX = "index.md"
 TABLES_DIR = "tables"
 FIGURES_DIR = "figures"
+#: File patterns the report generates (and so deletes before writing), per subdirectory.
+GENERATED: dict[str, tuple[str, ...]] = {
+    TABLES_DIR: ("*.csv", "*.md", "*.tex"),
+    FIGURES_DIR: ("*.png",),
+}
 #: Metric families that measure wall time (not reproducible bit-for-bit).
 TIMING_METRICS = frozenset({"us_per_step"})
 
@@ -52,6 +63,30 @@ def is_timing_metric(metric: str) -> bool:
 def _copy(src: Path, dst: Path) -> None:
     if src.resolve() != dst.resolve():
         shutil.copyfile(src, dst)
+
+
+def clear_generated(out_dir: str | Path) -> list[Path]:
+    """Delete the files a previous report wrote into ``out_dir/tables`` and ``out_dir/figures``.
+
+    Only files matching :data:`GENERATED` directly inside those two
+    directories are removed; subdirectories and other files stay.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files deleted.
+    """
+    removed = []
+    for sub, patterns in GENERATED.items():
+        d = Path(out_dir) / sub
+        if not d.is_dir():
+            continue
+        for pattern in patterns:
+            for f in sorted(d.glob(pattern)):
+                if f.is_file() or f.is_symlink():
+                    f.unlink()
+                    removed.append(f)
+    return removed
 
 
 def _md_escape(text: str) -> str:
@@ -128,7 +163,9 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     run_dir : path
         Output of ``dmpbench run`` / :func:`scenarios.runner.run_sweep`.
     out_dir : path
-        Report directory (created).
+        Report directory (created).  Generated files left in its ``tables/``
+        and ``figures/`` by an earlier build are deleted first
+        (:func:`clear_generated`), so no stale table or figure survives.
 
     Returns
     -------
@@ -150,6 +187,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
         raise FileNotFoundError(f"{meta_path} not found: not a dmpbench results directory")
     meta = json.loads(meta_path.read_text())
     out.mkdir(parents=True, exist_ok=True)
+    clear_generated(out)
     _copy(run / RESULTS_FILE, out / RESULTS_FILE)
     _copy(meta_path, out / META_FILE)
     figs = write_figures(run, out / FIGURES_DIR)

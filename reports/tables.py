@@ -227,7 +227,9 @@ def write_tables(
         Tidy results with columns ``scenario, variant, metric, value, note``
         (the runner's ``results.csv``).
     out_dir : pathlib.Path
-        Directory to write into (created if needed).
+        Directory to write into (created if needed).  Existing files are
+        overwritten but never deleted: a caller that owns the directory
+        removes stale tables first (:func:`reports.report.build_report` does).
     metrics : list of str, optional
         Metric rows to tabulate (default: every one in ``results``, in order of
         appearance).
