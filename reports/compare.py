@@ -9,11 +9,18 @@ value, the new value, the change and a verdict:
   threshold (and more than ``atol``), or a value turned into NaN (a cell that
   ran before no longer does);
 * ``improvement`` -- the same in the good direction;
+* ``changed`` -- an informational value (no better direction) moved by more
+  than the threshold;
 * ``unchanged``, ``added`` (only in B), ``removed`` (only in A).
 
 "Worse" follows the metric's direction (:func:`direction`): most metrics are
-errors (lower is better), a few are scores (higher is better: LDLJ) and the
-ratios to the demo are best at 1.  Timing metrics are ignored by default
+errors (lower is better); scores and pass flags are better high (LDLJ, the
+mirroring sign/correlation, ``goal_error.reached``, ``via_point_error.passed``);
+the ratios to the demonstration are best at 1 (``amplitude_ratio.*``,
+``path_length_ratio``, ``peak_*_ratio.ratio``); and values that only describe
+the run (absolute peaks such as ``peak_velocity_ratio.peak`` and
+``.demo_peak``, counts such as ``via_point_error.n_counted``, the typical step
+change of the jump metrics, the motion extent) are neutral.  Timing metrics are ignored by default
 (``--ignore``): machines differ, and timing regressions are gated by
 ``dmpbench bench-gate`` with calibrated ratios instead.
 """
@@ -30,14 +37,39 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-#: Metric name patterns where higher is better.
-HIGHER_IS_BETTER: tuple[str, ...] = ("jerk.ldlj*", "*.ldlj", "mirroring.*", "mirroring")
-#: Metric name patterns whose ideal value is 1 (ratios to the demonstration).
+#: Metric name patterns of informational values with no better direction
+#: (checked first): absolute peaks, counts, typical step sizes, extents.
+NEUTRAL: tuple[str, ...] = (
+    "*.demo_peak",
+    "peak_velocity_ratio.peak",
+    "peak_acceleration_ratio.peak",
+    "angular_velocity_peak",
+    "angular_acceleration_peak",
+    "*.n_counted",
+    "*.n_skipped",
+    "*.typical",
+    "motion_extent",
+)
+#: Metric name patterns where higher is better (scores and pass flags, 1 = pass).
+HIGHER_IS_BETTER: tuple[str, ...] = (
+    "jerk.ldlj*",
+    "*.ldlj",
+    "mirroring.*",
+    "mirroring",
+    "*.reached",
+    "*.passed",
+)
+#: Metric name patterns whose ideal value is 1 (ratios to the demonstration only:
+#: ``acceleration_jump.ratio`` is a jump over the typical step, lower is better).
 BEST_AT_ONE: tuple[str, ...] = (
-    "amplitude_ratio*",
-    "peak_velocity_ratio*",
-    "peak_acceleration_ratio*",
-    "path_length_ratio*",
+    "amplitude_ratio",
+    "amplitude_ratio.*",
+    "path_length_ratio",
+    "path_length_ratio.*",
+    "peak_velocity_ratio",
+    "peak_velocity_ratio.ratio",
+    "peak_acceleration_ratio",
+    "peak_acceleration_ratio.ratio",
 )
 #: Patterns ignored unless ``--ignore`` is given explicitly.
 DEFAULT_IGNORE: tuple[str, ...] = ("us_per_step*",)
@@ -46,7 +78,18 @@ KEYS = ["scenario", "variant", "metric"]
 
 
 def direction(metric: str) -> str:
-    """``"lower"``, ``"higher"`` or ``"one"``: which way is better for ``metric``."""
+    """Which way is better for ``metric``.
+
+    Returns
+    -------
+    str
+        ``"neutral"`` (:data:`NEUTRAL`, no better direction), ``"higher"``
+        (:data:`HIGHER_IS_BETTER`), ``"one"`` (:data:`BEST_AT_ONE`) or
+        ``"lower"`` (everything else: errors, violations, costs), checked in
+        that order.
+    """
+    if any(fnmatch.fnmatch(metric, p) for p in NEUTRAL):
+        return "neutral"
     if any(fnmatch.fnmatch(metric, p) for p in HIGHER_IS_BETTER):
         return "higher"
     if any(fnmatch.fnmatch(metric, p) for p in BEST_AT_ONE):
@@ -74,6 +117,8 @@ def _verdict(old: float, new: float, how: str, threshold: float, atol: float) ->
     delta = b_new - b_old
     if abs(delta) <= atol or abs(delta) <= threshold * abs(b_old):
         return "unchanged"
+    if how == "neutral":
+        return "changed"
     return "regression" if delta > 0 else "improvement"
 
 
@@ -95,7 +140,8 @@ class Comparison:
         """One line counting the verdicts."""
         counts = self.table["verdict"].value_counts()
         parts = [f"{counts.get(k, 0)} {k}" for k in ("regression", "improvement", "unchanged")]
-        parts += [f"{counts.get(k, 0)} {k}" for k in ("added", "removed") if counts.get(k, 0)]
+        optional = ("changed", "added", "removed")
+        parts += [f"{counts.get(k, 0)} {k}" for k in optional if counts.get(k, 0)]
         return f"{len(self.table)} rows compared: " + ", ".join(parts)
 
 
@@ -167,7 +213,8 @@ def compare_runs(
     with np.errstate(divide="ignore", invalid="ignore"):
         merged["change"] = new - old
         merged["relative"] = np.where(old != 0, (new - old) / np.abs(old), np.nan)
-    order = {"regression": 0, "improvement": 1, "added": 2, "removed": 3, "unchanged": 4}
+    verdicts_order = ("regression", "improvement", "changed", "added", "removed", "unchanged")
+    order = {v: i for i, v in enumerate(verdicts_order)}
     merged["_o"] = merged["verdict"].map(order)
     table = (
         merged.sort_values(["_o", *KEYS])

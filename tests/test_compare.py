@@ -31,6 +31,78 @@ def test_directions() -> None:
     assert direction("amplitude_ratio.z") == "one"
 
 
+@pytest.mark.parametrize(
+    ("metric", "how"),
+    [
+        # pass flags (1 = pass) and scores
+        ("goal_error.reached", "higher"),
+        ("via_point_error.passed", "higher"),
+        ("mirroring.sign.x", "higher"),
+        # genuine ratios to the demonstration
+        ("peak_velocity_ratio.ratio", "one"),
+        ("peak_acceleration_ratio.ratio", "one"),
+        ("amplitude_ratio.overscaling", "one"),
+        ("path_length_ratio", "one"),
+        # a jump over the typical step is a ratio, but smaller is better
+        ("acceleration_jump.ratio", "lower"),
+        ("velocity_jump.ratio", "lower"),
+        # informational: absolute peaks, counts, typical steps, extents
+        ("peak_velocity_ratio.peak", "neutral"),
+        ("peak_acceleration_ratio.demo_peak", "neutral"),
+        ("angular_velocity_peak", "neutral"),
+        ("via_point_error.n_counted", "neutral"),
+        ("via_point_error.n_skipped", "neutral"),
+        ("acceleration_jump.typical", "neutral"),
+        ("motion_extent", "neutral"),
+        # errors
+        ("via_point_error.max", "lower"),
+        ("via_point_error.phase_max", "lower"),
+        ("goal_error.overrun", "lower"),
+    ],
+)
+def test_direction_of_real_metric_names(metric: str, how: str) -> None:
+    assert direction(metric) == how
+
+
+def test_a_lost_pass_flag_is_a_regression_and_fails_the_cli(tmp_path: Path) -> None:
+    a = _write_run(
+        tmp_path / "a",
+        [("s", "v", "goal_error.reached", 1.0), ("s", "v", "via_point_error.passed", 1.0)],
+    )
+    b = _write_run(
+        tmp_path / "b",
+        [("s", "v", "goal_error.reached", 0.0), ("s", "v", "via_point_error.passed", 0.0)],
+    )
+    verdict = {r.metric: r.verdict for r in compare_runs(a, b).table.itertuples()}
+    assert verdict == {"goal_error.reached": "regression", "via_point_error.passed": "regression"}
+    back = {r.metric: r.verdict for r in compare_runs(b, a).table.itertuples()}
+    assert set(back.values()) == {"improvement"}
+    assert main(["compare", str(a), str(b), "--fail-on-regression"]) == 1
+    assert main(["compare", str(b), str(a), "--fail-on-regression"]) == 0
+
+
+def test_an_absolute_peak_is_not_judged_as_best_at_one(tmp_path: Path) -> None:
+    # Under best-at-one, 1.0 -> 2.0 would be a regression and 2.0 -> 1.0 an improvement.
+    a = _write_run(
+        tmp_path / "a",
+        [("s", "v", "peak_velocity_ratio.peak", 1.0), ("s", "v", "peak_velocity_ratio.ratio", 1.0)],
+    )
+    b = _write_run(
+        tmp_path / "b",
+        [("s", "v", "peak_velocity_ratio.peak", 2.0), ("s", "v", "peak_velocity_ratio.ratio", 2.0)],
+    )
+    for old, new in ((a, b), (b, a)):
+        cmp = compare_runs(old, new)
+        verdict = {r.metric: r.verdict for r in cmp.table.itertuples()}
+        assert verdict["peak_velocity_ratio.peak"] == "changed"
+        assert "peak_velocity_ratio.peak" not in set(cmp.regressions["metric"])
+        assert "1 changed" in cmp.summary()
+    assert {r.metric: r.verdict for r in compare_runs(a, b).table.itertuples()}[
+        "peak_velocity_ratio.ratio"
+    ] == "regression"  # the ratio itself is still best at one
+    assert main(["compare", str(a), str(b), "--fail-on-regression", "--ignore", "*.ratio"]) == 0
+
+
 def test_synthetic_runs_give_the_expected_verdicts(tmp_path: Path) -> None:
     a = _write_run(
         tmp_path / "a",
