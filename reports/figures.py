@@ -463,8 +463,29 @@ def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
     return FigureResult(path, "Fig. 6: kinematic limits with the MPC", "; ".join(parts) + ".")
 
 
+def final_via_point_groups(sc: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The points of every via-point group in force at the end of the run, by group.
+
+    Events apply in order: a ``via_points`` event replaces its group's points,
+    ``clear_via_points`` removes the group.  Groups keep the order in which
+    they first appeared (e.g. ``target``, then ``obstacle``).
+    """
+    groups: dict[str, np.ndarray] = {}
+    for e in sc.get("events", []):
+        if e["kind"] == "via_points":
+            groups[e["group"]] = np.atleast_2d(np.asarray(e["points"], dtype=float))
+        elif e["kind"] == "clear_via_points":
+            groups.pop(e["group"], None)
+    return groups
+
+
 def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
-    """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms."""
+    """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms.
+
+    Draws the final points of every via-point group (the box's ``target``
+    stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
+    the obstacle itself when the scenario's extras define one.
+    """
     from reports.figures_pose import figure_pose as draw
 
     results = []
@@ -472,14 +493,19 @@ def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
         tr = run.trajectory(name, POSE_VARIANT)
         if "orientation" not in sc.get("requires", ()) or tr is None:
             continue
-        vias = [np.asarray(e["points"]) for e in sc.get("events", []) if e["kind"] == "via_points"]
+        groups = final_via_point_groups(sc)
         path = out_dir / f"pose_{name}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig = draw(tr, run.demo(name), sc.get("extras"), vias[-1] if vias else None, path=path)
+        fig = draw(tr, run.demo(name), sc.get("extras"), groups or None, path=path)
         plt.close(fig)
         err = float(np.linalg.norm(tr.y[-1, :3] - _final_goal(sc)[:3]))
-        reading = f"{sc.get('description', name)}: DMP++ ends {err:.1e} m from the final target."
-        results.append(FigureResult(path, f"Pose: {name}", reading))
+        reading = f"{sc.get('description', name)}: DMP++ ends {err:.1e} m from the final target"
+        if groups:
+            drawn = ", ".join(f"{g} ({len(p)})" for g, p in groups.items())
+            reading += f"; via-point groups drawn: {drawn}"
+        if "obstacle" in sc.get("extras", {}):
+            reading += "; the obstacle is the grey block"
+        results.append(FigureResult(path, f"Pose: {name}", reading + "."))
     return results
 
 

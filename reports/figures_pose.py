@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from scenarios.runner import read_trajectory
 from variants import quaternion as qt
@@ -43,15 +44,64 @@ def _frames(ax: Any, p: np.ndarray, q: np.ndarray, length: float, alpha: float =
         ax.quiver(*np.atleast_2d(p).T, *d.T, color=c, alpha=alpha, linewidth=1)
 
 
+#: Colours of the via-point groups, in order of appearance.
+GROUP_COLOURS = ("tab:red", "tab:purple", "tab:orange", "tab:brown")
+
+
+def obstacle_faces(obstacle: Mapping[str, Any]) -> list[np.ndarray]:
+    """The six faces ``(4, 3)`` of the obstacle block of ``scenario.extras["obstacle"]``.
+
+    The block is axis-aligned, centred at ``center = (x, y)`` with
+    ``size = (sx, sy, sz)``, and stands on the work surface ``z = 0`` (the
+    plane the boxes and the carton targets rest on, :mod:`scenarios.pose`).
+    """
+    try:
+        cx, cy = (float(v) for v in obstacle["center"])
+        sx, sy, sz = (float(v) for v in obstacle["size"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(
+            f"obstacle needs 'center' (x, y) and 'size' (sx, sy, sz), got {obstacle!r}"
+        ) from exc
+    x = (cx - sx / 2, cx + sx / 2)
+    y = (cy - sy / 2, cy + sy / 2)
+    z = (0.0, sz)
+    c = np.array([[x[i], y[j], z[k]] for k in (0, 1) for j in (0, 1) for i in (0, 1)])
+    quads = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
+    return [c[list(q)] for q in quads]
+
+
+def _via_point_groups(
+    via_points: np.ndarray | Mapping[str, np.ndarray] | None,
+) -> dict[str, np.ndarray]:
+    if via_points is None:
+        return {}
+    if isinstance(via_points, Mapping):
+        items = via_points.items()
+    else:
+        items = (("", via_points),)
+    groups = {}
+    for g, p in items:
+        arr = np.atleast_2d(np.asarray(p, dtype=float))
+        if arr.size == 0:
+            continue
+        if arr.shape[1] != 7:
+            raise ValueError(
+                f"via-points{f' of group {g!r}' if g else ''} must be poses (L, 7), "
+                f"got shape {arr.shape}"
+            )
+        groups[str(g)] = arr
+    return groups
+
+
 def figure_pose(
     trajectory: Trajectory | str | Path,
     demo: PoseDemo | None = None,
     extras: Mapping[str, Any] | None = None,
-    via_points: np.ndarray | None = None,
+    via_points: np.ndarray | Mapping[str, np.ndarray] | None = None,
     n_frames: int = 8,
     path: str | Path | None = None,
 ) -> plt.Figure:
-    """Oriented 3-D path (frames along it, demo dotted, via-points) and ||ṗ||, ||ω|| over time.
+    """Oriented 3-D path (frames along it, demo dotted, via-points, obstacle) and ||ṗ||, ||ω||.
 
     Parameters
     ----------
@@ -60,12 +110,25 @@ def figure_pose(
     demo : PoseDemo, optional
         Drawn dotted; its speeds are time-scaled by ``T_d/T_f`` (Sec. 5.3).
     extras : mapping, optional
-        ``scenario.extras`` (used for ``T_f`` defaults only when given).
-    via_points : array (L, 7), optional
-        Poses drawn with their frames.
+        ``scenario.extras``; its ``"obstacle"`` (``center``, ``size``) is drawn
+        as a grey block (:func:`obstacle_faces`).
+    via_points : array (L, 7) or mapping of group name to array (L, 7), optional
+        Poses drawn with their frames; one colour and legend entry per group
+        (``"via-points (<group>)"``).
+    n_frames : int
+        Frames drawn along the executed path.
+    path : path, optional
+        Where to save the PNG.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The 3-D axes are ``fig.axes[0]``: one scatter collection per via-point
+        group (labelled) and one ``Poly3DCollection`` labelled ``"obstacle"``.
     """
     tr = read_trajectory(trajectory) if isinstance(trajectory, str | Path) else trajectory
     pt = PoseTrajectory.from_trajectory(tr)
+    groups = _via_point_groups(via_points)
     fig = plt.figure(figsize=(11, 5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(*pt.position.T, color="tab:blue", label="executed")
@@ -74,10 +137,18 @@ def figure_pose(
     _frames(ax, pt.position[idx], pt.quaternion[idx], 0.08 * span)
     if demo is not None:
         ax.plot(*demo.position.T, ":", color="c", label="demo")
-    if via_points is not None and len(via_points):
-        vp = np.atleast_2d(via_points)
-        ax.scatter(*vp[:, :3].T, marker="*", color="r", s=40, label="via-points")
+    for k, (g, vp) in enumerate(groups.items()):
+        colour = GROUP_COLOURS[k % len(GROUP_COLOURS)]
+        label = f"via-points ({g})" if g else "via-points"
+        ax.scatter(*vp[:, :3].T, marker="*", color=colour, s=40, label=label)
         _frames(ax, vp[:, :3], vp[:, 3:], 0.05 * span, alpha=0.6)
+    obstacle = (extras or {}).get("obstacle")
+    if obstacle is not None:
+        block = Poly3DCollection(
+            obstacle_faces(obstacle), facecolor="0.6", edgecolor="0.3", alpha=0.35
+        )
+        block.set_label("obstacle")
+        ax.add_collection3d(block)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
