@@ -6,15 +6,25 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from reports.cli import paper_variants
 from reports.report import build_report, compare_results, is_timing_metric, read_results
+from reports.tables import write_tables
 from scenarios import scenario as sc
 
 COMMITTED = Path(__file__).resolve().parent.parent / "reports" / "paper"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+#: Figures the paper report must contain (Figs. 1-4 and Fig. 6, kinematic limits).
+REQUIRED_FIGURES = (
+    "fig1_dmp_pp_vs_dmp.png",
+    "fig2_displaced_targets.png",
+    "fig3_dmp_pp_predictions.png",
+    "fig4_dmp_pp_vs_vmp.png",
+    "fig6_kinematic_limits.png",
+)
 
 
 def test_report_has_every_cell(paper_run):
@@ -36,12 +46,7 @@ def test_figures_are_non_empty_pngs_linked_from_index(paper_run):
     index = (report_dir / "index.md").read_text()
     pngs = sorted((report_dir / "figures").glob("*.png"))
     names = {p.name for p in pngs}
-    assert {
-        "fig1_dmp_pp_vs_dmp.png",
-        "fig2_displaced_targets.png",
-        "fig3_dmp_pp_predictions.png",
-        "fig4_dmp_pp_vs_vmp.png",
-    } <= names
+    assert set(REQUIRED_FIGURES) <= names
     for p in pngs:
         data = p.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000, p
@@ -62,7 +67,7 @@ def test_index_links_resolve(paper_run):
 
 def test_committed_paper_report_matches_a_fresh_run(paper_run):
     """reports/paper/ must be regenerated (`make reproduce`) whenever results change."""
-    run_dir, _ = paper_run
+    run_dir, report_dir = paper_run
     assert (COMMITTED / "results.csv").is_file(), "reports/paper/results.csv is not committed"
     committed = read_results(COMMITTED)
     fresh = read_results(run_dir)
@@ -72,13 +77,45 @@ def test_committed_paper_report_matches_a_fresh_run(paper_run):
     )
     for name in ("index.md", "meta.json"):
         assert (COMMITTED / name).is_file()
-    for fig in (
-        "fig1_dmp_pp_vs_dmp",
-        "fig2_displaced_targets",
-        "fig3_dmp_pp_predictions",
-        "fig4_dmp_pp_vs_vmp",
-    ):
-        assert (COMMITTED / "figures" / f"{fig}.png").read_bytes().startswith(PNG_MAGIC)
+    for fig in REQUIRED_FIGURES:
+        assert (COMMITTED / "figures" / fig).read_bytes().startswith(PNG_MAGIC)
+    committed_figs = {p.name for p in (COMMITTED / "figures").glob("*.png")}
+    fresh_figs = {p.name for p in (report_dir / "figures").glob("*.png")}
+    assert committed_figs == fresh_figs, "reports/paper/figures is stale; run `make reproduce`"
+
+
+def _read_table(path: Path) -> pd.DataFrame:
+    return pd.read_csv(path, index_col=0, na_values=["n/a"], keep_default_na=False)
+
+
+def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
+    """reports/paper/tables/ holds exactly the tables a fresh run writes, with its numbers.
+
+    The file set must be equal (no stale table of a metric the results no longer
+    have).  The CSV tables of deterministic metrics hold the fresh values (same
+    tolerance as the results check; timing metrics, ``us_per_step*``, excluded);
+    the Markdown and LaTeX tables, rounded for display, must be exactly what
+    the committed results.csv renders to.
+    """
+    _, report_dir = paper_run
+    committed_dir, fresh_dir = COMMITTED / "tables", report_dir / "tables"
+    committed = {p.name for p in committed_dir.iterdir() if p.is_file()}
+    fresh = {p.name for p in fresh_dir.iterdir() if p.is_file()}
+    stale, missing = sorted(committed - fresh), sorted(fresh - committed)
+    assert committed == fresh, (
+        "reports/paper/tables is stale; regenerate with `make reproduce`: "
+        f"{len(stale)} only committed {stale[:6]}, {len(missing)} only fresh {missing[:6]}"
+    )
+    for name in sorted(n for n in fresh if n.endswith(".csv") and not is_timing_metric(n)):
+        old, new = _read_table(committed_dir / name), _read_table(fresh_dir / name)
+        assert list(old.index) == list(new.index) and list(old.columns) == list(new.columns), name
+        np.testing.assert_allclose(
+            old.to_numpy(float), new.to_numpy(float), rtol=1e-6, atol=1e-12, err_msg=name
+        )
+    rendered = tmp_path / "tables"
+    write_tables(read_results(COMMITTED), rendered)
+    for name in sorted(n for n in committed if n.endswith((".md", ".tex"))):
+        assert (committed_dir / name).read_text() == (rendered / name).read_text(), name
 
 
 def test_compare_results_detects_changes():
