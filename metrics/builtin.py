@@ -20,6 +20,13 @@ Conventions (spec metrics.md §0; shared by every metric below)
 * Goal.  ``g`` is the final (possibly displaced) goal of the scenario.
 * Names.  Per-DoF sub-metrics are labelled ``x, y, z`` (``q1..qn`` beyond 3
   DoFs); ``norm`` aggregates with the Euclidean norm over DoFs.
+* Pose cells.  In cells whose scenario requires the ``orientation``
+  capability, ``y`` is the pose ``[x, y, z, q_w, q_x, q_y, q_z]``
+  (:mod:`variants.pose`).  Every metric below then uses the **position part**
+  (columns :data:`POSITION`, of the execution, the demo, the goal, the start and
+  the via-points), so values are in metres as labelled and per-DoF rows are
+  ``x, y, z``.  Orientation counterparts (degrees, rad/s) are in
+  :mod:`metrics.pose`.
 """
 
 from __future__ import annotations
@@ -33,7 +40,8 @@ from metrics.alignment import DEFAULT_GRID, central_difference, covers, dedupe, 
 from metrics.alignment import resample_normalized as _resample
 from metrics.registry import NotApplicable, metric
 from scenarios.scenario import CellResult
-from variants.base import FloatArray
+from variants.base import Demo, FloatArray
+from variants.pose import POSE_DIM
 
 #: Grid size for the O(Q²) curve distances and SEA.
 SIMILARITY_GRID = 300
@@ -41,6 +49,38 @@ SIMILARITY_GRID = 300
 #: sweeps of thousands of cells (e.g. the ``lasa`` suite) where the 300-point ones
 #: (~55 ms each per cell, pure-Python O(Q²) recursions) dominate the run time.
 COARSE_GRID = 50
+#: Position columns of a pose ``[x, y, z, q_w, q_x, q_y, q_z]`` (:mod:`variants.pose`).
+POSITION = slice(0, 3)
+
+
+def is_pose(cell: CellResult) -> bool:
+    """True when the cell's scenario requires ``orientation`` (``y`` holds poses)."""
+    return "orientation" in cell.scenario.capabilities
+
+
+def compared_columns(cell: CellResult) -> slice:
+    """The columns of ``y`` the built-in metrics compare.
+
+    All of them, except in pose cells (:func:`is_pose`): the position part
+    :data:`POSITION`.  ``NotApplicable`` for an orientation scenario whose
+    samples are not 7-vector poses (no position part to measure in metres).
+    """
+    if not is_pose(cell):
+        return slice(None)
+    tr = cell.trajectory
+    n = cell.demo.n_dof if tr is None else tr.y.shape[1]
+    if n != POSE_DIM:
+        raise NotApplicable(
+            f"orientation scenario with {n}-column samples: no position part "
+            f"(poses are {POSE_DIM}-vectors)"
+        )
+    return POSITION
+
+
+def _demo_part(demo: Demo, cols: slice) -> Demo:
+    if cols == slice(None):
+        return demo
+    return Demo(demo.t, demo.y[:, cols], demo.dy[:, cols], demo.ddy[:, cols])
 
 
 def dof_labels(n: int) -> list[str]:
@@ -64,13 +104,17 @@ class _Run:
     T_f: float
     goal: FloatArray
     y0: FloatArray
+    demo: Demo
+    cols: slice
 
 
 def _run(cell: CellResult) -> _Run:
+    """The compared columns (:func:`compared_columns`) of the run, goal, start and demo."""
     tr = cell.trajectory
     if tr is None:
         raise NotApplicable("no trajectory")
-    t, s, y, dy, ddy = dedupe(tr.t, tr.s, tr.y, tr.dy, tr.ddy)
+    cols = compared_columns(cell)
+    t, s, y, dy, ddy = dedupe(tr.t, tr.s, tr.y[:, cols], tr.dy[:, cols], tr.ddy[:, cols])
     if t.size < 2:
         raise NotApplicable("trajectory has fewer than 2 distinct samples")
     return _Run(
@@ -80,13 +124,14 @@ def _run(cell: CellResult) -> _Run:
         dy=dy,
         ddy=ddy,
         T_f=cell.scenario.commanded_duration(cell.demo),
-        goal=cell.scenario.final_goal(),
-        y0=cell.scenario.start(cell.demo),
+        goal=cell.scenario.final_goal()[cols],
+        y0=cell.scenario.start(cell.demo)[cols],
+        demo=_demo_part(cell.demo, cols),
+        cols=cols,
     )
 
 
-def _demo_derivatives(cell: CellResult) -> tuple[FloatArray, FloatArray]:
-    d = cell.demo
+def _demo_derivatives(d: Demo) -> tuple[FloatArray, FloatArray]:
     dy = central_difference(d.t, d.y)
     return dy, central_difference(d.t, dy)
 
@@ -108,8 +153,8 @@ def _aligned(cell: CellResult, n_points: int = DEFAULT_GRID) -> _Aligned:
     run = _run(cell)
     if not covers(run.t, run.T_f):
         raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
-    d = cell.demo
-    dyd, ddyd = _demo_derivatives(cell)
+    d = run.demo
+    dyd, ddyd = _demo_derivatives(d)
     T_f, T_d = run.T_f, d.duration
     return _Aligned(
         u=normalized_grid(n_points),
@@ -127,7 +172,7 @@ def _aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, Flo
     run = _run(cell)
     if not covers(run.t, run.T_f):
         raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
-    d = cell.demo
+    d = run.demo
     return _resample(run.t, run.y, run.T_f, n_points), _resample(d.t, d.y, d.duration, n_points)
 
 
@@ -140,7 +185,12 @@ def _aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, Flo
     "m, m/s, m/s^2, s",
 )
 def goal_error(cell: CellResult) -> dict[str, float]:
-    """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached)."""
+    """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached).
+
+    Pose cells: position part only (``||p(t_end) − p_g||`` [m], ``||ṗ||``,
+    ``||p̈||``; reaching by position); the orientation error is
+    ``orientation_goal_error_deg`` (:mod:`metrics.pose`).
+    """
     run = _run(cell)
     pos, vel, acc = reaching.final_errors(run.y, run.dy, run.ddy, run.goal)
     t_reach = reaching.reaching_time(run.t, run.y, run.dy, run.goal)
@@ -183,6 +233,31 @@ def _with_assigned_phases(
     return out
 
 
+def cell_via_point_errors(cell: CellResult) -> list[viapoints.ViaPointError]:
+    """Errors of every scheduled via-point of ``cell`` (M9, :mod:`metrics.viapoints`).
+
+    Distances are measured on the compared columns (:func:`compared_columns`:
+    the position part in pose cells, in metres); the returned errors keep the
+    whole via-point (``err.via.point`` is the full pose in pose cells), so
+    orientation metrics can be evaluated at ``err.t_closest``.  Phases the
+    variant assigned are filled in (:func:`_with_assigned_phases`).
+
+    Raises
+    ------
+    NotApplicable
+        When the scenario has no via-point events.
+    """
+    vias = viapoints.schedule(cell.scenario.events)
+    if not vias:
+        raise NotApplicable("scenario has no via-point events")
+    vias = _with_assigned_phases(cell, vias)
+    run = _run(cell)
+    full = {(v.group, v.index, v.t_on): v for v in vias}
+    parts = [replace(v, point=v.point[run.cols]) for v in vias]
+    errs = viapoints.via_point_errors(run.t, run.y, parts, run.s)
+    return [replace(e, via=full[e.via.group, e.via.index, e.via.t_on]) for e in errs]
+
+
 @metric(
     "via_point_error",
     "M9: distance of each via-point active when reached to the executed path; "
@@ -190,13 +265,13 @@ def _with_assigned_phases(
     "m",
 )
 def via_point_error(cell: CellResult) -> dict[str, float]:
-    """Path (and phase) errors of via-points reached while active (:mod:`metrics.viapoints`)."""
-    vias = viapoints.schedule(cell.scenario.events)
-    if not vias:
-        raise NotApplicable("scenario has no via-point events")
-    vias = _with_assigned_phases(cell, vias)
-    run = _run(cell)
-    errs = viapoints.via_point_errors(run.t, run.y, vias, run.s)
+    """Path (and phase) errors of via-points reached while active (:mod:`metrics.viapoints`).
+
+    Pose cells: distances of the position part [m]; the orientation error at
+    the closest approach is ``orientation_via_point_error_deg``
+    (:mod:`metrics.pose`).
+    """
+    errs = cell_via_point_errors(cell)
     counted = [e for e in errs if e.counted]
     if not counted:
         raise NotApplicable("no via-point was reached while active")
@@ -223,7 +298,7 @@ def via_point_error(cell: CellResult) -> dict[str, float]:
 # --------------------------------------------------------------------------- #
 @metric("rmse_demo", "L1: RMSE to the demo on normalized time, per DoF and norm", "m")
 def rmse_demo(cell: CellResult) -> dict[str, float]:
-    """``sqrt(mean_q ||y(u_q T_f) − y_d(u_q T_d)||²)``."""
+    """``sqrt(mean_q ||y(u_q T_f) − y_d(u_q T_d)||²)`` (pose cells: position part, ``x, y, z``)."""
     a = _aligned(cell)
     per, norm = shape.rms_difference(a.y, a.yd)
     return {"norm": norm, **_per_dof(per)}
@@ -235,11 +310,15 @@ def rmse_demo(cell: CellResult) -> dict[str, float]:
     "m",
 )
 def shape_error(cell: CellResult) -> dict[str, float]:
-    """``E_shape = RMS_q ||r(u_q) − r_d(u_q)||``, lines through (y_0, g) and (y_d0, g_d)."""
+    """``E_shape = RMS_q ||r(u_q) − r_d(u_q)||``, lines through (y_0, g) and (y_d0, g_d).
+
+    Pose cells: position part (rows ``x, y, z``); quaternion components have no
+    meaningful straight-line residual.
+    """
     a = _aligned(cell)
     run = _run(cell)
     r = shape.endpoint_residual(a.u, a.y, run.y0, run.goal)
-    rd = shape.endpoint_residual(a.u, a.yd, cell.demo.y0, cell.demo.goal)
+    rd = shape.endpoint_residual(a.u, a.yd, run.demo.y0, run.demo.goal)
     per, norm = shape.rms_difference(r, rd)
     return {"norm": norm, **_per_dof(per)}
 
@@ -250,10 +329,10 @@ def shape_error(cell: CellResult) -> dict[str, float]:
     "1",
 )
 def amplitude_ratio(cell: CellResult) -> dict[str, float]:
-    """``A_i`` per DoF and ``O`` (whole run)."""
+    """``A_i`` per DoF and ``O`` (whole run); pose cells: position part (``x, y, z``)."""
     run = _run(cell)
-    out = _per_dof(shape.amplitude_ratio(run.y, cell.demo.y))
-    out["overscaling"] = shape.overscaling(run.y, cell.demo.y)
+    out = _per_dof(shape.amplitude_ratio(run.y, run.demo.y))
+    out["overscaling"] = shape.overscaling(run.y, run.demo.y)
     return out
 
 
@@ -264,12 +343,15 @@ def amplitude_ratio(cell: CellResult) -> dict[str, float]:
     "1",
 )
 def mirroring(cell: CellResult) -> dict[str, float]:
-    """Sign indicator and residual correlation, per DoF and worst DoF."""
+    """Sign indicator and residual correlation, per DoF and worst DoF.
+
+    Pose cells: position part (rows ``x, y, z``).
+    """
     a = _aligned(cell)
     run = _run(cell)
     sign = shape.mirroring_sign(a.u, a.y, a.yd)
     r = shape.endpoint_residual(a.u, a.y, run.y0, run.goal)
-    rd = shape.endpoint_residual(a.u, a.yd, cell.demo.y0, cell.demo.goal)
+    rd = shape.endpoint_residual(a.u, a.yd, run.demo.y0, run.demo.goal)
     corr = shape.correlation(r, rd)
     out = {"sign": float(np.min(sign))}
     out["corr"] = float(np.nanmin(corr)) if np.any(np.isfinite(corr)) else float("nan")
@@ -288,11 +370,11 @@ def motion_extent(cell: CellResult) -> float:
 
 def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
     run = _run(cell)
-    dyd, ddyd = _demo_derivatives(cell)
+    dyd, ddyd = _demo_derivatives(run.demo)
     gen = run.dy if order == 1 else run.ddy
     dem = dyd if order == 1 else ddyd
     peak = shape.peak_norm(gen)
-    demo_peak = shape.peak_norm(dem) * (cell.demo.duration / run.T_f) ** order
+    demo_peak = shape.peak_norm(dem) * (run.demo.duration / run.T_f) ** order
     ratio = peak / demo_peak if demo_peak > 0 else float("nan")
     return {"ratio": ratio, "peak": peak, "demo_peak": demo_peak}
 
@@ -342,10 +424,11 @@ def velocity_profile_error(cell: CellResult) -> float:
 @metric("path_length_ratio", "M8: path length L / L_demo (whole run)", "1")
 def path_length_ratio(cell: CellResult) -> float:
     """``L / L_demo`` with ``L = Σ ||y_{k+1} − y_k||``."""
-    ld = shape.path_length(cell.demo.y)
+    run = _run(cell)
+    ld = shape.path_length(run.demo.y)
     if ld == 0:
         raise NotApplicable("the demo does not move")
-    return shape.path_length(_run(cell).y) / ld
+    return shape.path_length(run.y) / ld
 
 
 # --------------------------------------------------------------------------- #
@@ -475,11 +558,12 @@ def frechet_coarse(cell: CellResult) -> float:
 )
 def swept_area(cell: CellResult) -> dict[str, float]:
     """SEA and SEA / L_demo (n >= 2)."""
-    if cell.demo.n_dof < 2:
+    run = _run(cell)
+    if run.demo.n_dof < 2:
         raise NotApplicable("SEA needs at least 2 DoFs")
     a = _aligned(cell, SIMILARITY_GRID)
     area = similarity.swept_area(a.y, a.yd)
-    ld = shape.path_length(cell.demo.y)
+    ld = shape.path_length(run.demo.y)
     return {"area": area, "normalized": area / ld if ld > 0 else float("nan")}
 
 
