@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 
 import numpy as np
 import pytest
 
 import metrics
 import variants
+from metrics.registry import evaluate
 from scenarios.pose import packing_demo
 from scenarios.runner import run_cell
 from scenarios.scenario import get
@@ -24,6 +27,18 @@ def packing():
     cell = run_cell(sc, "dmp_pp_pose")
     assert cell.status == "ok", cell.note
     return sc, cell, PoseTrajectory.from_trajectory(cell.trajectory)
+
+
+@pytest.fixture(scope="module")
+def packing_obstacle():
+    sc = dataclasses.replace(get("pose_packing_obstacle"), dt=DT)
+    cell = run_cell(sc, "dmp_pp_pose")
+    assert cell.status == "ok", cell.note
+    return sc, cell, PoseTrajectory.from_trajectory(cell.trajectory)
+
+
+def _rows(cell) -> dict[str, tuple[float, str]]:
+    return {name: (value, note) for name, value, note in evaluate(cell)}
 
 
 def test_pose_variant_meets_position_and_orientation_goal(packing):
@@ -101,3 +116,50 @@ def test_orientation_wrapper_on_any_position_variant_reaches_the_goal():
     k = np.searchsorted(same.t, demo.duration / 2)
     mid = q[np.searchsorted(demo.t, same.t[k])]
     assert np.rad2deg(qt.angle(same.y[k], mid)) < 1.0
+
+
+def test_registry_metrics_of_a_packing_run_separate_metres_and_degrees(packing):
+    """Every registered metric on a real pose cell: positions in m, orientations in deg."""
+    sc, cell, tr = packing
+    rows = _rows(cell)
+    values = {k: v for k, (v, _) in rows.items()}
+    assert all(note for v, note in rows.values() if math.isnan(v))  # NaN only with a reason
+    assert not [k for k in rows if re.search(r"\.q\d$", k)]  # no per-quaternion-component rows
+    g = sc.final_goal()
+    assert values["goal_error.position"] == pytest.approx(np.linalg.norm(tr.position[-1] - g[:3]))
+    assert values["goal_error.position"] < 1e-3 and values["goal_error.reached"] == 1
+    assert values["orientation_goal_error_deg"] < 0.05
+    # only the final box's two via-points are reached while active (measured: 0.11 mm, 0.026°)
+    assert values["via_point_error.n_counted"] == 2
+    assert values["via_point_error.passed"] == 1 and values["via_point_error.max"] < 1e-3
+    assert values["orientation_via_point_error_deg.n_counted"] == 2
+    assert values["orientation_via_point_error_deg.max"] < 0.1
+    for metric in ("shape_error", "rmse_demo", "amplitude_ratio"):
+        assert all(np.isfinite(values[f"{metric}.{axis}"]) for axis in "xyz"), metric
+
+
+def test_obstacle_packing_passes_obstacle_and_stacked_via_points_in_pose(packing_obstacle):
+    """``pose_packing_obstacle``: tall box (5 stacked via-points), obstacle at 1.5 s (2 more).
+
+    Measured at dt = 4 ms: position errors <= 0.65 mm, orientation errors <= 0.125° (stacked,
+    the top one passed right after the last box update) and <= 0.016° (obstacle); without the
+    via-point constraints the same run misses them by up to 17 cm and 26°.
+    """
+    sc, cell, tr = packing_obstacle
+    rows = _rows(cell)
+    values = {k: v for k, (v, _) in rows.items()}
+    points = [f"obstacle_{i}" for i in range(2)] + [f"target_{i}" for i in range(5)]
+    assert values["via_point_error.n_counted"] == len(points)
+    assert values["orientation_via_point_error_deg.n_counted"] == len(points)
+    for key in points:
+        assert values[f"via_point_error.{key}"] < 1e-3, key
+        bound = 0.05 if key.startswith("obstacle") else 0.25
+        assert values[f"orientation_via_point_error_deg.{key}"] < bound, key
+    assert values["goal_error.position"] < 1e-4 and values["goal_error.reached"] == 1
+    assert values["orientation_goal_error_deg"] < 1e-3
+    # the carton (half-height above the gripper point) clears the obstacle's top
+    ob = sc.extras["obstacle"]
+    half = 0.5 * sc.extras["box"]["carton_height"]
+    over = np.all(np.abs(tr.position[:, :2] - ob["center"]) <= 0.5 * np.array(ob["size"][:2]), 1)
+    assert over.any()
+    assert np.min(tr.position[over, 2] - half) > ob["size"][2] + 0.01
