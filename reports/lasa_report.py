@@ -40,7 +40,7 @@ import pandas as pd
 
 from reports.compare import direction
 from reports.figures import DEMO_STYLE, STYLES, FigureResult, RunData, _save, _style
-from reports.report import provenance, read_results
+from reports.report import clear_generated, provenance, read_results
 from reports.tables import (
     _describe,
     _safe_stem,
@@ -453,7 +453,7 @@ def build_lasa_report(
     run_dir : path
         A results directory of the ``lasa`` suite (``dmpbench run --suite lasa``).
     out_dir : path
-        Report directory (created).
+        Report directory (created; its generated tables/ and figures/ files are replaced).
     ring : int
         Ring-goal index of the small-multiples figure.
     n_shapes : int
@@ -488,6 +488,7 @@ def build_lasa_report(
     used = {m for m, _ in chosen} | {m.split(".", 1)[0] for m, _ in chosen}
     df = df[df["metric"].isin(used)].reset_index(drop=True)
     out.mkdir(parents=True, exist_ok=True)
+    clear_generated(out)  # the output set is exactly this report's (no stale tables/figures)
     tables_dir, figures_dir = out / TABLES_DIR, out / FIGURES_DIR
     if Path(run_dir).resolve() != out.resolve():
         shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
