@@ -27,7 +27,8 @@ Results directory layout (read by :mod:`reports` and other tools)
     parameters and status, and the start/end time of every (resumed) run.
 
 Every file is written to a temporary name and moved into place with
-:func:`os.replace`, so a killed sweep leaves only complete files;
+:func:`os.replace`, so a killed sweep leaves only complete files (and
+temporary ones, removed by the next run);
 ``resume=True`` recomputes exactly the cells without a finished record whose
 fingerprint (scenario definition, variant, parameters) still matches.  Each
 record also stores the run's metric list and the dmpbench version; resuming
@@ -637,7 +638,9 @@ def run_sweep(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     started = _now()
-    if not resume:
+    if resume:
+        _remove_torn_writes(out)
+    else:
         _clear_outputs(out)
     specs = [CellSpec(sc, v, extra.get(v, {}), metrics, version) for sc in scs for v in names]
     records: dict[str, dict[str, Any]] = {}
@@ -686,6 +689,17 @@ def _clear_outputs(out: Path) -> None:
                 f.rmdir()
     for name in (RESULTS_FILE, META_FILE):
         (out / name).unlink(missing_ok=True)
+
+
+def _remove_torn_writes(out: Path) -> None:
+    """Delete temporary files a killed sweep left behind (see :func:`_atomic_write`)."""
+    candidates = [*out.glob(".*.tmp")]
+    for sub in (CELLS_DIR, TRAJECTORIES_DIR, STEP_TIMES_DIR):
+        if (out / sub).is_dir():
+            candidates += (out / sub).rglob(".*.tmp")
+    for f in candidates:
+        if f.is_file():
+            f.unlink()
 
 
 def _assemble_results(out: Path, specs: Sequence[CellSpec]) -> None:

@@ -214,6 +214,7 @@ def test_resume_after_interruption_loses_nothing(tmp_path):
     assert sorted(seen) == ["goal_at_start__dmp_pp", "mirroring__dmp", "mirroring__dmp_pp"]
     for name, m in mtimes.items():  # finished cells were not rewritten
         assert (out / "cells" / name).stat().st_mtime_ns == m
+    assert not list(out.rglob("*.tmp"))  # the torn write is gone
 
     fresh = tmp_path / "fresh"
     run_sweep(scs, vs, fresh, evaluate=_simple_metrics, progress=False)

@@ -1,0 +1,124 @@
+"""A ``dmpbench run`` killed with SIGKILL mid-sweep, then resumed, loses nothing.
+
+The sweep runs as a real subprocess (with worker processes, ``--jobs 2``) in its
+own session, so the kill takes the whole process group down at once, as an
+out-of-memory kill or a lost node would.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from reports.report import is_timing_metric
+
+#: 2 variants x 8 paper scenarios: a few seconds of work, so the kill lands mid-run.
+SCENARIOS = [
+    "close_endpoints",
+    "goal_at_start",
+    "mirroring",
+    "displaced_target_a",
+    "displaced_target_b",
+    "displaced_target_c",
+    "displaced_target_d",
+    "dynamic_via_points",
+]
+VARIANTS = ["dmp", "dmp_pp"]
+N_CELLS = len(SCENARIOS) * len(VARIANTS)
+
+
+def _command(out: Path, *extra: str) -> list[str]:
+    return [
+        sys.executable,
+        "-c",
+        "import sys; from reports.cli import main; sys.exit(main())",
+        "run",
+        "--scenario",
+        *SCENARIOS,
+        "--variant",
+        *VARIANTS,
+        "--out",
+        str(out),
+        "--jobs",
+        "2",
+        "--quiet",
+        *extra,
+    ]
+
+
+def _finished(out: Path) -> list[Path]:
+    """Per-cell metric files: written last, they mark a cell as finished."""
+    cells = out / "cells"
+    return sorted(cells.glob("*.csv")) if cells.is_dir() else []
+
+
+def _comparable(path: Path) -> pd.DataFrame:
+    df = pd.read_csv(path, keep_default_na=False, na_values={"value": ["NaN"]})
+    return df[~df.metric.map(is_timing_metric)].reset_index(drop=True)
+
+
+def _kill_after_two_cells(out: Path) -> None:
+    proc = subprocess.Popen(
+        _command(out),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its own process group: the workers die with it
+    )
+    try:
+        deadline = time.monotonic() + 60.0
+        while len(_finished(out)) < 2:
+            assert proc.poll() is None, f"the run ended (exit {proc.returncode}) before the kill"
+            assert time.monotonic() < deadline, "no cell finished within 60 s"
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:  # the test failed before the kill: do not leave it running
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+
+
+def test_sigkilled_run_resumes_without_losing_or_recomputing_cells(tmp_path: Path) -> None:
+    killed, fresh = tmp_path / "killed", tmp_path / "fresh"
+    reference = subprocess.Popen(  # the uninterrupted run, alongside (it is independent)
+        _command(fresh), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        _kill_after_two_cells(killed)
+    finally:
+        _, err = reference.communicate(timeout=120)
+    assert reference.returncode == 0, err
+
+    done = _finished(killed)
+    assert 2 <= len(done) < N_CELLS, f"{len(done)} of {N_CELLS} cells finished before the kill"
+    assert not (killed / "results.csv").exists()  # assembled only at the end
+    kept = {p: p.stat().st_mtime_ns for p in done}
+    kept |= {p.with_suffix(".json"): p.with_suffix(".json").stat().st_mtime_ns for p in done}
+
+    resumed = subprocess.run(
+        _command(killed, "--resume"), capture_output=True, text=True, timeout=120
+    )
+    assert resumed.returncode == 0, resumed.stderr
+
+    # nothing lost: every cell, and the same results as the uninterrupted run
+    assert len(_finished(killed)) == N_CELLS
+    a, b = _comparable(killed / "results.csv"), _comparable(fresh / "results.csv")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    assert not list(killed.rglob("*.tmp"))
+    # nothing recomputed: the cells finished before the kill kept their files
+    assert {p: p.stat().st_mtime_ns for p in kept} == kept
+    runs = json.loads((killed / "meta.json").read_text())["runs"]
+    assert [r["resume"] for r in runs] == [True]  # the killed run never wrote meta.json
+    assert set(runs[0]["computed_cells"]) == {p.stem for p in _finished(fresh)} - {
+        p.stem for p in done
+    }
+    for f in sorted((fresh / "trajectories").rglob("*.csv")):  # executed trajectories, bitwise
+        assert (killed / f.relative_to(fresh)).read_bytes() == f.read_bytes()
