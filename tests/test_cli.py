@@ -66,6 +66,20 @@ def test_run_writes_results(tmp_path, capsys):
     assert (out_dir / "results.csv").read_text() == before
 
 
+def test_resume_with_another_dmpbench_version_is_a_user_error(tmp_path, capsys, monkeypatch):
+    from scenarios import runner
+
+    argv = ["run", "--scenario", "goal_at_start", "--variant", "dmp", "--out", str(tmp_path)]
+    assert _run(capsys, *argv, "--quiet")[0] == 0
+    before = (tmp_path / "results.csv").read_text()
+    monkeypatch.setattr(runner, "package_version", lambda: "999.0")
+    code, _, err = _run(capsys, *argv, "--quiet", "--resume")
+    assert code == cli.EXIT_USAGE and "Traceback" not in err
+    assert err.startswith("dmpbench: error: cannot resume in ")
+    assert "but this is 999.0" in err and "without --resume" in err
+    assert (tmp_path / "results.csv").read_text() == before
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
