@@ -48,20 +48,90 @@ def test_dmp_pp_stays_within_hard_limits_passes_via_points_and_reaches_goal(cell
     assert cell.info["converged"]
 
 
+@pytest.mark.parametrize("name", ["mpc_dmp_pp", "mpc_classical"])
+def test_plant_stays_within_the_hard_limits_and_says_so(cells, name):
+    """M14: ``V_hard = 0`` for a feasible MPC run -- for the plant's state, both references."""
+    cell = cells[name]
+    assert cell.status == "ok" and cell.info["solver_failures"] == 0
+    tr, lim = cell.trajectory, KinematicLimits.from_spec(fig6.LIMITS, 1)
+    for o, x in enumerate((tr.y, tr.dy, tr.ddy)):
+        assert _within(x, lim.hard_lower[o, 0], lim.hard_upper[o, 0]), f"{name}, order {o}"
+    hard = metrics.get("limit_violation_hard").fn(cell)
+    assert hard == {"pos": 0.0, "vel": 0.0, "acc": 0.0, "max": 0.0}
+    assert cell.info["hard_limit_breaches"] == {"pos": 0, "vel": 0, "acc": 0, "any": 0}
+    slack = metrics.get("max_slack").fn(cell)
+    for o, key in enumerate(("pos", "vel", "acc")):
+        assert slack[key] <= lim.slack[o, 0] + MPCSettings().slack_violation_tol
+
+
+def test_classical_scaling_uses_the_acceleration_slack_up_to_the_hard_limit(cells):
+    """The classical reference asks for more than the soft limit: the MPC pays slack, not V_hard."""
+    cell = cells["mpc_classical"]
+    peak = float(np.abs(cell.trajectory.ddy).max())
+    assert 0.8 + 0.1 < peak <= 1.0  # beyond the soft 0.8, within the hard 1.0
+    assert metrics.get("max_slack").fn(cell)["acc"] > 0.1
+
+
+def test_spec_rows_alone_let_the_executed_acceleration_escape_and_it_is_counted():
+    """Without limits at the executed point (deviation 5) the plant breaks the hard box.
+
+    The QP stays feasible (k = 0 pinned and relaxed, k = 1 0.1 s ahead within the
+    limits), so only the breach counter and ``V_hard`` reveal it.
+    """
+    demo = demos.load("demo_data3")
+    v = variants.create("mpc_classical", limits=fig6.LIMITS, limit_executed_point=False)
+    v.fit(demo)
+    v.start(demo.y0, demo.goal + 0.3, demo.duration)
+    v.set_via_points(
+        "via", np.array([[y] for _, y in fig6.VIA_POINTS]), [s for s, _ in fig6.VIA_POINTS]
+    )
+    ddy = np.array([v.step(fig6.DT).ddy[0] for _ in range(600)])  # the first 1.2 s
+    assert v.info["solver_failures"] == 0
+    assert np.abs(ddy).max() > 2.0  # hard limit 1 m/s²
+    lim = KinematicLimits.from_spec(fig6.LIMITS, 1)
+    outside = int(np.sum((ddy < lim.hard_lower[2, 0]) | (ddy > lim.hard_upper[2, 0])))
+    breaches = v.info["hard_limit_breaches"]
+    assert breaches["acc"] == breaches["any"] == outside > 0
+    assert breaches["pos"] == breaches["vel"] == 0
+
+
+def test_integrated_violation_on_fig6(cells):
+    dmp, cls = cells["mpc_dmp_pp"], cells["mpc_classical"]
+    f = metrics.get("limit_violation_integrated").fn
+    i_dmp, i_cls = f(dmp), f(cls)
+    assert i_cls["acc"] > i_dmp["acc"] > 0.0
+    for cell, integ in ((dmp, i_dmp), (cls, i_cls)):
+        soft = metrics.get("limit_violation_soft").fn(cell)
+        frac = metrics.get("time_outside_soft_limits").fn(cell)
+        span = cell.trajectory.t[-1] - cell.trajectory.t[0]
+        for key in ("pos", "vel", "acc"):
+            # I_o <= V_o * (time outside) and I_o > 0 exactly when the run leaves the box
+            assert integ[key] <= soft[key] * (frac[key] * span + 2 * fig6.DT) + 1e-12
+            assert (integ[key] > 0) == (frac[key] > 0), key
+
+
 def test_classical_scaling_saturates_outside_the_soft_limits(cells):
+    """Paper Sec. 4.4: the classical reference violates the limits considerably -> saturation."""
+    demo = demos.load("demo_data3")
+    ref = variants.create("mpc_classical", limits=fig6.LIMITS).fit(demo)
+    ref.start(demo.y0, demo.goal + 0.3, demo.duration)
+    s = np.linspace(0.0, 1.0, 501)
+    pos, vel = ref.reference_generator.reference(s, np.full(s.size, 1.0 / demo.duration))
+    assert pos.max() > 2 * 0.72 and np.abs(vel).max() > 2 * 0.55  # twice the hard limits
     dmp, cls = cells["mpc_dmp_pp"], cells["mpc_classical"]
     assert cls.status == "ok", cls.note
     f_cls = metrics.get("time_outside_soft_limits").fn(cls)
     f_dmp = metrics.get("time_outside_soft_limits").fn(dmp)
-    assert f_cls["vel"] > 0.02 and f_cls["acc"] > 0.05
+    assert f_cls["acc"] > 0.3  # acceleration-limited: rides the slack band most of the way
     assert f_cls["any"] > 2 * f_dmp["any"]
     v_cls = metrics.get("limit_violation_soft").fn(cls)
     v_dmp = metrics.get("limit_violation_soft").fn(dmp)
     assert v_cls["acc"] > v_dmp["acc"]
 
 
-def test_limit_metrics_are_consistent(cells):
-    cell = cells["mpc_dmp_pp"]
+@pytest.mark.parametrize("name", ["mpc_dmp_pp", "mpc_classical"])
+def test_limit_metrics_are_consistent(cells, name):
+    cell = cells[name]
     hard = metrics.get("limit_violation_hard").fn(cell)
     soft = metrics.get("limit_violation_soft").fn(cell)
     assert hard["max"] == 0.0

@@ -9,14 +9,15 @@ cycle the weights ``w`` of a separate truncated GMP (30 kernels, a_h = 1.5,
     min  Σ_k q_v ||φ̇_kᵀ w - ẏ_s(s_k)||² + q_p ||φ_kᵀ w - y_s(s_k)||²   (final state if s_k ≥ 1)
          + N_h σᵀ diag(1e5, 1e2, 1) σ + 1e-6 ||x||²
          + 1e3 (φ(1)ᵀw - g)² + 1e2 (φ̇(1)ᵀw)² + 1e1 (φ̈(1)ᵀw)² + 1e3 Σ_v (φ(s_v)ᵀw - y_v)²
-    s.t. lb_o ≤ φ_k^(o)ᵀ w - σ_o ≤ ub_o   (o = pos, vel, acc; k = 1..N_h)   soft limits
+    s.t. lb_o ≤ φ_k^(o)ᵀ w - σ_o ≤ ub_o   (o = pos, vel, acc; k = 1..N_h, e)  soft limits
          |σ_o| ≤ σ̄_o                                                       hard = soft ± σ̄
          |φ^(o)(1)ᵀ w - [g, 0, 0]_o| ≤ (1e-4, 1e-3, 1e-1)_o                   final state (ṡ_d)
          [φ, φ̇, φ̈](s)ᵀ w = [y, ẏ, ÿ]                                         current state
          |φ(s_v)ᵀ w - y_v| ≤ 1e-3, φ̇(s_v)ᵀw, φ̈(s_v)ᵀw within the soft limits (first 3 with s_v ≥ s)
 
 The horizon phases come from the canonical system (eq. (5)) integrated from
-the current ``(s, ṡ)`` at 0, 0.1, ..., 0.9 s.  The sparse QP is built ONCE
+the current ``(s, ṡ)`` at 0, 0.1, ..., 0.9 s; ``e`` is the executed point
+(phase after one control period ``Δt``, deviation 5).  The sparse QP is built ONCE
 per execution; each cycle only the values of ``P``, ``A``, ``q``, ``l``,
 ``u`` are updated (fixed sparsity: dense kernel rows) and OSQP (eps_abs 1e-3,
 eps_rel 1e-5, max_iter 12000) is warm-started from the previous primal/dual
@@ -27,12 +28,15 @@ solution at the current ``(s, ṡ, s̈)``, then Euler.  A solver failure
 (status other than solved / solved-inaccurate, or a slack beyond its limit by
 more than 5e-4) raises :class:`MPCFailure` (default) or, with
 ``on_failure="record"``, is counted in :attr:`LimitedVariant.info` while the
-last feasible plan is kept -- it is never silent.
+last feasible plan is kept -- it is never silent.  Every control cycle whose
+plant state leaves the hard box is counted too (``info["hard_limit_breaches"]``,
+per order and for any order): 0 on Fig. 6 for both references.
 
 Deviations from spec §7 (switches of :class:`MPCSettings`; ``False`` gives the
 spec's formulation).  The spec's numbers were made for the 5-s motion of
 Fig. 6; on short motions (the conformance suite runs 0.6-2 s) the formulation
-as written is ill-posed or infeasible:
+as written is ill-posed or infeasible (1-3), and even on Fig. 6 it does not
+keep the executed state within the hard limits (4-5):
 
 1. ``resolve_kernels`` (True): the horizon is sampled at the kernel
    resolution.  10 points 0.1 s apart are ``0.1 ṡ_d`` apart in phase, finer
@@ -74,13 +78,29 @@ as written is ill-posed or infeasible:
    never enters it.
 4. ``relax_current_limits`` (True): the limit rows of the first horizon point
    (k = 0, the current phase) are widened to contain the current state.  That
-   point is pinned by the state equality, so its limit rows are either
-   redundant or -- once the plant's PD correction has pushed ``ÿ`` past a hard
-   limit by the solver tolerance (eps_abs = 1e-3 times the gain 300) -- make
-   the QP infeasible although the plan could recover.  Measured: without it
-   the classical-scaling run fails (primal infeasible) at t = 0.74 s when
-   ``ÿ`` reaches 1.01 > 1.0.
-5. ``eps_dual_inf`` = 1e-10 (OSQP's default is 1e-4).  ``P ⪰ 2e-6 I`` makes
+   point is pinned by the state equality, so its limit rows cannot change the
+   plan: they are either redundant or -- once the plant's PD correction on
+   the solver residuals (OSQP's eps_abs = 1e-3) has put the state past a hard
+   limit by a few 1e-3 -- make the QP infeasible although the plan could
+   recover.  Measured on Fig. 6 (classical scaling, with deviation 5): without
+   it 301 of 2500 cycles fail (197 "primal infeasible", 104 "maximum
+   iterations"); the plant exceeds the hard acceleration limit by 5.8e-3.
+   Relaxing k = 0 is only sound together with deviation 5.
+5. ``limit_executed_point`` (True): the limits are also imposed on the plan
+   at the executed point ``e``, the phase one control period ahead (the
+   canonical system stepped by ``Δt``), where the plant's next state is read
+   off the plan (``ÿ = ÿ_mpc(s_e) + PD terms on the solver residuals``).  With
+   the spec's rows alone the executed step lies between k = 0 (pinned to the
+   current state, deviation 4) and k = 1 (0.1 s later): nothing bounds the
+   executed acceleration, and every re-plan postpones the return into the box
+   past k = 1 while only its first 2 ms are executed.  Measured on Fig. 6
+   without it (classical scaling): status ok, 0 solver failures, max slack
+   0.14, yet the plant's ``|ÿ|`` reaches 4.74 m/s² (hard limit 1.0; 27 % of
+   the samples outside) -- one cycle's plan runs from ``ÿ = 4.72`` at k = 0
+   to 0.74 at k = 1.  With it: hard violation 0 for both references (max
+   ``|ÿ|`` 0.99 with classical scaling, whose acceleration slack then reaches
+   0.19 of 0.2), no solver failure.  The point has no cost term.
+6. ``eps_dual_inf`` = 1e-10 (OSQP's default is 1e-4).  ``P ⪰ 2e-6 I`` makes
    the QP strictly convex, so it is never dual infeasible; with the default
    threshold OSQP reported spurious "dual infeasible" (directions seen only by
    the 1e-6 regularization) on the suite's 2-s motion.
@@ -203,8 +223,9 @@ class KinematicLimits:
 class MPCSettings:
     """Weights and tolerances of the MPC (spec §7 / scenarios.md §4 defaults).
 
-    ``resolve_kernels``, ``release_boxes``, ``relax_current_limits`` and
-    ``eps_dual_inf`` are the documented deviations of the module docstring.
+    ``resolve_kernels``, ``release_boxes``, ``relax_current_limits``,
+    ``limit_executed_point`` and ``eps_dual_inf`` are the documented deviations
+    of the module docstring.
     """
 
     n_kernels: int = 30
@@ -228,6 +249,7 @@ class MPCSettings:
     eps_dual_inf: float = 1e-10
     polishing: bool = False
     relax_current_limits: bool = True
+    limit_executed_point: bool = True
     resolve_kernels: bool = True
     release_boxes: bool = True
 
@@ -287,9 +309,11 @@ class KinematicLimitsMPC:
         self.nw = N * n
         self.nx = self.nw + 3 * n  # w, then the slacks σ order-major (column nw + o n + d)
         # row layout per DoF block (all DoFs share the regressors):
-        # limits (3 N_h) | final state (3) | current state (3) | via-points (3 V)
-        self._r_lim, self._r_fin, self._r_cur, self._r_via = 0, 3 * H, 3 * H + 3, 3 * H + 6
-        self.rows_per_dof = 3 * H + 6 + 3 * V
+        # limits (3 (N_h + 1): per order the N_h horizon points, then the executed point)
+        # | final state (3) | current state (3) | via-points (3 V)
+        self.n_limit_points = L = H + 1
+        self._r_lim, self._r_fin, self._r_cur, self._r_via = 0, 3 * L, 3 * L + 3, 3 * L + 6
+        self.rows_per_dof = 3 * L + 6 + 3 * V
         self._r_box = self.rows_per_dof * n  # |σ| <= σ̄ (3n)
         self.m = self._r_box + 3 * n
         self._dense_A = np.zeros((self.m, self.nx))
@@ -298,7 +322,7 @@ class KinematicLimitsMPC:
         for d in range(n):
             base = d * self.rows_per_dof
             for o in range(3):
-                self._dense_A[base + o * H : base + (o + 1) * H, self.nw + o * n + d] = -1.0
+                self._dense_A[base + o * L : base + (o + 1) * L, self.nw + o * n + d] = -1.0
         for j in range(3 * n):
             self._dense_A[self._r_box + j, self.nw + j] = 1.0
         slack_w = H * self.point_weight * np.repeat(np.asarray(cfg.slack_cost, dtype=float), n)
@@ -362,6 +386,7 @@ class KinematicLimitsMPC:
         current: tuple[float, float, float, FloatArray, FloatArray, FloatArray],
         via: list[tuple[float, FloatArray]],
         period: float = 0.0,
+        executed: tuple[float, float, float] | None = None,
     ) -> MPCSolution:
         """Update the QP for this cycle and solve it (warm-started).
 
@@ -380,24 +405,37 @@ class KinematicLimitsMPC:
             ``release_boxes`` a via-point box with ``s_v - s < ṡ Δt`` and the
             final-state box once ``1 - s < max(Δc, ṡ Δt)`` are released (their
             cost terms stay; see the module docstring).
+        executed : (s, ṡ, s̈), optional
+            Phase at the end of this control period, where the plant's next
+            state is read off the plan.  With ``limit_executed_point`` the
+            limits are imposed there too (module docstring, deviation 5);
+            ``None`` leaves those rows inactive.
         """
         cfg, n, N, H = self.cfg, self.n, self.N, self.horizon
+        L = self.n_limit_points
         lim = self.limits
         s, sd, sdd, y, dy, ddy = current
         past = s_h >= 1.0
         ref_pos = np.where(past[:, None], self.goal, ref_pos)
         ref_vel = np.where(past[:, None], 0.0, ref_vel)
-        Rp, Rv, Ra = self.regressors(s_h, sdot_h, sddot_h)
+        if executed is not None and cfg.limit_executed_point:
+            ex, use_exec = executed, True
+        else:  # inactive rows (±inf bounds) at a dummy phase keep the sparsity fixed
+            ex, use_exec = (s_h[0], sdot_h[0], sddot_h[0]), False
+        Rp, Rv, Ra = self.regressors(
+            np.append(s_h, ex[0]), np.append(sdot_h, ex[1]), np.append(sddot_h, ex[2])
+        )
         cp, cv, ca = self.regressors(np.array([s]), np.array([sd]), np.array([sdd]))
         via = sorted(via, key=lambda v: v[0])[: cfg.max_via]
         via_release = period if cfg.release_boxes else 0.0
         final_release = max(self.kernel_spacing, period) if cfg.release_boxes else 0.0
         c = self.point_weight
-        Pw = (c * cfg.q_vel) * (Rv.T @ Rv) + self._P_final + cfg.regularization * np.eye(N)
-        qw = -(c * cfg.q_vel) * (Rv.T @ ref_vel)  # (N, n)
+        Hp, Hv = Rp[:H], Rv[:H]  # the horizon points (the executed point has no cost)
+        Pw = (c * cfg.q_vel) * (Hv.T @ Hv) + self._P_final + cfg.regularization * np.eye(N)
+        qw = -(c * cfg.q_vel) * (Hv.T @ ref_vel)  # (N, n)
         if cfg.q_pos:
-            Pw += (c * cfg.q_pos) * (Rp.T @ Rp)
-            qw -= (c * cfg.q_pos) * (Rp.T @ ref_pos)
+            Pw += (c * cfg.q_pos) * (Hp.T @ Hp)
+            qw -= (c * cfg.q_pos) * (Hp.T @ ref_pos)
         qw -= cfg.final_cost[0] * np.outer(self._final_rows[0], self.goal)
         via_rows = []
         for sv, yv in via:
@@ -415,13 +453,16 @@ class KinematicLimitsMPC:
             self._dense_P[cols, cols] = 2.0 * Pw
             self._q[cols] = 2.0 * qw[:, d]
             for o, R in enumerate((Rp, Rv, Ra)):
-                A[b + o * H : b + (o + 1) * H, cols] = R
-                lo[b + o * H : b + (o + 1) * H] = lim.lower[o, d]
-                up[b + o * H : b + (o + 1) * H] = lim.upper[o, d]
+                r = b + o * L
+                A[r : r + L, cols] = R
+                lo[r : r + L] = lim.lower[o, d]
+                up[r : r + L] = lim.upper[o, d]
                 if cfg.relax_current_limits:  # k = 0 is pinned by the state equality
                     x_now = (y, dy, ddy)[o][d]
-                    lo[b + o * H] = min(lim.lower[o, d], x_now)
-                    up[b + o * H] = max(lim.upper[o, d], x_now)
+                    lo[r] = min(lim.lower[o, d], x_now)
+                    up[r] = max(lim.upper[o, d], x_now)
+                if not use_exec:
+                    lo[r + H], up[r + H] = -inf, inf
             f = b + self._r_fin
             A[f : f + 3, cols] = self._final_rows
             target = np.array([self.goal[d], 0.0, 0.0])
@@ -599,6 +640,14 @@ class LimitedVariant(Variant):
     final state is commanded afterwards), then integrate the plant
     ``ÿ = K_p (y_mpc - y) + K_d (ẏ_mpc - ẏ) + ÿ_mpc`` (Euler) and the canonical system.
 
+    :attr:`info` reports the solver statistics (failures, statuses, the
+    largest ``|σ|`` per order and DoF, solve times) and
+    ``hard_limit_breaches``: the number of control cycles whose plant state
+    ``(y, ẏ, ÿ)`` left the hard limits, per order and for any order.  It is 0
+    whenever the QP enforces the limits at the executed point (deviation 5 of
+    the module docstring); the PD tail after ``s >= 1`` (deviation 3) is
+    counted as well.
+
     Parameters
     ----------
     limits : mapping or KinematicLimits, optional
@@ -663,6 +712,13 @@ class LimitedVariant(Variant):
             "solver_statuses": dict(getattr(self, "_statuses", {})),
             "max_slack": getattr(self, "_max_slack", np.zeros(0)).tolist(),
             "horizon_points": int(self.mpc.horizon) if hasattr(self, "mpc") else 0,
+            "hard_limit_breaches": dict(
+                zip(
+                    ("pos", "vel", "acc", "any"),
+                    getattr(self, "_breaches", np.zeros(4, dtype=int)).tolist(),
+                    strict=True,
+                )
+            ),
         }
         if times is not None:
             out["solve_time_median_s"] = float(np.median(times))
@@ -694,6 +750,8 @@ class LimitedVariant(Variant):
         self._failures = 0
         self._statuses: dict[str, int] = {}
         self._max_slack = np.zeros((3, n))
+        self._breaches = np.zeros(4, dtype=int)  # cycles outside the hard box: pos, vel, acc, any
+        self._hard_lo, self._hard_hi = self.limits_.hard_lower, self.limits_.hard_upper
         return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._ddy.copy())
 
     def _check_goal(self, goal: FloatArray) -> None:
@@ -714,6 +772,13 @@ class LimitedVariant(Variant):
                 p.step(h)
             s[k], sd[k], sdd[k] = p.s, p.sdot, p.sddot
         return s, sd, sdd
+
+    def _executed_phase(self, dt: float) -> tuple[float, float, float]:
+        """``(s, ṡ, s̈)`` after this control period: where the plant's next state is commanded."""
+        p = self._pred
+        p.s, p.sdot, p.sddot = self._phase.s, self._phase.sdot, self._phase.sddot
+        p.step(dt)
+        return p.s, p.sdot, p.sddot
 
     def _search(self, points: FloatArray) -> FloatArray:
         """Forward sequential nearest-point phase search on the reference (60 samples)."""
@@ -765,7 +830,17 @@ class LimitedVariant(Variant):
         self._t += dt
         ym, dym, ddym = self._command(ph.s, ph.sdot, ph.sddot)
         self._ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
+        self._count_breaches()
         return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._ddy.copy())
+
+    def _count_breaches(self) -> None:
+        """Count this cycle in ``info["hard_limit_breaches"]`` if the plant left the hard box."""
+        lo, hi, out = self._hard_lo, self._hard_hi, False
+        for o, x in enumerate((self._y, self._dy, self._ddy)):
+            if np.any(x < lo[o]) or np.any(x > hi[o]):
+                self._breaches[o] += 1
+                out = True
+        self._breaches[3] += out
 
     def _plan(
         self, s: float, sd: float, sdd: float, active: list[tuple[float, FloatArray]], dt: float
@@ -782,6 +857,7 @@ class LimitedVariant(Variant):
             (s, sd, sdd, self._y, self._dy, self._ddy),
             active,
             period=sd * dt,
+            executed=self._executed_phase(dt),
         )
         self._solve_times.append(sol.solve_time)
         self._statuses[sol.status] = self._statuses.get(sol.status, 0) + 1
