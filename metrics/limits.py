@@ -4,10 +4,18 @@ Limits come from ``scenario.extras["limits"]`` (``{"position": (lo, hi),
 "velocity": ..., "acceleration": ..., "slack": (σp, σv, σa)}``), hard limits
 being the soft ones widened by the slack bounds.  Positions, velocities and
 accelerations are the trajectory's ``y``, ``dy``, ``ddy`` (de-duplicated time
-stamps), over all DoFs.
+stamps); the per-sample excess is the largest over the DoFs.  Every metric is
+reported per order (``pos``, ``vel``, ``acc``) plus an overall entry; cells
+of scenarios without limits are :class:`~metrics.registry.NotApplicable`.
+
+The solver statistics (maximum slack, solver failures, hard-limit breaches
+per control cycle) are read from ``cell.info`` as recorded by the limits MPC
+(:class:`variants.limits.LimitedVariant`).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
@@ -84,11 +92,60 @@ def time_outside_soft_limits(cell: CellResult) -> dict[str, float]:
     return out
 
 
+@metric(
+    "limit_violation_integrated",
+    "M14: time integral of the excess over the soft limits, per order (pos/vel/acc) and max",
+    "m·s, m, m/s",
+)
+def limit_violation_integrated(cell: CellResult) -> dict[str, float]:
+    """``I_o = ∫ max(0, x_o - ub_o, lb_o - x_o) dt`` (trapezoidal rule on the samples)."""
+    t, xs, lim = _signals(cell)
+    out = {
+        _SHORT[o]: float(np.trapezoid(_excess(x, lim.lower[i], lim.upper[i]), t))
+        for i, (o, x) in enumerate(zip(ORDERS, xs, strict=True))
+    }
+    out["max"] = max(out.values())
+    return out
+
+
+def _info(cell: CellResult, key: str) -> Any:
+    if cell.scenario.extras.get("limits") is None:
+        raise NotApplicable("the scenario defines no kinematic limits")
+    if key not in cell.info:
+        raise NotApplicable(f"no '{key}' recorded for this cell (cell.info)")
+    return cell.info[key]
+
+
+@metric(
+    "max_slack",
+    "M14: largest |slack| of the MPC solutions, per order (pos/vel/acc) and max; "
+    "at most the slack bound",
+    "m, m/s, m/s²",
+)
+def max_slack(cell: CellResult) -> dict[str, float]:
+    """``max_t |σ_o(t)|`` over the DoFs (``cell.info["max_slack"]``, shape (3, n))."""
+    slack = np.abs(np.asarray(_info(cell, "max_slack"), dtype=float))
+    if slack.size == 0:
+        raise NotApplicable("the MPC was never solved in this cell")
+    per = slack.reshape(3, -1).max(axis=1)
+    out = {_SHORT[o]: float(v) for o, v in zip(ORDERS, per, strict=True)}
+    out["max"] = max(out.values())
+    return out
+
+
+@metric(
+    "hard_limit_breaches",
+    "M14: control cycles whose plant state left the hard limits, per order and for any order; "
+    "0 for a sound MPC",
+    "1",
+)
+def hard_limit_breaches(cell: CellResult) -> dict[str, float]:
+    """Cycle counts ``info["hard_limit_breaches"]`` (keys ``pos``, ``vel``, ``acc``, ``any``)."""
+    counts = _info(cell, "hard_limit_breaches")
+    return {k: float(counts[k]) for k in ("pos", "vel", "acc", "any")}
+
+
 @metric("solver_failures", "M14: number of MPC solver failures recorded for the run", "1")
 def solver_failures(cell: CellResult) -> float:
     """Failures counted by the limits MPC (``cell.info["solver_failures"]``)."""
-    if cell.scenario.extras.get("limits") is None:
-        raise NotApplicable("the scenario defines no kinematic limits")
-    if "solver_failures" not in cell.info:
-        raise NotApplicable("no solver statistics recorded for this cell (cell.info)")
-    return float(cell.info["solver_failures"])
+    return float(_info(cell, "solver_failures"))
