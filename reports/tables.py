@@ -323,6 +323,7 @@ PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
     ("dynamic_via_points", "goal_error.position", "Figs. 3-4 final goal error [m]"),
     ("dynamic_via_points", "peak_acceleration_ratio.ratio", "Figs. 3-4 peak ‖ÿ‖ / demo's"),
     ("kinematic_limits", "time_outside_soft_limits.any", "Fig. 6 time outside soft limits"),
+    ("kinematic_limits", "limit_violation_integrated.acc", "Fig. 6 ∫ soft acc. excess [m/s]"),
     ("kinematic_limits", "limit_violation_hard.max", "Fig. 6 hard-limit violation"),
 )
 
