@@ -22,8 +22,11 @@ The gate fails (exit code 1) when ``change > threshold`` for any benchmark
 (default :data:`DEFAULT_THRESHOLD` = 1.5, i.e. 50 % slower relative to the
 machine, which is above the run-to-run noise of quick CI runs on a shared
 2-core machine and well below the 2-3x slow-downs it is meant to catch).
-Benchmarks missing from the baseline are reported as ``new`` and
-benchmarks missing from the run as ``missing``; neither fails the gate.
+Benchmarks missing from the baseline are reported as ``new`` (they pass:
+refresh the baseline to gate them).  Benchmarks of the baseline missing from
+the run are reported as ``missing`` and fail the gate, so that deleting or
+renaming a benchmark cannot silently drop it from CI; ``--allow-missing``
+accepts a partial run.
 
 Given several runs of the same code (``gate([run1, run2], ...)``, or several
 files on the command line), a benchmark regresses only if it does so in
@@ -172,6 +175,7 @@ class GateResult:
     calibration: str
     calibration_medians: tuple[float, float]  # (baseline, current) [s]
     notes: list[str] = field(default_factory=list)
+    allow_missing: bool = False
 
     @property
     def regressions(self) -> list[GateRow]:
@@ -179,9 +183,14 @@ class GateResult:
         return [r for r in self.rows if r.status == "REGRESSION"]
 
     @property
+    def missing(self) -> list[GateRow]:
+        """Benchmarks of the baseline that this run did not measure."""
+        return [r for r in self.rows if r.status == "missing"]
+
+    @property
     def passed(self) -> bool:
-        """True when no benchmark regressed."""
-        return not self.regressions
+        """True when no benchmark regressed and none is missing (unless allowed)."""
+        return not self.regressions and (self.allow_missing or not self.missing)
 
     def format(self) -> str:
         """The table (old ratio, new ratio, change, status per benchmark) and the verdict."""
@@ -208,11 +217,18 @@ class GateResult:
             )
         lines += self.notes
         n_bad = len(self.regressions)
-        lines.append(
-            f"bench-gate: FAILED, {n_bad} benchmark(s) slower than {self.threshold:g}x the baseline"
-            if n_bad
-            else f"bench-gate: passed ({len(self.rows)} benchmarks, threshold {self.threshold:g}x)"
-        )
+        n_missing = 0 if self.allow_missing else len(self.missing)
+        if n_bad or n_missing:
+            why = []
+            if n_bad:
+                why.append(f"{n_bad} benchmark(s) slower than {self.threshold:g}x the baseline")
+            if n_missing:
+                why.append(f"{n_missing} benchmark(s) of the baseline missing from this run")
+            lines.append(f"bench-gate: FAILED, {'; '.join(why)}")
+        else:
+            lines.append(
+                f"bench-gate: passed ({len(self.rows)} benchmarks, threshold {self.threshold:g}x)"
+            )
         return "\n".join(lines)
 
 
@@ -275,7 +291,10 @@ def compare(
     if any(r.status == "new" for r in rows):
         notes.append("new: not in the baseline (refresh it with `make bench-baseline`)")
     if any(r.status == "missing" for r in rows):
-        notes.append("missing: in the baseline but not in this run")
+        notes.append(
+            "missing: in the baseline but not in this run (fails; renamed or removed on "
+            "purpose: refresh the baseline; a partial run: --allow-missing)"
+        )
     return GateResult(rows, threshold, kc, (cb, cc), notes)
 
 
@@ -312,7 +331,14 @@ def combine(results: Sequence[GateResult]) -> GateResult:
             "(a regression must appear in every run)"
         )
     rows = [best[k] for k in sorted(best)]
-    return GateResult(rows, first.threshold, first.calibration, first.calibration_medians, notes)
+    return GateResult(
+        rows,
+        first.threshold,
+        first.calibration,
+        first.calibration_medians,
+        notes,
+        allow_missing=first.allow_missing,
+    )
 
 
 def gate(
@@ -320,6 +346,7 @@ def gate(
     baseline: str | Path = DEFAULT_BASELINE,
     calibration: str = DEFAULT_CALIBRATION,
     threshold: float = DEFAULT_THRESHOLD,
+    allow_missing: bool = False,
 ) -> GateResult:
     """:func:`compare` pytest-benchmark JSON files with the baseline.
 
@@ -331,12 +358,16 @@ def gate(
         The baseline run.
     calibration, threshold
         As in :func:`compare`.
+    allow_missing : bool
+        Pass although benchmarks of the baseline are missing from the run(s).
     """
     runs = [current] if isinstance(current, str | Path) else list(current)
     if not runs:
         raise ValueError("gate needs at least one current run")
     base = load_run(baseline)
-    return combine([compare(base, load_run(r), calibration, threshold) for r in runs])
+    result = combine([compare(base, load_run(r), calibration, threshold) for r in runs])
+    result.allow_missing = allow_missing
+    return result
 
 
 def merge_runs(paths: Sequence[str | Path], calibration: str = DEFAULT_CALIBRATION) -> dict:
@@ -422,6 +453,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"calibration benchmark name (default {DEFAULT_CALIBRATION})",
     )
     p.add_argument(
+        "--allow-missing",
+        action="store_true",
+        help="pass although benchmarks of the baseline are missing from the run (a partial run)",
+    )
+    p.add_argument(
         "--merge-into",
         type=Path,
         metavar="OUT",
@@ -438,7 +474,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"bench-gate: wrote {args.merge_into} from {len(args.current)} run(s), "
               f"{len(merged['benchmarks'])} benchmarks")  # fmt: skip
         return EXIT_OK
-    result = gate(args.current, args.baseline, args.calibration, args.threshold)
+    result = gate(args.current, args.baseline, args.calibration, args.threshold, args.allow_missing)
     print(result.format())
     return EXIT_OK if result.passed else EXIT_REGRESSION
 

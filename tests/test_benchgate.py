@@ -145,15 +145,24 @@ def test_baseline_from_three_runs_takes_each_benchmarks_median_run(tmp_path: Pat
                  str(cli_out)]) == 2  # fmt: skip
 
 
-def test_new_and_missing_benchmarks_are_reported_not_failed(tmp_path: Path) -> None:
+def test_new_benchmarks_pass_and_missing_ones_fail_unless_allowed(tmp_path: Path) -> None:
     base = write_run(tmp_path / "base.json", BASE)
     cur = write_run(tmp_path / "cur.json", {CAL: 0.01, "test_a": 0.02, "test_new": 0.5})
     result = gate(cur, base)
     status = {r.name.partition("::")[2]: r.status for r in result.rows}
     assert status == {"test_a": "ok", "test_b": "missing", "test_new": "new"}
-    assert result.passed
+    assert not result.passed  # a deleted or renamed benchmark cannot drop out of CI silently
     text = result.format()
     assert "new: not in the baseline" in text and "missing: in the baseline" in text
+    assert "1 benchmark(s) of the baseline missing from this run" in text
+    assert gate(cur, base, allow_missing=True).passed
+    assert main([str(cur), "--baseline", str(base)]) == 1
+    assert main([str(cur), "--baseline", str(base), "--allow-missing"]) == 0
+    # only new benchmarks: passes (refresh the baseline to gate them)
+    more = write_run(tmp_path / "more.json", {**BASE, "test_new": 0.5})
+    assert gate(more, base).passed
+    # measured in a confirming run: not missing
+    assert gate([cur, write_run(tmp_path / "all.json", BASE)], base).passed
 
 
 def test_bad_inputs_exit_2(tmp_path: Path, capsys) -> None:
