@@ -171,6 +171,73 @@ def test_qp_is_built_once_and_warm_started():
     assert v.info["solver_failures"] == 0 and sum(v.info["solver_statuses"].values()) == 21
 
 
+def test_warm_start_needs_fewer_iterations_than_a_cold_solve():
+    """Each cycle starts OSQP from the previous cycle's primal/dual solution."""
+    demo = demos.load("demo_data3")
+    v = variants.create("mpc_dmp_pp", limits=fig6.LIMITS)
+    v.fit(demo)
+    v.start(demo.y0, demo.goal + 0.3, demo.duration)
+    for _ in range(300):
+        v.step(0.002)
+    warm = v._iterations[-1]
+    solver = v.mpc._solver
+    solver.warm_start(x=np.zeros(v.mpc.nx), y=np.zeros(v.mpc.m))  # the same QP, cold
+    cold = solver.solve(raise_error=False).info.iter
+    assert warm < cold, (warm, cold)
+    assert v.info["solver_iterations_median"] < cold
+
+
+class _MinimumJerkLine:
+    """A third reference generator: the straight min-jerk line y0 -> g (via-points ignored)."""
+
+    def fit(self, demo) -> None:
+        return None
+
+    def start(self, y0, goal, duration) -> None:
+        self.y0, self.goal = np.asarray(y0, float), np.asarray(goal, float)
+
+    def set_goal(self, goal) -> None:
+        self.goal = np.asarray(goal, float)
+
+    def add_via_point(self, key, s, y) -> None:
+        return None
+
+    def remove_via_point(self, key) -> None:
+        return None
+
+    def update(self, dt) -> None:
+        return None
+
+    def reference(self, s, sdot):
+        u = np.clip(np.asarray(s, float), 0.0, 1.0)[:, None]
+        sigma = u**3 * (10 - 15 * u + 6 * u**2)
+        dsigma = 30 * u**2 * (1 - u) ** 2 * np.asarray(sdot, float)[:, None]
+        return self.y0 + sigma * (self.goal - self.y0), dsigma * (self.goal - self.y0)
+
+
+def test_any_reference_generator_runs_under_the_limits():
+    from variants.limits import LimitedVariant
+
+    class MPCLine(LimitedVariant):
+        name = "mpc_line_test"
+        label = "min-jerk line + MPC"
+
+        def make_reference(self, params):
+            return _MinimumJerkLine()
+
+    demo = demos.load("demo_data3")
+    v = MPCLine(limits=fig6.LIMITS).fit(demo)
+    goal = demo.goal + 0.3
+    tr = v.rollout(demo.y0, goal, demo.duration, 0.002)
+    lim = KinematicLimits.from_spec(fig6.LIMITS, 1)
+    for o, x in enumerate((tr.y, tr.dy, tr.ddy)):
+        assert np.all(x >= lim.hard_lower[o] - 1e-9) and np.all(x <= lim.hard_upper[o] + 1e-9)
+    assert abs(tr.y[-1, 0] - goal[0]) < 1e-3
+    assert v.info["solver_failures"] == 0
+    assert v.info["hard_limit_breaches"]["any"] == 0
+    assert "mpc_line_test" not in variants.available()  # a local class, not registered
+
+
 def test_limits_validation():
     with pytest.raises(ValueError, match="unknown limit keys"):
         KinematicLimits.from_spec({"jerk": (-1, 1)}, 1)

@@ -698,10 +698,16 @@ class LimitedVariant(Variant):
         self.settings = MPCSettings(**mpc)
         self.on_failure = on_failure
         self._gains = (float(d1), float(d2), float(k2))
-        self.reference_generator = self._make_reference(dict(reference_params or {}))
+        self.reference_generator = self.make_reference(dict(reference_params or {}))
 
-    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
-        raise NotImplementedError
+    def make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+        """The reference generator behind the MPC, built from ``reference_params``.
+
+        The extension point: any object with the :class:`ReferenceGenerator`
+        methods works; subclass :class:`LimitedVariant` (give it a ``name``) and
+        override this to put another movement generator under the same limits.
+        """
+        raise NotImplementedError(f"{type(self).__name__} must implement make_reference")
 
     @property
     def info(self) -> dict[str, Any]:
@@ -723,6 +729,7 @@ class LimitedVariant(Variant):
         if times is not None:
             out["solve_time_median_s"] = float(np.median(times))
             out["solve_time_p99_s"] = float(np.percentile(times, 99))
+            out["solver_iterations_median"] = float(np.median(self._iterations))
         return out
 
     # ---------------------------------------------------------------- hooks
@@ -747,6 +754,7 @@ class LimitedVariant(Variant):
         self._t = 0.0
         self._w: FloatArray | None = None
         self._solve_times: list[float] = []
+        self._iterations: list[int] = []
         self._failures = 0
         self._statuses: dict[str, int] = {}
         self._max_slack = np.zeros((3, n))
@@ -860,6 +868,7 @@ class LimitedVariant(Variant):
             executed=self._executed_phase(dt),
         )
         self._solve_times.append(sol.solve_time)
+        self._iterations.append(sol.iterations)
         self._statuses[sol.status] = self._statuses.get(sol.status, 0) + 1
         if sol.ok:
             self._w = sol.w
@@ -889,7 +898,7 @@ class MPCDMPPlusPlus(LimitedVariant):
     name = "mpc_dmp_pp"
     label = "DMP++ + MPC"
 
-    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+    def make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
         return DMPPlusPlusReference(**params)
 
 
@@ -899,5 +908,5 @@ class MPCClassical(LimitedVariant):
     name = "mpc_classical"
     label = "DMP (classical scaling) + MPC"
 
-    def _make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
+    def make_reference(self, params: dict[str, Any]) -> ReferenceGenerator:
         return ClassicalScalingReference(**params)
