@@ -62,11 +62,15 @@ def product(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     """Quaternion product ``Q1 * Q2`` (spec §1), broadcasting over leading axes."""
     a = _arr(q1, 4, "q1")
     b = _arr(q2, 4, "q2")
-    w1, v1 = a[..., :1], a[..., 1:]
-    w2, v2 = b[..., :1], b[..., 1:]
-    w = w1 * w2 - np.sum(v1 * v2, axis=-1, keepdims=True)
-    v = w1 * v2 + w2 * v1 + np.cross(v1, v2)
-    return np.concatenate([w, v], axis=-1)
+    w1, x1, y1, z1 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    w2, x2, y2, z2 = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    # w = w1 w2 - v1·v2,  v = w1 v2 + w2 v1 + v1 × v2 (component-wise: no per-call np.cross)
+    out[..., 0] = w1 * w2 - (x1 * x2 + y1 * y2 + z1 * z2)
+    out[..., 1] = w1 * x2 + w2 * x1 + (y1 * z2 - z1 * y2)
+    out[..., 2] = w1 * y2 + w2 * y1 + (z1 * x2 - x1 * z2)
+    out[..., 3] = w1 * z2 + w2 * z1 + (x1 * y2 - y1 * x2)
+    return out
 
 
 def conjugate(q: ArrayLike) -> FloatArray:
@@ -183,11 +187,12 @@ def log_sequence(q: ArrayLike, q0: ArrayLike) -> FloatArray:
 def skew(v: ArrayLike) -> FloatArray:
     """The skew-symmetric matrix ``[v]×`` (..., 3, 3) with ``[v]× x = v × x``."""
     a = _arr(v, 3, "v")
-    z = np.zeros(a.shape[:-1])
-    x, y, w = a[..., 0], a[..., 1], a[..., 2]
-    return np.stack(
-        [np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2
-    )
+    x, y, z = a[..., 0], a[..., 1], a[..., 2]
+    out = np.zeros(a.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2] = -z, y
+    out[..., 1, 0], out[..., 1, 2] = z, -x
+    out[..., 2, 0], out[..., 2, 1] = -y, x
+    return out
 
 
 _N_SERIES = 10
@@ -202,16 +207,26 @@ _SER_GAMMA = np.array(
 )
 
 
-def _series(coef: FloatArray, theta: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``Σ c_k θ^2k`` and its θ-derivative ``Σ 2k c_k θ^(2k-1)`` (Horner in θ²)."""
-    q = theta * theta
-    val = np.zeros_like(theta)
-    der = np.zeros_like(theta)
-    for k in range(len(coef) - 1, -1, -1):
-        val = val * q + coef[k]
-        if k > 0:
-            der = der * q + 2 * k * coef[k]
-    return val, der * theta
+#: The three series side by side (columns α, β, γ), and the coefficients ``2k c_k`` of their
+#: θ-derivatives, one row per power of θ² (rows reversed for Horner).
+_SER = np.stack([_SER_ALPHA, _SER_BETA, _SER_GAMMA], axis=-1)[::-1].copy()
+_SER_D = (np.stack([_SER_ALPHA, _SER_BETA, _SER_GAMMA], axis=-1)[1:]
+          * (2.0 * np.arange(1, _N_SERIES))[:, None])[::-1].copy()  # fmt: skip
+
+
+def _series(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``Σ c_k θ^2k`` for α, β, γ and their θ-derivatives ``Σ 2k c_k θ^(2k-1)``.
+
+    Horner in θ², the three series at once: shapes ``(*theta.shape, 3)``.
+    """
+    q = (theta * theta)[..., None]
+    val = _SER[0]
+    for c in _SER[1:]:
+        val = val * q + c
+    der = _SER_D[0]
+    for c in _SER_D[1:]:
+        der = der * q + c
+    return val, der * np.asarray(theta)[..., None]
 
 
 def _coefficients(
@@ -232,10 +247,12 @@ def _coefficients(
     gamma = 1.0 / t2 - 0.5 * (np.cos(0.5 * t) / sh) / t
     d_alpha = (t * s - 2.0 * one_m_c) / t3
     d_beta = (t * one_m_c - 3.0 * (t - s)) / (t3 * t)
+    if not np.any(small):
+        return alpha, beta, gamma, d_alpha, d_beta
     x = np.where(small, theta, 0.0)
-    sa, sda = _series(_SER_ALPHA, x)
-    sb, sdb = _series(_SER_BETA, x)
-    sg, _ = _series(_SER_GAMMA, x)
+    val, der = _series(x)
+    sa, sb, sg = val[..., 0], val[..., 1], val[..., 2]
+    sda, sdb = der[..., 0], der[..., 1]
     return (
         np.where(small, sa, alpha),
         np.where(small, sb, beta),
