@@ -18,17 +18,12 @@ from pathlib import Path
 import pandas as pd
 
 from reports.report import is_timing_metric
+from scenarios import scenario as registry
 
-#: 2 variants x 8 paper scenarios: a few seconds of work, so the kill lands mid-run.
+#: 2 variants x the 8 paper scenarios they run (all but Fig. 6's kinematic limits):
+#: a few seconds of work, so the kill lands mid-run.
 SCENARIOS = [
-    "close_endpoints",
-    "goal_at_start",
-    "mirroring",
-    "displaced_target_a",
-    "displaced_target_b",
-    "displaced_target_c",
-    "displaced_target_d",
-    "dynamic_via_points",
+    n for n in registry.suite("paper") if "kinematic_limits" not in registry.get(n).capabilities
 ]
 VARIANTS = ["dmp", "dmp_pp"]
 N_CELLS = len(SCENARIOS) * len(VARIANTS)
