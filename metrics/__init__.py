@@ -1,13 +1,20 @@
 """Metrics computed from executed trajectories.
 
-Importing :mod:`metrics` registers the built-in metrics (:mod:`metrics.builtin`;
+Importing :mod:`dmpbench.metrics` registers the built-in metrics (:mod:`dmpbench.metrics.builtin`;
 its docstring states the derivative, alignment and naming conventions).  Use
-:func:`metrics.registry.evaluate` to compute them for a cell.
+:func:`dmpbench.metrics.registry.evaluate` to compute them for a cell.
 """
 
-from metrics import builtin
-from metrics import limits as limits  # Fig. 6 limit metrics (M14)
-from metrics import pose as pose  # orientation metrics
-from metrics.registry import NotApplicable, available, evaluate, get, metric
+if __name__ != "dmpbench.metrics":  # pragma: no cover - only a wrong import path gets here
+    raise ImportError(
+        "import this package as 'dmpbench.metrics', not as '" + __name__ + "' "
+        "(a second copy from the repository root would shadow the installed package)"
+    )
+
+
+from . import builtin
+from . import limits as limits  # Fig. 6 limit metrics (M14)
+from . import pose as pose  # orientation metrics
+from .registry import NotApplicable, available, evaluate, get, metric
 
 __all__ = ["NotApplicable", "available", "builtin", "evaluate", "get", "metric"]

@@ -22,11 +22,11 @@ Conventions (spec metrics.md §0; shared by every metric below)
   DoFs); ``norm`` aggregates with the Euclidean norm over DoFs.
 * Pose cells.  In cells whose scenario requires the ``orientation``
   capability, ``y`` is the pose ``[x, y, z, q_w, q_x, q_y, q_z]``
-  (:mod:`variants.pose`).  Every metric below then uses the **position part**
+  (:mod:`dmpbench.variants.pose`).  Every metric below then uses the **position part**
   (columns :data:`POSITION`, of the execution, the demo, the goal, the start and
   the via-points), so values are in metres as labelled and per-DoF rows are
   ``x, y, z``.  Orientation counterparts (degrees, rad/s) are in
-  :mod:`metrics.pose`.
+  :mod:`dmpbench.metrics.pose`.
 """
 
 from __future__ import annotations
@@ -35,13 +35,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from metrics import reaching, shape, similarity, smoothness, timing, viapoints
-from metrics.alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
-from metrics.alignment import resample_normalized as _resample
-from metrics.registry import NotApplicable, metric
-from scenarios.scenario import CellResult
-from variants.base import Demo, FloatArray
-from variants.pose import POSE_DIM
+from ..scenarios.scenario import CellResult
+from ..variants.base import Demo, FloatArray
+from ..variants.pose import POSE_DIM
+from . import reaching, shape, similarity, smoothness, timing, viapoints
+from .alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
+from .alignment import resample_normalized as _resample
+from .registry import NotApplicable, metric
 
 #: Grid size for the O(Q²) curve distances and SEA.
 SIMILARITY_GRID = 300
@@ -49,7 +49,7 @@ SIMILARITY_GRID = 300
 #: sweeps of thousands of cells (e.g. the ``lasa`` suite) where the 300-point ones
 #: (~55 ms each per cell, pure-Python O(Q²) recursions) dominate the run time.
 COARSE_GRID = 50
-#: Position columns of a pose ``[x, y, z, q_w, q_x, q_y, q_z]`` (:mod:`variants.pose`).
+#: Position columns of a pose ``[x, y, z, q_w, q_x, q_y, q_z]`` (:mod:`dmpbench.variants.pose`).
 POSITION = slice(0, 3)
 
 
@@ -189,7 +189,7 @@ def goal_error(cell: CellResult) -> dict[str, float]:
 
     Pose cells: position part only (``||p(t_end) − p_g||`` [m], ``||ṗ||``,
     ``||p̈||``; reaching by position); the orientation error is
-    ``orientation_goal_error_deg`` (:mod:`metrics.pose`).
+    ``orientation_goal_error_deg`` (:mod:`dmpbench.metrics.pose`).
     """
     run = _run(cell)
     pos, vel, acc = reaching.final_errors(run.y, run.dy, run.ddy, run.goal)
@@ -234,7 +234,7 @@ def _with_assigned_phases(
 
 
 def cell_via_point_errors(cell: CellResult) -> list[viapoints.ViaPointError]:
-    """Errors of every scheduled via-point of ``cell`` (M9, :mod:`metrics.viapoints`).
+    """Errors of every scheduled via-point of ``cell`` (M9, :mod:`dmpbench.metrics.viapoints`).
 
     Distances are measured on the compared columns (:func:`compared_columns`:
     the position part in pose cells, in metres); the returned errors keep the
@@ -265,11 +265,11 @@ def cell_via_point_errors(cell: CellResult) -> list[viapoints.ViaPointError]:
     "m",
 )
 def via_point_error(cell: CellResult) -> dict[str, float]:
-    """Path (and phase) errors of via-points reached while active (:mod:`metrics.viapoints`).
+    """Path (and phase) errors of via-points reached while active (:mod:`.viapoints`).
 
     Pose cells: distances of the position part [m]; the orientation error at
     the closest approach is ``orientation_via_point_error_deg``
-    (:mod:`metrics.pose`).
+    (:mod:`dmpbench.metrics.pose`).
     """
     errs = cell_via_point_errors(cell)
     counted = [e for e in errs if e.counted]

@@ -10,7 +10,7 @@ of scenarios without limits are :class:`~metrics.registry.NotApplicable`.
 
 The solver statistics (maximum slack, solver failures, hard-limit breaches
 per control cycle) are read from ``cell.info`` as recorded by the limits MPC
-(:class:`variants.limits.LimitedVariant`).
+(:class:`dmpbench.variants.limits.LimitedVariant`).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from metrics.registry import NotApplicable, metric
-from scenarios.scenario import CellResult
-from variants.limits import ORDERS, KinematicLimits
+from ..scenarios.scenario import CellResult
+from ..variants.limits import ORDERS, KinematicLimits
+from .registry import NotApplicable, metric
 
 _SHORT = {"position": "pos", "velocity": "vel", "acceleration": "acc"}
 

@@ -1,14 +1,14 @@
 """Metric plug-ins: the ``dmpbench.metrics`` entry-point group.
 
 An entry point names either a module that registers its metrics on import
-(with :func:`metrics.registry.metric`), or a function ``fn(cell) -> value``,
+(with :func:`dmpbench.metrics.registry.metric`), or a function ``fn(cell) -> value``,
 registered under the entry-point name unless importing it already did::
 
     [project.entry-points."dmpbench.metrics"]
     my_metrics = "my_pkg.metrics"              # module, registers on import
     peak_jerk = "my_pkg.metrics:peak_jerk"     # plain function
 
-Discovery reuses the generic loader :class:`variants.plugins.EntryPointGroup`
+Discovery reuses the generic loader :class:`dmpbench.variants.plugins.EntryPointGroup`
 and runs lazily, the first time the metric registry is queried.
 """
 
@@ -17,14 +17,14 @@ from __future__ import annotations
 from types import ModuleType
 from typing import Any
 
-from variants.plugins import EntryPointGroup, PluginError
+from ..variants.plugins import EntryPointGroup, PluginError
 
 #: Entry-point group of metric plug-ins.
 METRICS_GROUP = "dmpbench.metrics"
 
 
 def _register_metrics(ep_name: str, obj: Any) -> None:
-    from metrics.registry import _METRICS, metric
+    from .registry import _METRICS, metric
 
     if isinstance(obj, ModuleType):
         return  # importing the module registered its metrics

@@ -1,6 +1,6 @@
-"""Orientation metrics of pose trajectories (``y`` = 7-vector ``[p, Q]``; :mod:`variants.pose`).
+"""Orientation metrics of pose trajectories (``y`` = 7-vector ``[p, Q]``).
 
-The built-in metrics (:mod:`metrics.builtin`) measure the position part of
+The built-in metrics (:mod:`dmpbench.metrics.builtin`) measure the position part of
 pose cells in metres (``goal_error``, ``via_point_error``, shape, RMSE, ...);
 the metrics here are their orientation counterparts:
 
@@ -13,7 +13,7 @@ the metrics here are their orientation counterparts:
 * peak angular velocity and acceleration.
 
 ``angle(Q1, Q2) = ||log(Q1 * Q2^-1)||`` after hemisphere selection
-(:func:`variants.quaternion.angle`, spec quaternions.md §2), in ``[0, 180]``°.
+(:func:`dmpbench.variants.quaternion.angle`, spec quaternions.md §2), in ``[0, 180]``°.
 Angular rates come from the quaternion derivatives losslessly:
 ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``.
 """
@@ -23,13 +23,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from metrics.alignment import dedupe
-from metrics.builtin import cell_via_point_errors
-from metrics.registry import NotApplicable, metric
-from scenarios.scenario import CellResult
-from variants import quaternion as qt
-from variants.base import FloatArray
-from variants.pose import POSE_DIM, PoseTrajectory
+from ..scenarios.scenario import CellResult
+from ..variants import quaternion as qt
+from ..variants.base import FloatArray
+from ..variants.pose import POSE_DIM, PoseTrajectory
+from .alignment import dedupe
+from .builtin import cell_via_point_errors
+from .registry import NotApplicable, metric
 
 
 def _pose(cell: CellResult) -> PoseTrajectory:
@@ -43,7 +43,7 @@ def orientation_at(t: ArrayLike, q: ArrayLike, times: ArrayLike) -> FloatArray:
     """Orientations at ``times`` on the geodesic between the neighbouring samples.
 
     ``Q(t) = exp(λ log(Q_{k+1} * Q_k^-1)) * Q_k`` with ``λ = (t − t_k)/(t_{k+1} − t_k)``
-    (slerp written with the maps of :mod:`variants.quaternion`); times outside
+    (slerp written with the maps of :mod:`dmpbench.variants.quaternion`); times outside
     ``[t_0, t_end]`` take the end samples.
 
     Parameters

@@ -7,8 +7,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from metrics.alignment import as_samples
-from variants.base import FloatArray, as_finite_array
+from ..variants.base import FloatArray, as_finite_array
+from .alignment import as_samples
 
 #: [M]'s convergence thresholds (spec variants §5.11): position [m] and speed [m/s].
 POSITION_TOL = 1e-3

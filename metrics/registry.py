@@ -1,6 +1,6 @@
 """The metric registry.
 
-A metric is a pure function of one :class:`scenarios.scenario.CellResult`
+A metric is a pure function of one :class:`dmpbench.scenarios.scenario.CellResult`
 (trajectory, scenario, demo, step times) returning a float or a mapping of
 sub-names to floats (``{"x": 1.0}`` from metric ``amplitude_ratio`` becomes the
 row ``amplitude_ratio.x``).  A metric that does not apply to a cell raises
@@ -13,7 +13,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from scenarios.scenario import CellResult
+from ..scenarios.scenario import CellResult
 
 MetricValue = float | Mapping[str, float]
 MetricFn = Callable[[CellResult], MetricValue]
@@ -38,7 +38,7 @@ _METRICS: dict[str, Metric] = {}
 
 def _load_plugins() -> None:
     """Discover the ``dmpbench.metrics`` entry points once (lazily, on first lookup)."""
-    from metrics.plugins import load_metric_plugins
+    from .plugins import load_metric_plugins
 
     load_metric_plugins()
 

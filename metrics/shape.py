@@ -2,7 +2,7 @@
 
 Every function takes plain arrays.  Signals compared point by point (``y`` and
 ``y_d``, ``r`` and ``r_d``) must already be on the same normalized-time grid
-(:func:`metrics.alignment.resample_normalized`); extremum-based quantities
+(:func:`dmpbench.metrics.alignment.resample_normalized`); extremum-based quantities
 (amplitudes, overscaling, extent) take raw samples.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants.base import FloatArray, as_finite_array
+from ..variants.base import FloatArray, as_finite_array
 
 
 def _rows(x: ArrayLike, name: str) -> FloatArray:

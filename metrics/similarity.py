@@ -2,8 +2,8 @@
 
 DTW and the discrete Fréchet distance come from the ``similaritymeasures``
 library (Euclidean point distance).  Curves are point sequences in R^n; the
-callers in :mod:`metrics.builtin` pass both curves resampled on the same
-normalized-time grid (:func:`metrics.alignment.resample_normalized`), which is
+callers in :mod:`dmpbench.metrics.builtin` pass both curves resampled on the same
+normalized-time grid (:func:`dmpbench.metrics.alignment.resample_normalized`), which is
 what the spec's L4 requires and keeps L2/L3 at a fixed, stated cost.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 import similaritymeasures
 from numpy.typing import ArrayLike
 
-from variants.base import FloatArray, as_finite_array
+from ..variants.base import FloatArray, as_finite_array
 
 
 def _curve(x: ArrayLike, name: str) -> FloatArray:

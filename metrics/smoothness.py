@@ -1,6 +1,6 @@
 """Smoothness: jerk and continuity at events (spec metrics.md §1.5, M11-M13, L5).
 
-Convention: the jerk is the central difference (:func:`metrics.alignment.central_difference`)
+Convention: the jerk is the central difference (:func:`.alignment.central_difference`)
 of the *logged* acceleration, i.e. one more difference of the quantity the
 variant integrates; when the acceleration log is itself a second difference of
 positions, this is the spec's third difference.  :func:`third_derivative`
@@ -14,8 +14,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from metrics.alignment import as_samples, central_difference, dedupe
-from variants.base import FloatArray
+from ..variants.base import FloatArray
+from .alignment import as_samples, central_difference, dedupe
 
 
 def jerk_profile(t: ArrayLike, ddy: ArrayLike) -> FloatArray:

@@ -39,8 +39,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from metrics.alignment import as_samples, dedupe
-from variants.base import FloatArray
+from ..variants.base import FloatArray
+from .alignment import as_samples, dedupe
 
 #: M9 pass criterion [m].
 PASS_TOL = 1e-3
@@ -85,7 +85,7 @@ class ViaPointError:
 def schedule(events: Iterable[Any]) -> list[ViaPoint]:
     """Active intervals of every via-point from scenario events (time-ordered).
 
-    ``events`` are :class:`scenarios.scenario.Event`-like objects with ``t``,
+    ``events`` are :class:`dmpbench.scenarios.scenario.Event`-like objects with ``t``,
     ``kind``, ``group``, ``points``, ``phases``; goal events are ignored.
     """
     out: list[ViaPoint] = []

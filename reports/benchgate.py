@@ -38,8 +38,8 @@ Usage::
 
     python -m pytest tests/benchmarks --benchmark-only --benchmark-min-rounds=5 \\
         --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
-    python -m reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
-    python -m reports.benchgate .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
+    python -m dmpbench.reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
+    python -m dmpbench.reports.benchgate .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
 
 Refresh the baseline with ``make bench-baseline`` after an intended change, on
 a quiet machine: it measures three full runs and keeps, per benchmark, the one
@@ -427,7 +427,7 @@ def merge_runs(paths: Sequence[str | Path], calibration: str = DEFAULT_CALIBRATI
 # command line
 # --------------------------------------------------------------------------- #
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``dmpbench bench-gate`` / ``python -m reports.benchgate``."""
+    """Arguments of ``dmpbench bench-gate`` / ``python -m dmpbench.reports.benchgate``."""
     p.add_argument(
         "current",
         type=Path,
@@ -480,9 +480,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m reports.benchgate``: exit 0 pass, 1 regression, 2 bad input."""
+    """``python -m dmpbench.reports.benchgate``: exit 0 pass, 1 regression, 2 bad input."""
     parser = argparse.ArgumentParser(
-        prog="python -m reports.benchgate", description=__doc__.splitlines()[0]
+        prog="python -m dmpbench.reports.benchgate", description=__doc__.splitlines()[0]
     )
     add_arguments(parser)
     args = parser.parse_args(argv)
@@ -494,7 +494,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _register() -> None:
-    from reports.cli import Command, register_command
+    from .cli import Command, register_command
 
     register_command(
         Command(

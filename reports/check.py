@@ -1,10 +1,10 @@
 """``dmpbench check``: the conformance suite from the command line, and ``--plugin``.
 
-``dmpbench check NAME ...`` runs :func:`variants.check_variant` on each named
+``dmpbench check NAME ...`` runs :func:`dmpbench.variants.check_variant` on each named
 variant (default: all registered ones), prints each report and exits 1 if any
 check failed.  :func:`add_plugin_argument` / :func:`load_plugins` give any
 subcommand a repeatable ``--plugin FILE.py`` option that imports module files
-registering variants, scenarios or metrics (:func:`variants.plugins.load_plugin_file`),
+registering variants, scenarios or metrics (:func:`dmpbench.variants.plugins.load_plugin_file`),
 and report entry-point plug-ins that failed to load.
 """
 
@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from reports.cli import CLIError, Command, register_command
+from .cli import CLIError, Command, register_command
 
 #: Exit code when a variant does not conform.
 EXIT_NONCONFORMING = 1
@@ -39,20 +39,20 @@ def load_plugins(args: argparse.Namespace) -> list[str]:
     a broken *installed* plug-in is only reported (one line per plug-in on
     stderr), so that the rest of the suite stays usable.
     """
-    from variants import plugins
+    from ..variants import plugins
 
     for path in getattr(args, "plugin", None) or []:
         try:
             plugins.load_plugin_file(path)
         except (ValueError, ImportError) as exc:
             raise CLIError(str(exc)) from exc
-    import metrics.registry
-    import scenarios.scenario
-    import variants
+    from .. import variants
+    from ..metrics import registry as metric_registry
+    from ..scenarios import scenario as scenario_registry
 
     variants.available()
-    scenarios.scenario.available()
-    metrics.registry.available()
+    scenario_registry.available()
+    metric_registry.available()
     errors = [str(e) for e in plugins.plugin_errors()]
     for line in errors:
         print(f"dmpbench: warning: plug-in {line}", file=sys.stderr)
@@ -66,8 +66,8 @@ def _check_args(p: argparse.ArgumentParser) -> None:
 
 
 def _check(args: argparse.Namespace) -> int:
-    import variants
-    from variants import check_variant
+    from .. import variants
+    from ..variants import check_variant
 
     load_plugins(args)
     names = args.names or variants.available()

@@ -7,7 +7,7 @@ one with :func:`register_command` and is listed in :data:`COMMAND_MODULES`
 (imported lazily when the parser is built; a listed module that does not exist
 yet is skipped)::
 
-    from reports.cli import Command, register_command
+    from .cli import Command, register_command
     register_command(Command("check", "verify ...", add_arguments, run))
 
 Errors a user can cause (unknown names, missing directories, bad values) are
@@ -36,9 +36,9 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 #: Modules that register extra subcommands (``check``, ``compare``, ``bench-gate``, ...).
 COMMAND_MODULES: list[str] = [
-    "reports.check",
-    "reports.compare",
-    "reports.benchgate",
+    "dmpbench.reports.check",
+    "dmpbench.reports.compare",
+    "dmpbench.reports.benchgate",
 ]
 
 #: Exit code of usage and input errors.
@@ -98,26 +98,28 @@ def commands() -> list[Command]:
 # --------------------------------------------------------------------------- #
 def _load_registries() -> None:
     """Import the packages whose import registers variants, scenarios and metrics."""
-    import metrics  # noqa: F401
-    import scenarios  # noqa: F401
-    import variants  # noqa: F401
+    from .. import (
+        metrics,  # noqa: F401
+        scenarios,  # noqa: F401
+        variants,  # noqa: F401
+    )
 
 
 def _add_plugin_argument(p: argparse.ArgumentParser) -> None:
-    from reports.check import add_plugin_argument
+    from .check import add_plugin_argument
 
     add_plugin_argument(p)
 
 
 def _load_plugins(args: argparse.Namespace) -> list[str]:
-    """Import ``--plugin`` files and report broken installed plug-ins (:mod:`reports.check`)."""
-    from reports.check import load_plugins
+    """Import ``--plugin`` files and report broken installed plug-ins."""
+    from .check import load_plugins
 
     return load_plugins(args)
 
 
 def _select_scenarios(args: argparse.Namespace) -> list[str]:
-    from scenarios import scenario as sc
+    from ..scenarios import scenario as sc
 
     names: list[str] = []
     for suite in args.suite or []:
@@ -131,7 +133,7 @@ def _select_scenarios(args: argparse.Namespace) -> list[str]:
 
 
 def _select_variants(args: argparse.Namespace) -> list[str]:
-    import variants
+    from .. import variants
 
     names = args.variant or variants.available()
     for name in names:
@@ -152,9 +154,9 @@ def _sweep(
 ) -> None:
     from functools import partial
 
-    from metrics.registry import available, evaluate
-    from scenarios.executors import make_executor
-    from scenarios.runner import run_sweep
+    from ..metrics.registry import available, evaluate
+    from ..scenarios.executors import make_executor
+    from ..scenarios.runner import run_sweep
 
     # the explicit metric list is stored with every cell: resume refuses another one
     metric_names = list(metric_names) if metric_names is not None else available()
@@ -272,9 +274,9 @@ LIST_SUITE_LIMIT = 50
 def _list(args: argparse.Namespace) -> int:
     _load_registries()
     broken = _load_plugins(args)
-    import variants
-    from metrics import registry as mreg
-    from scenarios import scenario as sc
+    from .. import variants
+    from ..metrics import registry as mreg
+    from ..scenarios import scenario as sc
 
     out: list[str] = []
     if args.what in ("all", "variants"):
@@ -329,7 +331,7 @@ def _report_args(p: argparse.ArgumentParser) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from reports.report import build_report
+    from .report import build_report
 
     index = build_report(args.results, args.out)
     print(f"report: {index}")
@@ -342,7 +344,7 @@ def paper_variants() -> list[str]:
     The paper's figures are position trajectories; variants declaring the
     ``orientation`` capability work on poses and are left out.
     """
-    import variants
+    from .. import variants
 
     return [v for v in variants.available() if "orientation" not in variants.get(v).capabilities]
 
@@ -354,8 +356,8 @@ def suite_variants(scenario_names: Sequence[str]) -> list[str]:
     the MPC variants' ``kinematic_limits``) no scenario offers is left out
     rather than filling the report with not-applicable cells.
     """
-    import variants
-    from scenarios import scenario as sc
+    from .. import variants
+    from ..scenarios import scenario as sc
 
     offered = [sc.get(name).capabilities for name in scenario_names]
     return [
@@ -365,7 +367,7 @@ def suite_variants(scenario_names: Sequence[str]) -> list[str]:
 
 def pose_variants(_scenario_names: Sequence[str]) -> list[str]:
     """The variants that work on poses (declare ``orientation``)."""
-    import variants
+    from .. import variants
 
     return [v for v in variants.available() if "orientation" in variants.get(v).capabilities]
 
@@ -401,7 +403,7 @@ class Reproduction:
 
 
 def _lasa_metrics() -> list[str]:
-    from scenarios.lasa import grid_config
+    from ..scenarios.lasa import grid_config
 
     return [str(m) for m in grid_config()["metrics"]]
 
@@ -414,21 +416,21 @@ REPRODUCTIONS: dict[str, Reproduction] = {
         Path("reports/paper"),
         lambda _names: paper_variants(),
         lambda: None,
-        "reports.report:build_report",
+        "dmpbench.reports.report:build_report",
     ),
     "pose": Reproduction(
         "pose",
         Path("reports/pose"),
         pose_variants,
         lambda: None,
-        "reports.report:build_report",
+        "dmpbench.reports.report:build_report",
     ),
     "lasa": Reproduction(
         "lasa",
         Path("reports/lasa"),
         suite_variants,
         _lasa_metrics,
-        "reports.lasa_report:build_lasa_report",
+        "dmpbench.reports.lasa_report:build_lasa_report",
     ),
 }
 
@@ -471,7 +473,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
         )
     _load_registries()
-    from scenarios import scenario as sc
+    from ..scenarios import scenario as sc
 
     out = args.out if args.out is not None else repro.out
     t0 = time.perf_counter()
@@ -551,8 +553,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    # ``python -m reports.cli``: run the imported module's main, where extra
+    # ``python -m dmpbench.reports.cli``: run the imported module's main, where extra
     # subcommand modules register themselves (not this ``__main__`` copy).
-    from reports.cli import main as _main
+    from .cli import main as _main
 
     sys.exit(_main())

@@ -292,7 +292,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``dmpbench compare``."""
-    from reports.cli import CLIError
+    from .cli import CLIError
 
     ignore = tuple(args.ignore) if args.ignore is not None else DEFAULT_IGNORE
     try:
@@ -307,7 +307,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _register() -> None:
-    from reports.cli import Command, register_command
+    from .cli import Command, register_command
 
     register_command(
         Command("compare", "compare two run directories metric by metric", add_arguments, run)

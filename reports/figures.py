@@ -25,15 +25,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from scenarios import demos
-from scenarios.runner import (
+from ..scenarios import demos
+from ..scenarios.runner import (
     CELLS_DIR,
     TRAJECTORIES_DIR,
     cell_key,
     read_trajectory,
 )
-from variants.base import Demo, Trajectory, finite_differences
-from variants.gmp import GMP
+from ..variants.base import Demo, Trajectory, finite_differences
+from ..variants.gmp import GMP
 
 #: Line styles per variant (paper colours where it has them).
 STYLES: dict[str, dict[str, Any]] = {
@@ -437,7 +437,7 @@ POSE_VARIANT = "dmp_pp_pose"
 
 def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
     """Fig. 6: DMP++ and classical-scaling references through the kinematic-limits MPC."""
-    from reports.figures_limits import figure_limits
+    from .figures_limits import figure_limits
 
     if not run.has(LIMITS_SCENARIO):
         return None
@@ -486,7 +486,7 @@ def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
     stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
     the obstacle itself when the scenario's extras define one.
     """
-    from reports.figures_pose import figure_pose as draw
+    from .figures_pose import figure_pose as draw
 
     results = []
     for name, sc in run.scenarios.items():

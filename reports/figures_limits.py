@@ -18,9 +18,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from scenarios.runner import read_trajectory
-from variants.base import Demo, Trajectory
-from variants.limits import ORDERS, KinematicLimits
+from ..scenarios.runner import read_trajectory
+from ..variants.base import Demo, Trajectory
+from ..variants.limits import ORDERS, KinematicLimits
 
 STYLE = {
     "mpc_dmp_pp": {"color": "tab:blue", "ls": "-", "label": "DMP++"},

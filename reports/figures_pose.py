@@ -2,7 +2,7 @@
 
 Reads runner trajectory CSVs of pose variants: ``y_0..y_6`` is the pose
 ``[x, y, z, qw, qx, qy, qz]``, ``dy``/``ddy`` its time derivatives (see
-:mod:`variants.pose`); ``ω = 2 vec(Q̇ * Q̄)``.
+:mod:`dmpbench.variants.pose`); ``ω = 2 vec(Q̇ * Q̄)``.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from scenarios.runner import read_trajectory
-from variants import quaternion as qt
-from variants.base import Trajectory
-from variants.pose import PoseDemo, PoseTrajectory
+from ..scenarios.runner import read_trajectory
+from ..variants import quaternion as qt
+from ..variants.base import Trajectory
+from ..variants.pose import PoseDemo, PoseTrajectory
 
 
 def rotation_matrices(q: np.ndarray) -> np.ndarray:
@@ -53,7 +53,7 @@ def obstacle_faces(obstacle: Mapping[str, Any]) -> list[np.ndarray]:
 
     The block is axis-aligned, centred at ``center = (x, y)`` with
     ``size = (sx, sy, sz)``, and stands on the work surface ``z = 0`` (the
-    plane the boxes and the carton targets rest on, :mod:`scenarios.pose`).
+    plane the boxes and the carton targets rest on, :mod:`dmpbench.scenarios.pose`).
     """
     try:
         cx, cy = (float(v) for v in obstacle["center"])

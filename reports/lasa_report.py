@@ -15,7 +15,7 @@
 Statistics of a metric for a variant run over the cells where it has a value
 (NaN rows -- not applicable, e.g. a via-point for a variant without via-point
 support -- are counted, not averaged).  "Better" follows
-:func:`reports.compare.direction`: errors are better low, LDLJ high, ratios to
+:func:`dmpbench.reports.compare.direction`: errors are better low, LDLJ high, ratios to
 the demonstration close to 1.  Variants are ranked by the mean *badness*
 (``value``, ``-value`` or ``|value - 1|``), ties broken by the median badness;
 "worst" is the cell value of largest badness.
@@ -38,10 +38,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from reports.compare import direction
-from reports.figures import DEMO_STYLE, STYLES, FigureResult, RunData, _save, _style
-from reports.report import clear_generated, provenance, read_results
-from reports.tables import (
+from ..scenarios.runner import META_FILE, RESULTS_FILE
+from .compare import direction
+from .figures import DEMO_STYLE, STYLES, FigureResult, RunData, _save, _style
+from .report import clear_generated, provenance, read_results
+from .tables import (
     _describe,
     _safe_stem,
     _validated,
@@ -50,7 +51,6 @@ from reports.tables import (
     to_latex,
     to_markdown,
 )
-from scenarios.runner import META_FILE, RESULTS_FILE
 
 INDEX = "index.md"
 TABLES_DIR = "tables"

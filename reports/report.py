@@ -30,8 +30,8 @@ from typing import Any
 
 import pandas as pd
 
-from reports.figures import FigureResult, write_figures
-from scenarios.runner import META_FILE, RESULTS_FILE
+from ..scenarios.runner import META_FILE, RESULTS_FILE
+from .figures import FigureResult, write_figures
 
 INDEX = "index.md"
 TABLES_DIR = "tables"
@@ -161,7 +161,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     Parameters
     ----------
     run_dir : path
-        Output of ``dmpbench run`` / :func:`scenarios.runner.run_sweep`.
+        Output of ``dmpbench run`` / :func:`dmpbench.scenarios.runner.run_sweep`.
     out_dir : path
         Report directory (created).  Generated files left in its ``tables/``
         and ``figures/`` by an earlier build are deleted first
@@ -177,7 +177,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     FileNotFoundError
         If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
     """
-    from reports.tables import headline_table, write_tables
+    from .tables import headline_table, write_tables
 
     run = Path(run_dir)
     out = Path(out_dir)

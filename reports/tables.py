@@ -191,8 +191,8 @@ def to_latex(
 def _describe(metric: str) -> str:
     """``metric [units]: description`` from the metric registry, when registered."""
     try:
-        import metrics  # noqa: F401  (registers the built-in metrics)
-        from metrics.registry import get
+        from .. import metrics  # noqa: F401  (registers the built-in metrics)
+        from ..metrics.registry import get
 
         m = get(metric.split(".", 1)[0])
     except (ImportError, ValueError):
@@ -229,7 +229,7 @@ def write_tables(
     out_dir : pathlib.Path
         Directory to write into (created if needed).  Existing files are
         overwritten but never deleted: a caller that owns the directory
-        removes stale tables first (:func:`reports.report.build_report` does).
+        removes stale tables first (:func:`dmpbench.reports.report.build_report` does).
     metrics : list of str, optional
         Metric rows to tabulate (default: every one in ``results``, in order of
         appearance).

@@ -1,9 +1,16 @@
 """Scenarios: declarative generalization tasks that drive the variants.
 
-Importing the package registers the paper's scenario grid (:mod:`scenarios.paper`).
+Importing the package registers the paper's scenario grid (:mod:`dmpbench.scenarios.paper`).
 """
 
-from scenarios import lasa as lasa  # the LASA demo source and the lazily provided "lasa" suite
-from scenarios import limits as limits  # Fig. 6 kinematic limits
-from scenarios import paper as paper  # registers the paper scenarios and the "paper" suite
-from scenarios import pose as pose  # pose packing scenarios and the "pose" suite
+if __name__ != "dmpbench.scenarios":  # pragma: no cover - only a wrong import path gets here
+    raise ImportError(
+        "import this package as 'dmpbench.scenarios', not as '" + __name__ + "' "
+        "(a second copy from the repository root would shadow the installed package)"
+    )
+
+
+from . import lasa as lasa  # the LASA demo source and the lazily provided "lasa" suite
+from . import limits as limits  # Fig. 6 kinematic limits
+from . import paper as paper  # registers the paper scenarios and the "paper" suite
+from . import pose as pose  # pose packing scenarios and the "pose" suite

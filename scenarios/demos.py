@@ -15,7 +15,7 @@ from importlib import resources
 
 import numpy as np
 
-from variants import Demo
+from ..variants import Demo
 
 #: name -> (file, demo duration for phase-only files, derivative handling)
 _PAPER_FILES: dict[str, str] = {
@@ -38,7 +38,7 @@ def register_source(prefix: str, loader: Callable[[str], Demo]) -> None:
 
 
 def _read_csv(filename: str) -> tuple[list[str], np.ndarray]:
-    path = resources.files("scenarios") / "data" / "paper_demos" / filename
+    path = resources.files(__package__) / "data" / "paper_demos" / filename
     with path.open("r") as fh:
         header = fh.readline().strip().split(",")
         data = np.loadtxt(fh, delimiter=",", ndmin=2)

@@ -6,7 +6,7 @@ demonstrations, 2-D, 1000 samples each, as shipped offline inside
 which cannot work here, hence the pin).  Positions are in mm in the dataset
 and converted to metres (``scale`` in ``scenarios/data/lasa.toml``).
 
-* ``scenarios.demos.load("lasa:Angle")`` -- first demonstration of a shape;
+* ``dmpbench.scenarios.demos.load("lasa:Angle")`` -- first demonstration of a shape;
   ``"lasa:Angle/3"`` selects demonstration 3.
 * suite ``lasa``: the grid of ``scenarios/data/lasa.toml`` for every shape:
   goals on a ring around the demonstrated goal and on the start-goal line,
@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from scenarios import demos
-from scenarios.paper import SUITE_TAG, tagged
-from scenarios.scenario import Event, Scenario, register_provider, register_suite
-from variants import Demo
+from ..variants import Demo
+from . import demos
+from .paper import SUITE_TAG, tagged
+from .scenario import Event, Scenario, register_provider, register_suite
 
 SUITE = "lasa"
 PREFIX = "lasa_"
@@ -39,7 +39,7 @@ PREFIX = "lasa_"
 @lru_cache(maxsize=1)
 def grid_config() -> dict[str, Any]:
     """The sweep parameters of ``scenarios/data/lasa.toml``."""
-    path = resources.files("scenarios") / "data" / "lasa.toml"
+    path = resources.files(__package__) / "data" / "lasa.toml"
     return tomllib.loads(path.read_text())
 
 
@@ -69,7 +69,7 @@ def _shape_data(shape: str) -> Any:
 
 
 def load_demo(spec: str) -> Demo:
-    """Load ``"Shape"`` (first demonstration) or ``"Shape/k"`` as a :class:`variants.Demo` [m]."""
+    """Load ``"Shape"`` (first demonstration) or ``"Shape/k"`` as a Demo [m]."""
     shape, _, index = spec.partition("/")
     k = int(index) if index else int(grid_config()["demos"]["demonstration"])
     data = _shape_data(shape)

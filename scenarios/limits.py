@@ -14,10 +14,10 @@ and reach metrics and figures through ``extras["limits"]``.
 
 from __future__ import annotations
 
-from scenarios import demos
-from scenarios.paper import PAPER, SUITE_TAG
-from scenarios.scenario import Event, Scenario, register
-from variants.base import StoppingRule
+from ..variants.base import StoppingRule
+from . import demos
+from .paper import PAPER, SUITE_TAG
+from .scenario import Event, Scenario, register
 
 DEMO = "demo_data3"
 GOAL_OFFSET = 0.3

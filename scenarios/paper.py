@@ -16,7 +16,7 @@ as a callable (:func:`tagged`), so other modules add scenarios to it (e.g. Fig. 
 
     register(Scenario(..., extras={"suites": ("paper",), "order": 60, ...}))
 
-Extras schema (used by :mod:`reports.figures` and the metrics)
+Extras schema (used by :mod:`dmpbench.reports.figures` and the metrics)
 -------------------------------------------------------------
 ``suites`` (tuple of str), ``order`` (float), ``figure_panel`` (str, e.g. ``"1a"``),
 ``display_scale`` (variant -> factor the paper's plot multiplies positions by),
@@ -33,9 +33,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from scenarios import demos
-from scenarios.scenario import Event, Scenario, available, get, register, register_suite
-from variants.base import FIXED_DURATION
+from ..variants.base import FIXED_DURATION
+from . import demos
+from .scenario import Event, Scenario, available, get, register, register_suite
 
 #: Key of ``Scenario.extras`` listing the suites a scenario belongs to.
 SUITE_TAG = "suites"

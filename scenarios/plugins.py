@@ -6,7 +6,7 @@ returning one Scenario or an iterable of them::
     [project.entry-points."dmpbench.scenarios"]
     shelf = "my_pkg.scenarios:shelf_scenarios"
 
-Discovery reuses the generic loader :class:`variants.plugins.EntryPointGroup`
+Discovery reuses the generic loader :class:`dmpbench.variants.plugins.EntryPointGroup`
 and runs lazily, the first time the scenario registry is queried.
 """
 
@@ -15,14 +15,14 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from variants.plugins import EntryPointGroup, PluginError
+from ..variants.plugins import EntryPointGroup, PluginError
 
 #: Entry-point group of scenario plug-ins.
 SCENARIOS_GROUP = "dmpbench.scenarios"
 
 
 def _register_scenarios(ep_name: str, obj: Any) -> None:
-    from scenarios.scenario import Scenario, register
+    from .scenario import Scenario, register
 
     if not isinstance(obj, Scenario):
         if not callable(obj):

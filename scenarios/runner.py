@@ -1,11 +1,11 @@
 """Execute (scenario, variant) cells and sweeps; the on-disk results contract.
 
 :func:`run_cell` drives one variant through one scenario using only the public
-:class:`variants.Variant` interface.  :func:`run_sweep` runs a grid of cells in
+:class:`dmpbench.variants.Variant` interface.  :func:`run_sweep` runs a grid of cells in
 parallel processes, writes every finished cell atomically and can resume an
 interrupted sweep.
 
-Results directory layout (read by :mod:`reports` and other tools)
+Results directory layout (read by :mod:`dmpbench.reports` and other tools)
 ----------------------------------------------------------------
 ``results.csv``
     Tidy rows ``scenario,variant,metric,value,note`` in grid order.  A metric
@@ -57,11 +57,11 @@ from typing import Any
 
 import numpy as np
 
-import variants
-from scenarios.executors import Executor, LocalExecutor
-from scenarios.scenario import CellResult, Event, Scenario
-from scenarios.scenario import get as get_scenario
-from variants import StoppingRule, Trajectory, Variant
+from .. import variants
+from ..variants import StoppingRule, Trajectory, Variant
+from .executors import Executor, LocalExecutor
+from .scenario import CellResult, Event, Scenario
+from .scenario import get as get_scenario
 
 #: ``evaluate(cell) -> [(metric, value, note), ...]``, injected by the caller.
 Evaluator = Callable[[CellResult], list[tuple[str, float, str]]]
@@ -599,7 +599,7 @@ def run_sweep(
         Without it, earlier cell files in ``out_dir`` are discarded.
     evaluate : callable, optional
         ``evaluate(cell) -> [(metric, value, note), ...]`` (the CLI passes
-        :func:`metrics.registry.evaluate`); no metric rows when omitted.
+        :func:`dmpbench.metrics.registry.evaluate`); no metric rows when omitted.
     extra_params : mapping, optional
         Per-variant constructor keywords applied to every scenario.
     progress : bool

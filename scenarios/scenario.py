@@ -3,7 +3,7 @@
 A :class:`Scenario` is data: which demo, start, goal, duration, control
 period, timed :class:`Event` s (goal change, via-point group set or removed),
 the stopping rule and per-variant settings.  The runner applies events only
-through the public :class:`variants.Variant` interface, so every variant,
+through the public :class:`dmpbench.variants.Variant` interface, so every variant,
 plug-ins included, runs on every scenario whose capabilities it declares.
 
 Scenarios register by name in a module-level registry (:func:`register`),
@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from variants import Demo, StoppingRule, Trajectory
+from ..variants import Demo, StoppingRule, Trajectory
 
 EventKind = Literal["goal", "via_points", "clear_via_points"]
 
@@ -84,7 +84,7 @@ class Scenario:
     name : str
         Registry id.
     demo : str
-        Demo name for :func:`scenarios.demos.load`.
+        Demo name for :func:`dmpbench.scenarios.demos.load`.
     goal : tuple of float
         Initial goal.
     dt : float
@@ -140,7 +140,7 @@ class Scenario:
 
     def load_demo(self) -> Demo:
         """Load the scenario's demonstration."""
-        from scenarios import demos
+        from . import demos
 
         return demos.load(self.demo, derivative=self.demo_derivative)
 
@@ -222,7 +222,7 @@ def _expand(prefix: str | None = None) -> None:
 
 def _load_plugins() -> None:
     """Discover the ``dmpbench.scenarios`` entry points once (lazily, on first lookup)."""
-    from scenarios.plugins import load_scenario_plugins
+    from .plugins import load_scenario_plugins
 
     load_scenario_plugins()
 

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from variants import Demo, Trajectory
+from dmpbench.variants import Demo, Trajectory
 
 
 def time_normalized_rmse(traj: Trajectory, demo: Demo, duration: float) -> np.ndarray:

@@ -6,10 +6,9 @@ import os
 
 import numpy as np
 import pytest
+from dmpbench.scenarios import demos
+from dmpbench.variants import Demo
 from hypothesis import settings
-
-from scenarios import demos
-from variants import Demo
 
 # CI (CI=true) runs the property tests on a fixed, reproducible set of examples;
 # locally each run draws new ones and can find new counterexamples.
@@ -60,7 +59,7 @@ def paper_run(tmp_path_factory: pytest.TempPathFactory) -> tuple:
     Returns ``(run_dir, report_dir)``: the kept raw run (results.csv, trajectories,
     cell records, meta.json) and the generated report.
     """
-    from reports.cli import main
+    from dmpbench.reports.cli import main
 
     base = tmp_path_factory.mktemp("paper")
     run_dir, report_dir = base / "run", base / "report"

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import Demo, Trajectory, UnsupportedFeature
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import variants
-from variants import Demo, Trajectory, UnsupportedFeature
+from dmpbench import variants
 
 
 def test_demo_computes_missing_derivatives_exactly_for_polynomials() -> None:

@@ -11,9 +11,8 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
-from reports import benchgate
-from reports.benchgate import (
+from dmpbench.reports import benchgate
+from dmpbench.reports.benchgate import (
     DEFAULT_THRESHOLD,
     benchmark_key,
     compare,
@@ -189,7 +188,7 @@ def test_benchmark_keys_do_not_depend_on_the_directory() -> None:
 
 
 def test_dmpbench_bench_gate_subcommand(tmp_path: Path) -> None:
-    from reports.cli import main as cli_main
+    from dmpbench.reports.cli import main as cli_main
 
     base = write_run(tmp_path / "base.json", BASE)
     cur = write_run(tmp_path / "cur.json", {**BASE, "test_a": 0.1})
@@ -212,8 +211,8 @@ import time
 
 import numpy as np
 
-import variants
-from variants import Demo
+from dmpbench import variants
+from dmpbench.variants import Demo
 
 SLEEP = float(os.environ.get("BENCHGATE_PROBE_SLEEP", "0"))
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-import variants
+from dmpbench import variants
 
 BENCH_DIR = Path(__file__).with_name("benchmarks")
 
@@ -26,7 +26,7 @@ def _benchmark_names() -> set[str]:
 
 
 BUILTIN = sorted(
-    n for n in variants.available() if variants.get(n).__module__.startswith("variants.")
+    n for n in variants.available() if variants.get(n).__module__.startswith("dmpbench.variants.")
 )
 
 

@@ -6,17 +6,17 @@ import os
 
 import numpy as np
 import pytest
-
-import variants
-from variants import Changes, Demo, State, Variant, check_variant
-from variants.base import FloatArray
-from variants.check import (
+from dmpbench.variants import Changes, Demo, State, Variant, check_variant
+from dmpbench.variants.base import FloatArray
+from dmpbench.variants.check import (
     CheckReport,
     ConformanceError,
     check_names,
     synthetic_demo,
     synthetic_pose_demo,
 )
+
+from dmpbench import variants
 
 
 class PointAttractor(Variant):

@@ -9,8 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
-from reports import cli
+from dmpbench.reports import cli
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -67,7 +66,7 @@ def test_run_writes_results(tmp_path, capsys):
 
 
 def test_resume_with_another_dmpbench_version_is_a_user_error(tmp_path, capsys, monkeypatch):
-    from scenarios import runner
+    from dmpbench.scenarios import runner
 
     argv = ["run", "--scenario", "goal_at_start", "--variant", "dmp", "--out", str(tmp_path)]
     assert _run(capsys, *argv, "--quiet")[0] == 0

@@ -8,13 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from dmpbench.reports.cli import main
+from dmpbench.reports.compare import compare_runs, direction, to_markdown
+from dmpbench.scenarios.runner import run_sweep
+from dmpbench.variants.dmp_pp import DMPPlusPlus
 
-import metrics
-import variants
-from reports.cli import main
-from reports.compare import compare_runs, direction, to_markdown
-from scenarios.runner import run_sweep
-from variants.dmp_pp import DMPPlusPlus
+from dmpbench import metrics, variants
 
 
 def _write_run(path: Path, rows: list[tuple[str, str, str, float]]) -> Path:

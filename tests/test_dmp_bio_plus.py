@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import UnsupportedFeature
+from dmpbench.variants.dmp_bio_plus import DMPBioPlus
+from dmpbench.variants.gating import ExponentialGating, LinearGating
+from dmpbench.variants.kernels import GaussianBasis, MollifierBasis, least_squares_weights
+from dmpbench.variants.scaling import RotoDilatation
 
-import variants
+from dmpbench import variants
 from tests._demo_shapes import (
     close_endpoint_demo,
     signed_volume,
     time_normalized_rmse,
     twisted_demo,
 )
-from variants import UnsupportedFeature
-from variants.dmp_bio_plus import DMPBioPlus
-from variants.gating import ExponentialGating, LinearGating
-from variants.kernels import GaussianBasis, MollifierBasis, least_squares_weights
-from variants.scaling import RotoDilatation
 
 DT = 0.005
 

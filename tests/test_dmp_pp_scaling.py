@@ -16,10 +16,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import (
+    CONVERGE,
+    FIXED_DURATION,
+    SIMULATION_TOLERANCES,
+    Tolerances,
+    Trajectory,
+)
+from dmpbench.variants.scaling import make_scaling
 
-import variants
-from variants import CONVERGE, FIXED_DURATION, SIMULATION_TOLERANCES, Tolerances, Trajectory
-from variants.scaling import make_scaling
+from dmpbench import variants
 
 SCALINGS = ["none", "classical", "rot", "rotodilation"]
 DT = 0.004

@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import UnsupportedFeature
+from dmpbench.variants.dmp_rot import DMPRot
+from dmpbench.variants.gating import LinearGating
+from dmpbench.variants.kernels import GaussianBasis
+from dmpbench.variants.scaling import RotationScaling
 
-import variants
+from dmpbench import variants
 from tests._demo_shapes import (
     close_endpoint_demo,
     signed_volume,
     time_normalized_rmse,
     twisted_demo,
 )
-from variants import UnsupportedFeature
-from variants.dmp_rot import DMPRot
-from variants.gating import LinearGating
-from variants.kernels import GaussianBasis
-from variants.scaling import RotationScaling
 
 DT = 0.005
 

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from dmpbench.reports.cli import main
+from dmpbench.scenarios.executors import DaskExecutor, LocalExecutor, make_executor
+from dmpbench.scenarios.runner import run_sweep
 
-import metrics
-from reports.cli import main
-from scenarios.executors import DaskExecutor, LocalExecutor, make_executor
-from scenarios.runner import run_sweep
+from dmpbench import metrics
 
 SCENARIOS = ["close_endpoints", "mirroring", "dynamic_via_points"]
 VARIANTS = ["dmp", "dmp_pp", "vmp"]

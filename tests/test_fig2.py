@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import FIXED_DURATION, Trajectory
 
-import variants
+from dmpbench import variants
 from tests._demo_shapes import chord_excursion
-from variants import FIXED_DURATION, Trajectory
 
 DT = 0.005
 DELTAS = {

@@ -7,11 +7,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from dmpbench.reports.figures import RunData, final_via_point_groups, write_figures
+from dmpbench.reports.figures_pose import figure_pose, obstacle_faces
+from dmpbench.scenarios.runner import run_sweep
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-from reports.figures import RunData, final_via_point_groups, write_figures
-from reports.figures_pose import figure_pose, obstacle_faces
-from scenarios.runner import run_sweep
 
 SCENARIO = "pose_packing_obstacle"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -18,15 +18,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-from metrics.builtin import COARSE_GRID, SIMILARITY_GRID
-from metrics.registry import evaluate
-from reports import cli
-from reports.figures import STYLES
-from reports.lasa_report import LASA_METRICS, build_lasa_report, ranking
-from scenarios import lasa
-from scenarios import scenario as registry
-from scenarios.runner import run_cell, run_sweep
+from dmpbench.metrics.builtin import COARSE_GRID, SIMILARITY_GRID
+from dmpbench.metrics.registry import evaluate
+from dmpbench.reports import cli
+from dmpbench.reports.figures import STYLES
+from dmpbench.reports.lasa_report import LASA_METRICS, build_lasa_report, ranking
+from dmpbench.scenarios import lasa
+from dmpbench.scenarios import scenario as registry
+from dmpbench.scenarios.runner import run_cell, run_sweep
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.scenarios import demos
+from dmpbench.scenarios import limits as fig6
+from dmpbench.scenarios.runner import run_cell
+from dmpbench.scenarios.scenario import get
+from dmpbench.variants.check import synthetic_demo
+from dmpbench.variants.limits import KinematicLimits, MPCFailure, MPCSettings, horizon_grid
 
-import metrics
-import variants
-from scenarios import demos
-from scenarios import limits as fig6
-from scenarios.runner import run_cell
-from scenarios.scenario import get
-from variants.check import synthetic_demo
-from variants.limits import KinematicLimits, MPCFailure, MPCSettings, horizon_grid
+from dmpbench import metrics, variants
 
 
 @pytest.fixture(scope="module")
@@ -216,7 +215,7 @@ class _MinimumJerkLine:
 
 
 def test_any_reference_generator_runs_under_the_limits():
-    from variants.limits import LimitedVariant
+    from dmpbench.variants.limits import LimitedVariant
 
     class MPCLine(LimitedVariant):
         name = "mpc_line_test"

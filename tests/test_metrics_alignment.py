@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from metrics.alignment import (
+from dmpbench.metrics.alignment import (
     central_difference,
     covers,
     dedupe,
@@ -15,6 +12,8 @@ from metrics.alignment import (
     normalized_grid,
     resample_normalized,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def test_dedupe_keeps_first_or_last_sample_of_each_stamp() -> None:

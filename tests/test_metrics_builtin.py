@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from dmpbench.metrics.registry import NotApplicable, evaluate, get
+from dmpbench.scenarios.scenario import CellResult, Event, Scenario
+from dmpbench.variants import Demo, Trajectory
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import metrics
-from metrics.registry import NotApplicable, evaluate, get
-from scenarios.scenario import CellResult, Event, Scenario
-from variants import Demo, Trajectory
+from dmpbench import metrics
 
 T_D = 2.0
 

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from dmpbench.metrics.registry import NotApplicable, evaluate, get
+from dmpbench.scenarios.scenario import CellResult, Scenario
+from dmpbench.variants import Demo, Trajectory
 
-import metrics
-from metrics.registry import NotApplicable, evaluate, get
-from scenarios.scenario import CellResult, Scenario
-from variants import Demo, Trajectory
+from dmpbench import metrics
 
 T_END = 2.0
 DT = 1e-3

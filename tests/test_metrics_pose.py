@@ -2,7 +2,7 @@
 
 The pose is ``[x, y, z, q_w, q_x, q_y, q_z]`` (variants.pose).  In cells of a
 scenario requiring ``orientation`` the built-in metrics measure the position
-part in metres and :mod:`metrics.pose` adds the orientation errors in degrees.
+part in metres and :mod:`dmpbench.metrics.pose` adds the orientation errors in degrees.
 """
 
 from __future__ import annotations
@@ -12,16 +12,16 @@ import re
 
 import numpy as np
 import pytest
+from dmpbench.metrics.pose import orientation_at
+from dmpbench.metrics.registry import evaluate, get
+from dmpbench.scenarios.scenario import CellResult, Event, Scenario
+from dmpbench.variants import Demo, Trajectory
+from dmpbench.variants import quaternion as qt
+from dmpbench.variants.pose import PoseDemo
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import metrics
-from metrics.pose import orientation_at
-from metrics.registry import evaluate, get
-from scenarios.scenario import CellResult, Event, Scenario
-from variants import Demo, Trajectory
-from variants import quaternion as qt
-from variants.pose import PoseDemo
+from dmpbench import metrics
 
 T = 2.0
 DT = 0.002
@@ -147,7 +147,7 @@ def values(cell: CellResult, names: list[str] | None = None) -> dict[str, float]
     return {m: v for m, v, _ in evaluate(cell, names)}
 
 
-BUILTIN = [n for n in metrics.available() if get(n).fn.__module__ == "metrics.builtin"]
+BUILTIN = [n for n in metrics.available() if get(n).fn.__module__ == "dmpbench.metrics.builtin"]
 
 
 @pytest.fixture(scope="module")

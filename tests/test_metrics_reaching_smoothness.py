@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from dmpbench.metrics import reaching, smoothness
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from metrics import reaching, smoothness
 
 
 # --------------------------------------------------------------------------- M10

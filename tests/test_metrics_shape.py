@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from dmpbench.metrics import shape
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from metrics import shape
 
 U = np.linspace(0.0, 1.0, 201)
 HUMP = np.sin(np.pi * U) ** 2  # zero at both ends

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.metrics import similarity
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from metrics import similarity
 
 U = np.linspace(0.0, 1.0, 101)
 LINE = np.column_stack([U, np.zeros_like(U)])

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
-from metrics import viapoints
-from scenarios.scenario import Event
+from dmpbench.metrics import viapoints
+from dmpbench.scenarios.scenario import Event
 
 
 def test_closest_approach_to_a_polyline() -> None:

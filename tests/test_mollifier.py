@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants.kernels import GaussianBasis, MollifierBasis
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from variants.kernels import GaussianBasis, MollifierBasis
 
 N = 25
 BASIS = MollifierBasis(N)

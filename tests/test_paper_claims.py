@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from reports.report import read_results
-from scenarios.runner import read_trajectory
+from dmpbench.reports.report import read_results
+from dmpbench.scenarios.runner import read_trajectory
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +80,7 @@ def _z_excursion(y: np.ndarray) -> float:
 
 @pytest.fixture(scope="module")
 def demo_excursion():
-    from scenarios import demos
+    from dmpbench.scenarios import demos
 
     return _z_excursion(demos.load("comp_scalings").y)
 

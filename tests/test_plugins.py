@@ -13,19 +13,19 @@ import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import dmpbench.metrics.registry as mreg
+import dmpbench.scenarios.scenario as sreg
 import pytest
+from dmpbench.variants import plugins
 
-import metrics.registry as mreg
-import scenarios.scenario as sreg
-import variants
-from variants import plugins
+from dmpbench import variants
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
 
 GOOD_VARIANT = '''
 import numpy as np
-from variants import Changes, Demo, State, Variant
+from dmpbench.variants import Changes, Demo, State, Variant
 
 
 class Hold(Variant):
@@ -176,7 +176,7 @@ def test_scenario_and_metric_entry_points(site: Path) -> None:
         },
         {
             "fakeplug_sc": """
-                from scenarios.scenario import Scenario
+                from dmpbench.scenarios.scenario import Scenario
 
                 ONE = Scenario("fake_one", demo="vp", goal=(0.0, 0.0), dt=0.01)
 
@@ -188,7 +188,7 @@ def test_scenario_and_metric_entry_points(site: Path) -> None:
                     return 7
                 """,
             "fakeplug_metrics": """
-                from metrics.registry import metric
+                from dmpbench.metrics.registry import metric
 
                 @metric("fake_registered", "registered on import", "m")
                 def registered(cell):
@@ -235,8 +235,8 @@ def _plugin_file(tmp_path: Path, name: str = "fileplug_hold") -> Path:
     path = tmp_path / "my_plugin.py"
     path.write_text(
         GOOD_VARIANT.format(name=name)
-        + "\nimport variants\nvariants.register(Hold)\n"
-        + "from scenarios.scenario import Scenario, register\n"
+        + "\nfrom dmpbench import variants\nvariants.register(Hold)\n"
+        + "from dmpbench.scenarios.scenario import Scenario, register\n"
         + "register(Scenario('fileplug_scenario', demo='vp', goal=(0.0, 0.0), dt=0.01))\n"
     )
     return path
@@ -260,7 +260,7 @@ def test_load_plugin_file_errors(site: Path, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"not a \.py file"):
         plugins.load_plugin_file(txt)
     bad = tmp_path / "bad_plugin.py"
-    bad.write_text("import variants\nraise KeyError('oops')\n")
+    bad.write_text("from dmpbench import variants\nraise KeyError('oops')\n")
     with pytest.raises(ImportError, match=r"bad_plugin\.py' failed: KeyError") as info:
         plugins.load_plugin_file(bad)
     assert isinstance(info.value.__cause__, KeyError)
@@ -271,7 +271,7 @@ def test_worker_processes_load_plugin_files_from_the_environment(
     site: Path, tmp_path: Path
 ) -> None:
     plugins.load_plugin_file(_plugin_file(tmp_path))
-    code = "import variants; print(variants.get('fileplug_hold').__module__)"
+    code = "from dmpbench import variants; print(variants.get('fileplug_hold').__module__)"
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
     )
@@ -307,7 +307,11 @@ def _cli(target: Path, cwd: Path) -> Callable[..., subprocess.CompletedProcess[s
 
     def run(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
-            [sys.executable, "-c", "import sys; from reports.cli import main; sys.exit(main())"]
+            [
+                sys.executable,
+                "-c",
+                "import sys; from dmpbench.reports.cli import main; sys.exit(main())",
+            ]
             + list(args),
             capture_output=True,
             text=True,
@@ -397,7 +401,7 @@ def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:
                     self._g_prev = goal
                     return st
 
-            import variants
+            from dmpbench import variants
             variants.register(Leaky)
             """
         )

@@ -8,15 +8,14 @@ import re
 
 import numpy as np
 import pytest
+from dmpbench.metrics.registry import evaluate
+from dmpbench.scenarios.pose import packing_demo
+from dmpbench.scenarios.runner import run_cell
+from dmpbench.scenarios.scenario import get
+from dmpbench.variants import quaternion as qt
+from dmpbench.variants.pose import OrientationVariant, PoseDemo, PoseTrajectory
 
-import metrics
-import variants
-from metrics.registry import evaluate
-from scenarios.pose import packing_demo
-from scenarios.runner import run_cell
-from scenarios.scenario import get
-from variants import quaternion as qt
-from variants.pose import OrientationVariant, PoseDemo, PoseTrajectory
+from dmpbench import metrics, variants
 
 DT = 0.004  # twice the scenario's 2 ms, to keep the tests fast
 

@@ -22,8 +22,7 @@ def test_readme_python_example_runs() -> None:
 def test_readme_summary_matches_the_committed_paper_report() -> None:
     """The README's summary table is regenerated from reports/paper/results.csv."""
     import pandas as pd
-
-    from reports.tables import summary_table
+    from dmpbench.reports.tables import summary_table
 
     text = README.read_text()
     start, end = "<!-- paper-summary:start -->\n", "<!-- paper-summary:end -->"

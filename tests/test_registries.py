@@ -9,14 +9,14 @@ import textwrap
 from collections.abc import Iterator
 from pathlib import Path
 
+import dmpbench.metrics.registry as mreg
+import dmpbench.scenarios.scenario as sreg
 import numpy as np
 import pytest
+from dmpbench.variants import plugins
 
-import metrics.registry as mreg
-import scenarios.scenario as sreg
 from tests.test_plugins import install_fake_distribution
 from tests.test_plugins import site as site  # the fixture, re-exported
-from variants import plugins
 
 
 @pytest.fixture
@@ -75,7 +75,7 @@ def test_metric_name_clash_raises_naming_both_functions() -> None:
     with pytest.raises(ValueError, match="metric name 'goal_error' is already registered") as exc:
         mreg.metric("goal_error")(goal_error)
     msg = str(exc.value)
-    assert "metrics.builtin.goal_error" in msg
+    assert "dmpbench.metrics.builtin.goal_error" in msg
     assert "test_metric_name_clash_raises_naming_both_functions.<locals>.goal_error" in msg
     assert mreg.get("goal_error") is original
 
@@ -99,7 +99,7 @@ def test_re_registering_a_metric_function_is_allowed(
     (tmp_path / "_dmpbench_test_metric_mod.py").write_text(
         textwrap.dedent(
             """
-            from metrics.registry import metric
+            from dmpbench.metrics.registry import metric
 
             @metric("_test_reloaded", "first", "m")
             def reloaded(cell):
@@ -136,7 +136,7 @@ def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None
         },
         {
             "fakeplug_clash": """
-                from scenarios.scenario import Scenario
+                from dmpbench.scenarios.scenario import Scenario
 
                 MIRRORING = Scenario("mirroring", demo="vp", goal=(0.0, 0.0), dt=0.01)
 
@@ -144,7 +144,7 @@ def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None
                     return 0.0
                 """,
             "fakeplug_clash_mod": """
-                from metrics.registry import metric
+                from dmpbench.metrics.registry import metric
 
                 @metric("mirroring")
                 def mirroring(cell):
@@ -163,7 +163,7 @@ def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None
     assert errors["goal_error"].group == "dmpbench.metrics"
     assert errors["shadow_sc"].group == "dmpbench.scenarios"
     assert mreg.get("goal_error") is builtin_metric
-    assert mreg.get("mirroring").fn.__module__ == "metrics.builtin"
+    assert mreg.get("mirroring").fn.__module__ == "dmpbench.metrics.builtin"
     assert sreg.get("mirroring") is builtin_scenario
 
 
@@ -174,7 +174,7 @@ def test_rediscovering_plugin_scenarios_is_not_a_clash(site: Path) -> None:
         {"dmpbench.scenarios": {"fresh": "fakeplug_fresh:make"}},
         {
             "fakeplug_fresh": """
-                from scenarios.scenario import Scenario
+                from dmpbench.scenarios.scenario import Scenario
 
                 def make():  # new, equal objects on every call
                     return [Scenario("fake_fresh", demo="vp", goal=(0.0, 1.0), dt=0.01)]

@@ -9,11 +9,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-from reports.cli import paper_variants
-from reports.report import build_report, compare_results, is_timing_metric, read_results
-from reports.tables import write_tables
-from scenarios import scenario as sc
+from dmpbench.reports.cli import paper_variants
+from dmpbench.reports.report import build_report, compare_results, is_timing_metric, read_results
+from dmpbench.reports.tables import write_tables
+from dmpbench.scenarios import scenario as sc
 
 COMMITTED = Path(__file__).resolve().parent.parent / "reports" / "paper"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -7,11 +7,11 @@ import shutil
 from pathlib import Path
 
 import pytest
+from dmpbench.reports.report import build_report, clear_generated, read_results
+from dmpbench.reports.tables import _safe_stem
+from dmpbench.scenarios.runner import RESULTS_FILE, run_sweep
 
-import metrics
-from reports.report import build_report, clear_generated, read_results
-from reports.tables import _safe_stem
-from scenarios.runner import RESULTS_FILE, run_sweep
+from dmpbench import metrics
 
 
 @pytest.fixture(scope="module")

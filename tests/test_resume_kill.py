@@ -16,9 +16,8 @@ import time
 from pathlib import Path
 
 import pandas as pd
-
-from reports.report import is_timing_metric
-from scenarios import scenario as registry
+from dmpbench.reports.report import is_timing_metric
+from dmpbench.scenarios import scenario as registry
 
 #: 2 variants x the 8 paper scenarios they run (all but Fig. 6's kinematic limits):
 #: a few seconds of work, so the kill lands mid-run.
@@ -33,7 +32,7 @@ def _command(out: Path, *extra: str) -> list[str]:
     return [
         sys.executable,
         "-c",
-        "import sys; from reports.cli import main; sys.exit(main())",
+        "import sys; from dmpbench.reports.cli import main; sys.exit(main())",
         "run",
         "--scenario",
         *SCENARIOS,

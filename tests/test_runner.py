@@ -8,21 +8,21 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-
-import variants
-from metrics.registry import evaluate as evaluate_metrics
-from reports.report import compare_results
-from scenarios import runner
-from scenarios import scenario as sc
-from scenarios.runner import (
+from dmpbench.metrics.registry import evaluate as evaluate_metrics
+from dmpbench.reports.report import compare_results
+from dmpbench.scenarios import runner
+from dmpbench.scenarios import scenario as sc
+from dmpbench.scenarios.runner import (
     read_trajectory,
     run_cell,
     run_sweep,
     trajectory_columns,
     write_trajectory,
 )
-from scenarios.scenario import CellResult
-from variants.base import Changes, Demo, State, Variant
+from dmpbench.scenarios.scenario import CellResult
+from dmpbench.variants.base import Changes, Demo, State, Variant
+
+from dmpbench import variants
 
 
 def _simple_metrics(cell: CellResult) -> list[tuple[str, float, str]]:

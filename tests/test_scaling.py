@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from variants.scaling import (
+from dmpbench.variants.scaling import (
     SCALINGS,
     DiagonalScaling,
     RotationScaling,
@@ -16,6 +13,8 @@ from variants.scaling import (
     make_scaling,
     minimum_rotation,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 ROT = RotationScaling()
 RD = RotoDilatation()

@@ -6,11 +6,10 @@ import json
 
 import numpy as np
 import pytest
-
-from scenarios import demos, paper
-from scenarios import scenario as sc
-from scenarios.runner import scenario_to_dict
-from variants.base import FIXED_DURATION
+from dmpbench.scenarios import demos, paper
+from dmpbench.scenarios import scenario as sc
+from dmpbench.scenarios.runner import scenario_to_dict
+from dmpbench.variants.base import FIXED_DURATION
 
 PAPER_GRID = [
     "close_endpoints",

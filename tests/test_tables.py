@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-from reports.tables import (
+from dmpbench.reports.tables import (
     format_value,
     headline_table,
     latex_escape,

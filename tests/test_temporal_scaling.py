@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.variants import Demo
 
-import variants
+from dmpbench import variants
 from tests._demo_shapes import time_normalized_rmse
-from variants import Demo
 
 
 @pytest.mark.parametrize("name", ["dmp", "dmp_rot", "dmp_bio_plus", "dmp_pp", "vmp"])

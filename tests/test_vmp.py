@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from dmpbench.variants import CONVERGE, Demo, State, Trajectory, UnsupportedFeature
+from dmpbench.variants.canonical import CanonicalSystem
+from dmpbench.variants.gmp import GMP
+from dmpbench.variants.vmp import VMP, poly_basis
 
-import variants
+from dmpbench import variants
 from tests._demo_shapes import time_normalized_rmse
-from variants import CONVERGE, Demo, State, Trajectory, UnsupportedFeature
-from variants.canonical import CanonicalSystem
-from variants.gmp import GMP
-from variants.vmp import VMP, poly_basis
 
 DT = 0.004  # Figs. 3-4
 T_F = 6.0

@@ -1,31 +1,40 @@
 """DMP variants behind one interface.
 
->>> import variants
+>>> from dmpbench import variants
 >>> sorted(variants.available())[:2]
 ['dmp', 'dmp_pp']
 """
 
-from variants.base import (
+if __name__ != "dmpbench.variants":  # pragma: no cover - only a wrong import path gets here
+    raise ImportError(
+        "import this package as 'dmpbench.variants', not as '" + __name__ + "' "
+        "(a second copy from the repository root would shadow the installed package)"
+    )
+
+
+from .base import (
     CAPABILITIES,
     CONVERGE,
     FIXED_DURATION,
     Changes,
     Demo,
+    FloatArray,
     State,
     StoppingRule,
     Trajectory,
     UnsupportedFeature,
     Variant,
+    store_params,
 )
-from variants.check import check_variant
-from variants.dmp import ClassicalDMP, ForcingTermDMP
-from variants.dmp_bio_plus import DMPBioPlus
-from variants.dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
-from variants.dmp_rot import DMPRot
-from variants.limits import MPCClassical, MPCDMPPlusPlus
-from variants.pose import ClassicalDMPPose, DMPPlusPlusPose
-from variants.registry import available, create, get, register, unregister
-from variants.vmp import VMP
+from .check import check_variant
+from .dmp import ClassicalDMP, ForcingTermDMP
+from .dmp_bio_plus import DMPBioPlus
+from .dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
+from .dmp_rot import DMPRot
+from .limits import MPCClassical, MPCDMPPlusPlus
+from .pose import ClassicalDMPPose, DMPPlusPlusPose
+from .registry import available, create, get, register, unregister
+from .vmp import VMP
 
 for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
     register(_cls)
@@ -45,6 +54,7 @@ __all__ = [
     "DMPPlusPlus",
     "DMPRot",
     "Demo",
+    "FloatArray",
     "ForcingTermDMP",
     "State",
     "StoppingRule",
@@ -57,5 +67,6 @@ __all__ = [
     "create",
     "get",
     "register",
+    "store_params",
     "unregister",
 ]

@@ -40,7 +40,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants.base import (
+from .base import (
     CAPABILITIES,
     Demo,
     FloatArray,
@@ -866,12 +866,12 @@ def check_variant(
 
     Examples
     --------
-    >>> from variants import check_variant
+    >>> from dmpbench.variants import check_variant
     >>> check_variant("dmp").passed
     True
     """
     if isinstance(cls_or_name, str):
-        from variants.registry import get
+        from .registry import get
 
         cls = get(cls_or_name)
     elif isinstance(cls_or_name, type) and issubclass(cls_or_name, Variant):

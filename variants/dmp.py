@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from variants.base import (
+from .base import (
     FIXED_DURATION,
     Changes,
     Demo,
@@ -34,9 +34,9 @@ from variants.base import (
     Variant,
     store_params,
 )
-from variants.gating import Gating, make_gating
-from variants.kernels import Basis, GaussianBasis, least_squares_weights
-from variants.scaling import Scaling, make_scaling
+from .gating import Gating, make_gating
+from .kernels import Basis, GaussianBasis, least_squares_weights
+from .scaling import Scaling, make_scaling
 
 
 class ForcingTermDMP(Variant):

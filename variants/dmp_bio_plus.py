@@ -7,10 +7,10 @@ Bio-inspired transformation system (Hoffmann et al. 2009)::
 trained on ``F_d = (tau^2 y_d'' + D tau y_d' - K (g_d - y_d) + K (g_d - y_d0) u) / (K u)``
 by least squares, with
 
-* mollifier kernels (finite support, :class:`variants.kernels.MollifierBasis`);
+* mollifier kernels (finite support, :class:`dmpbench.variants.kernels.MollifierBasis`);
 * linear gating ``u(s) = max(0, 1 - 0.995 s)``;
 * the roto-dilatation ``M = (||x||/||x_d||) A(x)^T A(x_d)``
-  (:class:`variants.scaling.RotoDilatation`);
+  (:class:`dmpbench.variants.scaling.RotoDilatation`);
 * ``K = 400``, ``D = 2 sqrt(K + 10)``, linear phase ``s = t/T``, Euler and
   the fixed-duration rollout of the classical family.
 
@@ -25,11 +25,11 @@ exactly ``y_0 + M (z - y_d0)`` with ``z`` the demo reproduction.
 
 from __future__ import annotations
 
-from variants.base import store_params
-from variants.dmp import ForcingTermDMP
-from variants.gating import Gating
-from variants.kernels import Basis, GaussianBasis, MollifierBasis
-from variants.scaling import Scaling
+from .base import store_params
+from .dmp import ForcingTermDMP
+from .gating import Gating
+from .kernels import Basis, GaussianBasis, MollifierBasis
+from .scaling import Scaling
 
 _KERNELS = ("mollifier", "gaussian")
 

@@ -15,7 +15,7 @@ Problem solved at every control cycle i (eq. (11))::
     s.t.   initial state (11b), final state (11c), via-points (11d),
            all current and past states (11e)
 
-recursively (eqs. (12)-(15)) with :func:`variants.rls.rls_update`:
+recursively (eqs. (12)-(15)) with :func:`dmpbench.variants.rls.rls_update`:
 
 * init (spec §5.8): position/velocity/acceleration at s = 0 and s = 1;
 * each cycle (spec §5.9): downdate the previous final position, then add the
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants.base import (
+from .base import (
     Changes,
     Demo,
     FloatArray,
@@ -47,10 +47,10 @@ from variants.base import (
     as_vector,
     store_params,
 )
-from variants.canonical import CanonicalSystem, LinearPhase
-from variants.gmp import GMP, acceleration_prior
-from variants.rls import replace_values, rls_update, rls_update_satisfied
-from variants.scaling import Scaling, make_scaling
+from .canonical import CanonicalSystem, LinearPhase
+from .gmp import GMP, acceleration_prior
+from .rls import replace_values, rls_update, rls_update_satisfied
+from .scaling import Scaling, make_scaling
 
 
 @dataclass(frozen=True)
@@ -345,7 +345,7 @@ class DMPPlusPlus(Variant):
         """The net set of active constraints ``(H (N, m), Z (m, n), r (m,))``.
 
         Needs ``record_constraints=True``.  Applying them in one batch to
-        ``(W_0, P_0)`` (:func:`variants.rls.batch_solution`) gives the current
+        ``(W_0, P_0)`` (:func:`dmpbench.variants.rls.batch_solution`) gives the current
         weights (paper Theorem 2).
         """
         if self._ledger is None:
@@ -430,7 +430,7 @@ class DMPPlusPlus(Variant):
         """Downdate the old final position and add the new one (eqs. (12)-(15)).
 
         Done as the exact rank-1 value replacement of
-        :func:`variants.rls.replace_values` (P is unchanged by the pair).
+        :func:`dmpbench.variants.rls.replace_values` (P is unchanged by the pair).
         """
         gw = self._to_weight_space(goal)
         rf = self.tol.final[0]

@@ -8,7 +8,7 @@ fixed-duration rollout); only the spatial scaling changes (spec §3)::
     K_s = (||g - y_0|| / ||g_d - y_d0||) R                  (raw demo endpoints)
 
 with ``R`` the minimum-angle rotation taking the direction of
-``g_d - y_d0`` to that of ``g - y_0`` (:class:`variants.scaling.RotationScaling`).
+``g_d - y_d0`` to that of ``g - y_0`` (:class:`dmpbench.variants.scaling.RotationScaling`).
 Because ``K_s (g_d - y_d0) = g - y_0``, the rollout is exactly
 ``y_0 + K_s (z - y_d0)`` with ``z`` the reproduction of the demo: a rotated,
 uniformly scaled copy, never mirrored (``det R = +1``) and without the
@@ -17,9 +17,9 @@ per-axis overscaling of the classical scaling.
 
 from __future__ import annotations
 
-from variants.dmp import ForcingTermDMP
-from variants.gating import Gating
-from variants.scaling import Scaling
+from .dmp import ForcingTermDMP
+from .gating import Gating
+from .scaling import Scaling
 
 
 class DMPRot(ForcingTermDMP):

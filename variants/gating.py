@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from variants.base import FloatArray
+from .base import FloatArray
 
 
 class Gating:

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from variants.base import Demo, FloatArray
-from variants.kernels import GaussianBasis, least_squares_weights, time_derivatives
+from .base import Demo, FloatArray
+from .kernels import GaussianBasis, least_squares_weights, time_derivatives
 
 
 @dataclass

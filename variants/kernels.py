@@ -14,7 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from variants.base import FloatArray
+from .base import FloatArray
 
 _LOG_REALMIN = math.log(np.finfo(float).tiny)
 

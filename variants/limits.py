@@ -118,7 +118,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from variants.base import (
+from .base import (
     Changes,
     Demo,
     FloatArray,
@@ -127,11 +127,11 @@ from variants.base import (
     Variant,
     store_params,
 )
-from variants.canonical import CanonicalSystem
-from variants.dmp_pp import DMPPlusPlus
-from variants.gmp import GMP
-from variants.kernels import GaussianBasis
-from variants.scaling import make_scaling
+from .canonical import CanonicalSystem
+from .dmp_pp import DMPPlusPlus
+from .gmp import GMP
+from .kernels import GaussianBasis
+from .scaling import make_scaling
 
 ORDERS = ("position", "velocity", "acceleration")
 _OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)

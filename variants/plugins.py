@@ -10,7 +10,7 @@ Third-party packages extend dmpbench through three entry-point groups::
     mine = "my_pkg.metrics"                                   # a module or a function
 
 This module holds the one generic loader, :class:`EntryPointGroup`, used by
-every layer (``scenarios.plugins`` and ``metrics.plugins`` reuse it, since
+every layer (``dmpbench.scenarios.plugins`` and ``dmpbench.metrics.plugins`` reuse it, since
 ``variants`` is the lowest layer).  A group is discovered once, lazily, the
 first time its registry is asked what it contains.  A broken plug-in (import
 error, wrong object, name clash) does not take the suite down: the error is
@@ -35,7 +35,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from variants.base import Variant
+from .base import Variant
 
 #: Entry-point group of variant plug-ins.
 VARIANTS_GROUP = "dmpbench.variants"
@@ -171,7 +171,7 @@ def reset() -> None:
 # variants
 # --------------------------------------------------------------------------- #
 def _register_variant(ep_name: str, obj: Any) -> None:
-    from variants.registry import register
+    from .registry import register
 
     if not (isinstance(obj, type) and issubclass(obj, Variant)):
         raise TypeError(f"entry point must name a Variant subclass, got {obj!r}")

@@ -38,8 +38,8 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants import quaternion as qt
-from variants.base import (
+from . import quaternion as qt
+from .base import (
     Changes,
     Demo,
     FloatArray,
@@ -49,8 +49,8 @@ from variants.base import (
     as_finite_array,
     store_params,
 )
-from variants.dmp import ClassicalDMP
-from variants.dmp_pp import DMPPlusPlus
+from .dmp import ClassicalDMP
+from .dmp_pp import DMPPlusPlus
 
 POSE_DIM = 7
 _PASSED = frozenset({"online_goal", "via_points"})
@@ -109,7 +109,7 @@ class PoseDemo(Demo):
     """A demonstration whose ``y`` is the pose ``(m, 7)`` (positions then quaternions).
 
     The quaternion columns are normalised and made sign-continuous
-    (:func:`variants.quaternion.unwrap`) before the derivatives are taken.
+    (:func:`dmpbench.variants.quaternion.unwrap`) before the derivatives are taken.
     Build one with :meth:`from_arrays`.
     """
 
@@ -199,7 +199,7 @@ class OrientationVariant(Variant):
 
     ``y`` is the unit quaternion ``Q`` (4,), ``dy = Q̇``, ``ddy = Q̈``.  The demo
     (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
-    sample with :func:`variants.quaternion.log_sequence`; an execution from
+    sample with :func:`dmpbench.variants.quaternion.log_sequence`; an execution from
     ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
     ``logdiff(Q_g, Q_0)``; via-points map the same way (spec quaternions.md §3).
 

@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants.base import FloatArray
+from .base import FloatArray
 
 #: Below this angle [rad] the Jacobian coefficients use 10-term Taylor series.
 #: The spec suggests 1e-4, but the closed forms of dα/dθ and dβ/dθ lose up to

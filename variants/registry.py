@@ -1,6 +1,6 @@
 """The variant registry: ``create(name, **params)`` and ``available()``.
 
-Built-in variants register themselves on import of :mod:`variants`; plug-ins
+Built-in variants register themselves on import of :mod:`dmpbench.variants`; plug-ins
 register through :func:`register` (or the ``dmpbench.variants`` entry points).
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any, TypeVar
 
-from variants.base import CAPABILITIES, Variant
+from .base import CAPABILITIES, Variant
 
 V = TypeVar("V", bound=type[Variant])
 
@@ -17,7 +17,7 @@ _REGISTRY: dict[str, type[Variant]] = {}
 
 def _load_plugins() -> None:
     """Discover the ``dmpbench.variants`` entry points once (lazily, on first lookup)."""
-    from variants.plugins import load_variant_plugins
+    from .plugins import load_variant_plugins
 
     load_variant_plugins()
 

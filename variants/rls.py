@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import lapack
 
-from variants.base import FloatArray
+from .base import FloatArray
 
 _gesv = lapack.dgesv  # LU solve; S may be indefinite when constraints are removed
 

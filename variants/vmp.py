@@ -53,10 +53,10 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike
 
-from variants.base import Changes, Demo, FloatArray, State, Variant, store_params
-from variants.canonical import CanonicalSystem
-from variants.gmp import GMP
-from variants.scaling import DiagonalScaling
+from .base import Changes, Demo, FloatArray, State, Variant, store_params
+from .canonical import CanonicalSystem
+from .gmp import GMP
+from .scaling import DiagonalScaling
 
 #: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
 _HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])

@@ -8,9 +8,9 @@ via-point groups with 5 points active.
 from __future__ import annotations
 
 import numpy as np
+from dmpbench.scenarios import demos
 
-import variants
-from scenarios import demos
+from dmpbench import variants
 
 DT = 0.002
 

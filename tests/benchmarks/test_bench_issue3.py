@@ -9,9 +9,9 @@ against the next via-point (spec §6).
 from __future__ import annotations
 
 import numpy as np
+from dmpbench.scenarios import demos
 
-import variants
-from scenarios import demos
+from dmpbench import variants
 
 DT = 0.005
 

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 from functools import partial
 
-from metrics.registry import evaluate
-from scenarios import lasa
-from scenarios import scenario as sc
-from scenarios.runner import CellSpec, compute_cell, run_cell
+from dmpbench.metrics.registry import evaluate
+from dmpbench.scenarios import lasa
+from dmpbench.scenarios import scenario as sc
+from dmpbench.scenarios.runner import CellSpec, compute_cell, run_cell
 
 SCENARIO = "lasa_Sine_ring04"
 

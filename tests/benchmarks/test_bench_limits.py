@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from dmpbench.scenarios import demos
+from dmpbench.scenarios import limits as fig6
 
-import variants
-from scenarios import demos
-from scenarios import limits as fig6
+from dmpbench import variants
 
 
 def _running(name: str, steps: int):

@@ -8,12 +8,12 @@ sample-count-dependent cost is that of a real paper cell.
 from __future__ import annotations
 
 import numpy as np
+from dmpbench.metrics.registry import evaluate
+from dmpbench.scenarios import demos
+from dmpbench.scenarios.scenario import CellResult, Event, Scenario
+from dmpbench.variants import Trajectory
 
-import metrics
-from metrics.registry import evaluate
-from scenarios import demos
-from scenarios.scenario import CellResult, Event, Scenario
-from variants import Trajectory
+from dmpbench import metrics
 
 
 def _cell() -> CellResult:

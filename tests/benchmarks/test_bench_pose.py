@@ -8,10 +8,10 @@ target displaced in position and rotated about z, so the orientation part
 from __future__ import annotations
 
 import numpy as np
+from dmpbench.scenarios.pose import packing_demo
+from dmpbench.variants import quaternion as qt
 
-import variants
-from scenarios.pose import packing_demo
-from variants import quaternion as qt
+from dmpbench import variants
 
 DT = 0.002
 

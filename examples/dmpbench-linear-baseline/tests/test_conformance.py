@@ -1,9 +1,8 @@
 """The plug-in's own test: the dmpbench conformance suite plus a behaviour check."""
 
 import numpy as np
+from dmpbench.variants import Demo, check_variant
 from dmpbench_linear import LinearInterpolation
-
-from variants import Demo, check_variant
 
 
 def test_conforms_to_the_variant_contract():

@@ -15,9 +15,7 @@ quintic that matches the current position, velocity and acceleration at
 from __future__ import annotations
 
 import numpy as np
-
-from variants import Changes, Demo, State, Variant
-from variants.base import FloatArray, store_params
+from dmpbench.variants import Changes, Demo, FloatArray, State, Variant, store_params
 
 
 def quintic(p0: FloatArray, v0: FloatArray, a0: FloatArray, pf: FloatArray, T: float) -> FloatArray:
