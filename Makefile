@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-OUT    ?= reports/paper
+OUT    ?= results/paper
 
 .PHONY: help install test lint reproduce bench bench-gate bench-baseline clean
 

@@ -28,6 +28,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..source import committed_results_dir
+
 # The variants work on tiny matrices (N ~ 30): BLAS threads only add overhead and
 # oversubscribe the cores that the sweep's worker processes use.  Set before numpy
 # is imported; a value the user exported wins.
@@ -380,8 +382,9 @@ class Reproduction:
     ----------
     suite : str
         The scenario suite.
-    out : pathlib.Path
-        Default report directory.
+    results : str
+        Folder under the repository's ``results/`` written by default
+        (:func:`dmpbench.source.committed_results_dir`).
     variants : callable
         ``variants(scenario_names) -> [variant, ...]``.
     metrics : callable
@@ -391,7 +394,7 @@ class Reproduction:
     """
 
     suite: str
-    out: Path
+    results: str
     variants: Callable[[Sequence[str]], list[str]]
     metrics: Callable[[], list[str] | None]
     report: str
@@ -413,21 +416,21 @@ def _lasa_metrics() -> list[str]:
 REPRODUCTIONS: dict[str, Reproduction] = {
     "paper": Reproduction(
         "paper",
-        Path("reports/paper"),
+        "paper",
         lambda _names: paper_variants(),
         lambda: None,
         "dmpbench.reports.report:build_report",
     ),
     "pose": Reproduction(
         "pose",
-        Path("reports/pose"),
+        "pose",
         pose_variants,
         lambda: None,
         "dmpbench.reports.report:build_report",
     ),
     "lasa": Reproduction(
         "lasa",
-        Path("reports/lasa"),
+        "lasa",
         suite_variants,
         _lasa_metrics,
         "dmpbench.reports.lasa_report:build_lasa_report",
@@ -447,7 +450,7 @@ def _reproduce_args(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="report directory (default: reports/<suite>)",
+        help="report directory (default: results/<suite> of the source checkout)",
     )
     p.add_argument(
         "--keep-run",
@@ -475,7 +478,12 @@ def _reproduce(args: argparse.Namespace) -> int:
     _load_registries()
     from ..scenarios import scenario as sc
 
-    out = args.out if args.out is not None else repro.out
+    out = args.out if args.out is not None else committed_results_dir(repro.results)
+    if out is None:
+        raise CLIError(
+            "dmpbench is not running from its source checkout, so there is no results/ "
+            "folder to write to; pass --out DIR"
+        )
     t0 = time.perf_counter()
     tmp = None
     if args.keep_run is None:

@@ -27,6 +27,8 @@ from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as registry
 from dmpbench.scenarios.runner import run_cell, run_sweep
 
+from dmpbench.source import committed_results_dir, repository_root
+
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]
 CASES = ("ring04", "ring10", "line01", "line06", "dynamic_goal", "via_point")
@@ -223,9 +225,27 @@ def test_reproduce_unknown_suite_is_a_usage_error(capsys: pytest.CaptureFixture[
 def test_reproduce_defaults_to_the_paper_suite() -> None:
     args = cli.build_parser().parse_args(["reproduce"])
     assert args.suite == "paper" and args.out is None and args.jobs == min(2, os.cpu_count() or 1)
-    assert cli.REPRODUCTIONS["paper"].out == Path("reports/paper")
+    assert cli.REPRODUCTIONS["paper"].results == "paper"
     assert cli.REPRODUCTIONS["paper"].metrics() is None  # every metric, as before
-    assert cli.REPRODUCTIONS["lasa"].out == Path("reports/lasa")
+    assert cli.REPRODUCTIONS["lasa"].results == "lasa"
+
+
+def test_reproduce_writes_into_the_checkouts_results_folder_from_any_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The default output is resolved from the repository, not the working directory."""
+    monkeypatch.chdir(tmp_path)
+    root = Path(__file__).resolve().parents[1]
+    assert committed_results_dir("paper") == root / "results" / "paper"
+    assert repository_root() == root
+
+
+def test_reproduce_outside_a_checkout_needs_out(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(cli, "committed_results_dir", lambda _suite: None)
+    assert cli.main(["reproduce", "--quiet"]) == cli.EXIT_USAGE
+    assert "pass --out DIR" in capsys.readouterr().err
 
 
 def test_lasa_runs_the_position_variants_that_apply() -> None:

@@ -20,13 +20,13 @@ def test_readme_python_example_runs() -> None:
 
 
 def test_readme_summary_matches_the_committed_paper_report() -> None:
-    """The README's summary table is regenerated from reports/paper/results.csv."""
+    """The README's summary table is regenerated from results/paper/results.csv."""
     import pandas as pd
     from dmpbench.reports.tables import summary_table
 
     text = README.read_text()
     start, end = "<!-- paper-summary:start -->\n", "<!-- paper-summary:end -->"
     block = text[text.index(start) + len(start) : text.index(end)]
-    results = README.parent / "reports" / "paper" / "results.csv"
+    results = README.parent / "results" / "paper" / "results.csv"
     fresh = summary_table(pd.read_csv(results, keep_default_na=False, na_values=["", "NaN"]))
     assert block == fresh

@@ -14,7 +14,7 @@ from dmpbench.reports.report import build_report, compare_results, is_timing_met
 from dmpbench.reports.tables import write_tables
 from dmpbench.scenarios import scenario as sc
 
-COMMITTED = Path(__file__).resolve().parent.parent / "reports" / "paper"
+COMMITTED = Path(__file__).resolve().parent.parent / "results" / "paper"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: Figures the paper report must contain (Figs. 1-4 and Fig. 6, kinematic limits).
 REQUIRED_FIGURES = (
@@ -65,13 +65,13 @@ def test_index_links_resolve(paper_run):
 
 
 def test_committed_paper_report_matches_a_fresh_run(paper_run):
-    """reports/paper/ must be regenerated (`make reproduce`) whenever results change."""
+    """results/paper/ must be regenerated (`make reproduce`) whenever results change."""
     run_dir, report_dir = paper_run
-    assert (COMMITTED / "results.csv").is_file(), "reports/paper/results.csv is not committed"
+    assert (COMMITTED / "results.csv").is_file(), "results/paper/results.csv is not committed"
     committed = read_results(COMMITTED)
     fresh = read_results(run_dir)
     diffs = compare_results(fresh, committed, rtol=1e-6, atol=1e-12)
-    assert diffs == [], "reports/paper is stale; regenerate with `make reproduce`:\n" + "\n".join(
+    assert diffs == [], "results/paper is stale; regenerate with `make reproduce`:\n" + "\n".join(
         diffs[:20]
     )
     for name in ("index.md", "meta.json"):
@@ -80,7 +80,7 @@ def test_committed_paper_report_matches_a_fresh_run(paper_run):
         assert (COMMITTED / "figures" / fig).read_bytes().startswith(PNG_MAGIC)
     committed_figs = {p.name for p in (COMMITTED / "figures").glob("*.png")}
     fresh_figs = {p.name for p in (report_dir / "figures").glob("*.png")}
-    assert committed_figs == fresh_figs, "reports/paper/figures is stale; run `make reproduce`"
+    assert committed_figs == fresh_figs, "results/paper/figures is stale; run `make reproduce`"
 
 
 def _read_table(path: Path) -> pd.DataFrame:
@@ -88,7 +88,7 @@ def _read_table(path: Path) -> pd.DataFrame:
 
 
 def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
-    """reports/paper/tables/ holds exactly the tables a fresh run writes, with its numbers.
+    """results/paper/tables/ holds exactly the tables a fresh run writes, with its numbers.
 
     The file set must be equal (no stale table of a metric the results no longer
     have).  The CSV tables of deterministic metrics hold the fresh values (same
@@ -102,7 +102,7 @@ def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
     fresh = {p.name for p in fresh_dir.iterdir() if p.is_file()}
     stale, missing = sorted(committed - fresh), sorted(fresh - committed)
     assert committed == fresh, (
-        "reports/paper/tables is stale; regenerate with `make reproduce`: "
+        "results/paper/tables is stale; regenerate with `make reproduce`: "
         f"{len(stale)} only committed {stale[:6]}, {len(missing)} only fresh {missing[:6]}"
     )
     for name in sorted(n for n in fresh if n.endswith(".csv") and not is_timing_metric(n)):
