@@ -33,7 +33,7 @@ bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
 
 QUICK_BENCH := $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-min-rounds=5 --benchmark-max-time=0.05
-GATE        := $(BIN)/python -m dmpbench.reports.benchgate --baseline tests/benchmarks/baseline.json
+GATE        := $(BIN)/python tests/benchmarks/gate.py --baseline tests/benchmarks/baseline.json
 
 # A failing first run is measured once more; a regression must show in both (noise bursts do not).
 bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/baseline.json (fails on >1.5x)
@@ -50,7 +50,7 @@ bench-baseline: $(STAMP) ## refresh the committed benchmark baseline (on a quiet
 	for i in 1 2 3; do \
 	  $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/baseline-$$i.json || exit 1; \
 	done
-	$(BIN)/python -m dmpbench.reports.benchgate .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
+	$(BIN)/python tests/benchmarks/gate.py .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
 
 clean: ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info

@@ -36,11 +36,10 @@ from ..source import committed_results_dir
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-#: Modules that register extra subcommands (``check``, ``compare``, ``bench-gate``, ...).
+#: Modules that register extra subcommands (``check``, ``compare``, ...).
 COMMAND_MODULES: list[str] = [
     "dmpbench.reports.check",
     "dmpbench.reports.compare",
-    "dmpbench.reports.benchgate",
 ]
 
 #: Exit code of usage and input errors.

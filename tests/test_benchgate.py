@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -11,17 +12,28 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from dmpbench.reports import benchgate
-from dmpbench.reports.benchgate import (
-    DEFAULT_THRESHOLD,
-    benchmark_key,
-    compare,
-    gate,
-    load_medians,
-    main,
-)
 
 ROOT = Path(__file__).resolve().parents[1]
+GATE_SCRIPT = ROOT / "tests" / "benchmarks" / "gate.py"
+
+
+def _load_gate():
+    """``tests/benchmarks/gate.py`` by path: a development tool, not part of the package."""
+    spec = importlib.util.spec_from_file_location("_dmpbench_bench_gate", GATE_SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+benchgate = _load_gate()
+DEFAULT_THRESHOLD = benchgate.DEFAULT_THRESHOLD
+benchmark_key = benchgate.benchmark_key
+compare = benchgate.compare
+gate = benchgate.gate
+load_medians = benchgate.load_medians
+main = benchgate.main
 CALIBRATION_FILE = ROOT / "tests" / "benchmarks" / "test_bench_calibration.py"
 CAL = "test_bench_calibration"
 
@@ -187,13 +199,24 @@ def test_benchmark_keys_do_not_depend_on_the_directory() -> None:
     assert benchmark_key("C:\\w\\tests\\test_bench_x.py::t") == "test_bench_x.py::t"
 
 
-def test_dmpbench_bench_gate_subcommand(tmp_path: Path) -> None:
-    from dmpbench.reports.cli import main as cli_main
+def test_the_gate_is_a_script_of_the_repository_not_a_dmpbench_command(tmp_path: Path) -> None:
+    import dmpbench.reports
+    from dmpbench.reports.cli import commands
 
+    assert "bench-gate" not in {c.name for c in commands()}
+    assert not (Path(dmpbench.reports.__file__).parent / "benchgate.py").exists()
     base = write_run(tmp_path / "base.json", BASE)
     cur = write_run(tmp_path / "cur.json", {**BASE, "test_a": 0.1})
-    assert cli_main(["bench-gate", str(base), "--baseline", str(base)]) == 0
-    assert cli_main(["bench-gate", str(cur), "--baseline", str(base)]) == 1
+    # as `make bench-gate` runs it: a plain script, from any directory, standard library only
+    for run, code in ((base, 0), (cur, 1)):
+        proc = subprocess.run(
+            [sys.executable, "-I", str(GATE_SCRIPT), str(run), "--baseline", str(base)],
+            cwd=tmp_path, capture_output=True, text=True, timeout=60,
+        )  # fmt: skip
+        assert proc.returncode == code, proc.stdout + proc.stderr
+    assert "bench-gate: FAILED, 1 benchmark(s)" in proc.stdout
+    # the default baseline is the committed one, whatever the working directory
+    assert benchgate.DEFAULT_BASELINE == ROOT / "tests" / "benchmarks" / "baseline.json"
 
 
 def test_committed_baseline_is_usable() -> None:

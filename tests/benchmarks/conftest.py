@@ -3,7 +3,7 @@
 Before and after every benchmark, the fixed calibration workload
 (:func:`test_bench_calibration.calibration_workload`) is timed a few times and
 the median of those times is stored as ``extra_info["calibration"]`` in the
-pytest-benchmark JSON.  :mod:`dmpbench.reports.benchgate` divides each benchmark's
+pytest-benchmark JSON.  ``tests/benchmarks/gate.py`` divides each benchmark's
 median by this *local* calibration when both runs have it, so that load that
 comes and goes during a run (other processes on a shared CI machine) affects
 the benchmark and its calibration alike.  It is a median, like the benchmark's

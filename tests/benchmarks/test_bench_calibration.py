@@ -1,6 +1,6 @@
 """Calibration benchmark: a fixed numpy workload that measures the machine, not dmpbench.
 
-The timing gate (:mod:`dmpbench.reports.benchgate`) divides every benchmark's median by
+The timing gate (``tests/benchmarks/gate.py``) divides every benchmark's median by
 this one's, measured in the same run, so that a slower or busier machine moves
 both and the ratio stays put.  The workload resembles the variants' hot loops
 (spec §5.9-§5.11): per cycle, evaluate a 30-kernel normalised Gaussian basis,

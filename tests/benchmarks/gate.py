@@ -1,5 +1,9 @@
 """Timing regression gate for CI: compare a pytest-benchmark run with the committed baseline.
 
+A development tool of this repository (``make bench-gate``, ``make bench-baseline``),
+not part of the installed package: run it as ``python tests/benchmarks/gate.py``.
+It needs only the standard library.
+
 Raw timings do not survive a change of machine, or a busy one, so the gate
 compares *ratios*: each benchmark's median divided by the median of the
 calibration benchmark (``tests/benchmarks/test_bench_calibration.py``, a fixed
@@ -38,8 +42,8 @@ Usage::
 
     python -m pytest tests/benchmarks --benchmark-only --benchmark-min-rounds=5 \\
         --benchmark-max-time=0.05 --benchmark-json=.benchmarks/ci.json
-    python -m dmpbench.reports.benchgate .benchmarks/ci.json          # or: dmpbench bench-gate ...
-    python -m dmpbench.reports.benchgate .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
+    python tests/benchmarks/gate.py .benchmarks/ci.json
+    python tests/benchmarks/gate.py .benchmarks/ci.json .benchmarks/ci-2.json   # confirm
 
 Refresh the baseline with ``make bench-baseline`` after an intended change, on
 a quiet machine: it measures three full runs and keeps, per benchmark, the one
@@ -61,8 +65,8 @@ from pathlib import Path
 DEFAULT_THRESHOLD = 1.5
 #: Test name of the calibration benchmark.
 DEFAULT_CALIBRATION = "test_bench_calibration"
-#: The committed baseline.
-DEFAULT_BASELINE = Path("tests/benchmarks/baseline.json")
+#: The committed baseline (next to this file).
+DEFAULT_BASELINE = Path(__file__).resolve().with_name("baseline.json")
 
 EXIT_OK, EXIT_REGRESSION, EXIT_USAGE = 0, 1, 2
 
@@ -427,7 +431,7 @@ def merge_runs(paths: Sequence[str | Path], calibration: str = DEFAULT_CALIBRATI
 # command line
 # --------------------------------------------------------------------------- #
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``dmpbench bench-gate`` / ``python -m dmpbench.reports.benchgate``."""
+    """Arguments of ``python tests/benchmarks/gate.py``."""
     p.add_argument(
         "current",
         type=Path,
@@ -439,7 +443,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--baseline",
         type=Path,
         default=DEFAULT_BASELINE,
-        help=f"committed baseline JSON (default: {DEFAULT_BASELINE})",
+        help="committed baseline JSON (default: baseline.json next to this script)",
     )
     p.add_argument(
         "--threshold",
@@ -480,9 +484,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m dmpbench.reports.benchgate``: exit 0 pass, 1 regression, 2 bad input."""
+    """``python tests/benchmarks/gate.py``: exit 0 pass, 1 regression, 2 bad input."""
     parser = argparse.ArgumentParser(
-        prog="python -m dmpbench.reports.benchgate", description=__doc__.splitlines()[0]
+        prog="python tests/benchmarks/gate.py", description=__doc__.splitlines()[0]
     )
     add_arguments(parser)
     args = parser.parse_args(argv)
@@ -492,21 +496,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"bench-gate: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
 
-
-def _register() -> None:
-    from .cli import Command, register_command
-
-    register_command(
-        Command(
-            "bench-gate",
-            "fail on timing regressions against the committed benchmark baseline",
-            add_arguments,
-            run,
-        )
-    )
-
-
-_register()
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
