@@ -10,19 +10,25 @@ import pandas as pd
 import pytest
 from dmpbench.metrics.registry import evaluate as evaluate_metrics
 from dmpbench.reports.report import compare_results
-from dmpbench.scenarios import runner
+from dmpbench.scenarios import provenance
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.runner import (
-    read_trajectory,
-    run_cell,
-    run_sweep,
-    trajectory_columns,
-    write_trajectory,
-)
+from dmpbench.scenarios.cell import run_cell
 from dmpbench.scenarios.scenario import CellResult
+from dmpbench.scenarios.store import read_trajectory, trajectory_columns, write_trajectory
+from dmpbench.scenarios.sweep import run_sweep
 from dmpbench.variants.base import Changes, Demo, State, Variant
 
 from dmpbench import variants
+
+#: The code state of this test session: the resume tests below are about cell definitions
+#: and metric lists, so they pin it (others may edit the working tree during a long run);
+#: tests/test_resume_code.py changes the code for real in a copy of the package.
+CODE_STATE = provenance.code_state()
+
+
+@pytest.fixture(autouse=True)
+def _pinned_code_state(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(provenance, "code_state", lambda: CODE_STATE)
 
 
 def _simple_metrics(cell: CellResult) -> list[tuple[str, float, str]]:
@@ -272,8 +278,8 @@ def test_resume_refuses_another_metric_list(tmp_path):
 
 def test_resume_refuses_another_dmpbench_version(tmp_path, monkeypatch):
     _sweep_metrics(tmp_path, ["goal_error"])
-    installed = runner.package_version()
-    monkeypatch.setattr(runner, "package_version", lambda: "999.0")
+    installed = provenance.package_version()
+    monkeypatch.setattr(provenance, "package_version", lambda: "999.0")
     with pytest.raises(ValueError, match=f"with dmpbench {installed} but this is 999.0"):
         _sweep_metrics(tmp_path, ["goal_error"], resume=True)
 
