@@ -41,7 +41,7 @@ from ..variants.pose import POSE_DIM
 from . import reaching, shape, similarity, smoothness, timing, viapoints
 from .alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
 from .alignment import resample_normalized as _resample
-from .registry import NotApplicable, metric
+from .registry import Direction, NotApplicable, metric
 
 #: Grid size for the O(Q²) curve distances and SEA.
 SIMILARITY_GRID = 300
@@ -183,6 +183,7 @@ def _aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, Flo
     "goal_error",
     "M10: final ||y-g||, ||dy||, ||ddy|| and reaching-time overrun t_reach - T_f",
     "m, m/s, m/s^2, s",
+    sub_better={"reached": "higher"},
 )
 def goal_error(cell: CellResult) -> dict[str, float]:
     """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached).
@@ -263,6 +264,7 @@ def cell_via_point_errors(cell: CellResult) -> list[viapoints.ViaPointError]:
     "M9: distance of each via-point active when reached to the executed path; "
     "max over them, count, pass (<= 1e-3 m), phase error when phases are explicit",
     "m",
+    sub_better={"passed": "higher", "n_counted": "neutral", "n_skipped": "neutral"},
 )
 def via_point_error(cell: CellResult) -> dict[str, float]:
     """Path (and phase) errors of via-points reached while active (:mod:`.viapoints`).
@@ -327,6 +329,7 @@ def shape_error(cell: CellResult) -> dict[str, float]:
     "amplitude_ratio",
     "M4: range ratio to the demo per DoF and overscaling O = max||y-y0|| / max||yd-yd0||",
     "1",
+    better="one",
 )
 def amplitude_ratio(cell: CellResult) -> dict[str, float]:
     """``A_i`` per DoF and ``O`` (whole run); pose cells: position part (``x, y, z``)."""
@@ -341,6 +344,7 @@ def amplitude_ratio(cell: CellResult) -> dict[str, float]:
     "M5: sign(int (y-y0) du) * sign(int (yd-yd0) du) and correlation of endpoint "
     "residuals; aggregates are the minimum over DoFs (-1 / negative: mirrored)",
     "1",
+    better="higher",
 )
 def mirroring(cell: CellResult) -> dict[str, float]:
     """Sign indicator and residual correlation, per DoF and worst DoF.
@@ -362,10 +366,14 @@ def mirroring(cell: CellResult) -> dict[str, float]:
     return out
 
 
-@metric("motion_extent", "M6: max ||y - y0|| over the run (0: no motion)", "m")
+@metric("motion_extent", "M6: max ||y - y0|| over the run (0: no motion)", "m", better="neutral")
 def motion_extent(cell: CellResult) -> float:
     """``max_t ||y(t) − y_0||`` (the no-motion indicator when ``g = y_0``)."""
     return shape.motion_extent(_run(cell).y)
+
+
+#: The absolute peaks beside a peak ratio only describe the run.
+_PEAKS_NEUTRAL: dict[str, Direction] = {"peak": "neutral", "demo_peak": "neutral"}
 
 
 def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
@@ -383,6 +391,8 @@ def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
     "peak_velocity_ratio",
     "M7: max||dy|| over the run, relative to the demo's max||dyd|| * T_d/T_f",
     "1 (peaks in m/s)",
+    better="one",
+    sub_better=_PEAKS_NEUTRAL,
 )
 def peak_velocity_ratio(cell: CellResult) -> dict[str, float]:
     """``v_max / (max||ẏ_d|| T_d/T_f)``."""
@@ -393,6 +403,8 @@ def peak_velocity_ratio(cell: CellResult) -> dict[str, float]:
     "peak_acceleration_ratio",
     "M7: max||ddy|| over the run, relative to the demo's max||ddyd|| * (T_d/T_f)^2",
     "1 (peaks in m/s^2)",
+    better="one",
+    sub_better=_PEAKS_NEUTRAL,
 )
 def peak_acceleration_ratio(cell: CellResult) -> dict[str, float]:
     """``a_max / (max||ÿ_d|| (T_d/T_f)²)``."""
@@ -421,7 +433,7 @@ def velocity_profile_error(cell: CellResult) -> float:
     return shape.profile_error(a.dy, a.dyd)
 
 
-@metric("path_length_ratio", "M8: path length L / L_demo (whole run)", "1")
+@metric("path_length_ratio", "M8: path length L / L_demo (whole run)", "1", better="one")
 def path_length_ratio(cell: CellResult) -> float:
     """``L / L_demo`` with ``L = Σ ||y_{k+1} − y_k||``."""
     run = _run(cell)
@@ -466,6 +478,7 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
     "M11: max ||ddy_{k+1} - ddy_k|| within 2 dt of each event, max over events, "
     "typical (median) step and their ratio",
     "m/s^2 (ratio 1)",
+    sub_better={"typical": "neutral"},
 )
 def acceleration_jump(cell: CellResult) -> dict[str, float]:
     """``Δa_e`` per event, ``max``, ``typical`` and ``ratio = max / typical``.
@@ -480,6 +493,7 @@ def acceleration_jump(cell: CellResult) -> dict[str, float]:
     "velocity_jump",
     "M13: max ||dy_{k+1} - dy_k|| / dt within 2 dt of each event, typical step and ratio",
     "m/s^2 (ratio 1)",
+    sub_better={"typical": "neutral"},
 )
 def velocity_jump(cell: CellResult) -> dict[str, float]:
     """Velocity continuity at events: should equal the acceleration magnitude."""
@@ -490,6 +504,7 @@ def velocity_jump(cell: CellResult) -> dict[str, float]:
     "jerk",
     "M12: integrated squared jerk, LDLJ (higher is smoother) and peak jerk over the run",
     "m^2/s^5, 1, m/s^3",
+    sub_better={"ldlj": "higher"},
 )
 def jerk(cell: CellResult) -> dict[str, float]:
     """``J = ∫||j||² dt``, ``LDLJ`` and ``max||j||`` with ``j`` = d(logged ddy)/dt."""
@@ -570,7 +585,12 @@ def swept_area(cell: CellResult) -> dict[str, float]:
 # --------------------------------------------------------------------------- #
 # cost
 # --------------------------------------------------------------------------- #
-@metric("us_per_step", "median, 99th percentile and mean wall time per control step", "µs")
+@metric(
+    "us_per_step",
+    "median, 99th percentile and mean wall time per control step",
+    "µs",
+    timing=True,
+)
 def us_per_step(cell: CellResult) -> dict[str, float]:
     """Per-step wall-time statistics."""
     st = np.asarray(cell.step_times, dtype=float).reshape(-1)

@@ -84,6 +84,7 @@ def orientation_goal_error_deg(cell: CellResult) -> float:
     "to each via-point counted by via_point_error and the via-point's orientation; "
     "max over them and count",
     "deg",
+    sub_better={"n_counted": "neutral"},
 )
 def orientation_via_point_error_deg(cell: CellResult) -> dict[str, float]:
     """``angle(Q(t_c), Q_v)`` [deg] per counted via-point, ``max`` and ``n_counted``.
@@ -109,13 +110,23 @@ def orientation_via_point_error_deg(cell: CellResult) -> dict[str, float]:
     return out
 
 
-@metric("angular_velocity_peak", "max_t ||ω|| (spatial angular velocity)", "rad/s")
+@metric(
+    "angular_velocity_peak",
+    "max_t ||ω|| (spatial angular velocity)",
+    "rad/s",
+    better="neutral",
+)
 def angular_velocity_peak(cell: CellResult) -> float:
     """Peak angular speed."""
     return float(np.max(np.linalg.norm(_pose(cell).omega, axis=1)))
 
 
-@metric("angular_acceleration_peak", "max_t ||ω̇|| (spatial angular acceleration)", "rad/s²")
+@metric(
+    "angular_acceleration_peak",
+    "max_t ||ω̇|| (spatial angular acceleration)",
+    "rad/s²",
+    better="neutral",
+)
 def angular_acceleration_peak(cell: CellResult) -> float:
     """Peak angular acceleration."""
     return float(np.max(np.linalg.norm(_pose(cell).domega, axis=1)))

@@ -1,22 +1,37 @@
-"""The metric registry.
+"""The metric registry, and what each metric declares about itself.
 
 A metric is a pure function of one :class:`dmpbench.scenarios.scenario.CellResult`
 (trajectory, scenario, demo, step times) returning a float or a mapping of
 sub-names to floats (``{"x": 1.0}`` from metric ``amplitude_ratio`` becomes the
 row ``amplitude_ratio.x``).  A metric that does not apply to a cell raises
 :class:`NotApplicable` with the reason; the runner records NaN and the note.
+
+Every metric declares (:func:`metric`) its units, which way is better for its
+rows (:data:`DIRECTIONS`: ``"lower"`` for errors, ``"higher"`` for scores and
+pass flags, ``"one"`` for ratios to the demonstration, ``"neutral"`` for values
+that only describe the run), per sub-row where they differ, and whether it is
+a timing (wall time: machine-dependent, left out of comparisons).  Reports read
+these declarations through :func:`direction` and :func:`is_timing`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any, Literal
 
+from ..registry import Registry, qualified_name
 from ..scenarios.scenario import CellResult
 
 MetricValue = float | Mapping[str, float]
 MetricFn = Callable[[CellResult], MetricValue]
+Direction = Literal["lower", "higher", "one", "neutral"]
+#: The directions a metric row can declare.
+DIRECTIONS: tuple[str, ...] = ("lower", "higher", "one", "neutral")
+#: Entry-point group of metric plug-ins.
+METRICS_GROUP = "dmpbench.metrics"
 
 
 class NotApplicable(Exception):
@@ -25,31 +40,109 @@ class NotApplicable(Exception):
 
 @dataclass(frozen=True)
 class Metric:
-    """A registered metric."""
+    """A registered metric and its declaration.
+
+    Attributes
+    ----------
+    name : str
+        Registry name, the prefix of its rows (``name`` or ``name.sub``).
+    fn : callable
+        ``fn(cell) -> float | {sub: float}``.
+    description : str
+        One line (the function's docstring when not given).
+    units : str
+        Units of the rows, as shown in tables (``"m"``, ``"1"``, ``"m, m/s"``).
+    better : {"lower", "higher", "one", "neutral"}
+        Which way is better for the rows not named in ``sub_better``.
+    sub_better : mapping of str to str
+        Direction of particular sub-rows (``{"reached": "higher"}``).  A row
+        ``name.a.b`` takes the entry ``"a.b"``, else ``"a"``, else ``better``.
+    timing : bool
+        The rows measure wall time (not reproducible; comparisons leave them out).
+    """
 
     name: str
     fn: MetricFn
     description: str
     units: str
+    better: Direction = "lower"
+    sub_better: Mapping[str, Direction] = field(default_factory=dict)
+    timing: bool = False
 
-
-_METRICS: dict[str, Metric] = {}
-
-
-def _load_plugins() -> None:
-    """Discover the ``dmpbench.metrics`` entry points once (lazily, on first lookup)."""
-    from .plugins import load_metric_plugins
-
-    load_metric_plugins()
+    def direction(self, sub: str = "") -> Direction:
+        """Which way is better for the row ``name.sub`` (``sub = ""``: the row ``name``)."""
+        while sub:
+            if sub in self.sub_better:
+                return self.sub_better[sub]
+            sub = sub.rpartition(".")[0]
+        return self.better
 
 
 def _qualified(fn: Callable[..., object]) -> str:
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
+    return qualified_name(fn) or f"{getattr(fn, '__module__', '?')}.{fn!r}"
 
 
-def metric(name: str, description: str = "", units: str = "") -> Callable[[MetricFn], MetricFn]:
-    """Decorator registering ``fn`` as metric ``name``.
+def _validate(m: Metric) -> None:
+    for how in (m.better, *m.sub_better.values()):
+        if how not in DIRECTIONS:
+            raise ValueError(
+                f"metric '{m.name}': unknown direction {how!r}; use one of {', '.join(DIRECTIONS)}"
+            )
 
+
+def _from_entry_point(ep_name: str, obj: Any) -> list[Metric]:
+    """A module registers its metrics on import; a function registers under ``ep_name``."""
+    if isinstance(obj, ModuleType):
+        return []  # importing the module registered its metrics
+    if not callable(obj):
+        raise TypeError(f"entry point must name a module or a function, got {obj!r}")
+    if any(m.fn is obj for m in METRICS.values()):
+        return []  # already registered by its @metric decorator
+    return [Metric(ep_name, obj, (obj.__doc__ or "").strip(), "")]
+
+
+#: The registered metrics by name (a :class:`dmpbench.registry.Registry`; the
+#: clash rule compares the functions).
+METRICS: Registry[Metric] = Registry(
+    "metric",
+    group=METRICS_GROUP,
+    from_entry_point=_from_entry_point,
+    validate=_validate,
+    definition=lambda m: m.fn,
+    describe=lambda m: _qualified(m.fn),
+)
+#: The live name -> :class:`Metric` mapping of :data:`METRICS`.
+_METRICS: dict[str, Metric] = METRICS.entries
+
+
+def metric(
+    name: str,
+    description: str = "",
+    units: str = "",
+    *,
+    better: Direction = "lower",
+    sub_better: Mapping[str, Direction] | None = None,
+    timing: bool = False,
+) -> Callable[[MetricFn], MetricFn]:
+    """Decorator registering ``fn`` as metric ``name`` with its declaration.
+
+    Parameters
+    ----------
+    name : str
+        The metric's name (its rows are ``name`` or ``name.<sub>``).
+    description : str
+        One line; default: the function's docstring.
+    units : str
+        Units shown in tables.
+    better : {"lower", "higher", "one", "neutral"}
+        Which way is better (default ``"lower"``: an error or a cost).
+    sub_better : mapping, optional
+        Directions of the sub-rows that differ from ``better`` (see :class:`Metric`).
+    timing : bool
+        The metric measures wall time.
+
+    Notes
+    -----
     Registering the same function again (or, after a module reload, the
     module-level function of the same module and qualified name) replaces the
     entry; lambdas and nested functions must be the identical object.
@@ -57,22 +150,17 @@ def metric(name: str, description: str = "", units: str = "") -> Callable[[Metri
     Raises
     ------
     ValueError
-        If ``name`` is empty, or another function is already registered under
-        it (a plug-in must not silently change a metric reports are built on).
+        If ``name`` is empty, a direction is unknown, or another function is
+        already registered under ``name`` (a plug-in must not silently change
+        a metric reports are built on).
     """
     if not name or not isinstance(name, str):
         raise ValueError(f"a metric needs a non-empty name, got {name!r}")
+    subs = dict(sub_better or {})
 
     def deco(fn: MetricFn) -> MetricFn:
-        existing = _METRICS.get(name)
-        if existing is not None and existing.fn is not fn:
-            where = _qualified(fn)
-            if "<" in where or _qualified(existing.fn) != where:  # <lambda>, <locals>
-                raise ValueError(
-                    f"metric name '{name}' is already registered by {_qualified(existing.fn)}; "
-                    f"cannot register {where} under it"
-                )
-        _METRICS[name] = Metric(name, fn, description or (fn.__doc__ or "").strip(), units)
+        text = description or (fn.__doc__ or "").strip()
+        METRICS.register(Metric(name, fn, text, units, better, subs, timing))
         return fn
 
     return deco
@@ -80,23 +168,41 @@ def metric(name: str, description: str = "", units: str = "") -> Callable[[Metri
 
 def unregister(name: str) -> None:
     """Remove the metric ``name`` from the registry (for tests and plug-in reloading)."""
-    _METRICS.pop(name, None)
+    METRICS.unregister(name)
 
 
 def get(name: str) -> Metric:
     """Return the metric ``name``; ``ValueError`` lists the known ones."""
-    if name not in _METRICS:
-        _load_plugins()
-    try:
-        return _METRICS[name]
-    except KeyError:
-        raise ValueError(f"unknown metric '{name}'; available: {', '.join(available())}") from None
+    return METRICS.get(name)
 
 
 def available() -> list[str]:
     """Sorted metric names (built-ins and plug-ins)."""
-    _load_plugins()
-    return sorted(_METRICS)
+    return METRICS.available()
+
+
+def _declared(row: str) -> tuple[Metric | None, str]:
+    """The metric a result row belongs to (None when not registered) and its sub-name."""
+    family, _, sub = row.partition(".")
+    if family not in METRICS:
+        METRICS.load_plugins()
+    return METRICS.entries.get(family), sub
+
+
+def direction(row: str) -> Direction:
+    """Which way is better for the result row ``row`` (``"goal_error.reached"``).
+
+    The declaration of its metric (:meth:`Metric.direction`); ``"lower"`` for a
+    row of a metric that is not registered.
+    """
+    m, sub = _declared(row)
+    return "lower" if m is None else m.direction(sub)
+
+
+def is_timing(row: str) -> bool:
+    """True for the rows of a metric declared ``timing`` (wall time)."""
+    m, _ = _declared(row)
+    return m is not None and m.timing
 
 
 def evaluate(cell: CellResult, names: list[str] | None = None) -> list[tuple[str, float, str]]:

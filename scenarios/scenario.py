@@ -13,11 +13,12 @@ and suites are named groups of scenarios (:func:`register_suite`).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
 
+from ..registry import Registry
 from ..variants import Demo, StoppingRule, Trajectory
 
 EventKind = Literal["goal", "via_points", "clear_via_points"]
@@ -202,46 +203,54 @@ class CellResult:
 # --------------------------------------------------------------------------- #
 # registries
 # --------------------------------------------------------------------------- #
-_SCENARIOS: dict[str, Scenario] = {}
+#: Entry-point group of scenario plug-ins.
+SCENARIOS_GROUP = "dmpbench.scenarios"
+
 _SUITES: dict[str, Callable[[], list[str]]] = {}
 _PROVIDERS: dict[str, Callable[[], Iterable[Scenario]]] = {}
 
 
-def register_provider(prefix: str, provide: Callable[[], Iterable[Scenario]]) -> None:
-    """Register scenarios lazily: ``provide()`` runs once, when a name starting with
-    ``prefix`` is looked up or the full list is asked for (large data-driven grids)."""
-    _PROVIDERS[prefix] = provide
+def _validate(scenario: Scenario) -> None:
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"register() expects a Scenario, got {type(scenario).__name__}")
+
+
+def _from_entry_point(ep_name: str, obj: Any) -> list[Scenario]:
+    """An entry point names a Scenario, or a callable returning one or an iterable of them."""
+    if not isinstance(obj, Scenario):
+        if not callable(obj):
+            raise TypeError(f"entry point must name a Scenario or a callable, got {obj!r}")
+        obj = obj()
+    items = [obj] if isinstance(obj, Scenario) else list(obj) if isinstance(obj, Iterable) else []
+    if not items or not all(isinstance(sc, Scenario) for sc in items):
+        raise TypeError(f"entry point '{ep_name}' did not give Scenario objects (got {obj!r})")
+    return items
 
 
 def _expand(prefix: str | None = None) -> None:
+    """Run the providers whose prefix ``prefix`` starts with (all for None), once each."""
     for key in [k for k in _PROVIDERS if prefix is None or prefix.startswith(k)]:
         provide = _PROVIDERS.pop(key)
         for scenario in provide():
             register(scenario)
 
 
-def _load_plugins() -> None:
-    """Discover the ``dmpbench.scenarios`` entry points once (lazily, on first lookup)."""
-    from .plugins import load_scenario_plugins
+#: The registered scenarios by name (a :class:`dmpbench.registry.Registry`).
+SCENARIOS: Registry[Scenario] = Registry(
+    "scenario",
+    group=SCENARIOS_GROUP,
+    from_entry_point=_from_entry_point,
+    validate=_validate,
+)
+SCENARIOS.add_source(_expand)
+#: The live name -> scenario mapping of :data:`SCENARIOS` (tests remove entries from it).
+_SCENARIOS: dict[str, Scenario] = SCENARIOS.entries
 
-    load_scenario_plugins()
 
-
-def _same_value(a: Any, b: Any) -> bool:
-    """Structural equality that also compares numpy arrays (``==`` on them is ambiguous)."""
-    if a is b:
-        return True
-    if type(a) is not type(b):
-        return False
-    if isinstance(a, np.ndarray):
-        return a.shape == b.shape and bool(np.array_equal(a, b))
-    if is_dataclass(a):
-        return all(_same_value(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
-    if isinstance(a, Mapping):
-        return a.keys() == b.keys() and all(_same_value(a[k], b[k]) for k in a)
-    if isinstance(a, (list, tuple)):
-        return len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b, strict=True))
-    return bool(a == b)
+def register_provider(prefix: str, provide: Callable[[], Iterable[Scenario]]) -> None:
+    """Register scenarios lazily: ``provide()`` runs once, when a name starting with
+    ``prefix`` is looked up or the full list is asked for (large data-driven grids)."""
+    _PROVIDERS[prefix] = provide
 
 
 def register(scenario: Scenario) -> Scenario:
@@ -256,45 +265,25 @@ def register(scenario: Scenario) -> Scenario:
         If ``scenario`` is not a :class:`Scenario`.
     ValueError
         If another definition is already registered under the name (a plug-in
-        must not silently replace a scenario that reports are built on).
+        must not silently replace a scenario that reports are built on); the
+        message names the fields in which they differ.
     """
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"register() expects a Scenario, got {type(scenario).__name__}")
-    existing = _SCENARIOS.get(scenario.name)
-    if existing is not None and not _same_value(existing, scenario):
-        what = f" ({existing.description})" if existing.description else ""
-        raise ValueError(
-            f"scenario name '{scenario.name}' is already registered with another "
-            f"definition{what}; choose another name"
-        )
-    _SCENARIOS[scenario.name] = scenario
-    return scenario
+    return SCENARIOS.register(scenario)
 
 
 def unregister(name: str) -> None:
     """Remove the scenario ``name`` from the registry (for tests and plug-in reloading)."""
-    _SCENARIOS.pop(name, None)
+    SCENARIOS.unregister(name)
 
 
 def get(name: str) -> Scenario:
     """Return the scenario ``name``; ``ValueError`` lists the known ones."""
-    if name not in _SCENARIOS:
-        _expand(name)
-    if name not in _SCENARIOS:
-        _load_plugins()
-    try:
-        return _SCENARIOS[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown scenario '{name}'; available: {', '.join(available())}"
-        ) from None
+    return SCENARIOS.get(name)
 
 
 def available() -> list[str]:
     """Sorted scenario names (built-ins, lazily provided grids and plug-ins)."""
-    _expand()
-    _load_plugins()
-    return sorted(_SCENARIOS)
+    return SCENARIOS.available()
 
 
 def register_suite(name: str, members: Iterable[str] | Callable[[], list[str]]) -> None:

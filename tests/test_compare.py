@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fnmatch
 import math
 from pathlib import Path
 
@@ -187,3 +188,52 @@ def test_real_runs_self_comparison_and_degraded_variant(
     flagged = set(cmp.regressions["metric"])
     assert any(m.startswith("goal_error") for m in flagged)
     assert np.isfinite(cmp.table["old"]).any()
+
+
+# --------------------------------------------------------------------------- #
+# the declared directions are the ones the former name patterns gave
+# --------------------------------------------------------------------------- #
+#: The name patterns ``reports/compare.py`` used before metrics declared their
+#: direction (checked in this order; anything else was "lower"), kept as the reference.
+_FORMER_PATTERNS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("neutral", ("*.demo_peak", "peak_velocity_ratio.peak", "peak_acceleration_ratio.peak",
+                 "angular_velocity_peak", "angular_acceleration_peak", "*.n_counted",
+                 "*.n_skipped", "*.typical", "motion_extent")),
+    ("higher", ("jerk.ldlj*", "*.ldlj", "mirroring.*", "mirroring", "*.reached", "*.passed")),
+    ("one", ("amplitude_ratio", "amplitude_ratio.*", "path_length_ratio", "path_length_ratio.*",
+             "peak_velocity_ratio", "peak_velocity_ratio.ratio", "peak_acceleration_ratio",
+             "peak_acceleration_ratio.ratio")),
+)  # fmt: skip
+
+
+def _former_direction(metric: str) -> str:
+    for how, patterns in _FORMER_PATTERNS:
+        if any(fnmatch.fnmatch(metric, p) for p in patterns):
+            return how
+    return "lower"
+
+
+def _committed_metric_names() -> list[str]:
+    root = Path(__file__).resolve().parents[1] / "results"
+    names: set[str] = set()
+    for suite in ("paper", "lasa", "pose"):
+        path = root / suite / "results.csv"
+        if path.is_file():
+            names |= set(pd.read_csv(path, usecols=["metric"])["metric"])
+    return sorted(names)
+
+
+def test_declared_directions_equal_the_former_patterns_on_committed_results() -> None:
+    names = _committed_metric_names()
+    assert len(names) > 100 and "goal_error.reached" in names
+    assert {n.split(".")[0] for n in names} <= set(metrics.available())  # all built-in
+    declared = metrics.registry.direction
+    got = {n: (declared(n), direction(n), _former_direction(n)) for n in names}
+    differ = {n: d for n, d in got.items() if len(set(d)) > 1}
+    assert not differ, differ
+
+
+def test_timing_is_declared() -> None:
+    assert metrics.get("us_per_step").timing
+    assert metrics.registry.is_timing("us_per_step.median")
+    assert not any(metrics.get(n).timing for n in metrics.available() if n != "us_per_step")

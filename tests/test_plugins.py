@@ -18,6 +18,7 @@ import dmpbench.scenarios.scenario as sreg
 import pytest
 from dmpbench.variants import plugins
 
+from dmpbench import plugins as loader
 from dmpbench import variants
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,9 +86,9 @@ def site(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     for name in set(variants.available()) - before[0]:
         variants.unregister(name)
     for name in set(sreg.available()) - before[1]:
-        sreg._SCENARIOS.pop(name)
+        sreg.unregister(name)
     for name in set(mreg.available()) - before[2]:
-        mreg._METRICS.pop(name)
+        mreg.unregister(name)
     for mod in set(sys.modules) - mods_before:
         if mod.startswith(("fakeplug", "dmpbench_plugin_", "dmpbench_linear")):
             del sys.modules[mod]
@@ -225,7 +226,8 @@ def test_generic_loader_runs_each_group_once(site: Path) -> None:
         group.load()
         assert len(seen) == 4
     finally:
-        plugins._GROUPS.pop("dmpbench.testgroup")
+        group.close()
+    assert "dmpbench.testgroup" not in {g.group for g in loader._GROUPS.values()}
 
 
 # --------------------------------------------------------------------------- #

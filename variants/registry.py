@@ -1,25 +1,55 @@
 """The variant registry: ``create(name, **params)`` and ``available()``.
 
 Built-in variants register themselves on import of :mod:`dmpbench.variants`; plug-ins
-register through :func:`register` (or the ``dmpbench.variants`` entry points).
+register through :func:`register` (or the ``dmpbench.variants`` entry points,
+discovered lazily on the first lookup).  The registry is a
+:class:`dmpbench.registry.Registry`: re-registering the same class (or, after a
+module reload, the class of the same module and qualified name) is fine,
+another class under a taken name raises ``ValueError`` naming both.
 """
 
 from __future__ import annotations
 
 from typing import Any, TypeVar
 
+from ..registry import Registry
 from .base import CAPABILITIES, Variant
 
 V = TypeVar("V", bound=type[Variant])
 
-_REGISTRY: dict[str, type[Variant]] = {}
+#: Entry-point group of variant plug-ins.
+VARIANTS_GROUP = "dmpbench.variants"
 
 
-def _load_plugins() -> None:
-    """Discover the ``dmpbench.variants`` entry points once (lazily, on first lookup)."""
-    from .plugins import load_variant_plugins
+def _validate(cls: type[Variant]) -> None:
+    if not (isinstance(cls, type) and issubclass(cls, Variant)):
+        raise TypeError(f"register() expects a Variant subclass, got {cls!r}")
+    name = cls.name
+    if not name or not isinstance(name, str):
+        raise ValueError(f"{cls.__name__} must set a non-empty class attribute 'name'")
+    unknown = set(cls.capabilities) - CAPABILITIES
+    if unknown:
+        raise ValueError(
+            f"variant '{name}' declares unknown capabilities {sorted(unknown)}; "
+            f"allowed: {sorted(CAPABILITIES)}"
+        )
 
-    load_variant_plugins()
+
+def _from_entry_point(ep_name: str, obj: Any) -> list[type[Variant]]:
+    """An entry point names a Variant subclass whose ``name`` is the entry-point name."""
+    if not (isinstance(obj, type) and issubclass(obj, Variant)):
+        raise TypeError(f"entry point must name a Variant subclass, got {obj!r}")
+    if obj.name != ep_name:
+        raise ValueError(
+            f"entry point name '{ep_name}' differs from {obj.__name__}.name '{obj.name}'"
+        )
+    return [obj]
+
+
+#: The registered variant classes by name.
+VARIANTS: Registry[type[Variant]] = Registry(
+    "variant", group=VARIANTS_GROUP, from_entry_point=_from_entry_point, validate=_validate
+)
 
 
 def register(cls: V) -> V:
@@ -33,28 +63,13 @@ def register(cls: V) -> V:
         If the name is empty, already taken by another class, or the
         capabilities contain unknown entries.
     """
-    if not (isinstance(cls, type) and issubclass(cls, Variant)):
-        raise TypeError(f"register() expects a Variant subclass, got {cls!r}")
-    name = cls.name
-    if not name or not isinstance(name, str):
-        raise ValueError(f"{cls.__name__} must set a non-empty class attribute 'name'")
-    unknown = set(cls.capabilities) - CAPABILITIES
-    if unknown:
-        raise ValueError(
-            f"variant '{name}' declares unknown capabilities {sorted(unknown)}; "
-            f"allowed: {sorted(CAPABILITIES)}"
-        )
-    existing = _REGISTRY.get(name)
-    if existing is not None and existing is not cls:
-        if (existing.__module__, existing.__qualname__) != (cls.__module__, cls.__qualname__):
-            raise ValueError(f"variant name '{name}' is already registered by {existing!r}")
-    _REGISTRY[name] = cls
+    VARIANTS.register(cls)
     return cls
 
 
 def unregister(name: str) -> None:
     """Remove ``name`` from the registry (for tests and plug-in reloading)."""
-    _REGISTRY.pop(name, None)
+    VARIANTS.unregister(name)
 
 
 def get(name: str) -> type[Variant]:
@@ -65,12 +80,7 @@ def get(name: str) -> type[Variant]:
     ValueError
         If no variant has that name (the message lists the available ones).
     """
-    if name not in _REGISTRY:
-        _load_plugins()
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        raise ValueError(f"unknown variant '{name}'; available: {', '.join(available())}") from None
+    return VARIANTS.get(name)
 
 
 def create(name: str, **params: Any) -> Variant:
@@ -80,5 +90,4 @@ def create(name: str, **params: Any) -> Variant:
 
 def available() -> list[str]:
     """Sorted names of the registered variants (built-ins and plug-ins)."""
-    _load_plugins()
-    return sorted(_REGISTRY)
+    return VARIANTS.available()
