@@ -1,37 +1,32 @@
 """The paper's figures (Figs. 1, 2, 3, 4) redrawn from a results directory.
 
-Figures read files only: the trajectory CSVs, the per-cell records
-(``cells/*.json``, for the predicted paths of Fig. 3) and the scenario
-definitions stored in ``meta.json`` (goals, events, scene geometry).  The demo
-is reloaded by name from the shipped data.  Each ``figure_*`` function returns
-a :class:`FigureResult` (PNG path, title, one line of reading computed from the
-plotted data) or None when the run holds none of the figure's scenarios.
+Figures read the run through :class:`dmpbench.scenarios.run.Run`: the
+trajectories, the cell records (the predicted paths of Fig. 3) and the
+scenario definitions stored in ``meta.json``, rebuilt as
+:class:`~dmpbench.scenarios.scenario.Scenario` objects (goals, events, scene
+geometry in ``extras``).  The demo is reloaded by name from the shipped data.
+Each ``figure_*`` function returns a :class:`FigureResult` (PNG path, title,
+one line of reading computed from the plotted data) or None when the run holds
+none of the figure's scenarios.
 
-Matplotlib runs with the non-interactive Agg backend.
+Figures are drawn on :class:`matplotlib.figure.Figure` objects (no pyplot, no
+backend switch), so importing this module leaves matplotlib's state alone.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from ..scenarios import demos
-from ..scenarios.runner import (
-    CELLS_DIR,
-    TRAJECTORIES_DIR,
-    cell_key,
-    read_trajectory,
-)
+from ..scenarios.run import Run
+from ..scenarios.scenario import Scenario
 from ..variants.base import Demo, Trajectory, finite_differences
 from ..variants.gmp import GMP
 
@@ -63,53 +58,22 @@ class FigureResult:
     reading: str
 
 
-class RunData:
-    """Read access to one results directory (trajectories, cell records, scenarios)."""
-
-    def __init__(self, run_dir: str | Path) -> None:
-        self.dir = Path(run_dir)
-        meta_path = self.dir / "meta.json"
-        if not meta_path.is_file():
-            raise FileNotFoundError(f"{meta_path} not found: not a dmpbench results directory")
-        self.meta: dict[str, Any] = json.loads(meta_path.read_text())
-        self.scenarios: dict[str, dict[str, Any]] = self.meta.get("scenarios", {})
-
-    def trajectory(self, scenario: str, variant: str) -> Trajectory | None:
-        """The trajectory of a cell, or None if it did not run."""
-        path = self.dir / TRAJECTORIES_DIR / scenario / f"{variant}.csv"
-        return read_trajectory(path) if path.is_file() else None
-
-    def record(self, scenario: str, variant: str) -> dict[str, Any] | None:
-        """The cell record (``cells/<scenario>__<variant>.json``)."""
-        path = self.dir / CELLS_DIR / f"{cell_key(scenario, variant)}.json"
-        return json.loads(path.read_text()) if path.is_file() else None
-
-    def demo(self, scenario: str) -> Demo:
-        """The demo of ``scenario`` (reloaded by name, as the run did)."""
-        sc = self.scenarios[scenario]
-        return demos.load(sc["demo"], derivative=sc.get("demo_derivative", "forward"))
-
-    def has(self, scenario: str) -> bool:
-        return scenario in self.scenarios
-
-
 def _style(variant: str, **over: Any) -> dict[str, Any]:
     st = dict(STYLES.get(variant, {"lw": 1.2, "label": variant}))
     st.update(over)
     return st
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def _save(fig: Figure, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
-    plt.close(fig)
     return path
 
 
 # --------------------------------------------------------------------------- #
 # Fig. 1
 # --------------------------------------------------------------------------- #
-def figure_1(run: RunData, out_dir: Path) -> FigureResult | None:
+def figure_1(run: Run, out_dir: Path) -> FigureResult | None:
     """Fig. 1: three 1-DoF cases, position/velocity/acceleration, demo dash-dot.
 
     The classical DMP of the first case is drawn with the scenario's
@@ -118,12 +82,13 @@ def figure_1(run: RunData, out_dir: Path) -> FigureResult | None:
     cases = [sc for sc in FIG1_SCENARIOS if run.has(sc)]
     if not cases:
         return None
-    fig, axes = plt.subplots(len(cases), 3, figsize=(13, 3.1 * len(cases)), squeeze=False)
+    fig = Figure(figsize=(13, 3.1 * len(cases)))
+    axes = fig.subplots(len(cases), 3, squeeze=False)
     facts: list[str] = []
     for row, name in enumerate(cases):
         sc = run.scenarios[name]
         demo = run.demo(name)
-        scale_map = sc.get("extras", {}).get("display_scale", {})
+        scale_map = sc.extras.get("display_scale", {})
         for col, (attr, ylabel) in enumerate((("y", "y"), ("dy", "ẏ"), ("ddy", "ÿ"))):
             ax = axes[row, col]
             ax.plot(demo.t, getattr(demo, attr)[:, 0], **DEMO_STYLE)
@@ -137,12 +102,12 @@ def figure_1(run: RunData, out_dir: Path) -> FigureResult | None:
                     label = f"{label}/{1 / k:g}" if (1 / k).is_integer() else f"{label}×{k:g}"
                 ax.plot(tr.t, k * getattr(tr, attr)[:, 0], **_style(v, label=label))
             if col == 0:
-                ax.axhline(sc["goal"][0], color="tab:red", lw=0.8, ls="--", label="g")
+                ax.axhline(sc.goal[0], color="tab:red", lw=0.8, ls="--", label="g")
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
             if row == len(cases) - 1:
                 ax.set_xlabel("t [s]")
-        axes[row, 0].set_title(f"{sc.get('figure', '')}: {name}", loc="left", fontsize=10)
+        axes[row, 0].set_title(f"{sc.figure}: {name}", loc="left", fontsize=10)
         axes[row, 0].legend(fontsize=8, loc="best")
         facts.append(_fig1_fact(run, name))
     fig.suptitle("Fig. 1: DMP++ versus classical DMP (1 DoF)")
@@ -151,7 +116,7 @@ def figure_1(run: RunData, out_dir: Path) -> FigureResult | None:
     return FigureResult(path, "Fig. 1: 1-DoF DMP++ vs classical DMP", "; ".join(facts) + ".")
 
 
-def _fig1_fact(run: RunData, name: str) -> str:
+def _fig1_fact(run: Run, name: str) -> str:
     parts = []
     for v in FIG1_VARIANTS:
         tr = run.trajectory(name, v)
@@ -166,13 +131,13 @@ def _fig1_fact(run: RunData, name: str) -> str:
 # --------------------------------------------------------------------------- #
 # Fig. 2
 # --------------------------------------------------------------------------- #
-def figure_2(run: RunData, out_dir: Path, axis: int = 2) -> FigureResult | None:
+def figure_2(run: Run, out_dir: Path, axis: int = 2) -> FigureResult | None:
     """Fig. 2: four targets; 3-D paths (top) and z velocity/acceleration (bottom)."""
     cases = [sc for sc in FIG2_SCENARIOS if run.has(sc)]
     if not cases:
         return None
     ncol = len(cases)
-    fig = plt.figure(figsize=(4.2 * ncol, 10))
+    fig = Figure(figsize=(4.2 * ncol, 10))
     zmax: dict[str, list[str]] = {}
     for col, name in enumerate(cases):
         sc = run.scenarios[name]
@@ -180,7 +145,7 @@ def figure_2(run: RunData, out_dir: Path, axis: int = 2) -> FigureResult | None:
         ax3 = fig.add_subplot(3, ncol, col + 1, projection="3d")
         axv = fig.add_subplot(3, ncol, ncol + col + 1)
         axa = fig.add_subplot(3, ncol, 2 * ncol + col + 1)
-        y0 = demo.y0 if sc.get("y0") is None else np.asarray(sc["y0"])
+        y0 = sc.start(demo)
         ax3.plot(*demo.y.T, color="grey", ls=":", lw=1.5, label="demo")
         axv.plot(demo.t, demo.dy[:, axis], **DEMO_STYLE)
         axa.plot(demo.t, demo.ddy[:, axis], **DEMO_STYLE)
@@ -195,9 +160,9 @@ def figure_2(run: RunData, out_dir: Path, axis: int = 2) -> FigureResult | None:
             axa.plot(tr.t, tr.ddy[:, axis], **st)
             zmax.setdefault(st["label"], []).append(f"{tr.y[:, axis].max():.3f}")
         ax3.scatter(*y0, color="tab:green", marker="o", s=30, label="y0")
-        ax3.scatter(*sc["goal"], color="tab:red", marker="x", s=40, label="g")
+        ax3.scatter(*sc.goal, color="tab:red", marker="x", s=40, label="g")
         ax3.scatter(*demo.goal, color="hotpink", marker="x", s=40, label="g_d")
-        ax3.set_title(f"({sc.get('extras', {}).get('target_id', col)}) {name}", fontsize=9)
+        ax3.set_title(f"({sc.extras.get('target_id', col)}) {name}", fontsize=9)
         ax3.set_xlabel("x")
         ax3.set_ylabel("y")
         ax3.set_zlabel("z")
@@ -234,7 +199,7 @@ def _position_at(obj: Mapping[str, Any], t: float) -> np.ndarray:
     return np.asarray(pos, dtype=float)
 
 
-def _draw_box(ax: plt.Axes, obj: Mapping[str, Any], t: float, **kw: Any) -> None:
+def _draw_box(ax: Axes, obj: Mapping[str, Any], t: float, **kw: Any) -> None:
     """The box: floor and two walls (open at the top)."""
     c = _position_at(obj, t)
     w, h = obj["width"], obj["height"]
@@ -243,37 +208,38 @@ def _draw_box(ax: plt.Axes, obj: Mapping[str, Any], t: float, **kw: Any) -> None
     ax.plot(xs, ys, **kw)
 
 
-def _draw_obstacle(ax: plt.Axes, obj: Mapping[str, Any], t: float, **kw: Any) -> None:
+def _draw_obstacle(ax: Axes, obj: Mapping[str, Any], t: float, **kw: Any) -> None:
     c = _position_at(obj, t)
     w, h = obj["width"], obj["height"]
     ax.add_patch(Rectangle((c[0] - w / 2, c[1]), w, h, **kw))
 
 
-def _via_points_at(sc: Mapping[str, Any], t: float) -> np.ndarray:
-    """Via-points in force before a step starting at ``t`` (all groups)."""
-    groups: dict[str, list] = {}
-    for e in sc.get("events", []):
-        fires = t > e["t"] + 1e-12 if e.get("strict") else t >= e["t"] - 1e-12
-        if not fires:
+def via_point_groups_at(sc: Scenario, t: float = float("inf")) -> dict[str, np.ndarray]:
+    """The via-point groups in force before a step starting at ``t`` (default: at the end).
+
+    Events apply in time order with the runner's firing rule (:meth:`Event.due`):
+    a ``via_points`` event replaces its group's points, ``clear_via_points``
+    removes the group.  Groups keep the order in which they first appeared.
+    """
+    groups: dict[str, np.ndarray] = {}
+    for e in sc.events:
+        if not e.due(t, sc.dt) or e.group is None:
             continue
-        if e["kind"] == "via_points":
-            groups[e["group"]] = e["points"]
-        elif e["kind"] == "clear_via_points":
-            groups.pop(e["group"], None)
-    pts = [p for g in groups.values() for p in g]
-    return np.asarray(pts, dtype=float).reshape(-1, 2) if pts else np.empty((0, 2))
+        if e.kind == "via_points":
+            groups[e.group] = np.atleast_2d(np.asarray(e.points, dtype=float))
+        elif e.kind == "clear_via_points":
+            groups.pop(e.group, None)
+    return groups
 
 
-def _final_goal(sc: Mapping[str, Any]) -> np.ndarray:
-    g = sc["goal"]
-    for e in sc.get("events", []):
-        if e["kind"] == "goal":
-            g = e["goal"]
-    return np.asarray(g, dtype=float)
+def _via_points_at(sc: Scenario, t: float) -> np.ndarray:
+    """Via-points in force before a step starting at ``t`` (all groups, 2-D)."""
+    pts = list(via_point_groups_at(sc, t).values())
+    return np.concatenate(pts).reshape(-1, 2) if pts else np.empty((0, 2))
 
 
-def _scene(ax: plt.Axes, sc: Mapping[str, Any], t: float, faded: bool = False) -> None:
-    ex = sc.get("extras", {})
+def _scene(ax: Axes, sc: Scenario, t: float, faded: bool = False) -> None:
+    ex = sc.extras
     alpha = 0.35 if faded else 1.0
     if "obstacle" in ex:
         _draw_obstacle(ax, ex["obstacle"], t, facecolor="0.6", edgecolor="0.3", alpha=alpha * 0.7)
@@ -296,30 +262,31 @@ def _scene(ax: plt.Axes, sc: Mapping[str, Any], t: float, faded: bool = False) -
 # --------------------------------------------------------------------------- #
 # Fig. 3
 # --------------------------------------------------------------------------- #
-def figure_3(run: RunData, out_dir: Path) -> FigureResult | None:
+def figure_3(run: Run, out_dir: Path) -> FigureResult | None:
     """Fig. 3: DMP++ predicted paths before/after each event, executed path so far."""
     if not run.has(VP_SCENARIO):
         return None
     rec = run.record(VP_SCENARIO, "dmp_pp")
     tr = run.trajectory(VP_SCENARIO, "dmp_pp")
-    if rec is None or tr is None or not rec.get("info", {}).get("predicted_paths"):
+    if rec is None or tr is None or not rec.predicted_paths:
         return None
     sc = run.scenarios[VP_SCENARIO]
-    snaps = rec["info"]["predicted_paths"]
-    times = sorted({s["t"] for s in snaps})
-    fig, axes = plt.subplots(1, len(times), figsize=(5.2 * len(times), 4.4), squeeze=False)
+    snaps = rec.predicted_paths
+    times = sorted({s.t for s in snaps})
+    fig = Figure(figsize=(5.2 * len(times), 4.4))
+    axes = fig.subplots(1, len(times), squeeze=False)
     for ax, t in zip(axes[0], times, strict=True):
-        before = next((s for s in snaps if s["t"] == t and s["when"] == "before"), None)
-        after = next((s for s in snaps if s["t"] == t and s["when"] == "after"), None)
-        _scene(ax, sc, t - sc["dt"], faded=True)  # in force at the previous step
+        before = next((s for s in snaps if s.t == t and s.when == "before"), None)
+        after = next((s for s in snaps if s.t == t and s.when == "after"), None)
+        _scene(ax, sc, t - sc.dt, faded=True)  # in force at the previous step
         _scene(ax, sc, t)  # after the event
         done = tr.t <= t + 1e-12
         ax.plot(tr.y[done, 0], tr.y[done, 1], color="tab:blue", lw=2, label="executed")
         if before is not None:
-            p = np.asarray(before["path"])
+            p = before.path
             ax.plot(p[:, 0], p[:, 1], color="cyan", ls="--", lw=1.5, label="predicted (before)")
         if after is not None:
-            p = np.asarray(after["path"])
+            p = after.path
             ax.plot(
                 p[:, 0], p[:, 1], color="lightskyblue", ls="--", lw=2, label="predicted (after)"
             )
@@ -332,7 +299,7 @@ def figure_3(run: RunData, out_dir: Path) -> FigureResult | None:
     fig.suptitle("Fig. 3: DMP++ re-plans at each via-point/target event")
     fig.tight_layout()
     path = _save(fig, out_dir / "fig3_dmp_pp_predictions.png")
-    g = _final_goal(sc)
+    g = sc.final_goal()
     vp_err = _via_point_path_errors(sc, tr)
     reading = (
         f"events at t = {', '.join(f'{t:.3f}' for t in times)} s; the executed DMP++ path ends "
@@ -342,22 +309,20 @@ def figure_3(run: RunData, out_dir: Path) -> FigureResult | None:
     return FigureResult(path, "Fig. 3: DMP++ predicted paths at the events", reading)
 
 
-def _via_point_path_errors(sc: Mapping[str, Any], tr: Trajectory) -> list[float]:
+def _via_point_path_errors(sc: Scenario, tr: Trajectory) -> list[float]:
     """Distance of the path to each via-point, for points still in force when passed.
 
     A group's points count from their event time until the group is replaced;
     the distance is the minimum over that time window (metrics.md M9).
     """
-    events = sc.get("events", [])
+    events = sc.events
     errs = []
     for i, e in enumerate(events):
-        if e["kind"] != "via_points":
+        if e.kind != "via_points":
             continue
-        t_end = next(
-            (f["t"] for f in events[i + 1 :] if f.get("group") == e["group"]), float("inf")
-        )
-        window = (tr.t >= e["t"]) & (tr.t <= t_end + 1e-9)
-        for p in e["points"]:
+        t_end = next((f.t for f in events[i + 1 :] if f.group == e.group), float("inf"))
+        window = (tr.t >= e.t) & (tr.t <= t_end + 1e-9)
+        for p in e.points or ():
             d = np.linalg.norm(tr.y[window] - np.asarray(p), axis=1)
             if len(d) and np.argmin(d) < len(d) - 1:  # reached within the window
                 errs.append(float(d.min()))
@@ -375,7 +340,7 @@ def _demo_norms(demo: Demo, duration: float, t: np.ndarray) -> tuple[np.ndarray,
     return np.linalg.norm(dy, axis=1), np.linalg.norm(ddy, axis=1)
 
 
-def figure_4(run: RunData, out_dir: Path) -> FigureResult | None:
+def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
     """Fig. 4: final 2-D paths of DMP++ and VMP; ||ẏ||, ||ÿ|| (forward differences) vs demo."""
     if not run.has(VP_SCENARIO):
         return None
@@ -385,8 +350,8 @@ def figure_4(run: RunData, out_dir: Path) -> FigureResult | None:
     if not trs:
         return None
     demo = run.demo(VP_SCENARIO)
-    duration = sc.get("duration") or demo.duration
-    fig = plt.figure(figsize=(13, 5))
+    duration = sc.commanded_duration(demo)
+    fig = Figure(figsize=(13, 5))
     axp = fig.add_subplot(1, 2, 1)
     axv = fig.add_subplot(2, 2, 2)
     axa = fig.add_subplot(2, 2, 4)
@@ -435,7 +400,7 @@ LIMITS_VARIANTS = ("mpc_dmp_pp", "mpc_classical")
 POSE_VARIANT = "dmp_pp_pose"
 
 
-def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
+def figure_6(run: Run, out_dir: Path) -> FigureResult | None:
     """Fig. 6: DMP++ and classical-scaling references through the kinematic-limits MPC."""
     from .figures_limits import figure_limits
 
@@ -446,14 +411,13 @@ def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
     trs = {v: tr for v, tr in trs.items() if tr is not None}
     if not trs:
         return None
-    extras = sc.get("extras", {})
+    extras = sc.extras
     limits = extras["limits"]
     demo = run.demo(LIMITS_SCENARIO)
-    duration = sc.get("duration") or demo.duration
+    duration = sc.commanded_duration(demo)
     path = out_dir / "fig6_kinematic_limits.png"
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig = figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path)
-    plt.close(fig)
+    figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path)
     vmax = limits["velocity"][1]
     parts = [
         f"{_style(v, label=v)['label']}: peak |ẏ| {np.abs(tr.dy).max():.3g} m/s "
@@ -463,23 +427,17 @@ def figure_6(run: RunData, out_dir: Path) -> FigureResult | None:
     return FigureResult(path, "Fig. 6: kinematic limits with the MPC", "; ".join(parts) + ".")
 
 
-def final_via_point_groups(sc: Mapping[str, Any]) -> dict[str, np.ndarray]:
+def final_via_point_groups(sc: Scenario) -> dict[str, np.ndarray]:
     """The points of every via-point group in force at the end of the run, by group.
 
     Events apply in order: a ``via_points`` event replaces its group's points,
     ``clear_via_points`` removes the group.  Groups keep the order in which
     they first appeared (e.g. ``target``, then ``obstacle``).
     """
-    groups: dict[str, np.ndarray] = {}
-    for e in sc.get("events", []):
-        if e["kind"] == "via_points":
-            groups[e["group"]] = np.atleast_2d(np.asarray(e["points"], dtype=float))
-        elif e["kind"] == "clear_via_points":
-            groups.pop(e["group"], None)
-    return groups
+    return via_point_groups_at(sc)
 
 
-def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
+def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
     """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms.
 
     Draws the final points of every via-point group (the box's ``target``
@@ -491,26 +449,25 @@ def figure_pose(run: RunData, out_dir: Path) -> list[FigureResult]:
     results = []
     for name, sc in run.scenarios.items():
         tr = run.trajectory(name, POSE_VARIANT)
-        if "orientation" not in sc.get("requires", ()) or tr is None:
+        if "orientation" not in sc.requires or tr is None:
             continue
         groups = final_via_point_groups(sc)
         path = out_dir / f"pose_{name}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
-        fig = draw(tr, run.demo(name), sc.get("extras"), groups or None, path=path)
-        plt.close(fig)
-        err = float(np.linalg.norm(tr.y[-1, :3] - _final_goal(sc)[:3]))
-        reading = f"{sc.get('description', name)}: DMP++ ends {err:.1e} m from the final target"
+        draw(tr, run.demo(name), sc.extras, groups or None, path=path)
+        err = float(np.linalg.norm(tr.y[-1, :3] - sc.final_goal()[:3]))
+        reading = f"{sc.description or name}: DMP++ ends {err:.1e} m from the final target"
         if groups:
             drawn = ", ".join(f"{g} ({len(p)})" for g, p in groups.items())
             reading += f"; via-point groups drawn: {drawn}"
-        if "obstacle" in sc.get("extras", {}):
+        if "obstacle" in sc.extras:
             reading += "; the obstacle is the grey block"
         results.append(FigureResult(path, f"Pose: {name}", reading + "."))
     return results
 
 
 #: The figures of a report, in order (a function returns one result, a list, or None).
-FIGURES: Sequence[Callable[[RunData, Path], FigureResult | list[FigureResult] | None]] = (
+FIGURES: Sequence[Callable[[Run, Path], FigureResult | list[FigureResult] | None]] = (
     figure_1,
     figure_2,
     figure_3,
@@ -520,9 +477,9 @@ FIGURES: Sequence[Callable[[RunData, Path], FigureResult | list[FigureResult] | 
 )
 
 
-def write_figures(run_dir: str | Path, out_dir: str | Path) -> list[FigureResult]:
-    """Draw every figure whose scenarios are in ``run_dir`` into ``out_dir``."""
-    run = RunData(run_dir)
+def write_figures(run_dir: str | Path | Run, out_dir: str | Path) -> list[FigureResult]:
+    """Draw every figure whose scenarios are in ``run_dir`` (path or open run) into ``out_dir``."""
+    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
     out = Path(out_dir)
     results = []
     for fn in FIGURES:

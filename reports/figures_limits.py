@@ -3,7 +3,8 @@
 :func:`figure_limits` takes trajectory CSVs written by the runner
 (``trajectories/kinematic_limits/<variant>.csv``) or :class:`Trajectory`
 objects, the limits mapping of ``scenario.extras["limits"]`` and the via-points
-``((s, y), ...)``; the demo is drawn time-normalised to ``T_f``.
+``((s, y), ...)``; the demo is drawn time-normalised to ``T_f``.  Drawn on a
+:class:`matplotlib.figure.Figure` (no pyplot).
 """
 
 from __future__ import annotations
@@ -12,13 +13,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
-from ..scenarios.runner import read_trajectory
+from ..scenarios.store import read_trajectory
 from ..variants.base import Demo, Trajectory
 from ..variants.limits import ORDERS, KinematicLimits
 
@@ -35,7 +33,7 @@ def figure_limits(
     demo: Demo | None = None,
     duration: float | None = None,
     path: str | Path | None = None,
-) -> plt.Figure:
+) -> Figure:
     """Draw the three Fig. 6 panels; save to ``path`` when given.
 
     Parameters
@@ -54,7 +52,8 @@ def figure_limits(
     trajs = {k: read_trajectory(v) if isinstance(v, str | Path) else v for k, v in runs.items()}
     lim = KinematicLimits.from_spec(limits, 1)
     T = duration or (demo.duration if demo is not None else 5.0)
-    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
+    fig = Figure(figsize=(7, 7.5))
+    axes = fig.subplots(3, 1, sharex=True)
     units = ("[m]", "[m/s]", "[m/s²]")
     for o, ax in enumerate(axes):
         if demo is not None:

@@ -1,6 +1,7 @@
 """Pose figures (paper Figs. 9-11): the 3-D oriented path with frames, and velocity norms.
 
-Reads runner trajectory CSVs of pose variants: ``y_0..y_6`` is the pose
+Drawn on :class:`matplotlib.figure.Figure` objects (no pyplot).  Reads the
+trajectory CSVs of pose variants: ``y_0..y_6`` is the pose
 ``[x, y, z, qw, qx, qy, qz]``, ``dy``/``ddy`` its time derivatives (see
 :mod:`dmpbench.variants.pose`); ``ω = 2 vec(Q̇ * Q̄)``.
 """
@@ -11,14 +12,11 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from ..scenarios.runner import read_trajectory
+from ..scenarios.store import read_trajectory
 from ..variants import quaternion as qt
 from ..variants.base import Trajectory
 from ..variants.pose import PoseDemo, PoseTrajectory
@@ -100,7 +98,7 @@ def figure_pose(
     via_points: np.ndarray | Mapping[str, np.ndarray] | None = None,
     n_frames: int = 8,
     path: str | Path | None = None,
-) -> plt.Figure:
+) -> Figure:
     """Oriented 3-D path (frames along it, demo dotted, via-points, obstacle) and ||ṗ||, ||ω||.
 
     Parameters
@@ -129,7 +127,7 @@ def figure_pose(
     tr = read_trajectory(trajectory) if isinstance(trajectory, str | Path) else trajectory
     pt = PoseTrajectory.from_trajectory(tr)
     groups = _via_point_groups(via_points)
-    fig = plt.figure(figsize=(11, 5))
+    fig = Figure(figsize=(11, 5))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(*pt.position.T, color="tab:blue", label="executed")
     idx = np.linspace(0, len(pt.t) - 1, n_frames).astype(int)

@@ -9,8 +9,10 @@
     out_dir/tables/...        reports.tables.write_tables output (CSV, Markdown, LaTeX)
     out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
 
-Everything is read from files (``results.csv``, ``meta.json``, trajectory CSVs,
-cell records); no live objects.
+Everything is read from the run directory through
+:mod:`dmpbench.scenarios.store` / :mod:`dmpbench.scenarios.run` (``results.csv``
+under the store's NaN rule, ``meta.json``, trajectories, cell records); no live
+objects.
 
 The report owns ``out_dir/tables/`` and ``out_dir/figures/``: before writing,
 it deletes the files of the kinds it generates there (:data:`GENERATED`), so
@@ -21,7 +23,6 @@ file behind.  Other files in those directories are left alone.
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
 from collections.abc import Iterable
@@ -30,7 +31,9 @@ from typing import Any
 
 import pandas as pd
 
-from ..scenarios.runner import META_FILE, RESULTS_FILE
+from ..scenarios import store
+from ..scenarios.run import open_run
+from ..scenarios.store import META_FILE, RESULTS_FILE
 from .figures import FigureResult, write_figures
 
 INDEX = "index.md"
@@ -46,13 +49,12 @@ TIMING_METRICS = frozenset({"us_per_step"})
 
 
 def read_results(run_dir: str | Path) -> pd.DataFrame:
-    """Read ``results.csv`` of a results directory (notes as strings, NaN kept)."""
-    path = Path(run_dir) / RESULTS_FILE
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: not a dmpbench results directory")
-    df = pd.read_csv(path, dtype={"note": str}, keep_default_na=False, na_values={"value": [""]})
-    df["value"] = pd.to_numeric(df["value"], errors="coerce")
-    return df
+    """Read ``results.csv`` of a run directory (:func:`dmpbench.scenarios.store.read_results`).
+
+    Notes are strings (``""`` when empty); ``value`` is float, NaN by the
+    store's NaN rule.
+    """
+    return store.read_results(run_dir)
 
 
 def is_timing_metric(metric: str) -> bool:
@@ -120,6 +122,8 @@ def provenance(meta: dict[str, Any]) -> str:
     code = meta.get("code", {})
     commit = code.get("git_commit") or "n/a"
     dirty = " (with uncommitted changes)" if code.get("git_dirty") else ""
+    if code.get("sources"):
+        dirty += f", sources `{code['sources']}`"
     mach = meta.get("machine", {})
     pk = meta.get("packages", {})
     pkgs = ", ".join(f"{k} {v}" for k, v in pk.items())
@@ -182,15 +186,13 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     run = Path(run_dir)
     out = Path(out_dir)
     df = read_results(run)
-    meta_path = run / META_FILE
-    if not meta_path.is_file():
-        raise FileNotFoundError(f"{meta_path} not found: not a dmpbench results directory")
-    meta = json.loads(meta_path.read_text())
+    data = open_run(run)  # FileNotFoundError without meta.json
+    meta = data.meta
     out.mkdir(parents=True, exist_ok=True)
     clear_generated(out)
     _copy(run / RESULTS_FILE, out / RESULTS_FILE)
-    _copy(meta_path, out / META_FILE)
-    figs = write_figures(run, out / FIGURES_DIR)
+    _copy(run / META_FILE, out / META_FILE)
+    figs = write_figures(data, out / FIGURES_DIR)
     tables = write_tables(df, out / TABLES_DIR)
     n_cells = len(meta.get("cells", {}))
     n_ok = sum(1 for c in meta.get("cells", {}).values() if c["status"] == "ok")

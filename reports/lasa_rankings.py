@@ -1,0 +1,133 @@
+"""Rankings of the variants per metric over a sweep (the LASA report's tables).
+
+Statistics of a metric for a variant run over the cells where it has a value
+(NaN rows are counted, not averaged).  "Better" follows
+:func:`dmpbench.reports.compare.direction`; variants are ranked by the mean
+*badness* (``value``, ``-value`` or ``|value - 1|``), ties broken by the
+median badness; "worst" is the cell value of largest badness.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .compare import direction
+from .tables import _describe, _safe_stem, _validated, to_latex, to_markdown
+
+#: How each direction reads in captions.
+BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "closest to 1 is best"}
+
+
+def badness(values: np.ndarray | pd.Series, how: str) -> np.ndarray:
+    """How bad values are for a metric of direction ``how`` (``lower``/``higher``/``one``)."""
+    v = np.asarray(values, dtype=float)
+    if how == "lower":
+        return v
+    if how == "higher":
+        return -v
+    if how == "one":
+        return np.abs(v - 1.0)
+    raise ValueError(f"unknown direction {how!r} (use 'lower', 'higher' or 'one')")
+
+
+def ranking(
+    results: pd.DataFrame, metric: str, variants: Sequence[str] | None = None
+) -> pd.DataFrame:
+    """Mean, median and worst of ``metric`` over the sweep per variant, best variant first.
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results (``scenario, variant, metric, value, note``).
+    metric : str
+        A metric row, e.g. ``"shape_error.norm"``.
+    variants : sequence of str, optional
+        Variants to rank (default: all in ``results``, first-appearance order).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``variant``; columns ``rank`` (1 = best; NaN for a variant
+        without any value), ``mean``, ``median``, ``worst``, ``mean |r-1|``
+        (only for ratios, the ranking key), ``cells`` (values averaged) and
+        ``n/a`` (NaN rows).
+
+    Raises
+    ------
+    ValueError
+        If ``metric`` is not in ``results``.
+
+    Notes
+    -----
+    ``n/a`` counts the variant's cells (scenarios in ``results``) without a
+    value of ``metric``: a cell that did not run has one NaN row for the whole
+    metric family (e.g. ``shape_error``), not one per sub-row.
+    """
+    df = _validated(results)
+    if metric not in set(df["metric"]):
+        raise ValueError(f"metric '{metric}' not in results")
+    how = direction(metric)
+    names = list(variants) if variants is not None else list(dict.fromkeys(df["variant"]))
+    n_cells = df.groupby("variant")["scenario"].nunique()
+    sub = df[df["metric"] == metric]
+    rows: dict[str, dict[str, float]] = {}
+    keys: dict[str, tuple[float, float]] = {}
+    for v in names:
+        vals = sub.loc[sub["variant"] == v, "value"].to_numpy(dtype=float)
+        ok = vals[np.isfinite(vals)]
+        row = {"mean": math.nan, "median": math.nan, "worst": math.nan}
+        if how == "one":
+            row["mean |r-1|"] = math.nan
+        if ok.size:
+            bad = badness(ok, how)
+            row.update(mean=float(ok.mean()), median=float(np.median(ok)))
+            row["worst"] = float(ok[int(np.argmax(bad))])
+            if how == "one":
+                row["mean |r-1|"] = float(bad.mean())
+            keys[v] = (float(bad.mean()), float(np.median(bad)))
+        row["cells"] = float(ok.size)
+        row["n/a"] = float(n_cells.get(v, 0) - ok.size)
+        rows[v] = row
+    order = sorted(keys, key=lambda v: (*keys[v], v))
+    ranked = order + [v for v in names if v not in keys]
+    table = pd.DataFrame.from_dict(rows, orient="index").reindex(ranked)
+    table.insert(0, "rank", [float(order.index(v) + 1) if v in keys else math.nan for v in ranked])
+    table.index.name = "variant"
+    return table
+
+
+def write_rankings(
+    results: pd.DataFrame, out_dir: Path, metrics: Sequence[str], variants: Sequence[str]
+) -> dict[str, pd.DataFrame]:
+    """Write ``ranking_<metric>.csv/.md/.tex`` for every metric; return the tables."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tables: dict[str, pd.DataFrame] = {}
+    for m in metrics:
+        table = ranking(results, m, variants)
+        stem = f"ranking_{_safe_stem(m)}"
+        caption = f"Ranking over the LASA sweep ({BETTER[direction(m)]}) -- {_describe(m)}"
+        table.to_csv(out / f"{stem}.csv", na_rep="n/a", float_format="%.10g")
+        md = f"### {caption}\n\n" + to_markdown(table)
+        (out / f"{stem}.md").write_text(md, encoding="utf-8")
+        (out / f"{stem}.tex").write_text(
+            to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
+        )
+        tables[m] = table
+    return tables
+
+
+def rank_summary(rankings: dict[str, pd.DataFrame], variants: Sequence[str]) -> pd.DataFrame:
+    """Variant x metric table of ranks plus the mean rank (NaN ranks skipped), best first."""
+    table = pd.DataFrame(
+        {m: t["rank"].reindex(list(variants)) for m, t in rankings.items()}, index=list(variants)
+    )
+    table["mean rank"] = table.mean(axis=1, skipna=True)
+    table = table.sort_values(["mean rank"], kind="stable")
+    table.index.name = "variant"
+    return table
