@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= results/paper
 
-.PHONY: help install test lint reproduce bench bench-gate bench-baseline clean
+.PHONY: help install test test-min typecheck lint reproduce bench bench-gate bench-baseline clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
@@ -24,6 +24,26 @@ lint: $(STAMP) ## ruff check and format check
 
 test: $(STAMP) lint ## ruff + the test suite
 	$(BIN)/python -m pytest -q
+
+typecheck: $(STAMP) ## mypy over the dmpbench package (a symlink tree of it in build/typecheck)
+	$(BIN)/python .ci/typecheck.py
+
+# The oldest versions pyproject.toml declares, exactly: every `name>=X` installed as `name==X`
+# (.ci/lower_bounds.py writes the constraints); what they pull in resolves as usual.
+MIN_VENV  := .venv-min
+MIN_BIN   := $(MIN_VENV)/bin
+MIN_STAMP := $(MIN_VENV)/.installed
+
+$(MIN_STAMP): pyproject.toml .ci/lower_bounds.py
+	rm -rf $(MIN_VENV)
+	$(PYTHON) -m venv $(MIN_VENV)
+	$(PYTHON) .ci/lower_bounds.py --extras dev,lasa,dask > $(MIN_VENV)/constraints.txt
+	$(MIN_BIN)/pip install --quiet -c $(MIN_VENV)/constraints.txt -e '.[dev,lasa,dask]'
+	$(MIN_BIN)/pip check
+	touch $(MIN_STAMP)
+
+test-min: $(MIN_STAMP) ## the test suite on the declared lower bounds of every dependency (.venv-min)
+	$(MIN_BIN)/python -m pytest -q $(MIN_PYTEST_ARGS)
 
 reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 	$(BIN)/dmpbench reproduce --out $(OUT)
@@ -53,4 +73,4 @@ bench-baseline: $(STAMP) ## refresh the committed benchmark baseline (on a quiet
 	$(BIN)/python tests/benchmarks/gate.py .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
 
 clean: ## remove the virtual environment and caches
-	rm -rf $(VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info
+	rm -rf $(VENV) $(MIN_VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info
