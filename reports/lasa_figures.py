@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from ..scenarios.run import Run
 from ..scenarios.scenario import Scenario
 from .compare import direction
-from .figures import DEMO_STYLE, STYLES, FigureResult, _save, _style
+from .figures_style import DEMO_STYLE, STYLES, FigureResult, _save, _style
 from .lasa_rankings import BETTER, badness
 from .tables import _validated, format_value
 

@@ -2,7 +2,7 @@
 
 An executor maps a picklable function over the sweep's cells and yields the
 results as they finish, in any order.  Cells are computed without touching the
-file system (:func:`dmpbench.scenarios.runner.compute_cell`) and written by the process
+file system (:func:`dmpbench.scenarios.sweep.compute_cell`) and written by the process
 that drives the sweep, so a cluster needs no shared disk and the results do
 not depend on the executor.
 

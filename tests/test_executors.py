@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 from dmpbench.reports.cli import main
 from dmpbench.scenarios.executors import DaskExecutor, LocalExecutor, make_executor
-from dmpbench.scenarios.runner import run_sweep
+from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench import metrics
 

@@ -25,7 +25,8 @@ from dmpbench.reports.figures import STYLES
 from dmpbench.reports.lasa_report import LASA_METRICS, build_lasa_report, ranking
 from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.runner import run_cell, run_sweep
+from dmpbench.scenarios.cell import run_cell
+from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench.source import committed_results_dir, repository_root
 

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from dmpbench.reports.report import build_report, clear_generated, read_results
 from dmpbench.reports.tables import _safe_stem
-from dmpbench.scenarios.runner import RESULTS_FILE, run_sweep
+from dmpbench.scenarios.store import RESULTS_FILE
+from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench import metrics
 
