@@ -21,11 +21,10 @@ This module imports no layer; the layers create their registries from it.
 from __future__ import annotations
 
 import inspect
+import sys
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import fields, is_dataclass
 from typing import Any, Generic, TypeVar
-
-import numpy as np
 
 from .plugins import EntryPointGroup, PluginError
 
@@ -62,7 +61,8 @@ def same_value(a: Any, b: Any) -> bool:
         return same_definition(a, b)
     if type(a) is not type(b):
         return False
-    if isinstance(a, np.ndarray):
+    np = sys.modules.get("numpy")  # not imported here: an array means numpy is loaded
+    if np is not None and isinstance(a, np.ndarray):
         return a.shape == b.shape and bool(np.array_equal(a, b))
     if is_dataclass(a):
         return all(same_value(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))

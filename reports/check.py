@@ -4,8 +4,13 @@
 variant (default: all registered ones), prints each report and exits 1 if any
 check failed.  :func:`add_plugin_argument` / :func:`load_plugins` give any
 subcommand a repeatable ``--plugin FILE.py`` option that imports module files
-registering variants, scenarios or metrics (:func:`dmpbench.variants.plugins.load_plugin_file`),
+registering variants, scenarios or metrics (:func:`dmpbench.plugins.load_plugin_file`),
 and report entry-point plug-ins that failed to load.
+
+The command line (:mod:`dmpbench.reports.cli`) lists the command with
+:func:`add_arguments` and :func:`run`; this module does not import it.  User
+errors are raised as ``ValueError``, which the command line prints as
+``dmpbench: error: ...`` (exit code 2).
 """
 
 from __future__ import annotations
@@ -13,8 +18,6 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-
-from .cli import CLIError, Command, register_command
 
 #: Exit code when a variant does not conform.
 EXIT_NONCONFORMING = 1
@@ -35,17 +38,17 @@ def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
 def load_plugins(args: argparse.Namespace) -> list[str]:
     """Import the ``--plugin`` files and every plug-in layer; return plug-in failures.
 
-    A ``--plugin`` file that cannot be imported is a user error (``CLIError``);
+    A ``--plugin`` file that cannot be imported is a user error (``ValueError``);
     a broken *installed* plug-in is only reported (one line per plug-in on
     stderr), so that the rest of the suite stays usable.
     """
-    from ..variants import plugins
+    from .. import plugins
 
     for path in getattr(args, "plugin", None) or []:
         try:
             plugins.load_plugin_file(path)
         except (ValueError, ImportError) as exc:
-            raise CLIError(str(exc)) from exc
+            raise ValueError(str(exc)) from exc
     from .. import variants
     from ..metrics import registry as metric_registry
     from ..scenarios import scenario as scenario_registry
@@ -59,20 +62,22 @@ def load_plugins(args: argparse.Namespace) -> list[str]:
     return errors
 
 
-def _check_args(p: argparse.ArgumentParser) -> None:
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``dmpbench check``."""
     p.add_argument("names", nargs="*", metavar="NAME", help="variants to check (default: all)")
     p.add_argument("--quiet", action="store_true", help="print failures and the verdict only")
     add_plugin_argument(p)
 
 
-def _check(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Execute ``dmpbench check``: 0 if every variant conforms, else :data:`EXIT_NONCONFORMING`."""
     from .. import variants
     from ..variants import check_variant
 
     load_plugins(args)
     names = args.names or variants.available()
     if not names:
-        raise CLIError("no variants registered")
+        raise ValueError("no variants registered")
     reports = [check_variant(name) for name in names]
     for rep in reports:
         if args.quiet:
@@ -82,10 +87,3 @@ def _check(args: argparse.Namespace) -> int:
         else:
             print(rep.format())
     return 0 if all(r.passed for r in reports) else EXIT_NONCONFORMING
-
-
-register_command(
-    Command(
-        "check", "check variants against the Variant contract (conformance)", _check_args, _check
-    )
-)

@@ -1,14 +1,17 @@
 """The ``dmpbench`` command line.
 
-Subcommands are registered modularly: a :class:`Command` is a name, a one-line
-help, a function adding its arguments to an ``argparse`` sub-parser and a
-function running it.  Built-in commands are defined here; another module adds
-one with :func:`register_command` and is listed in :data:`COMMAND_MODULES`
-(imported lazily when the parser is built; a listed module that does not exist
-yet is skipped)::
+This module is the one place that wires the command line: it lists every
+subcommand (:data:`BUILTIN_COMMANDS`) and builds the parser (:func:`build_parser`).
+A :class:`Command` is a name, a one-line help, a function adding its arguments
+to an ``argparse`` sub-parser and a function running it; the modules
+implementing commands (:mod:`dmpbench.reports.check`,
+:mod:`dmpbench.reports.compare`) export those two functions and do not import
+this module.  Commands live in :data:`COMMANDS`, a
+:class:`dmpbench.registry.Registry`; code that embeds dmpbench (a plug-in, a
+development tool) adds one before calling :func:`main`::
 
-    from .cli import Command, register_command
-    register_command(Command("check", "verify ...", add_arguments, run))
+    from dmpbench.reports.cli import Command, main, register_command
+    register_command(Command("hello", "say hello", add_arguments, run))
 
 Errors a user can cause (unknown names, missing directories, bad values) are
 reported on stderr as ``dmpbench: error: ...`` with exit code 2, without a
@@ -28,19 +31,16 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..registry import Registry
 from ..source import committed_results_dir
+from . import check
+from .check import add_plugin_argument, load_plugins
 
 # The variants work on tiny matrices (N ~ 30): BLAS threads only add overhead and
 # oversubscribe the cores that the sweep's worker processes use.  Set before numpy
 # is imported; a value the user exported wins.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
-
-#: Modules that register extra subcommands (``check``, ``compare``, ...).
-COMMAND_MODULES: list[str] = [
-    "dmpbench.reports.check",
-    "dmpbench.reports.compare",
-]
 
 #: Exit code of usage and input errors.
 EXIT_USAGE = 2
@@ -72,26 +72,26 @@ class Command:
     run: Callable[[argparse.Namespace], int]
 
 
-_COMMANDS: dict[str, Command] = {}
+def _validate(command: Command) -> None:
+    if not command.name or " " in command.name:
+        raise ValueError(f"invalid command name {command.name!r}")
+
+
+#: The subcommands by name, in registration order (the order of ``dmpbench --help``).
+COMMANDS: Registry[Command] = Registry(
+    "command", validate=_validate, describe=lambda c: f"the command running {c.run.__qualname__}"
+)
 
 
 def register_command(command: Command) -> Command:
-    """Add (or replace) a subcommand."""
-    if not command.name or " " in command.name:
-        raise ValueError(f"invalid command name {command.name!r}")
-    _COMMANDS[command.name] = command
-    return command
+    """Add a subcommand (the same command again is fine; another under a taken name
+    raises ``ValueError``)."""
+    return COMMANDS.register(command)
 
 
 def commands() -> list[Command]:
-    """The registered subcommands, extra modules included, in registration order."""
-    for mod in COMMAND_MODULES:
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:  # the module exists but one of its imports is missing
-                raise
-    return list(_COMMANDS.values())
+    """The registered subcommands, in registration order."""
+    return COMMANDS.values()
 
 
 # --------------------------------------------------------------------------- #
@@ -104,19 +104,6 @@ def _load_registries() -> None:
         scenarios,  # noqa: F401
         variants,  # noqa: F401
     )
-
-
-def _add_plugin_argument(p: argparse.ArgumentParser) -> None:
-    from .check import add_plugin_argument
-
-    add_plugin_argument(p)
-
-
-def _load_plugins(args: argparse.Namespace) -> list[str]:
-    """Import ``--plugin`` files and report broken installed plug-ins."""
-    from .check import load_plugins
-
-    return load_plugins(args)
 
 
 def _select_scenarios(args: argparse.Namespace) -> list[str]:
@@ -157,7 +144,7 @@ def _sweep(
 
     from ..metrics.registry import available, evaluate
     from ..scenarios.executors import make_executor
-    from ..scenarios.runner import run_sweep
+    from ..scenarios.sweep import run_sweep
 
     # the explicit metric list is stored with every cell: resume refuses another one
     metric_names = list(metric_names) if metric_names is not None else available()
@@ -229,12 +216,12 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="dask.distributed scheduler address, e.g. tcp://10.0.0.5:8786 (with --executor dask)",
     )
-    _add_plugin_argument(p)
+    add_plugin_argument(p)
 
 
 def _run(args: argparse.Namespace) -> int:
     _load_registries()
-    _load_plugins(args)
+    load_plugins(args)
     names = _select_scenarios(args)
     var = _select_variants(args)
     if args.executor == "dask" and not args.scheduler:
@@ -265,7 +252,7 @@ def _list_args(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help=f"list every scenario of large suites (over {LIST_SUITE_LIMIT} members) too",
     )
-    _add_plugin_argument(p)
+    add_plugin_argument(p)
 
 
 #: Suites with more members than this are summarised in one line by ``list``.
@@ -274,7 +261,7 @@ LIST_SUITE_LIMIT = 50
 
 def _list(args: argparse.Namespace) -> int:
     _load_registries()
-    broken = _load_plugins(args)
+    broken = load_plugins(args)
     from .. import variants
     from ..metrics import registry as mreg
     from ..scenarios import scenario as sc
@@ -509,7 +496,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-for _cmd in (
+def _compare_args(p: argparse.ArgumentParser) -> None:
+    from . import compare  # pandas: only when the parser is built
+
+    compare.add_arguments(p)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from . import compare
+
+    return compare.run(args)
+
+
+#: Every subcommand of ``dmpbench``, in the order of ``dmpbench --help``.
+BUILTIN_COMMANDS: tuple[Command, ...] = (
     Command("run", "run scenarios x variants into a results directory", _run_args, _run),
     Command("list", "list variants, scenarios, suites and metrics", _list_args, _list),
     Command(
@@ -521,7 +521,15 @@ for _cmd in (
         _reproduce_args,
         _reproduce,
     ),
-):
+    Command(
+        "check",
+        "check variants against the Variant contract (conformance)",
+        check.add_arguments,
+        check.run,
+    ),
+    Command("compare", "compare two run directories metric by metric", _compare_args, _compare),
+)
+for _cmd in BUILTIN_COMMANDS:
     register_command(_cmd)
 
 

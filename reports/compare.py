@@ -13,16 +13,19 @@ value, the new value, the change and a verdict:
   than the threshold;
 * ``unchanged``, ``added`` (only in B), ``removed`` (only in A).
 
-"Worse" follows the metric's direction (:func:`direction`): most metrics are
-errors (lower is better); scores and pass flags are better high (LDLJ, the
+"Worse" follows the direction each metric declares (:func:`direction`, read
+from :func:`dmpbench.metrics.metric`'s ``better``/``sub_better``): most metrics
+are errors (lower is better); scores and pass flags are better high (LDLJ, the
 mirroring sign/correlation, ``goal_error.reached``, ``via_point_error.passed``);
 the ratios to the demonstration are best at 1 (``amplitude_ratio.*``,
 ``path_length_ratio``, ``peak_*_ratio.ratio``); and values that only describe
 the run (absolute peaks such as ``peak_velocity_ratio.peak`` and
 ``.demo_peak``, counts such as ``via_point_error.n_counted``, the typical step
-change of the jump metrics, the motion extent) are neutral.  Timing metrics are ignored by default
-(``--ignore``): machines differ, and timing regressions are gated by
-``dmpbench bench-gate`` with calibrated ratios instead.
+change of the jump metrics, the motion extent) are neutral.  A row of a metric
+that is not registered counts as an error.  Metrics declared ``timing``
+(``us_per_step``) are left out by default (``--ignore`` replaces that):
+machines differ, and timing regressions are gated by the repository's
+benchmark gate with calibrated ratios instead.
 """
 
 from __future__ import annotations
@@ -37,64 +40,24 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-#: Metric name patterns of informational values with no better direction
-#: (checked first): absolute peaks, counts, typical step sizes, extents.
-NEUTRAL: tuple[str, ...] = (
-    "*.demo_peak",
-    "peak_velocity_ratio.peak",
-    "peak_acceleration_ratio.peak",
-    "angular_velocity_peak",
-    "angular_acceleration_peak",
-    "*.n_counted",
-    "*.n_skipped",
-    "*.typical",
-    "motion_extent",
-)
-#: Metric name patterns where higher is better (scores and pass flags, 1 = pass).
-HIGHER_IS_BETTER: tuple[str, ...] = (
-    "jerk.ldlj*",
-    "*.ldlj",
-    "mirroring.*",
-    "mirroring",
-    "*.reached",
-    "*.passed",
-)
-#: Metric name patterns whose ideal value is 1 (ratios to the demonstration only:
-#: ``acceleration_jump.ratio`` is a jump over the typical step, lower is better).
-BEST_AT_ONE: tuple[str, ...] = (
-    "amplitude_ratio",
-    "amplitude_ratio.*",
-    "path_length_ratio",
-    "path_length_ratio.*",
-    "peak_velocity_ratio",
-    "peak_velocity_ratio.ratio",
-    "peak_acceleration_ratio",
-    "peak_acceleration_ratio.ratio",
-)
-#: Patterns ignored unless ``--ignore`` is given explicitly.
-DEFAULT_IGNORE: tuple[str, ...] = ("us_per_step*",)
+from ..metrics import registry as metric_registry
 
 KEYS = ["scenario", "variant", "metric"]
 
 
 def direction(metric: str) -> str:
-    """Which way is better for ``metric``.
+    """Which way is better for the result row ``metric`` (e.g. ``"goal_error.reached"``).
 
     Returns
     -------
     str
-        ``"neutral"`` (:data:`NEUTRAL`, no better direction), ``"higher"``
-        (:data:`HIGHER_IS_BETTER`), ``"one"`` (:data:`BEST_AT_ONE`) or
-        ``"lower"`` (everything else: errors, violations, costs), checked in
-        that order.
+        ``"lower"`` (errors, violations, costs), ``"higher"`` (scores, pass
+        flags), ``"one"`` (ratios to the demonstration) or ``"neutral"`` (no
+        better direction), as the metric declares it
+        (:func:`dmpbench.metrics.registry.direction`); ``"lower"`` for a
+        metric that is not registered.
     """
-    if any(fnmatch.fnmatch(metric, p) for p in NEUTRAL):
-        return "neutral"
-    if any(fnmatch.fnmatch(metric, p) for p in HIGHER_IS_BETTER):
-        return "higher"
-    if any(fnmatch.fnmatch(metric, p) for p in BEST_AT_ONE):
-        return "one"
-    return "lower"
+    return metric_registry.direction(metric)
 
 
 def _badness(value: float, how: str) -> float:
@@ -163,7 +126,7 @@ def compare_runs(
     run_b: str | Path,
     threshold: float = 0.1,
     atol: float = 1e-9,
-    ignore: tuple[str, ...] = DEFAULT_IGNORE,
+    ignore: tuple[str, ...] | None = None,
 ) -> Comparison:
     """Join two runs and give each ``(scenario, variant, metric)`` a verdict.
 
@@ -175,8 +138,9 @@ def compare_runs(
         Relative change (of the metric's badness) that counts as a change.
     atol : float
         Absolute changes at or below this are never flagged.
-    ignore : tuple of str
-        ``fnmatch`` patterns of metric names to leave out.
+    ignore : tuple of str, optional
+        ``fnmatch`` patterns of metric names to leave out; default: the rows
+        of metrics declared ``timing`` (:func:`dmpbench.metrics.registry.is_timing`).
 
     Returns
     -------
@@ -185,8 +149,13 @@ def compare_runs(
     if not threshold >= 0:
         raise ValueError(f"threshold must be >= 0, got {threshold!r}")
 
+    def left_out(metric: str) -> bool:
+        if ignore is None:
+            return metric_registry.is_timing(metric)
+        return any(fnmatch.fnmatch(metric, p) for p in ignore)
+
     def kept(df: pd.DataFrame) -> pd.DataFrame:
-        drop = df["metric"].map(lambda m: any(fnmatch.fnmatch(m, p) for p in ignore))
+        drop = df["metric"].map(left_out)
         return df[~drop.astype(bool)]
 
     a, b = kept(read_results(run_a)), kept(read_results(run_b))
@@ -281,7 +250,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         default=None,
         metavar="PATTERN",
-        help="metric name pattern to leave out (repeatable; default: us_per_step*)",
+        help="metric name pattern to leave out (repeatable; default: the timing metrics)",
     )
     p.add_argument("--changed-only", action="store_true", help="print only changed rows")
     p.add_argument("--markdown", type=Path, help="also write the comparison as Markdown here")
@@ -291,27 +260,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Execute ``dmpbench compare``."""
-    from .cli import CLIError
-
-    ignore = tuple(args.ignore) if args.ignore is not None else DEFAULT_IGNORE
-    try:
-        cmp = compare_runs(args.run_a, args.run_b, args.threshold, args.atol, ignore)
-    except (FileNotFoundError, ValueError) as exc:
-        raise CLIError(str(exc)) from exc
+    """Execute ``dmpbench compare`` (a missing or malformed run raises ``FileNotFoundError``
+    or ``ValueError``, which the command line reports as a user error)."""
+    ignore = tuple(args.ignore) if args.ignore is not None else None
+    cmp = compare_runs(args.run_a, args.run_b, args.threshold, args.atol, ignore)
     print(to_text(cmp, args.changed_only), end="")
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
         args.markdown.write_text(to_markdown(cmp, args.changed_only))
     return 1 if args.fail_on_regression and len(cmp.regressions) else 0
-
-
-def _register() -> None:
-    from .cli import Command, register_command
-
-    register_command(
-        Command("compare", "compare two run directories metric by metric", add_arguments, run)
-    )
-
-
-_register()

@@ -123,7 +123,7 @@ def test_commands_are_registered_modularly(capsys):
         assert cli.main(["_test_hello", "--name", "dmp"]) == 0
         assert seen == ["dmp"]
     finally:
-        cli._COMMANDS.pop("_test_hello")
+        cli.COMMANDS.unregister("_test_hello")
     names = [c.name for c in cli.commands()]
     assert names[:4] == ["run", "list", "report", "reproduce"]
 

@@ -1,9 +1,10 @@
-"""The package's import structure: one import name, layers pointing one way.
+"""The package's import structure: one import name, layers pointing one way, no cycles.
 
 ``dmpbench`` is assembled from the repository folders ``dmpbench/`` (the root),
 ``variants/``, ``scenarios/``, ``metrics/`` and ``reports/``; imports point one
-way, variants <- scenarios <- metrics <- reports, and nothing imports a layer
-under its bare folder name (``import variants``), which would load a second copy.
+way, variants <- scenarios <- metrics <- reports, the modules' import graph is
+acyclic, and nothing imports a layer under its bare folder name (``import
+variants``), which would load a second copy.
 """
 
 from __future__ import annotations
@@ -53,6 +54,74 @@ def _imports(path: Path) -> set[str]:
     return names
 
 
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports, from every import statement in its file.
+
+    Imports inside functions and under ``if TYPE_CHECKING:`` count: a lazy import
+    is still a dependency, and a cycle through one is a cycle in the design
+    (it only moves the failure from import time to call time).  ``from P import
+    name`` depends on the module ``P.name`` when that is a module, else on ``P``
+    itself.  The implicit import of a module's parent packages is not an edge:
+    a package's ``__init__`` importing its submodules is its structure.
+    """
+    files = {_module_name(p): p for p in _package_files()}
+    graph: dict[str, set[str]] = {}
+    for module, path in files.items():
+        package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+        edges: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Import):
+                edges |= {alias.name for alias in node.names if alias.name in files}
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    base = importlib.util.resolve_name("." * node.level + base, package)
+                for alias in node.names:
+                    if f"{base}.{alias.name}" in files:
+                        edges.add(f"{base}.{alias.name}")
+                    elif base in files:
+                        edges.add(base)
+        graph[module] = edges - {module}
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str]:
+    """One import cycle ``[a, b, ..., a]`` of ``graph``, or ``[]`` when it is acyclic."""
+    done: set[str] = set()
+    path: list[str] = []
+    on_path: set[str] = set()
+
+    def visit(node: str) -> list[str]:
+        path.append(node)
+        on_path.add(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt in on_path:
+                return [*path[path.index(nxt) :], nxt]
+            if nxt not in done and (cycle := visit(nxt)):
+                return cycle
+        on_path.discard(path.pop())
+        done.add(node)
+        return []
+
+    for start in sorted(graph):
+        if start not in done and (cycle := visit(start)):
+            return cycle
+    return []
+
+
+def test_the_module_import_graph_is_acyclic() -> None:
+    """No two package modules import each other, directly or through others, even lazily."""
+    graph = import_graph()
+    assert "dmpbench.variants.registry" in graph["dmpbench.variants.plugins"]
+    cycle = find_cycle(graph)
+    assert not cycle, "import cycle: " + " -> ".join(cycle)
+
+
+def test_the_cycle_finder_finds_cycles() -> None:
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": set(), "c": {"a", "b"}}) == []
+
+
 def _layer(name: str) -> str | None:
     parts = name.split(".")
     if parts[0] == "dmpbench" and len(parts) > 1 and parts[1] in LAYERS:
@@ -82,7 +151,8 @@ def test_the_package_root_imports_no_layer() -> None:
 
 
 def _python_files() -> list[Path]:
-    skip = {".venv", ".git", "build", "results"}
+    venvs = {cfg.parent.name for cfg in ROOT.glob("*/pyvenv.cfg")}  # .venv and the like
+    skip = {".venv", ".git", "build", "results", *venvs}
     return sorted(
         p
         for p in ROOT.rglob("*.py")
