@@ -165,7 +165,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     Parameters
     ----------
     run_dir : path
-        Output of ``dmpbench run`` / :func:`dmpbench.scenarios.runner.run_sweep`.
+        Output of ``dmpbench run`` / :func:`dmpbench.scenarios.sweep.run_sweep`.
     out_dir : path
         Report directory (created).  Generated files left in its ``tables/``
         and ``figures/`` by an earlier build are deleted first

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from dmpbench.reports.cli import main
 from dmpbench.reports.compare import compare_runs, direction, to_markdown
-from dmpbench.scenarios.runner import run_sweep
+from dmpbench.scenarios.sweep import run_sweep
 from dmpbench.variants.dmp_pp import DMPPlusPlus
 
 from dmpbench import metrics, variants

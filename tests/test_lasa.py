@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from dmpbench.scenarios import demos, lasa
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.runner import run_cell
+from dmpbench.scenarios.cell import run_cell
 
 
 def test_lasa_demo_source_loads_in_metres() -> None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from dmpbench.scenarios import demos
 from dmpbench.scenarios import limits as fig6
-from dmpbench.scenarios.runner import run_cell
+from dmpbench.scenarios.cell import run_cell
 from dmpbench.scenarios.scenario import get
 from dmpbench.variants.check import synthetic_demo
 from dmpbench.variants.limits import KinematicLimits, MPCFailure, MPCSettings, horizon_grid

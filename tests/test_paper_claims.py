@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.reports.report import read_results
-from dmpbench.scenarios.runner import read_trajectory
+from dmpbench.scenarios.store import read_trajectory
 
 
 @pytest.fixture(scope="module")

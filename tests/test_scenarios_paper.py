@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from dmpbench.scenarios import demos, paper
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.runner import scenario_to_dict
+from dmpbench.scenarios.serial import scenario_to_dict
 from dmpbench.variants.base import FIXED_DURATION
 
 PAPER_GRID = [

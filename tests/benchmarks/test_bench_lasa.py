@@ -22,7 +22,8 @@ from functools import partial
 from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.runner import CellSpec, compute_cell, run_cell
+from dmpbench.scenarios.cell import run_cell
+from dmpbench.scenarios.sweep import CellSpec, compute_cell
 
 SCENARIO = "lasa_Sine_ring04"
 
