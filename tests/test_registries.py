@@ -185,3 +185,143 @@ def test_rediscovering_plugin_scenarios_is_not_a_clash(site: Path) -> None:
     plugins.reset()  # discovery runs again (tests, new installs)
     assert "fake_fresh" in sreg.available()
     assert plugins.plugin_errors() == []
+
+
+# --------------------------------------------------------------------------- #
+# the one registry type
+# --------------------------------------------------------------------------- #
+def test_every_registry_is_the_one_registry_type() -> None:
+    from dmpbench.reports import cli
+    from dmpbench.variants.registry import VARIANTS
+
+    from dmpbench.registry import Registry
+
+    for reg in (VARIANTS, sreg.SCENARIOS, mreg.METRICS, cli.COMMANDS):
+        assert isinstance(reg, Registry)
+    groups = [r.plugins.group for r in (VARIANTS, sreg.SCENARIOS, mreg.METRICS) if r.plugins]
+    assert groups == ["dmpbench.variants", "dmpbench.scenarios", "dmpbench.metrics"]
+
+
+def test_the_clash_rule_of_the_generic_registry() -> None:
+    from dmpbench.registry import Registry
+
+    @dataclasses.dataclass(frozen=True)
+    class Thing:
+        name: str
+        value: object = 0
+
+    reg: Registry[Thing] = Registry("thing")
+    first = reg.register(Thing("a", np.array([1.0, 2.0])))
+    reg.register(Thing("a", np.array([1.0, 2.0])))  # the same definition: replaces, no clash
+    assert reg.get("a") is not first and reg.available() == ["a"]
+    clash = r"thing name 'a' is already registered by Thing 'a'; cannot register Thing 'a' "
+    with pytest.raises(ValueError, match=clash + r"under it \(they differ in: value\)"):
+        reg.register(Thing("a", np.array([1.0, 3.0])))
+    with pytest.raises(ValueError, match="unknown thing 'b'; available: a"):
+        reg.get("b")
+    with pytest.raises(ValueError, match="non-empty name"):
+        reg.register(Thing(""))
+    reg.unregister("a")
+    assert "a" not in reg and reg.available() == []
+
+
+def test_registry_sources_run_lazily_before_plugins() -> None:
+    from dmpbench.registry import Registry
+
+    @dataclasses.dataclass(frozen=True)
+    class Thing:
+        name: str
+
+    calls: list[str | None] = []
+    reg: Registry[Thing] = Registry("thing")
+    reg.add_source(lambda name: calls.append(name) or reg.register(Thing("lazy")))
+    assert reg.get("lazy").name == "lazy" and calls == ["lazy"]
+    assert reg.get("lazy") and calls == ["lazy"]  # found: no source consulted
+    assert reg.available() == ["lazy"] and calls == ["lazy", None]
+
+
+def test_a_variant_clash_names_both_classes() -> None:
+    from dmpbench import variants
+
+    class ClassicalDMP(variants.Variant):  # an impostor under the built-in's name
+        name = "dmp"
+
+    with pytest.raises(ValueError, match="variant name 'dmp' is already registered by ") as exc:
+        variants.register(ClassicalDMP)
+    assert "dmpbench.variants.dmp.ClassicalDMP" in str(exc.value)
+    assert "<locals>.ClassicalDMP under it" in str(exc.value)
+    assert variants.get("dmp").__module__ == "dmpbench.variants.dmp"
+
+
+def test_a_command_clash_raises_and_the_same_command_again_is_fine() -> None:
+    from dmpbench.reports import cli
+
+    run = cli.COMMANDS.get("run")
+    assert cli.register_command(run) is run
+    assert cli.register_command(dataclasses.replace(run)) is not None  # an equal definition
+    with pytest.raises(ValueError, match="command name 'run' is already registered"):
+        cli.register_command(dataclasses.replace(run, run=lambda args: 0))
+    assert cli.COMMANDS.get("run").run is run.run
+    with pytest.raises(ValueError, match="invalid command name"):
+        cli.register_command(dataclasses.replace(run, name="two words"))
+
+
+# --------------------------------------------------------------------------- #
+# metrics describe themselves
+# --------------------------------------------------------------------------- #
+def test_metric_declarations_cover_sub_rows(scratch: list[str]) -> None:
+    assert mreg.direction("goal_error.position") == "lower"
+    assert mreg.direction("goal_error.reached") == "higher"
+    assert mreg.direction("amplitude_ratio.overscaling") == "one"
+    assert mreg.direction("mirroring.sign.x") == "higher"
+    assert mreg.direction("peak_velocity_ratio.demo_peak") == "neutral"
+    assert mreg.direction("no_such_metric.x") == "lower"  # not registered: an error
+    scratch.append("_test_declared")
+    subs = {"spread": "neutral", "spread.worst": "lower"}
+    mreg.metric("_test_declared", "a score", "1", better="higher", sub_better=subs)(lambda c: 1.0)
+    m = mreg.get("_test_declared")
+    assert (m.better, m.timing, m.units) == ("higher", False, "1")
+    assert [m.direction(s) for s in ("", "x", "spread", "spread.x", "spread.worst")] == [
+        "higher", "higher", "neutral", "neutral", "lower",
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="unknown direction 'up'"):
+        mreg.metric("_test_bad_direction", better="up")(lambda cell: 1.0)  # type: ignore[arg-type]
+    assert "_test_bad_direction" not in mreg.METRICS
+
+
+def test_plugin_metrics_declare_or_get_the_default(site: Path) -> None:
+    install_fake_distribution(
+        site,
+        "fakeplug",
+        {"dmpbench.metrics": {"mod": "fakeplug_declared", "plain": "fakeplug_declared:plain"}},
+        {
+            "fakeplug_declared": """
+                from dmpbench.metrics import metric
+
+                @metric("fake_score", "a score", "1", better="higher", timing=False)
+                def score(cell):
+                    return 1.0
+
+                @metric("fake_seconds", "wall time", "s", timing=True)
+                def seconds(cell):
+                    return 1.0
+
+                def plain(cell):
+                    return 2.0
+                """
+        },
+    )
+    assert {"fake_score", "fake_seconds", "plain"} <= set(mreg.available())
+    assert mreg.direction("fake_score") == "higher" and mreg.is_timing("fake_seconds.x")
+    plain = mreg.get("plain")
+    assert (plain.better, plain.timing, plain.units) == ("lower", False, "")
+
+
+def test_the_command_line_lists_every_command_in_one_place() -> None:
+    from dmpbench.reports import cli
+
+    names = ["run", "list", "report", "reproduce", "check", "compare"]
+    assert [c.name for c in cli.BUILTIN_COMMANDS] == names
+    assert [c.name for c in cli.commands()][:6] == names
+    parser_commands = cli.build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    assert list(parser_commands)[:6] == names
