@@ -32,10 +32,10 @@ def test_registered_with_spec_defaults() -> None:
     assert (m.name, m.label) == ("dmp_bio_plus", "DMP-bio+")
     assert m.formulation == "bio" and m.K == 400.0 and m.D == pytest.approx(2 * np.sqrt(410.0))
     assert isinstance(m.basis, MollifierBasis) and m.basis.n_kernels == 25
-    assert isinstance(m.scaling, RotoDilatation)
-    assert isinstance(m.gating, LinearGating)
+    assert isinstance(m.spatial_scaling, RotoDilatation)
+    assert isinstance(m.gate, LinearGating)
     s = np.linspace(0, 1, 11)
-    np.testing.assert_allclose(m.gating(s), 1 - 0.995 * s, rtol=1e-15)  # u = max(0, 1 - 0.995 s)
+    np.testing.assert_allclose(m.gate(s), 1 - 0.995 * s, rtol=1e-15)  # u = max(0, 1 - 0.995 s)
     assert m.get_params()["kernels"] == "mollifier"
 
 
@@ -43,8 +43,8 @@ def test_plain_bio_is_a_constructor_option(demo_3d) -> None:
     """[M]'s DMP_bio: Gaussian kernels (a_h = 1) and exponential gating exp(ln(0.005) s)."""
     m = variants.create("dmp_bio_plus", kernels="gaussian", gating="exponential")
     assert isinstance(m.basis, GaussianBasis) and m.basis.width == 1.0
-    assert isinstance(m.gating, ExponentialGating)
-    assert m.gating(1.0) == pytest.approx(0.005, rel=1e-12)
+    assert isinstance(m.gate, ExponentialGating)
+    assert m.gate(1.0) == pytest.approx(0.005, rel=1e-12)
     m.fit(demo_3d)
     tr = m.rollout(demo_3d.y0, demo_3d.goal, demo_3d.duration, DT)
     assert np.all(time_normalized_rmse(tr, demo_3d, demo_3d.duration) <= 0.01)

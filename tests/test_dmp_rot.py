@@ -33,8 +33,8 @@ def test_registered_with_classical_defaults() -> None:
     assert m.capabilities == frozenset({"online_goal"})
     assert m.K == 400.0 and m.D == pytest.approx(2 * np.sqrt(410.0))
     assert isinstance(m.basis, GaussianBasis) and m.basis.n_kernels == 25 and m.basis.width == 1.0
-    assert isinstance(m.gating, LinearGating) and m.gating.u_end == 0.005
-    assert isinstance(m.scaling, RotationScaling) and m.formulation == "classical"
+    assert isinstance(m.gate, LinearGating) and m.gate.u_end == 0.005
+    assert isinstance(m.spatial_scaling, RotationScaling) and m.formulation == "classical"
     assert m.get_params()["scaling"] == "rot"
 
 

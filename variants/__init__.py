@@ -2,7 +2,7 @@
 
 >>> from dmpbench import variants
 >>> sorted(variants.available())[:2]
-['dmp', 'dmp_pp']
+['dmp', 'dmp_bio_plus']
 """
 
 if __name__ != "dmpbench.variants":  # pragma: no cover - only a wrong import path gets here
@@ -24,16 +24,16 @@ from .base import (
     Trajectory,
     UnsupportedFeature,
     Variant,
-    store_params,
 )
 from .check import check_variant
 from .dmp import ClassicalDMP, ForcingTermDMP
 from .dmp_bio_plus import DMPBioPlus
-from .dmp_pp import PAPER_TOLERANCES, SIMULATION_TOLERANCES, DMPPlusPlus, Tolerances
+from .dmp_pp import DMPPlusPlus
 from .dmp_rot import DMPRot
 from .limits import MPCClassical, MPCDMPPlusPlus
 from .pose import ClassicalDMPPose, DMPPlusPlusPose
 from .registry import available, create, get, register, unregister
+from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances
 from .vmp import VMP
 
 for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
@@ -67,6 +67,5 @@ __all__ = [
     "create",
     "get",
     "register",
-    "store_params",
     "unregister",
 ]

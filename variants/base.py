@@ -1,28 +1,57 @@
-"""The one interface every DMP variant implements.
+"""The one interface every DMP variant implements: the :class:`Variant` base class.
 
-The data types (:class:`Demo`, :class:`State`, :class:`Trajectory`), the
-:class:`Variant` base class with its input validation, the deferred-change
-protocol (goal and via-point changes given between two steps take effect
-together at the start of the next :meth:`Variant.step`) and the stopping rules
-used by :meth:`Variant.rollout`.
+It validates every public call once (inputs, capabilities, call order), runs
+the deferred-change protocol (goal and via-point changes given between two
+steps take effect together at the start of the next :meth:`Variant.step`) and
+the stopping rules of :meth:`Variant.rollout`, and reads the hyper-parameters
+back from the constructor signature (:meth:`Variant.get_params`).
 
-A variant implements five hooks: :meth:`Variant._fit`, :meth:`Variant._start`,
-:meth:`Variant._step`, and (when it claims the capability) the via-point and
-reverse hooks.  Everything a user calls is validated here, once.
+A variant implements the hooks :meth:`Variant._fit`, :meth:`Variant._start`,
+:meth:`Variant._step`, and (when it claims the capability) the reverse hook;
+:meth:`Variant._normalize_point` and :meth:`Variant._normalize_via_points`
+map inputs onto its coordinates (e.g. unit quaternions) before the checks.
+The data types live in :mod:`dmpbench.variants.data` and the validation
+helpers in :mod:`dmpbench.variants.validation`; both are re-exported here.
 """
 
 from __future__ import annotations
 
-import math
+import inspect
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any, ClassVar, Self
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
+from .data import (
+    CONVERGE,
+    FIXED_DURATION,
+    Changes,
+    Demo,
+    State,
+    StoppingRule,
+    Trajectory,
+    finite_differences,
+)
+from .validation import FloatArray, as_finite_array, as_vector, positive_scalar
+
+__all__ = [
+    "CAPABILITIES",
+    "CONVERGE",
+    "FIXED_DURATION",
+    "Changes",
+    "Demo",
+    "FloatArray",
+    "State",
+    "StoppingRule",
+    "Trajectory",
+    "UnsupportedFeature",
+    "Variant",
+    "as_finite_array",
+    "as_vector",
+    "finite_differences",
+    "positive_scalar",
+]
 
 #: Capabilities a variant may declare.
 CAPABILITIES: frozenset[str] = frozenset(
@@ -39,308 +68,6 @@ class UnsupportedFeature(NotImplementedError):
         self.feature = feature
 
 
-# --------------------------------------------------------------------------- #
-# validation helpers
-# --------------------------------------------------------------------------- #
-def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> FloatArray:
-    """Convert ``value`` to a float array, raising ``ValueError`` naming ``name``.
-
-    Parameters
-    ----------
-    value : array_like
-        The input.
-    name : str
-        Name used in error messages.
-    ndim : int, optional
-        Required number of dimensions.
-
-    Returns
-    -------
-    numpy.ndarray
-        A float64 copy of ``value``.
-    """
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be numeric: {exc}") from exc
-    if ndim is not None and arr.ndim != ndim:
-        raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return arr
-
-
-def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
-    """Return ``value`` as a finite vector of length ``n`` (scalars allowed for ``n == 1``)."""
-    arr = as_finite_array(value, name)
-    if arr.ndim == 0 and n == 1:
-        arr = arr.reshape(1)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},), got shape {arr.shape}")
-    return arr
-
-
-def positive_scalar(value: float, name: str) -> float:
-    """Return ``value`` as a float, raising ``ValueError`` unless finite and > 0."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not math.isfinite(x) or x <= 0.0:
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return x
-
-
-def finite_differences(t: FloatArray, y: FloatArray, method: str = "central") -> FloatArray:
-    """Differentiate samples ``y`` (m, n) with respect to ``t`` (m,).
-
-    Parameters
-    ----------
-    t, y : numpy.ndarray
-        Sample times (strictly increasing) and values.
-    method : {"central", "forward"}
-        ``"central"``: second-order central differences inside, one-sided at
-        the ends (``numpy.gradient``).  ``"forward"``: ``(y[j+1]-y[j])/(t[j+1]-t[j])``
-        with a trailing zero, the convention of the paper's MATLAB scripts.
-
-    Returns
-    -------
-    numpy.ndarray
-        The derivative, same shape as ``y``.
-    """
-    if method == "central":
-        if len(t) < 3:
-            return np.gradient(y, t, axis=0, edge_order=1)
-        return np.gradient(y, t, axis=0, edge_order=2)
-    if method == "forward":
-        d = np.zeros_like(y)
-        d[:-1] = np.diff(y, axis=0) / np.diff(t)[:, None]
-        return d
-    raise ValueError(f"unknown finite-difference method '{method}' (use 'central' or 'forward')")
-
-
-# --------------------------------------------------------------------------- #
-# data types
-# --------------------------------------------------------------------------- #
-@dataclass(frozen=True, eq=False)
-class Demo:
-    """One demonstrated trajectory.
-
-    Parameters
-    ----------
-    t : array_like, shape (m,)
-        Strictly increasing sample times [s].
-    y : array_like, shape (m, n) or (m,)
-        Positions (a 1-D array is one DoF).
-    dy, ddy : array_like, optional
-        Velocities and accelerations, same shape as ``y``.  When absent they are
-        computed by finite differences (``derivative`` selects the scheme).
-    derivative : {"central", "forward"}
-        Finite-difference scheme for missing derivatives.
-
-    Raises
-    ------
-    ValueError
-        If any array is non-finite, shapes disagree, fewer than 2 samples are
-        given or ``t`` is not strictly increasing.
-    """
-
-    t: FloatArray
-    y: FloatArray
-    dy: FloatArray = field(default=None)  # type: ignore[assignment]
-    ddy: FloatArray = field(default=None)  # type: ignore[assignment]
-    derivative: str = "central"
-
-    def __post_init__(self) -> None:
-        t = as_finite_array(self.t, "Demo.t", ndim=1)
-        y = as_finite_array(self.y, "Demo.y")
-        if y.ndim == 1:
-            y = y[:, None]
-        if y.ndim != 2:
-            raise ValueError(f"Demo.y must have shape (m, n), got shape {y.shape}")
-        if y.shape[0] != t.shape[0]:
-            raise ValueError(f"Demo.y has {y.shape[0]} samples but Demo.t has {t.shape[0]}")
-        if t.shape[0] < 2:
-            raise ValueError("Demo needs at least 2 samples")
-        if np.any(np.diff(t) <= 0):
-            k = int(np.argmax(np.diff(t) <= 0))
-            raise ValueError(
-                f"Demo.t must be strictly increasing (t[{k}]={t[k]!r} >= t[{k + 1}]={t[k + 1]!r})"
-            )
-        object.__setattr__(self, "t", t)
-        object.__setattr__(self, "y", y)
-        for name, order in (("dy", 1), ("ddy", 2)):
-            val = getattr(self, name)
-            if val is None:
-                base = y if order == 1 else self.dy
-                val = finite_differences(t, base, self.derivative)
-            else:
-                val = as_finite_array(val, f"Demo.{name}")
-                if val.ndim == 1:
-                    val = val[:, None]
-                if val.shape != y.shape:
-                    raise ValueError(
-                        f"Demo.{name} must have the shape of Demo.y {y.shape}, got {val.shape}"
-                    )
-            object.__setattr__(self, name, val)
-        for name in ("t", "y", "dy", "ddy"):
-            getattr(self, name).setflags(write=False)
-
-    @property
-    def n_dof(self) -> int:
-        """Number of degrees of freedom ``n``."""
-        return int(self.y.shape[1])
-
-    @property
-    def duration(self) -> float:
-        """Demo duration ``T_d = t_m - t_1`` [s]."""
-        return float(self.t[-1] - self.t[0])
-
-    @property
-    def phase(self) -> FloatArray:
-        """Normalized phases ``s_j = (t_j - t_1) / T_d`` in [0, 1]."""
-        return (self.t - self.t[0]) / self.duration
-
-    @property
-    def y0(self) -> FloatArray:
-        """First demonstrated position."""
-        return self.y[0].copy()
-
-    @property
-    def goal(self) -> FloatArray:
-        """Last demonstrated position."""
-        return self.y[-1].copy()
-
-
-@dataclass
-class State:
-    """The state of one execution at one instant.
-
-    Attributes
-    ----------
-    t : float
-        Time since :meth:`Variant.start` [s].
-    s : float
-        Phase.
-    y, dy, ddy : numpy.ndarray, shape (n,)
-        Position, velocity and acceleration.
-    """
-
-    t: float
-    s: float
-    y: FloatArray
-    dy: FloatArray
-    ddy: FloatArray
-
-
-@dataclass
-class Trajectory:
-    """A sampled execution.
-
-    Attributes
-    ----------
-    t, s : numpy.ndarray, shape (M,)
-        Times and phases.
-    y, dy, ddy : numpy.ndarray, shape (M, n)
-        Positions, velocities, accelerations.
-    """
-
-    t: FloatArray
-    s: FloatArray
-    y: FloatArray
-    dy: FloatArray
-    ddy: FloatArray
-
-    @classmethod
-    def from_states(cls, states: list[State]) -> Trajectory:
-        """Stack a list of :class:`State` into a trajectory."""
-        if not states:
-            raise ValueError("cannot build a Trajectory from no states")
-        return cls(
-            t=np.array([st.t for st in states], dtype=float),
-            s=np.array([st.s for st in states], dtype=float),
-            y=np.array([st.y for st in states], dtype=float),
-            dy=np.array([st.dy for st in states], dtype=float),
-            ddy=np.array([st.ddy for st in states], dtype=float),
-        )
-
-    @property
-    def n_dof(self) -> int:
-        """Number of degrees of freedom."""
-        return int(self.y.shape[1])
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
-
-
-@dataclass(frozen=True)
-class StoppingRule:
-    """When :meth:`Variant.rollout` (and the scenario runner) stop.
-
-    ``fixed_duration=True``: stop once ``t`` reaches the commanded duration
-    (the gmp_lib baselines, no convergence tail).  Otherwise (paper Sec. 4,
-    spec §5.11) stop when ``t >= T_f + extra_time`` and ``||y - g|| <
-    position_tol`` and ``||dy|| < velocity_tol``, or when ``t >= max_factor·T_f``.
-    """
-
-    fixed_duration: bool = False
-    extra_time: float = 0.05
-    position_tol: float = 1e-3
-    velocity_tol: float = 5e-3
-    max_factor: float = 1.4
-
-    def done(self, state: State, goal: FloatArray, duration: float) -> bool:
-        """Return True when an execution with this rule has finished."""
-        eps = 1e-9 * duration
-        if self.fixed_duration:
-            return state.t >= duration - eps
-        if state.t >= self.max_factor * duration - eps:
-            return True
-        return (
-            state.t >= duration + self.extra_time - eps
-            and float(np.linalg.norm(state.y - goal)) < self.position_tol
-            and float(np.linalg.norm(state.dy)) < self.velocity_tol
-        )
-
-    def converged(self, state: State, goal: FloatArray, duration: float) -> bool:
-        """True when the convergence criteria hold (False for a ``max_factor`` abort)."""
-        if self.fixed_duration:
-            return state.t >= duration * (1 - 1e-9)
-        return (
-            float(np.linalg.norm(state.y - goal)) < self.position_tol
-            and float(np.linalg.norm(state.dy)) < self.velocity_tol
-        )
-
-
-CONVERGE = StoppingRule()
-FIXED_DURATION = StoppingRule(fixed_duration=True)
-
-
-@dataclass
-class Changes:
-    """Changes given between two steps, applied together by the next step.
-
-    Attributes
-    ----------
-    goal : numpy.ndarray or None
-        New goal, or None if unchanged.
-    removed : tuple of str
-        Active via-point groups to take out (removed or replaced groups).
-    added : dict
-        Groups to add: name -> (points (L, n), phases (L,) or None).
-    """
-
-    goal: FloatArray | None = None
-    removed: tuple[str, ...] = ()
-    added: dict[str, tuple[FloatArray, FloatArray | None]] = field(default_factory=dict)
-
-    def __bool__(self) -> bool:
-        return self.goal is not None or bool(self.removed) or bool(self.added)
-
-
-# --------------------------------------------------------------------------- #
-# the base class
-# --------------------------------------------------------------------------- #
 class Variant(ABC):
     """Base class of every DMP variant.
 
@@ -381,11 +108,50 @@ class Variant(ABC):
 
     # ----------------------------------------------------------------- info
     def get_params(self) -> dict[str, Any]:
-        """Hyper-parameters as given to the constructor (for reports and reproducibility)."""
-        return dict(getattr(self, "_params", {}))
+        """Hyper-parameters read back from the constructor signature (the scikit-learn way).
+
+        Every parameter of ``type(self).__init__`` is read from the attribute of
+        the same name, which the constructor sets to the argument unchanged (or
+        to an equivalent canonical value, e.g. ``int(n_kernels)``).  A
+        ``**kwargs`` parameter is read from the mapping stored under its name
+        and merged in, so ``type(v)(**v.get_params())`` rebuilds ``v``.
+
+        Returns
+        -------
+        dict
+            Parameter name -> value, in signature order.
+
+        Raises
+        ------
+        TypeError
+            If the constructor takes ``*args`` (positional-only hyper-parameters
+            cannot be rebuilt by keyword) or a parameter is not stored as an
+            attribute of the same name (the message names the class and the
+            parameter).
+        """
+        cls = type(self)
+        out: dict[str, Any] = {}
+        for p in _constructor_parameters(cls):
+            if p.kind is inspect.Parameter.VAR_POSITIONAL:
+                raise TypeError(f"{cls.__name__}.__init__ takes *{p.name}: use keyword parameters")
+            try:
+                value = getattr(self, p.name)
+            except AttributeError:
+                raise TypeError(
+                    f"{cls.__name__}.get_params(): constructor parameter '{p.name}' is not "
+                    f"stored as the attribute self.{p.name} (set it in __init__)"
+                ) from None
+            if p.kind is inspect.Parameter.VAR_KEYWORD:
+                out.update(value)
+            else:
+                out[p.name] = value
+        return out
 
     def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        try:
+            params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        except TypeError:  # a constructor parameter not stored: get_params() says which
+            params = "..."
         return f"{type(self).__name__}({params})"
 
     @property
@@ -459,8 +225,9 @@ class Variant(ABC):
             The initial state (t = 0).
         """
         n = self._require_fit().n_dof
-        y0 = as_vector(y0, "y0", n)
-        goal = as_vector(goal, "goal", n)
+        y0 = as_vector(self._normalize_point(as_finite_array(y0, "y0"), "y0", None), "y0", n)
+        goal = as_finite_array(goal, "goal")
+        goal = as_vector(self._normalize_point(goal, "goal", y0), "goal", n)
         duration = positive_scalar(duration, "duration")
         self._y0, self._goal, self._duration = y0, goal, duration
         self._active_groups = set()
@@ -473,6 +240,8 @@ class Variant(ABC):
         """Change the goal; takes effect at the next :meth:`step`."""
         self._require("online_goal")
         self._require_started()
+        assert self._y0 is not None
+        goal = self._normalize_point(as_finite_array(goal, "goal"), "goal", self._y0)
         self._pending_goal = as_vector(goal, "goal", self.n_dof)
 
     def set_via_points(
@@ -498,6 +267,7 @@ class Variant(ABC):
         if pts.size == 0:
             self.clear_via_points(group)
             return
+        pts = self._normalize_via_points(pts, group)
         if pts.ndim == 1 and n == 1:
             pts = pts[:, None]
         if pts.ndim != 2 or pts.shape[1] != n:
@@ -615,6 +385,37 @@ class Variant(ABC):
     def _reverse(self, duration: float) -> State:  # pragma: no cover - capability-guarded
         raise UnsupportedFeature(self.name, "reverse")
 
+    def _normalize_point(
+        self, value: FloatArray, name: str, start: FloatArray | None
+    ) -> FloatArray:
+        """Map a start or goal onto the variant's coordinates before the shape checks.
+
+        Parameters
+        ----------
+        value : numpy.ndarray
+            The finite input as given (``y0`` or a goal, any shape).
+        name : str
+            ``"y0"`` or ``"goal"``, for error messages.
+        start : numpy.ndarray or None
+            The execution's (normalised) start when ``value`` is a goal, None
+            for the start itself.
+
+        Returns
+        -------
+        numpy.ndarray
+            The point; the base class then checks it has shape ``(n,)``.
+            Default: unchanged.
+        """
+        return value
+
+    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
+        """Map the (finite, non-empty) via-points of ``group`` onto the variant's coordinates.
+
+        Called after :meth:`start` (``self._y0`` is the normalised start); the
+        base class then checks the shape ``(L, n)``.  Default: unchanged.
+        """
+        return points
+
     # ------------------------------------------------------------ internal
     def _take_changes(self) -> Changes:
         goal = self._pending_goal
@@ -636,6 +437,9 @@ class Variant(ABC):
         return Changes(goal=goal, removed=tuple(removed), added=added)
 
 
-def store_params(obj: Variant, params: Mapping[str, Any]) -> None:
-    """Record constructor keywords on ``obj`` for :meth:`Variant.get_params`."""
-    obj._params = {k: v for k, v in params.items() if k not in ("self", "__class__")}  # type: ignore[attr-defined]
+def _constructor_parameters(cls: type) -> list[inspect.Parameter]:
+    """The parameters of ``cls.__init__`` after ``self``."""
+    init = cls.__init__
+    if init is object.__init__:
+        return []
+    return list(inspect.signature(init).parameters.values())[1:]

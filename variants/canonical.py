@@ -33,6 +33,20 @@ def _tail_transition(d2: float, k2: float, tau: float) -> tuple[float, float, fl
     return float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1])
 
 
+def canonical_gains(d1: float, d2: float, k2: float) -> tuple[float, float, float]:
+    """Validated gains ``(d1, d2, k2)`` of eq. (5).
+
+    Raises
+    ------
+    ValueError
+        Unless every gain is a finite number > 0 (the message names it).
+    """
+    for name, v in (("d1", d1), ("d2", d2), ("k2", k2)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"canonical system gain {name} must be > 0, got {v!r}")
+    return float(d1), float(d2), float(k2)
+
+
 class CanonicalSystem:
     """The phase dynamics of eq. (5), integrated exactly.
 
@@ -50,10 +64,7 @@ class CanonicalSystem:
     """
 
     def __init__(self, d1: float = 30.0, d2: float = 100.0, k2: float = 2000.0) -> None:
-        for name, v in (("d1", d1), ("d2", d2), ("k2", k2)):
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"canonical system gain {name} must be > 0, got {v!r}")
-        self.d1, self.d2, self.k2 = float(d1), float(d2), float(k2)
+        self.d1, self.d2, self.k2 = canonical_gains(d1, d2, k2)
         self.s = 0.0
         self.sdot = 0.0
         self.sddot = 0.0

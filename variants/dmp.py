@@ -25,18 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import (
-    FIXED_DURATION,
-    Changes,
-    Demo,
-    FloatArray,
-    State,
-    Variant,
-    store_params,
-)
+from .base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
 from .gating import Gating, make_gating
 from .kernels import Basis, GaussianBasis, least_squares_weights
 from .scaling import Scaling, make_scaling
+from .validation import spring_damper
 
 
 class ForcingTermDMP(Variant):
@@ -58,6 +51,15 @@ class ForcingTermDMP(Variant):
         Spatial scaling ``K_s``.
     formulation : {"classical", "bio"}
         Transformation system (see module docstring).
+
+    Attributes
+    ----------
+    K, D : float
+        The gains in force.
+    gate : Gating
+        The gating strategy built from ``gating``.
+    spatial_scaling : Scaling
+        The scaling strategy built from ``scaling``.
     """
 
     name = "dmp"
@@ -76,18 +78,15 @@ class ForcingTermDMP(Variant):
         formulation: str = "classical",
     ) -> None:
         super().__init__()
-        store_params(self, locals())
-        if not stiffness > 0:
-            raise ValueError(f"stiffness must be > 0, got {stiffness!r}")
         if formulation not in ("classical", "bio"):
             raise ValueError(f"formulation must be 'classical' or 'bio', got {formulation!r}")
+        self.K, self.D = spring_damper(stiffness, damping)
         self.n_kernels = int(n_kernels)
-        self.K = float(stiffness)
-        self.D = float(2.0 * np.sqrt(stiffness + 10.0) if damping is None else damping)
+        self.stiffness, self.damping = stiffness, damping
         self.kernel_width = float(kernel_width)
-        self.gating = make_gating(gating)
-        self.scaling = make_scaling(scaling)
-        self.formulation = formulation
+        self.gating, self.scaling, self.formulation = gating, scaling, formulation
+        self.gate = make_gating(gating)
+        self.spatial_scaling = make_scaling(scaling)
         self.basis = self._make_basis()
 
     def _make_basis(self) -> Basis:
@@ -98,7 +97,7 @@ class ForcingTermDMP(Variant):
     def _fit(self, demo: Demo) -> None:
         tau = demo.duration
         s = demo.phase
-        u = self.gating(s)[:, None]
+        u = self.gate(s)[:, None]
         if np.any(u <= 0):
             raise ValueError("gating vanishes on the demo phases; cannot divide the forcing target")
         yd0, gd = demo.y[0], demo.y[-1]
@@ -122,12 +121,12 @@ class ForcingTermDMP(Variant):
 
     def _set_goal(self, goal: FloatArray) -> None:
         self._g = goal
-        self.Ks_ = self.scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
+        self.Ks_ = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
         self._KsT = self.Ks_.T.copy()
 
     def _cache_forcing(self) -> None:
         s = self._t / self._tau
-        u = float(self.gating(s))
+        u = float(self.gate(s))
         self._s = s
         self._f = (self.basis.values(s) @ self.W_) * u  # forcing in demo space, gated
         self._u = u

@@ -25,7 +25,6 @@ exactly ``y_0 + M (z - y_d0)`` with ``z`` the demo reproduction.
 
 from __future__ import annotations
 
-from .base import store_params
 from .dmp import ForcingTermDMP
 from .gating import Gating
 from .kernels import Basis, GaussianBasis, MollifierBasis
@@ -82,7 +81,6 @@ class DMPBioPlus(ForcingTermDMP):
             scaling=scaling,
             formulation="bio",
         )
-        store_params(self, locals())
 
     def _make_basis(self) -> Basis:
         """Mollifier kernels (bio+) or gmp_lib's normalized Gaussians (plain bio)."""

@@ -32,62 +32,24 @@ Position constraint values are mapped to weight space by
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .base import (
-    Changes,
-    Demo,
-    FloatArray,
-    State,
-    Variant,
-    as_vector,
-    store_params,
-)
-from .canonical import CanonicalSystem, LinearPhase
+from .base import Changes, Demo, FloatArray, State, as_vector
+from .canonical import CanonicalSystem, LinearPhase, canonical_gains
 from .gmp import GMP, acceleration_prior
+from .phase_search import search_phases
+from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
+from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
+from .validation import integer_at_least, spring_damper
 
-
-@dataclass(frozen=True)
-class Tolerances:
-    """Per-constraint ε of the recursive update (spec §5.7, Remark 4).
-
-    Attributes
-    ----------
-    initial, final : tuple of float
-        Position, velocity, acceleration ε at s = 0 and s = 1.
-    state : tuple of float
-        Position, velocity, acceleration ε of the current-state constraints.
-    via : float
-        Via-point position ε.
-    """
-
-    initial: tuple[float, float, float]
-    final: tuple[float, float, float]
-    state: tuple[float, float, float]
-    via: float
-
-    def __post_init__(self) -> None:
-        for name in ("initial", "final", "state"):
-            vals = getattr(self, name)
-            if len(vals) != 3 or any(not (v > 0) for v in vals):
-                raise ValueError(f"Tolerances.{name} must be three values > 0, got {vals!r}")
-        if not self.via > 0:
-            raise ValueError(f"Tolerances.via must be > 0, got {self.via!r}")
-
-
-#: ε of the authors' MATLAB simulations (reproduce the figures).
-SIMULATION_TOLERANCES = Tolerances(
-    (1e-10, 1e-7, 1e-7), (1e-10, 1e-7, 1e-7), (1e-7, 1e-7, 1e-6), 1e-8
-)
-#: ε printed in the paper (and used in its experiments).
-PAPER_TOLERANCES = Tolerances((1e-9, 1e-7, 1e-7), (1e-9, 1e-7, 1e-7), (1e-6, 1e-6, 1e-4), 1e-7)
-_TOLERANCES = {"simulation": SIMULATION_TOLERANCES, "paper": PAPER_TOLERANCES}
+__all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
 
 
 @dataclass
@@ -98,7 +60,7 @@ class _Group:
     r: FloatArray  # (L,)
 
 
-class DMPPlusPlus(Variant):
+class DMPPlusPlus(PhaseReferenceVariant):
     """DMP++: a DMP whose weights are adapted online to goal, via-point and state constraints.
 
     Parameters
@@ -119,9 +81,10 @@ class DMPPlusPlus(Variant):
         Number of phases in [0, 1] for ``P_0`` (101, [M]).
     prior_reg : float
         Regulariser λ of ``P_0`` (0.1, [M]).
-    tolerances : {"simulation", "paper"} or Tolerances
+    tolerances : {"simulation", "paper"}, Tolerances or mapping
         ε per constraint type (spec §5.7): the MATLAB simulation values
-        (default, reproduce the figures) or the paper's/experiments' values.
+        (default, reproduce the figures) or the paper's/experiments' values
+        (a mapping is the :meth:`Tolerances.to_dict` form).
     n_search : int
         Samples of the backward via-point phase search (60, [M]; the paper
         suggests 80).
@@ -160,7 +123,7 @@ class DMPPlusPlus(Variant):
         metric: str = "acceleration",
         prior_grid: int = 101,
         prior_reg: float = 0.1,
-        tolerances: str | Tolerances = "simulation",
+        tolerances: str | Tolerances | Mapping[str, Any] = "simulation",
         n_search: int = 60,
         scaling: str | Scaling = "none",
         execution: str = "online",
@@ -169,40 +132,29 @@ class DMPPlusPlus(Variant):
         record_constraints: bool = False,
     ) -> None:
         super().__init__()
-        store_params(self, locals())
-        if not stiffness > 0:
-            raise ValueError(f"stiffness must be > 0, got {stiffness!r}")
         if execution not in ("online", "reference"):
             raise ValueError(f"execution must be 'online' or 'reference', got {execution!r}")
-        if int(n_search) != n_search or n_search < 2:
-            raise ValueError(f"n_search must be an integer >= 2, got {n_search!r}")
-        if isinstance(tolerances, str):
-            if tolerances not in _TOLERANCES:
-                raise ValueError(
-                    f"unknown tolerances '{tolerances}' (use 'simulation', 'paper' or Tolerances)"
-                )
-            if adapt_to_state and tolerances == "simulation":
-                tolerances = "paper"
-            tolerances = _TOLERANCES[tolerances]
-        self.n_kernels = int(n_kernels)
-        self.kernel_width = float(kernel_width)
-        self.K = float(stiffness)
-        self.D = float(2.0 * np.sqrt(stiffness + 10.0) if damping is None else damping)
-        self.metric = metric
-        self.prior_grid = int(prior_grid)
-        self.prior_reg = float(prior_reg)
-        self.tol = tolerances
-        self.n_search = int(n_search)
-        self.scaling = make_scaling(scaling)
-        self.execution = execution
-        self.adapt_to_state = bool(adapt_to_state)
-        self.warm_start = bool(warm_start)
-        self.record_constraints = bool(record_constraints)
-        self._canonical_gains = (float(d1), float(d2), float(k2))
         if metric not in ("acceleration", "velocity", "position"):
             raise ValueError(
                 f"unknown DMP++ metric '{metric}' (use 'acceleration', 'velocity' or 'position')"
             )
+        self.K, self.D = spring_damper(stiffness, damping)
+        self.stiffness, self.damping = stiffness, damping
+        self.n_search = integer_at_least(n_search, "n_search", 2)
+        self.tol = resolve_tolerances(tolerances, bool(adapt_to_state))
+        self.tolerances = tolerances
+        self.n_kernels = int(n_kernels)
+        self.kernel_width = float(kernel_width)
+        self.metric = metric
+        self.prior_grid = int(prior_grid)
+        self.prior_reg = float(prior_reg)
+        self.scaling = scaling
+        self.spatial_scaling = make_scaling(scaling)
+        self.execution = execution
+        self.adapt_to_state = bool(adapt_to_state)
+        self.warm_start = bool(warm_start)
+        self.record_constraints = bool(record_constraints)
+        self.d1, self.d2, self.k2 = self._canonical_gains = canonical_gains(d1, d2, k2)
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
@@ -222,12 +174,13 @@ class DMPPlusPlus(Variant):
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         n = y0.shape[0]
-        self.Ks_ = self.scaling.matrix(self.gd_ - self.yd0_, goal - y0)
+        self.Ks_ = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - y0)
         try:
             self.Ks_inv_ = np.linalg.inv(self.Ks_)
         except np.linalg.LinAlgError:
             raise ValueError(
-                f"scaling '{self.scaling.name}' gives a singular K_s for y0={y0}, goal={goal}"
+                f"scaling '{self.spatial_scaling.name}' gives a singular K_s "
+                f"for y0={y0}, goal={goal}"
             ) from None
         self._KsT = self.Ks_.T.copy()
         self._KsinvT = self.Ks_inv_.T.copy()
@@ -303,27 +256,14 @@ class DMPPlusPlus(Variant):
                 else:
                     self._ledger.pop(key, None)
 
-    def reference(
-        self, s: ArrayLike, sdot: float | None = None, sddot: float = 0.0
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Reference ``(y_s, y_s', y_s'')`` in time at phase(s) ``s`` with the current weights.
-
-        Parameters
-        ----------
-        s : float or array_like
-            Phase(s).
-        sdot : float, optional
-            Phase speed (default ``1/T_f``).
-        sddot : float
-            Phase acceleration.
-        """
-        self._require_started()
-        sd = 1.0 / self._duration if sdot is None else float(sdot)
-        phi, d1, d2 = self.basis_.derivatives(np.asarray(s, dtype=float))
-        pos = self._from_weight_space(phi @ self.W)
-        vel = (d1 * sd) @ self.W @ self._KsT
-        acc = (d2 * sd * sd + d1 * sddot) @ self.W @ self._KsT
-        return pos, vel, acc
+    def _phase_reference(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``y_s`` and its phase derivatives with the current weights (paper eq. (1))."""
+        phi, d1, d2 = self.basis_.derivatives(s)
+        return (
+            self._from_weight_space(phi @ self.W),
+            d1 @ self.W @ self._KsT,
+            d2 @ self.W @ self._KsT,
+        )
 
     def predicted_path(self, n: int = 40) -> FloatArray:
         """Reference positions on ``n`` phases from the current phase to 1 (Fig. 3's prediction)."""
@@ -451,35 +391,21 @@ class DMPPlusPlus(Variant):
         if np.linalg.norm((Z[1] - vw) @ self._KsT) >= 1e-3:
             Z[1] = vw
 
-    def _search_phases(self, zw: FloatArray, s_now: float) -> FloatArray:
-        """Backward sequential phase search (spec §5.10, [M]).
-
-        For l = L..1, ``s_l = argmin_{s_k} ||y_s(s_k) - y_{v,l}||`` over ``n_search``
-        phases from ``s_hi`` down to ``s_now`` (first minimizer), then ``s_hi <- s_l``.
-        The distance is the task-space one: with ``y_s = y0 + K_s (W^T phi - yhat_d0)``
-        and ``zw = K_s^-1 (y_v - y0) + yhat_d0`` it is ``||K_s (W^T phi(s_k) - zw)||``
-        (a weight-space distance would differ for a non-orthogonal K_s such as the
-        classical diagonal one).
-        """
-        L = zw.shape[0]
-        phases = np.empty(L)
-        s_hi = 1.0
-        s_lo = min(max(s_now, 0.0), 1.0)
-        for ell in range(L - 1, -1, -1):
-            grid = np.linspace(s_hi, s_lo, self.n_search)
-            path = self.basis_.values(grid) @ self.W
-            diff = path - zw[ell]
-            if not self._identity_scaling:
-                diff = diff @ self._KsT
-            d = np.linalg.norm(diff, axis=1)
-            s_hi = float(grid[int(np.argmin(d))])
-            phases[ell] = s_hi
-        return phases
-
     def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
         zw = self._to_weight_space(points)
         if phases is None:
-            phases = self._search_phases(zw, self._phase.s)
+            # Backward search (spec §5.10, [M]) in task space: with
+            # y_s = y0 + K_s (W^T phi - yhat_d0) and zw = K_s^-1 (y_v - y0) + yhat_d0 the
+            # distance is ||K_s (W^T phi(s_k) - zw)|| (a weight-space one would differ for
+            # a non-orthogonal K_s such as the classical diagonal one).
+            phases = search_phases(
+                lambda grid: self.basis_.values(grid) @ self.W,
+                zw,
+                self._phase.s,
+                self.n_search,
+                backward=True,
+                transform=None if self._identity_scaling else lambda d: d @ self._KsT,
+            )
         H = self.basis_.values(phases).T.copy()
         r = np.full(points.shape[0], self.tol.via)
         self._apply(H, zw, r, keys=[("via", name, j) for j in range(points.shape[0])])

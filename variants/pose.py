@@ -39,16 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import quaternion as qt
-from .base import (
-    Changes,
-    Demo,
-    FloatArray,
-    State,
-    Trajectory,
-    Variant,
-    as_finite_array,
-    store_params,
-)
+from .base import Changes, Demo, FloatArray, State, Trajectory, Variant, as_finite_array
 from .dmp import ClassicalDMP
 from .dmp_pp import DMPPlusPlus
 
@@ -223,25 +214,16 @@ class OrientationVariant(Variant):
         self.label = f"{inner.label or inner.name} (orientation)"
 
     # ------------------------------------------------------------ validation
-    def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
-        """Start at quaternion ``y0`` towards quaternion ``goal`` (both normalised)."""
-        q0 = qt.normalize(as_finite_array(y0, "y0"), "y0")
-        return super().start(q0, qt.align(qt.normalize(goal, "goal"), q0), duration)
+    def _normalize_point(
+        self, value: FloatArray, name: str, start: FloatArray | None
+    ) -> FloatArray:
+        """Unit quaternion; a goal is sign-aligned with the start ``Q_0``."""
+        q = qt.normalize(value, name)
+        return q if start is None else qt.align(q, start)
 
-    def set_goal(self, goal: ArrayLike) -> None:
-        """Change the goal orientation (normalised, sign-aligned with ``Q_0``)."""
-        self._require_started()
-        super().set_goal(qt.align(qt.normalize(goal, "goal"), self._q0))
-
-    def set_via_points(
-        self, group: str, points: ArrayLike, phases: ArrayLike | None = None
-    ) -> None:
-        """Set via-point orientations ``(L, 4)`` (normalised and sign-aligned)."""
-        self._require_started()
-        pts = as_finite_array(points, f"via-points of group '{group}'")
-        if pts.size:
-            pts = qt.align(qt.normalize(pts, f"via-point quaternions of '{group}'"), self._q0)
-        super().set_via_points(group, pts, phases)
+    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
+        """Via-point orientations ``(L, 4)``, normalised and sign-aligned with ``Q_0``."""
+        return qt.align(qt.normalize(points, f"via-point quaternions of '{group}'"), self._q0)
 
     # ---------------------------------------------------------------- hooks
     def _fit(self, demo: Demo) -> None:
@@ -301,7 +283,8 @@ class PoseVariant(Variant):
 
     def __init__(self, orientation_params: dict[str, Any] | None = None, **params: Any) -> None:
         super().__init__()
-        store_params(self, {"orientation_params": orientation_params, **params})
+        self.orientation_params = orientation_params
+        self.params = dict(params)
         self.position_variant = self.position_class(**params)
         self.orientation_variant = OrientationVariant(
             self.position_class(**{**params, **(orientation_params or {})})
@@ -309,25 +292,15 @@ class PoseVariant(Variant):
         self.stopping = self.position_variant.stopping
 
     # ------------------------------------------------------------ validation
-    def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
-        """Start at pose ``y0`` towards pose ``goal`` (7-vectors)."""
-        y0 = as_poses(y0, "y0")
-        return super().start(y0, as_poses(goal, "goal", ref=y0[3:]), duration)
+    def _normalize_point(
+        self, value: FloatArray, name: str, start: FloatArray | None
+    ) -> FloatArray:
+        """A pose 7-vector (unit quaternion); a goal's is sign-aligned with the start's."""
+        return as_poses(value, name, ref=None if start is None else start[3:])
 
-    def set_goal(self, goal: ArrayLike) -> None:
-        """Change the goal pose (7-vector); takes effect at the next step."""
-        self._require_started()
-        super().set_goal(as_poses(goal, "goal", ref=self._y0[3:]))
-
-    def set_via_points(
-        self, group: str, points: ArrayLike, phases: ArrayLike | None = None
-    ) -> None:
-        """Set via-point poses ``(L, 7)``; phases are searched on position when omitted."""
-        self._require_started()
-        pts = as_finite_array(points, f"via-points of group '{group}'")
-        if pts.size:
-            pts = as_poses(np.atleast_2d(pts), f"via-points of group '{group}'", self._y0[3:])
-        super().set_via_points(group, pts, phases)
+    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
+        """Via-point poses ``(L, 7)`` (one 7-vector is one point), sign-aligned with the start."""
+        return as_poses(np.atleast_2d(points), f"via-points of group '{group}'", self._y0[3:])
 
     @property
     def via_point_phases(self) -> dict[str, FloatArray]:

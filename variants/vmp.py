@@ -51,12 +51,14 @@ from dataclasses import dataclass
 from math import comb
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from .base import Changes, Demo, FloatArray, State, Variant, store_params
-from .canonical import CanonicalSystem
+from .base import Changes, Demo, FloatArray, State
+from .canonical import CanonicalSystem, canonical_gains
 from .gmp import GMP
+from .phase_search import search_phases
+from .reference import PhaseReferenceVariant
 from .scaling import DiagonalScaling
+from .validation import integer_at_least
 
 #: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
 _HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
@@ -141,7 +143,7 @@ class _ViaGroup:
     residuals: FloatArray  # (L, 3, n): (y_v - f_p, 0, 0) in the phase domain
 
 
-class VMP(Variant):
+class VMP(PhaseReferenceVariant):
     """Via-point movement primitive: GMP plus a re-solved 5th-order polynomial (spec §6).
 
     Parameters
@@ -178,18 +180,14 @@ class VMP(Variant):
         continuity: bool = True,
     ) -> None:
         super().__init__()
-        store_params(self, locals())
-        if int(n_search) != n_search or n_search < 2:
-            raise ValueError(f"n_search must be an integer >= 2, got {n_search!r}")
+        self.n_search = integer_at_least(n_search, "n_search", 2)
         if not 0.0 < min_gap < 1.0:
             raise ValueError(f"min_gap must be in (0, 1), got {min_gap!r}")
         self.n_kernels = int(n_kernels)
         self.kernel_width = float(kernel_width)
-        self.n_search = int(n_search)
         self.min_gap = float(min_gap)
         self.continuity = bool(continuity)
-        self._canonical_gains = (float(d1), float(d2), float(k2))
-        CanonicalSystem(*self._canonical_gains)  # validate the gains now
+        self.d1, self.d2, self.k2 = self._canonical_gains = canonical_gains(d1, d2, k2)
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
@@ -263,14 +261,12 @@ class VMP(Variant):
         fp0 = self._fp_rows0[0]
         Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, self._g - self._y0)
         k = np.diag(Ks)
-        phases = np.empty(points.shape[0])
-        s_lo = min(max(s_now, 0.0), 1.0)
-        for ell, point in enumerate(points):
-            grid = np.linspace(s_lo, 1.0, self.n_search)
-            path = (self.basis_.values(grid) @ self.W_ - fp0) * k + self._y0
-            s_lo = float(grid[int(np.argmin(np.linalg.norm(path - point, axis=1)))])
-            phases[ell] = s_lo
-        return phases
+        return search_phases(
+            lambda grid: (self.basis_.values(grid) @ self.W_ - fp0) * k + self._y0,
+            points,
+            s_now,
+            self.n_search,
+        )
 
     def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
         if phases is None:
@@ -280,26 +276,15 @@ class VMP(Variant):
         self._groups[name] = _ViaGroup(phases.copy(), points.copy(), res)
 
     # ----------------------------------------------------------- public info
-    def reference(
-        self, s: ArrayLike, sdot: float | None = None, sddot: float = 0.0
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Current VMP reference ``f_p + A^T phi_2`` and its time derivatives at phase(s) ``s``.
+    def _phase_reference(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``f_p + A^T phi_2`` and its phase derivatives with the current ``A``.
 
-        Uses the current ``A``, i.e. the segment being executed; beyond its
-        right end the polynomial is extrapolated.
+        Uses the segment being executed; beyond its right end the polynomial
+        is extrapolated.
         """
-        self._require_started()
-        sd = 1.0 / self._duration if sdot is None else float(sdot)
-        s_arr = np.atleast_1d(np.asarray(s, dtype=float))
-        phi, d1, d2 = self.basis_.derivatives(s_arr)
-        q = np.stack([self._poly.eval(float(x)) for x in s_arr])  # (M, 3, n)
-        pos = phi @ self.W_ + q[:, 0]
-        ds = d1 @ self.W_ + q[:, 1]
-        vel = ds * sd
-        acc = (d2 @ self.W_ + q[:, 2]) * (sd * sd) + ds * sddot
-        if np.ndim(s) == 0:
-            return pos[0], vel[0], acc[0]
-        return pos, vel, acc
+        phi, d1, d2 = self.basis_.derivatives(s)
+        q = np.stack([self._poly.eval(float(x)) for x in s])  # (M, 3, n)
+        return phi @ self.W_ + q[:, 0], d1 @ self.W_ + q[:, 1], d2 @ self.W_ + q[:, 2]
 
     @property
     def A(self) -> FloatArray:

@@ -15,7 +15,7 @@ quintic that matches the current position, velocity and acceleration at
 from __future__ import annotations
 
 import numpy as np
-from dmpbench.variants import Changes, Demo, FloatArray, State, Variant, store_params
+from dmpbench.variants import Changes, Demo, FloatArray, State, Variant
 
 
 def quintic(p0: FloatArray, v0: FloatArray, a0: FloatArray, pf: FloatArray, T: float) -> FloatArray:
@@ -47,10 +47,9 @@ class LinearInterpolation(Variant):
 
     def __init__(self, replan_fraction: float = 0.2) -> None:
         super().__init__()
-        store_params(self, locals())
         if not 0.0 < replan_fraction <= 1.0:
             raise ValueError(f"replan_fraction must be in (0, 1], got {replan_fraction!r}")
-        self.replan_fraction = float(replan_fraction)
+        self.replan_fraction = float(replan_fraction)  # read back by get_params()
 
     def _fit(self, demo: Demo) -> None:
         """Nothing to learn: the baseline uses only ``demo.n_dof`` (checked by ``start``)."""

@@ -1,0 +1,253 @@
+"""The data a variant consumes and produces: demos, states, trajectories, stop rules, changes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .validation import FloatArray, as_finite_array
+
+
+def finite_differences(t: FloatArray, y: FloatArray, method: str = "central") -> FloatArray:
+    """Differentiate samples ``y`` (m, n) with respect to ``t`` (m,).
+
+    Parameters
+    ----------
+    t, y : numpy.ndarray
+        Sample times (strictly increasing) and values.
+    method : {"central", "forward"}
+        ``"central"``: second-order central differences inside, one-sided at
+        the ends (``numpy.gradient``).  ``"forward"``: ``(y[j+1]-y[j])/(t[j+1]-t[j])``
+        with a trailing zero, the convention of the paper's MATLAB scripts.
+
+    Returns
+    -------
+    numpy.ndarray
+        The derivative, same shape as ``y``.
+    """
+    if method == "central":
+        if len(t) < 3:
+            return np.gradient(y, t, axis=0, edge_order=1)
+        return np.gradient(y, t, axis=0, edge_order=2)
+    if method == "forward":
+        d = np.zeros_like(y)
+        d[:-1] = np.diff(y, axis=0) / np.diff(t)[:, None]
+        return d
+    raise ValueError(f"unknown finite-difference method '{method}' (use 'central' or 'forward')")
+
+
+@dataclass(frozen=True, eq=False)
+class Demo:
+    """One demonstrated trajectory.
+
+    Parameters
+    ----------
+    t : array_like, shape (m,)
+        Strictly increasing sample times [s].
+    y : array_like, shape (m, n) or (m,)
+        Positions (a 1-D array is one DoF).
+    dy, ddy : array_like, optional
+        Velocities and accelerations, same shape as ``y``.  When absent they are
+        computed by finite differences (``derivative`` selects the scheme).
+    derivative : {"central", "forward"}
+        Finite-difference scheme for missing derivatives.
+
+    Raises
+    ------
+    ValueError
+        If any array is non-finite, shapes disagree, fewer than 2 samples are
+        given or ``t`` is not strictly increasing.
+    """
+
+    t: FloatArray
+    y: FloatArray
+    dy: FloatArray = field(default=None)  # type: ignore[assignment]
+    ddy: FloatArray = field(default=None)  # type: ignore[assignment]
+    derivative: str = "central"
+
+    def __post_init__(self) -> None:
+        t = as_finite_array(self.t, "Demo.t", ndim=1)
+        y = as_finite_array(self.y, "Demo.y")
+        if y.ndim == 1:
+            y = y[:, None]
+        if y.ndim != 2:
+            raise ValueError(f"Demo.y must have shape (m, n), got shape {y.shape}")
+        if y.shape[0] != t.shape[0]:
+            raise ValueError(f"Demo.y has {y.shape[0]} samples but Demo.t has {t.shape[0]}")
+        if t.shape[0] < 2:
+            raise ValueError("Demo needs at least 2 samples")
+        if np.any(np.diff(t) <= 0):
+            k = int(np.argmax(np.diff(t) <= 0))
+            raise ValueError(
+                f"Demo.t must be strictly increasing (t[{k}]={t[k]!r} >= t[{k + 1}]={t[k + 1]!r})"
+            )
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "y", y)
+        for name, order in (("dy", 1), ("ddy", 2)):
+            val = getattr(self, name)
+            if val is None:
+                base = y if order == 1 else self.dy
+                val = finite_differences(t, base, self.derivative)
+            else:
+                val = as_finite_array(val, f"Demo.{name}")
+                if val.ndim == 1:
+                    val = val[:, None]
+                if val.shape != y.shape:
+                    raise ValueError(
+                        f"Demo.{name} must have the shape of Demo.y {y.shape}, got {val.shape}"
+                    )
+            object.__setattr__(self, name, val)
+        for name in ("t", "y", "dy", "ddy"):
+            getattr(self, name).setflags(write=False)
+
+    @property
+    def n_dof(self) -> int:
+        """Number of degrees of freedom ``n``."""
+        return int(self.y.shape[1])
+
+    @property
+    def duration(self) -> float:
+        """Demo duration ``T_d = t_m - t_1`` [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def phase(self) -> FloatArray:
+        """Normalized phases ``s_j = (t_j - t_1) / T_d`` in [0, 1]."""
+        return (self.t - self.t[0]) / self.duration
+
+    @property
+    def y0(self) -> FloatArray:
+        """First demonstrated position."""
+        return self.y[0].copy()
+
+    @property
+    def goal(self) -> FloatArray:
+        """Last demonstrated position."""
+        return self.y[-1].copy()
+
+
+@dataclass
+class State:
+    """The state of one execution at one instant.
+
+    Attributes
+    ----------
+    t : float
+        Time since :meth:`Variant.start` [s].
+    s : float
+        Phase.
+    y, dy, ddy : numpy.ndarray, shape (n,)
+        Position, velocity and acceleration.
+    """
+
+    t: float
+    s: float
+    y: FloatArray
+    dy: FloatArray
+    ddy: FloatArray
+
+
+@dataclass
+class Trajectory:
+    """A sampled execution.
+
+    Attributes
+    ----------
+    t, s : numpy.ndarray, shape (M,)
+        Times and phases.
+    y, dy, ddy : numpy.ndarray, shape (M, n)
+        Positions, velocities, accelerations.
+    """
+
+    t: FloatArray
+    s: FloatArray
+    y: FloatArray
+    dy: FloatArray
+    ddy: FloatArray
+
+    @classmethod
+    def from_states(cls, states: list[State]) -> Trajectory:
+        """Stack a list of :class:`State` into a trajectory."""
+        if not states:
+            raise ValueError("cannot build a Trajectory from no states")
+        return cls(
+            t=np.array([st.t for st in states], dtype=float),
+            s=np.array([st.s for st in states], dtype=float),
+            y=np.array([st.y for st in states], dtype=float),
+            dy=np.array([st.dy for st in states], dtype=float),
+            ddy=np.array([st.ddy for st in states], dtype=float),
+        )
+
+    @property
+    def n_dof(self) -> int:
+        """Number of degrees of freedom."""
+        return int(self.y.shape[1])
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+@dataclass(frozen=True)
+class StoppingRule:
+    """When :meth:`Variant.rollout` (and the scenario runner) stop.
+
+    ``fixed_duration=True``: stop once ``t`` reaches the commanded duration
+    (the gmp_lib baselines, no convergence tail).  Otherwise (paper Sec. 4,
+    spec §5.11) stop when ``t >= T_f + extra_time`` and ``||y - g|| <
+    position_tol`` and ``||dy|| < velocity_tol``, or when ``t >= max_factor·T_f``.
+    """
+
+    fixed_duration: bool = False
+    extra_time: float = 0.05
+    position_tol: float = 1e-3
+    velocity_tol: float = 5e-3
+    max_factor: float = 1.4
+
+    def done(self, state: State, goal: FloatArray, duration: float) -> bool:
+        """Return True when an execution with this rule has finished."""
+        eps = 1e-9 * duration
+        if self.fixed_duration:
+            return state.t >= duration - eps
+        if state.t >= self.max_factor * duration - eps:
+            return True
+        return (
+            state.t >= duration + self.extra_time - eps
+            and float(np.linalg.norm(state.y - goal)) < self.position_tol
+            and float(np.linalg.norm(state.dy)) < self.velocity_tol
+        )
+
+    def converged(self, state: State, goal: FloatArray, duration: float) -> bool:
+        """True when the convergence criteria hold (False for a ``max_factor`` abort)."""
+        if self.fixed_duration:
+            return state.t >= duration * (1 - 1e-9)
+        return (
+            float(np.linalg.norm(state.y - goal)) < self.position_tol
+            and float(np.linalg.norm(state.dy)) < self.velocity_tol
+        )
+
+
+CONVERGE = StoppingRule()
+FIXED_DURATION = StoppingRule(fixed_duration=True)
+
+
+@dataclass
+class Changes:
+    """Changes given between two steps, applied together by the next step.
+
+    Attributes
+    ----------
+    goal : numpy.ndarray or None
+        New goal, or None if unchanged.
+    removed : tuple of str
+        Active via-point groups to take out (removed or replaced groups).
+    added : dict
+        Groups to add: name -> (points (L, n), phases (L,) or None).
+    """
+
+    goal: FloatArray | None = None
+    removed: tuple[str, ...] = ()
+    added: dict[str, tuple[FloatArray, FloatArray | None]] = field(default_factory=dict)
+
+    def __bool__(self) -> bool:
+        return self.goal is not None or bool(self.removed) or bool(self.added)

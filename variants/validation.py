@@ -1,0 +1,103 @@
+"""Input validation shared by the variants: finite arrays, vectors, positive scalars and gains."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> FloatArray:
+    """Convert ``value`` to a float array, raising ``ValueError`` naming ``name``.
+
+    Parameters
+    ----------
+    value : array_like
+        The input.
+    name : str
+        Name used in error messages.
+    ndim : int, optional
+        Required number of dimensions.
+
+    Returns
+    -------
+    numpy.ndarray
+        A float64 copy of ``value``.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric: {exc}") from exc
+    if ndim is not None and arr.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return arr
+
+
+def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
+    """Return ``value`` as a finite vector of length ``n`` (scalars allowed for ``n == 1``)."""
+    arr = as_finite_array(value, name)
+    if arr.ndim == 0 and n == 1:
+        arr = arr.reshape(1)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got shape {arr.shape}")
+    return arr
+
+
+def positive_scalar(value: float, name: str) -> float:
+    """Return ``value`` as a float, raising ``ValueError`` unless finite and > 0."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number, got {value!r}") from exc
+    if not math.isfinite(x) or x <= 0.0:
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return x
+
+
+def integer_at_least(value: float, name: str, minimum: int) -> int:
+    """Return ``value`` as an int, raising ``ValueError`` unless it is an integer ``>= minimum``."""
+    if int(value) != value or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def spring_damper(stiffness: float, damping: float | None) -> tuple[float, float]:
+    """Validated gains ``(K, D)`` of a transformation system; default ``D = 2 sqrt(K + 10)``.
+
+    Parameters
+    ----------
+    stiffness : float
+        ``K``, finite and > 0.
+    damping : float or None
+        ``D``, finite and >= 0; ``None`` gives ``2 sqrt(K + 10)`` (gmp_lib, [M]).
+
+    Returns
+    -------
+    tuple of float
+        ``(K, D)``.
+
+    Raises
+    ------
+    ValueError
+        If ``stiffness`` is not a finite number > 0 or ``damping`` not a finite number >= 0.
+    """
+    try:
+        ok = math.isfinite(stiffness) and stiffness > 0
+    except TypeError:
+        ok = False
+    if not ok:
+        raise ValueError(f"stiffness must be > 0, got {stiffness!r}")
+    if damping is None:
+        return float(stiffness), float(2.0 * np.sqrt(stiffness + 10.0))
+    try:
+        ok = math.isfinite(damping) and damping >= 0
+    except TypeError:
+        ok = False
+    if not ok:
+        raise ValueError(f"damping must be finite and >= 0, got {damping!r}")
+    return float(stiffness), float(damping)
