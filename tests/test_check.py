@@ -157,6 +157,31 @@ class FallsShort(PointAttractor):
         return super()._start(y0, y0 + 0.8 * (goal - y0), duration)
 
 
+class HidesParameter(PointAttractor):
+    """Keeps its constructor argument under another name: get_params() cannot read it back."""
+
+    name = "test_hides_parameter"
+
+    def __init__(self, stiffness: float = 100.0) -> None:
+        super().__init__()
+        self._k = stiffness
+
+
+class MisreportsParameter(PointAttractor):
+    """Stores a different value than it was given: the rebuilt variant behaves differently."""
+
+    name = "test_misreports_parameter"
+
+    def __init__(self, speed: float = 10.0) -> None:
+        super().__init__()
+        self.speed = speed + 1.0  # wrong: not the argument
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        st = super()._start(y0, goal, duration)
+        self._w = self.speed / duration
+        return st
+
+
 # --------------------------------------------------------------------------- #
 @pytest.mark.parametrize("name", variants.available())
 def test_every_registered_variant_conforms(name: str) -> None:
@@ -183,6 +208,8 @@ def test_a_crude_but_honest_baseline_passes() -> None:
         (Noisy, {"behaviour.determinism", "behaviour.no_state_leak"}),
         (NoLabel, {"interface.attributes"}),
         (FallsShort, {"behaviour.goal_reached"}),
+        (HidesParameter, {"interface.constructor", "behaviour.params_round_trip"}),
+        (MisreportsParameter, {"behaviour.params_round_trip"}),
     ],
     ids=lambda x: x.__name__ if isinstance(x, type) else "",
 )
@@ -210,13 +237,19 @@ def test_report_formatting_and_raising() -> None:
     for name in check_names():
         assert name in text
     assert "FAIL  behaviour.dt_convergence" in text
-    assert text.splitlines()[-1] == "DOES NOT CONFORM: 16 checks passed, 1 failed, 3 not applicable"
+    assert text.splitlines()[-1] == "DOES NOT CONFORM: 17 checks passed, 1 failed, 3 not applicable"
     good.raise_for_failures()
     with pytest.raises(ConformanceError, match="dt_convergence"):
         bad.raise_for_failures()
     with pytest.raises(KeyError):
         good["no.such.check"]
     assert isinstance(good, CheckReport) and good.variant == "dmp"
+
+
+def test_a_parameter_that_cannot_be_read_back_is_named() -> None:
+    report = check_variant(HidesParameter)
+    assert "'stiffness'" in report["behaviour.params_round_trip"].message
+    assert "HidesParameter" in report["behaviour.params_round_trip"].message
 
 
 def test_constructor_parameters_are_used() -> None:

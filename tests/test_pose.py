@@ -162,3 +162,19 @@ def test_obstacle_packing_passes_obstacle_and_stacked_via_points_in_pose(packing
     over = np.all(np.abs(tr.position[:, :2] - ob["center"]) <= 0.5 * np.array(ob["size"][:2]), 1)
     assert over.any()
     assert np.min(tr.position[over, 2] - half) > ob["size"][2] + 0.01
+
+
+def test_pose_variants_validate_through_the_base_class_hooks() -> None:
+    """Inputs are normalised by the hooks; the validated public methods are the base class's."""
+    from dmpbench.variants.pose import PoseVariant
+
+    for cls in (PoseVariant, OrientationVariant):
+        for method in ("start", "set_goal", "set_via_points"):
+            assert method not in vars(cls), f"{cls.__name__} overrides {method}()"
+    v = OrientationVariant(variants.create("dmp_pp")).fit(
+        variants.Demo(np.linspace(0, 1, 21), np.tile([1.0, 0.0, 0.0, 0.0], (21, 1)))
+    )
+    v.start([2.0, 0.0, 0.0, 0.0], [-1.2, 0.0, 0.0, -1.6], 1.0)
+    np.testing.assert_allclose(v.goal, [0.6, 0.0, 0.0, 0.8], rtol=1e-15)  # normalised, aligned
+    with pytest.raises(ValueError, match="contains NaN"):
+        v.set_goal([np.nan, 0.0, 0.0, 1.0])
