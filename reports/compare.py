@@ -109,16 +109,13 @@ class Comparison:
 
 
 def read_results(run: str | Path) -> pd.DataFrame:
-    """Read ``run/results.csv`` (validating the columns)."""
+    """Read ``run/results.csv`` with the store's reader and NaN rule (validating the columns)."""
+    from ..scenarios.store import read_results_file
+
     path = Path(run) / "results.csv"
     if not path.is_file():
         raise FileNotFoundError(f"{run} is not a run directory: {path} does not exist")
-    df = pd.read_csv(path, keep_default_na=True)
-    missing = set([*KEYS, "value"]) - set(df.columns)
-    if missing:
-        raise ValueError(f"{path} lacks the columns {sorted(missing)}")
-    df["value"] = pd.to_numeric(df["value"], errors="coerce")
-    return df
+    return read_results_file(path)
 
 
 def compare_runs(

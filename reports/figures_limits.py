@@ -48,6 +48,13 @@ def figure_limits(
         Drawn time-normalised to ``duration``.
     duration : float, optional
         ``T_f`` (default: the demo duration, else 5 s).
+    path : path, optional
+        Where to save the PNG.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The three panels (position, velocity, acceleration), drawn without pyplot.
     """
     trajs = {k: read_trajectory(v) if isinstance(v, str | Path) else v for k, v in runs.items()}
     lim = KinematicLimits.from_spec(limits, 1)

@@ -66,12 +66,12 @@ def test_run_writes_results(tmp_path, capsys):
 
 
 def test_resume_with_another_dmpbench_version_is_a_user_error(tmp_path, capsys, monkeypatch):
-    from dmpbench.scenarios import runner
+    from dmpbench.scenarios import provenance
 
     argv = ["run", "--scenario", "goal_at_start", "--variant", "dmp", "--out", str(tmp_path)]
     assert _run(capsys, *argv, "--quiet")[0] == 0
     before = (tmp_path / "results.csv").read_text()
-    monkeypatch.setattr(runner, "package_version", lambda: "999.0")
+    monkeypatch.setattr(provenance, "package_version", lambda: "999.0")
     code, _, err = _run(capsys, *argv, "--quiet", "--resume")
     assert code == cli.EXIT_USAGE and "Traceback" not in err
     assert err.startswith("dmpbench: error: cannot resume in ")

@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 from dmpbench.reports.report import is_timing_metric
 from dmpbench.scenarios import scenario as registry
+from dmpbench.scenarios.store import read_results_file
 
 #: 2 variants x the 8 paper scenarios they run (all but Fig. 6's kinematic limits):
 #: a few seconds of work, so the kill lands mid-run.
@@ -54,7 +55,7 @@ def _finished(out: Path) -> list[Path]:
 
 
 def _comparable(path: Path) -> pd.DataFrame:
-    df = pd.read_csv(path, keep_default_na=False, na_values={"value": ["NaN"]})
+    df = read_results_file(path)  # the store's reader and NaN rule
     return df[~df.metric.map(is_timing_metric)].reset_index(drop=True)
 
 
