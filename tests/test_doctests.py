@@ -21,9 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 #: Modules whose examples are known to be out of date (fix the docstring, then drop the entry).
-KNOWN_FAILURES = {
-    "dmpbench.variants": "sorted(available())[:2] is no longer [dmp, dmp_pp] (dmp_bio_plus)",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 def _modules() -> list[str]:

@@ -243,10 +243,15 @@ def test_dmpbench_runs_from_the_wheel(venv: Path, workdir: Path) -> None:
     assert (out / "index.md").is_file()
     assert any((out / "figures").glob("*.png"))
     assert sorted(os.listdir(workdir)) == ["report"]  # wrote nothing else
-    # the same numbers as the committed reference
+    # the committed reference's tables, with its numbers (to 1e-3: exactness, which another
+    # BLAS build or dependency version can move by ~1e-5, is test_report's business)
+    committed = ROOT / "results" / "paper" / "tables"
+    assert {p.name for p in (out / "tables").glob("*.csv")} == {
+        p.name for p in committed.glob("*.csv")
+    }
     for table in ("shape_error.csv", "via_point_error.csv"):
-        new, old = (_read_table(d / "tables" / table) for d in (out, ROOT / "results" / "paper"))
-        assert new.keys() == old.keys(), table
+        new, old = _read_table(out / "tables" / table), _read_table(committed / table)
+        assert new.keys() == old.keys(), (table, set(new) ^ set(old))
         for key, value in old.items():
             assert _same(new[key], value), (table, key, new[key], value)
 
@@ -262,4 +267,4 @@ def _same(a: str, b: str) -> bool:
         x, y = float(a), float(b)
     except ValueError:
         return a == b
-    return (math.isnan(x) and math.isnan(y)) or math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-12)
+    return (math.isnan(x) and math.isnan(y)) or math.isclose(x, y, rel_tol=1e-3, abs_tol=1e-9)
