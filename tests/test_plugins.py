@@ -77,7 +77,10 @@ def site(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     site = tmp_path / "site"
     site.mkdir()
     monkeypatch.syspath_prepend(str(site))
-    monkeypatch.delenv(plugins.PLUGIN_FILES_ENV, raising=False)
+    # setenv first so that monkeypatch restores the variable's absence afterwards: a bare
+    # delenv of an unset variable records nothing, and load_plugin_file() sets it.
+    monkeypatch.setenv(plugins.PLUGIN_FILES_ENV, "")
+    monkeypatch.delenv(plugins.PLUGIN_FILES_ENV)
     before = (set(variants.available()), set(sreg.available()), set(mreg.available()))
     mods_before = set(sys.modules)
     importlib.invalidate_caches()
