@@ -1,4 +1,4 @@
-"""Sample hygiene and time alignment shared by every metric (spec metrics.md §0).
+"""Sample hygiene and time alignment shared by every metric (docs/method-metrics.md §0).
 
 * :func:`dedupe` drops repeated time stamps (``demo_data3`` and MPC logs repeat
   every sample), keeping the first (default) or last sample of each stamp.
@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 
 from ..variants.base import FloatArray, as_finite_array, finite_differences
 
-#: Default size of the normalized-time grid (spec §0 suggests Q = 500).
+#: Default size of the normalized-time grid (docs/method-metrics.md §0 suggests Q = 500).
 DEFAULT_GRID = 500
 
 
@@ -119,7 +119,7 @@ def central_difference(t: ArrayLike, x: ArrayLike) -> FloatArray:
 
 
 def normalized_grid(n_points: int = DEFAULT_GRID) -> FloatArray:
-    """The grid ``u_q = q / (Q - 1)``, ``q = 0..Q-1`` (spec §0)."""
+    """The grid ``u_q = q / (Q - 1)``, ``q = 0..Q-1`` (docs/method-metrics.md §0)."""
     if int(n_points) != n_points or n_points < 2:
         raise ValueError(f"the normalized grid needs an integer Q >= 2, got {n_points!r}")
     return np.linspace(0.0, 1.0, int(n_points))

@@ -1,6 +1,6 @@
 """The registered metrics: thin wrappers mapping a cell to the array functions.
 
-Conventions (spec metrics.md §0; shared by every metric below)
+Conventions (docs/method-metrics.md §0; shared by every metric below)
 
 * Samples.  Repeated time stamps are dropped first (the first sample of a stamp
   is kept).  Time is measured from the first logged sample.

@@ -1,4 +1,4 @@
-"""Kinematic-limit metrics of Fig. 6 (metrics.md §1.6, M14).
+"""Kinematic-limit metrics of Fig. 6 (docs/method-metrics.md §1.6, M14).
 
 Limits come from ``scenario.extras["limits"]`` (``{"position": (lo, hi),
 "velocity": ..., "acceleration": ..., "slack": (σp, σv, σa)}``), hard limits

@@ -13,7 +13,7 @@ the metrics here are their orientation counterparts:
 * peak angular velocity and acceleration.
 
 ``angle(Q1, Q2) = ||log(Q1 * Q2^-1)||`` after hemisphere selection
-(:func:`dmpbench.variants.quaternion.angle`, spec quaternions.md §2), in ``[0, 180]``°.
+(:func:`dmpbench.variants.quaternion.angle`, docs/method-pose.md §2), in ``[0, 180]``°.
 Angular rates come from the quaternion derivatives losslessly:
 ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``.
 """

@@ -1,4 +1,4 @@
-"""Target reaching (spec metrics.md §1.4, M10)."""
+"""Target reaching (docs/method-metrics.md §1.4, M10)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 from ..variants.base import FloatArray, as_finite_array
 from .alignment import as_samples
 
-#: [M]'s convergence thresholds (spec variants §5.11): position [m] and speed [m/s].
+#: [M]'s convergence thresholds (docs/method.md §5.11): position [m] and speed [m/s].
 POSITION_TOL = 1e-3
 VELOCITY_TOL = 5e-3
 

@@ -1,4 +1,4 @@
-"""Shape preservation with respect to the demo (spec metrics.md §1.1, §1.2, L1).
+"""Shape preservation with respect to the demo (docs/method-metrics.md §1.1, §1.2, L1).
 
 Every function takes plain arrays.  Signals compared point by point (``y`` and
 ``y_d``, ``r`` and ``r_d``) must already be on the same normalized-time grid

@@ -1,4 +1,4 @@
-"""Curve similarity between an execution and the demo (spec metrics.md §2, L2-L4).
+"""Curve similarity between an execution and the demo (docs/method-metrics.md §2, L2-L4).
 
 DTW and the discrete Fréchet distance come from the ``similaritymeasures``
 library (Euclidean point distance).  Curves are point sequences in R^n; the

@@ -1,4 +1,4 @@
-"""Smoothness: jerk and continuity at events (spec metrics.md §1.5, M11-M13, L5).
+"""Smoothness: jerk and continuity at events (docs/method-metrics.md §1.5, M11-M13, L5).
 
 Convention: the jerk is the central difference (:func:`.alignment.central_difference`)
 of the *logged* acceleration, i.e. one more difference of the quantity the

@@ -1,4 +1,4 @@
-"""Via-point passing errors (spec metrics.md §1.3, M9).
+"""Via-point passing errors (docs/method-metrics.md §1.3, M9).
 
 Schedule.  Scenario events define when each via-point is *active*: a
 ``via_points`` event for group ``G`` at ``t_e`` activates its points from ``t_e``

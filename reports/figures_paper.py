@@ -274,7 +274,7 @@ def _via_point_path_errors(sc: Scenario, tr: Trajectory) -> list[float]:
     """Distance of the path to each via-point, for points still in force when passed.
 
     A group's points count from their event time until the group is replaced;
-    the distance is the minimum over that time window (metrics.md M9).
+    the distance is the minimum over that time window (docs/method-metrics.md M9).
     """
     events = sc.events
     errs = []
@@ -294,7 +294,7 @@ def _via_point_path_errors(sc: Scenario, tr: Trajectory) -> list[float]:
 # Fig. 4
 # --------------------------------------------------------------------------- #
 def _demo_norms(demo: Demo, duration: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Demo ||ẏ||, ||ÿ|| from the trained GMP at s = t/t_last, ṡ = 1/T_f (scenarios.md §3)."""
+    """Demo ||ẏ||, ||ÿ|| from the trained GMP at s = t/t_last, ṡ = 1/T_f (docs/method-scenarios.md §3)."""
     gmp = GMP.fit(demo, 25, 1.5)
     s = t / t[-1]
     _, dy, ddy = gmp.evaluate(s, 1.0 / duration, 0.0)

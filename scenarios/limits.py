@@ -1,4 +1,4 @@
-"""Fig. 6: 1-DoF, two via-points, kinematic limits (paper Sec. 4.4; scenarios.md §4).
+"""Fig. 6: 1-DoF, two via-points, kinematic limits (paper Sec. 4.4; docs/method-scenarios.md §4).
 
 Demo ``demo_data3`` (T_d = 5 s), ``y_0 = y_d0``, ``g = g_d + 0.3``,
 ``T_f = 5 s``, ``dt = 2 ms``.  Via-points (s = 0.4, 0.5) and (s = 0.8, 0.5)

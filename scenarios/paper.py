@@ -2,8 +2,8 @@
 
 Every scenario here is data: demo, start, goal, timing, timed events, the
 per-variant settings the paper used, and the scene geometry that figures and
-metrics read from ``extras``.  Numbers follow the spec (scenarios.md §1-§3,
-§5; variants.md §2, §5.11).  Goals that the spec defines relative to the demo
+metrics read from ``extras``.  Numbers follow the spec (docs/method-scenarios.md §1-§3,
+§5; docs/method.md §2, §5.11).  Goals that the spec defines relative to the demo
 (``g_d - 0.1``, ``-g_d``, ``g_d + Δ``) are computed from the shipped demo so
 they are exact.
 
@@ -69,7 +69,7 @@ def _paper_extras(order: float, panel: str, **more: object) -> dict[str, object]
 
 
 # --------------------------------------------------------------------------- #
-# Fig. 1: 1-DoF, DMP++ versus the classical DMP (scenarios.md §1)
+# Fig. 1: 1-DoF, DMP++ versus the classical DMP (docs/method-scenarios.md §1)
 # --------------------------------------------------------------------------- #
 #: dt of Fig. 1 (T_f = demo duration 3.005 s, y0 = the demo's first sample).
 FIG1_DT = 0.005
@@ -122,7 +122,7 @@ MIRRORING = register(
 )
 
 # --------------------------------------------------------------------------- #
-# Fig. 2: 3-D, four displaced targets (scenarios.md §2)
+# Fig. 2: 3-D, four displaced targets (docs/method-scenarios.md §2)
 # --------------------------------------------------------------------------- #
 FIG2_DT = 0.005
 #: Target displacements g - g_d of Fig. 2 (a)-(d).
@@ -144,7 +144,7 @@ for _k, _delta in FIG2_DELTAS.items():
             dt=FIG2_DT,
             # gmp_lib rollouts stop at T; DMP++ outputs its reference on [0, T_f].
             stopping=FIXED_DURATION,
-            # One init batch and the reference at s = t/T_f (Remark 2, variants §5.8).
+            # One init batch and the reference at s = t/T_f (Remark 2, docs/method.md §5.8).
             variant_params={"dmp_pp": {"execution": "reference"}},
             description=f"3-D packing-like demo, target g_d + {_delta}",
             figure=f"Fig. 2{_k}",
@@ -153,7 +153,7 @@ for _k, _delta in FIG2_DELTAS.items():
     )
 
 # --------------------------------------------------------------------------- #
-# Figs. 3-4: 2-D dynamic via-points, box and obstacle (scenarios.md §3)
+# Figs. 3-4: 2-D dynamic via-points, box and obstacle (docs/method-scenarios.md §3)
 # --------------------------------------------------------------------------- #
 VP_DURATION = 6.0
 VP_DT = 0.004

@@ -43,7 +43,7 @@ def test_canonical_tail_matches_numerical_integration() -> None:
         law, (0, ts[-1]), [0.0, 1 / T], t_eval=ts, rtol=1e-11, atol=1e-13, max_step=1e-3
     )
     np.testing.assert_allclose(ss, sol.y[0], atol=2e-6)
-    # spec §5.2: overshoot about 0.0076 sdot, s_max ≈ 1.0025 for T ≈ 3 s.
+    # docs/method.md §5.2: overshoot about 0.0076 sdot, s_max ≈ 1.0025 for T ≈ 3 s.
     assert max(ss) == pytest.approx(1.0025, abs=2e-4)
     assert abs(ss[-1] - 1.0) < 1e-6
 

@@ -1,4 +1,4 @@
-"""DMP-bio+ (spec §4): bio-inspired DMP, mollifier kernels, linear gating, roto-dilatation."""
+"""DMP-bio+ (docs/method.md §4): bio-inspired DMP, mollifier kernels, linear gating, roto-dilatation."""
 
 from __future__ import annotations
 
@@ -130,7 +130,7 @@ def test_no_mirroring_in_3d() -> None:
 
 
 def test_no_mirroring_in_1d(demo_1d) -> None:
-    """Spec §4: in 1-D M = |x|/|x_d| has no sign; Fig. 1c's target does not flip the hump."""
+    """docs/method.md §4: in 1-D M = |x|/|x_d| has no sign; Fig. 1c's target does not flip the hump."""
     T = demo_1d.duration
     g = -demo_1d.goal
     bio = DMPBioPlus().fit(demo_1d)

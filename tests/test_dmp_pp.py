@@ -104,7 +104,7 @@ def test_vp_demo_at_25_kernels_is_limited_by_the_rest_constraints(demo_vp: Demo)
 
     The 25-kernel LS fit itself reproduces the demo to < 0.05 % of the range, but
     its accelerations at s = 0 and s = 1 are 6-14 % of the demo's peak.  The init
-    batch (spec §5.8) imposes zero velocity and acceleration at both ends, and
+    batch (docs/method.md §5.8) imposes zero velocity and acceleration at both ends, and
     under the acceleration metric P0 (§5.6) the cheapest correction is a smooth,
     global one: RMSE 0.9 % / 2.6 %.  With 60 kernels the correction stays local.
     """
@@ -301,7 +301,7 @@ def test_bad_hyper_parameters(params: dict, message: str, demo_1d: Demo) -> None
 
 # ------------------------------------------------- order of pending changes
 def test_pending_changes_apply_removed_then_cycle_then_added(demo_vp: Demo) -> None:
-    """Spec §5.10 order: remove the old group, update with the new target, then search and
+    """docs/method.md §5.10 order: remove the old group, update with the new target, then search and
     add the new group against the updated reference (Fig. 3's target move)."""
     import copy
 

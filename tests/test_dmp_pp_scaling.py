@@ -1,4 +1,4 @@
-"""DMP++ with a spatial scaling K_s (paper Sec. 4.2, spec §5.1 end).
+"""DMP++ with a spatial scaling K_s (paper Sec. 4.2, docs/method.md §5.1 end).
 
 Positions enter weight space as ``z <- K_s^-1 (z - y0) + yhat_d0``; ``K_s`` is
 fixed at start from the initial goal.  Every scaling must still meet the
@@ -131,7 +131,7 @@ def test_singular_scaling_is_reported(demo_vp) -> None:
 
 @pytest.mark.parametrize("scaling", SCALINGS)
 def test_phase_search_measures_task_space_distance(scaling: str, demo_vp) -> None:
-    """Spec §5.10: s_l = first argmin ||y_s(s_k) - y_v,l|| on the reference, backwards."""
+    """docs/method.md §5.10: s_l = first argmin ||y_s(s_k) - y_v,l|| on the reference, backwards."""
     model = variants.create("dmp_pp", scaling=scaling).fit(demo_vp)
     model.start(Y0, np.array([0.9, 0.3]), T_F)  # classical K_s = diag(1.0, 6.2): not a rotation
     for _ in range(50):

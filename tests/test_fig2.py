@@ -1,4 +1,4 @@
-"""Fig. 2 (scenarios.md §2): DMP++, DMP, DMP-rot and DMP-bio+ on the 3-D demo, targets (a)-(d).
+"""Fig. 2 (docs/method-scenarios.md §2): DMP++, DMP, DMP-rot and DMP-bio+ on the 3-D demo, targets (a)-(d).
 
 DMP++ outputs its init-batch reference at ``s = t/T`` (``execution="reference"``);
 the baselines roll out with Euler at dt = 0.005 over [0, T], no tail.
@@ -20,7 +20,7 @@ DELTAS = {
     "c": (-1.2, 0.6, -0.3),
     "d": (0.1, -0.3, 0.3),
 }
-#: scenarios.md §2 table
+#: docs/method-scenarios.md §2 table
 CLASSICAL_KS = {
     "a": (0.167, 2.000, 1.000),
     "b": (0.333, 0.667, 1.000),

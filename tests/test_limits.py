@@ -1,4 +1,4 @@
-"""Kinematic limits through the MPC (paper Sec. 4.4, Fig. 6; spec variants §7, scenarios §4)."""
+"""Kinematic limits through the MPC (paper Sec. 4.4, Fig. 6; docs/method.md §7, docs/method-scenarios.md §4)."""
 
 from __future__ import annotations
 

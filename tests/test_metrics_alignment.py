@@ -1,4 +1,4 @@
-"""Sample hygiene and normalized-time alignment (metrics.md §0)."""
+"""Sample hygiene and normalized-time alignment (docs/method-metrics.md §0)."""
 
 from __future__ import annotations
 

@@ -81,7 +81,7 @@ def test_max_violations_and_time_fraction_on_the_same_case():
 
 
 def test_duplicated_time_stamps_do_not_change_the_integral():
-    """The MATLAB Fig. 6 loop logs every sample twice (spec §7 quirk)."""
+    """The MATLAB Fig. 6 loop logs every sample twice (docs/method.md §7 quirk)."""
     tr = _trajectory(GRID)
     idx = np.repeat(np.arange(len(tr)), 2)
     dup = Trajectory(t=tr.t[idx], s=tr.s[idx], y=tr.y[idx], dy=tr.dy[idx], ddy=tr.ddy[idx])

@@ -1,4 +1,4 @@
-"""Shape metrics on trajectories with known answers (metrics.md §1.1-§1.2, L1)."""
+"""Shape metrics on trajectories with known answers (docs/method-metrics.md §1.1-§1.2, L1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Mollifier kernels of DMP-bio+ (spec §4): finite support, smooth, partition of unity."""
+"""Mollifier kernels of DMP-bio+ (docs/method.md §4): finite support, smooth, partition of unity."""
 
 from __future__ import annotations
 

@@ -81,7 +81,7 @@ def test_diff_selects_shortest_rotation_and_is_antipodal_invariant(q1, q2):
     assert d[0] >= 0.0
     assert np.linalg.norm(qt.logdiff(q1, q2)) <= np.pi + 1e-12
     # Q and -Q are the same orientation: the log difference does not change -- except
-    # exactly at 180 degrees, where +pi k and -pi k are the same rotation (spec §5.3)
+    # exactly at 180 degrees, where +pi k and -pi k are the same rotation (docs/method-pose.md §5.3)
     a, b = qt.logdiff(q1, -q2), qt.logdiff(q1, q2)
     if abs(float(np.dot(q1, q2))) > 1e-9:
         np.testing.assert_allclose(a, b, atol=1e-12)
@@ -110,7 +110,7 @@ def test_unwrap_and_log_sequence_are_continuous_beyond_pi():
     assert np.all(np.sum(u[1:] * u[:-1], axis=1) > 0)
     y = qt.log_sequence(q, q[0])
     np.testing.assert_allclose(y, ang[:, None] * axis, atol=1e-12)
-    # the per-sample hemisphere selection jumps at π (the pitfall of spec §5.2)
+    # the per-sample hemisphere selection jumps at π (the pitfall of docs/method-pose.md §5.2)
     jumpy = qt.logdiff(q, q[0])
     assert np.max(np.linalg.norm(np.diff(jumpy, axis=0), axis=1)) > 3.0
 

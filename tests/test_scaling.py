@@ -1,4 +1,4 @@
-"""Spatial scalings: rot-min rotation (DMP-rot, spec §3) and roto-dilatation (DMP-bio+, spec §4)."""
+"""Spatial scalings: rot-min rotation (DMP-rot, docs/method.md §3) and roto-dilatation (DMP-bio+, docs/method.md §4)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 ROT = RotationScaling()
 RD = RotoDilatation()
 
-#: Fig. 2 demo endpoints (scenarios.md §2) and the four targets g = g_d + Δ.
+#: Fig. 2 demo endpoints (docs/method-scenarios.md §2) and the four targets g = g_d + Δ.
 YD0 = np.array([0.0, 0.0, -0.79986])
 GD = np.array([0.6, 0.6, -0.39986])
 DELTAS = {
@@ -64,7 +64,7 @@ def test_rot_min_is_rodrigues_about_the_cross_product_axis() -> None:
 
 @pytest.mark.parametrize("case", sorted(DELTAS))
 def test_fig2_scale_factors(case: str) -> None:
-    """rot/bio+ scale ||g - y0||/||g_d - y_d0|| of the scenarios.md §2 table."""
+    """rot/bio+ scale ||g - y0||/||g_d - y_d0|| of the docs/method-scenarios.md §2 table."""
     expected = {"a": 1.353, "b": 0.640, "c": 1.434, "d": 1.103}[case]
     xd = GD - YD0
     x = GD + np.array(DELTAS[case]) - YD0
@@ -78,7 +78,7 @@ def test_fig2_scale_factors(case: str) -> None:
 
 @pytest.mark.parametrize("case", sorted(DELTAS))
 def test_rotodilation_maps_endpoints_but_is_not_rot_min(case: str) -> None:
-    """Spec §4: in 3-D Ginesi's M maps x_d to x but differs from the minimum rotation."""
+    """docs/method.md §4: in 3-D Ginesi's M maps x_d to x but differs from the minimum rotation."""
     xd = GD - YD0
     x = GD + np.array(DELTAS[case]) - YD0
     M, Ks = RD.matrix(xd, x), ROT.matrix(xd, x)
@@ -115,7 +115,7 @@ def test_parallel_is_identity_times_ratio() -> None:
 
 
 def test_one_dof_reduces_to_classical_scaling() -> None:
-    """Spec §3: for n = 1, K_s = sign · ratio (mirroring included); bio+'s M has no sign."""
+    """docs/method.md §3: for n = 1, K_s = sign · ratio (mirroring included); bio+'s M has no sign."""
     for xd, x in ((0.3, -0.6), (-0.2, -0.1), (0.5, 0.25)):
         a, b = np.array([xd]), np.array([x])
         np.testing.assert_allclose(ROT.matrix(a, b), [[x / xd]], rtol=1e-15)
@@ -202,7 +202,7 @@ def test_givens_alignment_rotates_onto_e1(values) -> None:
     n = x.shape[0]
     np.testing.assert_allclose(A @ A.T, np.eye(n), atol=1e-12)
     if n == 1:
-        assert A[0, 0] == 1.0  # spec §4: A = 1, no sign
+        assert A[0, 0] == 1.0  # docs/method.md §4: A = 1, no sign
         return
     assert np.linalg.det(A) == pytest.approx(1.0, abs=1e-12)
     e1 = np.zeros(n)

@@ -1,4 +1,4 @@
-"""The paper grid: scenario data against scenarios.md §1-§3, §5 and the suite mechanism."""
+"""The paper grid: scenario data against docs/method-scenarios.md §1-§3, §5 and the suite mechanism."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""VMP (spec §6): GMP plus a 5th-order polynomial re-solved every step with the continuity rule."""
+"""VMP (docs/method.md §6): GMP plus a 5th-order polynomial re-solved every step with the continuity rule."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def literal_A(
     right: tuple[np.ndarray, np.ndarray, np.ndarray],
     sdot: float,
 ) -> np.ndarray:
-    """Spec §6 literally: the 6x6 time-domain system in the monomial basis (s'' = 0)."""
+    """docs/method.md §6 literally: the 6x6 time-domain system in the monomial basis (s'' = 0)."""
     rows, rhs = [], []
     for s, (y, dy, ddy) in ((s1, left), (s2, right)):
         P = poly_basis(s)
@@ -55,7 +55,7 @@ class Run:
 
 
 def run_fig34(model: VMP) -> Run:
-    """The Figs. 3-4 event sequence (scenarios.md §3), recording via-point errors at their phase.
+    """The Figs. 3-4 event sequence (docs/method-scenarios.md §3), recording via-point errors at their phase.
 
     Before every step, the via-point that ends the segment being executed is
     checked against the reference at its assigned phase (the current ``A``).
@@ -191,7 +191,7 @@ def test_vp_demo_deviates_only_by_the_boundary_correction(vmp_vp, demo_vp) -> No
     The vp GMP starts with s-acceleration f_p''(0) = (1.94, 0.78) (the demo
     accelerates sharply within its first 4 % of phase), so VMP's zero-
     acceleration start condition bends the path by a few percent of its range
-    (spec §6 as written; f_p itself reproduces the demo within 0.05 %).
+    (docs/method.md §6 as written; f_p itself reproduces the demo within 0.05 %).
     """
     tr = vmp_vp.rollout(demo_vp.y0, demo_vp.goal, T_F, DT)
     fp = vmp_vp.gmp_.position(tr.s)

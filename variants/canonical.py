@@ -5,7 +5,7 @@
     s'' = d1 (sdot_d - sdot)              for s < s_f
     s'' = -d2 sdot - k2 (s - s_f)         for s >= s_f
 
-with ``s(0) = 0`` and ``sdot(0) = sdot_d = 1/T_f`` (spec §5.2: d1 = 30,
+with ``s(0) = 0`` and ``sdot(0) = sdot_d = 1/T_f`` (docs/method.md §5.2: d1 = 30,
 d2 = 100, k2 = 2000).  Both branches are linear, so each step is integrated in
 closed form: while ``s < s_f`` the first-order speed law has an exponential
 solution (``s = t/T_f`` exactly when ``sdot = sdot_d``); the crossing instant
@@ -14,7 +14,7 @@ is found inside the step and the overdamped tail is propagated with the exact
 ``s = 1`` towards ``s_f = 0`` with ``sdot_d = -1/T_f``.
 
 :class:`LinearPhase` is ``s = t/T`` (``sdot = 1/T``, ``s'' = 0``), used by the
-gmp_lib baselines and Fig. 2's DMP++ reference (spec §2, §5.2).
+gmp_lib baselines and Fig. 2's DMP++ reference (docs/method.md §2, §5.2).
 """
 
 from __future__ import annotations

@@ -194,7 +194,7 @@ class StoppingRule:
 
     ``fixed_duration=True``: stop once ``t`` reaches the commanded duration
     (the gmp_lib baselines, no convergence tail).  Otherwise (paper Sec. 4,
-    spec §5.11) stop when ``t >= T_f + extra_time`` and ``||y - g|| <
+    docs/method.md §5.11) stop when ``t >= T_f + extra_time`` and ``||y - g|| <
     position_tol`` and ``||dy|| < velocity_tol``, or when ``t >= max_factor·T_f``.
     """
 

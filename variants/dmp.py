@@ -4,13 +4,13 @@ The classical family (classical, DMP-rot, DMP-bio+) shares one implementation,
 :class:`ForcingTermDMP`, and differs only in small strategy objects: the kernel
 basis, the gating ``u(s)``, the spatial scaling ``K_s`` and the formulation.
 
-Classical formulation (spec §2)::
+Classical formulation (docs/method.md §2)::
 
     tau^2 y'' = K (g - y) - D tau y' + K_s W^T phi(s) u(s)
     K_s = diag((g - y0) ./ (g_d - y_d0))                   (raw demo endpoints)
 
 trained on ``F_d(s_j) = (tau^2 y_d'' + D tau y_d' - K (g_d - y_d)) / u(s_j)``
-by least squares.  Bio-inspired formulation (Hoffmann 2009, spec §4)::
+by least squares.  Bio-inspired formulation (Hoffmann 2009, docs/method.md §4)::
 
     tau^2 y'' = K (g - y) - D tau y' - K (g - y0) u(s) + K M W^T phi(s) u(s)
 

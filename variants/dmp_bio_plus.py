@@ -1,4 +1,4 @@
-"""DMP-bio+ (Ginesi et al. 2021) as re-implemented in the authors' MATLAB code (spec §4).
+"""DMP-bio+ (Ginesi et al. 2021) as re-implemented in the authors' MATLAB code (docs/method.md §4).
 
 Bio-inspired transformation system (Hoffmann et al. 2009)::
 

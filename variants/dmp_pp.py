@@ -4,7 +4,7 @@ Implements the paper's eqs. (1), (5), (10)-(15) with Remarks 1-5 as the spec
 (§5) describes the version that produced the figures ([M]); the paper's own
 values are available as options.
 
-Model (eq. (1), spec §5.1)::
+Model (eq. (1), docs/method.md §5.1)::
 
     y'' = y_s'' - D (y' - y_s') - K (y - y_s)
     y_s(s) = K_s (W^T phi(s) - yhat_d0) + y_0          (translated form, K_s = I by default)
@@ -17,13 +17,13 @@ Problem solved at every control cycle i (eq. (11))::
 
 recursively (eqs. (12)-(15)) with :func:`dmpbench.variants.rls.rls_update`:
 
-* init (spec §5.8): position/velocity/acceleration at s = 0 and s = 1;
-* each cycle (spec §5.9): downdate the previous final position, then add the
+* init (docs/method.md §5.8): position/velocity/acceleration at s = 0 and s = 1;
+* each cycle (docs/method.md §5.9): downdate the previous final position, then add the
   current position and velocity at s and the acceleration at the previous
   phase (the current-state constraints, never removed) and the new final
   position.  When the goal did not change, the downdate and the re-added final
   position cancel exactly (Theorem 5) and both are skipped;
-* via-point groups (spec §5.10): removal by downdate, backward phase search
+* via-point groups (docs/method.md §5.10): removal by downdate, backward phase search
   against the updated reference, addition as one batch.
 
 Position constraint values are mapped to weight space by
@@ -82,7 +82,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
     prior_reg : float
         Regulariser λ of ``P_0`` (0.1, [M]).
     tolerances : {"simulation", "paper"}, Tolerances or mapping
-        ε per constraint type (spec §5.7): the MATLAB simulation values
+        ε per constraint type (docs/method.md §5.7): the MATLAB simulation values
         (default, reproduce the figures) or the paper's/experiments' values
         (a mapping is the :meth:`Tolerances.to_dict` form).
     n_search : int
@@ -205,7 +205,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         )
         self._phase.reset(duration)
         sd = self._phase.sdot
-        # Init batch (spec §5.8, eqs. (11b), (11c)): state at s = 0 and s = 1.
+        # Init batch (docs/method.md §5.8, eqs. (11b), (11c)): state at s = 0 and s = 1.
         gw = self._to_weight_space(goal)
         zeros = np.zeros(n)
         H = np.column_stack(
@@ -301,7 +301,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def set_measured_state(self, y: ArrayLike, dy: ArrayLike) -> None:
         """Give the robot's measured state for the next cycle's current-state constraints.
 
-        Only used with ``adapt_to_state=True`` (spec §5.9 step 1, optional mode):
+        Only used with ``adapt_to_state=True`` (docs/method.md §5.9 step 1, optional mode):
         the measured values replace the reference's own unless they are within
         5e-4 (position) / 1e-3 (velocity) of it.
         """
@@ -332,7 +332,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         return self._advance(dt)
 
     def _cycle_update(self, goal: FloatArray | None) -> None:
-        """Spec §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.
+        """docs/method.md §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.
 
         Current-state constraints (11e): position and velocity at the current
         ``(s, sdot)`` and acceleration at the previous ``(s_prev, sdot_prev, 0)``,
@@ -394,7 +394,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
         zw = self._to_weight_space(points)
         if phases is None:
-            # Backward search (spec §5.10, [M]) in task space: with
+            # Backward search (docs/method.md §5.10, [M]) in task space: with
             # y_s = y0 + K_s (W^T phi - yhat_d0) and zw = K_s^-1 (y_v - y0) + yhat_d0 the
             # distance is ||K_s (W^T phi(s_k) - zw)|| (a weight-space one would differ for
             # a non-orthogonal K_s such as the classical diagonal one).
@@ -429,7 +429,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         return ys, dR * ph.sdot, ddR * (ph.sdot * ph.sdot) + dR * ph.sddot
 
     def _advance(self, dt: float) -> State:
-        """Eq. (1) with the updated weights, then Euler and phase steps (spec §5.11)."""
+        """Eq. (1) with the updated weights, then Euler and phase steps (docs/method.md §5.11)."""
         ph = self._phase
         if self.execution == "reference" and not self._reversing:
             ph.step(dt)

@@ -1,8 +1,8 @@
 """DMP-rot (Koutras & Doulgeri 2020): the classical DMP with a rotation-based spatial scaling.
 
-Identical to gmp_lib's classical DMP (spec §2: linear phase, linear gating,
+Identical to gmp_lib's classical DMP (docs/method.md §2: linear phase, linear gating,
 25 Gaussians with ``a_h = 1``, ``K = 400``, ``D = 2 sqrt(K + 10)``, Euler,
-fixed-duration rollout); only the spatial scaling changes (spec §3)::
+fixed-duration rollout); only the spatial scaling changes (docs/method.md §3)::
 
     tau^2 y'' = K (g - y) - D tau y' + K_s W^T phi(s) u(s)
     K_s = (||g - y_0|| / ||g_d - y_d0||) R                  (raw demo endpoints)

@@ -1,4 +1,4 @@
-"""The GMP regressor: a weighted sum of normalized Gaussians fitted to a demo (spec §1).
+"""The GMP regressor: a weighted sum of normalized Gaussians fitted to a demo (docs/method.md §1).
 
 ``f_p(s) = W^T phi(s)`` trained by ordinary least squares on the demo's
 normalized phases.  Shared by DMP++, VMP and the kinematic-limits MPC.
@@ -60,7 +60,7 @@ class GMP:
 
 
 def acceleration_prior(basis: GaussianBasis, metric: str, grid: int, reg: float) -> FloatArray:
-    """Prior ``P_0`` of DMP++ (spec §5.6, paper Remark 5).
+    """Prior ``P_0`` of DMP++ (docs/method.md §5.6, paper Remark 5).
 
     ``P_0 = (sum_{s in grid} phi^(k)(s) phi^(k)(s)^T + reg I)^-1`` on ``grid``
     equally spaced phases in [0, 1], with ``k = 2`` for the ``"acceleration"``

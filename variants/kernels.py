@@ -1,4 +1,4 @@
-"""Kernel bases on the phase: normalized Gaussians (spec §1) and their derivatives.
+"""Kernel bases on the phase: normalized Gaussians (docs/method.md §1) and their derivatives.
 
 Every basis maps a phase ``s`` to a vector ``phi(s)`` of ``N`` regressor values
 that form a partition of unity.  :class:`GaussianBasis` also gives the analytic
@@ -45,7 +45,7 @@ class GaussianBasis:
     normalizer_eps : float
         ``eps`` added to the normaliser (0 for the GMP, 1e-16 for gmp_lib).
     truncate : float, optional
-        If given, ``psi < truncate`` is set to 0 (the MPC basis of spec §7).
+        If given, ``psi < truncate`` is set to 0 (the MPC basis of docs/method.md §7).
     """
 
     def __init__(
@@ -66,7 +66,7 @@ class GaussianBasis:
         self.centers = np.linspace(0.0, 1.0, self.n_kernels)
         dc = 1.0 / (self.n_kernels - 1)
         self.h = 1.0 / (self.width * dc) ** 2
-        # Valid range: where exp() of every kernel does not underflow (spec §1).
+        # Valid range: where exp() of every kernel does not underflow (docs/method.md §1).
         reach = math.sqrt(-_LOG_REALMIN / self.h)
         if truncate is not None:
             reach = math.sqrt(-math.log(truncate) / self.h)
@@ -85,7 +85,7 @@ class GaussianBasis:
         """``(phi, phi', phi'')`` with respect to ``s`` (each (N,) or (M, N)).
 
         Outside the valid range ``phi`` is the first/last unit vector and the
-        derivatives are zero (spec §1).
+        derivatives are zero (docs/method.md §1).
         """
         s_arr = np.asarray(s, dtype=float)
         below, above = s_arr < self.s_min, s_arr > self.s_max
@@ -183,7 +183,7 @@ def least_squares_weights(phi: FloatArray, targets: FloatArray) -> FloatArray:
 
 
 class MollifierBasis:
-    r"""Normalized mollifier (finite-support bump) kernels, DMP-bio+ (Ginesi et al. 2021; spec §4).
+    r"""Normalized mollifier (finite-support bump) kernels, DMP-bio+ (Ginesi et al. 2021; docs/method.md §4).
 
     Centres ``c_i = (i-1)/(N-1)`` on [0, 1] (uniform, as in the MATLAB
     re-implementation), ``h = 1/\Delta c`` and::

@@ -4,7 +4,7 @@
 ``mpc_classical`` (the GMP with classical scaling, mustard curve of Fig. 6)
 run :class:`LimitedVariant`: each control cycle the reference generator gives
 ``(y_s, ẏ_s)`` on the horizon, the QP re-plans, and a PD plant follows the
-plan (spec §7; the formulation and its documented deviations are in
+plan (docs/method.md §7; the formulation and its documented deviations are in
 :mod:`dmpbench.variants.mpc`).  The limits, the settings and the QP are
 re-exported here.
 """
@@ -47,7 +47,7 @@ __all__ = [
 # reference generators
 # --------------------------------------------------------------------------- #
 class ReferenceGenerator(Protocol):
-    """What the limits MPC needs from a reference (spec §7: only ``y_s`` and ``ẏ_s``)."""
+    """What the limits MPC needs from a reference (docs/method.md §7: only ``y_s`` and ``ẏ_s``)."""
 
     def fit(self, demo: Demo) -> None: ...
     def start(self, y0: FloatArray, goal: FloatArray, duration: float) -> None: ...
@@ -59,7 +59,7 @@ class ReferenceGenerator(Protocol):
 
 
 class DMPPlusPlusReference:
-    """DMP++ (spec §5) as reference; via-points enter with their known phase (spec §5.10)."""
+    """DMP++ (docs/method.md §5) as reference; via-points enter with their known phase (docs/method.md §5.10)."""
 
     def __init__(self, **params: Any) -> None:
         self.dmp = DMPPlusPlus(**params)
@@ -80,7 +80,7 @@ class DMPPlusPlusReference:
         self.dmp.clear_via_points(key)
 
     def update(self, dt: float) -> None:
-        """Per-cycle DMP++ update (goal, via-points, current state; spec §5.9)."""
+        """Per-cycle DMP++ update (goal, via-points, current state; docs/method.md §5.9)."""
         self.dmp.step(dt)
 
     def reference(self, s: FloatArray, sdot: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -90,7 +90,7 @@ class DMPPlusPlusReference:
 
 
 class ClassicalScalingReference:
-    """GMP with classical scaling ``y_s = K_s (W^T φ - ŷ_d0) + y_0`` (spec §7); no via-points."""
+    """GMP with classical scaling ``y_s = K_s (W^T φ - ŷ_d0) + y_0`` (docs/method.md §7); no via-points."""
 
     def __init__(self, n_kernels: int = 25, kernel_width: float = 1.5) -> None:
         self.n_kernels, self.kernel_width = int(n_kernels), float(kernel_width)
@@ -108,7 +108,7 @@ class ClassicalScalingReference:
         self.KsT = self.scaling.matrix(self.gmp.goal - self.gmp.y0, goal - self.y0).T.copy()
 
     def add_via_point(self, key: str, s: float, y: FloatArray) -> None:
-        return None  # ignored: only the MPC enforces via-points (spec §7)
+        return None  # ignored: only the MPC enforces via-points (docs/method.md §7)
 
     def remove_via_point(self, key: str) -> None:
         return None
@@ -156,7 +156,7 @@ class LimitedVariant(Variant):
         ``{"position": (lo, hi), "velocity": ..., "acceleration": ..., "slack": (σp, σv, σa)}``;
         unlimited when omitted.
     lookahead : float
-        Via-point activation time ahead of its phase [s] (1.0, spec §7).
+        Via-point activation time ahead of its phase [s] (1.0, docs/method.md §7).
     plant_gains : (float, float)
         ``K_p, K_d`` of the plant (300, 60).
     d1, d2, k2 : float

@@ -1,4 +1,4 @@
-"""The kinematic-limits QP: a velocity-tracking MPC (paper Sec. 4.4, Fig. 5-6; spec variants.md §7).
+"""The kinematic-limits QP: a velocity-tracking MPC (paper Sec. 4.4, Fig. 5-6; docs/method.md §7).
 
 A reference generator (DMP++, or the GMP with classical scaling
 ``y_s = K_s (W^T φ - ŷ_d0) + y_0``, ``K_s = diag((g - y_0)/(ĝ_d - ŷ_d0))``)
@@ -23,7 +23,7 @@ per execution; each cycle only the values of ``P``, ``A``, ``q``, ``l``,
 eps_rel 1e-5, max_iter 12000) is warm-started from the previous primal/dual
 solution.
 
-Plant (spec §7): ``ÿ = 300 (y_mpc - y) + 60 (ẏ_mpc - ẏ) + ÿ_mpc`` with the MPC
+Plant (docs/method.md §7): ``ÿ = 300 (y_mpc - y) + 60 (ẏ_mpc - ẏ) + ÿ_mpc`` with the MPC
 solution at the current ``(s, ṡ, s̈)``, then Euler.  A solver failure
 (status other than solved / solved-inaccurate, or a slack beyond its limit by
 more than 5e-4) raises :class:`MPCFailure` (default) or, with
@@ -32,7 +32,7 @@ last feasible plan is kept -- it is never silent.  Every control cycle whose
 plant state leaves the hard box is counted too (``info["hard_limit_breaches"]``,
 per order and for any order): 0 on Fig. 6 for both references.
 
-Deviations from spec §7 (switches of :class:`MPCSettings`; ``False`` gives the
+Deviations from docs/method.md §7 (switches of :class:`MPCSettings`; ``False`` gives the
 spec's formulation).  The spec's numbers were made for the 5-s motion of
 Fig. 6; on short motions (the conformance suite runs 0.6-2 s) the formulation
 as written is ill-posed or infeasible (1-3), and even on Fig. 6 it does not
@@ -125,7 +125,7 @@ _OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
 @dataclass(frozen=True)
 class MPCSettings:
-    """Weights and tolerances of the MPC (spec §7 / scenarios.md §4 defaults).
+    """Weights and tolerances of the MPC (docs/method.md §7 / docs/method-scenarios.md §4 defaults).
 
     ``resolve_kernels``, ``release_boxes``, ``relax_current_limits``,
     ``limit_executed_point`` and ``eps_dual_inf`` are the documented deviations
@@ -427,7 +427,7 @@ class KinematicLimitsMPC:
 def horizon_grid(settings: MPCSettings, sdot_d: float) -> tuple[int, float, float]:
     """Horizon points ``N_h``, their spacing ``h`` [s] and quadrature weight ``h / h_spec``.
 
-    Spec §7: ``N_h = 10`` points ``h_spec = 0.1 s`` apart, a window of
+    docs/method.md §7: ``N_h = 10`` points ``h_spec = 0.1 s`` apart, a window of
     ``T_h = (N_h - 1) h_spec = 0.9 s``.  With ``resolve_kernels`` the window is
     kept but sampled at least once per kernel spacing ``Δc = 1/(N - 1)`` in
     phase: ``N_h' = ⌈T_h ṡ_d / Δc⌉ + 1`` points ``h = T_h / (N_h' - 1)``

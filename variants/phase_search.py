@@ -17,7 +17,7 @@ def search_phases(
     backward: bool = False,
     transform: Callable[[FloatArray], FloatArray] | None = None,
 ) -> FloatArray:
-    """Phases of ``points`` by a sequential search on sampled phases (spec §5.10, §6, §7).
+    """Phases of ``points`` by a sequential search on sampled phases (docs/method.md §5.10, §6, §7).
 
     Forward (VMP, the limits MPC): for ``l = 1..L`` the phase ``s_l`` is the
     first minimiser of ``||path(s_k) - y_l||`` over ``n_search`` phases from

@@ -1,11 +1,11 @@
 """Cartesian pose (position + unit quaternion) for any position variant (paper Sec. 2, eq. (9)).
 
 Orientation is encoded as a 3-D "position" ``η = log(Q * Q̄_0)`` (paper Sec. 2,
-spec quaternions.md §3) and run by an unchanged position variant; the result
+docs/method-pose.md §3) and run by an unchanged position variant; the result
 is decoded with ``Q = exp(η) * Q_0``, ``ω = J_η η̇`` and ``ω̇ = J_η η̈ + J̇_η η̇``
 (eqs. (20), (21), (25)).  The paper's alternative, integrating eq. (9)
 ``ω̇ = ω̇_s - D(ω - ω_s) - K log(Q * Q̄_s)`` on S³, is equivalent for a
-velocity-resolved robot and is not implemented (spec §3 (b)).
+velocity-resolved robot and is not implemented (docs/method-pose.md §3 (b)).
 
 Array convention (the variant interface and the runner's CSV carry arrays only)
 ----------------------------------------------------------------------------
@@ -26,7 +26,7 @@ Variants
 ``dmp_pp_pose`` (DMP++) and ``dmp_pose`` (classical DMP, for a fair comparison)
 run one position instance and one orientation instance of the same variant with
 identical phase laws.  Via-point phases found by the position instance's
-search are given to the orientation instance (spec quaternions.md §5.6, the
+search are given to the orientation instance (docs/method-pose.md §5.6, the
 default it suggests).
 """
 
@@ -192,7 +192,7 @@ class OrientationVariant(Variant):
     (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
     sample with :func:`dmpbench.variants.quaternion.log_sequence`; an execution from
     ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
-    ``logdiff(Q_g, Q_0)``; via-points map the same way (spec quaternions.md §3).
+    ``logdiff(Q_g, Q_0)``; via-points map the same way (docs/method-pose.md §3).
 
     Parameters
     ----------
@@ -331,7 +331,7 @@ class PoseVariant(Variant):
         for name, (pts, ph) in changes.added.items():
             pos.set_via_points(name, pts[:, :3], ph)
         sp = pos.step(dt)
-        # Orientation after position, so that searched phases can be shared (spec §5.6).
+        # Orientation after position, so that searched phases can be shared (docs/method-pose.md §5.6).
         found = getattr(pos, "via_point_phases", None) or {}
         if changes.goal is not None:
             ori.set_goal(changes.goal[3:])

@@ -1,6 +1,6 @@
 """Unit-quaternion tools for running DMPs on orientation (paper Sec. 2 and App. A).
 
-Conventions (spec quaternions.md §1):
+Conventions (docs/method-pose.md §1):
 
 * ``Q = [w, v]`` scalar first, ``Q = [cos(θ/2), sin(θ/2) k]``;
 * product ``Q1 * Q2 = [w1 w2 - v1·v2, w1 v2 + w2 v1 + v1 × v2]``;
@@ -11,7 +11,7 @@ Conventions (spec quaternions.md §1):
 Every function broadcasts over leading axes: quaternions are ``(..., 4)``,
 rotation vectors ``(..., 3)`` and Jacobians ``(..., 3, 3)``.
 
-Maps (paper eqs. (19)-(26), spec §2 and §4)::
+Maps (paper eqs. (19)-(26), docs/method-pose.md §2 and §4)::
 
     log(Q) = 2 atan2(||v||, w) v/||v||                      (eq. 19, atan2 form)
     exp(η) = [cos(||η||/2), sin(||η||/2) η/||η||]          (eq. 20)
@@ -22,10 +22,10 @@ Maps (paper eqs. (19)-(26), spec §2 and §4)::
 
 with ``θ = ||η||``, ``α = (1 - cos θ)/θ²``, ``β = (θ - sin θ)/θ³`` and
 ``γ = 1/θ² - (1 + cos θ)/(2 θ sin θ)``.  Below ``θ < SMALL_ANGLE`` the coefficients
-use their Taylor series (spec §5.1 recommends this below 1e-4; see
+use their Taylor series (docs/method-pose.md §5.1 recommends this below 1e-4; see
 :data:`SMALL_ANGLE` for the threshold used), so the maps stay accurate to
 ~1e-12 at and near the identity.  ``J_η^†`` is singular at ``θ = 2π``
-(spec §5.4); keep ``||η|| < π`` in practice.
+(docs/method-pose.md §5.4); keep ``||η|| < π`` in practice.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from .base import FloatArray
 #: ~12 digits to cancellation there (measured: relative error ~1e-4 at
 #: θ = 1e-4, ~1e-10 at θ = 0.1); at θ = 1 both branches agree to ~2e-12.
 SMALL_ANGLE = 1.0
-#: Below this norm ``log`` returns 0 and ``exp`` the identity (spec §2).
+#: Below this norm ``log`` returns 0 and ``exp`` the identity (docs/method-pose.md §2).
 _TINY = 1e-16
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
@@ -59,7 +59,7 @@ def _arr(x: ArrayLike, last: int, name: str) -> FloatArray:
 # algebra
 # --------------------------------------------------------------------------- #
 def product(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
-    """Quaternion product ``Q1 * Q2`` (spec §1), broadcasting over leading axes."""
+    """Quaternion product ``Q1 * Q2`` (docs/method-pose.md §1), broadcasting over leading axes."""
     a = _arr(q1, 4, "q1")
     b = _arr(q2, 4, "q2")
     w1, x1, y1, z1 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
@@ -124,7 +124,7 @@ def exp(eta: ArrayLike) -> FloatArray:
 
 
 def align(q: ArrayLike, ref: ArrayLike) -> FloatArray:
-    """Flip ``q`` to ``-q`` where ``q · ref < 0`` (sign alignment, spec §3 and §5.2)."""
+    """Flip ``q`` to ``-q`` where ``q · ref < 0`` (sign alignment, docs/method-pose.md §3 and §5.2)."""
     a = _arr(q, 4, "q")
     r = _arr(ref, 4, "ref")
     sign = np.where(np.sum(a * r, axis=-1, keepdims=True) < 0.0, -1.0, 1.0)
@@ -132,7 +132,7 @@ def align(q: ArrayLike, ref: ArrayLike) -> FloatArray:
 
 
 def diff(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
-    """``Q1 * Q2^-1`` after replacing ``Q2`` by ``-Q2`` when ``Q1 · Q2 < 0`` (spec §2).
+    """``Q1 * Q2^-1`` after replacing ``Q2`` by ``-Q2`` when ``Q1 · Q2 < 0`` (docs/method-pose.md §2).
 
     The result has ``w >= 0``, i.e. it is the shortest relative rotation.
     """
@@ -151,7 +151,7 @@ def angle(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
 
 
 def unwrap(q: ArrayLike) -> FloatArray:
-    """Make a quaternion sequence ``(m, 4)`` sign-continuous: ``Q_j · Q_{j-1} >= 0`` (spec §5.2)."""
+    """Make a quaternion sequence ``(m, 4)`` sign-continuous: ``Q_j · Q_{j-1} >= 0`` (docs/method-pose.md §5.2)."""
     a = _arr(q, 4, "q")
     if a.ndim != 2:
         raise ValueError(f"unwrap expects a sequence of shape (m, 4), got {a.shape}")
@@ -161,7 +161,7 @@ def unwrap(q: ArrayLike) -> FloatArray:
 
 
 def log_sequence(q: ArrayLike, q0: ArrayLike) -> FloatArray:
-    """Encode a demonstrated sequence as ``y_j = log(Q_j * Q̄_0)`` continuously (spec §3, §5.2).
+    """Encode a demonstrated sequence as ``y_j = log(Q_j * Q̄_0)`` continuously (docs/method-pose.md §3, §5.2).
 
     The sequence is unwrapped (sign-continuous, starting on the hemisphere of
     ``Q_0``) and the per-sample hemisphere flip is skipped, so ``y`` stays
@@ -285,7 +285,7 @@ def _theta_dot(e: FloatArray, de: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def jacobian_dot(eta: ArrayLike, eta_dot: ArrayLike) -> FloatArray:
-    """``J̇_η`` (eq. (27), k-free form of spec §4.3).
+    """``J̇_η`` (eq. (27), k-free form of docs/method-pose.md §4.3).
 
     ``J̇_η = α̇ [η]× + α [η̇]× + β̇ [η]×² + β ([η̇]× [η]× + [η]× [η̇]×)``, ``θ̇ = ηᵀη̇/θ``.
     """
@@ -304,7 +304,7 @@ def jacobian_inv_dot(eta: ArrayLike, eta_dot: ArrayLike) -> FloatArray:
     This is exactly the derivative of the inverse (``J^† J = I``) and equals
     the k-free ``-½ [η̇]× + γ̇ [η]×² + γ ([η̇]× [η]× + [η]× [η̇]×)``; unlike the
     closed form of ``γ̇`` (a difference of terms ~1/θ³) it has no cancellation.
-    To evaluate ``J̇^† ω`` when only ``ω`` is known, pass ``η̇ = J^† ω`` (spec §4.3).
+    To evaluate ``J̇^† ω`` when only ``ω`` is known, pass ``η̇ = J^† ω`` (docs/method-pose.md §4.3).
     """
     Ji = jacobian_inv(eta)
     return -Ji @ jacobian_dot(eta, eta_dot) @ Ji
@@ -320,7 +320,7 @@ def _mv(M: FloatArray, x: FloatArray) -> FloatArray:
 def log_to_quat_state(
     eta: ArrayLike, eta_dot: ArrayLike, eta_ddot: ArrayLike, q0: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(η, η̇, η̈) -> (Q, ω, ω̇)`` with ``η = log(Q * Q̄_0)`` (eqs. (20), (21), (25); spec §3).
+    """``(η, η̇, η̈) -> (Q, ω, ω̇)`` with ``η = log(Q * Q̄_0)`` (eqs. (20), (21), (25); docs/method-pose.md §3).
 
     ``Q = exp(η) * Q_0``, ``ω = J_η η̇``, ``ω̇ = J_η η̈ + J̇_η η̇`` (right-multiplying
     by the constant ``Q_0`` leaves the spatial angular velocity unchanged).
@@ -336,7 +336,7 @@ def log_to_quat_state(
 def quat_to_log_state(
     q: ArrayLike, omega: ArrayLike, omega_dot: ArrayLike, q0: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(Q, ω, ω̇) -> (η, η̇, η̈)``: ``η = logdiff(Q, Q_0)``, eqs. (22), (26) (spec §3).
+    """``(Q, ω, ω̇) -> (η, η̇, η̈)``: ``η = logdiff(Q, Q_0)``, eqs. (22), (26) (docs/method-pose.md §3).
 
     ``η̇ = J_η^† ω`` and ``η̈ = J_η^† ω̇ + J̇_η^† ω`` (with ``J̇^†`` evaluated at ``η̇``).
     """
@@ -363,7 +363,7 @@ def quat_derivatives(
 
 
 def angular_velocity(q: ArrayLike, q_dot: ArrayLike) -> FloatArray:
-    """Spatial angular velocity ``ω = 2 vec(Q̇ * Q̄)`` (spec §1)."""
+    """Spatial angular velocity ``ω = 2 vec(Q̇ * Q̄)`` (docs/method-pose.md §1)."""
     return 2.0 * product(_arr(q_dot, 4, "q_dot"), conjugate(q))[..., 1:]
 
 

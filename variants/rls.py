@@ -1,4 +1,4 @@
-"""The recursive least-squares update primitive (paper eqs. (12)-(15), spec §5.5).
+"""The recursive least-squares update primitive (paper eqs. (12)-(15), docs/method.md §5.5).
 
 Given a batch of ``m`` constraints with regressor columns ``H`` (N, m), target
 values ``Z`` (m, n) and variances ``r`` (m,) (``r > 0`` adds a constraint,

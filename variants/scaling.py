@@ -1,4 +1,4 @@
-"""Spatial scaling strategies ``K_s`` (paper eqs. (2), (4); spec §2-§4).
+"""Spatial scaling strategies ``K_s`` (paper eqs. (2), (4); docs/method.md §2-§4).
 
 A scaling maps the demo's start-to-goal vector ``x_d = g_d - y_d0`` to the new
 one ``x = g - y_0``; variants multiply their forcing term (classical family)
@@ -88,10 +88,10 @@ def minimum_rotation(u: FloatArray, n: FloatArray) -> FloatArray:
     It acts only in ``span{u, n}``.  With ``c = u.n`` and ``v`` the unit vector
     along ``n - c u`` (so ``n = cos(t) u + sin(t) v``, ``t = atan2(s, c)``):
 
-    * ``n = 3`` (spec §3, rot-min): Rodrigues' formula with the axis
+    * ``n = 3`` (docs/method.md §3, rot-min): Rodrigues' formula with the axis
       ``k = u x v = (u x n)/||u x n||`` and the angle ``t``,
       ``R = I + sin(t) [k]_x + (1 - cos(t)) [k]_x^2``;
-    * ``n != 3`` (**our design choice**, spec §3 "proposed generalization"):
+    * ``n != 3`` (**our design choice**, docs/method.md §3 "proposed generalization"):
       the plane rotation ``R = I + sin(t)(v u^T - u v^T) + (cos(t) - 1)(u u^T + v v^T)``,
       which equals the Rodrigues matrix for ``n = 3``;
     * ``n = 1``: ``R = sign(u n)`` (a "rotation" in 1-D is the identity or a
@@ -139,7 +139,7 @@ def minimum_rotation(u: FloatArray, n: FloatArray) -> FloatArray:
 
 
 class RotationScaling(Scaling):
-    """DMP-rot's scaling (Koutras & Doulgeri 2020, rot-min; spec §3).
+    """DMP-rot's scaling (Koutras & Doulgeri 2020, rot-min; docs/method.md §3).
 
     ``K_s = (||x|| / ||x_d||) R`` with ``R`` the minimum-angle rotation taking
     the direction of ``x_d = g_d - y_d0`` to that of ``x = g - y_0``
@@ -169,7 +169,7 @@ class RotationScaling(Scaling):
 
 
 def givens_alignment(x: FloatArray) -> FloatArray:
-    """Ginesi's ``A(x)``: an orthogonal matrix with ``A x = ||x|| e_1`` (spec §4).
+    """Ginesi's ``A(x)``: an orthogonal matrix with ``A x = ||x|| e_1`` (docs/method.md §4).
 
     A cascade of Givens rotations: stages with strides ``step = 1, 2, 4, ...``
     while ``step < n``; in a stage the pairs ``(p, p + step)`` for
@@ -208,7 +208,7 @@ def givens_alignment(x: FloatArray) -> FloatArray:
 
 
 class RotoDilatation(Scaling):
-    """DMP-bio+'s roto-dilatation (Ginesi et al. 2021; spec §4).
+    """DMP-bio+'s roto-dilatation (Ginesi et al. 2021; docs/method.md §4).
 
     ``M = (||x|| / ||x_d||) A(x)^T A(x_d)`` with ``A`` the Givens cascade of
     :func:`givens_alignment` (``A(x) x = ||x|| e_1``), so ``M x_d = x``.  For

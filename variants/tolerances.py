@@ -1,4 +1,4 @@
-"""The per-constraint tolerances ε of DMP++'s recursive update (spec §5.7, Remark 4)."""
+"""The per-constraint tolerances ε of DMP++'s recursive update (docs/method.md §5.7, Remark 4)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 
 @dataclass(frozen=True)
 class Tolerances:
-    """Per-constraint ε of the recursive update (spec §5.7, Remark 4).
+    """Per-constraint ε of the recursive update (docs/method.md §5.7, Remark 4).
 
     Attributes
     ----------

@@ -1,10 +1,10 @@
-"""VMP (Zhou et al. 2019) as adapted in the DMP++ paper (eq. (18)) and its MATLAB code (spec §6).
+"""VMP (Zhou et al. 2019) as adapted in the DMP++ paper (eq. (18)) and its MATLAB code (docs/method.md §6).
 
 Model (paper eq. (18))::
 
     y(s) = f_p(s) + A^T phi_2(s),      phi_2(s) = [1, s, s^2, s^3, s^4, s^5]^T
 
-with ``f_p = W^T phi(s)`` the GMP of spec §1 (N = 25, a_h = 1.5, least
+with ``f_p = W^T phi(s)`` the GMP of docs/method.md §1 (N = 25, a_h = 1.5, least
 squares) *without* any scaling or offset, and ``A`` (6, n) re-solved
 
 * at :meth:`VMP.start`, between ``(0, y_0, 0, 0)`` and ``(1, g, 0, 0)``;
@@ -34,7 +34,7 @@ once, so a re-solve is a few vector operations, exact, and well conditioned
 even for the 5e-3 minimum gap (the monomial system has a condition number
 around 1e13 there).  :attr:`VMP.A` returns the monomial coefficients.
 
-Via-point phases (spec §6, differs from DMP++): a *forward* sequential search,
+Via-point phases (docs/method.md §6, differs from DMP++): a *forward* sequential search,
 for ``l = 1..L`` over 60 samples from the previous phase (initially the
 current one) to 1, of the closest point of the classically scaled demo
 ``K_s (f_p(s) - f_p(0)) + y_0``, ``K_s = diag((g - y_0) ./ (f_p(1) - f_p(0)))``.
@@ -113,7 +113,7 @@ class _Quintic:
         """The quintic with value/first/second s-derivative ``left`` at ``s1``, ``right`` at ``s2``.
 
         ``left`` and ``right`` are (3, n).  This is the unique solution of the
-        6x6 system of spec §6, written in ``sigma = (s - s1)/(s2 - s1)``: the
+        6x6 system of docs/method.md §6, written in ``sigma = (s - s1)/(s2 - s1)``: the
         three left conditions give ``b_0..b_2`` directly and the right ones a
         constant 3x3 system for ``b_3..b_5``.
         """
@@ -144,7 +144,7 @@ class _ViaGroup:
 
 
 class VMP(PhaseReferenceVariant):
-    """Via-point movement primitive: GMP plus a re-solved 5th-order polynomial (spec §6).
+    """Via-point movement primitive: GMP plus a re-solved 5th-order polynomial (docs/method.md §6).
 
     Parameters
     ----------
@@ -207,7 +207,7 @@ class VMP(PhaseReferenceVariant):
         self._start_res = -self._fp_rows0
         self._start_res[0] += y0
         self._set_goal(goal)
-        # init (spec §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
+        # init (docs/method.md §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
         self._poly = _Quintic.hermite(0.0, self._start_res, 1.0, self._goal_res)
         self._cur = self.basis_.stacked(self._phase.s)
         return self._state_now()
@@ -242,7 +242,7 @@ class VMP(PhaseReferenceVariant):
         return State(self._t, ph.s, y, dy, ddy)
 
     def _solve(self, s: float) -> None:
-        """Re-solve ``A`` at phase ``s`` (continuity rule, spec §6)."""
+        """Re-solve ``A`` at phase ``s`` (continuity rule, docs/method.md §6)."""
         phases = self._list_phases
         m = phases.shape[0]
         i2 = int(np.searchsorted(phases[1:], s, side="right")) + 1
@@ -257,7 +257,7 @@ class VMP(PhaseReferenceVariant):
         self._poly = _Quintic.hermite(s1, left, s2, self._list_res[i2])
 
     def _search_phases(self, points: FloatArray, s_now: float) -> FloatArray:
-        """Forward sequential search against the classically scaled demo (spec §6)."""
+        """Forward sequential search against the classically scaled demo (docs/method.md §6)."""
         fp0 = self._fp_rows0[0]
         Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, self._g - self._y0)
         k = np.diag(Ks)

@@ -3,7 +3,7 @@
 The timing gate (``tests/benchmarks/gate.py``) divides every benchmark's median by
 this one's, measured in the same run, so that a slower or busier machine moves
 both and the ratio stays put.  The workload resembles the variants' hot loops
-(spec §5.9-§5.11): per cycle, evaluate a 30-kernel normalised Gaussian basis,
+(docs/method.md §5.9-§5.11): per cycle, evaluate a 30-kernel normalised Gaussian basis,
 a (30 x 3) weight product and one rank-3 recursive least-squares update
 (``P H``, a 3 x 3 solve, the gain and the covariance downdate), with
 well-conditioned data so the numbers stay bounded.  It never

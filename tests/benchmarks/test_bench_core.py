@@ -1,7 +1,7 @@
 """Benchmarks of the foundation (issue 2): one DMP++ control cycle and one classical DMP step.
 
 Run with ``make bench``.  The DMP++ cycle is the paper's online loop body
-(spec §5.9-§5.11): 3 DoF, 30 kernels, the target moved every cycle, two
+(docs/method.md §5.9-§5.11): 3 DoF, 30 kernels, the target moved every cycle, two
 via-point groups with 5 points active.
 """
 

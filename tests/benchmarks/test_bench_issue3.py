@@ -3,7 +3,7 @@
 3 DoF on the Fig. 2 demo (``comp_scalings``, 1012 samples).  The steps are
 regular mid-motion steps (long commanded duration).  VMP's step runs with two
 via-point groups active (5 points), so every step re-solves its polynomial
-against the next via-point (spec §6).
+against the next via-point (docs/method.md §6).
 """
 
 from __future__ import annotations
