@@ -20,7 +20,7 @@ def final_errors(
 ) -> tuple[float, float, float]:
     """``(||y(t_end) − g||, ||ẏ(t_end)||, ||ÿ(t_end)||)`` (M10, what [M] prints).
 
-    For fixed-length rollouts this is the spec's ``||y(T) − g||``.
+    For fixed-length rollouts this is ``||y(T) − g||`` (docs/method-metrics.md §1.4).
     """
     arrs = []
     for a, n in ((y, "y"), (dy, "dy"), (ddy, "ddy")):

@@ -4,7 +4,8 @@ DTW and the discrete Fréchet distance come from the ``similaritymeasures``
 library (Euclidean point distance).  Curves are point sequences in R^n; the
 callers in :mod:`dmpbench.metrics.builtin` pass both curves resampled on the same
 normalized-time grid (:func:`dmpbench.metrics.alignment.resample_normalized`), which is
-what the spec's L4 requires and keeps L2/L3 at a fixed, stated cost.
+what L4 requires (corresponding points, docs/method-metrics.md §2) and keeps
+L2/L3 at a fixed, stated cost.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Convention: the jerk is the central difference (:func:`.alignment.central_difference`)
 of the *logged* acceleration, i.e. one more difference of the quantity the
 variant integrates; when the acceleration log is itself a second difference of
-positions, this is the spec's third difference.  :func:`third_derivative`
+positions, this is a third difference of positions.  :func:`third_derivative`
 gives the purely position-based value.
 """
 
@@ -84,7 +84,7 @@ def jumps_at_events(
     dt : float
         Control period.
     half_width : int
-        Window half-width in control periods (spec: 2).
+        Window half-width in control periods (2 in docs/method-metrics.md §1.5).
 
     Returns
     -------

@@ -294,7 +294,10 @@ def _via_point_path_errors(sc: Scenario, tr: Trajectory) -> list[float]:
 # Fig. 4
 # --------------------------------------------------------------------------- #
 def _demo_norms(demo: Demo, duration: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Demo ||ẏ||, ||ÿ|| from the trained GMP at s = t/t_last, ṡ = 1/T_f (docs/method-scenarios.md §3)."""
+    """Demo ||ẏ||, ||ÿ|| from the trained GMP at s = t/t_last, ṡ = 1/T_f.
+
+    See docs/method-scenarios.md §3.
+    """
     gmp = GMP.fit(demo, 25, 1.5)
     s = t / t[-1]
     _, dy, ddy = gmp.evaluate(s, 1.0 / duration, 0.0)

@@ -2,8 +2,8 @@
 
 Every scenario here is data: demo, start, goal, timing, timed events, the
 per-variant settings the paper used, and the scene geometry that figures and
-metrics read from ``extras``.  Numbers follow the spec (docs/method-scenarios.md §1-§3,
-§5; docs/method.md §2, §5.11).  Goals that the spec defines relative to the demo
+metrics read from ``extras``.  Numbers follow docs/method-scenarios.md §1-§3 and §5
+(timing rules: docs/method.md §2, §5.11).  Goals defined relative to the demo
 (``g_d - 0.1``, ``-g_d``, ``g_d + Δ``) are computed from the shipped demo so
 they are exact.
 

@@ -1,4 +1,7 @@
-"""DMP-bio+ (docs/method.md §4): bio-inspired DMP, mollifier kernels, linear gating, roto-dilatation."""
+"""DMP-bio+: bio-inspired DMP, mollifier kernels, linear gating, roto-dilatation.
+
+See docs/method.md §4.
+"""
 
 from __future__ import annotations
 
@@ -130,7 +133,10 @@ def test_no_mirroring_in_3d() -> None:
 
 
 def test_no_mirroring_in_1d(demo_1d) -> None:
-    """docs/method.md §4: in 1-D M = |x|/|x_d| has no sign; Fig. 1c's target does not flip the hump."""
+    """In 1-D M = |x|/|x_d| has no sign; Fig. 1c's target does not flip the hump.
+
+    See docs/method.md §4.
+    """
     T = demo_1d.duration
     g = -demo_1d.goal
     bio = DMPBioPlus().fit(demo_1d)

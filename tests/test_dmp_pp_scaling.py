@@ -6,7 +6,7 @@ endpoint and via-point constraints.
 
 The via-point checks use ``via = 1e-12`` instead of the MATLAB ε = 1e-8: the
 RLS leaves a residual of about ``ε / (h^T P h)`` of the innovation, and with
-the spec's ``P_0`` (``h^T P h`` ~ 1e-6..1e-8 once the state constraints have
+the prior ``P_0`` of docs/method.md §5.6 (``h^T P h`` ~ 1e-6..1e-8 once the state constraints have
 accumulated) ε = 1e-8 leaves ~1e-3 at the target via-points for *every*
 scaling, including none.  A tight ε isolates what this file tests: that the
 constraint values are mapped to weight space correctly for each ``K_s``.

@@ -1,4 +1,7 @@
-"""DMP-rot (docs/method.md §3): classical DMP with ``K_s = (||x||/||x_d||) R``, R the minimum rotation."""
+"""DMP-rot: classical DMP with ``K_s = (||x||/||x_d||) R``, R the minimum rotation.
+
+See docs/method.md §3.
+"""
 
 from __future__ import annotations
 
@@ -114,7 +117,10 @@ def test_mirrored_axis_keeps_handedness() -> None:
 
 
 def test_one_dof_equals_classical(demo_1d) -> None:
-    """docs/method.md §3: for n = 1 rot-min is sign · ratio, the classical scaling (mirroring included)."""
+    """For n = 1 rot-min is sign · ratio, the classical scaling (mirroring included).
+
+    See docs/method.md §3.
+    """
     T = demo_1d.duration
     g = -demo_1d.goal
     rot = DMPRot().fit(demo_1d).rollout(demo_1d.y0, g, T, DT)

@@ -1,4 +1,6 @@
-"""Fig. 2 (docs/method-scenarios.md §2): DMP++, DMP, DMP-rot and DMP-bio+ on the 3-D demo, targets (a)-(d).
+"""Fig. 2: DMP++, DMP, DMP-rot and DMP-bio+ on the 3-D demo, targets (a)-(d).
+
+Scenario data: docs/method-scenarios.md §2.
 
 DMP++ outputs its init-batch reference at ``s = t/T`` (``execution="reference"``);
 the baselines roll out with Euler at dt = 0.005 over [0, T], no tail.

@@ -1,4 +1,7 @@
-"""Kinematic limits through the MPC (paper Sec. 4.4, Fig. 6; docs/method.md §7, docs/method-scenarios.md §4)."""
+"""Kinematic limits through the MPC (paper Sec. 4.4, Fig. 6).
+
+See docs/method.md §7 and docs/method-scenarios.md §4.
+"""
 
 from __future__ import annotations
 
@@ -268,7 +271,7 @@ def _run(name: str, dt: float, duration: float, **params):
 
 def test_horizon_grid_resolves_the_kernels_and_keeps_the_spec_grid_for_fig6():
     cfg = MPCSettings()
-    assert horizon_grid(cfg, 1 / 5.0) == (10, 0.1, 1.0)  # Fig. 6: spec grid unchanged
+    assert horizon_grid(cfg, 1 / 5.0) == (10, 0.1, 1.0)  # Fig. 6: 10-point grid unchanged
     dc = 1.0 / (cfg.n_kernels - 1)
     for T in (0.6, 1.0, 2.0):
         H, h, c = horizon_grid(cfg, 1.0 / T)

@@ -1,7 +1,8 @@
 """The paper's claims (Sec. 4, Figs. 1-4) as numeric assertions over the ``paper`` suite.
 
-Reference values are the spec's (docs/method-scenarios.md §1-§3; docs/method-metrics.md M4-M10).  The suite
-is run once per session (``paper_run`` fixture).
+Reference values are those of docs/method-scenarios.md §1-§3, for the metrics
+of docs/method-metrics.md M4-M10.  The suite is run once per session
+(``paper_run`` fixture).
 """
 
 from __future__ import annotations

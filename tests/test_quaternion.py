@@ -1,4 +1,4 @@
-"""Unit-quaternion maps and Jacobians (paper App. A, spec quaternions.md)."""
+"""Unit-quaternion maps and Jacobians (paper App. A, docs/method-pose.md §2 and §4)."""
 
 from __future__ import annotations
 

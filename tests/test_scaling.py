@@ -1,4 +1,7 @@
-"""Spatial scalings: rot-min rotation (DMP-rot, docs/method.md §3) and roto-dilatation (DMP-bio+, docs/method.md §4)."""
+"""Spatial scalings: rot-min rotation (DMP-rot) and roto-dilatation (DMP-bio+).
+
+See docs/method.md §3 and §4.
+"""
 
 from __future__ import annotations
 
@@ -115,7 +118,10 @@ def test_parallel_is_identity_times_ratio() -> None:
 
 
 def test_one_dof_reduces_to_classical_scaling() -> None:
-    """docs/method.md §3: for n = 1, K_s = sign · ratio (mirroring included); bio+'s M has no sign."""
+    """For n = 1, K_s = sign · ratio (mirroring included); bio+'s M has no sign.
+
+    See docs/method.md §3.
+    """
     for xd, x in ((0.3, -0.6), (-0.2, -0.1), (0.5, 0.25)):
         a, b = np.array([xd]), np.array([x])
         np.testing.assert_allclose(ROT.matrix(a, b), [[x / xd]], rtol=1e-15)

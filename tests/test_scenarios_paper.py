@@ -1,4 +1,7 @@
-"""The paper grid: scenario data against docs/method-scenarios.md §1-§3, §5 and the suite mechanism."""
+"""The paper grid: scenario data and the suite mechanism.
+
+The data are checked against docs/method-scenarios.md §1-§3 and §5.
+"""
 
 from __future__ import annotations
 

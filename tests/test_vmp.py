@@ -1,4 +1,7 @@
-"""VMP (docs/method.md §6): GMP plus a 5th-order polynomial re-solved every step with the continuity rule."""
+"""VMP: GMP plus a 5th-order polynomial re-solved every step with the continuity rule.
+
+See docs/method.md §6.
+"""
 
 from __future__ import annotations
 
@@ -55,7 +58,9 @@ class Run:
 
 
 def run_fig34(model: VMP) -> Run:
-    """The Figs. 3-4 event sequence (docs/method-scenarios.md §3), recording via-point errors at their phase.
+    """The Figs. 3-4 event sequence, recording via-point errors at their phase.
+
+    The sequence is that of docs/method-scenarios.md §3.
 
     Before every step, the via-point that ends the segment being executed is
     checked against the reference at its assigned phase (the current ``A``).

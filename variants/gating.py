@@ -1,4 +1,7 @@
-"""Gating functions ``u(s)`` that fade the forcing term of the classical family (docs/method.md §2, §4)."""
+"""Gating functions ``u(s)`` that fade the forcing term of the classical family.
+
+See docs/method.md §2 and §4.
+"""
 
 from __future__ import annotations
 

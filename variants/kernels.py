@@ -183,7 +183,9 @@ def least_squares_weights(phi: FloatArray, targets: FloatArray) -> FloatArray:
 
 
 class MollifierBasis:
-    r"""Normalized mollifier (finite-support bump) kernels, DMP-bio+ (Ginesi et al. 2021; docs/method.md §4).
+    r"""Normalized mollifier (finite-support bump) kernels of DMP-bio+ (Ginesi et al. 2021).
+
+    See docs/method.md §4.
 
     Centres ``c_i = (i-1)/(N-1)`` on [0, 1] (uniform, as in the MATLAB
     re-implementation), ``h = 1/\Delta c`` and::

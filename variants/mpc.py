@@ -32,8 +32,8 @@ last feasible plan is kept -- it is never silent.  Every control cycle whose
 plant state leaves the hard box is counted too (``info["hard_limit_breaches"]``,
 per order and for any order): 0 on Fig. 6 for both references.
 
-Deviations from docs/method.md §7 (switches of :class:`MPCSettings`; ``False`` gives the
-spec's formulation).  The spec's numbers were made for the 5-s motion of
+Deviations from the formulation of docs/method.md §7 (switches of :class:`MPCSettings`;
+``False`` gives that formulation).  Its numbers were made for the 5-s motion of
 Fig. 6; on short motions (the conformance suite runs 0.6-2 s) the formulation
 as written is ill-posed or infeasible (1-3), and even on Fig. 6 it does not
 keep the executed state within the hard limits (4-5):
@@ -69,7 +69,7 @@ keep the executed state within the hard limits (4-5):
    Mid-motion infeasibility (e.g. limits too tight to reach the goal in time)
    is still reported as a failure.
 3. Terminal command (always): once ``s >= 1`` the whole horizon lies at or
-   past the final phase, where the spec replaces every target by the final
+   past the final phase, where the formulation replaces every target by the final
    state, and the phase-parametrized plan degenerates (``ṡ -> 0`` in the tail
    of eq. (5): the velocity row ``φ' ṡ w = ẏ`` has no solution for ``ẏ ≠ 0``;
    measured: "maximum iterations" at s = 1.006).  The MPC is then not solved
@@ -90,7 +90,7 @@ keep the executed state within the hard limits (4-5):
    at the executed point ``e``, the phase one control period ahead (the
    canonical system stepped by ``Δt``), where the plant's next state is read
    off the plan (``ÿ = ÿ_mpc(s_e) + PD terms on the solver residuals``).  With
-   the spec's rows alone the executed step lies between k = 0 (pinned to the
+   only the horizon points' limit rows, the executed step lies between k = 0 (pinned to the
    current state, deviation 4) and k = 1 (0.1 s later): nothing bounds the
    executed acceleration, and every re-plan postpones the return into the box
    past k = 1 while only its first 2 ms are executed.  Measured on Fig. 6
@@ -425,16 +425,16 @@ class KinematicLimitsMPC:
 
 
 def horizon_grid(settings: MPCSettings, sdot_d: float) -> tuple[int, float, float]:
-    """Horizon points ``N_h``, their spacing ``h`` [s] and quadrature weight ``h / h_spec``.
+    """Horizon points ``N_h``, their spacing ``h`` [s] and quadrature weight ``h / h_0``.
 
-    docs/method.md §7: ``N_h = 10`` points ``h_spec = 0.1 s`` apart, a window of
-    ``T_h = (N_h - 1) h_spec = 0.9 s``.  With ``resolve_kernels`` the window is
+    docs/method.md §7: ``N_h = 10`` points ``h_0 = 0.1 s`` apart, a window of
+    ``T_h = (N_h - 1) h_0 = 0.9 s``.  With ``resolve_kernels`` the window is
     kept but sampled at least once per kernel spacing ``Δc = 1/(N - 1)`` in
     phase: ``N_h' = ⌈T_h ṡ_d / Δc⌉ + 1`` points ``h = T_h / (N_h' - 1)``
-    apart whenever ``ṡ_d h_spec > Δc`` (motions shorter than
-    ``h_spec / Δc = 2.9 s`` for 30 kernels), else the spec grid unchanged.
-    Each point's tracking and slack costs are weighted by ``h / h_spec``
-    (the same quadrature of the window's time integral as the spec's grid).
+    apart whenever ``ṡ_d h_0 > Δc`` (motions shorter than
+    ``h_0 / Δc = 2.9 s`` for 30 kernels), else that 10-point grid unchanged.
+    Each point's tracking and slack costs are weighted by ``h / h_0``
+    (the same quadrature of the window's time integral as the 10-point grid).
     """
     H, h = int(settings.horizon), float(settings.horizon_dt)
     dc = 1.0 / (settings.n_kernels - 1)

@@ -331,7 +331,8 @@ class PoseVariant(Variant):
         for name, (pts, ph) in changes.added.items():
             pos.set_via_points(name, pts[:, :3], ph)
         sp = pos.step(dt)
-        # Orientation after position, so that searched phases can be shared (docs/method-pose.md §5.6).
+        # Orientation after position, so that searched phases can be shared
+        # (docs/method-pose.md §5.6).
         found = getattr(pos, "via_point_phases", None) or {}
         if changes.goal is not None:
             ori.set_goal(changes.goal[3:])

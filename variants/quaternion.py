@@ -22,8 +22,8 @@ Maps (paper eqs. (19)-(26), docs/method-pose.md §2 and §4)::
 
 with ``θ = ||η||``, ``α = (1 - cos θ)/θ²``, ``β = (θ - sin θ)/θ³`` and
 ``γ = 1/θ² - (1 + cos θ)/(2 θ sin θ)``.  Below ``θ < SMALL_ANGLE`` the coefficients
-use their Taylor series (docs/method-pose.md §5.1 recommends this below 1e-4; see
-:data:`SMALL_ANGLE` for the threshold used), so the maps stay accurate to
+use their Taylor series (docs/method-pose.md §5.1; the threshold is 1 rad rather
+than the usual 1e-4, see :data:`SMALL_ANGLE`), so the maps stay accurate to
 ~1e-12 at and near the identity.  ``J_η^†`` is singular at ``θ = 2π``
 (docs/method-pose.md §5.4); keep ``||η|| < π`` in practice.
 """
@@ -37,9 +37,10 @@ from numpy.typing import ArrayLike
 
 from .base import FloatArray
 
-#: Below this angle [rad] the Jacobian coefficients use 10-term Taylor series.
-#: The spec suggests 1e-4, but the closed forms of dα/dθ and dβ/dθ lose up to
-#: ~12 digits to cancellation there (measured: relative error ~1e-4 at
+#: Below this angle [rad] the Jacobian coefficients use 10-term Taylor series
+#: (docs/method-pose.md §5.1).  The usual small-angle threshold of 1e-4 is too
+#: low: the closed forms of dα/dθ and dβ/dθ lose up to ~12 digits to
+#: cancellation at small angles (measured: relative error ~1e-4 at
 #: θ = 1e-4, ~1e-10 at θ = 0.1); at θ = 1 both branches agree to ~2e-12.
 SMALL_ANGLE = 1.0
 #: Below this norm ``log`` returns 0 and ``exp`` the identity (docs/method-pose.md §2).
@@ -124,7 +125,10 @@ def exp(eta: ArrayLike) -> FloatArray:
 
 
 def align(q: ArrayLike, ref: ArrayLike) -> FloatArray:
-    """Flip ``q`` to ``-q`` where ``q · ref < 0`` (sign alignment, docs/method-pose.md §3 and §5.2)."""
+    """Flip ``q`` to ``-q`` where ``q · ref < 0`` (sign alignment).
+
+    See docs/method-pose.md §3 and §5.2.
+    """
     a = _arr(q, 4, "q")
     r = _arr(ref, 4, "ref")
     sign = np.where(np.sum(a * r, axis=-1, keepdims=True) < 0.0, -1.0, 1.0)
@@ -132,9 +136,10 @@ def align(q: ArrayLike, ref: ArrayLike) -> FloatArray:
 
 
 def diff(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
-    """``Q1 * Q2^-1`` after replacing ``Q2`` by ``-Q2`` when ``Q1 · Q2 < 0`` (docs/method-pose.md §2).
+    """``Q1 * Q2^-1`` after replacing ``Q2`` by ``-Q2`` when ``Q1 · Q2 < 0``.
 
-    The result has ``w >= 0``, i.e. it is the shortest relative rotation.
+    The result has ``w >= 0``, i.e. it is the shortest relative rotation
+    (docs/method-pose.md §2).
     """
     a = _arr(q1, 4, "q1")
     return product(a, inverse(align(q2, a)))
@@ -151,7 +156,10 @@ def angle(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
 
 
 def unwrap(q: ArrayLike) -> FloatArray:
-    """Make a quaternion sequence ``(m, 4)`` sign-continuous: ``Q_j · Q_{j-1} >= 0`` (docs/method-pose.md §5.2)."""
+    """Make a quaternion sequence ``(m, 4)`` sign-continuous: ``Q_j · Q_{j-1} >= 0``.
+
+    See docs/method-pose.md §5.2.
+    """
     a = _arr(q, 4, "q")
     if a.ndim != 2:
         raise ValueError(f"unwrap expects a sequence of shape (m, 4), got {a.shape}")
@@ -161,7 +169,9 @@ def unwrap(q: ArrayLike) -> FloatArray:
 
 
 def log_sequence(q: ArrayLike, q0: ArrayLike) -> FloatArray:
-    """Encode a demonstrated sequence as ``y_j = log(Q_j * Q̄_0)`` continuously (docs/method-pose.md §3, §5.2).
+    """Encode a demonstrated sequence as ``y_j = log(Q_j * Q̄_0)`` continuously.
+
+    See docs/method-pose.md §3 and §5.2.
 
     The sequence is unwrapped (sign-continuous, starting on the hemisphere of
     ``Q_0``) and the per-sample hemisphere flip is skipped, so ``y`` stays
@@ -320,7 +330,9 @@ def _mv(M: FloatArray, x: FloatArray) -> FloatArray:
 def log_to_quat_state(
     eta: ArrayLike, eta_dot: ArrayLike, eta_ddot: ArrayLike, q0: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(η, η̇, η̈) -> (Q, ω, ω̇)`` with ``η = log(Q * Q̄_0)`` (eqs. (20), (21), (25); docs/method-pose.md §3).
+    """``(η, η̇, η̈) -> (Q, ω, ω̇)`` with ``η = log(Q * Q̄_0)`` (eqs. (20), (21), (25)).
+
+    See docs/method-pose.md §3.
 
     ``Q = exp(η) * Q_0``, ``ω = J_η η̇``, ``ω̇ = J_η η̈ + J̇_η η̇`` (right-multiplying
     by the constant ``Q_0`` leaves the spatial angular velocity unchanged).
@@ -336,7 +348,9 @@ def log_to_quat_state(
 def quat_to_log_state(
     q: ArrayLike, omega: ArrayLike, omega_dot: ArrayLike, q0: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(Q, ω, ω̇) -> (η, η̇, η̈)``: ``η = logdiff(Q, Q_0)``, eqs. (22), (26) (docs/method-pose.md §3).
+    """``(Q, ω, ω̇) -> (η, η̇, η̈)``: ``η = logdiff(Q, Q_0)``, eqs. (22), (26).
+
+    See docs/method-pose.md §3.
 
     ``η̇ = J_η^† ω`` and ``η̈ = J_η^† ω̇ + J̇_η^† ω`` (with ``J̇^†`` evaluated at ``η̇``).
     """

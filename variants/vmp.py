@@ -1,4 +1,6 @@
-"""VMP (Zhou et al. 2019) as adapted in the DMP++ paper (eq. (18)) and its MATLAB code (docs/method.md §6).
+"""VMP (Zhou et al. 2019) as adapted in the DMP++ paper (eq. (18)) and its MATLAB code.
+
+See docs/method.md §6.
 
 Model (paper eq. (18))::
 
