@@ -1,8 +1,8 @@
 """DMP++ (Sidiropoulos & Doulgeri): online recursive weight adaptation.
 
-Implements the paper's eqs. (1), (5), (10)-(15) with Remarks 1-5 as the spec
-(§5) describes the version that produced the figures ([M]); the paper's own
-values are available as options.
+Implements the paper's eqs. (1), (5), (10)-(15) with Remarks 1-5 in the version
+that produced the figures ([M]; docs/method.md §5); the paper's own values are
+available as options.
 
 Model (eq. (1), docs/method.md §5.1)::
 
