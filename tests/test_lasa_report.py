@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 from dmpbench.metrics.builtin import COARSE_GRID, SIMILARITY_GRID
 from dmpbench.metrics.registry import evaluate
-from dmpbench.reports import cli
+from dmpbench.reports import cli, reproduce
 from dmpbench.reports.figures import STYLES
 from dmpbench.reports.lasa_report import LASA_METRICS, build_lasa_report, ranking
 from dmpbench.scenarios import lasa
@@ -244,7 +244,7 @@ def test_reproduce_writes_into_the_checkouts_results_folder_from_any_directory(
 def test_reproduce_outside_a_checkout_needs_out(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(cli, "committed_results_dir", lambda _suite: None)
+    monkeypatch.setattr(reproduce, "committed_results_dir", lambda _suite: None)
     assert cli.main(["reproduce", "--quiet"]) == cli.EXIT_USAGE
     assert "pass --out DIR" in capsys.readouterr().err
 
@@ -273,7 +273,7 @@ def test_reproduce_lasa_wires_suite_variants_metrics_and_report(
             progress=False,
         )
 
-    monkeypatch.setattr(cli, "_sweep", small_sweep)
+    monkeypatch.setattr(reproduce, "sweep", small_sweep)
     out = tmp_path / "report"
     assert cli.main(["reproduce", "--suite", "lasa", "--out", str(out), "--jobs", "2"]) == 0
     assert calls["n_names"] == len(registry.suite("lasa"))
