@@ -7,7 +7,7 @@ that drives the sweep, so a cluster needs no shared disk and the results do
 not depend on the executor.
 
 * :class:`LocalExecutor` -- ``jobs`` worker processes with joblib (``1`` runs
-  in-process; ``-1`` uses all cores).
+  in-process; ``-1`` uses all cores; never more processes than items or CPUs).
 * :class:`DaskExecutor` -- a ``dask.distributed`` scheduler given by address
   (``tcp://host:8786``) or an existing ``Client``.  Workers need dmpbench
   installed (``pip install 'dmpbench[dask]'``) and, for ``--plugin`` files, the
@@ -16,6 +16,7 @@ not depend on the executor.
 
 from __future__ import annotations
 
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
@@ -57,13 +58,20 @@ class LocalExecutor(Executor):
             raise ValueError(f"jobs must be a positive integer or -1, got {jobs!r}")
         self.jobs = jobs
 
+    def workers_for(self, n_items: int) -> int:
+        """Worker processes used for ``n_items``: never more than the items or the CPUs."""
+        cpus = os.cpu_count() or 1
+        wanted = cpus if self.jobs == -1 else self.jobs
+        return max(1, min(wanted, cpus, n_items))
+
     def map_unordered(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[R]:
-        if self.jobs == 1 or len(items) <= 1:
+        workers = self.workers_for(len(items))
+        if workers == 1:
             return (fn(item) for item in items)
         from joblib import Parallel, delayed
 
         return iter(
-            Parallel(n_jobs=self.jobs, return_as="generator_unordered")(
+            Parallel(n_jobs=workers, return_as="generator_unordered")(
                 delayed(fn)(item) for item in items
             )
         )

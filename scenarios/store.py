@@ -17,10 +17,13 @@ NaN rule (one for every reader and writer)
 
 from __future__ import annotations
 
+import datetime as _dt
+import errno
 import hashlib
 import json
 import math
 import os
+import socket
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +44,12 @@ RESULTS_FILE = "results.csv"
 META_FILE = "meta.json"
 #: The code state of the sweep that last started in the directory (written first).
 CODE_FILE = "code.json"
+#: The marker file: its presence makes a directory a dmpbench run directory.
+MARKER_FILE = ".dmpbench-run"
+#: The lock file (``fcntl.flock``) held by the sweep writing the directory.
+LOCK_FILE = ".dmpbench-lock"
+#: Version of the cell file format (``schema`` of every cell record).
+CELL_SCHEMA = 2
 #: How a NaN value is written in ``results.csv``.
 NAN_TEXT = "NaN"
 #: Texts of the ``value`` column read as NaN.
@@ -271,6 +280,16 @@ def step_times_path(out: Path, scenario: str, variant: str) -> Path:
 # --------------------------------------------------------------------------- #
 # cells
 # --------------------------------------------------------------------------- #
+def sha256_text(text: str) -> str:
+    """SHA-256 hex digest of ``text`` (UTF-8)."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def sha256_file(path: Path) -> str:
+    """SHA-256 hex digest of the bytes of ``path``."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def write_cell(
     out: Path,
     record: Mapping[str, Any],
@@ -279,6 +298,11 @@ def write_cell(
     step_times: np.ndarray,
 ) -> None:
     """Write a finished cell's files; the metric rows ``cells/<key>.csv`` last (they mark it done).
+
+    The record written gets ``schema`` (:data:`CELL_SCHEMA`) and ``checks``:
+    the row count and SHA-256 of the ``.csv`` and the SHA-256 of the
+    trajectory and step-time files, so that :func:`read_cell` can validate
+    every file of the cell.
 
     Parameters
     ----------
@@ -293,27 +317,81 @@ def write_cell(
     """
     sc, v = str(record["scenario"]), str(record["variant"])
     traj_path, times_path = trajectory_path(out, sc, v), step_times_path(out, sc, v)
+    csv_text = rows_to_csv((sc, v, *r) for r in rows)
+    checks: dict[str, Any] = {"rows": len(rows), "rows_sha256": sha256_text(csv_text)}
     if trajectory is not None:
         write_trajectory(traj_path, trajectory)
         atomic_write(times_path, lambda p: _save_npy(p, step_times))
+        checks["trajectory_sha256"] = sha256_file(traj_path)
+        checks["step_times_sha256"] = sha256_file(times_path)
     else:
         for stale in (traj_path, times_path):
             stale.unlink(missing_ok=True)
     key = cell_key(sc, v)
-    write_text(Path(out) / CELLS_DIR / f"{key}.json", json.dumps(dict(record), indent=1))
-    write_text(Path(out) / CELLS_DIR / f"{key}.csv", rows_to_csv((sc, v, *r) for r in rows))
+    full = {**dict(record), "schema": CELL_SCHEMA, "checks": checks}
+    write_text(Path(out) / CELLS_DIR / f"{key}.json", json.dumps(full, indent=1))
+    write_text(Path(out) / CELLS_DIR / f"{key}.csv", csv_text)
 
 
 def read_record(out: str | Path, key: str) -> dict[str, Any] | None:
-    """The JSON record of a *finished* cell ``key`` (its ``.csv`` exists), else None."""
+    """The JSON record of a *finished*, valid cell ``key``, else None (see :func:`read_cell`)."""
+    record, _problem = read_cell(out, key)
+    return record
+
+
+def read_cell(out: str | Path, key: str) -> tuple[dict[str, Any] | None, str]:
+    """Read and validate the files of cell ``key``.
+
+    Returns
+    -------
+    (dict or None, str)
+        ``(record, "")`` for a finished cell whose files all match the
+        record's ``checks``; ``(None, "")`` when the cell is not finished (no
+        ``.csv`` or no ``.json``); ``(None, problem)`` when a file is invalid
+        (unreadable or cut JSON, a record that is not an object, another
+        schema, another cell, a row count or checksum that does not match, a
+        missing or altered trajectory or step-time file).
+    """
     cells = Path(out) / CELLS_DIR
-    rec_path = cells / f"{key}.json"
-    if not (cells / f"{key}.csv").exists() or not rec_path.exists():
-        return None
+    rec_path, csv_path = cells / f"{key}.json", cells / f"{key}.csv"
+    if not csv_path.exists() or not rec_path.exists():
+        return None, ""
     try:
-        return dict(json.loads(rec_path.read_text()))
-    except (OSError, json.JSONDecodeError):
-        return None
+        record = json.loads(rec_path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return None, f"{rec_path.name} is not readable JSON ({exc})"
+    if not isinstance(record, dict):
+        return None, f"{rec_path.name} holds a {type(record).__name__}, not a cell record"
+    if record.get("schema") != CELL_SCHEMA:
+        return None, f"{rec_path.name} has schema {record.get('schema')!r}, not {CELL_SCHEMA}"
+    checks = record.get("checks")
+    sc, v = record.get("scenario"), record.get("variant")
+    if not isinstance(sc, str) or not isinstance(v, str) or cell_key(sc, v) != key:
+        return None, f"{rec_path.name} names another cell ({sc!r}, {v!r})"
+    if not isinstance(checks, dict) or "status" not in record:
+        return None, f"{rec_path.name} lacks its status or checks"
+    try:
+        text = csv_path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        return None, f"{csv_path.name} is not readable ({exc})"
+    if sha256_text(text) != checks.get("rows_sha256"):
+        return None, f"{csv_path.name} does not match its checksum (cut or edited)"
+    if text.count("\n") - 1 != checks.get("rows"):
+        return None, f"{csv_path.name} has another row count than its record"
+    for name, path in (
+        ("trajectory_sha256", trajectory_path(Path(out), sc, v)),
+        ("step_times_sha256", step_times_path(Path(out), sc, v)),
+    ):
+        want = checks.get(name)
+        if want is None:
+            continue
+        try:
+            ok = sha256_file(path) == want
+        except OSError:
+            return None, f"{path.relative_to(out)} is missing"
+        if not ok:
+            return None, f"{path.relative_to(out)} does not match its checksum (cut or edited)"
+    return record, ""
 
 
 def assemble_results(out: Path, keys: Sequence[str]) -> None:
@@ -325,19 +403,153 @@ def assemble_results(out: Path, keys: Sequence[str]) -> None:
     write_text(Path(out) / RESULTS_FILE, ",".join(RESULT_COLUMNS) + "\n" + "".join(parts))
 
 
+def _dmpbench_file(path: Path, out: Path) -> bool:
+    """True for a file name that dmpbench writes under ``cells/``, ``trajectories/``,
+    ``step_times/`` (or a temporary file of :func:`atomic_write`)."""
+    rel = path.relative_to(out).parts
+    if path.name.startswith(".") and path.name.endswith(".tmp"):
+        return True
+    if rel[0] == CELLS_DIR:
+        return len(rel) == 2 and "__" in path.stem and path.suffix in (".csv", ".json")
+    if rel[0] == TRAJECTORIES_DIR:
+        return len(rel) == 3 and path.suffix == ".csv"
+    return rel[0] == STEP_TIMES_DIR and len(rel) == 3 and path.suffix == ".npy"
+
+
 def clear_outputs(out: Path) -> None:
-    """Remove the cell, trajectory, step-time, results, meta and code files of an earlier sweep."""
+    """Remove the cell, trajectory, step-time, results, meta and code files of an earlier sweep.
+
+    Only file names dmpbench writes are removed (and directories left empty);
+    call it on a recognised run directory only (:func:`check_run_dir`).
+    """
+    out = Path(out)
     for sub in (CELLS_DIR, TRAJECTORIES_DIR, STEP_TIMES_DIR):
-        d = Path(out) / sub
+        d = out / sub
         if not d.is_dir():
             continue
         for f in sorted(d.rglob("*"), reverse=True):
-            if f.is_file() and f.suffix in (".csv", ".json", ".npy", ".tmp"):
+            if f.is_file() and _dmpbench_file(f, out):
                 f.unlink()
             elif f.is_dir() and not any(f.iterdir()):
                 f.rmdir()
     for name in (RESULTS_FILE, META_FILE, CODE_FILE):
-        (Path(out) / name).unlink(missing_ok=True)
+        (out / name).unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------- #
+# ownership: the marker and the lock
+# --------------------------------------------------------------------------- #
+class RunDirError(ValueError):
+    """A directory dmpbench refuses to write into (not a run, or in use)."""
+
+
+def is_run_dir(out: str | Path) -> bool:
+    """True if ``out`` holds the marker file (or is a run directory of an older dmpbench,
+    which wrote ``meta.json`` with its ``layout`` and no marker)."""
+    out = Path(out)
+    if (out / MARKER_FILE).is_file():
+        return True
+    meta = read_json(out / META_FILE) if (out / META_FILE).is_file() else None
+    return bool(meta and "layout" in meta and (out / CELLS_DIR).is_dir())
+
+
+def check_run_dir(out: str | Path, *, resume: bool, overwrite: bool) -> None:
+    """Refuse to write into ``out`` unless it is new/empty, or a run directory with permission.
+
+    Raises
+    ------
+    RunDirError
+        If ``out`` is not a directory, holds files but is not a dmpbench run
+        directory, or is a run directory and neither ``resume`` nor
+        ``overwrite`` is given.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {out} is not a directory")
+    if not out.exists():
+        return
+    entries = [p.name for p in out.iterdir() if p.name != LOCK_FILE]
+    if not entries:
+        return
+    if not is_run_dir(out):
+        shown = ", ".join(sorted(entries)[:5]) + (", ..." if len(entries) > 5 else "")
+        raise RunDirError(
+            f"{out} is not empty and not a dmpbench run directory (it holds {shown}); "
+            "dmpbench writes only into a new or empty directory or into its own run directory"
+        )
+    if not (resume or overwrite):
+        raise RunDirError(
+            f"{out} already holds a dmpbench run: continue it with --resume, "
+            "replace it with --overwrite, or write to another directory"
+        )
+
+
+def write_marker(out: Path) -> None:
+    """Create the marker file (:data:`MARKER_FILE`) if it is missing."""
+    path = Path(out) / MARKER_FILE
+    if not path.is_file():
+        write_json(path, {"format": "dmpbench run directory", "see": "docs/run-directory.md"})
+
+
+class RunLock:
+    """An exclusive ``fcntl.flock`` on ``out/.dmpbench-lock``, held while a sweep writes ``out``.
+
+    The operating system releases it when the process ends, however it ends,
+    so a lock file left by a crashed sweep is stale and taken over.  The file
+    records the holder (``pid``, ``host``, ``started``) for the message of a
+    refused second run.
+
+    Raises
+    ------
+    RunDirError
+        If another process holds the lock.
+    """
+
+    def __init__(self, out: str | Path) -> None:
+        import fcntl
+
+        self.path = Path(out) / LOCK_FILE
+        self._fd: int | None = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = self._holder()
+            os.close(self._fd)
+            self._fd = None
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise
+            raise RunDirError(
+                f"{Path(out)} is in use by another dmpbench run ({holder}); "
+                "wait for it to end or write to another directory"
+            ) from None
+        info = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        }
+        os.ftruncate(self._fd, 0)
+        os.pwrite(self._fd, json.dumps(info).encode(), 0)
+
+    def _holder(self) -> str:
+        try:
+            info = json.loads(self.path.read_text() or "{}")
+        except (OSError, ValueError):
+            info = {}
+        if not isinstance(info, dict) or not info:
+            return "holder unknown"
+        return f"pid {info.get('pid')} on host {info.get('host')}, started {info.get('started')}"
+
+    def release(self) -> None:
+        """Release the lock (the file stays: removing it would race with a new holder)."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> RunLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
 
 
 def remove_torn_writes(out: Path) -> None:
@@ -401,7 +613,10 @@ def write_meta(
         "scenarios": {sc.name: scenario_to_dict(sc) for sc in scenarios},
         "variants": {k: dict(v) for k, v in variants.items()},
         "cells": {
-            cell_key(r["scenario"], r["variant"]): {k: r[k] for k in META_CELL_KEYS}
+            cell_key(r["scenario"], r["variant"]): {
+                **{k: r[k] for k in META_CELL_KEYS},
+                "rows": (r.get("checks") or {}).get("rows"),
+            }
             for r in records
         },
         "layout": LAYOUT,

@@ -17,7 +17,10 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import math
+import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from functools import partial
@@ -53,6 +56,8 @@ class CellSpec:
     version: str = dataclasses.field(default_factory=lambda: provenance.package_version())
     #: :attr:`~dmpbench.scenarios.provenance.CodeState.id` of the sources computing it.
     code: str | None = None
+    #: Time limit [s] of the cell (None: none); not part of the fingerprint.
+    timeout: float | None = None
 
     @property
     def key(self) -> str:
@@ -81,11 +86,76 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutput:
-    """Run one cell and evaluate it; pure (no files), so it runs on any worker."""
+#: Cell statuses that are failures (a run with such cells exits non-zero in the CLI).
+FAILED_STATUSES = frozenset({"failed", "timed_out"})
+
+
+def default_cell_timeout(scenario: Scenario) -> float:
+    """The default time limit [s] of a cell of ``scenario``.
+
+    60 s plus 10 ms per control step of three times the commanded duration
+    (30 s when the scenario takes the demo's): ample for every built-in cell
+    (the slowest paper cell, the MPC, takes about 2 s), small enough that a
+    variant that never returns does not hold a sweep for long.
+    """
+    duration = scenario.duration if scenario.duration is not None else 30.0
+    return 60.0 + 0.01 * math.ceil(3.0 * duration / scenario.dt)
+
+
+class CellTimeout(BaseException):
+    """Raised inside a cell by its watchdog (a BaseException: variants' handlers miss it)."""
+
+
+def _on_alarm(_signum: int, _frame: Any) -> None:
+    raise CellTimeout
+
+
+def _run_limited(spec: CellSpec) -> tuple[CellResult, float]:
+    """``run_cell`` under a ``SIGALRM`` watchdog of ``spec.timeout`` seconds."""
+    limit = spec.timeout
     t0 = time.perf_counter()
-    cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
-    wall = time.perf_counter() - t0
+    usable = (
+        limit is not None
+        and hasattr(signal, "setitimer")
+        and threading.current_thread() is threading.main_thread()
+    )
+    if not usable:
+        cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
+        return cell, time.perf_counter() - t0
+    previous = signal.signal(signal.SIGALRM, _on_alarm)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, float(limit))  # type: ignore[arg-type]
+        try:
+            cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+    except CellTimeout:
+        params = spec.scenario.params_for(spec.variant)
+        params.update(spec.extra_params)
+        cell = CellResult(
+            spec.scenario,
+            spec.variant,
+            None,  # type: ignore[arg-type]
+            None,
+            np.empty(0),
+            params=params,
+            status="timed_out",
+            note=f"timed out: stopped after the cell time limit of {limit:g} s (--cell-timeout)",
+            info={"timeout": limit},
+        )
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+    return cell, time.perf_counter() - t0
+
+
+def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutput:
+    """Run one cell and evaluate it; pure (no files), so it runs on any worker.
+
+    A cell running longer than ``spec.timeout`` is stopped by a ``SIGALRM``
+    watchdog (in the worker's main thread, where joblib's and the in-process
+    executor's cells run) and comes back with status ``timed_out``.
+    """
+    cell, wall = _run_limited(spec)
     rows = [
         (m, float(val), note or (st.NAN_NOTE if math.isnan(float(val)) else ""))
         for m, val, note in (evaluate(cell) if evaluate is not None else [])
@@ -113,9 +183,16 @@ def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutpu
 # resume
 # --------------------------------------------------------------------------- #
 def _load_record(
-    out: Path, spec: CellSpec, old_code: provenance.CodeState | None, code: provenance.CodeState
+    out: Path,
+    spec: CellSpec,
+    old_code: provenance.CodeState | None,
+    code: provenance.CodeState,
+    invalid: dict[str, str],
 ) -> dict[str, Any] | None:
-    """The finished record of ``spec`` in ``out``, or None if absent or stale.
+    """The finished record of ``spec`` in ``out``, or None if absent, invalid or stale.
+
+    An invalid cell (:func:`dmpbench.scenarios.store.read_cell`) is added to
+    ``invalid`` with the problem and recomputed.
 
     Raises
     ------
@@ -123,8 +200,10 @@ def _load_record(
         If the record was computed with another metric list, dmpbench version
         or code state (these apply to the whole run: resuming would mix results).
     """
-    record = st.read_record(out, spec.key)
+    record, problem = st.read_cell(out, spec.key)
     if record is None:
+        if problem:
+            invalid[spec.key] = problem
         return None
     if record.get("fingerprint") == spec.fingerprint:
         return record
@@ -239,6 +318,8 @@ def run_sweep(
     progress: bool = True,
     executor: Executor | None = None,
     metric_names: Sequence[str] | None = None,
+    overwrite: bool = True,
+    cell_timeout: float | None = None,
 ) -> list[dict[str, Any]]:
     """Run every (scenario, variant) cell and write the run directory.
 
@@ -273,6 +354,16 @@ def run_sweep(
         The metrics ``evaluate`` computes, in order.  Stored with every cell
         (with the dmpbench version and code state) so that ``resume`` refuses
         a directory computed with another metric list.
+    overwrite : bool
+        Without ``resume``, replace the files of an earlier run in ``out_dir``
+        (the command line passes ``--overwrite``; default True).  Whatever it
+        is, dmpbench writes only into a new or empty directory or a
+        directory holding its marker file, deletes only files it writes, and
+        holds an exclusive lock on the directory while the sweep runs.
+    cell_timeout : float, optional
+        Time limit of every cell [s]; default :func:`default_cell_timeout` of
+        the cell's scenario.  A cell over it is stopped and recorded with
+        status ``timed_out``; the sweep goes on.
 
     Returns
     -------
@@ -284,7 +375,10 @@ def run_sweep(
     ValueError
         For unknown names, bad ``jobs``, ``metric_names`` without ``evaluate``,
         or (``resume``) finished cells computed with another metric list,
-        dmpbench version or code state.
+        dmpbench version or code state;
+        :class:`~dmpbench.scenarios.store.RunDirError` (a ``ValueError``) for
+        a directory that is not a run directory, a run directory without
+        ``resume``/``overwrite``, or one another process is writing.
     """
     from tqdm import tqdm
 
@@ -294,28 +388,87 @@ def run_sweep(
     names = _resolve_variants(variant_names)
     extra = {k: dict(v) for k, v in (extra_params or {}).items()}
     metrics = _resolve_metric_names(metric_names, evaluate)
+    if cell_timeout is not None and not cell_timeout > 0:
+        raise ValueError(f"cell_timeout must be > 0 seconds, got {cell_timeout!r}")
     version = provenance.package_version()
     code = provenance.code_state()
     out = Path(out_dir)
+    st.check_run_dir(out, resume=resume, overwrite=overwrite)  # before creating anything
     out.mkdir(parents=True, exist_ok=True)
+    with st.RunLock(out):
+        st.check_run_dir(out, resume=resume, overwrite=overwrite)  # again, owning it
+        return _sweep_locked(
+            out,
+            scs,
+            names,
+            extra,
+            metrics,
+            version,
+            code,
+            resume,
+            evaluate,
+            progress,
+            executor,
+            cell_timeout,
+            tqdm,
+        )
+
+
+def _sweep_locked(
+    out: Path,
+    scs: list[Scenario],
+    names: list[str],
+    extra: dict[str, dict[str, Any]],
+    metrics: tuple[str, ...] | None,
+    version: str,
+    code: provenance.CodeState,
+    resume: bool,
+    evaluate: Evaluator | None,
+    progress: bool,
+    executor: Executor,
+    cell_timeout: float | None,
+    tqdm: Any,
+) -> list[dict[str, Any]]:
     started = _now()
     if resume:
         st.remove_torn_writes(out)
     else:
         st.clear_outputs(out)
     specs = [
-        CellSpec(sc, v, extra.get(v, {}), metrics, version, code.id) for sc in scs for v in names
+        CellSpec(
+            sc,
+            v,
+            extra.get(v, {}),
+            metrics,
+            version,
+            code.id,
+            default_cell_timeout(sc) if cell_timeout is None else cell_timeout,
+        )
+        for sc in scs
+        for v in names
     ]
     records: dict[str, dict[str, Any]] = {}
+    invalid: dict[str, str] = {}
     if resume:
         stored = st.read_json(out / st.CODE_FILE)
         old_code = provenance.CodeState.from_dict(stored) if stored else None
         for spec in specs:
-            rec = _load_record(out, spec, old_code, code)
+            rec = _load_record(out, spec, old_code, code, invalid)
             if rec is not None:
                 records[spec.key] = rec
+    for key, problem in invalid.items():
+        print(f"dmpbench: cell {key} is invalid ({problem}): recomputing it", file=sys.stderr)
+    st.write_marker(out)
     st.write_json(out / st.CODE_FILE, code.to_dict())
     todo = [s for s in specs if s.key not in records]
+    if isinstance(executor, LocalExecutor):
+        workers = executor.workers_for(len(todo))
+        if executor.jobs > 1 and workers < executor.jobs:
+            print(
+                f"dmpbench: --jobs {executor.jobs} capped to {workers} worker process(es) "
+                f"({len(todo)} cells to compute, {os.cpu_count() or 1} CPUs)",
+                file=sys.stderr,
+            )
     bar = tqdm(
         total=len(specs),
         initial=len(records),
@@ -330,6 +483,8 @@ def run_sweep(
             rec = result.record
             st.write_cell(out, rec, result.rows, result.trajectory, result.step_times)
             key = st.cell_key(rec["scenario"], rec["variant"])
+            rec, _ = st.read_cell(out, key)  # the record as stored (with its checks)
+            assert rec is not None, key
             records[key] = rec
             computed.append(key)
             bar.set_postfix_str(key, refresh=False)
@@ -346,6 +501,7 @@ def run_sweep(
             **executor.describe(),
             "resume": resume,
             "computed_cells": list(computed),
+            **({"invalid_cells": dict(invalid)} if invalid else {}),
         }
     )
     st.write_meta(
