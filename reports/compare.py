@@ -13,6 +13,11 @@ value, the new value, the change and a verdict:
   than the threshold;
 * ``unchanged``, ``added`` (only in B), ``removed`` (only in A).
 
+``--fail-on-regression`` fails (exit 1) on a regression and on removed rows
+(a cell or metric of the old run the new one lacks), unless
+``--allow-removed``.  A run repeating a ``(scenario, variant, metric)`` row is
+an error (not compared).
+
 "Worse" follows the direction each metric declares (:func:`direction`, read
 from :func:`dmpbench.metrics.metric`'s ``better``/``sub_better``): most metrics
 are errors (lower is better); scores and pass flags are better high (LDLJ, the
@@ -34,6 +39,7 @@ import argparse
 import fnmatch
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,6 +105,28 @@ class Comparison:
         """Rows flagged as regressions."""
         return self.table[self.table["verdict"] == "regression"]
 
+    @property
+    def removed(self) -> pd.DataFrame:
+        """Rows of the old run missing from the new one."""
+        return self.table[self.table["verdict"] == "removed"]
+
+    def gate(self, allow_removed: bool = False) -> list[str]:
+        """Why ``--fail-on-regression`` fails (empty: it passes).
+
+        Regressions fail it, and so do removed rows (cells or metrics of the
+        old run that the new one lacks) unless ``allow_removed``.
+        """
+        problems = []
+        if len(self.regressions):
+            problems.append(f"{len(self.regressions)} regression(s)")
+        if len(self.removed) and not allow_removed:
+            cells = self.removed[["scenario", "variant"]].drop_duplicates()
+            problems.append(
+                f"{len(self.removed)} row(s) of {len(cells)} cell(s) of the old run are missing "
+                "from the new one (--allow-removed accepts that)"
+            )
+        return problems
+
     def summary(self) -> str:
         """One line counting the verdicts."""
         counts = self.table["verdict"].value_counts()
@@ -156,6 +184,15 @@ def compare_runs(
         return df[~drop.astype(bool)]
 
     a, b = kept(read_results(run_a)), kept(read_results(run_b))
+    for run, df in ((run_a, a), (run_b, b)):
+        dup = df[df.duplicated(KEYS, keep=False)]
+        if len(dup):
+            first = dup.iloc[0]
+            raise ValueError(
+                f"{run}: {len(dup)} rows repeat a (scenario, variant, metric), e.g. "
+                f"({first['scenario']}, {first['variant']}, {first['metric']}): "
+                "results.csv is damaged or was concatenated; not comparing"
+            )
     merged = pd.merge(
         a[[*KEYS, "value"]],
         b[[*KEYS, "value"]],
@@ -252,7 +289,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--changed-only", action="store_true", help="print only changed rows")
     p.add_argument("--markdown", type=Path, help="also write the comparison as Markdown here")
     p.add_argument(
-        "--fail-on-regression", action="store_true", help="exit with status 1 on any regression"
+        "--fail-on-regression",
+        action="store_true",
+        help="exit with status 1 on any regression or removed row",
+    )
+    p.add_argument(
+        "--allow-removed",
+        action="store_true",
+        help="with --fail-on-regression: rows of the old run missing from the new one pass",
     )
 
 
@@ -261,8 +305,15 @@ def run(args: argparse.Namespace) -> int:
     or ``ValueError``, which the command line reports as a user error)."""
     ignore = tuple(args.ignore) if args.ignore is not None else None
     cmp = compare_runs(args.run_a, args.run_b, args.threshold, args.atol, ignore)
+    if args.markdown is not None and not args.markdown.parent.is_dir():
+        raise ValueError(
+            f"--markdown {args.markdown}: folder {args.markdown.parent} does not exist"
+        )
     print(to_text(cmp, args.changed_only), end="")
     if args.markdown is not None:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
         args.markdown.write_text(to_markdown(cmp, args.changed_only))
-    return 1 if args.fail_on_regression and len(cmp.regressions) else 0
+    problems = cmp.gate(allow_removed=getattr(args, "allow_removed", False))
+    if args.fail_on_regression and problems:
+        print("dmpbench: compare: gate failed: " + "; ".join(problems), file=sys.stderr)
+        return 1
+    return 0

@@ -53,7 +53,7 @@ def test_rebuild_after_the_metric_set_shrinks_leaves_no_stale_file(
     (out / "tables" / "limit_violation.md").write_text("stale")
     (out / "tables" / "NOTES.txt").write_text("kept: not a generated kind")
 
-    build_report(fewer, out)
+    build_report(fewer, out, allow_missing=True)  # an edited results.csv: reported as such
     second = {p.name for p in (out / "tables").iterdir()}
     assert second == _expected_tables(fewer) | {"NOTES.txt"}
     assert not any(name.startswith("goal_error") for name in second)
