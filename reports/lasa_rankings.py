@@ -122,6 +122,28 @@ def write_rankings(
     return tables
 
 
+def subset_rankings(
+    results: pd.DataFrame,
+    scenarios: Sequence[str],
+    metrics: Sequence[str],
+    variants: Sequence[str],
+) -> dict[str, pd.DataFrame]:
+    """:func:`ranking` of every metric over the cells of ``scenarios`` only.
+
+    Metrics without a finite value in those cells (e.g. the via-point distance on cells
+    without via-points) are left out.
+    """
+    df = _validated(results)
+    sub = df[df["scenario"].isin(set(scenarios))].reset_index(drop=True)
+    out: dict[str, pd.DataFrame] = {}
+    for m in metrics:
+        rows = sub[sub["metric"] == m]
+        if rows.empty or not np.isfinite(rows["value"].to_numpy(dtype=float)).any():
+            continue
+        out[m] = ranking(sub, m, variants)
+    return out
+
+
 def rank_summary(rankings: dict[str, pd.DataFrame], variants: Sequence[str]) -> pd.DataFrame:
     """Variant x metric table of ranks plus the mean rank (NaN ranks skipped), best first."""
     table = pd.DataFrame(

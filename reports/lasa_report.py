@@ -9,6 +9,8 @@
                                         variants, cell status counts)
     out_dir/tables/ranking_<metric>.*   ranking per metric (.csv, .md, .tex)
     out_dir/tables/ranks.*              rank of every variant on every metric
+    out_dir/tables/new_starts_ranks.*   the same over the cells with a new start only
+    out_dir/tables/new_starts_medians.* median shape and goal errors, demo start vs new starts
     out_dir/figures/box_<metric>.png    distribution over the sweep, one box per variant
     out_dir/figures/shapes_ring<k>.png  representative shapes at one ring goal
 
@@ -29,8 +31,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
+from ..scenarios.lasa import NEW_START_CASES
 from ..scenarios.run import open_run
 from ..scenarios.store import META_FILE, RESULTS_FILE
 from .compare import direction
@@ -44,7 +48,14 @@ from .lasa_figures import (
     ring_scenario,
     small_multiples,
 )
-from .lasa_rankings import BETTER, badness, rank_summary, ranking, write_rankings
+from .lasa_rankings import (
+    BETTER,
+    badness,
+    rank_summary,
+    ranking,
+    subset_rankings,
+    write_rankings,
+)
 from .report import clear_generated, provenance
 from .tables import _safe_stem, _validated, format_value, markdown_grid, to_latex, to_markdown
 
@@ -54,8 +65,10 @@ __all__ = [
     "badness",
     "box_plot",
     "build_lasa_report",
+    "new_start_tables",
     "rank_summary",
     "ranking",
+    "readme_table",
     "representative_shapes",
     "ring_scenario",
     "small_multiples",
@@ -136,6 +149,136 @@ def _headline(summary: pd.DataFrame, columns: dict[str, str]) -> str:
     return markdown_grid(header, rows)
 
 
+#: Metric rows of the new-start medians table (column label, row).
+NEW_START_MEDIANS: tuple[tuple[str, str], ...] = (
+    ("E_shape", SHAPE_METRIC),
+    ("goal error", "goal_error.position"),
+)
+#: Column groups of the new-start medians table: label and the cases it pools.
+CASE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("demo start", ()),  # every case not in NEW_START_CASES
+    ("start ring", ("start_ring",)),
+    ("start + goal", ("start_goal",)),
+)
+
+
+def new_start_tables(
+    results: pd.DataFrame,
+    cases: dict[str, str],
+    metrics: list[str],
+    variants: list[str],
+) -> tuple[pd.DataFrame, pd.DataFrame] | None:
+    """Ranks over the new-start cells and median errors per start group (None without any).
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results of a LASA run.
+    cases : dict
+        Scenario name -> its ``extras["case"]``.
+    metrics, variants : list of str
+        Metric rows to rank, variants in report order.
+
+    Returns
+    -------
+    (ranks, medians) or None
+        ``ranks``: :func:`rank_summary` of the rankings over the cells of
+        :data:`dmpbench.scenarios.lasa.NEW_START_CASES` only; ``medians``: per variant, the
+        median of each :data:`NEW_START_MEDIANS` row at the demo's start and per start group.
+    """
+    df = _validated(results)
+    new = [n for n, c in cases.items() if c in NEW_START_CASES]
+    if not new or not set(new) & set(df["scenario"]):
+        return None
+    rankings = subset_rankings(df, new, metrics, variants)
+    ranks = rank_summary(rankings, variants)
+    medians: dict[str, list[float]] = {}
+    for label, row in NEW_START_MEDIANS:
+        vals = df[(df["metric"] == row) & np.isfinite(df["value"].to_numpy(dtype=float))]
+        for group, members in CASE_GROUPS:
+            names = {
+                n
+                for n, c in cases.items()
+                if (c in members if members else c not in NEW_START_CASES)
+            }
+            sub = vals[vals["scenario"].isin(names)]
+            med = sub.groupby("variant")["value"].median()
+            medians[f"{label}: {group}"] = [float(med.get(v, np.nan)) for v in variants]
+    table = pd.DataFrame(medians, index=list(variants))
+    table.index.name = "variant"
+    return ranks, table.reindex(ranks.index)
+
+
+def _new_start_section(
+    tables: tuple[pd.DataFrame, pd.DataFrame],
+    cases: dict[str, str],
+    n_shapes: int,
+    columns: dict[str, str],
+) -> list[str]:
+    ranks, medians = tables
+    count = {
+        c: sum(1 for x in cases.values() if x == c) // max(n_shapes, 1) for c in NEW_START_CASES
+    }
+    lead = ranks.index[0]
+    ratio = {
+        v: medians.loc[v, "E_shape: start ring"] / medians.loc[v, "E_shape: demo start"]
+        for v in medians.index
+    }
+    return [
+        "## New start points\n",
+        f"Per shape, {count['start_ring']} starts on a ring around the demo's start (goal: "
+        f"the demo's) and {count['start_goal']} cases with start and goal displaced together, "
+        "one of them a pure translation of both, which every variant reproduces exactly up to "
+        "the translation (`tests/test_lasa_new_starts.py`; docs/method-scenarios.md §6). "
+        "These cells count in the headline ranks and in every per-metric section below; here "
+        "they are ranked alone "
+        f"(1 = best). Best mean rank: {_label(lead)} "
+        f"({format_value(ranks.loc[lead, 'mean rank'], 3)}).\n",
+        _headline(ranks, columns),
+        f"\nAlso as [CSV]({TABLES_DIR}/new_starts_ranks.csv), "
+        f"[Markdown]({TABLES_DIR}/new_starts_ranks.md), "
+        f"[LaTeX]({TABLES_DIR}/new_starts_ranks.tex).\n",
+        "Median shape error and final goal error [m] over the cells at the demo's start and "
+        "over each group of new starts. Median E_shape on the start ring / at the demo's start: "
+        + ", ".join(f"{_label(v)} {format_value(r, 3)}" for v, r in ratio.items())
+        + ".\n",
+        to_markdown(medians, digits=3),
+        f"Table: [CSV]({TABLES_DIR}/new_starts_medians.csv), "
+        f"[Markdown]({TABLES_DIR}/new_starts_medians.md), "
+        f"[LaTeX]({TABLES_DIR}/new_starts_medians.tex).\n",
+    ]
+
+
+def readme_table(report_dir: str | Path) -> str:
+    """The README's LASA ranking: the headline ranks, then the new-start ranks as a row group.
+
+    Read from ``tables/ranks.csv`` and ``tables/new_starts_ranks.csv`` of a LASA report
+    (``results/lasa``); ``tests/test_lasa_readme.py`` checks the README against it.
+    """
+    tables = Path(report_dir) / TABLES_DIR
+    columns = {m: c for m, _, c in LASA_METRICS}
+    groups = [("all scenarios", tables / "ranks.csv")]
+    if (tables / "new_starts_ranks.csv").is_file():
+        groups.append(("new starts only", tables / "new_starts_ranks.csv"))
+    frames = [
+        (label, pd.read_csv(path, index_col="variant", na_values=["n/a"])) for label, path in groups
+    ]
+    metrics = [m for m, _, _ in LASA_METRICS if m in frames[0][1].columns]
+    header = ["variant", *(columns[m] for m in metrics), "mean rank"]
+    rows: list[list[str]] = []
+    for label, frame in frames:
+        rows.append([f"*{label}*", *([""] * (len(header) - 1))])
+        for v, row in frame.iterrows():
+            rows.append(
+                [
+                    f"{_label(str(v))} (`{v}`)",
+                    *(format_value(row.get(m, np.nan), 3) for m in metrics),
+                    format_value(row["mean rank"], 3),
+                ]
+            )
+    return markdown_grid(header, rows)
+
+
 def build_lasa_report(
     run_dir: str | Path, out_dir: str | Path, ring: int = 4, n_shapes: int = 6
 ) -> Path:
@@ -204,6 +347,22 @@ def build_lasa_report(
         )
         for m, t in chosen
     ]
+    cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in run.scenarios.items()}
+    new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], variants)
+    if new_starts is not None:
+        for stem, table, caption in (
+            ("new_starts_ranks", new_starts[0], "Rank per metric over the LASA new-start cells"),
+            (
+                "new_starts_medians",
+                new_starts[1],
+                "Median errors [m] at the demo's start and at new starts (LASA)",
+            ),
+        ):
+            table.to_csv(tables_dir / f"{stem}.csv", na_rep="n/a", float_format="%.10g")
+            (tables_dir / f"{stem}.md").write_text(to_markdown(table), encoding="utf-8")
+            (tables_dir / f"{stem}.tex").write_text(
+                to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
+            )
     shapes = representative_shapes(df, run.scenarios, n_shapes)
     multiples = small_multiples(
         run, df, shapes, variants, ring, figures_dir / f"shapes_ring{ring:02d}.png"
@@ -238,6 +397,8 @@ def build_lasa_report(
         f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
         f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
     ]
+    if new_starts is not None:
+        parts += _new_start_section(new_starts, cases_of, len(shape_names), columns)
     for sec in sections:
         stem = f"ranking_{_safe_stem(sec.metric)}"
         parts.append(f"## {sec.title}\n")

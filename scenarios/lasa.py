@@ -10,8 +10,10 @@ and converted to metres (``scale`` in ``scenarios/data/lasa.toml``).
   ``"lasa:Angle/3"`` selects demonstration 3.
 * suite ``lasa``: the grid of ``scenarios/data/lasa.toml`` for every shape:
   goals on a ring around the demonstrated goal and on the start-goal line,
-  a goal that jumps mid-motion, and a via-point taken from a second
-  demonstration of the same shape.  The scenarios are provided lazily (the
+  a goal that jumps mid-motion, a via-point taken from a second
+  demonstration of the same shape, and new starts: a ring of starts around
+  the demonstrated start (demo goal) and start and goal displaced together,
+  a pure translation of both among them.  The scenarios are provided lazily (the
   dataset is read only when a ``lasa_*`` scenario or the suite is asked for).
 """
 
@@ -159,6 +161,63 @@ def shape_scenarios(shape: str) -> list[Scenario]:
             **base,
         )
     )
+    out.extend(_new_start_scenarios(shape, demo, cfg, extras))
+    return out
+
+
+#: Cases with a start other than the demo's (the report's "new start points" section).
+NEW_START_CASES = ("start_ring", "start_goal")
+
+
+def _at_angle(radius: float, angle_deg: float) -> np.ndarray:
+    ang = math.radians(angle_deg)
+    return radius * np.array([math.cos(ang), math.sin(ang)])
+
+
+def _new_start_scenarios(
+    shape: str, demo: Demo, cfg: dict[str, Any], extras: Any
+) -> list[Scenario]:
+    """The ring of starts (demo goal) and the start-and-goal displacements of ``shape``."""
+    y0, gd = demo.y0, demo.goal
+    span = float(np.linalg.norm(gd - y0))
+    base: dict[str, Any] = {"demo": f"lasa:{shape}", "dt": float(cfg["execution"]["dt"])}
+    out: list[Scenario] = []
+    ring = cfg["grid"].get("start_ring")
+    if ring:
+        offsets = _ring_offsets(int(ring["count"]), float(ring["radius"]) * span)
+        for k, off in enumerate(offsets):
+            out.append(
+                Scenario(
+                    name=f"{PREFIX}{shape}_start{k:02d}",
+                    y0=_vec(y0 + off),
+                    goal=_vec(gd),
+                    description=f"LASA {shape}: start on a ring around the demo start (#{k})",
+                    extras=extras("start_ring", 400 + k, start_offset=_vec(off)),
+                    **base,
+                )
+            )
+    for k, case in enumerate(cfg["grid"].get("start_goal", [])):
+        radius = float(case["radius"]) * span
+        d_start = _at_angle(radius, float(case["start_angle_deg"]))
+        d_goal = _at_angle(radius, float(case["goal_angle_deg"]))
+        translation = bool(np.array_equal(d_start, d_goal))
+        out.append(
+            Scenario(
+                name=f"{PREFIX}{shape}_startgoal_{case['name']}",
+                y0=_vec(y0 + d_start),
+                goal=_vec(gd + d_goal),
+                description=f"LASA {shape}: start and goal displaced together ({case['name']}"
+                + (", a pure translation)" if translation else ")"),
+                extras=extras(
+                    "start_goal",
+                    500 + k,
+                    start_offset=_vec(d_start),
+                    goal_offset=_vec(d_goal),
+                    translation=translation,
+                ),
+                **base,
+            )
+        )
     return out
 
 

@@ -30,11 +30,13 @@ def test_lasa_bad_names_are_clear_errors(spec: str, message: str) -> None:
 def test_suite_covers_every_shape_with_the_configured_grid() -> None:
     cfg = lasa.grid_config()
     names = registry.suite("lasa")
-    per_shape = cfg["grid"]["ring"]["count"] + len(cfg["grid"]["line"]["alphas"]) + 2
+    grid = cfg["grid"]
+    per_shape = grid["ring"]["count"] + len(grid["line"]["alphas"]) + 2
+    per_shape += grid["start_ring"]["count"] + len(grid["start_goal"])  # new starts (issue 14)
     assert len(lasa.shapes()) == 30
     assert len(names) == 30 * per_shape
     cases = {registry.get(n).extras["case"] for n in names}
-    assert cases == {"ring", "line", "dynamic_goal", "via_point"}
+    assert cases == {"ring", "line", "dynamic_goal", "via_point", "start_ring", "start_goal"}
 
 
 def test_ring_goals_lie_on_the_configured_circle() -> None:

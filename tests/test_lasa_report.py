@@ -1,6 +1,6 @@
 """The LASA sweep report and ``dmpbench reproduce --suite lasa`` (issue 7).
 
-A small real sweep (2 shapes x 6 scenarios x the 5 position variants, run with
+A small real sweep (2 shapes x 8 scenarios x the 5 position variants, run with
 ``run_sweep`` and the suite's metric list) is reported once per module; the
 ranking tables are checked against statistics computed here directly from
 ``results.csv``.
@@ -32,7 +32,16 @@ from dmpbench.source import committed_results_dir, repository_root
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]
-CASES = ("ring04", "ring10", "line01", "line06", "dynamic_goal", "via_point")
+CASES = (
+    "ring04",
+    "ring10",
+    "line01",
+    "line06",
+    "dynamic_goal",
+    "via_point",
+    "start02",
+    "startgoal_translate",
+)
 SHAPES = ("Angle", "Sine")
 #: line01 is alpha = 0 (goal at the start: the classical DMPs do not move).
 SCENARIOS = [f"lasa_{shape}_{case}" for shape in SHAPES for case in CASES]
@@ -281,3 +290,35 @@ def test_reproduce_lasa_wires_suite_variants_metrics_and_report(
     assert calls["metric_names"] == _metrics()
     assert (out / "index.md").is_file() and (out / "tables" / "ranks.csv").is_file()
     assert not (out / "trajectories").exists()  # the raw run stays out of the report
+
+
+def test_new_start_section_ranks_only_the_new_start_cells(lasa_report) -> None:
+    """Issue 14: the new starts have their own ranks, computed from their cells alone."""
+    run_dir, out = lasa_report
+    index = (out / "index.md").read_text()
+    assert "## New start points" in index
+    section = index.split("## New start points", 1)[1].split("\n## ", 1)[0]
+    df = pd.read_csv(run_dir / "results.csv")
+    new = [
+        f"lasa_{shape}_{case}" for shape in SHAPES for case in ("start02", "startgoal_translate")
+    ]
+    sub = df[df.scenario.isin(new)]
+    ranks = pd.read_csv(
+        out / "tables" / "new_starts_ranks.csv", index_col="variant", na_values=["n/a"]
+    )
+    assert "via_point_error.max" not in ranks.columns  # no via-point among the new starts
+    for metric in ("shape_error.norm", "goal_error.position", "jerk.ldlj"):
+        expected = ranking(sub, metric, VARIANTS)["rank"]
+        pd.testing.assert_series_equal(
+            ranks[metric].sort_index(), expected.sort_index(), check_names=False, check_dtype=False
+        )
+    assert list(ranks["mean rank"]) == sorted(ranks["mean rank"])
+    medians = pd.read_csv(out / "tables" / "new_starts_medians.csv", index_col="variant")
+    shape = df[df.metric == "shape_error.norm"]
+    for v in VARIANTS:
+        ring = shape[(shape.variant == v) & shape.scenario.str.endswith("start02")]
+        assert medians.loc[v, "E_shape: start ring"] == pytest.approx(ring.value.median())
+        demo_start = shape[(shape.variant == v) & ~shape.scenario.isin(new)]
+        assert medians.loc[v, "E_shape: demo start"] == pytest.approx(demo_start.value.median())
+    assert "(new_starts_ranks.csv)" not in section  # links are relative to tables/
+    assert "(tables/new_starts_ranks.csv)" in section
