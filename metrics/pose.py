@@ -28,7 +28,7 @@ from ..variants import quaternion as qt
 from ..variants.base import FloatArray
 from ..variants.pose import POSE_DIM, PoseTrajectory
 from .alignment import dedupe
-from .builtin import cell_via_point_errors
+from .builtin_reaching import cell_via_point_errors
 from .registry import NotApplicable, metric
 
 

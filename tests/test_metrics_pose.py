@@ -147,7 +147,9 @@ def values(cell: CellResult, names: list[str] | None = None) -> dict[str, float]
     return {m: v for m, v, _ in evaluate(cell, names)}
 
 
-BUILTIN = [n for n in metrics.available() if get(n).fn.__module__ == "dmpbench.metrics.builtin"]
+BUILTIN = [
+    n for n in metrics.available() if get(n).fn.__module__.startswith("dmpbench.metrics.builtin_")
+]
 
 
 @pytest.fixture(scope="module")

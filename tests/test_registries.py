@@ -75,7 +75,7 @@ def test_metric_name_clash_raises_naming_both_functions() -> None:
     with pytest.raises(ValueError, match="metric name 'goal_error' is already registered") as exc:
         mreg.metric("goal_error")(goal_error)
     msg = str(exc.value)
-    assert "dmpbench.metrics.builtin.goal_error" in msg
+    assert "dmpbench.metrics.builtin_reaching.goal_error" in msg
     assert "test_metric_name_clash_raises_naming_both_functions.<locals>.goal_error" in msg
     assert mreg.get("goal_error") is original
 
@@ -163,7 +163,7 @@ def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None
     assert errors["goal_error"].group == "dmpbench.metrics"
     assert errors["shadow_sc"].group == "dmpbench.scenarios"
     assert mreg.get("goal_error") is builtin_metric
-    assert mreg.get("mirroring").fn.__module__ == "dmpbench.metrics.builtin"
+    assert mreg.get("mirroring").fn.__module__ == "dmpbench.metrics.builtin_shape"
     assert sreg.get("mirroring") is builtin_scenario
 
 
