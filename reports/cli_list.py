@@ -3,12 +3,25 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from .check import add_plugin_argument, load_plugins
 from .cli_common import load_registries
 
+if TYPE_CHECKING:
+    from ..metrics.registry import Metric
+
 #: Suites with more members than this are summarised in one line by ``list``.
 LIST_SUITE_LIMIT = 50
+
+
+def metric_declaration(m: Metric) -> str:
+    """``units: ...; better: ...`` (sub-rows' own directions in parentheses; ``timing``)."""
+    better = str(m.better)
+    if m.sub_better:
+        better += " (" + ", ".join(f"{k}: {v}" for k, v in m.sub_better.items()) + ")"
+    timing = "; timing (wall time, left out of comparisons)" if m.timing else ""
+    return f"units: {m.units or '-'}; better: {better}{timing}"
 
 
 def list_arguments(p: argparse.ArgumentParser) -> None:
@@ -73,9 +86,9 @@ def run_list(args: argparse.Namespace) -> int:
         out.append("metrics:")
         for name in mreg.available():
             m = mreg.get(name)
-            units = f" [{m.units}]" if m.units else ""
             first = m.description.splitlines()[0] if m.description else ""
-            out.append(f"  {name:<28} {first}{units}")
+            out.append(f"  {name:<28} {first}")
+            out.append(f"  {'':<28} {metric_declaration(m)}")
     if broken:
         out += ["broken plug-ins:", *(f"  {line}" for line in broken)]
     print("\n".join(out))

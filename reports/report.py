@@ -31,6 +31,7 @@ from typing import Any
 
 import pandas as pd
 
+from ..metrics.registry import is_timing
 from ..scenarios import store
 from ..scenarios.run import open_run
 from ..scenarios.store import META_FILE, RESULTS_FILE
@@ -44,8 +45,6 @@ GENERATED: dict[str, tuple[str, ...]] = {
     TABLES_DIR: ("*.csv", "*.md", "*.tex"),
     FIGURES_DIR: ("*.png",),
 }
-#: Metric families that measure wall time (not reproducible bit-for-bit).
-TIMING_METRICS = frozenset({"us_per_step"})
 
 
 def read_results(run_dir: str | Path) -> pd.DataFrame:
@@ -58,8 +57,9 @@ def read_results(run_dir: str | Path) -> pd.DataFrame:
 
 
 def is_timing_metric(metric: str) -> bool:
-    """True for metrics that measure wall time (excluded from reproducibility checks)."""
-    return metric.split(".", 1)[0] in TIMING_METRICS
+    """True for rows of metrics declared ``timing`` (wall time; excluded from reproducibility
+    checks): :func:`dmpbench.metrics.registry.is_timing`."""
+    return is_timing(metric)
 
 
 def _copy(src: Path, dst: Path) -> None:

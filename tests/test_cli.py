@@ -25,6 +25,8 @@ def test_list_shows_variants_scenarios_suites_metrics(capsys):
         assert section in out
     assert "dmp_pp" in out and "online_goal" in out and "via_points" in out
     assert "dynamic_via_points" in out and "paper" in out and "goal_error" in out
+    assert "units: m, m/s, m/s^2, s; better: lower (reached: higher)" in out  # goal_error
+    assert "units: µs; better: lower; timing" in out  # us_per_step
 
 
 def test_run_writes_results(tmp_path, capsys):
