@@ -213,7 +213,14 @@ class Variant(ABC):
             raise TypeError(f"fit() expects a Demo, got {type(demo).__name__}")
         self._fit(demo)
         self.demo_ = demo
+        # The execution of the previous fit is over: its goal, start and
+        # via-point groups no longer exist (they may not even have its DoFs).
         self._state = None
+        self._goal = self._y0 = None
+        self._duration = 0.0
+        self._active_groups = set()
+        self._pending_goal = None
+        self._pending_groups = {}
         return self
 
     def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
@@ -240,6 +247,7 @@ class Variant(ABC):
         """Change the goal; takes effect at the next :meth:`step`."""
         self._require("online_goal")
         self._require_started()
+        self._check_change_allowed("set_goal")
         assert self._y0 is not None
         goal = self._normalize_point(as_finite_array(goal, "goal"), "goal", self._y0)
         self._pending_goal = as_vector(goal, "goal", self.n_dof)
@@ -254,18 +262,21 @@ class Variant(ABC):
         group : str
             Group name (e.g. ``"obstacle"``).
         points : array_like, shape (L, n)
-            Via-points in traversal order.  An empty array removes the group.
+            Via-points in traversal order.  An empty array removes the group (a
+            no-op for a group that does not exist).
         phases : array_like, shape (L,), optional
             Phases of the points; searched against the reference when omitted.
         """
         self._require("via_points")
         self._require_started()
+        self._check_change_allowed("set_via_points")
         if not isinstance(group, str) or not group:
             raise ValueError(f"via-point group name must be a non-empty string, got {group!r}")
         n = self.n_dof
         pts = as_finite_array(points, f"via-points of group '{group}'")
-        if pts.size == 0:
-            self.clear_via_points(group)
+        if pts.size == 0:  # removes the group; a no-op for a group that does not exist
+            if group in self._active_groups or group in self._pending_groups:
+                self.clear_via_points(group)
             return
         pts = self._normalize_via_points(pts, group)
         if pts.ndim == 1 and n == 1:
@@ -285,12 +296,14 @@ class Variant(ABC):
                 raise ValueError(
                     f"phases of group '{group}' must be non-decreasing and within [0, 1]"
                 )
+            self._check_via_phases(ph, group)
         self._pending_groups[group] = (pts, ph)
 
     def clear_via_points(self, group: str) -> None:
         """Remove the via-point group ``group`` at the next step."""
         self._require("via_points")
         self._require_started()
+        self._check_change_allowed("clear_via_points")
         if group not in self._active_groups and group not in self._pending_groups:
             raise KeyError(f"no via-point group named '{group}'")
         if group in self._active_groups:
@@ -310,11 +323,19 @@ class Variant(ABC):
         -------
         State
             The state at ``t + dt``.
+
+        Notes
+        -----
+        The pending changes are applied all or nothing: if the hook raises,
+        :attr:`goal` and :attr:`via_point_groups` still describe the motion in
+        force and the changes stay pending.
         """
         self._require_started()
         dt = positive_scalar(dt, "dt")
-        changes = self._take_changes()
+        changes = self._peek_changes()
         self._state = self._step(dt, changes)
+        if changes:
+            self._commit_changes(changes)
         return self._state
 
     def reverse(self, duration: float | None = None) -> State:
@@ -327,6 +348,11 @@ class Variant(ABC):
         """
         self._require("reverse")
         self._require_started()
+        if self._pending_goal is not None or self._pending_groups:
+            raise RuntimeError(
+                f"{self.name}: goal or via-point changes are pending; step() to apply them "
+                "before reverse()"
+            )
         duration = self._duration if duration is None else positive_scalar(duration, "duration")
         self._state = self._reverse(duration)
         return self._state
@@ -416,8 +442,20 @@ class Variant(ABC):
         """
         return points
 
+    def _check_change_allowed(self, request: str) -> None:  # noqa: B027 (optional hook)
+        """Refuse a goal or via-point request at the call (default: every request is accepted).
+
+        A variant that cannot apply a change in its current mode (e.g. while
+        reversing) raises here, so that nothing is left pending that a later
+        :meth:`step` would have to reject.
+        """
+
+    def _check_via_phases(self, phases: FloatArray, group: str) -> None:  # noqa: B027
+        """Refuse given via-point phases the variant cannot meet (default: all of [0, 1])."""
+
     # ------------------------------------------------------------ internal
-    def _take_changes(self) -> Changes:
+    def _peek_changes(self) -> Changes:
+        """The pending changes as one :class:`Changes`, not yet committed."""
         goal = self._pending_goal
         if goal is None and not self._pending_groups:
             return Changes()
@@ -426,15 +464,18 @@ class Variant(ABC):
         for name, spec in self._pending_groups.items():
             if name in self._active_groups:
                 removed.append(name)
-                self._active_groups.discard(name)
             if spec is not None:
                 added[name] = spec
-                self._active_groups.add(name)
+        return Changes(goal=goal, removed=tuple(removed), added=added)
+
+    def _commit_changes(self, changes: Changes) -> None:
+        """Record ``changes`` as applied (after the hook succeeded)."""
+        self._active_groups.difference_update(changes.removed)
+        self._active_groups.update(changes.added)
         self._pending_goal = None
         self._pending_groups = {}
-        if goal is not None:
-            self._goal = goal
-        return Changes(goal=goal, removed=tuple(removed), added=added)
+        if changes.goal is not None:
+            self._goal = changes.goal
 
 
 def _constructor_parameters(cls: type) -> list[inspect.Parameter]:

@@ -17,7 +17,9 @@ by least squares.  Bio-inspired formulation (Hoffmann 2009, docs/method.md §4):
 trained on ``F_d = (tau^2 y_d'' + D tau y_d' - K (g_d - y_d) + K (g_d - y_d0) u) / (K u)``.
 
 Phase ``s = t / tau`` with ``tau = T`` (the commanded duration: temporal
-scaling), explicit Euler with the old values, ``y(0) = y0``, ``y'(0) = 0``,
+scaling), explicit Euler with the old values, ``y(0) = y0``, ``y'(0) = 0`` (a step
+longer than the stable Euler step of the spring-damper, :func:`euler_step_bound`,
+is integrated in equal sub-steps within it),
 and a fixed-length rollout that stops at ``T`` (no convergence tail).
 """
 
@@ -29,7 +31,7 @@ from .base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
 from .gating import Gating, make_gating
 from .kernels import Basis, GaussianBasis, least_squares_weights
 from .scaling import Scaling, make_scaling
-from .validation import spring_damper
+from .validation import euler_step_bound, euler_substeps, spring_damper
 
 
 class ForcingTermDMP(Variant):
@@ -112,6 +114,7 @@ class ForcingTermDMP(Variant):
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         self._tau = duration
+        self._h_max = euler_step_bound(self.K, self.D, duration)
         self._t = 0.0
         self._y = y0.copy()
         self._dy = np.zeros_like(y0)
@@ -144,11 +147,23 @@ class ForcingTermDMP(Variant):
     def _step(self, dt: float, changes: Changes) -> State:
         if changes.goal is not None:
             self._set_goal(changes.goal)
-        ddy = self._acceleration()
-        self._y = self._y + dt * self._dy
-        self._dy = self._dy + dt * ddy
-        self._t += dt
-        self._cache_forcing()
+        n = euler_substeps(dt, self._h_max)
+        if n == 1:
+            ddy = self._acceleration()
+            self._y = self._y + dt * self._dy
+            self._dy = self._dy + dt * ddy
+            self._t += dt
+            self._cache_forcing()
+        else:  # dt beyond the stable Euler step: equal sub-steps (docs/method.md §2)
+            t_end, h = self._t + dt, dt / n
+            for _ in range(n):
+                ddy = self._acceleration()
+                self._y = self._y + h * self._dy
+                self._dy = self._dy + h * ddy
+                self._t += h
+                self._cache_forcing()
+            self._t = t_end
+            self._cache_forcing()
         return State(self._t, self._s, self._y.copy(), self._dy.copy(), self._acceleration())
 
 

@@ -47,7 +47,7 @@ from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
-from .validation import integer_at_least, spring_damper
+from .validation import euler_step_bound, euler_substeps, integer_at_least, spring_damper
 
 __all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
 
@@ -155,6 +155,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.warm_start = bool(warm_start)
         self.record_constraints = bool(record_constraints)
         self.d1, self.d2, self.k2 = self._canonical_gains = canonical_gains(d1, d2, k2)
+        self._h_max = euler_step_bound(self.K, self.D)
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
@@ -313,6 +314,14 @@ class DMPPlusPlus(PhaseReferenceVariant):
         n = self.n_dof
         self._measured = (as_vector(y, "measured y", n), as_vector(dy, "measured dy", n))
 
+    def _check_change_allowed(self, request: str) -> None:
+        """Refuse goal and via-point requests while reversing (the weights are frozen)."""
+        if getattr(self, "_reversing", False):
+            raise RuntimeError(
+                f"dmp_pp: {request}() is not accepted while reversing (the reverse motion "
+                "retraces the adapted path with frozen weights); start() a new execution"
+            )
+
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
         if self._reversing:
@@ -439,6 +448,17 @@ class DMPPlusPlus(PhaseReferenceVariant):
             self._y, self._dy = ys, dys
             return State(self._t, ph.s, ys.copy(), dys.copy(), ddys)
         ddy = self._acc if self._acc is not None else self._acceleration()
+        n = euler_substeps(dt, self._h_max)
+        if n > 1:  # dt beyond the stable Euler step: sub-steps with the weights of this cycle
+            t_end, h = self._t + dt, dt / n
+            for _ in range(n - 1):
+                self._y = self._y + h * self._dy
+                self._dy = self._dy + h * ddy
+                ph.step(h)
+                self._t += h
+                self._cur = self.basis_.stacked(ph.s)
+                ddy = self._acceleration()
+            dt, self._t = h, t_end - h
         self._y = self._y + dt * self._dy
         self._dy = self._dy + dt * ddy
         ph.step(dt)

@@ -39,6 +39,9 @@ class KinematicLimits:
     slack: FloatArray
 
     def __post_init__(self) -> None:
+        for k in ("lower", "upper", "slack"):
+            if np.any(np.isnan(getattr(self, k))):
+                raise ValueError(f"kinematic limits: '{k}' contains NaN")
         if np.any(self.lower > self.upper):
             raise ValueError("a lower kinematic limit exceeds its upper limit")
         if np.any(self.slack < 0) or not np.all(np.isfinite(self.slack)):
@@ -83,6 +86,27 @@ class KinematicLimits:
                 raise ValueError(f"limits['slack'] needs 3 values (pos, vel, acc), got {s.shape}")
             slack[:] = s.reshape(3, -1) if s.ndim == 2 else s[:, None]
         return cls(lo, hi, slack)
+
+    @staticmethod
+    def check_spec(spec: Mapping[str, Any] | KinematicLimits | None) -> None:
+        """Reject a spec whose numbers are NaN or not numbers, before the DoF count is known.
+
+        Raises
+        ------
+        ValueError
+            Naming the key whose value contains NaN or is not numeric.
+        """
+        if spec is None or isinstance(spec, KinematicLimits):
+            return
+        for key, value in dict(spec).items():
+            items = value if isinstance(value, (list, tuple)) else [value]
+            for item in items:
+                try:
+                    a = np.asarray(item, dtype=float)
+                except (TypeError, ValueError):
+                    raise ValueError(f"limits['{key}']: {value!r} is not numeric") from None
+                if np.any(np.isnan(a)):
+                    raise ValueError(f"limits['{key}'] contains NaN: {value!r}")
 
     def to_dict(self) -> dict[str, Any]:
         """``{"lower": (3, n), "upper": (3, n), "slack": (3, n)}`` as nested lists.

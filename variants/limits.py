@@ -25,6 +25,7 @@ from .kinematic_limits import ORDERS, KinematicLimits, MPCFailure
 from .mpc import KinematicLimitsMPC, MPCSettings, MPCSolution, horizon_grid
 from .phase_search import search_phases
 from .scaling import make_scaling
+from .validation import euler_step_bound, spring_damper
 
 __all__ = [
     "ORDERS",
@@ -199,10 +200,12 @@ class LimitedVariant(Variant):
         unknown = set(mpc_settings) - set(MPCSettings.__dataclass_fields__)
         if unknown:
             raise ValueError(f"unknown MPC settings {sorted(unknown)}")
+        KinematicLimits.check_spec(limits)
         self.limits = limits
         self.lookahead = float(lookahead)
         self.plant_gains = plant_gains
-        self.Kp, self.Kd = (float(g) for g in plant_gains)
+        self.Kp, self.Kd = spring_damper(*(float(g) for g in plant_gains))
+        self._h_max = euler_step_bound(self.Kp, self.Kd)
         self.mpc_settings = dict(mpc_settings)
         self.settings = MPCSettings(**mpc_settings)
         self.on_failure = on_failure
@@ -323,6 +326,13 @@ class LimitedVariant(Variant):
             self._vias[name] = [_Via(float(s), y.copy()) for s, y in zip(ph, pts, strict=True)]
 
     def _step(self, dt: float, changes: Changes) -> State:
+        if dt > self._h_max:  # refused before any change is applied (the step is atomic)
+            raise ValueError(
+                f"{self.name}: dt = {dt:.4g} s is outside the stable range "
+                f"(0, {self._h_max:.4g}] s of the plant's Euler step (gains {self.Kp:g}, "
+                f"{self.Kd:g}); the MPC re-plans once per step, so call step() with a "
+                "shorter control period"
+            )
         self._apply_changes(changes)
         ph = self._phase
         s, sd, sdd = ph.s, ph.sdot, ph.sddot

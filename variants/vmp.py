@@ -40,7 +40,12 @@ Via-point phases (docs/method.md §6, differs from DMP++): a *forward* sequentia
 for ``l = 1..L`` over 60 samples from the previous phase (initially the
 current one) to 1, of the closest point of the classically scaled demo
 ``K_s (f_p(s) - f_p(0)) + y_0``, ``K_s = diag((g - y_0) ./ (f_p(1) - f_p(0)))``.
-Removing a group just deletes its entries.
+Removing a group just deletes its entries.  A given via-point phase beyond
+``1 - min_gap`` is refused at :meth:`set_via_points` with a ValueError: the goal
+holds phase 1, and a via-point sorted after it would replace the goal as the
+last right end (measured: the motion ended on the via-point 0.64 m from the
+goal with a 1.3e3 m/s^2 spike).  (Searched phases are not checked: a point at
+or near the goal may be assigned phase 1.)
 
 Execution is kinematic: the state is the reference at the current
 ``(s, sdot, sddot)`` of the canonical system (paper eq. (5), d1 = 30), no
@@ -258,10 +263,13 @@ class VMP(PhaseReferenceVariant):
             left = self._list_res[i2 - 1]
         self._poly = _Quintic.hermite(s1, left, s2, self._list_res[i2])
 
-    def _search_phases(self, points: FloatArray, s_now: float) -> FloatArray:
+    def _search_phases(
+        self, points: FloatArray, s_now: float, goal: FloatArray | None = None
+    ) -> FloatArray:
         """Forward sequential search against the classically scaled demo (docs/method.md §6)."""
         fp0 = self._fp_rows0[0]
-        Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, self._g - self._y0)
+        g = self._g if goal is None else goal
+        Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, g - self._y0)
         k = np.diag(Ks)
         return search_phases(
             lambda grid: (self.basis_.values(grid) @ self.W_ - fp0) * k + self._y0,
@@ -270,9 +278,16 @@ class VMP(PhaseReferenceVariant):
             self.n_search,
         )
 
-    def _add_group(self, name: str, points: FloatArray, phases: FloatArray | None) -> None:
-        if phases is None:
-            phases = self._search_phases(points, self._phase.s)
+    def _check_via_phases(self, phases: FloatArray, group: str) -> None:
+        """A via-point must come before the goal's phase 1 by at least ``min_gap``."""
+        last = 1.0 - self.min_gap
+        if np.any(phases > last):
+            raise ValueError(
+                f"vmp: phases of group '{group}' must be <= 1 - min_gap = {last:g} (the goal "
+                f"holds phase 1; a via-point there would replace it), got {phases.max():g}"
+            )
+
+    def _add_group(self, name: str, points: FloatArray, phases: FloatArray) -> None:
         res = np.zeros((points.shape[0], 3, points.shape[1]))
         res[:, 0] = points - self.basis_.values(phases) @ self.W_
         self._groups[name] = _ViaGroup(phases.copy(), points.copy(), res)
@@ -307,6 +322,13 @@ class VMP(PhaseReferenceVariant):
 
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
+        # Phases first: they depend on the new goal only (same values as searching
+        # after the goal is set).
+        added = {}
+        for name, (points, phases) in changes.added.items():
+            if phases is None:
+                phases = self._search_phases(points, self._phase.s, changes.goal)
+            added[name] = (points, phases)
         for name in changes.removed:
             del self._groups[name]
         if changes.goal is not None:
@@ -315,7 +337,7 @@ class VMP(PhaseReferenceVariant):
             self._rebuild_list()
         s = self._phase.s
         self._solve(s)
-        for name, (points, phases) in changes.added.items():
+        for name, (points, phases) in added.items():
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
             self._solve(s)
