@@ -18,9 +18,41 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 #: Exit code when a variant does not conform.
 EXIT_NONCONFORMING = 1
+#: Default time limit [s] of the conformance checks of one variant (they take about a second).
+CHECK_TIMEOUT = 120.0
+
+
+class _CheckTimeout(BaseException):
+    """Raised by the watchdog of :func:`_check_limited` (not an Exception: checks catch those)."""
+
+
+def _on_alarm(_signum: int, _frame: object) -> None:
+    raise _CheckTimeout
+
+
+def _check_limited(name: str, limit: float) -> Any:
+    """``check_variant(name)`` under a ``SIGALRM`` watchdog; None when it ran over ``limit``."""
+    import signal
+
+    from ..variants import check_variant
+
+    if not hasattr(signal, "setitimer") or not limit > 0:
+        return check_variant(name)
+    previous = signal.signal(signal.SIGALRM, _on_alarm)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, limit)
+        try:
+            return check_variant(name)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+    except _CheckTimeout:
+        return None
+    finally:
+        signal.signal(signal.SIGALRM, previous)
 
 
 def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
@@ -66,19 +98,35 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``dmpbench check``."""
     p.add_argument("names", nargs="*", metavar="NAME", help="variants to check (default: all)")
     p.add_argument("--quiet", action="store_true", help="print failures and the verdict only")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=CHECK_TIMEOUT,
+        metavar="SECONDS",
+        help=f"time limit of each variant's checks (default {CHECK_TIMEOUT:g} s)",
+    )
     add_plugin_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``dmpbench check``: 0 if every variant conforms, else :data:`EXIT_NONCONFORMING`."""
     from .. import variants
-    from ..variants import check_variant
 
     load_plugins(args)
     names = args.names or variants.available()
     if not names:
         raise ValueError("no variants registered")
-    reports = [check_variant(name) for name in names]
+    limit = float(getattr(args, "timeout", CHECK_TIMEOUT))
+    reports: list[Any] = []
+    timed_out: list[str] = []
+    for name in names:
+        rep = _check_limited(name, limit)
+        if rep is None:
+            timed_out.append(name)
+            print(f"{name}: FAIL: the conformance checks did not finish within {limit:g} s "
+                  "(a call that never returns; --timeout SECONDS)")  # fmt: skip
+        else:
+            reports.append(rep)
     for rep in reports:
         if args.quiet:
             lines = rep.format().splitlines()
@@ -86,4 +134,4 @@ def run(args: argparse.Namespace) -> int:
             print("\n".join([lines[0], *fails, lines[-1]]))
         else:
             print(rep.format())
-    return 0 if all(r.passed for r in reports) else EXIT_NONCONFORMING
+    return 0 if all(r.passed for r in reports) and not timed_out else EXIT_NONCONFORMING

@@ -179,7 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
-    except (CLIError, ValueError, KeyError, FileNotFoundError, NotADirectoryError) as exc:
+    except (CLIError, ValueError, KeyError, OSError) as exc:  # OSError: a file, full disk
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"dmpbench: error: {msg}", file=sys.stderr)
         return EXIT_USAGE

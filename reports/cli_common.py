@@ -13,6 +13,8 @@ from pathlib import Path
 
 #: Exit code of usage and input errors.
 EXIT_USAGE = 2
+#: Exit code of a sweep in which cells failed or timed out (without ``--allow-failed``).
+EXIT_FAILED_CELLS = 1
 
 
 class CLIError(Exception):
@@ -63,13 +65,20 @@ def sweep(
     executor: str = "local",
     scheduler: str | None = None,
     metric_names: list[str] | None = None,
-) -> None:
-    """Run ``scenario_names`` x ``variant_names`` into ``out``; report failed cells on stderr."""
+    overwrite: bool = False,
+    cell_timeout: float | None = None,
+    allow_failed: bool = False,
+) -> int:
+    """Run ``scenario_names`` x ``variant_names`` into ``out``; report failed cells on stderr.
+
+    Returns :data:`EXIT_FAILED_CELLS` when cells failed or timed out and not
+    ``allow_failed``, else 0.
+    """
     from functools import partial
 
     from ..metrics.registry import available, evaluate
     from ..scenarios.executors import make_executor
-    from ..scenarios.sweep import run_sweep
+    from ..scenarios.sweep import FAILED_STATUSES, run_sweep
 
     # the explicit metric list is stored with every cell: resume refuses another one
     metric_names = list(metric_names) if metric_names is not None else available()
@@ -89,14 +98,37 @@ def sweep(
             progress=progress,
             executor=pool,
             metric_names=metric_names,
+            overwrite=overwrite,
+            cell_timeout=cell_timeout,
         )
     finally:
         pool.close()
-    failed = [r for r in records if r["status"] == "failed"]
+    failed = [r for r in records if r["status"] in FAILED_STATUSES]
     for r in failed:
+        what = "timed out" if r["status"] == "timed_out" else "failed"
         print(
-            f"dmpbench: cell {r['scenario']} x {r['variant']} failed: {r['note']}", file=sys.stderr
+            f"dmpbench: cell {r['scenario']} x {r['variant']} {what}: {r['note']}",
+            file=sys.stderr,
         )
+    if not failed:
+        return 0
+    accepted = " (accepted: --allow-failed)" if allow_failed else " (--allow-failed accepts them)"
+    print(
+        f"dmpbench: {len(failed)} of {len(records)} cells failed or timed out{accepted}",
+        file=sys.stderr,
+    )
+    return 0 if allow_failed else EXIT_FAILED_CELLS
+
+
+def positive_seconds(text: str) -> float:
+    """``argparse`` type of ``--cell-timeout``: a positive number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text}")
+    return value
 
 
 def positive_int(text: str) -> int:

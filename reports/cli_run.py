@@ -14,6 +14,7 @@ from .cli_common import (
     CLIError,
     load_registries,
     positive_int,
+    positive_seconds,
     select_scenarios,
     select_variants,
     sweep,
@@ -38,6 +39,23 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="keep finished cells in DIR and compute only the others",
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the earlier run in DIR (without it, an existing run is refused)",
+    )
+    p.add_argument(
+        "--cell-timeout",
+        type=positive_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="time limit of every cell (default: 60 s + 10 ms per step of the scenario)",
+    )
+    p.add_argument(
+        "--allow-failed",
+        action="store_true",
+        help="exit 0 even if cells failed or timed out",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(
         "--executor",
@@ -61,7 +79,7 @@ def run_run(args: argparse.Namespace) -> int:
     var = select_variants(args)
     if args.executor == "dask" and not args.scheduler:
         raise CLIError("--executor dask needs --scheduler ADDRESS")
-    sweep(
+    code = sweep(
         names,
         var,
         args.out,
@@ -70,21 +88,29 @@ def run_run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         executor=args.executor,
         scheduler=args.scheduler,
+        overwrite=args.overwrite,
+        cell_timeout=args.cell_timeout,
+        allow_failed=args.allow_failed,
     )
     print(f"results: {args.out / 'results.csv'}")
-    return 0
+    return code
 
 
 def report_arguments(p: argparse.ArgumentParser) -> None:
     """Add the arguments of ``dmpbench report``."""
     p.add_argument("results", type=Path, metavar="DIR", help="a results directory of 'run'")
     p.add_argument("--out", required=True, type=Path, metavar="OUT", help="report directory")
+    p.add_argument(
+        "--allow-missing",
+        action="store_true",
+        help="report an incomplete run, listing what is missing, instead of failing",
+    )
 
 
 def run_report(args: argparse.Namespace) -> int:
     """``dmpbench report``: tables, figures and ``index.md`` of a results directory."""
     from .report import build_report
 
-    index = build_report(args.results, args.out)
+    index = build_report(args.results, args.out, allow_missing=args.allow_missing)
     print(f"report: {index}")
     return 0

@@ -170,7 +170,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
         run_dir = args.keep_run
     try:
         names = sc.suite(repro.suite)
-        sweep(
+        code = sweep(
             names,
             repro.variants(names),
             run_dir,
@@ -178,10 +178,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
             False,
             progress=not args.quiet,
             metric_names=repro.metrics(),
+            overwrite=True,  # --keep-run: a run directory of an earlier reproduce is replaced
         )
         index = repro.build_report(run_dir, out)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
     print(f"report: {index} ({time.perf_counter() - t0:.1f} s)")
-    return 0
+    return code

@@ -211,7 +211,7 @@ def _load_record(
     if clash:
         raise ValueError(
             f"cannot resume in {out}: cell {spec.key} was computed {clash}; "
-            "start over without resume ('dmpbench run' without --resume) "
+            "start over without resume ('dmpbench run --overwrite' without --resume) "
             "or write to another directory"
         )
     return None  # the cell's own definition changed: recompute it

@@ -95,7 +95,7 @@ def test_resume_after_editing_a_variant_in_a_git_checkout_is_refused(tmp_path: P
     assert res.returncode == EXIT_USAGE and "variants/dmp.py" in res.stderr
     assert "now commit" in res.stderr
 
-    assert _dmpbench(site, out).returncode == 0  # starting over works, and then resumes
+    assert _dmpbench(site, out, "--overwrite").returncode == 0  # starting over works, then resumes
     assert _dmpbench(site, out, "--resume").returncode == 0
     code = (out / "code.json").read_text()
     assert '"source": "git"' in code and '"uncommitted": []' in code

@@ -1,0 +1,460 @@
+"""Issue #11: the run directory is owned, recognised, validated, and errors are messages.
+
+Each test reproduces one failure of the issue on real files (and, for the
+lock, with two real processes).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from dmpbench.reports.cli import main
+from dmpbench.scenarios import store
+from dmpbench.scenarios.sweep import run_sweep
+
+SCENARIOS = ["goal_at_start", "mirroring"]
+VARIANTS = ["dmp"]
+
+SLEEPY = '''
+import time
+import numpy as np
+from dmpbench.variants import Changes, Demo, State, Variant, register
+
+
+class Sleepy(Variant):
+    """Sleeps {fit_sleep} s in fit and {step_sleep} s in every step."""
+
+    name = "{name}"
+    label = "Sleepy"
+
+    def _fit(self, demo: Demo) -> None:
+        time.sleep({fit_sleep})
+
+    def _start(self, y0, goal, duration) -> State:
+        self._t, self._g = 0.0, goal
+        z = np.zeros_like(y0)
+        return State(0.0, 0.0, y0.copy(), z, z.copy())
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        time.sleep({step_sleep})
+        self._t += dt
+        z = np.zeros_like(self._g)
+        return State(self._t, min(self._t, 1.0), self._g.copy(), z, z.copy())
+
+
+register(Sleepy)
+'''
+
+
+def _plugin(tmp_path: Path, name: str, fit_sleep: float = 0.0, step_sleep: float = 0.0) -> Path:
+    path = tmp_path / f"{name}.py"
+    path.write_text(
+        textwrap.dedent(SLEEPY).format(name=name, fit_sleep=fit_sleep, step_sleep=step_sleep)
+    )
+    return path
+
+
+def _cli(*argv: str) -> list[str]:
+    code = "import sys; from dmpbench.reports.cli import main; sys.exit(main())"
+    return [sys.executable, "-c", code, *argv]
+
+
+def _run_args(out: Path, *extra: str) -> list[str]:
+    return [
+        "run",
+        "--scenario",
+        *SCENARIOS,
+        "--variant",
+        *VARIANTS,
+        "--out",
+        str(out),
+        "--quiet",
+        *extra,
+    ]
+
+
+def _main(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _files(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+# --------------------------------------------------------------------------- #
+# one run owns a directory at a time
+# --------------------------------------------------------------------------- #
+def test_a_second_run_into_a_running_directory_is_refused(tmp_path: Path) -> None:
+    plug = _plugin(tmp_path, "lock_sleepy", fit_sleep=4.0)
+    out = tmp_path / "run"
+    first = subprocess.Popen(
+        _cli(
+            "run",
+            "--plugin",
+            str(plug),
+            "--scenario",
+            "goal_at_start",
+            "--variant",
+            "lock_sleepy",
+            "dmp",
+            "--out",
+            str(out),
+            "--quiet",
+        ),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / store.CODE_FILE).exists():  # the first run owns the directory
+            assert first.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
+        second = subprocess.run(
+            _cli(*_run_args(out, "--overwrite")), capture_output=True, text=True, timeout=120
+        )
+        assert second.returncode == 2, second.stderr
+        assert second.stderr.startswith("dmpbench: error: ")
+        assert f"in use by another dmpbench run (pid {first.pid} on host " in second.stderr
+        assert "Traceback" not in second.stderr
+        assert first.wait(timeout=120) == 0, first.stderr.read() if first.stderr else ""
+    finally:
+        if first.poll() is None:
+            os.killpg(first.pid, signal.SIGKILL)
+            first.wait()
+    # the first run's cells survived the second one
+    assert sorted(p.name for p in (out / "cells").glob("*.csv")) == [
+        "goal_at_start__dmp.csv",
+        "goal_at_start__lock_sleepy.csv",
+    ]
+
+
+def test_resume_after_a_killed_run_takes_over_the_stale_lock(tmp_path: Path) -> None:
+    plug = _plugin(tmp_path, "stale_sleepy", fit_sleep=60.0)
+    out = tmp_path / "run"
+    argv = [
+        "run",
+        "--plugin",
+        str(plug),
+        "--scenario",
+        "goal_at_start",
+        "--variant",
+        "dmp",
+        "stale_sleepy",
+        "--out",
+        str(out),
+        "--quiet",
+        "--cell-timeout",
+        "2",
+        "--allow-failed",
+    ]
+    proc = subprocess.Popen(_cli(*argv), start_new_session=True, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not (out / "cells" / "goal_at_start__dmp.csv").exists():
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert (out / store.LOCK_FILE).exists()  # left behind, but no process holds it
+    resumed = subprocess.run(_cli(*argv, "--resume"), capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["cells"]["goal_at_start__stale_sleepy"]["status"] == "timed_out"
+    assert meta["runs"][-1]["computed_cells"] == ["goal_at_start__stale_sleepy"]
+
+
+# --------------------------------------------------------------------------- #
+# only new, empty or dmpbench run directories are written
+# --------------------------------------------------------------------------- #
+def _foreign_dir(d: Path) -> dict[str, bytes]:
+    (d / "cells").mkdir(parents=True)
+    (d / "trajectories").mkdir()
+    (d / "results.csv").write_text("my own results\n")
+    (d / "meta.json").write_text('{"mine": true}')
+    (d / "cells" / "a__b.csv").write_text("precious\n")
+    (d / "trajectories" / "t.csv").write_text("1,2\n")
+    return _files(d)
+
+
+def test_run_refuses_a_directory_that_is_not_a_run(tmp_path: Path, capsys) -> None:
+    d = tmp_path / "mine"
+    before = _foreign_dir(d)
+    for extra in ((), ("--overwrite",), ("--resume",)):
+        code, _, err = _main(capsys, *_run_args(d, *extra))
+        assert code == 2 and err.startswith("dmpbench: error: ")
+        assert "not a dmpbench run directory" in err
+        assert _files(d) == before  # nothing deleted, nothing added
+
+
+def test_run_out_empty_string_is_refused(tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    before = _foreign_dir(tmp_path)
+    code, _, err = _main(capsys, *_run_args(Path("")))
+    assert code == 2 and "not a dmpbench run directory" in err
+    assert _files(tmp_path) == before
+
+
+def test_an_existing_run_needs_resume_or_overwrite(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    assert _main(capsys, *_run_args(out))[0] == 0
+    assert (out / store.MARKER_FILE).is_file()
+    (out / "notes.txt").write_text("mine")
+    (out / "cells" / "README").write_text("mine too")
+    before = _files(out)
+    code, _, err = _main(capsys, *_run_args(out))
+    assert code == 2 and "--resume" in err and "--overwrite" in err
+    assert _files(out) == before
+    assert _main(capsys, *_run_args(out, "--overwrite"))[0] == 0
+    assert (out / "notes.txt").read_text() == "mine"  # not dmpbench's: kept
+    assert (out / "cells" / "README").read_text() == "mine too"
+
+
+# --------------------------------------------------------------------------- #
+# resume validates every cell file
+# --------------------------------------------------------------------------- #
+def test_resume_recomputes_invalid_cells_and_says_so(tmp_path: Path, capsys) -> None:
+    scs = ["goal_at_start", "mirroring", "close_endpoints"]
+    vs = ["dmp", "dmp_pp"]
+    fresh, out = tmp_path / "fresh", tmp_path / "run"
+    args = ["run", "--scenario", *scs, "--variant", *vs, "--quiet"]
+    assert _main(capsys, *args, "--out", str(fresh))[0] == 0
+    assert _main(capsys, *args, "--out", str(out))[0] == 0
+    cells = out / "cells"
+    cut = cells / "goal_at_start__dmp.csv"
+    cut.write_bytes(cut.read_bytes()[: len(cut.read_bytes()) // 2])  # cut in half
+    (cells / "mirroring__dmp.csv").write_text("c2NlbmFyaW8sdmFyaWFudA==\nZ2FyYmFnZQ==\n")
+    (cells / "close_endpoints__dmp_pp.json").write_text("[]")
+    traj = store.trajectory_path(out, "mirroring", "dmp_pp")
+    traj.write_text(traj.read_text().replace("1", "2", 1))  # an edited trajectory
+    code, _, err = _main(capsys, *args, "--out", str(out), "--resume")
+    assert code == 0, err
+    for key in (
+        "goal_at_start__dmp",
+        "mirroring__dmp",
+        "close_endpoints__dmp_pp",
+        "mirroring__dmp_pp",
+    ):
+        assert f"cell {key} is invalid" in err
+    meta = json.loads((out / "meta.json").read_text())
+    assert sorted(meta["runs"][-1]["computed_cells"]) == sorted(meta["runs"][-1]["invalid_cells"])
+    assert len(meta["runs"][-1]["invalid_cells"]) == 4
+    a, b = store.read_results(out), store.read_results(fresh)
+    keep = ~a.metric.str.startswith("us_per_step")
+    assert (
+        a[keep]
+        .reset_index(drop=True)
+        .equals(b[~b.metric.str.startswith("us_per_step")].reset_index(drop=True))
+    )
+
+
+def test_read_cell_names_the_problem(tmp_path: Path) -> None:
+    run_sweep(["goal_at_start"], ["dmp"], tmp_path, progress=False)
+    key = "goal_at_start__dmp"
+    rec, problem = store.read_cell(tmp_path, key)
+    assert rec is not None and problem == ""
+    assert rec["schema"] == store.CELL_SCHEMA and set(rec["checks"]) >= {"rows", "rows_sha256"}
+    path = tmp_path / "cells" / f"{key}.json"
+    path.write_text(path.read_text()[:40])
+    assert "not readable JSON" in store.read_cell(tmp_path, key)[1]
+
+
+# --------------------------------------------------------------------------- #
+# report validates results.csv against the run's record
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory) -> Path:
+    from dmpbench.metrics.registry import evaluate
+
+    out = tmp_path_factory.mktemp("small") / "run"
+    run_sweep(SCENARIOS, ["dmp", "dmp_pp"], out, evaluate=evaluate, progress=False)
+    return out
+
+
+def _copy_run(src: Path, dst: Path) -> Path:
+    import shutil
+
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_report_of_a_truncated_results_csv_fails(tmp_path: Path, small_run: Path, capsys) -> None:
+    run = _copy_run(small_run, tmp_path / "run")
+    lines = (run / "results.csv").read_text().splitlines(keepends=True)
+    (run / "results.csv").write_text("".join(lines[: len(lines) // 2]))
+    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
+    assert code == 2 and err.startswith("dmpbench: error: ") and "incomplete" in err
+    assert "metric rows are in results.csv" in err
+    code, _, err = _main(
+        capsys, "report", str(run), "--out", str(tmp_path / "rep"), "--allow-missing"
+    )
+    assert code == 0, err
+    index = (tmp_path / "rep" / "index.md").read_text()
+    assert "## Missing" in index and "mirroring x dmp_pp" in index
+
+
+def test_report_lists_missing_trajectories(tmp_path: Path, small_run: Path, capsys) -> None:
+    run = _copy_run(small_run, tmp_path / "run")
+    store.trajectory_path(run, "mirroring", "dmp").unlink()
+    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
+    assert code == 2 and "trajectory file missing" in err
+    assert (
+        _main(capsys, "report", str(run), "--out", str(tmp_path / "r2"), "--allow-missing")[0] == 0
+    )
+    assert "mirroring x dmp: trajectory file missing" in (tmp_path / "r2" / "index.md").read_text()
+
+
+def test_report_of_a_non_number_fails(tmp_path: Path, small_run: Path, capsys) -> None:
+    run = _copy_run(small_run, tmp_path / "run")
+    text = (run / "results.csv").read_text().splitlines()
+    fields = text[1].split(",")
+    fields[3] = "notanumber"
+    text[1] = ",".join(fields)
+    (run / "results.csv").write_text("\n".join(text) + "\n")
+    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
+    assert code == 2 and "'notanumber' is not a number" in err
+
+
+# --------------------------------------------------------------------------- #
+# compare's gate
+# --------------------------------------------------------------------------- #
+def test_compare_gate_fails_on_removed_cells(tmp_path: Path, small_run: Path, capsys) -> None:
+    new = _copy_run(small_run, tmp_path / "new")
+    header = (new / "results.csv").read_text().splitlines()[0]
+    (new / "results.csv").write_text(header + "\n")
+    code, _, err = _main(capsys, "compare", str(small_run), str(new), "--fail-on-regression")
+    assert code == 1 and "missing from the new one" in err
+    assert (
+        _main(
+            capsys, "compare", str(small_run), str(new), "--fail-on-regression", "--allow-removed"
+        )[0]
+        == 0
+    )
+    assert _main(capsys, "compare", str(small_run), str(small_run), "--fail-on-regression")[0] == 0
+
+
+def test_compare_refuses_duplicate_rows(tmp_path: Path, small_run: Path, capsys) -> None:
+    new = _copy_run(small_run, tmp_path / "new")
+    lines = (new / "results.csv").read_text().splitlines()
+    (new / "results.csv").write_text("\n".join([*lines, lines[1]]) + "\n")
+    code, _, err = _main(capsys, "compare", str(small_run), str(new), "--fail-on-regression")
+    assert code == 2 and "repeat a (scenario, variant, metric)" in err
+
+
+# --------------------------------------------------------------------------- #
+# errors are messages
+# --------------------------------------------------------------------------- #
+def test_out_naming_a_file_is_a_message(tmp_path: Path, capsys) -> None:
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = _main(capsys, *_run_args(f))
+    assert code == 2 and err.startswith("dmpbench: error: ") and "Traceback" not in err
+    assert f.read_text() == "x"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only directories")
+def test_read_only_out_is_a_message(tmp_path: Path, capsys) -> None:
+    d = tmp_path / "ro"
+    d.mkdir()
+    d.chmod(0o500)
+    try:
+        code, _, err = _main(capsys, *_run_args(d))
+    finally:
+        d.chmod(0o700)
+    assert code == 2 and err.startswith("dmpbench: error: ")
+
+
+def test_full_disk_is_a_message_and_keeps_the_run(tmp_path: Path, capsys, monkeypatch) -> None:
+    out = tmp_path / "run"
+    assert _main(capsys, *_run_args(out))[0] == 0
+    (out / "cells" / "mirroring__dmp.csv").unlink()  # one cell to recompute
+    before = _files(out)
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(store, "write_text", full)
+    code, _, err = _main(capsys, *_run_args(out, "--resume"))
+    assert code == 2 and err.startswith("dmpbench: error: ") and "No space left" in err
+    after = _files(out)
+    after.pop(store.LOCK_FILE, None), before.pop(store.LOCK_FILE, None)
+    for name in set(after) - set(before):  # only the recomputed cell's own files are new
+        assert "mirroring/dmp" in name, name
+    assert {k: v for k, v in after.items() if k in before} == before
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_compare_markdown_into_a_missing_folder(tmp_path: Path, small_run: Path, capsys) -> None:
+    md = tmp_path / "no" / "such" / "cmp.md"
+    code, _, err = _main(capsys, "compare", str(small_run), str(small_run), "--markdown", str(md))
+    assert code == 2 and err.startswith("dmpbench: error: ") and "does not exist" in err
+
+
+# --------------------------------------------------------------------------- #
+# failed cells, time limits, worker cap
+# --------------------------------------------------------------------------- #
+def test_a_cell_that_never_returns_is_stopped(tmp_path: Path, capsys) -> None:
+    plug = _plugin(tmp_path, "forever_sleepy", step_sleep=3600.0)
+    for jobs in ("1", "2"):
+        out = tmp_path / f"run{jobs}"
+        argv = [
+            "run",
+            "--plugin",
+            str(plug),
+            "--scenario",
+            "goal_at_start",
+            "mirroring",
+            "--variant",
+            "forever_sleepy",
+            "dmp",
+            "--out",
+            str(out),
+            "--quiet",
+            "--jobs",
+            jobs,
+            "--cell-timeout",
+            "1.5",
+        ]
+        t0 = time.monotonic()
+        code, _, err = _main(capsys, *argv)
+        assert time.monotonic() - t0 < 60
+        assert code == 1, err
+        assert "timed out" in err and "1.5 s" in err and "--allow-failed" in err
+        meta = json.loads((out / "meta.json").read_text())
+        status = {k: c["status"] for k, c in meta["cells"].items()}
+        assert status == {
+            "goal_at_start__forever_sleepy": "timed_out",
+            "goal_at_start__dmp": "ok",
+            "mirroring__forever_sleepy": "timed_out",
+            "mirroring__dmp": "ok",
+        }
+        assert _main(capsys, *argv, "--overwrite", "--allow-failed")[0] == 0
+
+
+def test_jobs_are_capped_by_cells_and_cpus(tmp_path: Path, capsys) -> None:
+    code, _, err = _main(capsys, *_run_args(tmp_path / "run", "--jobs", "1000"))
+    assert code == 0
+    assert "--jobs 1000 capped to " in err
+    from dmpbench.scenarios.executors import LocalExecutor
+
+    assert LocalExecutor(1000).workers_for(2) <= 2
+    assert LocalExecutor(1000).workers_for(10**6) <= (os.cpu_count() or 1)
+
+
+def test_check_of_a_variant_that_never_returns_is_stopped(tmp_path: Path, capsys) -> None:
+    plug = _plugin(tmp_path, "check_sleepy", fit_sleep=3600.0)
+    t0 = time.monotonic()
+    code, out, _ = _main(capsys, "check", "check_sleepy", "--plugin", str(plug), "--timeout", "1")
+    assert time.monotonic() - t0 < 30
+    assert code == 1 and "did not finish within 1 s" in out
