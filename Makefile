@@ -22,7 +22,7 @@ lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-test: $(STAMP) lint ## ruff + the test suite
+test: $(STAMP) lint typecheck ## ruff, mypy and the test suite
 	$(BIN)/python -m pytest -q
 
 typecheck: $(STAMP) ## mypy over the dmpbench package (a symlink tree of it in build/typecheck)

@@ -85,10 +85,10 @@ def run_list(args: argparse.Namespace) -> int:
     if args.what in ("all", "metrics"):
         out.append("metrics:")
         for name in mreg.available():
-            m = mreg.get(name)
-            first = m.description.splitlines()[0] if m.description else ""
+            declared = mreg.get(name)
+            first = declared.description.splitlines()[0] if declared.description else ""
             out.append(f"  {name:<28} {first}")
-            out.append(f"  {'':<28} {metric_declaration(m)}")
+            out.append(f"  {'':<28} {metric_declaration(declared)}")
     if broken:
         out += ["broken plug-ins:", *(f"  {line}" for line in broken)]
     print("\n".join(out))
