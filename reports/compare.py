@@ -253,9 +253,11 @@ def _rows(cmp: Comparison, changed_only: bool) -> list[list[str]]:
     t = cmp.table
     if changed_only:
         t = t[t["verdict"] != "unchanged"]
+    old, new, change = (t[c].to_numpy(dtype=float) for c in ("old", "new", "change"))
+    columns = (t["scenario"], t["variant"], t["metric"], old, new, change, t["verdict"])
     return [
-        [r.scenario, r.variant, r.metric, _fmt(r.old), _fmt(r.new), _fmt(r.change), r.verdict]
-        for r in t.itertuples()
+        [str(s), str(v), str(m), _fmt(o), _fmt(n), _fmt(c), str(verdict)]
+        for s, v, m, o, n, c, verdict in zip(*columns, strict=True)
     ]
 
 

@@ -82,8 +82,8 @@ def figure_6(run: Run, out_dir: Path) -> FigureResult | None:
     if not run.has(LIMITS_SCENARIO):
         return None
     sc = run.scenarios[LIMITS_SCENARIO]
-    trs = {v: run.trajectory(LIMITS_SCENARIO, v) for v in LIMITS_VARIANTS}
-    trs = {v: tr for v, tr in trs.items() if tr is not None}
+    found = {v: run.trajectory(LIMITS_SCENARIO, v) for v in LIMITS_VARIANTS}
+    trs = {v: tr for v, tr in found.items() if tr is not None}
     if not trs:
         return None
     extras = sc.extras
@@ -119,6 +119,7 @@ def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
     stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
     the obstacle itself when the scenario's extras define one.
     """
+    from ..variants.pose import PoseDemo
     from .figures_pose import figure_pose as draw
 
     results = []
@@ -129,7 +130,8 @@ def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
         groups = final_via_point_groups(sc)
         path = out_dir / f"pose_{name}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
-        draw(tr, run.demo(name), sc.extras, groups or None, path=path)
+        demo = run.demo(name)  # a PoseDemo for pose scenarios (scenarios/pose.py)
+        draw(tr, demo if isinstance(demo, PoseDemo) else None, sc.extras, groups or None, path=path)
         err = float(np.linalg.norm(tr.y[-1, :3] - sc.final_goal()[:3]))
         reading = f"{sc.description or name}: DMP++ ends {err:.1e} m from the final target"
         if groups:

@@ -20,7 +20,7 @@ from ..scenarios.store import read_trajectory
 from ..variants.base import Demo, Trajectory
 from ..variants.limits import ORDERS, KinematicLimits
 
-STYLE = {
+STYLE: dict[str, dict[str, Any]] = {
     "mpc_dmp_pp": {"color": "tab:blue", "ls": "-", "label": "DMP++"},
     "mpc_classical": {"color": "#c8a400", "ls": ":", "lw": 2.0, "label": "DMP (classical scaling)"},
 }

@@ -309,8 +309,8 @@ def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
     if not run.has(VP_SCENARIO):
         return None
     sc = run.scenarios[VP_SCENARIO]
-    trs = {v: run.trajectory(VP_SCENARIO, v) for v in FIG4_VARIANTS}
-    trs = {v: tr for v, tr in trs.items() if tr is not None}
+    found = {v: run.trajectory(VP_SCENARIO, v) for v in FIG4_VARIANTS}
+    trs = {v: tr for v, tr in found.items() if tr is not None}
     if not trs:
         return None
     demo = run.demo(VP_SCENARIO)
@@ -322,7 +322,7 @@ def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
     _scene(axp, sc, 0.0, faded=True)
     _scene(axp, sc, float("inf"))
     peaks: list[str] = []
-    t_demo = None
+    t_demo: np.ndarray | None = None
     for v, tr in trs.items():
         st = _style(v)
         axp.plot(tr.y[:, 0], tr.y[:, 1], **st)
@@ -334,6 +334,7 @@ def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
         peaks.append(f"{st['label']} {vn.max():.3g} m/s, {an.max():.3g} m/s²")
         if t_demo is None or tr.t[-1] > t_demo[-1]:
             t_demo = tr.t
+    assert t_demo is not None  # trs is not empty
     dvn, dan = _demo_norms(demo, duration, t_demo)
     axv.plot(t_demo, dvn, **DEMO_STYLE)
     axa.plot(t_demo, dan, **DEMO_STYLE)

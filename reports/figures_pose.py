@@ -8,7 +8,7 @@ trajectory CSVs of pose variants: ``y_0..y_6`` is the pose
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +73,7 @@ def _via_point_groups(
 ) -> dict[str, np.ndarray]:
     if via_points is None:
         return {}
+    items: Iterable[tuple[str, np.ndarray]]
     if isinstance(via_points, Mapping):
         items = via_points.items()
     else:

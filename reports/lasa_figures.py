@@ -142,8 +142,8 @@ def small_multiples(
     path: Path,
 ) -> FigureResult | None:
     """Paths of every variant and the demo for ``shapes`` at ring goal ``ring`` (mm)."""
-    cases = [(s, ring_scenario(run.scenarios, s, ring)) for s in shapes]
-    cases = [(s, name) for s, name in cases if name is not None]
+    found = [(s, ring_scenario(run.scenarios, s, ring)) for s in shapes]
+    cases = [(s, name) for s, name in found if name is not None]
     if not cases:
         return None
     df = _validated(results)

@@ -180,7 +180,13 @@ def validate_run(run_dir: str | Path, df: pd.DataFrame, meta: dict[str, Any]) ->
         One line per problem (empty: the run is complete).
     """
     cells = meta.get("cells", {})
-    counts = df.groupby(["scenario", "variant"]).size().to_dict() if len(df) else {}
+    counts: dict[tuple[str, str], int] = {}
+    if len(df):
+        sizes = df.groupby(["scenario", "variant"]).size()
+        level = sizes.index.get_level_values
+        counts = {
+            (str(s), str(v)): int(n) for s, v, n in zip(level(0), level(1), sizes, strict=True)
+        }
     problems = []
     for rec in cells.values():
         sc, v = str(rec.get("scenario")), str(rec.get("variant"))
@@ -322,12 +328,12 @@ def compare_results(
         more than ``atol + rtol·|b|`` (NaN equals NaN).  Timing metrics are skipped.
     """
     key = ["scenario", "variant", "metric"]
-    a = a[~a["metric"].map(is_timing_metric)].set_index(key)["value"]
-    b = b[~b["metric"].map(is_timing_metric)].set_index(key)["value"]
-    diffs = [f"only in first: {k}" for k in a.index.difference(b.index)]
-    diffs += [f"only in second: {k}" for k in b.index.difference(a.index)]
-    for k in a.index.intersection(b.index):
-        x, y = float(a[k]), float(b[k])
+    va = a[~a["metric"].map(is_timing_metric)].set_index(key)["value"]
+    vb = b[~b["metric"].map(is_timing_metric)].set_index(key)["value"]
+    diffs = [f"only in first: {k}" for k in va.index.difference(vb.index)]
+    diffs += [f"only in second: {k}" for k in vb.index.difference(va.index)]
+    for k in va.index.intersection(vb.index):
+        x, y = float(va[k]), float(vb[k])
         if math.isnan(x) and math.isnan(y):
             continue
         if math.isnan(x) != math.isnan(y) or abs(x - y) > atol + rtol * abs(y):

@@ -177,7 +177,7 @@ def to_latex(
     lines += [
         f"\\begin{{tabular}}{{l{'r' * ncol}}}",
         "\\toprule",
-        " & ".join([latex_escape(table.index.name or ""), *map(latex_escape, table.columns)])
+        " & ".join([latex_escape(str(table.index.name or "")), *map(latex_escape, table.columns)])
         + " \\\\",
         "\\midrule",
     ]
@@ -205,7 +205,7 @@ def _notes(df: pd.DataFrame, metric: str) -> list[str]:
     sub = df[(df["metric"] == metric) & df["value"].isna() & (df["note"] != "")]
     by_note: dict[str, list[str]] = {}
     for r in sub.itertuples():
-        by_note.setdefault(r.note, []).append(f"{r.variant} × {r.scenario}")
+        by_note.setdefault(str(r.note), []).append(f"{r.variant} × {r.scenario}")
     return [f"- {NA} ({', '.join(cells)}): {note}" for note, cells in by_note.items()]
 
 
@@ -303,9 +303,11 @@ def headline_table(
     order = list(dict.fromkeys(zip(df["scenario"], df["variant"], strict=True)))
     wide = wide.reindex(index=pd.MultiIndex.from_tuples(order, names=["scenario", "variant"]))
     header = ["scenario", "variant", *(lab for _, lab in shown)]
+    col = {m: j for j, m in enumerate(wide.columns)}
+    grid = wide.to_numpy(dtype=float)  # rows in the order of ``order``
     rows = [
-        [sc, var, *(format_value(wide.at[(sc, var), m], digits) for m, _ in shown)]
-        for sc, var in order
+        [sc, var, *(format_value(grid[i, col[m]], digits) for m, _ in shown)]
+        for i, (sc, var) in enumerate(order)
     ]
     return markdown_grid(header, rows, n_label=2)
 
@@ -347,7 +349,10 @@ def summary_table(
     value is shown, ``n/a`` when none applies.
     """
     df = _validated(results)
-    values = {(r.scenario, r.variant, r.metric): r.value for r in df.itertuples()}
+    keys = zip(
+        df["scenario"].astype(str), df["variant"].astype(str), df["metric"].astype(str), strict=True
+    )
+    values = dict(zip(keys, df["value"].to_numpy(dtype=float), strict=True))
     header = ["what", *(label for _, label in variant_columns)]
     body = []
     for scenario, metric, label in rows:

@@ -111,11 +111,15 @@ def _failed_cell(
 
 
 def _apply_event(variant: Variant, event: Event) -> None:
+    # Event.__post_init__ guarantees each kind's fields; the asserts narrow their types
     if event.kind == "goal":
+        assert event.goal is not None
         variant.set_goal(event.goal)
     elif event.kind == "via_points":
+        assert event.group is not None and event.points is not None
         variant.set_via_points(event.group, event.points, event.phases)
     else:
+        assert event.group is not None
         variant.clear_via_points(event.group)
 
 

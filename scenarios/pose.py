@@ -80,8 +80,8 @@ def packing_demo() -> PoseDemo:
     return PoseDemo.from_arrays(t, p, q, derivative="central")
 
 
-demos.register_source("pose", lambda name: _DEMOS[name]())
 _DEMOS = {"packing": packing_demo}
+demos.register_source("pose", lambda name: _DEMOS[name]())
 
 
 def target_pose(box_xy: np.ndarray, yaw: float, box: str) -> np.ndarray:

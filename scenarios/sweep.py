@@ -227,8 +227,8 @@ def _code_clash(
     if old is not None and old.id == had:
         files = provenance.changed_files(old.files, new.files)
         where = f" at commit {old.git_commit[:12]}" if old.git_commit else ""
-        moved = new.git_commit and new.git_commit != old.git_commit
-        now = f" (now commit {new.git_commit[:12]})" if moved else ""
+        moved = new.git_commit is not None and new.git_commit != old.git_commit
+        now = f" (now commit {new.git_commit[:12]})" if moved and new.git_commit else ""
         listed = ", ".join(files[:8]) + (f" and {len(files) - 8} more" if len(files) > 8 else "")
         return f"by other code{where}: changed since: {listed or 'unknown'}{now}"
     return f"by other code (sources {had}, now {spec.code})"
