@@ -179,7 +179,7 @@ def least_squares_weights(phi: FloatArray, targets: FloatArray) -> FloatArray:
         The weights ``W``.
     """
     W, *_ = np.linalg.lstsq(phi, targets, rcond=None)
-    return W
+    return np.asarray(W, dtype=float)  # float64 already; typed as such (no copy)
 
 
 class MollifierBasis:
