@@ -31,11 +31,20 @@ def test_large_steps_stay_finite_and_reach_the_goal(demo_vp: Demo, name: str, dt
     np.testing.assert_allclose(v.state.y, [0.9, 0.0], atol=1e-3)
 
 
-@pytest.mark.parametrize("name", ("dmp", "dmp_rot", "dmp_bio_plus", "dmp_pp"))
+@pytest.mark.parametrize("name", ("dmp", "dmp_rot", "dmp_bio_plus"))
 def test_tiny_duration_stays_finite(demo_vp: Demo, name: str) -> None:
     v = variants.create(name).fit(demo_vp)
     v.start([0.0, 0.0], [0.9, 0.0], 0.01)
     _run(v, 0.004, 1000)  # the classical family was NaN from step 329 on
+
+
+@pytest.mark.parametrize("name", ("vmp", "dmp_pp"))
+def test_too_short_duration_for_the_canonical_system_is_refused(demo_vp: Demo, name) -> None:
+    v = variants.create(name).fit(demo_vp)
+    with pytest.raises(ValueError, match=r"use a duration >= 0.1525 s"):
+        v.start([0.0, 0.0], [0.9, 0.0], 1e-3)  # VMP passed |y| = 6.6e4 (5e9 at 0.1 ms)
+    v.start([0.0, 0.0], [0.9, 0.0], 0.16)
+    assert _run(v, 0.004, 200) < 1.0
 
 
 def test_step_bound_and_substeps() -> None:

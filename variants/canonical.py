@@ -33,6 +33,26 @@ def _tail_transition(d2: float, k2: float, tau: float) -> tuple[float, float, fl
     return float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1])
 
 
+#: Largest phase overshoot past ``s_f`` accepted at :meth:`CanonicalSystem.check_duration`.
+MAX_PHASE_OVERSHOOT = 0.05
+
+
+def _tail_peak(d2: float, k2: float) -> float:
+    """Peak ``max_t x(t)`` of ``x'' = -d2 x' - k2 x``, ``x(0) = 0``, ``x'(0) = 1`` (closed form)."""
+    a = 0.5 * d2
+    disc = a * a - k2
+    if disc > 0:  # overdamped: roots r1 > r2
+        q = math.sqrt(disc)
+        r1, r2 = -a + q, -a - q
+        t = math.log(r2 / r1) / (r1 - r2)
+        return (math.exp(r1 * t) - math.exp(r2 * t)) / (r1 - r2)
+    if disc == 0:
+        return 1.0 / (a * math.e)
+    w = math.sqrt(-disc)
+    t = math.atan2(w, a) / w
+    return math.exp(-a * t) * math.sin(w * t) / w
+
+
 def canonical_gains(d1: float, d2: float, k2: float) -> tuple[float, float, float]:
     """Validated gains ``(d1, d2, k2)`` of eq. (5).
 
@@ -84,6 +104,29 @@ class CanonicalSystem:
         self.s = float(s0)
         self.sdot = self.sdot_d
         self.sddot = self._law(self.s, self.sdot)
+
+    def check_duration(self, duration: float) -> None:
+        """Refuse a duration so short that the tail overshoots ``s_f`` by more than 5 %.
+
+        The phase reaches ``s_f`` with speed ``1/duration``; the tail (linear)
+        then overshoots by ``c / duration`` (``c`` = the peak of its unit-speed
+        response, 7.6e-3 s for (100, 2000)), and the reference would be
+        evaluated far outside [0, 1] (measured: VMP passed |y| = 6.6e4 for
+        ``T_f = 1`` ms, 5e9 for 0.1 ms).
+
+        Raises
+        ------
+        ValueError
+            Giving the shortest accepted duration.
+        """
+        c = _tail_peak(self.d2, self.k2)
+        if c / duration > MAX_PHASE_OVERSHOOT:
+            raise ValueError(
+                f"duration {duration:.4g} s is too short for the canonical system "
+                f"(d2={self.d2:g}, k2={self.k2:g}): the phase would overshoot 1 by "
+                f"{c / duration:.3g} (at most {MAX_PHASE_OVERSHOOT:g}); use a duration "
+                f">= {c / MAX_PHASE_OVERSHOOT:.4g} s"
+            )
 
     def _in_tail(self, s: float) -> bool:
         return self._sign * (s - self.s_f) >= 0.0

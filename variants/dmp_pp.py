@@ -174,6 +174,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        if self.execution == "online":
+            CanonicalSystem(*self._canonical_gains).check_duration(duration)
         n = y0.shape[0]
         self.Ks_ = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - y0)
         try:

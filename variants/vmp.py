@@ -208,6 +208,7 @@ class VMP(PhaseReferenceVariant):
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         self._phase = CanonicalSystem(*self._canonical_gains)
+        self._phase.check_duration(duration)
         self._phase.reset(duration)
         self._t = 0.0
         self._groups: dict[str, _ViaGroup] = {}
