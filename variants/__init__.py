@@ -38,8 +38,8 @@ from .vmp import VMP
 
 for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
     register(_cls)
-for _cls in (DMPPlusPlusPose, ClassicalDMPPose, MPCDMPPlusPlus, MPCClassical):  # pose, limits
-    register(_cls)
+for _other in (DMPPlusPlusPose, ClassicalDMPPose, MPCDMPPlusPlus, MPCClassical):  # pose, limits
+    register(_other)
 
 __all__ = [
     "CAPABILITIES",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -150,7 +151,7 @@ def _capability_check(
     if not ctx.claims(feature):
         for what, call in calls:
             v, task = _started(ctx)
-            exc = _raises(Exception, lambda v=v, task=task, call=call: call(v, task))
+            exc = _raises(Exception, partial(call, v, task))
             if not isinstance(exc, UnsupportedFeature):
                 got = "nothing" if exc is None else type(exc).__name__
                 raise CheckFailed(
