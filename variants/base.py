@@ -87,14 +87,17 @@ class Variant(ABC):
     """
 
     name: ClassVar[str] = ""
-    label: ClassVar[str] = ""
-    capabilities: ClassVar[frozenset[str]] = frozenset()
+    # label, capabilities and stopping are class attributes that a variant may set per
+    # instance (the orientation and pose variants take them from the variants they run),
+    # hence not ClassVar.
+    label: str = ""
+    capabilities: frozenset[str] = frozenset()
     #: Scenario features this variant needs (e.g. ``"kinematic_limits"`` for a
     #: limits controller, ``"orientation"`` for a pose variant): it is not
     #: applicable to scenarios that do not ask for them.
     requires: ClassVar[frozenset[str]] = frozenset()
     #: The rule :meth:`rollout` uses unless told otherwise.
-    stopping: ClassVar[StoppingRule] = CONVERGE
+    stopping: StoppingRule = CONVERGE
 
     def __init__(self) -> None:
         self.demo_: Demo | None = None
@@ -478,7 +481,7 @@ class Variant(ABC):
             self._goal = changes.goal
 
 
-def _constructor_parameters(cls: type) -> list[inspect.Parameter]:
+def _constructor_parameters(cls: type[Variant]) -> list[inspect.Parameter]:
     """The parameters of ``cls.__init__`` after ``self``."""
     init = cls.__init__
     if init is object.__init__:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .validation import FloatArray, as_finite_array
 
@@ -60,11 +62,26 @@ class Demo:
         given or ``t`` is not strictly increasing.
     """
 
+    # The fields' types are what __post_init__ leaves (validated float arrays); the arguments
+    # the constructor accepts are declared by the __init__ below.  A None dy/ddy (take finite
+    # differences) is an argument only: __post_init__ replaces it by an array.
     t: FloatArray
     y: FloatArray
-    dy: FloatArray = field(default=None)  # type: ignore[assignment]
-    ddy: FloatArray = field(default=None)  # type: ignore[assignment]
+    dy: FloatArray = field(default=None)  # type: ignore[arg-type]  # None: see above
+    ddy: FloatArray = field(default=None)  # type: ignore[arg-type]  # None: see above
     derivative: str = "central"
+
+    if TYPE_CHECKING:
+        # The signature of the __init__ the dataclass generates at run time (the same
+        # parameters and defaults), with the argument types __post_init__ accepts.
+        def __init__(
+            self,
+            t: ArrayLike,
+            y: ArrayLike,
+            dy: ArrayLike | None = None,
+            ddy: ArrayLike | None = None,
+            derivative: str = "central",
+        ) -> None: ...
 
     def __post_init__(self) -> None:
         t = as_finite_array(self.t, "Demo.t", ndim=1)

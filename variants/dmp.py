@@ -123,6 +123,7 @@ class ForcingTermDMP(Variant):
         return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._acceleration())
 
     def _set_goal(self, goal: FloatArray) -> None:
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
         self._g = goal
         self.Ks_ = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
         self._KsT = self.Ks_.T.copy()
@@ -135,6 +136,7 @@ class ForcingTermDMP(Variant):
         self._u = u
 
     def _acceleration(self) -> FloatArray:
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
         tau = self._tau
         acc = self.K * (self._g - self._y) - self.D * tau * self._dy
         if self.formulation == "bio":

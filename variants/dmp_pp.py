@@ -237,9 +237,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
     # ------------------------------------------------------------- helpers
     def _to_weight_space(self, z: FloatArray) -> FloatArray:
         """Map a position (n,) or positions (L, n) to weight space."""
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
         return (z - self._y0) @ self._KsinvT + self.yd0_
 
     def _from_weight_space(self, w: FloatArray) -> FloatArray:
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
         return (w - self.yd0_) @ self._KsT + self._y0
 
     def _apply(

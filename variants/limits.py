@@ -176,9 +176,7 @@ class LimitedVariant(Variant):
         Overrides of :class:`MPCSettings` fields.
     """
 
-    capabilities: ClassVar[frozenset[str]] = frozenset(
-        {"online_goal", "via_points", "kinematic_limits"}
-    )
+    capabilities = frozenset({"online_goal", "via_points", "kinematic_limits"})
     requires: ClassVar[frozenset[str]] = frozenset({"kinematic_limits"})
     stopping = StoppingRule(extra_time=0.0)
 

@@ -95,7 +95,9 @@ def split_pose_rates(
     )
 
 
-@dataclass(frozen=True, eq=False)
+# init=False: Demo's __init__ (the same fields; it runs this class's __post_init__), whose
+# declared signature takes array_like arguments.
+@dataclass(frozen=True, eq=False, init=False)
 class PoseDemo(Demo):
     """A demonstration whose ``y`` is the pose ``(m, 7)`` (positions then quaternions).
 
@@ -202,7 +204,7 @@ class OrientationVariant(Variant):
 
     name = "orientation"
     label = "orientation"
-    capabilities: ClassVar[frozenset[str]] = frozenset({"orientation"})
+    capabilities = frozenset({"orientation"})
 
     def __init__(self, inner: Variant) -> None:
         super().__init__()
@@ -300,6 +302,7 @@ class PoseVariant(Variant):
 
     def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
         """Via-point poses ``(L, 7)`` (one 7-vector is one point), sign-aligned with the start."""
+        assert self._y0 is not None  # set_via_points() requires start(), which sets it
         return as_poses(np.atleast_2d(points), f"via-points of group '{group}'", self._y0[3:])
 
     @property
@@ -345,7 +348,9 @@ class PoseVariant(Variant):
         return self._merge(sp, so)
 
     @staticmethod
-    def _merge(sp: State, so: PoseState) -> PoseState:
+    def _merge(sp: State, so: State) -> PoseState:
+        # so is the orientation instance's state: OrientationVariant's hooks return PoseStates
+        assert isinstance(so, PoseState)
         return PoseState(
             sp.t,
             sp.s,

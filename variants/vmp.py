@@ -268,6 +268,7 @@ class VMP(PhaseReferenceVariant):
         self, points: FloatArray, s_now: float, goal: FloatArray | None = None
     ) -> FloatArray:
         """Forward sequential search against the classically scaled demo (docs/method.md §6)."""
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
         fp0 = self._fp_rows0[0]
         g = self._g if goal is None else goal
         Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, g - self._y0)
