@@ -280,7 +280,8 @@ def test_reference_execution_matches_single_batch(demo_3d: Demo) -> None:
     )
     assert np.linalg.norm(traj.y[-1] - g) < 1e-6
     z = traj.y[:, 2]
-    assert z.max() == pytest.approx(0.2028, abs=2e-3)  # spec table (a): z-max unchanged
+    # case (a) of docs/method-scenarios.md §2: the demo's z-max (+0.2029) is kept
+    assert z.max() == pytest.approx(0.2028, abs=2e-3)
 
 
 @pytest.mark.parametrize(
