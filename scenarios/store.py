@@ -17,9 +17,11 @@ NaN rule (one for every reader and writer)
 
 from __future__ import annotations
 
+import csv
 import datetime as _dt
 import errno
 import hashlib
+import io
 import json
 import math
 import os
@@ -280,6 +282,11 @@ def step_times_path(out: Path, scenario: str, variant: str) -> Path:
 # --------------------------------------------------------------------------- #
 # cells
 # --------------------------------------------------------------------------- #
+def count_csv_rows(text: str) -> int:
+    """Data rows of a CSV text (its header excluded); quoted fields may hold newlines."""
+    return max(sum(1 for _ in csv.reader(io.StringIO(text))) - 1, 0)
+
+
 def sha256_text(text: str) -> str:
     """SHA-256 hex digest of ``text`` (UTF-8)."""
     return hashlib.sha256(text.encode()).hexdigest()
@@ -376,7 +383,7 @@ def read_cell(out: str | Path, key: str) -> tuple[dict[str, Any] | None, str]:
         return None, f"{csv_path.name} is not readable ({exc})"
     if sha256_text(text) != checks.get("rows_sha256"):
         return None, f"{csv_path.name} does not match its checksum (cut or edited)"
-    if text.count("\n") - 1 != checks.get("rows"):
+    if count_csv_rows(text) != checks.get("rows"):
         return None, f"{csv_path.name} has another row count than its record"
     for name, path in (
         ("trajectory_sha256", trajectory_path(Path(out), sc, v)),

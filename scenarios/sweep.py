@@ -205,6 +205,8 @@ def _load_record(
         if problem:
             invalid[spec.key] = problem
         return None
+    if record.get("status") in FAILED_STATUSES:
+        return None  # a failed or timed-out cell is retried (perhaps with a longer --cell-timeout)
     if record.get("fingerprint") == spec.fingerprint:
         return record
     clash = _run_settings_clash(record, spec, old_code, code)
@@ -483,8 +485,9 @@ def _sweep_locked(
             rec = result.record
             st.write_cell(out, rec, result.rows, result.trajectory, result.step_times)
             key = st.cell_key(rec["scenario"], rec["variant"])
-            rec, _ = st.read_cell(out, key)  # the record as stored (with its checks)
-            assert rec is not None, key
+            rec, problem = st.read_cell(out, key)  # the record as stored (with its checks)
+            if rec is None:
+                raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
             records[key] = rec
             computed.append(key)
             bar.set_postfix_str(key, refresh=False)

@@ -16,6 +16,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from dmpbench.reports.cli import main
 from dmpbench.scenarios import store
@@ -268,6 +269,15 @@ def test_read_cell_names_the_problem(tmp_path: Path) -> None:
     path = tmp_path / "cells" / f"{key}.json"
     path.write_text(path.read_text()[:40])
     assert "not readable JSON" in store.read_cell(tmp_path, key)[1]
+
+
+def test_a_cell_whose_note_spans_lines_reads_back(tmp_path: Path) -> None:
+    """A failed cell's note is the exception's message, which may hold newlines (quoted CSV)."""
+    rows = [("goal_error", float("nan"), "ValueError: line one\nline two"), ("x", 1.0, "")]
+    record = {"scenario": "s", "variant": "v", "status": "failed"}
+    store.write_cell(tmp_path, record, rows, None, np.zeros(0))
+    rec, problem = store.read_cell(tmp_path, store.cell_key("s", "v"))
+    assert problem == "" and rec is not None and rec["checks"]["rows"] == 2
 
 
 # --------------------------------------------------------------------------- #

@@ -132,6 +132,16 @@ def test_unknown_variant_raises():
         run_cell(sc.get("goal_at_start"), "no_such_variant")
 
 
+def test_resume_retries_failed_cells_and_keeps_finished_ones(tmp_path, boom_variant):
+    """A failed (or timed-out) cell is not a result: ``--resume`` computes it again."""
+    vs = ["dmp", boom_variant]
+    run_sweep(["goal_at_start"], vs, tmp_path, progress=False)
+    recs = run_sweep(["goal_at_start"], vs, tmp_path, resume=True, progress=False)
+    assert {r["variant"]: r["status"] for r in recs} == {"dmp": "ok", boom_variant: "failed"}
+    meta = json.loads((tmp_path / "meta.json").read_text())
+    assert meta["runs"][-1]["computed_cells"] == [f"goal_at_start__{boom_variant}"]
+
+
 def test_sweep_output_contract(tmp_path, boom_variant):
     scs = ["goal_at_start", "dynamic_via_points"]
     vs = ["dmp", "dmp_pp", boom_variant]
