@@ -49,10 +49,14 @@ from .reproduce import (
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+#: Set (to anything) to get the traceback of an error instead of ``dmpbench: error: ...``.
+DEBUG_ENV = "DMPBENCH_DEBUG"
+
 #: The public names; the commands' own are re-exported from their modules.
 __all__ = [
     "BUILTIN_COMMANDS",
     "COMMANDS",
+    "DEBUG_ENV",
     "EXIT_USAGE",
     "LIST_SUITE_LIMIT",
     "REPRODUCTIONS",
@@ -180,6 +184,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except (CLIError, ValueError, KeyError, OSError) as exc:  # OSError: a file, full disk
+        if os.environ.get(DEBUG_ENV):  # the traceback, to tell a bug from a user error
+            raise
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"dmpbench: error: {msg}", file=sys.stderr)
         return EXIT_USAGE

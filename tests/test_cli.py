@@ -141,3 +141,14 @@ def test_console_script_error_path(tmp_path):
     )
     assert proc.returncode == 2
     assert "unknown scenario 'nope'" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_dmpbench_debug_shows_the_traceback_of_an_error(tmp_path, monkeypatch, capsys) -> None:
+    """Errors print one line; with DMPBENCH_DEBUG set the exception propagates (a bug's trace)."""
+    out = str(tmp_path / "x")
+    argv = ["run", "--variant", "no_such_variant", "--scenario", "goal_at_start", "--out", out]
+    assert cli.main(argv) == cli.EXIT_USAGE
+    assert "unknown variant 'no_such_variant'" in capsys.readouterr().err
+    monkeypatch.setenv(cli.DEBUG_ENV, "1")
+    with pytest.raises(ValueError, match="unknown variant"):
+        cli.main(argv)
