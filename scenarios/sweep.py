@@ -22,6 +22,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
@@ -120,6 +121,13 @@ def _run_limited(spec: CellSpec) -> tuple[CellResult, float]:
         and threading.current_thread() is threading.main_thread()
     )
     if not usable:
+        if limit is not None:  # e.g. a dask worker thread: SIGALRM only reaches the main thread
+            warnings.warn(
+                f"cell {spec.key}: the {limit:g} s time limit is not enforced outside the "
+                "main thread (SIGALRM watchdog)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
         cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
         return cell, time.perf_counter() - t0
     previous = signal.signal(signal.SIGALRM, _on_alarm)
