@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import variants
 from ..variants import Trajectory
-from . import provenance
+from . import provenance, rundir
 from . import store as st
 from .cell import run_cell
 from .executors import Executor, LocalExecutor
@@ -386,7 +386,7 @@ def run_sweep(
         For unknown names, bad ``jobs``, ``metric_names`` without ``evaluate``,
         or (``resume``) finished cells computed with another metric list,
         dmpbench version or code state;
-        :class:`~dmpbench.scenarios.store.RunDirError` (a ``ValueError``) for
+        :class:`~dmpbench.scenarios.rundir.RunDirError` (a ``ValueError``) for
         a directory that is not a run directory, a run directory without
         ``resume``/``overwrite``, or one another process is writing.
     """
@@ -403,10 +403,10 @@ def run_sweep(
     version = provenance.package_version()
     code = provenance.code_state()
     out = Path(out_dir)
-    st.check_run_dir(out, resume=resume, overwrite=overwrite)  # before creating anything
+    rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # before creating anything
     out.mkdir(parents=True, exist_ok=True)
-    with st.RunLock(out):
-        st.check_run_dir(out, resume=resume, overwrite=overwrite)  # again, owning it
+    with rundir.RunLock(out):
+        rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # again, owning it
         return _sweep_locked(
             out,
             scs,
@@ -441,9 +441,9 @@ def _sweep_locked(
 ) -> list[dict[str, Any]]:
     started = _now()
     if resume:
-        st.remove_torn_writes(out)
+        rundir.remove_torn_writes(out)
     else:
-        st.clear_outputs(out)
+        rundir.clear_outputs(out)
     specs = [
         CellSpec(
             sc,
@@ -468,7 +468,7 @@ def _sweep_locked(
                 records[spec.key] = rec
     for key, problem in invalid.items():
         print(f"dmpbench: cell {key} is invalid ({problem}): recomputing it", file=sys.stderr)
-    st.write_marker(out)
+    rundir.write_marker(out)
     st.write_json(out / st.CODE_FILE, code.to_dict())
     todo = [s for s in specs if s.key not in records]
     if isinstance(executor, LocalExecutor):

@@ -1,8 +1,8 @@
 """DMP variants behind one interface.
 
 >>> from dmpbench import variants
->>> sorted(variants.available())[:2]
-['dmp', 'dmp_bio_plus']
+>>> {"dmp", "dmp_pp", "vmp"} <= set(variants.available())  # plus any plug-ins installed
+True
 """
 
 if __name__ != "dmpbench.variants":  # pragma: no cover - only a wrong import path gets here
