@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .. import variants
+from ..plugins import PLUGIN_FILES_ENV, load_plugin_file
 from ..variants import Trajectory
 from . import provenance, rundir
 from . import store as st
@@ -59,6 +60,9 @@ class CellSpec:
     code: str | None = None
     #: Time limit [s] of the cell (None: none); not part of the fingerprint.
     timeout: float | None = None
+    #: ``--plugin`` files loaded by the process that made the spec; a worker loads them
+    #: before running the cell (a reused worker process predates the environment variable).
+    plugin_files: tuple[str, ...] = dataclasses.field(default_factory=lambda: _plugin_files())
 
     @property
     def key(self) -> str:
@@ -71,6 +75,10 @@ class CellSpec:
         return st.fingerprint(
             self.scenario, self.variant, self.extra_params, self.metrics, self.version, self.code
         )
+
+
+def _plugin_files() -> tuple[str, ...]:
+    return tuple(f for f in os.environ.get(PLUGIN_FILES_ENV, "").split(os.pathsep) if f)
 
 
 @dataclasses.dataclass
@@ -163,6 +171,8 @@ def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutpu
     watchdog (in the worker's main thread, where joblib's and the in-process
     executor's cells run) and comes back with status ``timed_out``.
     """
+    for path in spec.plugin_files:
+        load_plugin_file(path)  # once per process; a no-op where it is loaded already
     cell, wall = _run_limited(spec)
     rows = [
         (m, float(val), note or (st.NAN_NOTE if math.isnan(float(val)) else ""))

@@ -283,6 +283,26 @@ def test_worker_processes_load_plugin_files_from_the_environment(
     assert out.stdout.strip().startswith("dmpbench_plugin_my_plugin_")
 
 
+def test_reused_worker_processes_load_plugin_files_given_after_they_started(
+    site: Path, tmp_path: Path
+) -> None:
+    """joblib keeps its worker processes between sweeps: a worker started before a
+    ``--plugin`` file was loaded (so without it in its environment) still runs its cells."""
+    from dmpbench.scenarios.sweep import run_sweep
+
+    # two cells: both workers start now, before the plug-in file exists
+    run_sweep(["goal_at_start", "mirroring"], ["dmp"], tmp_path / "before", jobs=2, progress=False)
+    plugins.load_plugin_file(_plugin_file(tmp_path))
+    recs = run_sweep(
+        ["goal_at_start", "mirroring"],
+        ["fileplug_hold"],
+        tmp_path / "after",
+        jobs=2,
+        progress=False,
+    )
+    assert {r["status"] for r in recs} == {"ok"}, [r["note"] for r in recs]
+
+
 # --------------------------------------------------------------------------- #
 # the example package, installed, through the CLI
 # --------------------------------------------------------------------------- #
