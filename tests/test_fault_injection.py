@@ -14,13 +14,14 @@ import os
 import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pandas as pd
 from dmpbench.reports.report import is_timing_metric
 from dmpbench.scenarios import store
+
+from tests._sweep_cli import finished_cells, sweep_command
 
 SCENARIOS = ["goal_at_start", "mirroring", "close_endpoints"]
 VARIANTS = ["dmp", "dmp_pp"]
@@ -29,28 +30,10 @@ SEED = 20261216
 
 
 def _command(out: Path, *extra: str) -> list[str]:
-    code = "import sys; from dmpbench.reports.cli import main; sys.exit(main())"
-    return [
-        sys.executable,
-        "-c",
-        code,
-        "run",
-        "--scenario",
-        *SCENARIOS,
-        "--variant",
-        *VARIANTS,
-        "--out",
-        str(out),
-        "--jobs",
-        "2",
-        "--quiet",
-        *extra,
-    ]
+    return sweep_command(out, SCENARIOS, VARIANTS, *extra)
 
 
-def _finished(out: Path) -> list[Path]:
-    d = out / store.CELLS_DIR
-    return sorted(d.glob("*.csv")) if d.is_dir() else []
+_finished = finished_cells
 
 
 def _children(pid: int) -> list[int]:

@@ -11,7 +11,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,6 +18,8 @@ import pandas as pd
 from dmpbench.reports.report import is_timing_metric
 from dmpbench.scenarios import scenario as registry
 from dmpbench.scenarios.store import read_results_file
+
+from tests._sweep_cli import finished_cells, sweep_command
 
 #: 2 variants x the 8 paper scenarios they run (all but Fig. 6's kinematic limits):
 #: a few seconds of work, so the kill lands mid-run.
@@ -30,28 +31,10 @@ N_CELLS = len(SCENARIOS) * len(VARIANTS)
 
 
 def _command(out: Path, *extra: str) -> list[str]:
-    return [
-        sys.executable,
-        "-c",
-        "import sys; from dmpbench.reports.cli import main; sys.exit(main())",
-        "run",
-        "--scenario",
-        *SCENARIOS,
-        "--variant",
-        *VARIANTS,
-        "--out",
-        str(out),
-        "--jobs",
-        "2",
-        "--quiet",
-        *extra,
-    ]
+    return sweep_command(out, SCENARIOS, VARIANTS, *extra)
 
 
-def _finished(out: Path) -> list[Path]:
-    """Per-cell metric files: written last, they mark a cell as finished."""
-    cells = out / "cells"
-    return sorted(cells.glob("*.csv")) if cells.is_dir() else []
+_finished = finished_cells
 
 
 def _comparable(path: Path) -> pd.DataFrame:
