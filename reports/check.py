@@ -2,9 +2,12 @@
 
 ``dmpbench check NAME ...`` runs :func:`dmpbench.variants.check_variant` on each named
 variant (default: all registered ones), prints each report and exits 1 if any
-check failed.  :func:`add_plugin_argument` / :func:`load_plugins` give any
-subcommand a repeatable ``--plugin FILE.py`` option that imports module files
-registering variants, scenarios or metrics (:func:`dmpbench.plugins.load_plugin_file`),
+check failed.  Each check runs under its own time limit (``--check-timeout``,
+default 30 s; a check over it fails with "timed out after X s" and the next one
+runs) and each variant's checks together under ``--timeout`` (default 120 s).
+:func:`add_plugin_argument` / :func:`load_plugins` give any subcommand a
+repeatable ``--plugin FILE.py`` option that imports module files registering
+variants, scenarios or metrics (:func:`dmpbench.plugins.load_plugin_file`),
 and report entry-point plug-ins that failed to load.
 
 The command line (:mod:`dmpbench.reports.cli`) lists the command with
@@ -16,6 +19,7 @@ errors are raised as ``ValueError``, which the command line prints as
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -26,33 +30,22 @@ EXIT_NONCONFORMING = 1
 CHECK_TIMEOUT = 120.0
 
 
-class _CheckTimeout(BaseException):
-    """Raised by the watchdog of :func:`_check_limited` (not an Exception: checks catch those)."""
+def _check_limited(name: str, limit: float, check_limit: float) -> Any:
+    """``check_variant(name)`` with ``check_limit`` per check and ``limit`` in all.
 
-
-def _on_alarm(_signum: int, _frame: object) -> None:
-    raise _CheckTimeout
-
-
-def _check_limited(name: str, limit: float) -> Any:
-    """``check_variant(name)`` under a ``SIGALRM`` watchdog; None when it ran over ``limit``."""
-    import signal
-
+    Returns None when the variant's checks together ran over ``limit`` (a
+    ``limit`` that is not positive and finite is no limit, as before).
+    """
     from ..variants import check_variant
+    from ..watchdog import TimeLimitExceeded, call_with_time_limit
 
-    if not hasattr(signal, "setitimer") or not limit > 0:
-        return check_variant(name)
-    previous = signal.signal(signal.SIGALRM, _on_alarm)
     try:
-        signal.setitimer(signal.ITIMER_REAL, limit)
-        try:
-            return check_variant(name)
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-    except _CheckTimeout:
+        return call_with_time_limit(
+            lambda: check_variant(name, check_timeout=check_limit),
+            limit if 0 < limit < math.inf else None,
+        )
+    except TimeLimitExceeded:
         return None
-    finally:
-        signal.signal(signal.SIGALRM, previous)
 
 
 def add_plugin_argument(parser: argparse.ArgumentParser) -> None:
@@ -94,8 +87,23 @@ def load_plugins(args: argparse.Namespace) -> list[str]:
     return errors
 
 
+def _seconds(text: str) -> float:
+    """``argparse`` type of the time limits: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not (0 < value < math.inf):
+        raise argparse.ArgumentTypeError(
+            f"expected a positive, finite number of seconds, got {text}"
+        )
+    return value
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Arguments of ``dmpbench check``."""
+    from ..variants.check import CHECK_TIME_LIMIT
+
     p.add_argument("names", nargs="*", metavar="NAME", help="variants to check (default: all)")
     p.add_argument("--quiet", action="store_true", help="print failures and the verdict only")
     p.add_argument(
@@ -103,7 +111,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=CHECK_TIMEOUT,
         metavar="SECONDS",
-        help=f"time limit of each variant's checks (default {CHECK_TIMEOUT:g} s)",
+        help=f"time limit of each variant's checks together (default {CHECK_TIMEOUT:g} s)",
+    )
+    p.add_argument(
+        "--check-timeout",
+        type=_seconds,
+        default=CHECK_TIME_LIMIT,
+        metavar="SECONDS",
+        help="time limit of each check; a check over it fails and the next one runs "
+        f"(default {CHECK_TIME_LIMIT:g} s)",
     )
     add_plugin_argument(p)
 
@@ -116,11 +132,14 @@ def run(args: argparse.Namespace) -> int:
     names = args.names or variants.available()
     if not names:
         raise ValueError("no variants registered")
+    from ..variants.check import CHECK_TIME_LIMIT
+
     limit = float(getattr(args, "timeout", CHECK_TIMEOUT))
+    check_limit = float(getattr(args, "check_timeout", CHECK_TIME_LIMIT))
     reports: list[Any] = []
     timed_out: list[str] = []
     for name in names:
-        rep = _check_limited(name, limit)
+        rep = _check_limited(name, limit, check_limit)
         if rep is None:
             timed_out.append(name)
             print(f"{name}: FAIL: the conformance checks did not finish within {limit:g} s "

@@ -30,14 +30,22 @@ The checks, in order:
     reached (within :data:`GOAL_TOL` of the motion size, :data:`GOAL_TOL_FIXED`
     for fixed-duration variants), a changed goal reached, via-points met
     within :data:`VIA_TOL` and a reverse motion that returns to the start.
+
+Every check runs under its own time limit (:data:`CHECK_TIME_LIMIT`,
+``check_timeout``; ``dmpbench check --check-timeout``): a check over it fails
+with "timed out after X s" and the remaining checks still run.  The limit is
+a ``SIGALRM`` watchdog (:mod:`dmpbench.watchdog`), enforced in the main thread.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Literal
 
+from ..watchdog import TimeLimitExceeded, call_with_time_limit
 from . import check_behaviour, check_interface
 from .base import Variant
 from .check_support import (
@@ -55,6 +63,7 @@ from .check_support import (
 from .check_tasks import POSE_DOF, _task, synthetic_demo, synthetic_pose_demo
 
 __all__ = [
+    "CHECK_TIME_LIMIT",
     "DT",
     "DT_TOL",
     "DURATION",
@@ -75,6 +84,9 @@ __all__ = [
 ]
 
 Status = Literal["pass", "fail", "skip"]
+
+#: Default time limit [s] of each check (every built-in check takes well under a second).
+CHECK_TIME_LIMIT = 30.0
 
 #: Every check, in the order :func:`check_variant` runs them.
 _CHECKS = [*check_interface.CHECKS, *check_behaviour.CHECKS]
@@ -182,7 +194,9 @@ class CheckReport:
 # entry point
 # --------------------------------------------------------------------------- #
 def check_variant(
-    cls_or_name: type[Variant] | str, params: Mapping[str, Any] | None = None
+    cls_or_name: type[Variant] | str,
+    params: Mapping[str, Any] | None = None,
+    check_timeout: float | None = CHECK_TIME_LIMIT,
 ) -> CheckReport:
     """Run the conformance checks on a variant.
 
@@ -193,6 +207,12 @@ def check_variant(
         (plug-ins included).
     params : mapping, optional
         Constructor keywords (default: the variant's defaults).
+    check_timeout : float or None
+        Time limit [s] of each check (default :data:`CHECK_TIME_LIMIT`; None:
+        none).  A check over it fails with "timed out after X s" and the next
+        check runs.  Enforced only in the main thread
+        (:func:`dmpbench.watchdog.can_limit`); a call that ignores ``SIGALRM``
+        or never returns to the interpreter is not stopped.
 
     Returns
     -------
@@ -206,7 +226,8 @@ def check_variant(
     TypeError
         If ``cls_or_name`` is neither a Variant subclass nor a name.
     ValueError
-        If the name is not registered.
+        If the name is not registered, or ``check_timeout`` is not a positive
+        finite number.
 
     Examples
     --------
@@ -224,13 +245,18 @@ def check_variant(
         raise TypeError(
             f"check_variant() expects a Variant subclass or a name, got {cls_or_name!r}"
         )
+    if check_timeout is not None and not (0 < check_timeout < math.inf):
+        raise ValueError(f"check_timeout must be a positive finite number, got {check_timeout!r}")
     caps = cls.capabilities if isinstance(cls.capabilities, frozenset) else frozenset()
     report = CheckReport(cls.name or cls.__name__, caps)
     dofs = (POSE_DOF,) if "orientation" in caps else (1, 2)
     ctx = _Context(cls, dict(params or {}), {n: _task(n) for n in dofs})
     for name, fn in _CHECKS:
         try:
-            result = CheckResult(name, "pass", fn(ctx))
+            message = call_with_time_limit(partial(fn, ctx), check_timeout)
+            result = CheckResult(name, "pass", message)
+        except TimeLimitExceeded as exc:
+            result = CheckResult(name, "fail", f"{exc} (the per-check time limit)")
         except CheckSkipped as exc:
             result = CheckResult(name, "skip", str(exc))
         except CheckFailed as exc:
