@@ -71,17 +71,18 @@ def can_limit() -> bool:
 
 def _arm() -> None:
     """Arm the timer for the earliest active deadline (or disarm it)."""
-    if not _STACK:
+    pending = [d for _, d in _STACK if d < math.inf]
+    if not pending:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         return
-    left = min(d for _, d in _STACK) - time.monotonic()
-    signal.setitimer(signal.ITIMER_REAL, max(left, 1e-4))
+    signal.setitimer(signal.ITIMER_REAL, max(min(pending) - time.monotonic(), 1e-4))
 
 
 def _on_alarm(_signum: int, _frame: Any) -> None:
     now = time.monotonic()
-    for token, deadline in _STACK:  # outermost first
+    for i, (token, deadline) in enumerate(_STACK):  # outermost first
         if deadline <= now + 1e-4:
+            _STACK[i] = (token, math.inf)  # raised once: it propagates to its own call
             raise _Expired(token)
     _arm()  # early (clock granularity): wait for the rest
 

@@ -87,3 +87,22 @@ def test_check_variant_takes_a_per_check_limit() -> None:
     assert report.passed
     with pytest.raises(ValueError, match="check_timeout"):
         check_variant("dmp", check_timeout=0.0)
+
+
+def test_time_limits_nest() -> None:
+    """An inner limit inside an outer one: each expires to its own call, none fires later."""
+    import signal
+
+    from dmpbench.watchdog import TimeLimitExceeded, call_with_time_limit
+
+    def inner_then_outer() -> None:
+        with pytest.raises(TimeLimitExceeded, match=r"after 0\.1 s"):
+            call_with_time_limit(lambda: time.sleep(5), 0.1)  # the inner one expires
+        call_with_time_limit(lambda: time.sleep(5), 30.0)  # the outer one stops this
+
+    t0 = time.monotonic()
+    with pytest.raises(TimeLimitExceeded, match=r"after 0\.4 s"):
+        call_with_time_limit(inner_then_outer, 0.4)
+    assert 0.35 < time.monotonic() - t0 < 2.0
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    assert call_with_time_limit(lambda: time.sleep(0.3) or 1, 5.0) == 1  # no stray alarm
