@@ -13,10 +13,10 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev,lasa,dask]'
+	$(BIN)/pip install --quiet -e '.[dev,lasa,dask,peers]'
 	touch $(STAMP)
 
-install: $(STAMP) ## create .venv and install dmpbench (editable) with dev extras
+install: $(STAMP) ## create .venv and install dmpbench (editable) with the dev, lasa, dask and peers extras
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .

@@ -47,14 +47,23 @@ def run_list(args: argparse.Namespace) -> int:
     from .. import variants
     from ..metrics import registry as mreg
     from ..scenarios import scenario as sc
+    from ..variants import peers
 
     out: list[str] = []
     if args.what in ("all", "variants"):
         out.append("variants:")
-        for name in variants.available():
+        names = variants.available()
+        width = max([30, *(len(variants.get(n).label) for n in names)])
+        for name in names:
             cls = variants.get(name)
             caps = ", ".join(sorted(cls.capabilities)) or "-"
-            out.append(f"  {name:<16} {cls.label:<30} capabilities: {caps}")
+            out.append(f"  {name:<16} {cls.label:<{width}} capabilities: {caps}")
+        missing = peers.missing_peers()
+        if missing:
+            absent = ", ".join(p.name for p in missing)
+            libraries = ", ".join(dict.fromkeys(p.distribution for p in missing))
+            out.append(f"  ({absent}: the peer libraries' primitives ({libraries}), not installed;")
+            out.append(f"   get them with: {peers.INSTALL_HINT})")
     members: dict[str, list[str]] = {}
     unavailable: dict[str, str] = {}
     for name in sc.suites():

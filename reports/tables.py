@@ -330,25 +330,43 @@ PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
 )
 
 
+#: The README summary's columns: candidate variant names and the header.
+SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("dmp_pp", "mpc_dmp_pp"), "DMP++"),
+    (("dmp", "mpc_classical"), "DMP"),
+    (("dmp_rot",), "DMP-rot"),
+    (("dmp_bio_plus",), "DMP-bio+"),
+    (("vmp",), "VMP"),
+)
+#: Columns of the peer libraries' variants (``dmpbench[peers]``), shown when the results have
+#: them; the library versions are in the report's variant list and meta.json.
+PEER_SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("mp_dmp",), "movement_primitives DMP"),
+    (("pydmps_dmp",), "pydmps DMP"),
+    (("mp_promp",), "movement_primitives ProMP"),
+)
+
+
 def summary_table(
     results: pd.DataFrame,
     rows: Sequence[tuple[str, str, str]] = PAPER_SUMMARY,
-    variant_columns: Sequence[tuple[Sequence[str], str]] = (
-        (("dmp_pp", "mpc_dmp_pp"), "DMP++"),
-        (("dmp", "mpc_classical"), "DMP"),
-        (("dmp_rot",), "DMP-rot"),
-        (("dmp_bio_plus",), "DMP-bio+"),
-        (("vmp",), "VMP"),
-    ),
+    variant_columns: Sequence[tuple[Sequence[str], str]] | None = None,
     digits: int = 3,
 ) -> str:
     """One Markdown row per (scenario, metric), one column per variant family.
 
     A column lists candidate variant names (e.g. DMP++ is ``dmp_pp``, or
     ``mpc_dmp_pp`` in the kinematic-limits scenario); the first one with a
-    value is shown, ``n/a`` when none applies.
+    value is shown, ``n/a`` when none applies.  The default columns are
+    :data:`SUMMARY_COLUMNS`, then those of :data:`PEER_SUMMARY_COLUMNS` whose
+    variants have rows in ``results`` (a run with the ``peers`` extra).
     """
     df = _validated(results)
+    if variant_columns is None:
+        present = set(df["variant"].astype(str))
+        variant_columns = SUMMARY_COLUMNS + tuple(
+            c for c in PEER_SUMMARY_COLUMNS if present & set(c[0])
+        )
     keys = zip(
         df["scenario"].astype(str), df["variant"].astype(str), df["metric"].astype(str), strict=True
     )

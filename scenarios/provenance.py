@@ -31,6 +31,8 @@ SOURCE_PACKAGES: tuple[tuple[str, str, bool], ...] = (
     ("scenarios", "dmpbench.scenarios", True),
     ("metrics", "dmpbench.metrics", True),
 )
+#: The peer libraries behind the ``peers`` extra's variants (dmpbench.variants.peers).
+PEER_DISTRIBUTIONS = ("movement-primitives", "pytransform3d", "pydmps")
 #: Files never hashed (byte code, caches).
 _SKIP_PARTS = frozenset({"__pycache__", ".pytest_cache", ".ruff_cache"})
 _SKIP_SUFFIXES = (".pyc", ".pyo", ".tmp")
@@ -214,9 +216,18 @@ def code_version(state: CodeState | None = None) -> dict[str, Any]:
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of Python and the numerical dependencies."""
+    """Versions of Python, the numerical dependencies and the peer libraries (when installed)."""
     out = {"python": platform.python_version()}
-    for pkg in ("numpy", "scipy", "pandas", "matplotlib", "joblib", "tqdm", "similaritymeasures"):
+    for pkg in (
+        "numpy",
+        "scipy",
+        "pandas",
+        "matplotlib",
+        "joblib",
+        "tqdm",
+        "similaritymeasures",
+        *PEER_DISTRIBUTIONS,
+    ):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

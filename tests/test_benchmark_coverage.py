@@ -25,8 +25,14 @@ def _benchmark_names() -> set[str]:
     return names
 
 
+#: The peer libraries' adapters (dmpbench.variants.peers, the ``peers`` extra) are not ours to
+#: gate: their speed is the library's, reported per cell as ``us_per_step``.
+PEERS_PACKAGE = "dmpbench.variants.peers."
 BUILTIN = sorted(
-    n for n in variants.available() if variants.get(n).__module__.startswith("dmpbench.variants.")
+    n
+    for n in variants.available()
+    if variants.get(n).__module__.startswith("dmpbench.variants.")
+    and not variants.get(n).__module__.startswith(PEERS_PACKAGE)
 )
 
 

@@ -13,6 +13,7 @@ from dmpbench.reports.cli import paper_variants
 from dmpbench.reports.report import build_report, compare_results, is_timing_metric, read_results
 from dmpbench.reports.tables import write_tables
 from dmpbench.scenarios import scenario as sc
+from dmpbench.variants import peers
 
 COMMITTED = Path(__file__).resolve().parent.parent / "results" / "paper"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -24,6 +25,17 @@ REQUIRED_FIGURES = (
     "fig4_dmp_pp_vs_vmp.png",
     "fig6_kinematic_limits.png",
 )
+
+#: The peer libraries' variants whose extra (``dmpbench[peers]``) is not installed: the committed
+#: report has their rows (it is generated with the extra), a fresh run here cannot, so the
+#: comparisons below then cover the built-in variants' rows only.  With the extra: every row.
+ABSENT_PEERS = frozenset(p.name for p in peers.missing_peers())
+
+
+def _without_absent_peers(df: pd.DataFrame, column: str | None = "variant") -> pd.DataFrame:
+    """``df`` without the rows of :data:`ABSENT_PEERS` (the index when ``column`` is None)."""
+    keys = df.index if column is None else df[column]
+    return df[~pd.Series(keys, index=df.index).astype(str).isin(ABSENT_PEERS)]
 
 
 def test_report_has_every_cell(paper_run):
@@ -68,11 +80,12 @@ def test_committed_paper_report_matches_a_fresh_run(paper_run):
     """results/paper/ must be regenerated (`make reproduce`) whenever results change."""
     run_dir, report_dir = paper_run
     assert (COMMITTED / "results.csv").is_file(), "results/paper/results.csv is not committed"
-    committed = read_results(COMMITTED)
+    committed = _without_absent_peers(read_results(COMMITTED))  # built-in rows only without peers
     fresh = read_results(run_dir)
     diffs = compare_results(fresh, committed, rtol=1e-6, atol=1e-12)
-    assert diffs == [], "results/paper is stale; regenerate with `make reproduce`:\n" + "\n".join(
-        diffs[:20]
+    scope = f" (without {', '.join(sorted(ABSENT_PEERS))}: no peers extra)" if ABSENT_PEERS else ""
+    assert diffs == [], f"results/paper is stale{scope}; regenerate with `make reproduce`:\n" + (
+        "\n".join(diffs[:20])
     )
     for name in ("index.md", "meta.json"):
         assert (COMMITTED / name).is_file()
@@ -94,7 +107,9 @@ def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
     have).  The CSV tables of deterministic metrics hold the fresh values (same
     tolerance as the results check; timing metrics, ``us_per_step*``, excluded);
     the Markdown and LaTeX tables, rounded for display, must be exactly what
-    the committed results.csv renders to.
+    the committed results.csv renders to.  Without the ``peers`` extra the CSV
+    tables' rows of the peer variants (:data:`ABSENT_PEERS`) are left out of
+    the comparison with the fresh run.
     """
     _, report_dir = paper_run
     committed_dir, fresh_dir = COMMITTED / "tables", report_dir / "tables"
@@ -106,7 +121,8 @@ def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
         f"{len(stale)} only committed {stale[:6]}, {len(missing)} only fresh {missing[:6]}"
     )
     for name in sorted(n for n in fresh if n.endswith(".csv") and not is_timing_metric(n)):
-        old, new = _read_table(committed_dir / name), _read_table(fresh_dir / name)
+        old = _without_absent_peers(_read_table(committed_dir / name), column=None)
+        new = _read_table(fresh_dir / name)
         assert list(old.index) == list(new.index) and list(old.columns) == list(new.columns), name
         np.testing.assert_allclose(
             old.to_numpy(float), new.to_numpy(float), rtol=1e-6, atol=1e-12, err_msg=name

@@ -12,6 +12,7 @@ if __name__ != "dmpbench.variants":  # pragma: no cover - only a wrong import pa
     )
 
 
+from . import peers  # noqa: F401  (registers the peer adapters lazily, when installed)
 from .base import (
     CAPABILITIES,
     CONVERGE,

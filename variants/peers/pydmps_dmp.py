@@ -1,0 +1,95 @@
+"""``pydmps_dmp``: pydmps' ``DMPs_discrete`` (Schaal 2002 / Ijspeert 2013 as DeWolf implements it).
+
+The library's system, with its defaults (``ay = 25``, ``by = ay / 4``,
+canonical ``x' = -ax x tau`` with ``ax = 1``, so ``x(T) = e^-1``; Gaussian
+kernels; semi-implicit Euler)::
+
+    y'' = tau^2 (ay (by (g - y) - y' / tau) + f),   f = x (g - y0) sum(psi w) / sum(psi)
+
+with the weights divided by the demo's ``g_d - y_d0`` at imitation: the
+classical diagonal spatial scaling, like our ``dmp``.  pydmps has no default
+number of kernels; the adapter uses 25, the classical ``dmp``'s.
+
+The adapter imitates the demo (``imitate_path``, which resamples it over the
+canonical run time 1 at the library's default ``dt = 0.01``), then executes
+with ``tau = 1 / T`` for a commanded duration ``T`` (pydmps: "increase tau to
+make the system execute faster") and the control period as the library's
+``dt`` at each step.  A goal change between steps sets ``goal``, which the
+library's next step reads (attractor and scaling).  pydmps' ``ddy`` is in
+its time units: ``State.ddy = tau * ddy``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from . import library_version
+
+#: Kernels per DoF: pydmps has no default; the classical ``dmp``'s number.
+N_BFS = 25
+
+
+class PyDMPsDMP(Variant):
+    """pydmps ``DMPs_discrete`` behind the variant interface.
+
+    Parameters
+    ----------
+    n_bfs : int
+        Kernels per DoF (25; pydmps requires it).
+    """
+
+    name = "pydmps_dmp"
+    label = f"pydmps {library_version('pydmps')} DMPs_discrete"
+    capabilities = frozenset({"online_goal"})
+    # pydmps' rollout() runs exactly run_time / tau: no convergence tail.
+    stopping = FIXED_DURATION
+
+    def __init__(self, n_bfs: int = N_BFS) -> None:
+        super().__init__()
+        self.n_bfs = int(n_bfs)
+        self._dmp: Any = None
+
+    def _fit(self, demo: Demo) -> None:
+        from pydmps.dmp_discrete import DMPs_discrete
+
+        dmp = DMPs_discrete(n_dmps=demo.n_dof, n_bfs=self.n_bfs)
+        # imitate_path takes (n_dmps, samples) and resamples it over the canonical run time
+        dmp.imitate_path(y_des=np.array(demo.y.T, dtype=float))
+        self._dmp = dmp
+        self._library_dt = float(dmp.dt)
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        dmp = self._dmp
+        dmp.y0 = y0.copy()
+        dmp.goal = goal.copy()
+        dmp.reset_state()
+        self._tau = 1.0 / duration
+        self._t = 0.0
+        return State(0.0, 0.0, y0.copy(), np.zeros_like(y0), self._acceleration())
+
+    def _acceleration(self) -> FloatArray:
+        """The library's acceleration at the current state, in seconds."""
+        dmp, tau = self._dmp, self._tau
+        x = dmp.cs.x
+        psi = dmp.gen_psi(x)
+        f = x * (dmp.goal - dmp.y0) * (dmp.w @ psi) / np.sum(psi)
+        ddy = (dmp.ay * (dmp.by * (dmp.goal - dmp.y) - dmp.dy / tau) + f) * tau
+        return np.asarray(tau * ddy, dtype=float)
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        dmp = self._dmp
+        if changes.goal is not None:
+            dmp.goal = changes.goal.copy()
+        dmp.dt = dmp.cs.dt = dt
+        y, dy, _ = dmp.step(tau=self._tau)
+        self._t += dt
+        return State(
+            self._t,
+            self._t / self._duration,
+            np.array(y, dtype=float),
+            np.array(dy, dtype=float),
+            self._acceleration(),
+        )
