@@ -135,6 +135,15 @@ def provenance(meta: dict[str, Any]) -> str:
     )
 
 
+def _variant_list(meta: dict[str, Any]) -> str:
+    """```name` (label)`` per variant of the run (the peers' labels name library and version)."""
+    out = []
+    for name, info in meta.get("variants", {}).items():
+        label = info.get("label", "") if isinstance(info, dict) else ""
+        out.append(f"`{name}` ({_md_escape(label)})" if label and label != name else f"`{name}`")
+    return ", ".join(out)
+
+
 def _figure_section(figs: Iterable[FigureResult], out: Path) -> str:
     parts = []
     for f in figs:
@@ -279,7 +288,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     index = f"""# dmpbench report
 
 Scenarios: {", ".join(f"`{s}`" for s in meta.get("scenarios", {}))}.
-Variants: {", ".join(f"`{v}`" for v in meta.get("variants", {}))}.
+Variants: {_variant_list(meta)}.
 {n_ok} of {n_cells} cells ran; {n_rows} metric rows, {n_nan} of them NaN (not applicable, with
 the reason in the `note` column of [results.csv](results.csv)).
 
