@@ -26,6 +26,10 @@ recursively (eqs. (12)-(15)) with :func:`dmpbench.variants.rls.rls_update`:
 * via-point groups (docs/method.md §5.10): removal by downdate, backward phase search
   against the updated reference, addition as one batch.
 
+A goal move the paper's update cannot follow (late in the motion or after its
+end) re-times the remainder instead (``late_goal="retime"``, docs/method.md §5.13;
+``"paper"`` keeps the literal update).
+
 Position constraint values are mapped to weight space by
 ``z <- K_s^-1 (z - y_0) + yhat_d0``; velocities and accelerations by ``K_s^-1``.
 """
@@ -33,7 +37,6 @@ Position constraint values are mapped to weight space by
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -42,22 +45,16 @@ from numpy.typing import ArrayLike
 from .base import Changes, Demo, FloatArray, State, as_vector
 from .canonical import CanonicalSystem, LinearPhase, canonical_gains
 from .gmp import GMP, acceleration_prior
+from .late_goal import LATE_GOAL_POLICIES, paper_update_effect, peak_acceleration, plan_remainder
 from .phase_search import search_phases
 from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .validation import euler_step_bound, euler_substeps, integer_at_least, spring_damper
+from .via_groups import ViaPointGroup
 
 __all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
-
-
-@dataclass
-class _Group:
-    phases: FloatArray  # (L,)
-    H: FloatArray  # (N, L) position regressors
-    Z: FloatArray  # (L, n) values in weight space
-    r: FloatArray  # (L,)
 
 
 class DMPPlusPlus(PhaseReferenceVariant):
@@ -105,6 +102,15 @@ class DMPPlusPlus(PhaseReferenceVariant):
     record_constraints : bool
         Keep the net set of active constraints (for verification against the
         one-batch solution, :meth:`active_constraints`).
+    late_goal : {"retime", "paper"}
+        What a goal change does when the paper's update cannot follow it
+        (docs/method.md §5.13): ``"retime"`` (default) re-times the rest of the
+        motion so that the goal is reached with the acceleration bounded by
+        the demonstrated one; ``"paper"`` always applies the paper's update
+        (late moves are then followed only in part).
+    late_goal_tol : float
+        Goal miss (task-space distance) above which ``"retime"`` takes over
+        from the paper's update (1e-4, in the units of the positions).
     """
 
     name = "dmp_pp"
@@ -130,6 +136,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
         adapt_to_state: bool = False,
         warm_start: bool = False,
         record_constraints: bool = False,
+        late_goal: str = "retime",
+        late_goal_tol: float = 1e-4,
     ) -> None:
         super().__init__()
         if execution not in ("online", "reference"):
@@ -154,8 +162,15 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.adapt_to_state = bool(adapt_to_state)
         self.warm_start = bool(warm_start)
         self.record_constraints = bool(record_constraints)
+        if late_goal not in LATE_GOAL_POLICIES:
+            raise ValueError(f"late_goal must be 'retime' or 'paper', got {late_goal!r}")
+        if not (np.isfinite(late_goal_tol) and late_goal_tol > 0):
+            raise ValueError(f"late_goal_tol must be a finite number > 0, got {late_goal_tol!r}")
+        self.late_goal = late_goal
+        self.late_goal_tol = float(late_goal_tol)
         self.d1, self.d2, self.k2 = self._canonical_gains = canonical_gains(d1, d2, k2)
         self._h_max = euler_step_bound(self.K, self.D)
+        self._W_whole: FloatArray | None = None  # weights before a re-timing (§5.13)
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
@@ -169,8 +184,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
         phi0, dphi0, ddphi0 = self.basis_.derivatives(0.0)
         self._phi0, self._dphi0, self._ddphi0 = phi0, dphi0, ddphi0
         self._phi1, self._dphi1, self._ddphi1 = phi1, dphi1, ddphi1
+        self._grid = np.linspace(0.0, 1.0, self.prior_grid)
+        self._ddphi_grid = self.basis_.derivatives(self._grid)[2]
         if hasattr(self, "W"):
             del self.W
+        self._W_whole = None
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
@@ -192,10 +210,15 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._K_offset = self.K * self._offset
         self._Ht = np.empty((3, self.basis_.n_kernels))
         self._r_state = np.array(self.tol.state)
-        previous = getattr(self, "W", None)
+        # After a re-timed late goal move (§5.13) W covers only the remainder: warm-start
+        # from the weights of the whole motion as they were before the first re-timing.
+        previous = getattr(self, "_W_whole", None)
+        if previous is None:
+            previous = getattr(self, "W", None)
         self.W = previous.copy() if self.warm_start and previous is not None else self.W0_.copy()
         self.P = self.P0_.copy()
-        self._groups: dict[str, _Group] = {}
+        self._W_prior = self.W.copy()
+        self._groups: dict[str, ViaPointGroup] = {}
         self._ledger: dict[Any, tuple[FloatArray, FloatArray, float]] | None = (
             {} if self.record_constraints else None
         )
@@ -211,20 +234,13 @@ class DMPPlusPlus(PhaseReferenceVariant):
         # Init batch (docs/method.md §5.8, eqs. (11b), (11c)): state at s = 0 and s = 1.
         gw = self._to_weight_space(goal)
         zeros = np.zeros(n)
-        H = np.column_stack(
-            [
-                self._phi0,
-                self._dphi0 * sd,
-                self._ddphi0 * sd * sd,
-                self._dphi1 * sd,
-                self._ddphi1 * sd * sd,
-                self._phi1,
-            ]
+        self._apply(*self._endpoint_batch(self._to_weight_space(y0), zeros, zeros, gw, sd))
+        self._a_ref = max(
+            peak_acceleration(self._ddphi_grid, self.W, self._scaling_T()) * sd * sd, 1e-12
         )
-        Z = np.vstack([self._to_weight_space(y0), zeros, zeros, zeros, zeros, gw])
-        ti, tf = self.tol.initial, self.tol.final
-        r = np.array([ti[0], ti[1], ti[2], tf[1], tf[2], tf[0]])
-        self._apply(H, Z, r, keys=["init_p", "init_v", "init_a", "final_v", "final_a", "final_p"])
+        self._retimed = False
+        self._W_whole = None
+        self._rest_rows = self._acceleration_rows(sd)
         self._gw = gw
         self._s_prev, self._sdot_prev = 0.0, sd
         self._y = y0.copy()
@@ -243,6 +259,43 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _from_weight_space(self, w: FloatArray) -> FloatArray:
         assert self._y0 is not None  # Variant.start() sets it before the hooks run
         return (w - self.yd0_) @ self._KsT + self._y0
+
+    def _endpoint_batch(
+        self, yw: FloatArray, vw: FloatArray, aw: FloatArray, gw: FloatArray, sd: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray, list[Any]]:
+        """The init batch (docs/method.md §5.8): ``(yw, vw, aw)`` at s = 0, ``(gw, 0, 0)`` at 1.
+
+        Values in weight space; velocities and accelerations in time units at the
+        phase speed ``sd`` (with ``sddot = 0``, as at the start of a motion).
+        """
+        H = np.column_stack(
+            [
+                self._phi0,
+                self._dphi0 * sd,
+                self._ddphi0 * sd * sd,
+                self._dphi1 * sd,
+                self._ddphi1 * sd * sd,
+                self._phi1,
+            ]
+        )
+        zeros = np.zeros_like(gw)
+        Z = np.vstack([yw, vw, aw, zeros, zeros, gw])
+        ti, tf = self.tol.initial, self.tol.final
+        r = np.array([ti[0], ti[1], ti[2], tf[1], tf[2], tf[0]])
+        return H, Z, r, ["init_p", "init_v", "init_a", "final_v", "final_a", "final_p"]
+
+    def _acceleration_rows(self, sd: float) -> FloatArray:
+        """Rows whose products with ``W`` are the reference's accelerations (docs/method.md §5.13).
+
+        ``phi''(s_j) sdot^2`` on the prior grid's phases, then the phase tail's braking
+        at ``s = 1``, ``phi'(1) d2 sdot`` (``sddot = -d2 sdot`` there, so a reference
+        arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``).
+        """
+        return np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
+
+    def _scaling_T(self) -> FloatArray | None:
+        """``K_s^T``, or None when ``K_s = I`` (the fast paths skip the product)."""
+        return None if self._identity_scaling else self._KsT
 
     def _apply(
         self, H: FloatArray, Z: FloatArray, r: FloatArray, keys: list[Any] | None = None
@@ -286,12 +339,22 @@ class DMPPlusPlus(PhaseReferenceVariant):
         """Assigned phases of the active via-point groups."""
         return {k: g.phases.copy() for k, g in self._groups.items()}
 
+    @property
+    def constraint_prior(self) -> tuple[FloatArray, FloatArray]:
+        """``(W, P)`` the active constraints are applied to: ``(W_0, P_0)`` at :meth:`start`.
+
+        After a re-timed late goal move (docs/method.md §5.13) the prior weights are those
+        of the remainder, ``W_r``, with ``P_0``.
+        """
+        self._require_started()
+        return self._W_prior.copy(), self.P0_.copy()
+
     def active_constraints(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The net set of active constraints ``(H (N, m), Z (m, n), r (m,))``.
 
         Needs ``record_constraints=True``.  Applying them in one batch to
-        ``(W_0, P_0)`` (:func:`dmpbench.variants.rls.batch_solution`) gives the current
-        weights (paper Theorem 2).
+        :attr:`constraint_prior` (:func:`dmpbench.variants.rls.batch_solution`) gives the
+        current weights (paper Theorem 2).
         """
         if self._ledger is None:
             raise RuntimeError(
@@ -372,22 +435,56 @@ class DMPPlusPlus(PhaseReferenceVariant):
             rls_update_satisfied(self.P, Ht.T, self._r_state)
             if keys is not None:
                 self._record(Ht.T, Ht @ self.W, self._r_state, keys)
+        self._s_prev, self._sdot_prev = self._phase.s, sd
+        self._ddphi_prev = cur[2].copy()
         if goal is not None:
             # After the state constraints (batches commute: Theorems 2, 5), so the
             # rank-1 replacement uses the final P_i.
-            self._move_final_position(goal)
-        self._s_prev, self._sdot_prev = self._phase.s, sd
-        self._ddphi_prev = cur[2].copy()
+            self._change_goal(goal)
 
-    def _move_final_position(self, goal: FloatArray) -> None:
+    def _change_goal(self, goal: FloatArray) -> None:
+        """The paper's final-position update, or a re-timed remainder when it cannot follow.
+
+        docs/method.md §5.13: with ``late_goal="retime"`` the update's effect is
+        predicted first (:func:`~dmpbench.variants.late_goal.paper_update_effect`);
+        if it would leave the reference's end more than ``late_goal_tol`` from the
+        goal, or jolt the acceleration (``UpdateEffect.needs_retiming``), the rest of
+        the motion is re-timed instead.
+        """
+        if self.late_goal == "paper":
+            self._move_final_position(goal)
+            return
+        gw = self._to_weight_space(goal)
+        ph = self._phase
+        sd = ph.sdot
+        accel_row = np.array([self.K, self.D * sd + ph.sddot, sd * sd]) @ self._cur
+        rest = self._rest_rows[np.searchsorted(self._grid, min(ph.s, 1.0)) :]
+        effect = paper_update_effect(
+            self.W,
+            self.P,
+            self._phi1,
+            gw,
+            gw - self._gw,
+            self.tol.final[0],
+            accel_row,
+            rest,
+            self._scaling_T(),
+        )
+        if effect.needs_retiming(self.late_goal_tol, self._a_ref):
+            self._retime_remainder(gw)
+        else:
+            self._move_final_position(goal, effect.Ph)
+
+    def _move_final_position(self, goal: FloatArray, Ph: FloatArray | None = None) -> None:
         """Downdate the old final position and add the new one (eqs. (12)-(15)).
 
         Done as the exact rank-1 value replacement of
-        :func:`dmpbench.variants.rls.replace_values` (P is unchanged by the pair).
+        :func:`dmpbench.variants.rls.replace_values` (P is unchanged by the pair);
+        ``Ph`` is ``P phi(1)`` when the caller has it.
         """
         gw = self._to_weight_space(goal)
         rf = self.tol.final[0]
-        replace_values(self.W, self.P, self._phi1, gw - self._gw, rf)
+        replace_values(self.W, self.P, self._phi1, gw - self._gw, rf, Ph)
         self._acc = None
         self._gw = gw
         if self._ledger is not None:
@@ -422,11 +519,64 @@ class DMPPlusPlus(PhaseReferenceVariant):
         H = self.basis_.values(phases).T.copy()
         r = np.full(points.shape[0], self.tol.via)
         self._apply(H, zw, r, keys=[("via", name, j) for j in range(points.shape[0])])
-        self._groups[name] = _Group(phases.copy(), H, zw, r)
+        self._groups[name] = ViaPointGroup(phases.copy(), H, zw, r, np.arange(r.size))
 
     def _remove_group(self, name: str) -> None:
         g = self._groups.pop(name)
-        self._apply(g.H, g.Z, -g.r, keys=[("via", name, j) for j in range(g.Z.shape[0])])
+        if g.r.size:  # a group whose points were all passed before a re-timing has none
+            self._apply(g.H, g.Z, -g.r, keys=[("via", name, j) for j in g.index])
+
+    def _retime_remainder(self, gw: FloatArray) -> None:
+        """Re-time the rest of the motion towards the goal ``gw`` (docs/method.md §5.13).
+
+        The current reference on ``[s, 1]`` becomes the prior reference ``W_r`` of
+        a new execution over the whole phase (:func:`.late_goal.plan_remainder`), with
+        ``P = P_0``; the init batch pins the current state at ``s = 0`` and the
+        new goal at ``s = 1``, and the via-points not yet passed are re-added at
+        their phases mapped onto the new execution.  Its duration is the time
+        left, lengthened until the plan's peak acceleration is within the
+        reference's own (at most the whole duration).
+        """
+        assert isinstance(self._phase, CanonicalSystem)  # re-timing is online-only
+        s_now = min(max(self._phase.s, 0.0), 1.0)
+        T_left = (1.0 - s_now) / self._phase.sdot_d
+        yw = self._to_weight_space(self._y)
+        acc = self._acc if self._acc is not None else self._acceleration()
+        vw, aw = self._dy @ self._KsinvT, acc @ self._KsinvT
+        stretch = 1.0 / (1.0 - s_now) if s_now < 1.0 else None
+        groups = {name: g.future(s_now, stretch, self.basis_) for name, g in self._groups.items()}
+        W_r, W, P, T = plan_remainder(
+            self.basis_,
+            self.W,
+            self.P0_,
+            s_now,
+            self._grid,
+            lambda sd: self._endpoint_batch(yw, vw, aw, gw, sd)[:3],
+            [(g.H, g.Z, g.r) for g in groups.values() if g.r.size],
+            self._ddphi_grid,
+            self._scaling_T(),
+            (T_left, self.duration, self._a_ref),
+        )
+        if self._W_whole is None:
+            self._W_whole = self.W.copy()
+        self.W, self.P = W, P
+        self._W_prior = W_r
+        self._groups = groups
+        self._gw = gw
+        self._acc = None
+        self._retimed = True
+        self._phase = CanonicalSystem(*self._canonical_gains)
+        self._phase.reset(T)
+        sd = self._phase.sdot
+        self._rest_rows = self._acceleration_rows(sd)
+        self._cur = self.basis_.stacked(0.0)
+        self._s_prev, self._sdot_prev = 0.0, sd
+        self._ddphi_prev = self._cur[2].copy()
+        if self._ledger is not None:
+            self._ledger.clear()
+            self._record(*self._endpoint_batch(yw, vw, aw, gw, sd))
+            for name, g in groups.items():
+                self._record(g.H, g.Z, g.r, [("via", name, j) for j in g.index])
 
     def _reference_now(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(y_s, y_s', y_s'')`` at the current phase with the current weights."""
@@ -493,6 +643,12 @@ class DMPPlusPlus(PhaseReferenceVariant):
         The accumulated current-state constraints pin the reference to the
         executed path, so following it with decreasing phase retraces it.
         """
+        if self._retimed:
+            raise RuntimeError(
+                "dmp_pp: reverse() after a re-timed late goal move is not supported (the "
+                "weights describe only the motion since the move; docs/method.md §5.13); "
+                "construct DMPPlusPlus(late_goal='paper') to reverse such a motion"
+            )
         self._reversing = True
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)

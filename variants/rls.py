@@ -76,7 +76,14 @@ def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
     _downdate_covariance(P, G, PH)
 
 
-def replace_values(W: FloatArray, P: FloatArray, h: FloatArray, dz: FloatArray, r: float) -> None:
+def replace_values(
+    W: FloatArray,
+    P: FloatArray,
+    h: FloatArray,
+    dz: FloatArray,
+    r: float,
+    Ph: FloatArray | None = None,
+) -> None:
     """Change the value of one active constraint ``(h, z, r)`` to ``z + dz``, in place.
 
     Removing the constraint (``r -> -r``) and adding it back with the new value
@@ -85,8 +92,9 @@ def replace_values(W: FloatArray, P: FloatArray, h: FloatArray, dz: FloatArray, 
     ``h h^T / r`` and only the data term ``h z^T / r`` changes).  This is the
     downdate/update pair of eqs. (12)-(15) for the final position in one exact
     rank-1 step, without the cancellation of a near-singular downdate.
+    ``Ph`` is ``P h`` when the caller has computed it already.
     """
-    W += np.outer(P @ h, dz / r)
+    W += np.outer(P @ h if Ph is None else Ph, dz / r)
 
 
 def batch_solution(

@@ -1,0 +1,219 @@
+"""DMP++ goal moved late in the motion or after its end (docs/method.md §5.13).
+
+The paper's update replaces the final-position constraint's value; near and after
+``s = 1`` the accumulated current-state constraints pin the reference's end, so a
+late move is followed only in part (measured before the fix: 0.1 m moved at
+0.9, 0.95 and 1.0 of the duration left 9, 31 and 35 mm; after 40 s of holding,
+95 mm) and what is followed jolts the acceleration (15-30x the demonstrated peak
+on ``vp``).  ``late_goal="retime"`` (the default) re-times the remainder instead;
+``late_goal="paper"`` keeps the literal behaviour.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from dmpbench.scenarios import demos
+from dmpbench.variants.dmp_pp import DMPPlusPlus
+from dmpbench.variants.rls import batch_solution
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+DT = 0.004
+HOLD = 3.0  # seconds simulated after the move
+
+
+def _run(
+    demo_name: str,
+    move_at: float,
+    offset: np.ndarray,
+    hold: float = HOLD,
+    via: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    **params: object,
+) -> tuple[DMPPlusPlus, np.ndarray, np.ndarray, np.ndarray]:
+    """Run DMP++ on a demo's own endpoints, moving the goal by ``offset`` at ``move_at * T``.
+
+    Returns the variant, the times, positions and accelerations (from the move on).
+    """
+    demo = demos.load(demo_name)
+    T = float(demo.t[-1] - demo.t[0])
+    v = DMPPlusPlus(**params).fit(demo)  # type: ignore[arg-type]
+    v.start(demo.y0, demo.goal, T)
+    for name, (points, phases) in (via or {}).items():
+        v.set_via_points(name, points, phases)
+    i_move = round(move_at * T / DT)
+    ts, ys, accs = [], [], []
+    for i in range(i_move + round(hold / DT)):
+        if i == i_move:
+            v.set_goal(demo.goal + offset)
+        state = v.step(DT)
+        if i >= i_move:
+            ts.append(state.t)
+            ys.append(state.y)
+            accs.append(state.ddy)
+    return v, np.array(ts), np.array(ys), np.array(accs)
+
+
+def _peak(acc: np.ndarray) -> float:
+    return float(np.linalg.norm(acc, axis=1).max())
+
+
+def _offset(demo_name: str, size: float = 0.1) -> np.ndarray:
+    n = demos.load(demo_name).y.shape[1]
+    d = np.ones(n) * np.array([1.0, -0.5, 0.25][:n])
+    return size * d / np.linalg.norm(d)
+
+
+@pytest.fixture(scope="module")
+def early_peaks() -> dict[str, float]:
+    """Peak acceleration after the same move made early (at 0.1 of the duration)."""
+    return {
+        name: _peak(_run(name, 0.1, _offset(name), hold=8.0)[3]) for name in ("vp", "comp_scalings")
+    }
+
+
+@pytest.mark.parametrize("name", ["vp", "comp_scalings"])
+@pytest.mark.parametrize("move_at", [0.9, 0.95, 1.0, 1.5])
+def test_late_move_reaches_goal_with_acceleration_of_an_early_move(
+    name: str, move_at: float, early_peaks: dict[str, float]
+) -> None:
+    offset = _offset(name)
+    v, _, ys, accs = _run(name, move_at, offset)
+    goal = demos.load(name).goal + offset
+    assert np.linalg.norm(ys[-1] - goal) < 1e-6  # measured 1e-8
+    assert _peak(accs) < 1.1 * early_peaks[name]  # measured <= 1.03x
+    np.testing.assert_allclose(v.goal, goal)
+
+
+@pytest.mark.parametrize("move_at", [0.95, 1.0, 1.5])
+def test_paper_policy_keeps_the_literal_behaviour(move_at: float) -> None:
+    """The paper's update alone misses a late move (by millimetres) and jolts the acceleration."""
+    offset = _offset("vp")
+    _, _, ys, accs = _run("vp", move_at, offset, late_goal="paper")
+    _, _, _, early = _run("vp", 0.1, offset, hold=8.0, late_goal="paper")
+    miss = np.linalg.norm(ys[-1] - demos.load("vp").goal - offset)
+    assert miss > 5e-3  # measured 8.5, 16 and 45 mm
+    assert _peak(accs) > 1.5 * _peak(early)
+
+
+def test_goal_moved_after_holding_40_s_past_the_end() -> None:
+    demo = demos.load("comp_scalings")
+    T = float(demo.t[-1] - demo.t[0])
+    offset = _offset("comp_scalings")
+    _, _, ys, _ = _run("comp_scalings", 1.0 + 40.0 / T, offset, hold=T)
+    assert np.linalg.norm(ys[-1] - demo.goal - offset) < 1e-6
+
+
+def test_early_moves_follow_the_paper_exactly() -> None:
+    """Before the end of the motion's free phase the two policies are the same computation."""
+    offset = _offset("comp_scalings")
+    *_, ys_r, acc_r = _run("comp_scalings", 0.5, offset)
+    *_, ys_p, acc_p = _run("comp_scalings", 0.5, offset, late_goal="paper")
+    np.testing.assert_array_equal(ys_r, ys_p)
+    np.testing.assert_array_equal(acc_r, acc_p)
+
+
+def test_goal_moving_continuously_past_the_end_is_followed() -> None:
+    """A target moving at 5 cm/s from 0.7 to 1.3 of the duration: reached, few re-timings."""
+    demo = demos.load("vp")
+    T = float(demo.t[-1] - demo.t[0])
+    velocity = np.array([0.05, 0.0])
+    results = {}
+    for policy in ("retime", "paper"):
+        v = DMPPlusPlus(late_goal=policy).fit(demo)
+        v.start(demo.y0, demo.goal, T)
+        phases, retimings, acc = [], 0, []
+        for i in range(round((T + 4.0) / DT)):
+            t = i * DT
+            if 0.7 * T <= t <= 1.3 * T:
+                v.set_goal(demo.goal + velocity * (t - 0.7 * T))
+            before = v.state.s
+            state = v.step(DT)
+            retimings += state.s < before - 0.5  # the phase restarts at a re-timing
+            acc.append(state.ddy)
+            phases.append(state.s)
+        miss = np.linalg.norm(state.y - demo.goal - velocity * 0.6 * T)
+        results[policy] = (miss, retimings, _peak(np.array(acc)))
+    miss, retimings, peak = results["retime"]
+    assert miss < 1e-6 and 1 <= retimings <= 10  # measured 2e-9 and 3
+    assert peak < 1.1 * results["retime"][2] and peak < results["paper"][2] / 5
+    assert results["paper"][0] > 1e-2  # measured 32 mm
+
+
+def test_via_points_not_yet_passed_are_kept_across_a_retiming() -> None:
+    demo = demos.load("comp_scalings")
+    n = demo.y.shape[0]
+    past = demo.y[[n // 4]]
+    future = demo.y[[int(0.97 * n)]] + np.array([0.0, 0.005, 0.0])
+    offset = _offset("comp_scalings", 0.05)
+    via = {"past": (past, np.array([0.25])), "future": (future, np.array([0.97]))}
+    v, _, ys, _ = _run("comp_scalings", 0.93, offset, via=via)
+    assert set(v.via_point_groups) == {"past", "future"}
+    assert v.via_point_phases["past"].size == 0  # passed before the move: dropped
+    assert v.via_point_phases["future"] == pytest.approx([(0.97 - 0.93) / 0.07], abs=0.01)
+    assert np.min(np.linalg.norm(ys - future, axis=1)) < 2e-3  # soft (ε_v), as early groups
+    assert np.linalg.norm(ys[-1] - demo.goal - offset) < 1e-6
+    v.clear_via_points("past")  # an emptied group is removed without a batch
+    v.clear_via_points("future")
+    v.step(DT)
+    assert v.via_point_groups == ()
+
+
+def test_recursive_weights_equal_the_batch_solution_after_a_retiming() -> None:
+    """Theorem 2 holds for the re-timed execution, from its own prior (W_r, P_0)."""
+    offset = _offset("vp")
+    v, *_ = _run("vp", 1.0, offset, hold=0.5, record_constraints=True)
+    W_r, P0 = v.constraint_prior
+    Wb = batch_solution(W_r, P0, *v.active_constraints())
+    assert np.abs(v.weights - Wb).max() <= 1e-6 * np.abs(Wb).max()
+
+
+def test_reverse_after_a_retiming_is_refused_and_paper_policy_reverses() -> None:
+    offset = _offset("vp")
+    v, *_ = _run("vp", 1.0, offset, hold=0.5)
+    with pytest.raises(RuntimeError, match="re-timed late goal move"):
+        v.reverse()
+    w, *_ = _run("vp", 1.0, offset, hold=0.5, late_goal="paper")
+    w.reverse()
+    assert w.step(DT).s < 1.0
+
+
+def test_warm_start_after_a_retiming_uses_the_whole_motion() -> None:
+    demo = demos.load("vp")
+    T = float(demo.t[-1] - demo.t[0])
+    v, *_ = _run("vp", 1.0, _offset("vp"), hold=0.5, warm_start=True)
+    whole = v._W_whole
+    assert whole is not None
+    v.start(demo.y0, demo.goal, T)
+    assert v.constraint_prior[0] == pytest.approx(whole)
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"late_goal": "later"}, "late_goal must be 'retime' or 'paper'"),
+        ({"late_goal_tol": 0.0}, "late_goal_tol must be a finite number > 0"),
+        ({"late_goal_tol": float("nan")}, "late_goal_tol must be a finite number > 0"),
+    ],
+)
+def test_bad_late_goal_parameters_are_refused(params: dict[str, object], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        DMPPlusPlus(**params)  # type: ignore[arg-type]
+
+
+@settings(max_examples=6, deadline=None)
+@given(
+    move_at=st.floats(0.85, 1.6),
+    angle=st.floats(0.0, 2 * np.pi),
+    size=st.floats(0.01, 0.15),
+)
+def test_any_late_move_is_reached_within_the_demonstrated_acceleration(
+    move_at: float, angle: float, size: float
+) -> None:
+    demo = demos.load("vp")
+    offset = size * np.array([np.cos(angle), np.sin(angle)])
+    v, _, ys, accs = _run("vp", move_at, offset)
+    # within late_goal_tol (1e-4): a move the paper's update follows to that accuracy is
+    # left to it
+    assert np.linalg.norm(ys[-1] - demo.goal - offset) < 1e-4
+    assert _peak(accs) <= 1.15 * v._a_ref  # measured up to 1.07x

@@ -1,0 +1,284 @@
+"""DMP++ goal moves the paper's update cannot follow: a re-timed remainder (docs/method.md §5.13).
+
+The paper's goal update (§5.9) replaces the value of the final-position
+constraint.  Late in the motion the current-state constraints accumulated near
+``s = 1`` pin the reference there: the replacement then moves the reference's
+end only by the fraction ``f = phi(1)^T P phi(1) / eps_f`` of the requested
+change, and what it does move it moves through a short stretch of phase,
+with a large jump of the commanded acceleration.  After the end (``s = 1``) ``f``
+tends to 0 and the goal is no longer followed at all.
+
+The ``"retime"`` policy of :class:`~dmpbench.variants.dmp_pp.DMPPlusPlus`
+predicts both effects before applying the update (:func:`paper_update_effect`)
+and, when the update would leave the goal missed or jolt the acceleration,
+re-times the rest of the motion instead: the part of the current reference
+not yet executed, ``s in [s_now, 1]``, becomes the prior reference of a new
+execution over the whole phase ``[0, 1]`` (:func:`remainder_weights`), which
+starts from the current state and ends at the new goal, with a duration long
+enough to keep its peak acceleration within the demonstrated one
+(:func:`retime_duration`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from .kernels import GaussianBasis, least_squares_weights
+from .rls import rls_update
+from .validation import FloatArray
+
+#: One batch of constraints ``(H (N, m), Z (m, n), r (m,))`` for :func:`~.rls.rls_update`.
+Batch = tuple[FloatArray, FloatArray, FloatArray]
+
+#: The two late-goal policies of DMP++: re-time the remainder, or the paper's update only.
+LATE_GOAL_POLICIES = ("retime", "paper")
+
+
+#: A goal update that would take the reference's peak acceleration (or the commanded
+#: acceleration's jump) above this multiple of the reference's own peak is re-timed.
+ACCELERATION_MARGIN = 1.5
+
+
+class UpdateEffect(NamedTuple):
+    """What the paper's final-position replacement would do (:func:`paper_update_effect`).
+
+    Attributes
+    ----------
+    Ph : numpy.ndarray, shape (N,)
+        ``P phi(1)`` (reused by the replacement itself).
+    miss : float
+        Distance (task space) left between the reference's end and the new goal.
+    jump : float
+        Norm of the change of the commanded acceleration at the current state.
+    peak_before, peak_after : float
+        Peak reference acceleration over the rest of the motion before and after.
+    """
+
+    Ph: FloatArray
+    miss: float
+    jump: float
+    peak_before: float
+    peak_after: float
+
+    def needs_retiming(self, tol: float, a_ref: float) -> bool:
+        """Whether the update misses the goal by more than ``tol`` or jolts the acceleration.
+
+        Jolts: the commanded acceleration jumps by more than ``ACCELERATION_MARGIN *
+        a_ref``, or the update raises the reference's peak acceleration over the rest
+        of the motion above that bound.
+        """
+        bound = ACCELERATION_MARGIN * a_ref
+        return (
+            self.miss > tol
+            or self.jump > bound
+            or (self.peak_after > bound and self.peak_after > self.peak_before)
+        )
+
+
+def paper_update_effect(
+    W: FloatArray,
+    P: FloatArray,
+    phi1: FloatArray,
+    goal_w: FloatArray,
+    dz: FloatArray,
+    eps_final: float,
+    accel_row: FloatArray,
+    ddphi_rest: FloatArray,
+    KsT: FloatArray | None,
+) -> UpdateEffect:
+    """Predict the final-position replacement ``W += P phi(1) dz^T / eps_f`` without applying it.
+
+    Parameters
+    ----------
+    W, P : numpy.ndarray
+        Current weights (N, n) and inverse information matrix (N, N).
+    phi1 : numpy.ndarray, shape (N,)
+        Kernels at ``s = 1``.
+    goal_w : numpy.ndarray, shape (n,)
+        The new goal in weight space.
+    dz : numpy.ndarray, shape (n,)
+        Change of the constraint's value (new minus old goal, weight space).
+    eps_final : float
+        ε of the final-position constraint.
+    accel_row : numpy.ndarray, shape (N,)
+        ``c^T [phi; phi'; phi'']`` of eq. (1) at the current state: the commanded
+        acceleration is ``accel_row^T W`` (before ``K_s``) plus terms that do not
+        depend on ``W``.
+    ddphi_rest : numpy.ndarray, shape (M, N)
+        Rows whose products with ``W`` are the reference's accelerations over the
+        rest of the motion (``phi'' sdot^2`` on its phases, and the phase tail's
+        braking at ``s = 1``).
+    KsT : numpy.ndarray or None
+        ``K_s^T`` (None for ``K_s = I``).
+
+    Returns
+    -------
+    UpdateEffect
+        ``P phi(1)``, the predicted goal miss, acceleration jump and peaks.
+    """
+    Ph = P @ phi1
+    step = dz / eps_final
+    end_w = phi1 @ W + (phi1 @ Ph) * step
+    miss_w = goal_w - end_w
+    jump_w = (accel_row @ Ph) * step
+    before = ddphi_rest @ W
+    after = before + np.outer(ddphi_rest @ Ph, step)
+    if KsT is not None:
+        miss_w, jump_w = miss_w @ KsT, jump_w @ KsT
+        before, after = before @ KsT, after @ KsT
+    return UpdateEffect(
+        Ph,
+        float(np.linalg.norm(miss_w)),
+        float(np.linalg.norm(jump_w)),
+        _peak_norm(before),
+        _peak_norm(after),
+    )
+
+
+def _peak_norm(A: FloatArray) -> float:
+    """Largest row norm of ``A`` (0 for no rows)."""
+    return float(np.sqrt((A * A).sum(axis=1).max())) if A.shape[0] else 0.0
+
+
+def remainder_weights(
+    basis: GaussianBasis, W: FloatArray, s_from: float, grid: FloatArray
+) -> FloatArray:
+    """Weights whose reference on ``[0, 1]`` is the current one on ``[s_from, 1]``, stretched.
+
+    ``W_r = argmin sum_j || W_r^T phi(sigma_j) - W^T phi(s_from + sigma_j (1 - s_from)) ||^2``
+    on the phases ``grid`` (least squares, as the training of docs/method.md §1).  For
+    ``s_from = 1`` the remainder is the constant end point.
+
+    Parameters
+    ----------
+    basis : GaussianBasis
+        The kernels.
+    W : numpy.ndarray, shape (N, n)
+        Current weights.
+    s_from : float
+        Phase the remainder starts at, in [0, 1].
+    grid : numpy.ndarray, shape (M,)
+        Phases ``sigma_j`` in [0, 1] of the fit.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, n)
+        ``W_r``.
+    """
+    targets = basis.values(s_from + grid * (1.0 - s_from)) @ W
+    return least_squares_weights(basis.values(grid), targets)
+
+
+def peak_acceleration(ddphi_grid: FloatArray, W: FloatArray, KsT: FloatArray | None) -> float:
+    """``max_j || K_s W^T phi''(s_j) ||``: the reference's peak acceleration per unit phase speed².
+
+    Multiplied by ``sdot^2 = 1/T^2`` it is the peak acceleration of a reference
+    run at constant phase speed over ``T`` seconds.
+    """
+    A = ddphi_grid @ W
+    return _peak_norm(A if KsT is None else A @ KsT)
+
+
+def retime_duration(
+    peak_at: Callable[[float], float],
+    t_left: float,
+    t_max: float,
+    a_max: float,
+    iterations: int = 6,
+) -> float:
+    """The shortest duration (from ``t_left`` up to ``t_max``) whose plan keeps ``a_max``.
+
+    ``peak_at(T)`` is the plan's peak phase acceleration (:func:`peak_acceleration`)
+    for a remainder of ``T`` seconds, so ``peak_at(T) / T^2`` is its peak
+    acceleration in time.  Starting from ``t_left`` (the nominal time left, or a
+    tenth of ``t_max`` after the end), ``T`` is scaled by ``sqrt(peak / a_max)``
+    until the plan keeps the bound (the phase-domain plan depends on ``T`` only
+    through the initial velocity and acceleration, so this converges in a few
+    rounds; it stops after ``iterations`` and never exceeds ``t_max``).
+
+    Parameters
+    ----------
+    peak_at : callable
+        ``T -> peak phase acceleration`` of the plan made for ``T``.
+    t_left : float
+        Nominal time left of the current motion (0 after its end).
+    t_max : float
+        Longest duration accepted (the whole motion's).
+    a_max : float
+        Acceleration bound (the reference's own peak at start).
+    iterations : int
+        Most rounds of the scaling.
+
+    Returns
+    -------
+    float
+        The remainder's duration in seconds.
+    """
+    T = min(max(t_left, 0.1 * t_max), t_max)
+    for _ in range(iterations):
+        ratio = peak_at(T) / (T * T * a_max)
+        if ratio <= 1.0 + 1e-9 or T >= t_max:
+            break
+        T = min(T * math.sqrt(ratio) * 1.02, t_max)  # 2 % margin: the plan shifts with T
+    return T
+
+
+def plan_remainder(
+    basis: GaussianBasis,
+    W: FloatArray,
+    P0: FloatArray,
+    s_now: float,
+    grid: FloatArray,
+    endpoints: Callable[[float], Batch],
+    via: list[Batch],
+    ddphi_grid: FloatArray,
+    KsT: FloatArray | None,
+    timing: tuple[float, float, float],
+) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    """The re-timed remainder of a DMP++ motion (docs/method.md §5.13).
+
+    Parameters
+    ----------
+    basis, W, P0 : GaussianBasis, numpy.ndarray, numpy.ndarray
+        Kernels, current weights and the prior ``P_0``.
+    s_now : float
+        Current phase (clamped to [0, 1]).
+    grid : numpy.ndarray
+        Phases of the remainder's fit (:func:`remainder_weights`).
+    endpoints : callable
+        ``sdot -> batch`` of the init constraints (current state at 0, goal at 1)
+        for a phase speed ``sdot``.
+    via : list of batches
+        The via-point constraints not yet passed, at their mapped phases.
+    ddphi_grid : numpy.ndarray, shape (M, N)
+        ``phi''`` on the prior grid (for the plan's peak acceleration).
+    KsT : numpy.ndarray or None
+        ``K_s^T`` (None for ``K_s = I``).
+    timing : tuple of float
+        ``(t_left, t_max, a_ref)`` of :func:`retime_duration`.
+
+    Returns
+    -------
+    tuple
+        ``(W_r, W, P, T)``: the remainder's prior weights, the weights and ``P``
+        after its constraints, and its duration.
+    """
+    W_r = remainder_weights(basis, W, min(max(s_now, 0.0), 1.0), grid)
+
+    def plan(T: float) -> tuple[FloatArray, FloatArray]:
+        Wp, Pp = W_r.copy(), P0.copy()
+        rls_update(Wp, Pp, *endpoints(1.0 / T))
+        for batch in via:
+            rls_update(Wp, Pp, *batch)
+        return Wp, Pp
+
+    t_left, t_max, a_ref = timing
+    T = retime_duration(
+        lambda T: peak_acceleration(ddphi_grid, plan(T)[0], KsT), t_left, t_max, a_ref
+    )
+    W_new, P_new = plan(T)
+    return W_r, W_new, P_new, T
