@@ -181,6 +181,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``dmpbench`` with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # the command as typed, for the run history of `dmpbench run` (meta.json)
+    args._argv = ["dmpbench", *(sys.argv[1:] if argv is None else argv)]
     try:
         return int(args._run(args) or 0)
     except (CLIError, ValueError, KeyError, OSError) as exc:  # OSError: a file, full disk

@@ -69,11 +69,13 @@ def sweep(
     overwrite: bool = False,
     cell_timeout: float | None = None,
     allow_failed: bool = False,
+    command: list[str] | None = None,
 ) -> int:
     """Run ``scenario_names`` x ``variant_names`` into ``out``; report failed cells on stderr.
 
     Returns :data:`EXIT_FAILED_CELLS` when cells failed or timed out and not
-    ``allow_failed``, else 0.
+    ``allow_failed``, else 0.  ``command`` is recorded in the run history
+    (default ``sys.argv``).
     """
     from functools import partial
 
@@ -101,6 +103,7 @@ def sweep(
             metric_names=metric_names,
             overwrite=overwrite,
             cell_timeout=cell_timeout,
+            command=command,
         )
     finally:
         pool.close()

@@ -32,7 +32,7 @@ from typing import Any
 import pandas as pd
 
 from ..metrics.registry import is_timing
-from ..scenarios import store
+from ..scenarios import history, store
 from ..scenarios.run import open_run
 from ..scenarios.store import META_FILE, RESULTS_FILE
 from .figures import FigureResult, write_figures
@@ -179,7 +179,9 @@ def validate_run(run_dir: str | Path, df: pd.DataFrame, meta: dict[str, Any]) ->
     cell files carry checksums, the number of metric rows).  Checked: every
     cell of the record has its rows in ``results.csv`` (as many as recorded),
     ``results.csv`` holds no cell the record lacks, and every cell that ran
-    (``ok``, with trajectory rows) has its trajectory file.  Values are
+    (``ok``, with trajectory rows) has its trajectory file, and the last
+    sweep of the run history finished (a killed or failed one is a problem:
+    the files show the directory as it left it).  Values are
     checked while reading (:func:`dmpbench.scenarios.store.read_results_file`:
     a value that is not a number is an error).
 
@@ -197,6 +199,12 @@ def validate_run(run_dir: str | Path, df: pd.DataFrame, meta: dict[str, Any]) ->
             (str(s), str(v)): int(n) for s, v, n in zip(level(0), level(1), sizes, strict=True)
         }
     problems = []
+    runs, _ = history.read_history(meta)
+    last = history.unfinished(runs)
+    if last is not None:
+        problems.append(
+            f"{history.describe_unfinished(last)} (this shows the directory as the sweep left it)"
+        )
     for rec in cells.values():
         sc, v = str(rec.get("scenario")), str(rec.get("variant"))
         have = int(counts.get((sc, v), 0))
@@ -263,6 +271,10 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
 
     run = Path(run_dir)
     out = Path(out_dir)
+    last = open_run(run).unfinished if (run / META_FILE).is_file() else None
+    if last is not None and not (run / RESULTS_FILE).is_file():
+        why = history.describe_unfinished(last)
+        raise IncompleteRunError(f"{run} has no results.csv yet: {why}")
     df = read_results(run)
     data = open_run(run)  # FileNotFoundError without meta.json
     meta = data.meta

@@ -1,13 +1,15 @@
-"""Where the cells of a sweep run: local processes (joblib) or a Dask cluster.
+"""Where the cells of a sweep run: local worker processes or a Dask cluster.
 
 An executor maps a picklable function over the sweep's cells and yields the
 results as they finish, in any order.  Cells are computed without touching the
-file system (:func:`dmpbench.scenarios.sweep.compute_cell`) and written by the process
+file system (:func:`dmpbench.scenarios.compute.compute_cell`) and written by the process
 that drives the sweep, so a cluster needs no shared disk and the results do
 not depend on the executor.
 
-* :class:`LocalExecutor` -- ``jobs`` worker processes with joblib (``1`` runs
-  in-process; ``-1`` uses all cores; never more processes than items or CPUs).
+* :class:`LocalExecutor` -- ``jobs`` local worker processes (``-1`` uses all
+  cores; never more processes than items or CPUs).  The sweep runs its cells
+  in killable worker processes of its own (:mod:`dmpbench.scenarios.workers`);
+  :meth:`LocalExecutor.map_unordered` maps any function with joblib.
 * :class:`DaskExecutor` -- a ``dask.distributed`` scheduler given by address
   (``tcp://host:8786``) or an existing ``Client``.  Workers need dmpbench
   installed (``pip install 'dmpbench[dask]'``) and, for ``--plugin`` files, the

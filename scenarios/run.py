@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..variants import Demo, Trajectory
+from . import history as _history
 from .scenario import Scenario
 from .serial import scenario_from_dict
 from .store import (
@@ -107,6 +108,11 @@ class Run:
         The stored scenario definitions, rebuilt, in run order.
     variants : list of str
         The run's variants, in order.
+    history : list of dict
+        ``meta.json``'s ``runs``: one entry per sweep into the directory,
+        oldest first, each with its ``status`` (``running``, ``finished``,
+        ``interrupted``, ``failed``; entries of a dmpbench before the field
+        read as ``finished``); docs/run-directory.md §1.5.
 
     Raises
     ------
@@ -125,7 +131,17 @@ class Run:
             name: scenario_from_dict(sc) for name, sc in meta.get("scenarios", {}).items()
         }
         self.variants: list[str] = list(meta.get("variants", {}))
+        entries, _problem = _history.read_history(meta)
+        self.history: list[dict[str, Any]] = [
+            {**e, "status": _history.status_of(e)} for e in entries
+        ]
         self._results: pd.DataFrame | None = None
+
+    @property
+    def unfinished(self) -> dict[str, Any] | None:
+        """The last sweep's history entry if it did not finish (killed, stopped, failed or
+        still running), else None: the directory then shows the run before it."""
+        return _history.unfinished(self.history)
 
     def has(self, scenario: str) -> bool:
         """True if ``scenario`` is part of the run."""

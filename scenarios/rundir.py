@@ -165,6 +165,10 @@ class RunLock:
             return "holder unknown"
         return f"pid {info.get('pid')} on host {info.get('host')}, started {info.get('started')}"
 
+    def fileno(self) -> int | None:
+        """The lock's file descriptor (None once released); forked workers close their copy."""
+        return self._fd
+
     def release(self) -> None:
         """Release the lock (the file stays: removing it would race with a new holder)."""
         if self._fd is not None:

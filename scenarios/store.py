@@ -445,13 +445,18 @@ def write_meta(
     scenarios: Sequence[Scenario],
     variants: Mapping[str, Mapping[str, Any]],
     records: Sequence[Mapping[str, Any]],
+    started: str | None = None,
 ) -> None:
-    """Write ``meta.json`` (provenance, run records, scenario definitions, per-cell status)."""
+    """Write ``meta.json`` (provenance, run history, scenario definitions, per-cell status).
+
+    ``started`` is when the cells began (default: the first run's start);
+    ``finished`` is the last run's end (null while it runs).
+    """
     meta = {
         "code": dict(code),
         "packages": dict(packages),
         "machine": dict(machine),
-        "started": runs[0]["started"],
+        "started": started if started is not None else runs[0]["started"],
         "finished": runs[-1]["finished"],
         "runs": [dict(r) for r in runs],
         "scenarios": {sc.name: scenario_to_dict(sc) for sc in scenarios},

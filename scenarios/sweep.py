@@ -10,191 +10,51 @@ whose own definition changed; a finished cell computed with another metric
 list, dmpbench version or code (:func:`dmpbench.scenarios.provenance.code_state`)
 makes it refuse with a ``ValueError`` naming the difference, so one run
 directory never mixes code states.
+
+Every sweep appends an entry to the directory's run history
+(:mod:`dmpbench.scenarios.history`) at its start and closes it at its end, so
+a killed sweep stays on record.  Local cells run in worker processes that the
+sweep kills at a cell's time limit when the cell ignores its in-process
+watchdog (:mod:`dmpbench.scenarios.workers`); on other executors (Dask) the
+limit is not enforced, and the sweep says so when it starts.  The cell itself
+is computed by :mod:`dmpbench.scenarios.compute` (re-exported here).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import datetime as _dt
-import math
 import os
-import signal
 import sys
-import threading
-import time
-import warnings
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .. import variants
-from ..plugins import PLUGIN_FILES_ENV, load_plugin_file
-from ..variants import Trajectory
-from . import provenance, rundir
+from . import history, provenance, rundir
 from . import store as st
-from .cell import run_cell
+from .compute import (
+    FAILED_STATUSES,
+    CellOutput,
+    CellSpec,
+    Evaluator,
+    compute_cell,
+    default_cell_timeout,
+    now,
+)
 from .executors import Executor, LocalExecutor
-from .scenario import CellResult, Scenario
+from .scenario import Scenario
 from .scenario import get as get_scenario
-from .serial import jsonable
+from .workers import run_cells
 
-#: ``evaluate(cell) -> [(metric, value, note), ...]``, injected by the caller.
-Evaluator = Callable[[CellResult], list[tuple[str, float, str]]]
-
-
-@dataclasses.dataclass(frozen=True)
-class CellSpec:
-    """One cell of a sweep."""
-
-    scenario: Scenario
-    variant: str
-    extra_params: Mapping[str, Any] = dataclasses.field(default_factory=dict)
-    #: Metric names the sweep evaluates (None: not declared by the caller).
-    metrics: tuple[str, ...] | None = None
-    #: dmpbench version computing the cell.
-    version: str = dataclasses.field(default_factory=lambda: provenance.package_version())
-    #: :attr:`~dmpbench.scenarios.provenance.CodeState.id` of the sources computing it.
-    code: str | None = None
-    #: Time limit [s] of the cell (None: none); not part of the fingerprint.
-    timeout: float | None = None
-    #: ``--plugin`` files loaded by the process that made the spec; a worker loads them
-    #: before running the cell (a reused worker process predates the environment variable).
-    plugin_files: tuple[str, ...] = dataclasses.field(default_factory=lambda: _plugin_files())
-
-    @property
-    def key(self) -> str:
-        """File stem ``<scenario>__<variant>``."""
-        return st.cell_key(self.scenario.name, self.variant)
-
-    @property
-    def fingerprint(self) -> str:
-        """:func:`dmpbench.scenarios.store.fingerprint` of the cell."""
-        return st.fingerprint(
-            self.scenario, self.variant, self.extra_params, self.metrics, self.version, self.code
-        )
-
-
-def _plugin_files() -> tuple[str, ...]:
-    return tuple(f for f in os.environ.get(PLUGIN_FILES_ENV, "").split(os.pathsep) if f)
-
-
-@dataclasses.dataclass
-class CellOutput:
-    """Everything a finished cell produced, computed without touching the disk."""
-
-    record: dict[str, Any]
-    rows: list[tuple[str, float, str]]
-    trajectory: Trajectory | None
-    step_times: np.ndarray
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-
-
-#: Cell statuses that are failures (a run with such cells exits non-zero in the CLI).
-FAILED_STATUSES = frozenset({"failed", "timed_out"})
-
-
-def default_cell_timeout(scenario: Scenario) -> float:
-    """The default time limit [s] of a cell of ``scenario``.
-
-    60 s plus 10 ms per control step of three times the commanded duration
-    (30 s when the scenario takes the demo's): ample for every built-in cell
-    (the slowest paper cell, the MPC, takes about 2 s), small enough that a
-    variant that never returns does not hold a sweep for long.
-    """
-    duration = scenario.duration if scenario.duration is not None else 30.0
-    return 60.0 + 0.01 * math.ceil(3.0 * duration / scenario.dt)
-
-
-class CellTimeout(BaseException):
-    """Raised inside a cell by its watchdog (a BaseException: variants' handlers miss it)."""
-
-
-def _on_alarm(_signum: int, _frame: Any) -> None:
-    raise CellTimeout
-
-
-def _run_limited(spec: CellSpec) -> tuple[CellResult, float]:
-    """``run_cell`` under a ``SIGALRM`` watchdog of ``spec.timeout`` seconds."""
-    limit = spec.timeout
-    t0 = time.perf_counter()
-    usable = (
-        limit is not None
-        and hasattr(signal, "setitimer")
-        and threading.current_thread() is threading.main_thread()
-    )
-    if not usable:
-        if limit is not None:  # e.g. a dask worker thread: SIGALRM only reaches the main thread
-            warnings.warn(
-                f"cell {spec.key}: the {limit:g} s time limit is not enforced outside the "
-                "main thread (SIGALRM watchdog)",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-        cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
-        return cell, time.perf_counter() - t0
-    previous = signal.signal(signal.SIGALRM, _on_alarm)
-    try:
-        signal.setitimer(signal.ITIMER_REAL, float(limit))  # type: ignore[arg-type]
-        try:
-            cell = run_cell(spec.scenario, spec.variant, spec.extra_params)
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-    except CellTimeout:
-        params = spec.scenario.params_for(spec.variant)
-        params.update(spec.extra_params)
-        cell = CellResult(
-            spec.scenario,
-            spec.variant,
-            None,  # type: ignore[arg-type]
-            None,
-            np.empty(0),
-            params=params,
-            status="timed_out",
-            note=f"timed out: stopped after the cell time limit of {limit:g} s (--cell-timeout)",
-            info={"timeout": limit},
-        )
-    finally:
-        signal.signal(signal.SIGALRM, previous)
-    return cell, time.perf_counter() - t0
-
-
-def compute_cell(spec: CellSpec, evaluate: Evaluator | None = None) -> CellOutput:
-    """Run one cell and evaluate it; pure (no files), so it runs on any worker.
-
-    A cell running longer than ``spec.timeout`` is stopped by a ``SIGALRM``
-    watchdog (in the worker's main thread, where joblib's and the in-process
-    executor's cells run) and comes back with status ``timed_out``.
-    """
-    for path in spec.plugin_files:
-        load_plugin_file(path)  # once per process; a no-op where it is loaded already
-    cell, wall = _run_limited(spec)
-    rows = [
-        (m, float(val), note or (st.NAN_NOTE if math.isnan(float(val)) else ""))
-        for m, val, note in (evaluate(cell) if evaluate is not None else [])
-    ]
-    record = {
-        "scenario": spec.scenario.name,
-        "variant": spec.variant,
-        "status": cell.status,
-        "note": cell.note,
-        "fingerprint": spec.fingerprint,
-        "metrics": None if spec.metrics is None else list(spec.metrics),
-        "package_version": spec.version,
-        "code": spec.code,
-        "params": jsonable(cell.params),
-        "extra_params": jsonable(spec.extra_params),
-        "n_states": 0 if cell.trajectory is None else len(cell.trajectory),
-        "cell_wall_time": wall,
-        "finished": _now(),
-        "info": jsonable(cell.info),
-    }
-    return CellOutput(record, rows, cell.trajectory, cell.step_times)
+__all__ = [
+    "FAILED_STATUSES",
+    "CellOutput",
+    "CellSpec",
+    "Evaluator",
+    "compute_cell",
+    "default_cell_timeout",
+    "run_sweep",
+]
 
 
 # --------------------------------------------------------------------------- #
@@ -340,6 +200,7 @@ def run_sweep(
     metric_names: Sequence[str] | None = None,
     overwrite: bool = True,
     cell_timeout: float | None = None,
+    command: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every (scenario, variant) cell and write the run directory.
 
@@ -352,8 +213,9 @@ def run_sweep(
     out_dir : path
         Run directory (created; its format is ``docs/run-directory.md``).
     jobs : int
-        Worker processes (joblib; ``-1`` = all cores).  Results do not depend
-        on it.
+        Worker processes (``-1`` = all cores; never more than cells or CPUs).
+        Results do not depend on it.  Even ``1`` computes the cells in a
+        (forked) worker process, so that a cell over its limit can be killed.
     resume : bool
         Keep finished cells of a previous (interrupted) sweep in ``out_dir``
         and compute only the others (and those whose definition changed).
@@ -379,11 +241,17 @@ def run_sweep(
         (the command line passes ``--overwrite``; default True).  Whatever it
         is, dmpbench writes only into a new or empty directory or a
         directory holding its marker file, deletes only files it writes, and
-        holds an exclusive lock on the directory while the sweep runs.
+        holds an exclusive lock on the directory while the sweep runs.  The
+        run history in ``meta.json`` is kept either way.
     cell_timeout : float, optional
         Time limit of every cell [s]; default :func:`default_cell_timeout` of
         the cell's scenario.  A cell over it is stopped and recorded with
-        status ``timed_out``; the sweep goes on.
+        status ``timed_out``; the sweep goes on.  With the local executor a
+        cell that ignores the ``SIGALRM`` watchdog has its worker process
+        killed shortly after (:data:`dmpbench.scenarios.workers.GRACE`); other
+        executors do not enforce it (a warning on stderr says so).
+    command : sequence of str, optional
+        The command recorded in the run history (``argv``; default ``sys.argv``).
 
     Returns
     -------
@@ -400,8 +268,6 @@ def run_sweep(
         a directory that is not a run directory, a run directory without
         ``resume``/``overwrite``, or one another process is writing.
     """
-    from tqdm import tqdm
-
     if executor is None:
         executor = LocalExecutor(jobs)
     scs = _resolve_scenarios(scenarios)
@@ -415,130 +281,209 @@ def run_sweep(
     out = Path(out_dir)
     rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # before creating anything
     out.mkdir(parents=True, exist_ok=True)
-    with rundir.RunLock(out):
+    with rundir.RunLock(out) as lock:
         rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # again, owning it
-        return _sweep_locked(
-            out,
-            scs,
-            names,
-            extra,
-            metrics,
-            version,
-            code,
-            resume,
-            evaluate,
-            progress,
-            executor,
-            cell_timeout,
-            tqdm,
-        )
+        specs = [
+            CellSpec(
+                sc,
+                v,
+                extra.get(v, {}),
+                metrics,
+                version,
+                code.id,
+                default_cell_timeout(sc) if cell_timeout is None else cell_timeout,
+            )
+            for sc in scs
+            for v in names
+        ]
+        sweep = _Sweep(out, specs, scs, names, code, resume, executor, lock.fileno())
+        sweep.command = list(sys.argv if command is None else command)
+        return sweep.run(evaluate, progress)
 
 
-def _sweep_locked(
-    out: Path,
-    scs: list[Scenario],
-    names: list[str],
-    extra: dict[str, dict[str, Any]],
-    metrics: tuple[str, ...] | None,
-    version: str,
-    code: provenance.CodeState,
-    resume: bool,
-    evaluate: Evaluator | None,
-    progress: bool,
-    executor: Executor,
-    cell_timeout: float | None,
-    tqdm: Any,
-) -> list[dict[str, Any]]:
-    started = _now()
-    if resume:
-        rundir.remove_torn_writes(out)
-    else:
-        rundir.clear_outputs(out)
-    specs = [
-        CellSpec(
-            sc,
-            v,
-            extra.get(v, {}),
-            metrics,
-            version,
-            code.id,
-            default_cell_timeout(sc) if cell_timeout is None else cell_timeout,
+class _Sweep:
+    """One sweep holding the directory's lock: its history entry, cells and ``meta.json``."""
+
+    def __init__(
+        self,
+        out: Path,
+        specs: list[CellSpec],
+        scs: list[Scenario],
+        names: list[str],
+        code: provenance.CodeState,
+        resume: bool,
+        executor: Executor,
+        lock_fd: int | None,
+    ) -> None:
+        self.out, self.specs, self.scs, self.names = out, specs, scs, names
+        self.code, self.resume, self.executor, self.lock_fd = code, resume, executor, lock_fd
+        self.records: dict[str, dict[str, Any]] = {}
+        self.invalid: dict[str, str] = {}
+        self.computed: list[dict[str, Any]] = []
+        self.command: list[str] = list(sys.argv)
+
+    def _meta(self, runs: list[dict[str, Any]], records: Sequence[Mapping[str, Any]]) -> None:
+        st.write_meta(
+            self.out,
+            code=provenance.code_version(self.code),
+            packages=provenance.package_versions(),
+            machine=provenance.machine_info(),
+            runs=runs,
+            scenarios=self.scs,
+            variants={
+                v: {
+                    "label": variants.get(v).label,
+                    "capabilities": sorted(variants.get(v).capabilities),
+                }
+                for v in self.names
+            },
+            records=records,
+            started=history.first_start(runs),
         )
-        for sc in scs
-        for v in names
-    ]
-    records: dict[str, dict[str, Any]] = {}
-    invalid: dict[str, str] = {}
-    if resume:
-        stored = st.read_json(out / st.CODE_FILE)
-        old_code = provenance.CodeState.from_dict(stored) if stored else None
-        for spec in specs:
-            rec = _load_record(out, spec, old_code, code, invalid)
-            if rec is not None:
-                records[spec.key] = rec
-    for key, problem in invalid.items():
-        print(f"dmpbench: cell {key} is invalid ({problem}): recomputing it", file=sys.stderr)
-    rundir.write_marker(out)
-    st.write_json(out / st.CODE_FILE, code.to_dict())
-    todo = [s for s in specs if s.key not in records]
-    if isinstance(executor, LocalExecutor):
-        workers = executor.workers_for(len(todo))
-        if executor.jobs > 1 and workers < executor.jobs:
+
+    def _open_history(self, started: str) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
+        """The directory's history with stale entries closed, and its ``meta.json`` (if read)."""
+        path = self.out / st.META_FILE
+        meta = st.read_json(path) if path.is_file() else None
+        runs, problem = history.read_history(meta)
+        if path.is_file() and meta is None:
+            problem = "it is not readable JSON"
+        if problem:
             print(
-                f"dmpbench: --jobs {executor.jobs} capped to {workers} worker process(es) "
+                f"dmpbench: warning: {path}: {problem}; its run history is kept only in part",
+                file=sys.stderr,
+            )
+        history.close_stale(runs, self.out, started)
+        return runs, meta
+
+    def run(self, evaluate: Evaluator | None, progress: bool) -> list[dict[str, Any]]:
+        """Compute the cells that are not finished and write the directory."""
+        started = now()
+        out = self.out
+        runs, meta = self._open_history(started)
+        had_run = meta is not None or rundir.is_run_dir(out)
+        mode = "resume" if self.resume else ("overwrite" if had_run else "fresh")
+        if self.resume:
+            rundir.remove_torn_writes(out)
+        else:
+            rundir.clear_outputs(out)
+            meta = None
+        if self.resume:
+            stored = st.read_json(out / st.CODE_FILE)
+            old_code = provenance.CodeState.from_dict(stored) if stored else None
+            for spec in self.specs:
+                rec = _load_record(out, spec, old_code, self.code, self.invalid)
+                if rec is not None:
+                    self.records[spec.key] = rec
+        for key, problem in self.invalid.items():
+            print(f"dmpbench: cell {key} is invalid ({problem}): recomputing it", file=sys.stderr)
+        rundir.write_marker(out)
+        st.write_json(out / st.CODE_FILE, self.code.to_dict())
+        entry = history.new_entry(
+            mode=mode,
+            started=started,
+            executor=self.executor.describe(),
+            version=self.specs[0].version,
+            code=provenance.code_version(self.code),
+            n_cells=len(self.specs),
+        )
+        entry["argv"] = self.command
+        entry["cells"].update(reused=len(self.records), invalid=len(self.invalid))
+        if self.invalid:
+            entry["invalid_cells"] = dict(self.invalid)
+        runs.append(entry)
+        self._write_running(runs, meta)
+        try:
+            self._compute(entry["id"], evaluate, progress)
+        except BaseException as exc:
+            status = history.FAILED if isinstance(exc, Exception) else history.INTERRUPTED
+            self._finish(entry, status, f"{type(exc).__name__}: {exc}")
+            try:
+                self._write_running(runs, meta)
+            except OSError:
+                pass  # e.g. the full disk that stopped the sweep: the entry stays "running"
+            raise
+        ordered = [self.records[s.key] for s in self.specs]
+        st.assemble_results(out, [s.key for s in self.specs])
+        self._finish(entry, history.FINISHED)
+        self._meta(runs, ordered)
+        return ordered
+
+    def _write_running(self, runs: list[dict[str, Any]], meta: dict[str, Any] | None) -> None:
+        """``meta.json`` while the sweep runs: the history with its entry, the rest as it was
+        (the cells of the earlier run, which ``results.csv`` still holds), or no cells yet."""
+        if meta is None:
+            self._meta(runs, [])
+        else:
+            st.write_json(self.out / st.META_FILE, {**meta, "runs": runs})
+
+    def _finish(self, entry: dict[str, Any], status: str, error: str = "") -> None:
+        history.finish_entry(
+            entry,
+            status=status,
+            finished=now(),
+            computed=self.computed,
+            reused=len(self.records) - len(self.computed),
+            invalid=self.invalid,
+            error=error,
+        )
+
+    def _compute(self, run_id: str, evaluate: Evaluator | None, progress: bool) -> None:
+        from tqdm import tqdm
+
+        class _Bar(tqdm):  # type: ignore[misc, type-arg]
+            monitor_interval = 0  # no monitor thread: the workers are forked
+
+        todo = [s for s in self.specs if s.key not in self.records]
+        results = self._results(todo, evaluate)
+        bar = _Bar(
+            total=len(self.specs),
+            initial=len(self.records),
+            desc="dmpbench cells",
+            unit="cell",
+            file=sys.stderr,
+            disable=not progress,
+        )
+        try:
+            for result in results:
+                rec = {**result.record, "run": run_id}
+                st.write_cell(self.out, rec, result.rows, result.trajectory, result.step_times)
+                key = st.cell_key(rec["scenario"], rec["variant"])
+                stored, problem = st.read_cell(self.out, key)  # as stored (with its checks)
+                if stored is None:
+                    raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
+                self.records[key] = stored
+                self.computed.append(stored)
+                bar.set_postfix_str(key, refresh=False)
+                bar.update(1)
+        finally:
+            bar.close()
+            close = getattr(results, "close", None)
+            if close is not None:
+                close()  # stop the workers now, not when the generator is collected
+
+    def _results(self, todo: list[CellSpec], evaluate: Evaluator | None) -> Iterator[CellOutput]:
+        ex = self.executor
+        if not isinstance(ex, LocalExecutor):
+            limits = sorted({s.timeout for s in todo if s.timeout is not None})
+            if limits:
+                print(
+                    f"dmpbench: warning: the cell time limit ({limits[0]:g} s"
+                    f"{' or more' if len(limits) > 1 else ''}, --cell-timeout) is not enforced "
+                    f"on the {ex.name or type(ex).__name__} executor: cells run in worker "
+                    "threads, where the SIGALRM watchdog cannot stop them, so a cell that "
+                    "never returns holds its worker",
+                    file=sys.stderr,
+                )
+            return ex.map_unordered(partial(compute_cell, evaluate=evaluate), todo)
+        workers = ex.workers_for(len(todo))
+        if ex.jobs > 1 and workers < ex.jobs:
+            print(
+                f"dmpbench: --jobs {ex.jobs} capped to {workers} worker process(es) "
                 f"({len(todo)} cells to compute, {os.cpu_count() or 1} CPUs)",
                 file=sys.stderr,
             )
-    bar = tqdm(
-        total=len(specs),
-        initial=len(records),
-        desc="dmpbench cells",
-        unit="cell",
-        file=sys.stderr,
-        disable=not progress,
-    )
-    computed: list[str] = []
-    try:
-        for result in executor.map_unordered(partial(compute_cell, evaluate=evaluate), todo):
-            rec = result.record
-            st.write_cell(out, rec, result.rows, result.trajectory, result.step_times)
-            key = st.cell_key(rec["scenario"], rec["variant"])
-            rec, problem = st.read_cell(out, key)  # the record as stored (with its checks)
-            if rec is None:
-                raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
-            records[key] = rec
-            computed.append(key)
-            bar.set_postfix_str(key, refresh=False)
-            bar.update(1)
-    finally:
-        bar.close()
-    ordered = [records[s.key] for s in specs]
-    st.assemble_results(out, [s.key for s in specs])
-    runs = st.previous_runs(out) if resume else []
-    runs.append(
-        {
-            "started": started,
-            "finished": _now(),
-            **executor.describe(),
-            "resume": resume,
-            "computed_cells": list(computed),
-            **({"invalid_cells": dict(invalid)} if invalid else {}),
-        }
-    )
-    st.write_meta(
-        out,
-        code=provenance.code_version(code),
-        packages=provenance.package_versions(),
-        machine=provenance.machine_info(),
-        runs=runs,
-        scenarios=scs,
-        variants={
-            v: {
-                "label": variants.get(v).label,
-                "capabilities": sorted(variants.get(v).capabilities),
-            }
-            for v in names
-        },
-        records=ordered,
-    )
-    return ordered
+        if not todo:
+            return iter(())
+        close = () if self.lock_fd is None else (self.lock_fd,)
+        return run_cells(todo, evaluate, workers, close_in_workers=close)

@@ -42,7 +42,7 @@ def _comparable(path: Path) -> pd.DataFrame:
     return df[~df.metric.map(is_timing_metric)].reset_index(drop=True)
 
 
-def _kill_after_two_cells(out: Path) -> None:
+def _kill_after_two_cells(out: Path) -> int:
     proc = subprocess.Popen(
         _command(out),
         stdout=subprocess.DEVNULL,
@@ -62,6 +62,7 @@ def _kill_after_two_cells(out: Path) -> None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
+    return proc.pid
 
 
 def test_sigkilled_run_resumes_without_losing_or_recomputing_cells(tmp_path: Path) -> None:
@@ -70,7 +71,7 @@ def test_sigkilled_run_resumes_without_losing_or_recomputing_cells(tmp_path: Pat
         _command(fresh), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
     try:
-        _kill_after_two_cells(killed)
+        pid = _kill_after_two_cells(killed)
     finally:
         _, err = reference.communicate(timeout=120)
     assert reference.returncode == 0, err
@@ -78,6 +79,10 @@ def test_sigkilled_run_resumes_without_losing_or_recomputing_cells(tmp_path: Pat
     done = _finished(killed)
     assert 2 <= len(done) < N_CELLS, f"{len(done)} of {N_CELLS} cells finished before the kill"
     assert not (killed / "results.csv").exists()  # assembled only at the end
+    # the killed run is on record: its entry, written at its start, still says "running"
+    (entry,) = json.loads((killed / "meta.json").read_text())["runs"]
+    assert (entry["status"], entry["pid"], entry["finished"]) == ("running", pid, None)
+    assert "--jobs" in entry["argv"] and entry["mode"] == "fresh"
     kept = {p: p.stat().st_mtime_ns for p in done}
     kept |= {p.with_suffix(".json"): p.with_suffix(".json").stat().st_mtime_ns for p in done}
 
@@ -94,9 +99,17 @@ def test_sigkilled_run_resumes_without_losing_or_recomputing_cells(tmp_path: Pat
     # nothing recomputed: the cells finished before the kill kept their files
     assert {p: p.stat().st_mtime_ns for p in kept} == kept
     runs = json.loads((killed / "meta.json").read_text())["runs"]
-    assert [r["resume"] for r in runs] == [True]  # the killed run never wrote meta.json
-    assert set(runs[0]["computed_cells"]) == {p.stem for p in _finished(fresh)} - {
+    # the resume marked the killed run interrupted, counting the cells it finished
+    assert [(r["mode"], r["status"]) for r in runs] == [
+        ("fresh", "interrupted"),
+        ("resume", "finished"),
+    ]
+    assert runs[0]["id"] == entry["id"] and runs[0]["finished"] is None and runs[0]["noticed"]
+    assert sorted(runs[0]["computed_cells"]) == sorted(p.stem for p in done)
+    assert runs[0]["cells"]["computed"] == len(done)
+    assert set(runs[1]["computed_cells"]) == {p.stem for p in _finished(fresh)} - {
         p.stem for p in done
     }
+    assert runs[1]["cells"]["reused"] == len(done)
     for f in sorted((fresh / "trajectories").rglob("*.csv")):  # executed trajectories, bitwise
         assert (killed / f.relative_to(fresh)).read_bytes() == f.read_bytes()

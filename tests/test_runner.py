@@ -236,8 +236,16 @@ def test_resume_after_interruption_loses_nothing(tmp_path):
     run_sweep(scs, vs, fresh, evaluate=_simple_metrics, progress=False)
     assert (out / "results.csv").read_text() == (fresh / "results.csv").read_text()
     meta = json.loads((out / "meta.json").read_text())
-    assert [r["resume"] for r in meta["runs"]] == [True]
-    assert sorted(meta["runs"][0]["computed_cells"]) == sorted(seen)
+    # the interrupted run is on record, with the cells it finished, then the resume
+    runs = meta["runs"]
+    assert [(r["mode"], r["status"]) for r in runs] == [
+        ("fresh", "interrupted"),
+        ("resume", "finished"),
+    ]
+    assert sorted(runs[0]["computed_cells"]) == finished
+    assert runs[0]["error"].startswith("_Interrupt") and runs[0]["finished"]
+    assert sorted(runs[1]["computed_cells"]) == sorted(seen)
+    assert runs[1]["cells"] == {"total": 6, "computed": 3, "reused": 3, "failed": 0, "invalid": 0}
 
 
 def test_resume_recomputes_cells_whose_definition_changed(tmp_path):

@@ -106,3 +106,140 @@ def test_time_limits_nest() -> None:
     assert 0.35 < time.monotonic() - t0 < 2.0
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
     assert call_with_time_limit(lambda: time.sleep(0.3) or 1, 5.0) == 1  # no stray alarm
+
+
+DEAF = '''
+import os
+import signal
+import time
+import numpy as np
+from dmpbench.variants import Changes, Demo, State, Variant, register
+
+
+class Deaf(Variant):
+    """Ignores SIGALRM, then blocks ({how}): the in-process watchdog cannot stop it."""
+
+    name = "{name}"
+    label = "Deaf"
+
+    def _fit(self, demo: Demo) -> None:
+        pass
+
+    def _start(self, y0, goal, duration) -> State:
+        self._t, self._g = 0.0, goal
+        z = np.zeros_like(y0)
+        return State(0.0, 0.0, y0.copy(), z, z.copy())
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        if "{how}" == "sleep":
+            signal.signal(signal.SIGALRM, signal.SIG_IGN)
+            time.sleep(3600)
+        else:
+            os.kill(os.getpid(), signal.SIGKILL)  # a crash in a C extension, an OOM kill
+        self._t += dt
+        z = np.zeros_like(self._g)
+        return State(self._t, 1.0, self._g.copy(), z, z.copy())
+
+
+register(Deaf)
+'''
+
+
+def _run(plug: Path, out: Path, variant: str, jobs: str, *extra: str) -> list[str]:
+    return [
+        "run",
+        "--plugin",
+        str(plug),
+        "--scenario",
+        "goal_at_start",
+        "mirroring",
+        "--variant",
+        variant,
+        "dmp",
+        "--out",
+        str(out),
+        "--quiet",
+        "--jobs",
+        jobs,
+        *extra,
+    ]
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_cell_that_ignores_sigalrm_is_killed_at_its_limit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], jobs: str
+) -> None:
+    """Before: the SIGALRM watchdog was the only limit, and this sweep never ended."""
+    import json
+
+    from dmpbench.scenarios import store
+
+    name = f"alarm_deaf{jobs}"
+    plug = tmp_path / f"{name}.py"
+    plug.write_text(textwrap.dedent(DEAF).format(name=name, how="sleep"))
+    out = tmp_path / "run"
+    t0 = time.monotonic()
+    code = main(_run(plug, out, name, jobs, "--cell-timeout", "1"))
+    elapsed = time.monotonic() - t0
+    err = capsys.readouterr().err
+    assert code == 1, err  # timed-out cells are failures
+    assert elapsed < 30, elapsed
+    assert "timed out" in err and "1 s" in err
+    meta = json.loads((out / "meta.json").read_text())
+    assert {k: c["status"] for k, c in meta["cells"].items()} == {
+        f"goal_at_start__{name}": "timed_out",
+        "goal_at_start__dmp": "ok",
+        f"mirroring__{name}": "timed_out",
+        "mirroring__dmp": "ok",
+    }
+    rec = store.read_record(out, f"mirroring__{name}")
+    assert rec is not None and rec["info"] == {"timeout": 1.0, "worker_killed": True}
+    assert "worker process was killed" in rec["note"]
+    # nothing finished is lost: the other cells ran, with their files, into results.csv
+    df = store.read_results(out)
+    assert set(df.variant) == {name, "dmp"}
+    assert store.read_cell(out, "mirroring__dmp")[0]["status"] == "ok"
+    assert store.trajectory_path(out, "mirroring", "dmp").is_file()
+
+
+def test_a_worker_that_dies_fails_its_cell_and_the_sweep_goes_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmpbench.scenarios import store
+
+    plug = tmp_path / "dies.py"
+    plug.write_text(textwrap.dedent(DEAF).format(name="dies", how="kill"))
+    out = tmp_path / "run"
+    assert main(_run(plug, out, "dies", "1")) == 1
+    rec = store.read_record(out, "goal_at_start__dies")
+    assert rec is not None and rec["status"] == "failed"
+    assert "worker process running the cell died (killed by signal 9)" in rec["note"]
+    assert store.read_record(out, "goal_at_start__dmp")["status"] == "ok"  # type: ignore[index]
+    assert len(store.read_results(out)) > 0
+
+
+def test_dask_says_at_run_start_that_cell_limits_are_not_enforced(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    from dmpbench.scenarios.executors import DaskExecutor
+    from dmpbench.scenarios.sweep import run_sweep
+
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        recs = run_sweep(
+            ["mirroring"],
+            ["dmp"],
+            tmp_path / "run",
+            progress=False,
+            executor=DaskExecutor(client=client),
+            cell_timeout=5.0,
+        )
+    assert [r["status"] for r in recs] == ["ok"]
+    err = capsys.readouterr().err
+    assert "warning: the cell time limit (5 s, --cell-timeout) is not enforced" in err
+    assert "dask executor" in err
