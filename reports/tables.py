@@ -327,6 +327,8 @@ PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
     ("kinematic_limits", "time_outside_soft_limits.any", "Fig. 6 time outside soft limits"),
     ("kinematic_limits", "limit_violation_integrated.acc", "Fig. 6 ∫ soft acc. excess [m/s]"),
     ("kinematic_limits", "limit_violation_hard.max", "Fig. 6 hard-limit violation"),
+    ("new_start", "shape_error.norm", "New start (3-D): shape error E_shape [m]"),
+    ("translated_start_goal", "shape_error.norm", "Start and goal translated: E_shape [m]"),
 )
 
 

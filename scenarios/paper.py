@@ -231,6 +231,44 @@ DYNAMIC_VIA_POINTS = register(
     )
 )
 
+# --------------------------------------------------------------------------- #
+# Beyond the figures: new start points on Fig. 2's demo (docs/method-scenarios.md §8)
+# --------------------------------------------------------------------------- #
+#: Displacement of the start (and, for the translation, of the goal) from the demo's.
+NEW_START_DELTA = (0.3, -0.2, 0.15)
+_new_start = _vec(_comp.y0 + np.asarray(NEW_START_DELTA))
+
+NEW_START = register(
+    Scenario(
+        name="new_start",
+        demo="comp_scalings",
+        y0=_new_start,
+        goal=_vec(_comp.goal),
+        dt=FIG2_DT,
+        description=f"3-D, start y_d0 + {NEW_START_DELTA}, the demo's goal (no figure)",
+        extras={SUITE_TAG: (PAPER,), "order": 70, "start_offset": NEW_START_DELTA},
+    )
+)
+TRANSLATED = register(
+    Scenario(
+        name="translated_start_goal",
+        demo="comp_scalings",
+        y0=_new_start,
+        goal=_vec(_comp.goal + np.asarray(NEW_START_DELTA)),
+        dt=FIG2_DT,
+        description=(
+            f"3-D, start and goal both moved by {NEW_START_DELTA}: a pure translation, "
+            "reproduced exactly up to it (no figure)"
+        ),
+        extras={
+            SUITE_TAG: (PAPER,),
+            "order": 71,
+            "start_offset": NEW_START_DELTA,
+            "goal_offset": NEW_START_DELTA,
+        },
+    )
+)
+
 register_suite(PAPER, lambda: tagged(PAPER))
 
 del _k, _delta
