@@ -32,6 +32,8 @@ from collections.abc import Iterator, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from threadpoolctl import threadpool_limits
+
 from ..plugins import load_plugin_file
 from .compute import CellOutput, CellSpec, Evaluator, output_of, run_limited, timed_out_result
 
@@ -55,13 +57,23 @@ def _watch_parent(parent: int) -> None:
 
 
 def _serve(
-    conn: Connection, evaluate: Evaluator | None, here: bool, parent: int, close: Sequence[int]
+    conn: Connection,
+    evaluate: Evaluator | None,
+    here: bool,
+    parent: int,
+    close: Sequence[int],
+    one_blas_thread: bool,
 ) -> None:
     """A worker's loop: receive ``(index, spec)``, send ``ran``, then ``done`` or ``error``.
 
     ``here``: evaluate the cell in the worker (``done`` holds the output),
     else send the executed cell for the driving process to evaluate.
+    ``one_blas_thread``: limit the maths libraries' thread pools to one thread
+    (several workers would otherwise oversubscribe the cores, as joblib's
+    workers never did: measured up to 26 % slower cells with ``--jobs 2``).
     """
+    if one_blas_thread:
+        threadpool_limits(limits=1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driving process's to handle
     for fd in close:  # e.g. the run directory's lock: it must die with the driving process
         try:
@@ -97,11 +109,18 @@ class _Worker:
     """One worker process, its pipe, and the cell it is computing (with its kill deadline)."""
 
     def __init__(
-        self, ctx: Any, evaluate: Evaluator | None, here: bool, close: Sequence[int]
+        self,
+        ctx: Any,
+        evaluate: Evaluator | None,
+        here: bool,
+        close: Sequence[int],
+        one_blas_thread: bool,
     ) -> None:
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(
-            target=_serve, args=(child, evaluate, here, os.getpid(), tuple(close)), daemon=True
+            target=_serve,
+            args=(child, evaluate, here, os.getpid(), tuple(close), one_blas_thread),
+            daemon=True,
         )
         self.proc.start()
         child.close()
@@ -196,7 +215,7 @@ def run_cells(
     here = n > 1 if evaluate_in_workers is None else evaluate_in_workers
 
     def start() -> _Worker:
-        return _Worker(ctx, evaluate, here, close_in_workers)
+        return _Worker(ctx, evaluate, here, close_in_workers, n > 1)
 
     pool = [start() for _ in range(n)]
     try:
