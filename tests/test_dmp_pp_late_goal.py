@@ -104,16 +104,91 @@ def test_goal_moved_after_holding_40_s_past_the_end() -> None:
     assert np.linalg.norm(ys[-1] - demo.goal - offset) < 1e-6
 
 
-def test_early_moves_follow_the_paper_exactly() -> None:
-    """Before the end of the motion's free phase the two policies are the same computation."""
-    offset = _offset("comp_scalings")
-    *_, ys_r, acc_r = _run("comp_scalings", 0.5, offset)
-    *_, ys_p, acc_p = _run("comp_scalings", 0.5, offset, late_goal="paper")
+@pytest.mark.parametrize(
+    ("name", "move_at"), [("vp", 0.3), ("comp_scalings", 0.5), ("demo_data1", 0.6)]
+)
+def test_early_moves_follow_the_paper_exactly(name: str, move_at: float) -> None:
+    """A move the paper's update follows is left to it: the two policies compute the same."""
+    offset = _offset(name)
+    *_, ys_r, acc_r = _run(name, move_at, offset)
+    *_, ys_p, acc_p = _run(name, move_at, offset, late_goal="paper")
     np.testing.assert_array_equal(ys_r, ys_p)
     np.testing.assert_array_equal(acc_r, acc_p)
 
 
-def test_goal_moving_continuously_past_the_end_is_followed() -> None:
+def _count_retimings(monkeypatch: pytest.MonkeyPatch) -> list[float]:
+    """Record the phase of every re-timing (a spy on ``DMPPlusPlus._retime_remainder``)."""
+    calls: list[float] = []
+    original = DMPPlusPlus._retime_remainder
+
+    def spy(self: DMPPlusPlus, gw: np.ndarray) -> None:
+        calls.append(self.state.s)
+        original(self, gw)
+
+    monkeypatch.setattr(DMPPlusPlus, "_retime_remainder", spy)
+    return calls
+
+
+@pytest.mark.parametrize("via_phase", [0.98, 0.999])
+def test_an_unchanged_goal_sent_every_cycle_never_retimes(
+    via_phase: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A via-point at the end holds the reference's end away from the goal; that is no move.
+
+    Before the fix the end's distance from the goal triggered: with the same goal re-sent
+    every cycle from mid-motion, 501 re-timings in 2 s and |y - g| = 4e3 m at 7 s.
+    """
+    calls = _count_retimings(monkeypatch)
+    demo = demos.load("vp")
+    runs = {}
+    for policy in ("retime", "paper"):
+        v = DMPPlusPlus(late_goal=policy).fit(demo)
+        v.start(demo.y0, demo.goal, 6.0)
+        v.set_via_points("near_end", (demo.goal + [0.0, 0.03])[None], np.array([via_phase]))
+        ys = []
+        for i in range(2000):
+            if i >= 750:
+                v.set_goal(demo.goal)
+            ys.append(v.step(DT).y)
+        runs[policy] = np.array(ys)
+    assert calls == []
+    np.testing.assert_array_equal(runs["retime"], runs["paper"])
+
+
+def test_two_late_moves_are_both_reached(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = _count_retimings(monkeypatch)
+    demo = demos.load("comp_scalings")
+    T = float(demo.t[-1] - demo.t[0])
+    v = DMPPlusPlus().fit(demo)
+    v.start(demo.y0, demo.goal, T)
+    first, second = demo.goal + _offset("comp_scalings"), demo.goal - _offset("comp_scalings")
+    for i in range(round((T + 6.0) / DT)):
+        if i == round(0.95 * T / DT):
+            v.set_goal(first)
+        if i == round((T + 2.0) / DT):
+            assert np.linalg.norm(v.state.y - first) < 1e-6
+            v.set_goal(second)
+        state = v.step(DT)
+    assert len(calls) == 2
+    assert np.linalg.norm(state.y - second) < 1e-6
+
+
+def test_a_retimed_remainder_is_never_shorter_than_the_canonical_system_accepts() -> None:
+    """0.1 of a 0.3 s motion is 30 ms, where the phase tail would overshoot 1 by 25 %."""
+    demo = demos.load("demo_data1")
+    v = DMPPlusPlus().fit(demo)
+    v.start(demo.y0, demo.goal, 0.3)
+    phases = []
+    for i in range(round(1.5 / DT)):
+        if i == round(0.5 / DT):
+            v.set_goal(demo.goal + 0.01)
+        phases.append(v.step(DT).s)
+    assert v._retimed
+    assert max(phases) <= 1.0 + 0.05  # MAX_PHASE_OVERSHOOT
+    assert np.linalg.norm(v.state.y - demo.goal - 0.01) < 1e-6
+
+
+def test_goal_moving_continuously_past_the_end_is_followed(early_peaks: dict[str, float]) -> None:
     """A target moving at 5 cm/s from 0.7 to 1.3 of the duration: reached, few re-timings."""
     demo = demos.load("vp")
     T = float(demo.t[-1] - demo.t[0])
@@ -136,7 +211,9 @@ def test_goal_moving_continuously_past_the_end_is_followed() -> None:
         results[policy] = (miss, retimings, _peak(np.array(acc)))
     miss, retimings, peak = results["retime"]
     assert miss < 1e-6 and 1 <= retimings <= 10  # measured 2e-9 and 3
-    assert peak < 1.1 * results["retime"][2] and peak < results["paper"][2] / 5
+    # measured 1.19x the early move (the paper's updates may raise the peak by up to
+    # ACCELERATION_MARGIN - 1 = 0.5 a_ref before a re-timing) and 1/11 of the paper's
+    assert peak < 1.5 * early_peaks["vp"] and peak < results["paper"][2] / 5
     assert results["paper"][0] > 1e-2  # measured 32 mm
 
 

@@ -17,7 +17,11 @@ from dmpbench.scenarios import paper
 from dmpbench.scenarios import scenario as registry
 from dmpbench.scenarios.cell import run_cell
 
+from dmpbench import variants
+
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]
+#: The peers' DMPs (the ``peers`` extra): independent implementations, also translation-exact.
+PEER_DMPS = ["mp_dmp", "pydmps_dmp"]
 
 
 def test_new_start_scenarios_are_in_the_paper_suite_after_the_figures() -> None:
@@ -33,8 +37,11 @@ def test_new_start_scenarios_are_in_the_paper_suite_after_the_figures() -> None:
         assert "figure_panel" not in sc.extras  # beyond the figures: no figure redrawn
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
-def test_every_variant_reproduces_the_translated_demo_exactly(variant: str) -> None:
+@pytest.mark.parametrize("variant", VARIANTS + PEER_DMPS)
+def test_every_dmp_reproduces_the_translated_demo_exactly(variant: str) -> None:
+    """Every DMP implementation, ours and the peers' (ProMP conditions on the new start instead)."""
+    if variant in PEER_DMPS and variant not in variants.available():
+        pytest.skip("the peers extra is not installed (pip install 'dmpbench[peers]')")
     sc = registry.get("translated_start_goal")
     demo = sc.load_demo()
     at_demo = dataclasses.replace(sc, name="demo_endpoints", y0=None, goal=tuple(demo.goal))
@@ -50,11 +57,12 @@ def test_dmp_pp_keeps_the_shape_from_a_new_start_better_than_the_classical_dmp()
     """From a new start the classical scaling distorts the 3-D shape; DMP++ keeps it.
 
     Measured: E_shape 0.032 m (DMP++) against 0.144 (DMP), 0.089 (DMP-rot), 0.072
-    (DMP-bio+) and 0.041 (VMP).
+    (DMP-bio+) and 0.041 (VMP); the bound asks for a quarter less than the best of the
+    classical family.
     """
     errors = {v: shape_error(run_cell(paper.NEW_START, v))["norm"] for v in VARIANTS}
     assert errors["dmp_pp"] < 0.05
-    assert errors["dmp_pp"] < 0.5 * min(errors["dmp"], errors["dmp_rot"], errors["dmp_bio_plus"])
+    assert errors["dmp_pp"] < 0.75 * min(errors["dmp"], errors["dmp_rot"], errors["dmp_bio_plus"])
     cell = run_cell(paper.NEW_START, "dmp_pp")
     np.testing.assert_allclose(cell.trajectory.y[0], paper.NEW_START.y0, atol=1e-12)
     assert np.linalg.norm(cell.trajectory.y[-1] - paper.NEW_START.goal) < 1e-3

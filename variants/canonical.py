@@ -128,6 +128,10 @@ class CanonicalSystem:
                 f">= {c / MAX_PHASE_OVERSHOOT:.4g} s"
             )
 
+    def shortest_duration(self) -> float:
+        """The shortest duration :meth:`check_duration` accepts (0.152 s for (100, 2000))."""
+        return _tail_peak(self.d2, self.k2) / MAX_PHASE_OVERSHOOT
+
     def _in_tail(self, s: float) -> bool:
         return self._sign * (s - self.s_f) >= 0.0
 

@@ -36,6 +36,7 @@ Position constraint values are mapped to weight space by
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -109,8 +110,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
         the demonstrated one; ``"paper"`` always applies the paper's update
         (late moves are then followed only in part).
     late_goal_tol : float
-        Goal miss (task-space distance) above which ``"retime"`` takes over
-        from the paper's update (1e-4, in the units of the positions).
+        Undelivered part of the goal moves (task-space distance) above which
+        ``"retime"`` takes over from the paper's update (1e-4, in the units of the
+        positions).  Only the online execution re-times: with
+        ``execution="reference"`` the output is the reference itself, and a goal
+        change moves it at once.
     """
 
     name = "dmp_pp"
@@ -241,6 +245,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._retimed = False
         self._W_whole = None
         self._rest_rows = self._acceleration_rows(sd)
+        self._undelivered = np.zeros(n)  # goal moves the paper's updates left undone (§5.13)
         self._gw = gw
         self._s_prev, self._sdot_prev = 0.0, sd
         self._y = y0.copy()
@@ -291,7 +296,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
         at ``s = 1``, ``phi'(1) d2 sdot`` (``sddot = -d2 sdot`` there, so a reference
         arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``).
         """
-        return np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
+        rows = np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
+        # _rest_norms[j] = the largest norm of rows[j:] (a bound for paper_update_effect)
+        norms = np.sqrt((rows * rows).sum(axis=1))
+        self._rest_norms = np.maximum.accumulate(norms[::-1])[::-1]
+        return rows
 
     def _scaling_T(self) -> FloatArray | None:
         """``K_s^T``, or None when ``K_s = I`` (the fast paths skip the product)."""
@@ -402,7 +411,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         if self.execution == "online":
             self._cycle_update(changes.goal)
         elif changes.goal is not None:
-            self._move_final_position(changes.goal)
+            self._move_final_position(self._to_weight_space(changes.goal))
         for name, (points, phases) in changes.added.items():
             self._add_group(name, points, phases)
         return self._advance(dt)
@@ -447,42 +456,44 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
         docs/method.md §5.13: with ``late_goal="retime"`` the update's effect is
         predicted first (:func:`~dmpbench.variants.late_goal.paper_update_effect`);
-        if it would leave the reference's end more than ``late_goal_tol`` from the
-        goal, or jolt the acceleration (``UpdateEffect.needs_retiming``), the rest of
-        the motion is re-timed instead.
+        if it would leave more than ``late_goal_tol`` of the goal moves undelivered, or
+        jolt the acceleration, the rest of the motion is re-timed instead.
         """
-        if self.late_goal == "paper":
-            self._move_final_position(goal)
-            return
         gw = self._to_weight_space(goal)
+        if self.late_goal == "paper":
+            self._move_final_position(gw)
+            return
+        dz = gw - self._gw  # zero for the same goal sent again: nothing undelivered, no jump
         ph = self._phase
         sd = ph.sdot
-        accel_row = np.array([self.K, self.D * sd + ph.sddot, sd * sd]) @ self._cur
-        rest = self._rest_rows[np.searchsorted(self._grid, min(ph.s, 1.0)) :]
+        first_ahead = math.ceil(min(ph.s, 1.0) * (self.prior_grid - 1))  # grid phases >= s
         effect = paper_update_effect(
             self.W,
             self.P,
             self._phi1,
-            gw,
-            gw - self._gw,
+            dz,
+            self._undelivered,
             self.tol.final[0],
-            accel_row,
-            rest,
+            self._cur,
+            (self.K, self.D * sd + ph.sddot, sd * sd),
+            (self._rest_rows[first_ahead:], float(self._rest_norms[first_ahead])),
             self._scaling_T(),
+            self.late_goal_tol,
+            self._a_ref,
         )
-        if effect.needs_retiming(self.late_goal_tol, self._a_ref):
+        if effect.retime:
             self._retime_remainder(gw)
         else:
-            self._move_final_position(goal, effect.Ph)
+            self._move_final_position(gw, effect.Ph)
+            self._undelivered = effect.undelivered
 
-    def _move_final_position(self, goal: FloatArray, Ph: FloatArray | None = None) -> None:
-        """Downdate the old final position and add the new one (eqs. (12)-(15)).
+    def _move_final_position(self, gw: FloatArray, Ph: FloatArray | None = None) -> None:
+        """Downdate the old final position and add the new one ``gw`` (eqs. (12)-(15)).
 
         Done as the exact rank-1 value replacement of
         :func:`dmpbench.variants.rls.replace_values` (P is unchanged by the pair);
-        ``Ph`` is ``P phi(1)`` when the caller has it.
+        ``gw`` is the goal in weight space, ``Ph`` is ``P phi(1)`` when the caller has it.
         """
-        gw = self._to_weight_space(goal)
         rf = self.tol.final[0]
         replace_values(self.W, self.P, self._phi1, gw - self._gw, rf, Ph)
         self._acc = None
@@ -555,7 +566,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
             [(g.H, g.Z, g.r) for g in groups.values() if g.r.size],
             self._ddphi_grid,
             self._scaling_T(),
-            (T_left, self.duration, self._a_ref),
+            (T_left, self.duration, self._a_ref, self._phase.shortest_duration()),
         )
         if self._W_whole is None:
             self._W_whole = self.W.copy()
@@ -569,6 +580,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._phase.reset(T)
         sd = self._phase.sdot
         self._rest_rows = self._acceleration_rows(sd)
+        self._undelivered = np.zeros_like(gw)
         self._cur = self.basis_.stacked(0.0)
         self._s_prev, self._sdot_prev = 0.0, sd
         self._ddphi_prev = self._cur[2].copy()

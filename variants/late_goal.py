@@ -10,7 +10,7 @@ tends to 0 and the goal is no longer followed at all.
 
 The ``"retime"`` policy of :class:`~dmpbench.variants.dmp_pp.DMPPlusPlus`
 predicts both effects before applying the update (:func:`paper_update_effect`)
-and, when the update would leave the goal missed or jolt the acceleration,
+and, when the update would leave the goal moves undelivered or jolt the acceleration,
 re-times the rest of the motion instead: the part of the current reference
 not yet executed, ``s in [s_now, 1]``, becomes the prior reference of a new
 execution over the whole phase ``[0, 1]`` (:func:`remainder_weights`), which
@@ -38,8 +38,8 @@ Batch = tuple[FloatArray, FloatArray, FloatArray]
 LATE_GOAL_POLICIES = ("retime", "paper")
 
 
-#: A goal update that would take the reference's peak acceleration (or the commanded
-#: acceleration's jump) above this multiple of the reference's own peak is re-timed.
+#: A goal update whose acceleration jump, or the rise it causes in the reference's peak
+#: acceleration, exceeds ``(ACCELERATION_MARGIN - 1) * a_ref`` above ``a_ref`` is re-timed.
 ACCELERATION_MARGIN = 1.5
 
 
@@ -50,47 +50,54 @@ class UpdateEffect(NamedTuple):
     ----------
     Ph : numpy.ndarray, shape (N,)
         ``P phi(1)`` (reused by the replacement itself).
-    miss : float
-        Distance (task space) left between the reference's end and the new goal.
-    jump : float
-        Norm of the change of the commanded acceleration at the current state.
-    peak_before, peak_after : float
-        Peak reference acceleration over the rest of the motion before and after.
+    undelivered : numpy.ndarray, shape (n,)
+        The part of the goal moves since the execution started that the paper's
+        updates, this one included, leave undelivered: ``sum_k (1 - f_k) dz_k``
+        (weight space).
+    retime : bool
+        Whether the update misses or jolts (the reason is :attr:`why`).
+    why : str
+        ``"miss"``, ``"jump"``, ``"peak"`` or ``""``.
     """
 
     Ph: FloatArray
-    miss: float
-    jump: float
-    peak_before: float
-    peak_after: float
-
-    def needs_retiming(self, tol: float, a_ref: float) -> bool:
-        """Whether the update misses the goal by more than ``tol`` or jolts the acceleration.
-
-        Jolts: the commanded acceleration jumps by more than ``ACCELERATION_MARGIN *
-        a_ref``, or the update raises the reference's peak acceleration over the rest
-        of the motion above that bound.
-        """
-        bound = ACCELERATION_MARGIN * a_ref
-        return (
-            self.miss > tol
-            or self.jump > bound
-            or (self.peak_after > bound and self.peak_after > self.peak_before)
-        )
+    undelivered: FloatArray
+    retime: bool
+    why: str
 
 
 def paper_update_effect(
     W: FloatArray,
     P: FloatArray,
     phi1: FloatArray,
-    goal_w: FloatArray,
     dz: FloatArray,
+    undelivered: FloatArray,
     eps_final: float,
-    accel_row: FloatArray,
-    ddphi_rest: FloatArray,
+    cur: FloatArray,
+    accel_coeffs: tuple[float, float, float],
+    ahead: tuple[FloatArray, float],
     KsT: FloatArray | None,
+    tol: float,
+    a_ref: float,
 ) -> UpdateEffect:
     """Predict the final-position replacement ``W += P phi(1) dz^T / eps_f`` without applying it.
+
+    It moves the reference's end by ``f dz`` with ``f = phi(1)^T P phi(1) / eps_f``
+    (so ``(1 - f) dz`` of the move is not delivered), the commanded acceleration
+    now by ``c^T [phi; phi'; phi''] P phi(1) dz / eps_f`` and the reference's
+    accelerations ahead by ``rows P phi(1) dz / eps_f``.  The update is re-timed
+    (docs/method.md §5.13) when
+
+    * ``miss``: the undelivered part of the goal moves, this one's included,
+      exceeds ``tol`` (task space).  Only moves count: a reference end held away
+      from the goal by other constraints (a via-point at the end) never triggers;
+    * ``jump``: the commanded acceleration jumps by more than
+      ``(ACCELERATION_MARGIN - 1) * a_ref``;
+    * ``peak``: the reference's peak acceleration over the rest of the motion
+      rises by more than that above ``max(peak before, a_ref)``.  Its increase is
+      bounded first by ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz,
+      with the rows' largest norm precomputed), then by ``max_j |row_j P phi(1)|``;
+      the peaks themselves are evaluated only when both bounds exceed the margin.
 
     Parameters
     ----------
@@ -98,45 +105,62 @@ def paper_update_effect(
         Current weights (N, n) and inverse information matrix (N, N).
     phi1 : numpy.ndarray, shape (N,)
         Kernels at ``s = 1``.
-    goal_w : numpy.ndarray, shape (n,)
-        The new goal in weight space.
     dz : numpy.ndarray, shape (n,)
         Change of the constraint's value (new minus old goal, weight space).
+    undelivered : numpy.ndarray, shape (n,)
+        Undelivered part of the earlier moves of this execution (weight space).
     eps_final : float
         ε of the final-position constraint.
-    accel_row : numpy.ndarray, shape (N,)
-        ``c^T [phi; phi'; phi'']`` of eq. (1) at the current state: the commanded
-        acceleration is ``accel_row^T W`` (before ``K_s``) plus terms that do not
-        depend on ``W``.
-    ddphi_rest : numpy.ndarray, shape (M, N)
-        Rows whose products with ``W`` are the reference's accelerations over the
-        rest of the motion (``phi'' sdot^2`` on its phases, and the phase tail's
-        braking at ``s = 1``).
+    cur : numpy.ndarray, shape (3, N)
+        ``[phi; phi'; phi'']`` at the current phase.
+    accel_coeffs : tuple of float
+        ``c = (K, D sdot + sddot, sdot^2)`` of eq. (1): the commanded acceleration is
+        ``c^T cur W`` (before ``K_s``) plus terms that do not depend on ``W``.
+    ahead : tuple
+        ``(rows (M, N), largest row norm)``: rows whose products with ``W`` are the
+        reference's accelerations over the rest of the motion (``phi'' sdot^2`` on
+        its phases, and the phase tail's braking at ``s = 1``).
     KsT : numpy.ndarray or None
         ``K_s^T`` (None for ``K_s = I``).
+    tol : float
+        Largest undelivered goal move accepted.
+    a_ref : float
+        The reference's own peak acceleration (at start).
 
     Returns
     -------
     UpdateEffect
-        ``P phi(1)``, the predicted goal miss, acceleration jump and peaks.
+        ``P phi(1)``, the undelivered moves after this one, and the verdict.
     """
+
+    def task_norm(v: FloatArray) -> float:
+        if KsT is not None:
+            v = v @ KsT
+        return math.sqrt(float(v @ v))
+
     Ph = P @ phi1
-    step = dz / eps_final
-    end_w = phi1 @ W + (phi1 @ Ph) * step
-    miss_w = goal_w - end_w
-    jump_w = (accel_row @ Ph) * step
-    before = ddphi_rest @ W
-    after = before + np.outer(ddphi_rest @ Ph, step)
-    if KsT is not None:
-        miss_w, jump_w = miss_w @ KsT, jump_w @ KsT
-        before, after = before @ KsT, after @ KsT
-    return UpdateEffect(
-        Ph,
-        float(np.linalg.norm(miss_w)),
-        float(np.linalg.norm(jump_w)),
-        _peak_norm(before),
-        _peak_norm(after),
-    )
+    left = undelivered + (1.0 - float(phi1 @ Ph) / eps_final) * dz
+    margin = (ACCELERATION_MARGIN - 1.0) * a_ref
+    rows, row_norm = ahead
+    why = ""
+    if task_norm(left) > tol:
+        why = "miss"
+    else:
+        step_norm = task_norm(dz) / eps_final
+        p0, p1, p2 = (cur @ Ph).tolist()
+        c0, c1, c2 = accel_coeffs
+        if abs(c0 * p0 + c1 * p1 + c2 * p2) * step_norm > margin:
+            why = "jump"
+        elif rows.shape[0] and row_norm * math.sqrt(float(Ph @ Ph)) * step_norm > margin:
+            d = rows @ Ph
+            if max(float(d.max()), -float(d.min())) * step_norm > margin:
+                before = rows @ W
+                after = before + np.outer(d, dz / eps_final)
+                if KsT is not None:
+                    before, after = before @ KsT, after @ KsT
+                if _peak_norm(after) > max(_peak_norm(before), a_ref) + margin:
+                    why = "peak"
+    return UpdateEffect(Ph, left, bool(why), why)
 
 
 def _peak_norm(A: FloatArray) -> float:
@@ -188,6 +212,7 @@ def retime_duration(
     t_left: float,
     t_max: float,
     a_max: float,
+    t_min: float = 0.0,
     iterations: int = 6,
 ) -> float:
     """The shortest duration (from ``t_left`` up to ``t_max``) whose plan keeps ``a_max``.
@@ -210,6 +235,9 @@ def retime_duration(
         Longest duration accepted (the whole motion's).
     a_max : float
         Acceleration bound (the reference's own peak at start).
+    t_min : float
+        Shortest duration the canonical system accepts
+        (:meth:`~dmpbench.variants.canonical.CanonicalSystem.shortest_duration`).
     iterations : int
         Most rounds of the scaling.
 
@@ -218,7 +246,7 @@ def retime_duration(
     float
         The remainder's duration in seconds.
     """
-    T = min(max(t_left, 0.1 * t_max), t_max)
+    T = min(max(t_left, 0.1 * t_max, t_min), max(t_max, t_min))
     for _ in range(iterations):
         ratio = peak_at(T) / (T * T * a_max)
         if ratio <= 1.0 + 1e-9 or T >= t_max:
@@ -237,7 +265,7 @@ def plan_remainder(
     via: list[Batch],
     ddphi_grid: FloatArray,
     KsT: FloatArray | None,
-    timing: tuple[float, float, float],
+    timing: tuple[float, float, float, float],
 ) -> tuple[FloatArray, FloatArray, FloatArray, float]:
     """The re-timed remainder of a DMP++ motion (docs/method.md §5.13).
 
@@ -259,7 +287,7 @@ def plan_remainder(
     KsT : numpy.ndarray or None
         ``K_s^T`` (None for ``K_s = I``).
     timing : tuple of float
-        ``(t_left, t_max, a_ref)`` of :func:`retime_duration`.
+        ``(t_left, t_max, a_ref, t_min)`` of :func:`retime_duration`.
 
     Returns
     -------
@@ -276,9 +304,9 @@ def plan_remainder(
             rls_update(Wp, Pp, *batch)
         return Wp, Pp
 
-    t_left, t_max, a_ref = timing
+    t_left, t_max, a_ref, t_min = timing
     T = retime_duration(
-        lambda T: peak_acceleration(ddphi_grid, plan(T)[0], KsT), t_left, t_max, a_ref
+        lambda T: peak_acceleration(ddphi_grid, plan(T)[0], KsT), t_left, t_max, a_ref, t_min
     )
     W_new, P_new = plan(T)
     return W_r, W_new, P_new, T

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .kernels import GaussianBasis
 from .validation import FloatArray
@@ -35,7 +36,7 @@ class ViaPointGroup:
     H: FloatArray
     Z: FloatArray
     r: FloatArray
-    index: np.ndarray
+    index: npt.NDArray[np.intp]
 
     def future(self, s_now: float, stretch: float | None, basis: GaussianBasis) -> ViaPointGroup:
         """The points not yet passed, at phases mapped onto a re-timed remainder (§5.13).
@@ -43,8 +44,12 @@ class ViaPointGroup:
         ``sigma = (s - s_now) * stretch`` for the points with ``s > s_now``; with
         ``stretch=None`` (re-timed after the end) no point is left.
         """
-        keep = self.phases > s_now if stretch is not None else np.zeros(self.r.size, bool)
-        sigma = (self.phases[keep] - s_now) * (stretch or 0.0)
+        if stretch is None:
+            keep = np.zeros(self.r.size, dtype=bool)
+            stretch = 0.0
+        else:
+            keep = self.phases > s_now
+        sigma = (self.phases[keep] - s_now) * stretch
         return ViaPointGroup(
             sigma, basis.values(sigma).T.copy(), self.Z[keep], self.r[keep], self.index[keep]
         )
