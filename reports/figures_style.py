@@ -19,6 +19,16 @@ STYLES: dict[str, dict[str, Any]] = {
     "dmp_rot": {"color": "tab:purple", "lw": 1.4, "ls": "--", "label": "DMP-rot"},
     "dmp_bio_plus": {"color": "tab:red", "lw": 1.2, "ls": "-.", "label": "DMP-bio+"},
     "vmp": {"color": "tab:orange", "lw": 1.6, "label": "VMP"},
+    # the peer libraries' variants (the ``peers`` extra; docs/peers.md)
+    "mp_dmp": {"color": "tab:gray", "lw": 1.2, "ls": "--", "label": "movement_primitives DMP"},
+    "mp_cartesian_dmp": {
+        "color": "tab:gray",
+        "lw": 1.2,
+        "ls": "--",
+        "label": "movement_primitives CartesianDMP",
+    },
+    "mp_promp": {"color": "tab:brown", "lw": 1.2, "ls": ":", "label": "movement_primitives ProMP"},
+    "pydmps_dmp": {"color": "tab:olive", "lw": 1.2, "ls": "-.", "label": "pydmps DMP"},
 }
 DEMO_STYLE: dict[str, Any] = {"color": "tab:green", "ls": "-.", "lw": 1.4, "label": "demo"}
 DPI = 110
