@@ -22,8 +22,12 @@ lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-test: $(STAMP) lint typecheck ## ruff, mypy and the test suite
-	$(BIN)/python -m pytest -q
+# The suite on every core (pytest-xdist; tests/conftest.py keeps the tests sharing an expensive
+# fixture on one worker).  The benchmarks (tests/benchmarks) are not collected here.
+PYTEST_XDIST := -n auto --dist loadgroup
+
+test: $(STAMP) lint typecheck ## ruff, mypy and the test suite (on every core)
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST)
 
 typecheck: $(STAMP) ## mypy over the dmpbench package (a symlink tree of it in build/typecheck)
 	$(BIN)/python .ci/typecheck.py
@@ -43,7 +47,7 @@ $(MIN_STAMP): pyproject.toml .ci/lower_bounds.py
 	touch $(MIN_STAMP)
 
 test-min: $(MIN_STAMP) ## the test suite on the declared lower bounds of every dependency (.venv-min)
-	$(MIN_BIN)/python -m pytest -q $(MIN_PYTEST_ARGS)
+	$(MIN_BIN)/python -m pytest -q $(PYTEST_XDIST) $(MIN_PYTEST_ARGS)
 
 reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 	$(BIN)/dmpbench reproduce --out $(OUT)

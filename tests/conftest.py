@@ -18,6 +18,49 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+# Under pytest-xdist, one BLAS thread per worker (as for the sweep's workers, and as the
+# ``dmpbench`` command sets for itself, reports/cli.py): the variants work on tiny matrices,
+# and the workers' BLAS threads would oversubscribe the cores (a 2x2 ``expm`` measured ~50x
+# slower on the loaded 2-core machine).  Set here for this process (numpy is already imported)
+# and in the environment for the tests' subprocesses; a value the user exported wins.  Not for
+# the benchmarks (tests/benchmarks, never run under xdist): they time the default.
+_BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+if os.environ.get("PYTEST_XDIST_WORKER") and not any(v in os.environ for v in _BLAS_THREADS):
+    from threadpoolctl import threadpool_limits
+
+    os.environ.update(dict.fromkeys(_BLAS_THREADS, "1"))
+    threadpool_limits(limits=1)
+
+#: Session fixtures too expensive to compute on more than one pytest-xdist worker.
+SHARED_SESSION_FIXTURES = ("paper_run",)
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the groups (xdist < 3.9)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``make test``: ``-n auto --dist loadgroup``), run the tests that
+    share an expensive fixture on one worker, so that it is computed once, as in a serial run.
+
+    A test using a fixture of :data:`SHARED_SESSION_FIXTURES` (directly or through another
+    fixture) joins that fixture's group; one using a module-scoped fixture joins its module's
+    group.  Every other test is scheduled on its own.  An explicit ``xdist_group`` mark wins.
+    """
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
+        info = getattr(item, "_fixtureinfo", None)
+        defs = info.name2fixturedefs if info is not None else {}
+        names = getattr(item, "fixturenames", ())
+        shared = [name for name in SHARED_SESSION_FIXTURES if name in names]
+        if shared:
+            group = shared[0]
+        elif any(d and d[-1].scope == "module" for d in defs.values()):
+            group = item.nodeid.split("::", 1)[0]
+        else:
+            continue
+        item.add_marker(pytest.mark.xdist_group(group))
+
 
 @pytest.fixture(scope="session")
 def demo_1d() -> Demo:

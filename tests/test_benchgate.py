@@ -263,7 +263,10 @@ def test_bench_probe_rollout(benchmark):
 
 def _bench_run(tmp_path: Path, name: str, sleep: float) -> Path:
     out = tmp_path / f"{name}.json"
-    env = {**os.environ, "BENCHGATE_PROBE_SLEEP": str(sleep)}
+    # an independent pytest run, not a pytest-xdist worker (pytest-benchmark would disable
+    # itself on seeing PYTEST_XDIST_WORKER, inherited when this suite runs under xdist)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_XDIST_")}
+    env["BENCHGATE_PROBE_SLEEP"] = str(sleep)
     cmd = [sys.executable, "-m", "pytest", str(tmp_path), "-q",
            "-p", "no:cacheprovider", "--benchmark-only", "--benchmark-min-rounds=15",
            "--benchmark-max-time=0.2", f"--benchmark-json={out}"]  # fmt: skip
@@ -279,8 +282,10 @@ def test_gate_passes_unchanged_code_and_fails_an_injected_slowdown(tmp_path: Pat
     (tmp_path / "test_bench_probe.py").write_text(textwrap.dedent(PROBE))
     baseline = _bench_run(tmp_path, "baseline", 0.0)
     unchanged = _bench_run(tmp_path, "unchanged", 0.0)
-    # 50 steps: ~1 ms of work; 50 x 2 ms of sleep makes the rollout ~100x slower.
-    slowed = _bench_run(tmp_path, "slowed", 2e-3)
+    # 50 steps: ~1-3 ms of work; 50 x 10 ms of sleep makes the rollout ~150-500x slower.  The
+    # sleep does not slow down with the machine's load, the calibration does: with 2 ms (~35x
+    # on the 2-core machine) a run next to a busy pytest-xdist worker once measured 8.8x.
+    slowed = _bench_run(tmp_path, "slowed", 1e-2)
 
     # As `make bench-gate` does on noisy shared machines: a failing run is measured again and
     # only a regression in every run fails (CI once saw an unchanged probe at 1.54x).

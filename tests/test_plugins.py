@@ -354,8 +354,10 @@ def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
     source = install_example(target)
     cli = _cli(target, tmp_path)
 
-    # the plug-in author's own tests pass against the installed package
-    env = {**os.environ, "PYTHONPATH": str(target), "MPLBACKEND": "Agg"}
+    # the plug-in author's own tests pass against the installed package (in a pytest run of
+    # their own, not as a pytest-xdist worker of this suite)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_XDIST_")}
+    env.update(PYTHONPATH=str(target), MPLBACKEND="Agg")
     own = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(source / "tests")],
         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120,

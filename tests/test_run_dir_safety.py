@@ -26,19 +26,27 @@ SCENARIOS = ["goal_at_start", "mirroring"]
 VARIANTS = ["dmp"]
 
 SLEEPY = '''
+import os
 import time
 import numpy as np
 from dmpbench.variants import Changes, Demo, State, Variant, register
 
+RELEASE = {release!r}
+
 
 class Sleepy(Variant):
-    """Sleeps {fit_sleep} s in fit and {step_sleep} s in every step."""
+    """Sleeps {fit_sleep} s in fit (less once RELEASE exists) and {step_sleep} s in every step."""
 
     name = "{name}"
     label = "Sleepy"
 
     def _fit(self, demo: Demo) -> None:
-        time.sleep({fit_sleep})
+        if not RELEASE:
+            time.sleep({fit_sleep})
+            return
+        end = time.monotonic() + {fit_sleep}
+        while not os.path.exists(RELEASE) and time.monotonic() < end:
+            time.sleep(0.02)
 
     def _start(self, y0, goal, duration) -> State:
         self._t, self._g = 0.0, goal
@@ -56,11 +64,23 @@ register(Sleepy)
 '''
 
 
-def _plugin(tmp_path: Path, name: str, fit_sleep: float = 0.0, step_sleep: float = 0.0) -> Path:
+def _plugin(
+    tmp_path: Path,
+    name: str,
+    fit_sleep: float = 0.0,
+    step_sleep: float = 0.0,
+    release: Path | None = None,
+) -> Path:
+    """A variant plug-in file whose fit sleeps ``fit_sleep`` s and each step ``step_sleep`` s.
+
+    With ``release``, the fit ends as soon as that file exists (after ``fit_sleep`` s at
+    the latest): the test decides when the run moves on, however slow the machine.
+    """
     path = tmp_path / f"{name}.py"
-    path.write_text(
-        textwrap.dedent(SLEEPY).format(name=name, fit_sleep=fit_sleep, step_sleep=step_sleep)
+    text = textwrap.dedent(SLEEPY).format(
+        name=name, fit_sleep=fit_sleep, step_sleep=step_sleep, release=str(release or "")
     )
+    path.write_text(text)
     return path
 
 
@@ -97,7 +117,10 @@ def _files(d: Path) -> dict[str, bytes]:
 # one run owns a directory at a time
 # --------------------------------------------------------------------------- #
 def test_a_second_run_into_a_running_directory_is_refused(tmp_path: Path) -> None:
-    plug = _plugin(tmp_path, "lock_sleepy", fit_sleep=4.0)
+    # the first run stays in its fit until the second one has been refused (a fixed 4 s sleep
+    # was not always long enough for the second interpreter to start on a loaded machine)
+    release = tmp_path / "release"
+    plug = _plugin(tmp_path, "lock_sleepy", fit_sleep=120.0, release=release)
     out = tmp_path / "run"
     first = subprocess.Popen(
         _cli(
@@ -130,6 +153,8 @@ def test_a_second_run_into_a_running_directory_is_refused(tmp_path: Path) -> Non
         assert second.stderr.startswith("dmpbench: error: ")
         assert f"in use by another dmpbench run (pid {first.pid} on host " in second.stderr
         assert "Traceback" not in second.stderr
+        assert first.poll() is None  # refused while the first run was still running
+        release.touch()
         assert first.wait(timeout=120) == 0, first.stderr.read() if first.stderr else ""
     finally:
         if first.poll() is None:
