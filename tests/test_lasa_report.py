@@ -27,11 +27,22 @@ from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as registry
 from dmpbench.scenarios.cell import run_cell
 from dmpbench.scenarios.sweep import run_sweep
+from dmpbench.variants import peers
 
+from dmpbench import variants
 from dmpbench.source import committed_results_dir, repository_root
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]
+#: ... and, with the ``peers`` extra, the peers' position variants (not the pose-only one).
+SUITE_VARIANTS = sorted(
+    VARIANTS
+    + [
+        p.name
+        for p in peers.installed_peers()
+        if "orientation" not in variants.get(p.name).requires
+    ]
+)
 CASES = (
     "ring04",
     "ring10",
@@ -261,7 +272,7 @@ def test_reproduce_outside_a_checkout_needs_out(
 def test_lasa_runs_the_position_variants_that_apply() -> None:
     names = registry.suite("lasa")
     chosen = cli.suite_variants(names)
-    assert chosen == VARIANTS  # the MPC variants need kinematic limits no LASA scenario has
+    assert chosen == SUITE_VARIANTS  # the MPC variants need kinematic limits no LASA scenario has
     assert set(chosen) < set(cli.paper_variants())
 
 
@@ -286,7 +297,7 @@ def test_reproduce_lasa_wires_suite_variants_metrics_and_report(
     out = tmp_path / "report"
     assert cli.main(["reproduce", "--suite", "lasa", "--out", str(out), "--jobs", "2"]) == 0
     assert calls["n_names"] == len(registry.suite("lasa"))
-    assert calls["variants"] == VARIANTS and calls["jobs"] == 2
+    assert calls["variants"] == SUITE_VARIANTS and calls["jobs"] == 2
     assert calls["metric_names"] == _metrics()
     assert (out / "index.md").is_file() and (out / "tables" / "ranks.csv").is_file()
     assert not (out / "trajectories").exists()  # the raw run stays out of the report

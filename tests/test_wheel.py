@@ -27,6 +27,7 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
+from dmpbench.variants import peers
 
 pytestmark = pytest.mark.slow
 
@@ -35,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIRS = {
     "dmpbench": "dmpbench",
     "dmpbench/variants": "variants",
+    "dmpbench/variants/peers": "variants/peers",
     "dmpbench/scenarios": "scenarios",
     "dmpbench/metrics": "metrics",
     "dmpbench/reports": "reports",
@@ -253,8 +255,11 @@ def test_dmpbench_runs_from_the_wheel(venv: Path, workdir: Path) -> None:
     assert {p.name for p in (out / "tables").glob("*.csv")} == {
         p.name for p in committed.glob("*.csv")
     }
+    # the fresh environment has no peers extra: the committed peers' rows are left out
+    peer_names = {p.name for p in peers.PEERS}
     for table in ("shape_error.csv", "via_point_error.csv"):
-        new, old = _read_table(out / "tables" / table), _read_table(committed / table)
+        new = _read_table(out / "tables" / table)
+        old = {k: v for k, v in _read_table(committed / table).items() if k[0] not in peer_names}
         assert new.keys() == old.keys(), (table, set(new) ^ set(old))
         for key, value in old.items():
             assert _same(new[key], value), (table, key, new[key], value)
