@@ -182,6 +182,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
         self.P0_ = acceleration_prior(self.basis_, self.metric, self.prior_grid, self.prior_reg)
+        self._p0_max = float(np.linalg.eigvalsh(self.P0_)[-1])  # P <= P_0 bounds (§5.13)
         self.yd0_ = self.gmp_.y0
         self.gd_ = self.gmp_.goal
         phi1, dphi1, ddphi1 = self.basis_.derivatives(1.0)
@@ -245,7 +246,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._retimed = False
         self._W_whole = None
         self._rest_rows = self._acceleration_rows(sd)
-        self._undelivered = np.zeros(n)  # goal moves the paper's updates left undone (§5.13)
+        self._undelivered = [0.0] * n  # goal moves the paper's updates left undone (§5.13)
         self._gw = gw
         self._s_prev, self._sdot_prev = 0.0, sd
         self._y = y0.copy()
@@ -478,8 +479,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
             (self.K, self.D * sd + ph.sddot, sd * sd),
             (self._rest_rows[first_ahead:], float(self._rest_norms[first_ahead])),
             self._scaling_T(),
-            self.late_goal_tol,
-            self._a_ref,
+            (self.late_goal_tol, self._a_ref, self._p0_max),
         )
         if effect.retime:
             self._retime_remainder(gw)
@@ -580,7 +580,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._phase.reset(T)
         sd = self._phase.sdot
         self._rest_rows = self._acceleration_rows(sd)
-        self._undelivered = np.zeros_like(gw)
+        self._undelivered = [0.0] * gw.shape[0]
         self._cur = self.basis_.stacked(0.0)
         self._s_prev, self._sdot_prev = 0.0, sd
         self._ddphi_prev = self._cur[2].copy()

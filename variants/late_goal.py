@@ -50,10 +50,10 @@ class UpdateEffect(NamedTuple):
     ----------
     Ph : numpy.ndarray, shape (N,)
         ``P phi(1)`` (reused by the replacement itself).
-    undelivered : numpy.ndarray, shape (n,)
+    undelivered : list of float
         The part of the goal moves since the execution started that the paper's
         updates, this one included, leave undelivered: ``sum_k (1 - f_k) dz_k``
-        (weight space).
+        (weight space, ``n`` values).
     retime : bool
         Whether the update misses or jolts (the reason is :attr:`why`).
     why : str
@@ -61,9 +61,16 @@ class UpdateEffect(NamedTuple):
     """
 
     Ph: FloatArray
-    undelivered: FloatArray
+    undelivered: list[float]
     retime: bool
     why: str
+
+
+def _task_norm(v: list[float], KsT: list[list[float]] | None) -> float:
+    """``||K_s v||`` of an ``n``-vector in plain floats (n is 1 to 7: cheaper than numpy)."""
+    if KsT is not None:
+        v = [sum(v[i] * KsT[i][j] for i in range(len(v))) for j in range(len(v))]
+    return math.hypot(*v)
 
 
 def paper_update_effect(
@@ -71,14 +78,13 @@ def paper_update_effect(
     P: FloatArray,
     phi1: FloatArray,
     dz: FloatArray,
-    undelivered: FloatArray,
+    undelivered: list[float],
     eps_final: float,
     cur: FloatArray,
     accel_coeffs: tuple[float, float, float],
     ahead: tuple[FloatArray, float],
     KsT: FloatArray | None,
-    tol: float,
-    a_ref: float,
+    limits: tuple[float, float, float],
 ) -> UpdateEffect:
     """Predict the final-position replacement ``W += P phi(1) dz^T / eps_f`` without applying it.
 
@@ -94,10 +100,15 @@ def paper_update_effect(
     * ``jump``: the commanded acceleration jumps by more than
       ``(ACCELERATION_MARGIN - 1) * a_ref``;
     * ``peak``: the reference's peak acceleration over the rest of the motion
-      rises by more than that above ``max(peak before, a_ref)``.  Its increase is
-      bounded first by ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz,
-      with the rows' largest norm precomputed), then by ``max_j |row_j P phi(1)|``;
-      the peaks themselves are evaluated only when both bounds exceed the margin.
+      rises by more than that above ``max(peak before, a_ref)``.  Its rise is at most
+      ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), and
+      ``||P phi(1)||^2 <= lambda_max(P_0) phi(1)^T P phi(1)`` because ``P <= P_0``
+      (constraints only shrink ``P``; a removal restores an earlier ``P``).  Only
+      when that bound exceeds the margin are ``||rows P phi(1)||_2`` (at least
+      ``max_j |row_j P phi(1)|``) and then the peaks themselves evaluated.
+
+    Everything but ``P phi(1)``, ``phi(1)^T P phi(1)`` and ``[phi; phi'; phi''] P phi(1)``
+    is plain float arithmetic on ``n`` values: this runs at every goal change.
 
     Parameters
     ----------
@@ -107,7 +118,7 @@ def paper_update_effect(
         Kernels at ``s = 1``.
     dz : numpy.ndarray, shape (n,)
         Change of the constraint's value (new minus old goal, weight space).
-    undelivered : numpy.ndarray, shape (n,)
+    undelivered : list of float
         Undelivered part of the earlier moves of this execution (weight space).
     eps_final : float
         ε of the final-position constraint.
@@ -122,38 +133,36 @@ def paper_update_effect(
         its phases, and the phase tail's braking at ``s = 1``).
     KsT : numpy.ndarray or None
         ``K_s^T`` (None for ``K_s = I``).
-    tol : float
-        Largest undelivered goal move accepted.
-    a_ref : float
-        The reference's own peak acceleration (at start).
+    limits : tuple of float
+        ``(tol, a_ref, lambda_max(P_0))``: the largest undelivered goal move
+        accepted, the reference's own peak acceleration (at start) and the largest
+        eigenvalue of the prior.
 
     Returns
     -------
     UpdateEffect
         ``P phi(1)``, the undelivered moves after this one, and the verdict.
     """
-
-    def task_norm(v: FloatArray) -> float:
-        if KsT is not None:
-            v = v @ KsT
-        return math.sqrt(float(v @ v))
-
+    tol, a_ref, p0_max = limits
+    kt = None if KsT is None else KsT.tolist()
     Ph = P @ phi1
-    left = undelivered + (1.0 - float(phi1 @ Ph) / eps_final) * dz
+    hPh = float(phi1 @ Ph)
+    keep = 1.0 - hPh / eps_final
+    left = [u + keep * d for u, d in zip(undelivered, dz.tolist(), strict=True)]
     margin = (ACCELERATION_MARGIN - 1.0) * a_ref
-    rows, row_norm = ahead
     why = ""
-    if task_norm(left) > tol:
+    if _task_norm(left, kt) > tol:
         why = "miss"
     else:
-        step_norm = task_norm(dz) / eps_final
+        step_norm = _task_norm(dz.tolist(), kt) / eps_final
         p0, p1, p2 = (cur @ Ph).tolist()
         c0, c1, c2 = accel_coeffs
+        rows, row_norm = ahead
         if abs(c0 * p0 + c1 * p1 + c2 * p2) * step_norm > margin:
             why = "jump"
-        elif rows.shape[0] and row_norm * math.sqrt(float(Ph @ Ph)) * step_norm > margin:
+        elif rows.shape[0] and row_norm * math.sqrt(p0_max * max(hPh, 0.0)) * step_norm > margin:
             d = rows @ Ph
-            if max(float(d.max()), -float(d.min())) * step_norm > margin:
+            if math.sqrt(float(d @ d)) * step_norm > margin:  # ||d||_2 >= max_j |d_j|
                 before = rows @ W
                 after = before + np.outer(d, dz / eps_final)
                 if KsT is not None:
