@@ -294,3 +294,24 @@ def test_any_late_move_is_reached_within_the_demonstrated_acceleration(
     # left to it
     assert np.linalg.norm(ys[-1] - demo.goal - offset) < 1e-4
     assert _peak(accs) <= 1.15 * v._a_ref  # measured up to 1.07x
+
+
+@pytest.mark.parametrize("kind", ["identity", "rotation", "diagonal", "full"])
+def test_task_norms_in_plain_floats_equal_numpy(kind: str) -> None:
+    """The prediction's cheap ``||K_s v||`` forms (late_goal.task_metric) are exact."""
+    from dmpbench.variants.late_goal import _task_norm, task_metric
+
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    Ks = {
+        "identity": np.eye(3),
+        "rotation": 1.7 * q,
+        "diagonal": np.diag([0.5, 2.0, -1.5]),
+        "full": rng.normal(size=(3, 3)),
+    }[kind]
+    metric = task_metric(Ks)
+    expected_type = {"identity": type(None), "rotation": float, "diagonal": tuple, "full": list}
+    assert isinstance(metric, expected_type[kind])
+    for _ in range(5):
+        v = rng.normal(size=3)
+        assert _task_norm(v.tolist(), metric) == pytest.approx(np.linalg.norm(Ks @ v), rel=1e-12)

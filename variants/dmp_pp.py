@@ -46,7 +46,13 @@ from numpy.typing import ArrayLike
 from .base import Changes, Demo, FloatArray, State, as_vector
 from .canonical import CanonicalSystem, LinearPhase, canonical_gains
 from .gmp import GMP, acceleration_prior
-from .late_goal import LATE_GOAL_POLICIES, paper_update_effect, peak_acceleration, plan_remainder
+from .late_goal import (
+    LATE_GOAL_POLICIES,
+    paper_update_effect,
+    peak_acceleration,
+    plan_remainder,
+    task_metric,
+)
 from .phase_search import search_phases
 from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
@@ -211,6 +217,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._KsT = self.Ks_.T.copy()
         self._KsinvT = self.Ks_inv_.T.copy()
         self._identity_scaling = bool(np.array_equal(self.Ks_, np.eye(n)))
+        self._task_metric = task_metric(self.Ks_)
         self._offset = y0 - self.yd0_ @ self._KsT
         self._K_offset = self.K * self._offset
         self._Ht = np.empty((3, self.basis_.n_kernels))
@@ -479,6 +486,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
             (self.K, self.D * sd + ph.sddot, sd * sd),
             (self._rest_rows[first_ahead:], float(self._rest_norms[first_ahead])),
             self._scaling_T(),
+            self._task_metric,
             (self.late_goal_tol, self._a_ref, self._p0_max),
         )
         if effect.retime:

@@ -66,11 +66,33 @@ class UpdateEffect(NamedTuple):
     why: str
 
 
-def _task_norm(v: list[float], KsT: list[list[float]] | None) -> float:
+#: How ``||K_s v||`` is computed (:func:`task_metric`): ``None`` for ``K_s = I``, a float ``k``
+#: for ``K_s = k R`` with ``R`` orthogonal, a tuple of the diagonal, or ``K_s^T`` as nested lists.
+TaskMetric = float | tuple[float, ...] | list[list[float]] | None
+
+
+def task_metric(Ks: FloatArray) -> TaskMetric:
+    """The cheapest exact form of ``v -> ||K_s v||`` for :func:`paper_update_effect`."""
+    n = Ks.shape[0]
+    if np.array_equal(Ks, np.eye(n)):
+        return None
+    G = Ks.T @ Ks
+    if np.allclose(G, G[0, 0] * np.eye(n), rtol=0.0, atol=1e-12 * abs(float(G[0, 0]))):
+        return math.sqrt(float(G[0, 0]))  # rotation + uniform scale (DMP-rot's K_s)
+    if np.array_equal(Ks, np.diag(np.diag(Ks))):
+        return tuple(np.diag(Ks).tolist())  # the classical diagonal scaling
+    return Ks.T.tolist()
+
+
+def _task_norm(v: list[float], metric: TaskMetric) -> float:
     """``||K_s v||`` of an ``n``-vector in plain floats (n is 1 to 7: cheaper than numpy)."""
-    if KsT is not None:
-        v = [sum(v[i] * KsT[i][j] for i in range(len(v))) for j in range(len(v))]
-    return math.hypot(*v)
+    if metric is None:
+        return math.hypot(*v)
+    if isinstance(metric, float):
+        return metric * math.hypot(*v)
+    if isinstance(metric, tuple):
+        return math.hypot(*(d * x for d, x in zip(metric, v, strict=True)))
+    return math.hypot(*(sum(v[i] * metric[i][j] for i in range(len(v))) for j in range(len(v))))
 
 
 def paper_update_effect(
@@ -84,6 +106,7 @@ def paper_update_effect(
     accel_coeffs: tuple[float, float, float],
     ahead: tuple[FloatArray, float],
     KsT: FloatArray | None,
+    metric: TaskMetric,
     limits: tuple[float, float, float],
 ) -> UpdateEffect:
     """Predict the final-position replacement ``W += P phi(1) dz^T / eps_f`` without applying it.
@@ -133,6 +156,8 @@ def paper_update_effect(
         its phases, and the phase tail's braking at ``s = 1``).
     KsT : numpy.ndarray or None
         ``K_s^T`` (None for ``K_s = I``).
+    metric : TaskMetric
+        The same ``K_s`` for norms of ``n``-vectors (:func:`task_metric`).
     limits : tuple of float
         ``(tol, a_ref, lambda_max(P_0))``: the largest undelivered goal move
         accepted, the reference's own peak acceleration (at start) and the largest
@@ -144,17 +169,16 @@ def paper_update_effect(
         ``P phi(1)``, the undelivered moves after this one, and the verdict.
     """
     tol, a_ref, p0_max = limits
-    kt = None if KsT is None else KsT.tolist()
     Ph = P @ phi1
     hPh = float(phi1 @ Ph)
     keep = 1.0 - hPh / eps_final
     left = [u + keep * d for u, d in zip(undelivered, dz.tolist(), strict=True)]
     margin = (ACCELERATION_MARGIN - 1.0) * a_ref
     why = ""
-    if _task_norm(left, kt) > tol:
+    if _task_norm(left, metric) > tol:
         why = "miss"
     else:
-        step_norm = _task_norm(dz.tolist(), kt) / eps_final
+        step_norm = _task_norm(dz.tolist(), metric) / eps_final
         p0, p1, p2 = (cur @ Ph).tolist()
         c0, c1, c2 = accel_coeffs
         rows, row_norm = ahead
