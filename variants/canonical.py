@@ -10,7 +10,9 @@ d2 = 100, k2 = 2000).  Both branches are linear, so each step is integrated in
 closed form: while ``s < s_f`` the first-order speed law has an exponential
 solution (``s = t/T_f`` exactly when ``sdot = sdot_d``); the crossing instant
 is found inside the step and the overdamped tail is propagated with the exact
-2x2 transition matrix.  Reverse execution runs the same law mirrored, from
+2x2 transition matrix (in closed form from the tail's eigenvalues).  The step is
+the compiled :func:`phase_step` on the state vector :attr:`CanonicalSystem.x`, which the
+compiled control cycles advance directly.  Reverse execution runs the same law mirrored, from
 ``s = 1`` towards ``s_f = 0`` with ``sdot_d = -1/T_f``.
 
 :class:`LinearPhase` is ``s = t/T`` (``sdot = 1/T``, ``s'' = 0``), used by the
@@ -20,18 +22,11 @@ gmp_lib baselines and Fig. 2's DMP++ reference (docs/method.md §2, §5.2).
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
-
-@lru_cache(maxsize=64)
-def _tail_transition(d2: float, k2: float, tau: float) -> tuple[float, float, float, float]:
-    from scipy.linalg import expm
-
-    a = expm(np.array([[0.0, 1.0], [-k2, -d2]]) * tau)
-    return float(a[0, 0]), float(a[0, 1]), float(a[1, 0]), float(a[1, 1])
-
+from .base import FloatArray
+from .jit import jit
 
 #: Largest phase overshoot past ``s_f`` accepted at :meth:`CanonicalSystem.check_duration`.
 MAX_PHASE_OVERSHOOT = 0.05
@@ -85,12 +80,33 @@ class CanonicalSystem:
 
     def __init__(self, d1: float = 30.0, d2: float = 100.0, k2: float = 2000.0) -> None:
         self.d1, self.d2, self.k2 = canonical_gains(d1, d2, k2)
-        self.s = 0.0
-        self.sdot = 0.0
-        self.sddot = 0.0
-        self.sdot_d = 0.0
-        self.s_f = 1.0
-        self._sign = 1.0
+        #: ``[s, sdot, sddot, sdot_d, s_f, sign, d1, d2, k2]`` (indices ``PHASE_*``).
+        self.x = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, self.d1, self.d2, self.k2])
+
+    @property
+    def s(self) -> float:
+        """Current phase."""
+        return float(self.x[PHASE_S])
+
+    @property
+    def sdot(self) -> float:
+        """Current phase speed."""
+        return float(self.x[PHASE_SDOT])
+
+    @property
+    def sddot(self) -> float:
+        """Current phase acceleration."""
+        return float(self.x[PHASE_SDDOT])
+
+    @property
+    def sdot_d(self) -> float:
+        """Desired phase speed ``±1/T_f``."""
+        return float(self.x[PHASE_SDOT_D])
+
+    @property
+    def s_f(self) -> float:
+        """Final phase (1 forward, 0 reverse)."""
+        return float(self.x[PHASE_S_F])
 
     def reset(self, duration: float, s0: float = 0.0, reverse: bool = False) -> None:
         """Start a motion of ``duration`` seconds from phase ``s0``.
@@ -98,12 +114,14 @@ class CanonicalSystem:
         Forward: towards ``s_f = 1`` with ``sdot_d = 1/duration``.  Reverse:
         towards ``s_f = 0`` with ``sdot_d = -1/duration``.
         """
-        self._sign = -1.0 if reverse else 1.0
-        self.s_f = 0.0 if reverse else 1.0
-        self.sdot_d = self._sign / duration
-        self.s = float(s0)
-        self.sdot = self.sdot_d
-        self.sddot = self._law(self.s, self.sdot)
+        sign = -1.0 if reverse else 1.0
+        x = self.x
+        x[PHASE_SIGN] = sign
+        x[PHASE_S_F] = 0.0 if reverse else 1.0
+        x[PHASE_SDOT_D] = sign / duration
+        x[PHASE_S] = float(s0)
+        x[PHASE_SDOT] = x[PHASE_SDOT_D]
+        x[PHASE_SDDOT] = phase_law(x, x[PHASE_S], x[PHASE_SDOT])
 
     def check_duration(self, duration: float) -> None:
         """Refuse a duration so short that the tail overshoots ``s_f`` by more than 5 %.
@@ -132,45 +150,116 @@ class CanonicalSystem:
         """The shortest duration :meth:`check_duration` accepts (0.152 s for (100, 2000))."""
         return _tail_peak(self.d2, self.k2) / MAX_PHASE_OVERSHOOT
 
-    def _in_tail(self, s: float) -> bool:
-        return self._sign * (s - self.s_f) >= 0.0
-
-    def _law(self, s: float, sdot: float) -> float:
-        if self._in_tail(s):
-            return -self.d2 * sdot - self.k2 * (s - self.s_f)
-        return self.d1 * (self.sdot_d - sdot)
-
-    def _drive(self, s0: float, v0: float, tau: float) -> tuple[float, float]:
-        if v0 == self.sdot_d:
-            return s0 + v0 * tau, v0
-        e = math.exp(-self.d1 * tau)
-        dv = v0 - self.sdot_d
-        return s0 + self.sdot_d * tau + dv * (1.0 - e) / self.d1, self.sdot_d + dv * e
-
-    def _tail(self, s0: float, v0: float, tau: float) -> tuple[float, float]:
-        a, b, c, d = _tail_transition(self.d2, self.k2, tau)
-        x0 = s0 - self.s_f
-        return self.s_f + a * x0 + b * v0, c * x0 + d * v0
-
     def step(self, dt: float) -> None:
         """Advance the phase by ``dt`` seconds (exact for both branches)."""
-        s, v = self.s, self.sdot
-        if not self._in_tail(s):
-            s1, v1 = self._drive(s, v, dt)
-            if self._in_tail(s1):
-                if v == self.sdot_d:
-                    tau = (self.s_f - s) / v
-                else:
-                    from scipy.optimize import brentq
+        phase_step(self.x, float(dt))
 
-                    tau = brentq(lambda x: self._drive(s, v, x)[0] - self.s_f, 0.0, dt)
-                _, vc = self._drive(s, v, tau)
-                s1, v1 = self._tail(self.s_f, vc, dt - tau)
-            s, v = s1, v1
+
+#: Indices into :attr:`CanonicalSystem.x`.
+PHASE_S, PHASE_SDOT, PHASE_SDDOT, PHASE_SDOT_D, PHASE_S_F, PHASE_SIGN = 0, 1, 2, 3, 4, 5
+PHASE_D1, PHASE_D2, PHASE_K2 = 6, 7, 8
+
+
+@jit
+def phase_law(x: FloatArray, s: float, sdot: float) -> float:
+    """``s''`` of eq. (5) at ``(s, sdot)`` for the gains and target in ``x``."""
+    if x[PHASE_SIGN] * (s - x[PHASE_S_F]) >= 0.0:
+        return -x[PHASE_D2] * sdot - x[PHASE_K2] * (s - x[PHASE_S_F])
+    return x[PHASE_D1] * (x[PHASE_SDOT_D] - sdot)
+
+
+@jit
+def _drive(x: FloatArray, s0: float, v0: float, tau: float) -> tuple[float, float]:
+    """The speed law ``s'' = d1 (sdot_d - sdot)`` over ``tau`` seconds, in closed form."""
+    d1, sdot_d = x[PHASE_D1], x[PHASE_SDOT_D]
+    if v0 == sdot_d:
+        return s0 + v0 * tau, v0
+    e = math.exp(-d1 * tau)
+    dv = v0 - sdot_d
+    return s0 + sdot_d * tau + dv * (1.0 - e) / d1, sdot_d + dv * e
+
+
+@jit
+def _tail(x: FloatArray, s0: float, v0: float, tau: float) -> tuple[float, float]:
+    """The tail ``x'' = -d2 x' - k2 x`` (``x = s - s_f``) over ``tau``: ``exp(A tau) (x, v)``.
+
+    With ``a = d2/2`` and the eigenvalues ``-a ± q`` of ``A = [[0, 1], [-k2, -d2]]``,
+    ``q^2 = a^2 - k2``: ``exp(A tau) = e^{-a tau} (C I + S (A + a I))`` with
+    ``C = cosh(q tau)``, ``S = sinh(q tau)/q`` (overdamped; ``cos``/``sin`` of
+    ``w = sqrt(-q^2)`` underdamped, ``1`` and ``tau`` critically damped).
+    """
+    d2, k2, s_f = x[PHASE_D2], x[PHASE_K2], x[PHASE_S_F]
+    a = 0.5 * d2
+    disc = a * a - k2
+    if disc > 0.0:
+        q = math.sqrt(disc)
+        # e^{-a tau} cosh, sinh without overflow: e^{(q - a) tau} (1 ± e^{-2 q tau}) / 2
+        ep = math.exp((q - a) * tau)
+        em = math.exp((-q - a) * tau)
+        c = 0.5 * (ep + em)
+        sn = 0.5 * (ep - em) / q
+    elif disc < 0.0:
+        w = math.sqrt(-disc)
+        e = math.exp(-a * tau)
+        c = e * math.cos(w * tau)
+        sn = e * math.sin(w * tau) / w
+    else:
+        e = math.exp(-a * tau)
+        c = e
+        sn = e * tau
+    x0 = s0 - s_f
+    # exp(A tau) = [[c + a sn, sn], [-k2 sn, c - a sn]]
+    return s_f + (c + a * sn) * x0 + sn * v0, -k2 * sn * x0 + (c - a * sn) * v0
+
+
+@jit
+def _crossing(x: FloatArray, s: float, v: float, dt: float) -> float:
+    """The instant in ``(0, dt]`` at which the speed law reaches ``s_f`` (safeguarded Newton)."""
+    sign, s_f = x[PHASE_SIGN], x[PHASE_S_F]
+    lo, hi = 0.0, dt
+    tau = dt
+    for _ in range(200):
+        si, vi = _drive(x, s, v, tau)
+        g = sign * (si - s_f)
+        if g >= 0.0:
+            hi = tau
         else:
-            s, v = self._tail(s, v, dt)
-        self.s, self.sdot = s, v
-        self.sddot = self._law(s, v)
+            lo = tau
+        slope = sign * vi
+        nxt = tau - g / slope if slope > 0.0 else 0.5 * (lo + hi)
+        if not (lo < nxt < hi):
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - tau) <= 4e-16 * dt or hi - lo <= 4e-16 * dt:
+            return nxt
+        tau = nxt
+    return tau
+
+
+@jit
+def phase_step(x: FloatArray, dt: float) -> None:
+    """Advance the phase state ``x`` (:attr:`CanonicalSystem.x`) by ``dt``, exactly.
+
+    While ``s`` has not reached ``s_f`` the speed law is integrated in closed
+    form; a step that crosses ``s_f`` finds the crossing instant and continues
+    with the tail's transition for the rest of the step.
+    """
+    s, v = x[PHASE_S], x[PHASE_SDOT]
+    sign, s_f = x[PHASE_SIGN], x[PHASE_S_F]
+    if sign * (s - s_f) < 0.0:
+        s1, v1 = _drive(x, s, v, dt)
+        if sign * (s1 - s_f) >= 0.0:
+            if v == x[PHASE_SDOT_D]:
+                tau = (s_f - s) / v
+            else:
+                tau = _crossing(x, s, v, dt)
+            vc = _drive(x, s, v, tau)[1]
+            s1, v1 = _tail(x, s_f, vc, dt - tau)
+        s, v = s1, v1
+    else:
+        s, v = _tail(x, s, v, dt)
+    x[PHASE_S] = s
+    x[PHASE_SDOT] = v
+    x[PHASE_SDDOT] = phase_law(x, s, v)
 
 
 class LinearPhase:

@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from .base import FloatArray
+from .jit import jit
 
 _LOG_REALMIN = math.log(np.finfo(float).tiny)
 
@@ -72,14 +73,22 @@ class GaussianBasis:
             reach = math.sqrt(-math.log(truncate) / self.h)
         self.s_min = float(self.centers[0] - reach)
         self.s_max = float(self.centers[-1] + reach)
-        self._rows = np.empty((3, self.n_kernels))
+        self._truncate = 0.0 if truncate is None else float(truncate)  # psi < 0 never holds
+
+    @property
+    def params(self) -> tuple[FloatArray, float, float, float]:
+        """``(centers, h, eps, truncate)``: the arguments of the compiled kernel functions."""
+        return self.centers, self.h, self.normalizer_eps, self._truncate
 
     def values(self, s: FloatArray | float) -> FloatArray:
-        """``phi(s)``, shape (N,) for scalar ``s`` or (M, N) for an array."""
-        return self.derivatives(s)[0] if self.truncate is not None else self._values(s)
+        """``phi(s)``, shape (N,) for scalar ``s`` or (M, N) for an array.
 
-    def _values(self, s: FloatArray | float) -> FloatArray:
-        return self._all(np.clip(np.asarray(s, dtype=float), self.s_min, self.s_max), order=0)[0]
+        Without truncation ``s`` is first clipped to the valid range; with it,
+        ``phi`` is the first/last unit vector outside (as :meth:`derivatives`).
+        """
+        if self.truncate is not None:
+            return self.derivatives(s)[0]
+        return self._table(np.clip(np.asarray(s, dtype=float), self.s_min, self.s_max), 0)[0]
 
     def derivatives(self, s: FloatArray | float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(phi, phi', phi'')`` with respect to ``s`` (each (N,) or (M, N)).
@@ -87,73 +96,99 @@ class GaussianBasis:
         Outside the valid range ``phi`` is the first/last unit vector and the
         derivatives are zero (docs/method.md §1).
         """
-        s_arr = np.asarray(s, dtype=float)
-        below, above = s_arr < self.s_min, s_arr > self.s_max
-        outside = below | above
-        phi, d1, d2 = self._all(np.where(outside, 0.5, s_arr), order=2)
-        if np.any(outside):
-            ends = np.zeros_like(phi)
-            ends[..., 0] = below
-            ends[..., -1] = above
-            phi = np.where(outside[..., None], ends, phi)
-            d1 = np.where(outside[..., None], 0.0, d1)
-            d2 = np.where(outside[..., None], 0.0, d2)
+        phi, d1, d2 = self._table(np.asarray(s, dtype=float), 2)
         return phi, d1, d2
 
     def stacked(self, s: float) -> FloatArray:
-        """Rows ``(phi, phi', phi'')`` at one phase, shape (3, N): the per-step fast path.
+        """Rows ``(phi, phi', phi'')`` at one phase, shape (3, N): the per-step evaluation."""
+        out = np.empty((3, self.n_kernels))
+        gaussian_rows(float(s), *self.params, self.s_min, self.s_max, 2, out)
+        return out
 
-        With ``a = psi``, ``b = (s - c) psi``, ``c2 = (s - c)^2 psi``:
-        ``psi' = -2h b``, ``psi'' = -2h a + 4h^2 c2``, and the normalisation
-        ``phi = psi/S``, ``phi' = (psi' - phi S')/S``,
-        ``phi'' = (psi'' - 2 phi' S' - phi S'')/S`` is one 3x3 linear map of
-        ``(a, b, c2)``, so the whole evaluation is a handful of vector operations.
-        """
-        s = float(s)
-        if not (self.s_min <= s <= self.s_max):
-            return np.vstack(self.derivatives(s))
-        M = self._rows
-        d = M[1]
-        np.subtract(s, self.centers, out=d)
-        np.multiply(d, d, out=M[2])
-        np.multiply(M[2], -self.h, out=M[0])
-        np.exp(M[0], out=M[0])
-        if self.truncate is not None:
-            M[0][M[0] < self.truncate] = 0.0
-        M[1] *= M[0]
-        M[2] *= M[0]
-        sa, sb, sc = M.sum(axis=1).tolist()
-        h = self.h
-        S = sa + self.normalizer_eps
-        dS = -2.0 * h * sb
-        ddS = -2.0 * h * sa + 4.0 * h * h * sc
-        iS = 1.0 / S
-        # phi' = (-2h b)/S - (S'/S^2) a
-        t10, t11 = -dS * iS * iS, -2.0 * h * iS
-        # phi'' = (-2h a + 4h^2 c2 - 2 S' phi' - S'' phi)/S
-        t20 = (-2.0 * h - 2.0 * dS * t10 - ddS * iS) * iS
-        t21 = -2.0 * dS * t11 * iS
-        t22 = 4.0 * h * h * iS
-        T = np.array([[iS, 0.0, 0.0], [t10, t11, 0.0], [t20, t21, t22]])
-        return T @ M
+    def _table(self, s: FloatArray, order: int) -> FloatArray:
+        """Rows up to ``order`` at every phase of ``s``: shape (3, *s.shape, N)."""
+        flat = np.ascontiguousarray(s, dtype=float).reshape(-1)
+        out = np.zeros((3, flat.size, self.n_kernels))
+        gaussian_table(flat, *self.params, self.s_min, self.s_max, order, out)
+        return out.reshape((3, *s.shape, self.n_kernels))
 
-    def _all(self, s: FloatArray, order: int) -> tuple[FloatArray, ...]:
-        # psi' = -2h (s - c) psi ;  psi'' = -2h (psi + (s - c) psi')
-        d = s[..., None] - self.centers
-        psi = np.exp(-self.h * d * d)
-        if self.truncate is not None:
-            psi = np.where(psi < self.truncate, 0.0, psi)
-        S = psi.sum(axis=-1, keepdims=True) + self.normalizer_eps
-        phi = psi / S
-        if order == 0:
-            return (phi,)
-        dpsi = -2.0 * self.h * d * psi
-        ddpsi = -2.0 * self.h * (psi + d * dpsi)
-        dS = dpsi.sum(axis=-1, keepdims=True)
-        ddS = ddpsi.sum(axis=-1, keepdims=True)
-        dphi = (dpsi - phi * dS) / S
-        ddphi = (ddpsi - 2.0 * dphi * dS - phi * ddS) / S
-        return phi, dphi, ddphi
+
+@jit
+def gaussian_rows(
+    s: float,
+    centers: FloatArray,
+    h: float,
+    eps: float,
+    truncate: float,
+    s_min: float,
+    s_max: float,
+    order: int,
+    out: FloatArray,
+) -> None:
+    """``out[k] = phi^(k)(s)`` for ``k <= order`` of the normalized Gaussians (docs/method.md §1).
+
+    ``psi_i = exp(-h (s - c_i)^2)`` (0 below ``truncate``), ``S = sum psi + eps``,
+    ``phi = psi / S``; with ``psi' = -2h (s - c) psi``, ``psi'' = -2h (psi + (s - c) psi')``::
+
+        phi'  = (psi' - phi S') / S
+        phi'' = (psi'' - 2 phi' S' - phi S'') / S
+
+    Outside ``[s_min, s_max]`` ``phi`` is the first/last unit vector and the
+    derivatives are zero.  ``out`` is (3, N); rows above ``order`` are left as they are.
+    """
+    N = centers.shape[0]
+    if s < s_min or s > s_max:
+        for k in range(order + 1):
+            for j in range(N):
+                out[k, j] = 0.0
+        out[0, 0 if s < s_min else N - 1] = 1.0
+        return
+    S = eps
+    for j in range(N):
+        d = s - centers[j]
+        psi = math.exp(-h * d * d)
+        if psi < truncate:
+            psi = 0.0
+        out[0, j] = psi
+        S += psi
+    if order == 0:
+        for j in range(N):
+            out[0, j] = out[0, j] / S
+        return
+    dS = 0.0
+    ddS = 0.0
+    for j in range(N):
+        d = s - centers[j]
+        psi = out[0, j]
+        dpsi = -2.0 * h * d * psi
+        ddpsi = -2.0 * h * (psi + d * dpsi)
+        out[1, j] = dpsi
+        out[2, j] = ddpsi
+        dS += dpsi
+        ddS += ddpsi
+    for j in range(N):
+        phi = out[0, j] / S
+        dphi = (out[1, j] - phi * dS) / S
+        out[0, j] = phi
+        out[1, j] = dphi
+        out[2, j] = (out[2, j] - 2.0 * dphi * dS - phi * ddS) / S
+
+
+@jit
+def gaussian_table(
+    s: FloatArray,
+    centers: FloatArray,
+    h: float,
+    eps: float,
+    truncate: float,
+    s_min: float,
+    s_max: float,
+    order: int,
+    out: FloatArray,
+) -> None:
+    """:func:`gaussian_rows` at every phase of ``s`` (M,): ``out[:, m]`` is (3, N) at ``s[m]``."""
+    for m in range(s.shape[0]):
+        gaussian_rows(s[m], centers, h, eps, truncate, s_min, s_max, order, out[:, m, :])
 
 
 def time_derivatives(
@@ -214,12 +249,38 @@ class MollifierBasis:
         self.h = float(self.n_kernels - 1)  # 1 / Δc
         self.normalizer_eps = 1e-16
 
+    @property
+    def params(self) -> tuple[FloatArray, float, float]:
+        """``(centers, h, eps)``: the arguments of :func:`mollifier_values`."""
+        return self.centers, self.h, self.normalizer_eps
+
     def values(self, s: FloatArray | float) -> FloatArray:
         """``phi(s)``, shape (N,) for scalar ``s`` or (M, N) for an array of M phases."""
         s_arr = np.asarray(s, dtype=float)
-        r = self.h * (s_arr[..., None] - self.centers)
+        flat = np.ascontiguousarray(s_arr).reshape(-1)
+        out = np.empty((flat.size, self.n_kernels))
+        mollifier_table(flat, *self.params, out)
+        return out.reshape((*s_arr.shape, self.n_kernels))
+
+
+@jit
+def mollifier_values(s: float, centers: FloatArray, h: float, eps: float, out: FloatArray) -> None:
+    """``out = phi(s)`` of the mollifier kernels (:class:`MollifierBasis`, docs/method.md §4)."""
+    S = eps
+    for j in range(centers.shape[0]):
+        r = h * (s - centers[j])
         q = 1.0 - r * r
-        inside = q > 0.0
-        psi = np.zeros_like(q)
-        psi[inside] = np.exp(-1.0 / q[inside])
-        return psi / (psi.sum(axis=-1, keepdims=True) + self.normalizer_eps)
+        psi = math.exp(-1.0 / q) if q > 0.0 else 0.0
+        out[j] = psi
+        S += psi
+    for j in range(centers.shape[0]):
+        out[j] = out[j] / S
+
+
+@jit
+def mollifier_table(
+    s: FloatArray, centers: FloatArray, h: float, eps: float, out: FloatArray
+) -> None:
+    """:func:`mollifier_values` at every phase of ``s`` (M,) into the rows of ``out`` (M, N)."""
+    for m in range(s.shape[0]):
+        mollifier_values(s[m], centers, h, eps, out[m])

@@ -17,32 +17,146 @@ Theorems 2 and 5); :func:`batch_solution` is the one-batch form used to check it
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import lapack
 
 from .base import FloatArray
+from .jit import jit
 
-_gesv = lapack.dgesv  # LU solve; S may be indefinite when constraints are removed
 
+@jit
+def _solve_small(S: FloatArray, B: FloatArray) -> int:
+    """Solve ``S X = B`` in place of ``B`` (m, k) by LU with partial pivoting (``S`` destroyed).
 
-def _gain(P: FloatArray, H: FloatArray, r: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``G = P H (H^T P H + diag(r))^-1`` and ``P H`` (eqs. (12c), (14c))."""
-    PH = P @ H
-    S = H.T @ PH
+    Returns 0, or ``j + 1`` when the ``j``-th pivot is exactly zero (LAPACK's
+    ``info`` of ``dgesv``): ``S`` may be indefinite when constraints are removed.
+    """
     m = S.shape[0]
-    S.flat[:: m + 1] += r
+    k = B.shape[1]
+    for j in range(m):
+        p = j
+        for i in range(j + 1, m):
+            if abs(S[i, j]) > abs(S[p, j]):
+                p = i
+        if S[p, j] == 0.0:
+            return j + 1
+        if p != j:
+            for c in range(m):
+                S[j, c], S[p, c] = S[p, c], S[j, c]
+            for c in range(k):
+                B[j, c], B[p, c] = B[p, c], B[j, c]
+        for i in range(j + 1, m):
+            f = S[i, j] / S[j, j]
+            for c in range(j + 1, m):
+                S[i, c] -= f * S[j, c]
+            for c in range(k):
+                B[i, c] -= f * B[j, c]
+    for j in range(m - 1, -1, -1):
+        for c in range(k):
+            acc = B[j, c]
+            for i in range(j + 1, m):
+                acc -= S[j, i] * B[i, c]
+            B[j, c] = acc / S[j, j]
+    return 0
+
+
+@jit
+def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, G: FloatArray, PH: FloatArray) -> int:
+    """``PH = P H`` and ``G = P H (H^T P H + diag(r))^-1`` (eqs. (12c), (14c)) into ``G, PH``.
+
+    Returns the ``info`` of the solve (0 unless the innovation matrix is singular).
+    """
+    N, m = H.shape
+    for i in range(N):
+        for k in range(m):
+            acc = 0.0
+            for j in range(N):
+                acc += P[i, j] * H[j, k]
+            PH[i, k] = acc
+    S = np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            acc = 0.0
+            for j in range(N):
+                acc += H[j, a] * PH[j, b]
+            S[a, b] = acc
+        S[a, a] += r[a]
     if m == 1:
-        return PH / S[0, 0], PH
-    _, _, Gt, info = _gesv(S, PH.T)
+        for i in range(N):
+            G[i, 0] = PH[i, 0] / S[0, 0]
+        return 0
+    Gt = PH.T.copy()
+    info = _solve_small(S, Gt)
+    for i in range(N):
+        for k in range(m):
+            G[i, k] = Gt[k, i]
+    return info
+
+
+@jit
+def rls_downdate(P: FloatArray, G: FloatArray, PH: FloatArray) -> None:
+    """``P <- P - G H^T P`` (eqs. (12b), (14b)), kept symmetric: ``P = (Q + Q^T) / 2``."""
+    N, m = G.shape
+    for i in range(N):
+        for j in range(i, N):
+            qij = P[i, j]
+            qji = P[j, i]
+            for k in range(m):
+                qij -= G[i, k] * PH[j, k]
+                qji -= G[j, k] * PH[i, k]
+            v = (qij + qji) * 0.5
+            P[i, j] = v
+            P[j, i] = v
+
+
+@jit
+def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> int:
+    """One batch of eqs. (12)/(14) on ``W`` and ``P`` in place; returns the solve's ``info``."""
+    N, m = H.shape
+    n = W.shape[1]
+    G = np.empty((N, m))
+    PH = np.empty((N, m))
+    info = rls_gain(P, H, r, G, PH)
+    if info != 0:
+        return info
+    E = np.empty((m, n))  # residual Z - H^T W
+    for k in range(m):
+        for d in range(n):
+            acc = Z[k, d]
+            for j in range(N):
+                acc -= H[j, k] * W[j, d]
+            E[k, d] = acc
+    for i in range(N):
+        for d in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += G[i, k] * E[k, d]
+            W[i, d] += acc
+    rls_downdate(P, G, PH)
+    return 0
+
+
+@jit
+def rls_apply_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> int:
+    """The constraints ``H`` with zero residual: only ``P`` changes (eq. (14b))."""
+    N, m = H.shape
+    G = np.empty((N, m))
+    PH = np.empty((N, m))
+    info = rls_gain(P, H, r, G, PH)
+    if info == 0:
+        rls_downdate(P, G, PH)
+    return info
+
+
+@jit
+def replace_value(W: FloatArray, Ph: FloatArray, dz: FloatArray, r: float) -> None:
+    """``W += P h dz^T / r``: the value of one active constraint moved by ``dz``."""
+    for i in range(W.shape[0]):
+        for d in range(W.shape[1]):
+            W[i, d] += Ph[i] * (dz[d] / r)
+
+
+def _raise_singular(info: int) -> None:
     if info != 0:
         raise np.linalg.LinAlgError(f"singular innovation matrix S in the RLS update (info={info})")
-    return Gt.T, PH
-
-
-def _downdate_covariance(P: FloatArray, G: FloatArray, PH: FloatArray) -> None:
-    """``P <- P - G H^T P`` (eqs. (12b), (14b)), kept symmetric."""
-    P -= G @ PH.T
-    P += P.T
-    P *= 0.5
 
 
 def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> None:
@@ -60,10 +174,13 @@ def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Fl
         Constraint values.
     r : numpy.ndarray, shape (m,)
         Per-constraint variances (negative to remove a constraint).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the innovation matrix ``H^T P H + diag(r)`` is singular.
     """
-    G, PH = _gain(P, H, r)
-    W += G @ (Z - H.T @ W)
-    _downdate_covariance(P, G, PH)
+    _raise_singular(rls_apply(W, P, _c(H), _c(Z), _c(r)))
 
 
 def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
@@ -72,8 +189,7 @@ def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
     With a zero residual eq. (14a) leaves ``W`` as it is; this is the case of
     DMP++'s current-state constraints, valued with the current weights.
     """
-    G, PH = _gain(P, H, r)
-    _downdate_covariance(P, G, PH)
+    _raise_singular(rls_apply_satisfied(P, _c(H), _c(r)))
 
 
 def replace_values(
@@ -94,7 +210,12 @@ def replace_values(
     rank-1 step, without the cancellation of a near-singular downdate.
     ``Ph`` is ``P h`` when the caller has computed it already.
     """
-    W += np.outer(P @ h if Ph is None else Ph, dz / r)
+    replace_value(W, _c(P @ h if Ph is None else Ph), _c(dz), float(r))
+
+
+def _c(a: FloatArray) -> FloatArray:
+    """``a`` as a C-contiguous float64 array (one compiled specialisation per rank)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def batch_solution(
