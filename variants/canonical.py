@@ -88,15 +88,27 @@ class CanonicalSystem:
         """Current phase."""
         return float(self.x[PHASE_S])
 
+    @s.setter
+    def s(self, value: float) -> None:
+        self.x[PHASE_S] = value
+
     @property
     def sdot(self) -> float:
         """Current phase speed."""
         return float(self.x[PHASE_SDOT])
 
+    @sdot.setter
+    def sdot(self, value: float) -> None:
+        self.x[PHASE_SDOT] = value
+
     @property
     def sddot(self) -> float:
         """Current phase acceleration."""
         return float(self.x[PHASE_SDDOT])
+
+    @sddot.setter
+    def sddot(self, value: float) -> None:
+        self.x[PHASE_SDDOT] = value
 
     @property
     def sdot_d(self) -> float:
