@@ -20,7 +20,8 @@ Phase ``s = t / tau`` with ``tau = T`` (the commanded duration: temporal
 scaling), explicit Euler with the old values, ``y(0) = y0``, ``y'(0) = 0`` (a step
 longer than the stable Euler step of the spring-damper, :func:`euler_step_bound`,
 is integrated in equal sub-steps within it),
-and a fixed-length rollout that stops at ``T`` (no convergence tail).
+and a fixed-length rollout that stops at ``T`` (no convergence tail).  A step is
+one call of the compiled :func:`dmpbench.variants.forcing_step.forcing_step`.
 """
 
 from __future__ import annotations
@@ -28,10 +29,11 @@ from __future__ import annotations
 import numpy as np
 
 from .base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from .forcing_step import Z_G, Z_KST, basis_kind, forcing_step, pack_params, pack_state
 from .gating import Gating, make_gating
 from .kernels import Basis, GaussianBasis, least_squares_weights
 from .scaling import Scaling, make_scaling
-from .validation import euler_step_bound, euler_substeps, spring_damper
+from .validation import euler_step_bound, spring_damper
 
 
 class ForcingTermDMP(Variant):
@@ -90,6 +92,7 @@ class ForcingTermDMP(Variant):
         self.gate = make_gating(gating)
         self.spatial_scaling = make_scaling(scaling)
         self.basis = self._make_basis()
+        basis_kind(self.basis)  # refuses a basis the compiled step cannot evaluate
 
     def _make_basis(self) -> Basis:
         """The kernel basis strategy (Gaussians with gmp_lib's normaliser)."""
@@ -116,57 +119,32 @@ class ForcingTermDMP(Variant):
         self._tau = duration
         self._h_max = euler_step_bound(self.K, self.D, duration)
         self._t = 0.0
-        self._y = y0.copy()
-        self._dy = np.zeros_like(y0)
+        bio = self.formulation == "bio"
+        self._p = pack_params(self.K, self.D, duration, self._h_max, bio, self.gate, self.basis)
+        self._z = pack_state(y0, self.W_)
+        self._out_shape = (3, y0.shape[0])
         self._set_goal(goal)
-        self._cache_forcing()
-        return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._acceleration())
+        # The state at t = 0 through the compiled step itself (compiled here, not in a step).
+        out = np.empty(self._out_shape)
+        forcing_step(self._p, self._z, out, 0.0, 0.0)
+        return State(0.0, 0.0, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
         assert self._y0 is not None  # Variant.start() sets it before the hooks run
-        self._g = goal
-        self.Ks_ = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
-        self._KsT = self.Ks_.T.copy()
-
-    def _cache_forcing(self) -> None:
-        s = self._t / self._tau
-        u = float(self.gate(s))
-        self._s = s
-        self._f = (self.basis.values(s) @ self.W_) * u  # forcing in demo space, gated
-        self._u = u
-
-    def _acceleration(self) -> FloatArray:
-        assert self._y0 is not None  # Variant.start() sets it before the hooks run
-        tau = self._tau
-        acc = self.K * (self._g - self._y) - self.D * tau * self._dy
-        if self.formulation == "bio":
-            acc += self.K * (self._f @ self._KsT) - self.K * (self._g - self._y0) * self._u
-        else:
-            acc += self._f @ self._KsT
-        return acc / (tau * tau)
+        Ks = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
+        self._g, self.Ks_ = goal, Ks
+        self._z[Z_G] = goal
+        self._z[Z_KST : Z_KST + goal.shape[0]] = Ks.T
 
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
         if changes.goal is not None:
             self._set_goal(changes.goal)
-        n = euler_substeps(dt, self._h_max)
-        if n == 1:
-            ddy = self._acceleration()
-            self._y = self._y + dt * self._dy
-            self._dy = self._dy + dt * ddy
-            self._t += dt
-            self._cache_forcing()
-        else:  # dt beyond the stable Euler step: equal sub-steps (docs/method.md §2)
-            t_end, h = self._t + dt, dt / n
-            for _ in range(n):
-                ddy = self._acceleration()
-                self._y = self._y + h * self._dy
-                self._dy = self._dy + h * ddy
-                self._t += h
-                self._cache_forcing()
-            self._t = t_end
-            self._cache_forcing()
-        return State(self._t, self._s, self._y.copy(), self._dy.copy(), self._acceleration())
+        # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
+        out = np.empty(self._out_shape)
+        forcing_step(self._p, self._z, out, self._t, dt)
+        self._t = t = self._t + dt
+        return State(t, t / self._tau, out[0], out[1], out[2])
 
 
 class ClassicalDMP(ForcingTermDMP):
