@@ -37,9 +37,13 @@ def test_product_matches_hamilton_rules():
 @given(quat, quat)
 def test_inverse_and_conjugate(q1, q2):
     np.testing.assert_allclose(qt.product(q1, qt.inverse(q1)), qt.IDENTITY, atol=1e-12)
-    # conj(Q1 Q2) = conj(Q2) conj(Q1)
+    # conj(Q1 Q2) = conj(Q2) conj(Q1), up to rounding (the compiled product may fuse
+    # multiply-adds, so a component that cancels to 0 on one side can be ±1e-17 on the other)
     np.testing.assert_allclose(
-        qt.conjugate(qt.product(q1, q2)), qt.product(qt.conjugate(q2), qt.conjugate(q1))
+        qt.conjugate(qt.product(q1, q2)),
+        qt.product(qt.conjugate(q2), qt.conjugate(q1)),
+        rtol=1e-7,
+        atol=1e-15,
     )
 
 

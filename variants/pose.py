@@ -45,6 +45,8 @@ from .dmp_pp import DMPPlusPlus
 
 POSE_DIM = 7
 _PASSED = frozenset({"online_goal", "via_points"})
+#: The (empty) position part of an orientation-only decoding.
+_NO_POSITION = np.zeros(0)
 
 
 # --------------------------------------------------------------------------- #
@@ -184,6 +186,23 @@ class PoseTrajectory:
         return cls(traj.t, traj.s, p, q, dp, w, ddp, dw)
 
 
+def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
+    """A :class:`PoseState` of views of a :func:`~.quaternion.decode_pose` result ``out``.
+
+    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation).
+    """
+    n = k + 4
+    return PoseState(
+        t,
+        s,
+        out[:n],
+        out[n : 2 * n],
+        out[2 * n : 3 * n],
+        omega=out[3 * n : 3 * n + 3],
+        domega=out[3 * n + 3 : 3 * n + 6],
+    )
+
+
 # --------------------------------------------------------------------------- #
 # orientation through any position variant
 # --------------------------------------------------------------------------- #
@@ -256,9 +275,24 @@ class OrientationVariant(Variant):
         return self._decode(inner.step(dt))
 
     def _decode(self, st: State) -> PoseState:
-        q, w, dw = qt.log_to_quat_state(st.y, st.dy, st.ddy, self._q0)
-        dq, ddq = qt.quat_derivatives(q, w, dw)
-        return PoseState(st.t, st.s, q, dq, ddq, omega=w, domega=dw)
+        """The orientation state of the inner state ``st`` (:func:`~.quaternion.decode_pose`)."""
+        out = np.empty(3 * 4 + 6)
+        qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
+        return _pose_state(st.t, st.s, out, 0)
+
+    def _advance(self, dt: float) -> State:
+        """Advance by ``dt`` without decoding; return the inner variant's new state.
+
+        With nothing pending (the usual cycle) only the inner variant steps;
+        pending goal or via-point changes take the full :meth:`step`.  The
+        caller decodes (and sets :attr:`state`), as :class:`PoseVariant` does
+        together with its position part.
+        """
+        if self._pending_goal is not None or self._pending_groups:
+            self.step(dt)
+        else:
+            self.inner.step(dt)
+        return self.inner.state
 
 
 # --------------------------------------------------------------------------- #
@@ -321,45 +355,47 @@ class PoseVariant(Variant):
 
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         sp = self.position_variant.start(y0[:3], goal[:3], duration)
-        so = self.orientation_variant.start(y0[3:], goal[3:], duration)
-        return self._merge(sp, so)
+        self.orientation_variant.start(y0[3:], goal[3:], duration)
+        return self._compose(sp, self.orientation_variant.inner.state)
 
     def _step(self, dt: float, changes: Changes) -> State:
         pos, ori = self.position_variant, self.orientation_variant
-        if changes.goal is not None:
-            pos.set_goal(changes.goal[:3])
-        for name in changes.removed:
-            if name not in changes.added:
-                pos.clear_via_points(name)
-        for name, (pts, ph) in changes.added.items():
-            pos.set_via_points(name, pts[:, :3], ph)
+        if changes:
+            if changes.goal is not None:
+                pos.set_goal(changes.goal[:3])
+            for name in changes.removed:
+                if name not in changes.added:
+                    pos.clear_via_points(name)
+            for name, (pts, ph) in changes.added.items():
+                pos.set_via_points(name, pts[:, :3], ph)
         sp = pos.step(dt)
-        # Orientation after position, so that searched phases can be shared
-        # (docs/method-pose.md §5.6).
-        found = getattr(pos, "via_point_phases", None) or {}
-        if changes.goal is not None:
-            ori.set_goal(changes.goal[3:])
-        for name in changes.removed:
-            if name not in changes.added:
-                ori.clear_via_points(name)
-        for name, (pts, ph) in changes.added.items():
-            ori.set_via_points(name, pts[:, 3:], found.get(name) if ph is None else ph)
-        so = ori.step(dt)
-        return self._merge(sp, so)
+        if changes:
+            # Orientation after position, so that searched phases can be shared
+            # (docs/method-pose.md §5.6).
+            found = getattr(pos, "via_point_phases", None) or {}
+            if changes.goal is not None:
+                ori.set_goal(changes.goal[3:])
+            for name in changes.removed:
+                if name not in changes.added:
+                    ori.clear_via_points(name)
+            for name, (pts, ph) in changes.added.items():
+                ori.set_via_points(name, pts[:, 3:], found.get(name) if ph is None else ph)
+        return self._compose(sp, ori._advance(dt))
 
-    @staticmethod
-    def _merge(sp: State, so: State) -> PoseState:
-        # so is the orientation instance's state: OrientationVariant's hooks return PoseStates
-        assert isinstance(so, PoseState)
-        return PoseState(
-            sp.t,
-            sp.s,
-            np.concatenate([sp.y, so.y]),
-            np.concatenate([sp.dy, so.dy]),
-            np.concatenate([sp.ddy, so.ddy]),
-            omega=so.omega,
-            domega=so.domega,
-        )
+    def _compose(self, sp: State, si: State) -> PoseState:
+        """The pose state of the position state ``sp`` and the inner orientation state ``si``.
+
+        One compiled call decodes the orientation and stacks the pose
+        (:func:`~.quaternion.decode_pose`); the orientation instance's
+        :attr:`~Variant.state` is set to views of the same result.
+        """
+        ori = self.orientation_variant
+        out = np.empty(3 * POSE_DIM + 6)
+        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
+        st = _pose_state(sp.t, sp.s, out, 3)
+        w, dw = st.omega, st.domega
+        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], omega=w, domega=dw)
+        return st
 
 
 class DMPPlusPlusPose(PoseVariant):
