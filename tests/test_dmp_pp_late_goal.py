@@ -297,9 +297,9 @@ def test_any_late_move_is_reached_within_the_demonstrated_acceleration(
 
 
 @pytest.mark.parametrize("kind", ["identity", "rotation", "diagonal", "full"])
-def test_task_norms_in_plain_floats_equal_numpy(kind: str) -> None:
-    """The prediction's cheap ``||K_s v||`` forms (late_goal.task_metric) are exact."""
-    from dmpbench.variants.late_goal import _task_norm, task_metric
+def test_compiled_task_norms_equal_numpy(kind: str) -> None:
+    """The prediction's ``||K_s v||`` and peak row norms (compiled) equal numpy's."""
+    from dmpbench.variants.late_goal import _peak_rows, _task_norm
 
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -309,9 +309,12 @@ def test_task_norms_in_plain_floats_equal_numpy(kind: str) -> None:
         "diagonal": np.diag([0.5, 2.0, -1.5]),
         "full": rng.normal(size=(3, 3)),
     }[kind]
-    metric = task_metric(Ks)
-    expected_type = {"identity": type(None), "rotation": float, "diagonal": tuple, "full": list}
-    assert isinstance(metric, expected_type[kind])
+    KsT = np.ascontiguousarray(Ks.T)
+    identity = kind == "identity"
     for _ in range(5):
         v = rng.normal(size=3)
-        assert _task_norm(v.tolist(), metric) == pytest.approx(np.linalg.norm(Ks @ v), rel=1e-12)
+        assert _task_norm(v, KsT, identity) == pytest.approx(np.linalg.norm(Ks @ v), rel=1e-12)
+    A = rng.normal(size=(7, 3))
+    peak = np.linalg.norm(A @ Ks.T, axis=1).max()
+    assert _peak_rows(A, KsT, identity) == pytest.approx(peak, rel=1e-12)
+    assert _peak_rows(A[:0], KsT, identity) == 0.0

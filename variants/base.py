@@ -33,7 +33,7 @@ from .data import (
     Trajectory,
     finite_differences,
 )
-from .validation import FloatArray, as_finite_array, as_vector, positive_scalar
+from .validation import FloatArray, as_finite_array, as_vector, positive_scalar, vector_shape
 
 __all__ = [
     "CAPABILITIES",
@@ -252,8 +252,11 @@ class Variant(ABC):
         self._require_started()
         self._check_change_allowed("set_goal")
         assert self._y0 is not None
-        goal = self._normalize_point(as_finite_array(goal, "goal"), "goal", self._y0)
-        self._pending_goal = as_vector(goal, "goal", self.n_dof)
+        given = as_finite_array(goal, "goal")
+        goal = self._normalize_point(given, "goal", self._y0)
+        if goal is not given:  # a subclass's mapping: check what it made of the goal
+            goal = as_finite_array(goal, "goal")
+        self._pending_goal = vector_shape(goal, "goal", self.n_dof)
 
     def set_via_points(
         self, group: str, points: ArrayLike, phases: ArrayLike | None = None

@@ -144,7 +144,7 @@ class Demo:
         return self.y[-1].copy()
 
 
-@dataclass
+@dataclass(slots=True)
 class State:
     """The state of one execution at one instant.
 

@@ -36,7 +36,6 @@ Position constraint values are mapped to weight space by
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -45,20 +44,43 @@ from numpy.typing import ArrayLike
 
 from .base import Changes, Demo, FloatArray, State, as_vector
 from .canonical import CanonicalSystem, LinearPhase, canonical_gains
-from .gmp import GMP, acceleration_prior
-from .late_goal import (
-    LATE_GOAL_POLICIES,
-    paper_update_effect,
-    peak_acceleration,
-    plan_remainder,
-    task_metric,
+from .dmp_pp_cycle import (
+    C_A_REF,
+    N_CFG,
+    N_VEC,
+    NEEDS_RETIME,
+    R_DDPHI,
+    R_DDPHI_PREV,
+    R_PHI,
+    R_PHI1,
+    T_T,
+    V_ACC,
+    V_DY,
+    V_GOAL,
+    V_GW,
+    V_GW_NEW,
+    V_K_OFFSET,
+    V_UNDELIVERED,
+    V_Y,
+    V_Y0,
+    V_YD0,
+    acceleration,
+    advance,
+    change_goal,
+    kernel_rows,
+    online_cycle,
+    remember_phase,
+    state_rows,
+    warm_up,
 )
+from .gmp import GMP, acceleration_prior
+from .late_goal import FOLLOWS, LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .phase_search import search_phases
 from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
-from .validation import euler_step_bound, euler_substeps, integer_at_least, spring_damper
+from .validation import euler_step_bound, integer_at_least, spring_damper
 from .via_groups import ViaPointGroup
 
 __all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
@@ -184,6 +206,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
+        warm_up()  # the compiled cycle, loaded (or compiled) here rather than in a step
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
@@ -217,11 +240,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._KsT = self.Ks_.T.copy()
         self._KsinvT = self.Ks_inv_.T.copy()
         self._identity_scaling = bool(np.array_equal(self.Ks_, np.eye(n)))
-        self._task_metric = task_metric(self.Ks_)
         self._offset = y0 - self.yd0_ @ self._KsT
-        self._K_offset = self.K * self._offset
-        self._Ht = np.empty((3, self.basis_.n_kernels))
-        self._r_state = np.array(self.tol.state)
+        self._start_arrays(y0)
         # After a re-timed late goal move (§5.13) W covers only the remainder: warm-start
         # from the weights of the whole motion as they were before the first re-timing.
         previous = getattr(self, "_W_whole", None)
@@ -237,7 +257,6 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._n_state = 0
         self._reversing = False
         self._measured: tuple[FloatArray, FloatArray] | None = None
-        self._t = 0.0
         self._phase = (
             CanonicalSystem(*self._canonical_gains) if self.execution == "online" else LinearPhase()
         )
@@ -247,21 +266,58 @@ class DMPPlusPlus(PhaseReferenceVariant):
         gw = self._to_weight_space(goal)
         zeros = np.zeros(n)
         self._apply(*self._endpoint_batch(self._to_weight_space(y0), zeros, zeros, gw, sd))
-        self._a_ref = max(
+        self._a_ref = self._cfg[C_A_REF] = max(
             peak_acceleration(self._ddphi_grid, self.W, self._scaling_T()) * sd * sd, 1e-12
         )
         self._retimed = False
         self._W_whole = None
         self._rest_rows = self._acceleration_rows(sd)
-        self._undelivered = [0.0] * n  # goal moves the paper's updates left undone (§5.13)
-        self._gw = gw
-        self._s_prev, self._sdot_prev = 0.0, sd
-        self._y = y0.copy()
-        self._dy = np.zeros(n)
-        self._cur = self.basis_.stacked(self._phase.s)
-        self._ddphi_prev = self._cur[2].copy()
-        self._acc: FloatArray | None = None
+        self._vec[V_GW] = gw
+        self._restart_phase()
+        if self.execution == "online":  # the first call of the compiled cycle: here, not in step
+            acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
+            self._acc_valid = True
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
+
+    def _start_arrays(self, y0: FloatArray) -> None:
+        """The packed arrays of the compiled cycle (variants/dmp_pp_cycle.py) for one execution."""
+        n, N = y0.shape[0], self.basis_.n_kernels
+        self._vec = np.zeros((N_VEC, n))
+        self._vec[V_Y] = y0
+        self._vec[V_Y0] = y0
+        self._vec[V_YD0] = self.yd0_
+        self._vec[V_K_OFFSET] = self.K * self._offset
+        # Views of the rows the Python side reads (never rebound: the compiled cycle writes them).
+        self._y, self._dy, self._acc_row = self._vec[V_Y], self._vec[V_DY], self._vec[V_ACC]
+        self._Ks = np.ascontiguousarray(np.stack([self._KsT, self._KsinvT]))
+        self._kern = np.zeros((5, N))
+        self._kern[R_PHI1] = self._phi1
+        self._cur = self._kern[R_PHI : R_DDPHI + 1]
+        self._H = np.empty((N, 3))
+        self._clock = np.zeros(3)
+        basis = self.basis_
+        centers, h, eps, trunc = basis.params
+        self._centers = centers
+        self._r_state = np.array(self.tol.state)
+        cfg = [self.K, self.D, *self.tol.state, self.tol.final[0], self.late_goal_tol, 0.0]
+        cfg += [self._p0_max, self._h_max, float(self._identity_scaling)]
+        cfg += [float(self.late_goal == "retime"), float(self.prior_grid), h, eps, trunc]
+        cfg += [basis.s_min, basis.s_max]
+        self._cfg = np.array(cfg)
+        assert self._cfg.shape == (N_CFG,)
+        self._acc_valid = False
+
+    def _restart_phase(self) -> None:
+        """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
+        kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
+        x = self._phase.x if isinstance(self._phase, CanonicalSystem) else None
+        if x is None:  # the reference execution's linear phase
+            self._clock[1:] = self._phase.s, self._phase.sdot
+            self._kern[R_DDPHI_PREV] = self._kern[R_DDPHI]
+        else:
+            remember_phase(self._kern, x, self._clock)
+        self._vec[V_UNDELIVERED] = 0.0  # goal moves the paper's updates left undone (§5.13)
+        self._acc_valid = False
 
     # ------------------------------------------------------------- helpers
     def _to_weight_space(self, z: FloatArray) -> FloatArray:
@@ -307,7 +363,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         rows = np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
         # _rest_norms[j] = the largest norm of rows[j:] (a bound for paper_update_effect)
         norms = np.sqrt((rows * rows).sum(axis=1))
-        self._rest_norms = np.maximum.accumulate(norms[::-1])[::-1]
+        self._rest_norms = np.ascontiguousarray(np.maximum.accumulate(norms[::-1])[::-1])
         return rows
 
     def _scaling_T(self) -> FloatArray | None:
@@ -318,7 +374,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self, H: FloatArray, Z: FloatArray, r: FloatArray, keys: list[Any] | None = None
     ) -> None:
         rls_update(self.W, self.P, H, Z, r)
-        self._acc = None
+        self._acc_valid = False
         if keys is not None:
             self._record(H, Z, r, keys)
 
@@ -416,13 +472,53 @@ class DMPPlusPlus(PhaseReferenceVariant):
             return self._advance(dt)
         for name in changes.removed:
             self._remove_group(name)
-        if self.execution == "online":
+        if self.execution == "reference":
+            if changes.goal is not None:
+                self._move_final_position(self._to_weight_space(changes.goal))
+        elif self._ledger is None and self._measured is None and not changes.added:
+            return self._online_cycle(dt, changes.goal)  # the whole cycle in one compiled call
+        else:
             self._cycle_update(changes.goal)
-        elif changes.goal is not None:
-            self._move_final_position(self._to_weight_space(changes.goal))
         for name, (points, phases) in changes.added.items():
             self._add_group(name, points, phases)
         return self._advance(dt)
+
+    def _online_cycle(self, dt: float, goal: FloatArray | None) -> State:
+        """:func:`~.dmp_pp_cycle.online_cycle`: state constraints, goal, eq. (1), Euler, phase."""
+        moved = goal is not None
+        if moved:
+            self._vec[V_GOAL] = goal
+        self._n_state += 1
+        status = online_cycle(
+            self.W,
+            self.P,
+            self._kern,
+            self._centers,
+            self._vec,
+            self._Ks,
+            self._cfg,
+            self._clock,
+            self._phase.x,
+            self._rest_rows,
+            self._rest_norms,
+            moved,
+            self._acc_valid,
+            dt,
+        )
+        if status == NEEDS_RETIME:
+            self._after_goal_change(status)
+            return self._advance(dt)
+        if status < 0:
+            raise np.linalg.LinAlgError(
+                f"singular innovation matrix S in the RLS update (info={-status})"
+            )
+        self._acc_valid = True
+        return self._state_now()
+
+    def _state_now(self) -> State:
+        """The state after a step: ``y, y', y''`` are rows of one copy of ``vec[V_Y:V_ACC+1]``."""
+        y, dy, ddy = self._vec[V_Y : V_ACC + 1].copy()
+        return State(float(self._clock[T_T]), float(self._phase.x[0]), y, dy, ddy)
 
     def _cycle_update(self, goal: FloatArray | None) -> None:
         """docs/method.md §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.
@@ -430,30 +526,28 @@ class DMPPlusPlus(PhaseReferenceVariant):
         Current-state constraints (11e): position and velocity at the current
         ``(s, sdot)`` and acceleration at the previous ``(s_prev, sdot_prev, 0)``,
         valued with the current weights (or the measured state, when adapting).
+        The pieces of :func:`~.dmp_pp_cycle.online_cycle`, for the modes that need
+        Python between them (the ledger, the measured state, groups added).
         """
-        sd = self._phase.sdot
-        cur = self._cur
-        Ht = self._Ht
-        Ht[0] = cur[0]
-        np.multiply(cur[1], sd, out=Ht[1])
-        np.multiply(self._ddphi_prev, self._sdot_prev * self._sdot_prev, out=Ht[2])
+        H = self._H
+        x = self._phase.x
+        state_rows(self._kern, x, self._clock, H)
         keys = None
         if self._ledger is not None:
             k = self._n_state
             keys = [("state_p", k), ("state_v", k), ("state_a", k)]
         self._n_state += 1
         if self._measured is not None:
-            Z = Ht @ self.W
+            Z = H.T @ self.W
             self._use_measured_state(Z)
-            self._apply(Ht.T, Z, self._r_state, keys)
+            self._apply(H, Z, self._r_state, keys)
         else:
             # Valued with the current weights W_{i-1}, the constraints have zero
             # residual: eq. (14a) leaves W unchanged and only P shrinks (eq. (14b)).
-            rls_update_satisfied(self.P, Ht.T, self._r_state)
+            rls_update_satisfied(self.P, H, self._r_state)
             if keys is not None:
-                self._record(Ht.T, Ht @ self.W, self._r_state, keys)
-        self._s_prev, self._sdot_prev = self._phase.s, sd
-        self._ddphi_prev = cur[2].copy()
+                self._record(H, H.T @ self.W, self._r_state, keys)
+        remember_phase(self._kern, x, self._clock)
         if goal is not None:
             # After the state constraints (batches commute: Theorems 2, 5), so the
             # rank-1 replacement uses the final P_i.
@@ -467,33 +561,28 @@ class DMPPlusPlus(PhaseReferenceVariant):
         if it would leave more than ``late_goal_tol`` of the goal moves undelivered, or
         jolt the acceleration, the rest of the motion is re-timed instead.
         """
-        gw = self._to_weight_space(goal)
-        if self.late_goal == "paper":
-            self._move_final_position(gw)
-            return
-        dz = gw - self._gw  # zero for the same goal sent again: nothing undelivered, no jump
-        ph = self._phase
-        sd = ph.sdot
-        first_ahead = math.ceil(min(ph.s, 1.0) * (self.prior_grid - 1))  # grid phases >= s
-        effect = paper_update_effect(
+        self._vec[V_GOAL] = goal
+        verdict = change_goal(
             self.W,
             self.P,
-            self._phi1,
-            dz,
-            self._undelivered,
-            self.tol.final[0],
-            self._cur,
-            (self.K, self.D * sd + ph.sddot, sd * sd),
-            (self._rest_rows[first_ahead:], float(self._rest_norms[first_ahead])),
-            self._scaling_T(),
-            self._task_metric,
-            (self.late_goal_tol, self._a_ref, self._p0_max),
+            self._kern,
+            self._vec,
+            self._Ks,
+            self._cfg,
+            self._phase.x,
+            self._rest_rows,
+            self._rest_norms,
         )
-        if effect.retime:
-            self._retime_remainder(gw)
-        else:
-            self._move_final_position(gw, effect.Ph)
-            self._undelivered = effect.undelivered
+        self._after_goal_change(verdict)
+
+    def _after_goal_change(self, verdict: int) -> None:
+        """Record a followed goal change, or re-time the remainder (``verdict`` != FOLLOWS)."""
+        if verdict != FOLLOWS:
+            self._retime_remainder(self._vec[V_GW_NEW].copy())
+            return
+        self._acc_valid = False
+        if self._ledger is not None:
+            self._ledger["final_p"] = (self._phi1.copy(), self._vec[V_GW].copy(), self.tol.final[0])
 
     def _move_final_position(self, gw: FloatArray, Ph: FloatArray | None = None) -> None:
         """Downdate the old final position and add the new one ``gw`` (eqs. (12)-(15)).
@@ -503,9 +592,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
         ``gw`` is the goal in weight space, ``Ph`` is ``P phi(1)`` when the caller has it.
         """
         rf = self.tol.final[0]
-        replace_values(self.W, self.P, self._phi1, gw - self._gw, rf, Ph)
-        self._acc = None
-        self._gw = gw
+        replace_values(self.W, self.P, self._phi1, gw - self._vec[V_GW], rf, Ph)
+        self._acc_valid = False
+        self._vec[V_GW] = gw
         if self._ledger is not None:
             self._ledger["final_p"] = (self._phi1.copy(), gw.copy(), rf)
 
@@ -560,7 +649,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         s_now = min(max(self._phase.s, 0.0), 1.0)
         T_left = (1.0 - s_now) / self._phase.sdot_d
         yw = self._to_weight_space(self._y)
-        acc = self._acc if self._acc is not None else self._acceleration()
+        acc = self._acc_row.copy() if self._acc_valid else self._acceleration()
         vw, aw = self._dy @ self._KsinvT, acc @ self._KsinvT
         stretch = 1.0 / (1.0 - s_now) if s_now < 1.0 else None
         groups = {name: g.future(s_now, stretch, self.basis_) for name, g in self._groups.items()}
@@ -581,17 +670,13 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.W, self.P = W, P
         self._W_prior = W_r
         self._groups = groups
-        self._gw = gw
-        self._acc = None
+        self._vec[V_GW] = gw
         self._retimed = True
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(T)
         sd = self._phase.sdot
         self._rest_rows = self._acceleration_rows(sd)
-        self._undelivered = [0.0] * gw.shape[0]
-        self._cur = self.basis_.stacked(0.0)
-        self._s_prev, self._sdot_prev = 0.0, sd
-        self._ddphi_prev = self._cur[2].copy()
+        self._restart_phase()
         if self._ledger is not None:
             self._ledger.clear()
             self._record(*self._endpoint_batch(yw, vw, aw, gw, sd))
@@ -612,49 +697,40 @@ class DMPPlusPlus(PhaseReferenceVariant):
         return ys, dR * ph.sdot, ddR * (ph.sdot * ph.sdot) + dR * ph.sddot
 
     def _advance(self, dt: float) -> State:
-        """Eq. (1) with the updated weights, then Euler and phase steps (docs/method.md §5.11)."""
-        ph = self._phase
-        if self.execution == "reference" and not self._reversing:
-            ph.step(dt)
-            self._t += dt
-            self._cur = self.basis_.stacked(ph.s)
-            ys, dys, ddys = self._reference_now()
-            self._y, self._dy = ys, dys
-            return State(self._t, ph.s, ys.copy(), dys.copy(), ddys)
-        ddy = self._acc if self._acc is not None else self._acceleration()
-        n = euler_substeps(dt, self._h_max)
-        if n > 1:  # dt beyond the stable Euler step: sub-steps with the weights of this cycle
-            t_end, h = self._t + dt, dt / n
-            for _ in range(n - 1):
-                self._y = self._y + h * self._dy
-                self._dy = self._dy + h * ddy
-                ph.step(h)
-                self._t += h
-                self._cur = self.basis_.stacked(ph.s)
-                ddy = self._acceleration()
-            dt, self._t = h, t_end - h
-        self._y = self._y + dt * self._dy
-        self._dy = self._dy + dt * ddy
-        ph.step(dt)
-        self._t += dt
-        self._cur = self.basis_.stacked(ph.s)
-        self._acc = self._acceleration()  # applied at the next step unless W changes
-        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._acc.copy())
+        """Eq. (1) with the updated weights, then Euler and phase steps (docs/method.md §5.11).
 
-    def _acceleration(self) -> FloatArray:
-        """Eq. (1) at the current state: ``y_s'' + D (y_s' - y') + K (y_s - y)``.
-
-        With ``f^(k) = W^T phi^(k)`` the reference terms combine into one row:
-        ``K y_s + D y_s' + y_s'' = K_s (c^T [f; f'; f'']) + K offset`` with
-        ``c = (K, D sdot + sddot, sdot^2)``.
+        Online (and reversing): :func:`~.dmp_pp_cycle.advance`.  The reference
+        execution outputs the reference at ``s = t/T_f``.
         """
         ph = self._phase
-        sd = ph.sdot
-        c = np.array([self.K, self.D * sd + ph.sddot, sd * sd])
-        f = (c @ self._cur) @ self.W
-        if not self._identity_scaling:
-            f = f @ self._KsT
-        return f + self._K_offset - self.D * self._dy - self.K * self._y
+        clock = self._clock
+        if self.execution == "reference" and not self._reversing:
+            ph.step(dt)
+            clock[T_T] += dt
+            kernel_rows(self._kern, self._centers, self._cfg, ph.s)
+            ys, dys, ddys = self._reference_now()
+            self._y[:], self._dy[:] = ys, dys
+            return State(float(clock[T_T]), ph.s, ys.copy(), dys.copy(), ddys)
+        advance(
+            self.W,
+            self._kern,
+            self._centers,
+            self._vec,
+            self._Ks,
+            self._cfg,
+            ph.x,
+            clock,
+            self._acc_valid,
+            dt,
+        )
+        self._acc_valid = True  # applied at the next step unless W changes
+        return self._state_now()
+
+    def _acceleration(self) -> FloatArray:
+        """Eq. (1) at the current state (:func:`~.dmp_pp_cycle.acceleration`), a copy."""
+        acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
+        self._acc_valid = True
+        return self._acc_row.copy()
 
     # -------------------------------------------------------------- reverse
     def _reverse(self, duration: float) -> State:
@@ -673,8 +749,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
-        self._cur = self.basis_.stacked(self._phase.s)
-        self._acc = None
+        kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
+        self._acc_valid = False
         self._goal = self._from_weight_space(self._phi0 @ self.W)
         st = self.state
         return State(st.t, self._phase.s, st.y.copy(), st.dy.copy(), st.ddy.copy())

@@ -2,13 +2,15 @@
 
 Every compiled building block of the variants (kernels, phase, recursive least
 squares, the control cycles) is decorated with :func:`jit`, and nothing else
-compiles.  The options are chosen for numerics equal to numpy's and for cheap
+compiles.  The options are chosen for reproducible numerics and for cheap
 starts (docs/performance.md):
 
 * ``cache=True``: the machine code is written next to the module
   (``__pycache__/*.nbi, *.nbc``) on the first call and loaded from there by
   later processes, parallel sweep workers included;
-* ``fastmath=False``: no reassociation, so sums are taken in the order written;
+* ``fastmath=False``: no sum is reassociated and no multiply-add fused, so a
+  compiled function gives the same bits on every CPU (the loops that must be fast
+  are written as row updates, which vectorise without reassociation);
 * ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as numpy
   does, instead of raising (the callers validate their inputs first);
 * ``nogil=True``: a compiled cycle releases the GIL (threaded sweeps).

@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 
+from .jit import jit
 from .kernels import GaussianBasis, least_squares_weights
-from .rls import rls_update
+from .rls import rls_update, symmetric_product
 from .validation import FloatArray
 
 #: One batch of constraints ``(H (N, m), Z (m, n), r (m,))`` for :func:`~.rls.rls_update`.
@@ -43,72 +43,57 @@ LATE_GOAL_POLICIES = ("retime", "paper")
 ACCELERATION_MARGIN = 1.5
 
 
-class UpdateEffect(NamedTuple):
-    """What the paper's final-position replacement would do (:func:`paper_update_effect`).
+#: Verdicts of :func:`paper_update_effect`: the update is applied (``FOLLOWS``) or the
+#: remainder is re-timed because it would leave goal moves undelivered, or make the
+#: commanded acceleration jump, or raise the reference's peak acceleration ahead.
+FOLLOWS, MISS, JUMP, PEAK = 0, 1, 2, 3
+VERDICTS = ("", "miss", "jump", "peak")
 
-    Attributes
-    ----------
-    Ph : numpy.ndarray, shape (N,)
-        ``P phi(1)`` (reused by the replacement itself).
-    undelivered : list of float
-        The part of the goal moves since the execution started that the paper's
-        updates, this one included, leave undelivered: ``sum_k (1 - f_k) dz_k``
-        (weight space, ``n`` values).
-    retime : bool
-        Whether the update misses or jolts (the reason is :attr:`why`).
-    why : str
-        ``"miss"``, ``"jump"``, ``"peak"`` or ``""``.
-    """
-
-    Ph: FloatArray
-    undelivered: list[float]
-    retime: bool
-    why: str
+#: Indices of ``limits`` in :func:`paper_update_effect`.
+LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF, LIMIT_P0_MAX = 0, 1, 2, 3
 
 
-#: How ``||K_s v||`` is computed (:func:`task_metric`): ``None`` for ``K_s = I``, a float ``k``
-#: for ``K_s = k R`` with ``R`` orthogonal, a tuple of the diagonal, or ``K_s^T`` as nested lists.
-TaskMetric = float | tuple[float, ...] | list[list[float]] | None
+@jit
+def _task_norm(v: FloatArray, KsT: FloatArray, identity: bool) -> float:
+    """``||K_s v||`` of an ``n``-vector (``v @ K_s^T``; ``||v||`` for ``K_s = I``)."""
+    n = v.shape[0]
+    acc = 0.0
+    for j in range(n):
+        x = v[j]
+        if not identity:
+            x = 0.0
+            for i in range(n):
+                x += v[i] * KsT[i, j]
+        acc += x * x
+    return math.sqrt(acc)
 
 
-def task_metric(Ks: FloatArray) -> TaskMetric:
-    """The cheapest exact form of ``v -> ||K_s v||`` for :func:`paper_update_effect`."""
-    n = Ks.shape[0]
-    if np.array_equal(Ks, np.eye(n)):
-        return None
-    G = Ks.T @ Ks
-    if np.allclose(G, G[0, 0] * np.eye(n), rtol=0.0, atol=1e-12 * abs(float(G[0, 0]))):
-        return math.sqrt(float(G[0, 0]))  # rotation + uniform scale (DMP-rot's K_s)
-    if np.array_equal(Ks, np.diag(np.diag(Ks))):
-        return tuple(np.diag(Ks).tolist())  # the classical diagonal scaling
-    return Ks.T.tolist()
+@jit
+def _peak_rows(A: FloatArray, KsT: FloatArray, identity: bool) -> float:
+    """Largest ``||K_s a_j||`` over the rows ``a_j`` of ``A`` (0 for no rows)."""
+    peak = 0.0
+    for j in range(A.shape[0]):
+        peak = max(peak, _task_norm(A[j], KsT, identity))
+    return peak
 
 
-def _task_norm(v: list[float], metric: TaskMetric) -> float:
-    """``||K_s v||`` of an ``n``-vector in plain floats (n is 1 to 7: cheaper than numpy)."""
-    if metric is None:
-        return math.hypot(*v)
-    if isinstance(metric, float):
-        return metric * math.hypot(*v)
-    if isinstance(metric, tuple):
-        return math.hypot(*(d * x for d, x in zip(metric, v, strict=True)))
-    return math.hypot(*(sum(v[i] * metric[i][j] for i in range(len(v))) for j in range(len(v))))
-
-
+@jit
 def paper_update_effect(
     W: FloatArray,
     P: FloatArray,
     phi1: FloatArray,
     dz: FloatArray,
-    undelivered: list[float],
-    eps_final: float,
+    undelivered: FloatArray,
     cur: FloatArray,
-    accel_coeffs: tuple[float, float, float],
-    ahead: tuple[FloatArray, float],
-    KsT: FloatArray | None,
-    metric: TaskMetric,
-    limits: tuple[float, float, float],
-) -> UpdateEffect:
+    coeffs: tuple[float, float, float],
+    rows: FloatArray,
+    row_norm: float,
+    KsT: FloatArray,
+    identity: bool,
+    limits: FloatArray,
+    Ph: FloatArray,
+    left: FloatArray,
+) -> int:
     """Predict the final-position replacement ``W += P phi(1) dz^T / eps_f`` without applying it.
 
     It moves the reference's end by ``f dz`` with ``f = phi(1)^T P phi(1) / eps_f``
@@ -117,21 +102,18 @@ def paper_update_effect(
     accelerations ahead by ``rows P phi(1) dz / eps_f``.  The update is re-timed
     (docs/method.md §5.13) when
 
-    * ``miss``: the undelivered part of the goal moves, this one's included,
+    * ``MISS``: the undelivered part of the goal moves, this one's included,
       exceeds ``tol`` (task space).  Only moves count: a reference end held away
       from the goal by other constraints (a via-point at the end) never triggers;
-    * ``jump``: the commanded acceleration jumps by more than
+    * ``JUMP``: the commanded acceleration jumps by more than
       ``(ACCELERATION_MARGIN - 1) * a_ref``;
-    * ``peak``: the reference's peak acceleration over the rest of the motion
+    * ``PEAK``: the reference's peak acceleration over the rest of the motion
       rises by more than that above ``max(peak before, a_ref)``.  Its rise is at most
       ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), and
       ``||P phi(1)||^2 <= lambda_max(P_0) phi(1)^T P phi(1)`` because ``P <= P_0``
       (constraints only shrink ``P``; a removal restores an earlier ``P``).  Only
       when that bound exceeds the margin are ``||rows P phi(1)||_2`` (at least
       ``max_j |row_j P phi(1)|``) and then the peaks themselves evaluated.
-
-    Everything but ``P phi(1)``, ``phi(1)^T P phi(1)`` and ``[phi; phi'; phi''] P phi(1)``
-    is plain float arithmetic on ``n`` values: this runs at every goal change.
 
     Parameters
     ----------
@@ -141,64 +123,68 @@ def paper_update_effect(
         Kernels at ``s = 1``.
     dz : numpy.ndarray, shape (n,)
         Change of the constraint's value (new minus old goal, weight space).
-    undelivered : list of float
+    undelivered : numpy.ndarray, shape (n,)
         Undelivered part of the earlier moves of this execution (weight space).
-    eps_final : float
-        ε of the final-position constraint.
     cur : numpy.ndarray, shape (3, N)
         ``[phi; phi'; phi'']`` at the current phase.
-    accel_coeffs : tuple of float
+    coeffs : tuple of float
         ``c = (K, D sdot + sddot, sdot^2)`` of eq. (1): the commanded acceleration is
         ``c^T cur W`` (before ``K_s``) plus terms that do not depend on ``W``.
-    ahead : tuple
-        ``(rows (M, N), largest row norm)``: rows whose products with ``W`` are the
-        reference's accelerations over the rest of the motion (``phi'' sdot^2`` on
-        its phases, and the phase tail's braking at ``s = 1``).
-    KsT : numpy.ndarray or None
-        ``K_s^T`` (None for ``K_s = I``).
-    metric : TaskMetric
-        The same ``K_s`` for norms of ``n``-vectors (:func:`task_metric`).
-    limits : tuple of float
-        ``(tol, a_ref, lambda_max(P_0))``: the largest undelivered goal move
-        accepted, the reference's own peak acceleration (at start) and the largest
-        eigenvalue of the prior.
+    rows, row_norm : numpy.ndarray (M, N), float
+        Rows whose products with ``W`` are the reference's accelerations over the
+        rest of the motion (``phi'' sdot^2`` on its phases, and the phase tail's
+        braking at ``s = 1``), and the largest row norm.
+    KsT : numpy.ndarray, shape (n, n)
+        ``K_s^T``; ``identity`` says ``K_s = I`` (the products are skipped).
+    limits : numpy.ndarray, shape (4,)
+        ``(eps_f, tol, a_ref, lambda_max(P_0))`` (indices ``LIMIT_*``): ε of the
+        final-position constraint, the largest undelivered goal move accepted, the
+        reference's own peak acceleration (at start) and the largest eigenvalue of
+        the prior.
+    Ph, left : numpy.ndarray, shapes (N,), (n,)
+        Outputs: ``P phi(1)`` (reused by the replacement) and the undelivered moves
+        after this one, ``undelivered + (1 - f) dz``.
 
     Returns
     -------
-    UpdateEffect
-        ``P phi(1)``, the undelivered moves after this one, and the verdict.
+    int
+        ``FOLLOWS`` (0), or why to re-time: ``MISS``, ``JUMP`` or ``PEAK``.
     """
-    tol, a_ref, p0_max = limits
-    Ph = P @ phi1
-    hPh = float(phi1 @ Ph)
-    keep = 1.0 - hPh / eps_final
-    left = [u + keep * d for u, d in zip(undelivered, dz.tolist(), strict=True)]
+    eps_f = limits[LIMIT_EPS_FINAL]
+    a_ref = limits[LIMIT_A_REF]
+    N = phi1.shape[0]
+    n = dz.shape[0]
+    symmetric_product(P, phi1, Ph)
+    hPh = 0.0
+    for i in range(N):
+        hPh += phi1[i] * Ph[i]
+    keep = 1.0 - hPh / eps_f
+    for d in range(n):
+        left[d] = undelivered[d] + keep * dz[d]
     margin = (ACCELERATION_MARGIN - 1.0) * a_ref
-    why = ""
-    if _task_norm(left, metric) > tol:
-        why = "miss"
-    else:
-        step_norm = _task_norm(dz.tolist(), metric) / eps_final
-        p0, p1, p2 = (cur @ Ph).tolist()
-        c0, c1, c2 = accel_coeffs
-        rows, row_norm = ahead
-        if abs(c0 * p0 + c1 * p1 + c2 * p2) * step_norm > margin:
-            why = "jump"
-        elif rows.shape[0] and row_norm * math.sqrt(p0_max * max(hPh, 0.0)) * step_norm > margin:
-            d = rows @ Ph
-            if math.sqrt(float(d @ d)) * step_norm > margin:  # ||d||_2 >= max_j |d_j|
-                before = rows @ W
-                after = before + np.outer(d, dz / eps_final)
-                if KsT is not None:
-                    before, after = before @ KsT, after @ KsT
-                if _peak_norm(after) > max(_peak_norm(before), a_ref) + margin:
-                    why = "peak"
-    return UpdateEffect(Ph, left, bool(why), why)
-
-
-def _peak_norm(A: FloatArray) -> float:
-    """Largest row norm of ``A`` (0 for no rows)."""
-    return float(np.sqrt((A * A).sum(axis=1).max())) if A.shape[0] else 0.0
+    if _task_norm(left, KsT, identity) > limits[LIMIT_TOL]:
+        return MISS
+    step_norm = _task_norm(dz, KsT, identity) / eps_f
+    jump = 0.0
+    for k in range(3):
+        pk = 0.0
+        for i in range(N):
+            pk += cur[k, i] * Ph[i]
+        jump += coeffs[k] * pk
+    if abs(jump) * step_norm > margin:
+        return JUMP
+    M = rows.shape[0]
+    bound = row_norm * math.sqrt(limits[LIMIT_P0_MAX] * max(hPh, 0.0)) * step_norm
+    if M == 0 or bound <= margin:
+        return FOLLOWS
+    d_rows = rows @ Ph
+    if math.sqrt(d_rows @ d_rows) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
+        return FOLLOWS
+    before = rows @ W
+    after = before + np.outer(d_rows, dz / eps_f)
+    if _peak_rows(after, KsT, identity) > max(_peak_rows(before, KsT, identity), a_ref) + margin:
+        return PEAK
+    return FOLLOWS
 
 
 def remainder_weights(
@@ -236,8 +222,11 @@ def peak_acceleration(ddphi_grid: FloatArray, W: FloatArray, KsT: FloatArray | N
     Multiplied by ``sdot^2 = 1/T^2`` it is the peak acceleration of a reference
     run at constant phase speed over ``T`` seconds.
     """
-    A = ddphi_grid @ W
-    return _peak_norm(A if KsT is None else A @ KsT)
+    A = np.ascontiguousarray(ddphi_grid @ W)
+    n = A.shape[1]
+    return float(
+        _peak_rows(A, np.eye(n) if KsT is None else np.ascontiguousarray(KsT), KsT is None)
+    )
 
 
 def retime_duration(

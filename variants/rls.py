@@ -59,50 +59,61 @@ def _solve_small(S: FloatArray, B: FloatArray) -> int:
 
 
 @jit
-def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, G: FloatArray, PH: FloatArray) -> int:
-    """``PH = P H`` and ``G = P H (H^T P H + diag(r))^-1`` (eqs. (12c), (14c)) into ``G, PH``.
+def symmetric_product(P: FloatArray, x: FloatArray, out: FloatArray) -> None:
+    """``out = P x`` for a symmetric ``P``, as ``sum_j x_j P[j, :]``.
 
-    Returns the ``info`` of the solve (0 unless the innovation matrix is singular).
+    Each entry is summed in the order of ``j`` (the same on every CPU), and the
+    row updates vectorise without reassociating any sum.
     """
-    N, m = H.shape
-    for i in range(N):
-        for k in range(m):
-            acc = 0.0
-            for j in range(N):
-                acc += P[i, j] * H[j, k]
-            PH[i, k] = acc
-    S = np.empty((m, m))
-    for a in range(m):
-        for b in range(m):
-            acc = 0.0
-            for j in range(N):
-                acc += H[j, a] * PH[j, b]
-            S[a, b] = acc
-        S[a, a] += r[a]
-    if m == 1:
-        for i in range(N):
-            G[i, 0] = PH[i, 0] / S[0, 0]
-        return 0
-    Gt = PH.T.copy()
-    info = _solve_small(S, Gt)
-    for i in range(N):
-        for k in range(m):
-            G[i, k] = Gt[k, i]
-    return info
+    out[:] = 0.0
+    for j in range(P.shape[0]):
+        xj = x[j]
+        for i in range(P.shape[1]):
+            out[i] += xj * P[j, i]
 
 
 @jit
-def rls_downdate(P: FloatArray, G: FloatArray, PH: FloatArray) -> None:
+def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, Gt: FloatArray, PHt: FloatArray) -> int:
+    """``PH = P H`` and ``G = P H (H^T P H + diag(r))^-1`` (eqs. (12c), (14c)), transposed.
+
+    ``P`` is symmetric (every update keeps it so).
+
+    ``H`` is (N, m); ``Gt`` and ``PHt`` receive ``G^T`` and ``(P H)^T`` (m, N), whose
+    rows the downdate reads contiguously.  Returns the ``info`` of the solve (0
+    unless the innovation matrix is singular).
+    """
+    N, m = H.shape
+    Ht = np.ascontiguousarray(H.T)
+    for k in range(m):
+        symmetric_product(P, Ht[k], PHt[k])
+    S = np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            sab = 0.0
+            for j in range(N):
+                sab += Ht[a, j] * PHt[b, j]
+            S[a, b] = sab
+        S[a, a] += r[a]
+    if m == 1:
+        for i in range(N):
+            Gt[0, i] = PHt[0, i] / S[0, 0]
+        return 0
+    Gt[:, :] = PHt
+    return _solve_small(S, Gt)  # S Gt = (P H)^T
+
+
+@jit
+def rls_downdate(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
     """``P <- P - G H^T P`` (eqs. (12b), (14b)), kept symmetric: ``P = (Q + Q^T) / 2``."""
-    N, m = G.shape
+    m, N = Gt.shape
     for i in range(N):
-        for j in range(i, N):
-            qij = P[i, j]
-            qji = P[j, i]
-            for k in range(m):
-                qij -= G[i, k] * PH[j, k]
-                qji -= G[j, k] * PH[i, k]
-            v = (qij + qji) * 0.5
+        for k in range(m):
+            g = Gt[k, i]
+            for j in range(N):
+                P[i, j] -= g * PHt[k, j]
+    for i in range(N):
+        for j in range(i + 1, N):
+            v = (P[i, j] + P[j, i]) * 0.5
             P[i, j] = v
             P[j, i] = v
 
@@ -112,9 +123,9 @@ def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Flo
     """One batch of eqs. (12)/(14) on ``W`` and ``P`` in place; returns the solve's ``info``."""
     N, m = H.shape
     n = W.shape[1]
-    G = np.empty((N, m))
-    PH = np.empty((N, m))
-    info = rls_gain(P, H, r, G, PH)
+    Gt = np.empty((m, N))
+    PHt = np.empty((m, N))
+    info = rls_gain(P, H, r, Gt, PHt)
     if info != 0:
         return info
     E = np.empty((m, n))  # residual Z - H^T W
@@ -128,9 +139,9 @@ def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Flo
         for d in range(n):
             acc = 0.0
             for k in range(m):
-                acc += G[i, k] * E[k, d]
+                acc += Gt[k, i] * E[k, d]
             W[i, d] += acc
-    rls_downdate(P, G, PH)
+    rls_downdate(P, Gt, PHt)
     return 0
 
 
@@ -138,11 +149,11 @@ def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Flo
 def rls_apply_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> int:
     """The constraints ``H`` with zero residual: only ``P`` changes (eq. (14b))."""
     N, m = H.shape
-    G = np.empty((N, m))
-    PH = np.empty((N, m))
-    info = rls_gain(P, H, r, G, PH)
+    Gt = np.empty((m, N))
+    PHt = np.empty((m, N))
+    info = rls_gain(P, H, r, Gt, PHt)
     if info == 0:
-        rls_downdate(P, G, PH)
+        rls_downdate(P, Gt, PHt)
     return info
 
 

@@ -33,19 +33,36 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
         raise ValueError(f"{name} must be numeric: {exc}") from exc
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not _all_finite(arr):
         raise ValueError(f"{name} contains NaN or infinite values")
     return arr
 
 
-def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
-    """Return ``value`` as a finite vector of length ``n`` (scalars allowed for ``n == 1``)."""
-    arr = as_finite_array(value, name)
+def _all_finite(arr: FloatArray) -> bool:
+    """Whether every value of the float array is finite (in plain floats for a few values)."""
+    if arr.size <= 16:  # a goal or a state: cheaper than two numpy calls
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
+
+
+def vector_shape(arr: FloatArray, name: str, n: int) -> FloatArray:
+    """``arr`` (already a float array) as shape ``(n,)`` (a scalar allowed for ``n == 1``).
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the shape, unless it is ``(n,)``.
+    """
     if arr.ndim == 0 and n == 1:
         arr = arr.reshape(1)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got shape {arr.shape}")
     return arr
+
+
+def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
+    """Return ``value`` as a finite vector of length ``n`` (scalars allowed for ``n == 1``)."""
+    return vector_shape(as_finite_array(value, name), name, n)
 
 
 def positive_scalar(value: float, name: str) -> float:
