@@ -37,7 +37,13 @@ JIT_OPTIONS: dict[str, Any] = {
 }
 
 
+#: Every function compiled by :func:`jit`, in definition order (for the tests that check
+#: that no step compiles: their ``signatures`` do not grow after ``start``).
+COMPILED: list[Any] = []
+
+
 def jit(func: F) -> F:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode)."""
     compiled: F = numba.njit(**JIT_OPTIONS)(func)
+    COMPILED.append(compiled)
     return compiled

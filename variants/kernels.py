@@ -114,6 +114,36 @@ class GaussianBasis:
 
 
 @jit
+def _gaussians(s: float, centers: FloatArray, h: float, psi: FloatArray) -> None:
+    """``psi_i = exp(-h (s - c_i)^2)`` on the equally spaced centres, with two ``exp`` calls.
+
+    From the centre ``c_k`` nearest to ``s`` (``d = s - c_k``), the neighbours follow by
+    the ratios ``psi_{i+1} / psi_i = exp(h Δc (2 d_i - Δc))`` and
+    ``psi_{i-1} / psi_i = exp(-h Δc (2 d_i + Δc))``, each the previous one times
+    ``exp(-2 h Δc^2)``.  Equal to the direct evaluation within ~1e-14 relative where
+    the kernels matter (a few ulps per step; ``psi`` falls as ``exp(-(i-k)^2 / a_h^2)``),
+    and it underflows to 0 as the direct form does.
+    """
+    N = centers.shape[0]
+    dc = (centers[N - 1] - centers[0]) / (N - 1)
+    k = min(max(math.floor((s - centers[0]) / dc + 0.5), 0), N - 1)
+    d = s - centers[k]
+    p0 = math.exp(-h * d * d)
+    psi[k] = p0
+    q = math.exp(-2.0 * h * dc * dc)
+    p, r = p0, math.exp(h * dc * (2.0 * d - dc))
+    for i in range(k + 1, N):
+        p *= r
+        r *= q
+        psi[i] = p
+    p, r = p0, math.exp(-h * dc * (2.0 * d + dc))
+    for i in range(k - 1, -1, -1):
+        p *= r
+        r *= q
+        psi[i] = p
+
+
+@jit
 def gaussian_rows(
     s: float,
     centers: FloatArray,
@@ -127,7 +157,8 @@ def gaussian_rows(
 ) -> None:
     """``out[k] = phi^(k)(s)`` for ``k <= order`` of the normalized Gaussians (docs/method.md §1).
 
-    ``psi_i = exp(-h (s - c_i)^2)`` (0 below ``truncate``), ``S = sum psi + eps``,
+    ``psi_i = exp(-h (s - c_i)^2)`` (:func:`_gaussians`; 0 below ``truncate``),
+    ``S = sum psi + eps``,
     ``phi = psi / S``; with ``psi' = -2h (s - c) psi``, ``psi'' = -2h (psi + (s - c) psi')``::
 
         phi'  = (psi' - phi S') / S
@@ -143,13 +174,13 @@ def gaussian_rows(
                 out[k, j] = 0.0
         out[0, 0 if s < s_min else N - 1] = 1.0
         return
+    _gaussians(s, centers, h, out[0])
     S = eps
     for j in range(N):
-        d = s - centers[j]
-        psi = math.exp(-h * d * d)
+        psi = out[0, j]
         if psi < truncate:
             psi = 0.0
-        out[0, j] = psi
+            out[0, j] = 0.0
         S += psi
     if order == 0:
         for j in range(N):

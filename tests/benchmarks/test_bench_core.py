@@ -48,6 +48,27 @@ def test_bench_dmp_pp_cycle_rot(benchmark) -> None:
     _cycle_benchmark(benchmark, "rot")
 
 
+def test_bench_dmp_pp_event_cycle(benchmark) -> None:
+    """An event cycle: the obstacle group (3 points) moved, then ``step``.
+
+    The step removes the group (downdate), searches the new points' phases
+    backwards against the updated reference (docs/method.md §5.10), adds them as
+    one batch, then runs the control cycle (state constraints, eq. (1), Euler, phase).
+    """
+    v, _ = _dmp_pp_running("none")
+    points = demos.load("comp_scalings").y[[300, 400, 500]]
+    offsets = np.linspace(0.0, 0.02, 997)[:, None] * np.array([1.0, -1.0, 0.5])
+    k = [0]
+
+    def cycle() -> None:
+        v.set_via_points("obstacle", points + offsets[k[0] % 997])
+        v.step(DT)
+        k[0] += 1
+
+    benchmark(cycle)
+    assert v.via_point_groups == ("obstacle", "target")
+
+
 def test_bench_dmp_pp_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("dmp_pp", n_kernels=30).fit(demo))
