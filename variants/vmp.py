@@ -60,18 +60,30 @@ from math import comb
 import numpy as np
 
 from .base import Changes, Demo, FloatArray, State
-from .canonical import CanonicalSystem, canonical_gains
+from .canonical import PHASE_S, CanonicalSystem, canonical_gains
 from .gmp import GMP
-from .phase_search import search_phases
+from .phase_search import GMPPath, search_phases
 from .reference import PhaseReferenceVariant
 from .scaling import DiagonalScaling
 from .validation import integer_at_least
-
-#: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
-_HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
-_HERMITE_RIGHT_INV = np.linalg.inv(_HERMITE_RIGHT)
-#: d^j/dsigma^j sigma^k at sigma = 1 for k = 0, 1, 2 and j = 0, 1, 2.
-_HERMITE_LEFT_AT_1 = np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 2.0], [0.0, 0.0, 2.0]])
+from .vmp_step import (
+    V_CENTERS,
+    V_CONTINUITY,
+    V_EPS,
+    V_GAP,
+    V_H,
+    V_MIN_GAP,
+    V_S1,
+    V_S_MAX,
+    V_S_MIN,
+    V_TRUNC,
+    W_B,
+    W_W,
+    hermite,
+    quintic_table,
+    vmp_cycle,
+    vmp_solve,
+)
 
 
 def poly_basis(s: float) -> FloatArray:
@@ -82,65 +94,14 @@ def poly_basis(s: float) -> FloatArray:
     return np.vstack([p, d1, d2])
 
 
-@dataclass
-class _Quintic:
-    """``q(s) = sum_k b_k ((s - s1)/gap)^k``: the polynomial part ``A^T phi_2(s)``."""
-
-    s1: float
-    gap: float
-    b: FloatArray  # (6, n)
-
-    def rows(self, s: float) -> FloatArray:
-        """Rows mapping ``b`` to ``(q, q', q'')`` (s-derivatives) at ``s``, shape (3, 6)."""
-        x = (s - self.s1) / self.gap
-        ig = 1.0 / self.gap
-        x2 = x * x
-        x3 = x2 * x
-        return np.array(
-            [
-                [1.0, x, x2, x3, x3 * x, x3 * x2],
-                [0.0, ig, 2.0 * x * ig, 3.0 * x2 * ig, 4.0 * x3 * ig, 5.0 * x3 * x * ig],
-                [
-                    0.0,
-                    0.0,
-                    2.0 * ig * ig,
-                    6.0 * x * ig * ig,
-                    12.0 * x2 * ig * ig,
-                    20.0 * x3 * ig * ig,
-                ],
-            ]
-        )
-
-    def eval(self, s: float) -> FloatArray:
-        """``(q, q', q'')`` at ``s``, shape (3, n)."""
-        return self.rows(s) @ self.b
-
-    @classmethod
-    def hermite(cls, s1: float, left: FloatArray, s2: float, right: FloatArray) -> _Quintic:
-        """The quintic with value/first/second s-derivative ``left`` at ``s1``, ``right`` at ``s2``.
-
-        ``left`` and ``right`` are (3, n).  This is the unique solution of the
-        6x6 system of docs/method.md §6, written in ``sigma = (s - s1)/(s2 - s1)``: the
-        three left conditions give ``b_0..b_2`` directly and the right ones a
-        constant 3x3 system for ``b_3..b_5``.
-        """
-        gap = s2 - s1
-        b = np.empty((6, left.shape[1]))
-        b[0] = left[0]
-        b[1] = left[1] * gap
-        b[2] = left[2] * (0.5 * gap * gap)
-        scale = np.array([1.0, gap, gap * gap])[:, None]
-        b[3:] = _HERMITE_RIGHT_INV @ (right * scale - _HERMITE_LEFT_AT_1 @ b[:3])
-        return cls(s1, gap, b)
-
-    def monomial(self) -> FloatArray:
-        """The same polynomial in the monomial basis ``phi_2(s)``: ``A`` (6, n)."""
-        # sigma^k = ((s - s1)/gap)^k expanded with the binomial theorem.
-        A = np.zeros_like(self.b)
-        for k in range(6):
-            for j in range(k + 1):
-                A[j] += self.b[k] * comb(k, j) * (-self.s1) ** (k - j) / self.gap**k
-        return A
+def monomial(s1: float, gap: float, b: FloatArray) -> FloatArray:
+    """``sum_k b_k ((s - s1)/gap)^k`` in the monomial basis ``phi_2(s)``: ``A`` (6, n)."""
+    # sigma^k = ((s - s1)/gap)^k expanded with the binomial theorem.
+    A = np.zeros_like(b)
+    for k in range(6):
+        for j in range(k + 1):
+            A[j] += b[k] * comb(k, j) * (-s1) ** (k - j) / gap**k
+    return A
 
 
 @dataclass
@@ -204,21 +165,41 @@ class VMP(PhaseReferenceVariant):
         self._fp_rows0 = np.vstack(self.basis_.derivatives(0.0)) @ self.W_  # (3, n)
         self._fp_rows1 = np.vstack(self.basis_.derivatives(1.0)) @ self.W_
         self._search_scaling = DiagonalScaling()
+        # The compiled search's first call (here, not in the step that adds a group).
+        GMPPath(self.basis_, self.W_).nearest(np.zeros(1), self._fp_rows0[0])
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
-        self._phase = CanonicalSystem(*self._canonical_gains)
-        self._phase.check_duration(duration)
-        self._phase.reset(duration)
+        phase = CanonicalSystem(*self._canonical_gains)
+        phase.check_duration(duration)
+        phase.reset(duration)
+        centers, h, eps, trunc = self.basis_.params
+        x = np.zeros(V_CENTERS + centers.shape[0])
+        x[:V_S1] = phase.x
+        x[V_MIN_GAP], x[V_CONTINUITY] = self.min_gap, float(self.continuity)
+        x[V_H], x[V_EPS], x[V_TRUNC] = h, eps, trunc
+        x[V_S_MIN], x[V_S_MAX] = self.basis_.s_min, self.basis_.s_max
+        x[V_CENTERS:] = centers
+        phase.x = x[:V_S1]  # the phase state is advanced in place by the compiled cycle
+        self._phase, self._x = phase, x
+        self._w = np.zeros((W_W + self.W_.shape[0], y0.shape[0]))
+        self._w[W_W:] = self.W_
+        self._b = self._w[W_B : W_B + 6]
+        self._out_shape = (3, y0.shape[0])
         self._t = 0.0
         self._groups: dict[str, _ViaGroup] = {}
         self._start_res = -self._fp_rows0
         self._start_res[0] += y0
         self._set_goal(goal)
         # init (docs/method.md §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
-        self._poly = _Quintic.hermite(0.0, self._start_res, 1.0, self._goal_res)
-        self._cur = self.basis_.stacked(self._phase.s)
-        return self._state_now()
+        hermite(0.0, self._start_res, 1.0, self._goal_res, self._b)
+        x[V_S1], x[V_GAP] = 0.0, 1.0
+        # First calls of the compiled re-solve and reference here, not in a step.
+        vmp_solve(x.copy(), self._w.copy(), self._list_phases, self._list_res, 0.0)
+        self._phase_reference(np.zeros(1))
+        out = np.empty(self._out_shape)
+        vmp_cycle(x, self._w, self._list_phases, self._list_res, out, 0.0, False)
+        return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
         self._g = goal
@@ -239,30 +220,9 @@ class VMP(PhaseReferenceVariant):
         self._list_res = np.concatenate(res)[order]
 
     # ------------------------------------------------------------- helpers
-    def _state_now(self) -> State:
-        ph = self._phase
-        q = self._poly.eval(ph.s)
-        f = self._cur @ self.W_
-        y = f[0] + q[0]
-        ds = f[1] + q[1]
-        dy = ds * ph.sdot
-        ddy = (f[2] + q[2]) * (ph.sdot * ph.sdot) + ds * ph.sddot
-        return State(self._t, ph.s, y, dy, ddy)
-
     def _solve(self, s: float) -> None:
         """Re-solve ``A`` at phase ``s`` (continuity rule, docs/method.md §6)."""
-        phases = self._list_phases
-        m = phases.shape[0]
-        i2 = int(np.searchsorted(phases[1:], s, side="right")) + 1
-        i2 = min(i2, m - 1)
-        s2 = float(phases[i2])
-        if self.continuity:
-            s1 = s2 - self.min_gap if abs(s - s2) < self.min_gap else s
-            left = self._poly.eval(s1)
-        else:
-            s1 = float(phases[i2 - 1])
-            left = self._list_res[i2 - 1]
-        self._poly = _Quintic.hermite(s1, left, s2, self._list_res[i2])
+        vmp_solve(self._x, self._w, self._list_phases, self._list_res, s)
 
     def _search_phases(
         self, points: FloatArray, s_now: float, goal: FloatArray | None = None
@@ -272,13 +232,9 @@ class VMP(PhaseReferenceVariant):
         fp0 = self._fp_rows0[0]
         g = self._g if goal is None else goal
         Ks = self._search_scaling.matrix(self._fp_rows1[0] - fp0, g - self._y0)
-        k = np.diag(Ks)
-        return search_phases(
-            lambda grid: (self.basis_.values(grid) @ self.W_ - fp0) * k + self._y0,
-            points,
-            s_now,
-            self.n_search,
-        )
+        # (f_p - f_p(0)) K_s^T + y0: the diagonal K_s multiplies each DoF by its factor only
+        path = GMPPath(self.basis_, self.W_, shift=fp0, matrix=Ks.T, offset=self._y0)
+        return search_phases(path, points, s_now, self.n_search)
 
     def _check_via_phases(self, phases: FloatArray, group: str) -> None:
         """A via-point must come before the goal's phase 1 by at least ``min_gap``."""
@@ -302,20 +258,23 @@ class VMP(PhaseReferenceVariant):
         is extrapolated.
         """
         phi, d1, d2 = self.basis_.derivatives(s)
-        q = np.stack([self._poly.eval(float(x)) for x in s])  # (M, 3, n)
+        s_flat = np.ascontiguousarray(s, dtype=float)
+        q = np.empty((s_flat.shape[0], 3, self._b.shape[1]))  # (M, 3, n)
+        quintic_table(self._x[V_S1], self._x[V_GAP], self._b, s_flat, q)
         return phi @ self.W_ + q[:, 0], d1 @ self.W_ + q[:, 1], d2 @ self.W_ + q[:, 2]
 
     @property
     def A(self) -> FloatArray:
         """The current polynomial coefficients ``A`` (6, n) of eq. (18) (monomial basis)."""
         self._require_started()
-        return self._poly.monomial()
+        return monomial(float(self._x[V_S1]), float(self._x[V_GAP]), self._b)
 
     @property
     def segment(self) -> tuple[float, float]:
         """Phases ``(s_1, s_2)`` of the segment the current ``A`` was solved on."""
         self._require_started()
-        return self._poly.s1, self._poly.s1 + self._poly.gap
+        s1, gap = float(self._x[V_S1]), float(self._x[V_GAP])
+        return s1, s1 + gap
 
     @property
     def via_point_phases(self) -> dict[str, FloatArray]:
@@ -324,6 +283,12 @@ class VMP(PhaseReferenceVariant):
 
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
+        out = np.empty(self._out_shape)
+        if changes.goal is None and not changes.added and not changes.removed:
+            # the regular cycle: one compiled call (re-solve, phase, state)
+            vmp_cycle(self._x, self._w, self._list_phases, self._list_res, out, dt, True)
+            self._t += dt
+            return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])
         # Phases first: they depend on the new goal only (same values as searching
         # after the goal is set).
         added = {}
@@ -343,7 +308,6 @@ class VMP(PhaseReferenceVariant):
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
             self._solve(s)
-        self._phase.step(dt)
+        vmp_cycle(self._x, self._w, self._list_phases, self._list_res, out, dt, False)
         self._t += dt
-        self._cur = self.basis_.stacked(self._phase.s)
-        return self._state_now()
+        return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])
