@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= results/paper
 
-.PHONY: help install test test-min typecheck lint reproduce bench bench-gate bench-baseline clean
+.PHONY: help install test test-min typecheck lint reproduce bench bench-gate bench-baseline bench-figure bench-commands clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
@@ -52,11 +52,15 @@ test-min: $(MIN_STAMP) ## the test suite on the declared lower bounds of every d
 reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 	$(BIN)/dmpbench reproduce --out $(OUT)
 
-bench: $(STAMP) ## run the pytest-benchmark suite and save the JSON
-	mkdir -p .benchmarks
-	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/latest.json
+# The whole-command benchmarks (tests/benchmarks/test_bench_commands.py, marker `commands`: minutes
+# each) run only in `make bench-commands`; every other bench target deselects them.
+NOT_COMMANDS := -m "not commands"
 
-QUICK_BENCH := $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-min-rounds=5 --benchmark-max-time=0.05
+bench: $(STAMP) ## run the pytest-benchmark suite (not the whole commands) and save the JSON
+	mkdir -p .benchmarks
+	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-json=.benchmarks/latest.json
+
+QUICK_BENCH := $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-min-rounds=5 --benchmark-max-time=0.05
 GATE        := $(BIN)/python tests/benchmarks/gate.py --baseline tests/benchmarks/baseline.json
 
 # A failing first run is measured once more; a regression must show in both (noise bursts do not).
@@ -72,9 +76,23 @@ bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/basel
 bench-baseline: $(STAMP) ## refresh the committed benchmark baseline (on a quiet machine)
 	mkdir -p .benchmarks
 	for i in 1 2 3; do \
-	  $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only --benchmark-json=.benchmarks/baseline-$$i.json || exit 1; \
+	  $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-json=.benchmarks/baseline-$$i.json || exit 1; \
 	done
 	$(BIN)/python tests/benchmarks/gate.py .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
+
+# The scaling figure: the DMP++ cycle over kernels (10-300) and DoF (1, 3, 7), the peer libraries'
+# own steps at 30 kernels as reference lines (reports/figures_scaling.py).
+SCALING_JSON   := .benchmarks/scaling.json
+SCALING_FIGURE := docs/figures/bench_scaling.png
+
+bench-figure: $(STAMP) ## scaling + peer benchmarks into .benchmarks/scaling.json, drawn to docs/figures/bench_scaling.png
+	mkdir -p .benchmarks
+	$(BIN)/python -m pytest tests/benchmarks/test_bench_scaling.py tests/benchmarks/test_bench_peers.py -q --benchmark-only --benchmark-json=$(SCALING_JSON)
+	$(BIN)/python -m dmpbench.reports.figures_scaling $(SCALING_JSON) --out $(SCALING_FIGURE)
+
+bench-commands: $(STAMP) ## time whole commands once each (reproduce, the LASA sweep; minutes) into .benchmarks/commands.json
+	mkdir -p .benchmarks
+	$(BIN)/python -m pytest tests/benchmarks/test_bench_commands.py -q --benchmark-only -m commands --benchmark-json=.benchmarks/commands.json
 
 clean: ## remove the virtual environment and caches
 	rm -rf $(VENV) $(MIN_VENV) .pytest_cache .ruff_cache .benchmarks build *.egg-info
