@@ -62,7 +62,7 @@ import numpy as np
 from .base import Changes, Demo, FloatArray, State
 from .canonical import PHASE_S, CanonicalSystem, canonical_gains
 from .gmp import GMP
-from .phase_search import GMPPath, search_phases
+from .phase_search import GMPPath, search_phases, warm_up
 from .reference import PhaseReferenceVariant
 from .scaling import DiagonalScaling
 from .validation import integer_at_least
@@ -165,8 +165,7 @@ class VMP(PhaseReferenceVariant):
         self._fp_rows0 = np.vstack(self.basis_.derivatives(0.0)) @ self.W_  # (3, n)
         self._fp_rows1 = np.vstack(self.basis_.derivatives(1.0)) @ self.W_
         self._search_scaling = DiagonalScaling()
-        # The compiled search's first call (here, not in the step that adds a group).
-        GMPPath(self.basis_, self.W_).nearest(np.zeros(1), self._fp_rows0[0])
+        warm_up()  # the compiled search's first calls (not in the step that adds a group)
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
