@@ -275,25 +275,42 @@ def phase_step(x: FloatArray, dt: float) -> None:
 
 
 class LinearPhase:
-    """``s = t / T`` with constant ``sdot = 1/T`` and ``sddot = 0`` (no clamping)."""
+    """``s = t / T`` with constant ``sdot = 1/T`` and ``sddot = 0`` (no clamping).
+
+    Its state vector :attr:`x` has the layout of :attr:`CanonicalSystem.x`
+    (``x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]``), so code reading a phase reads either.
+    """
 
     def __init__(self) -> None:
-        self.s = 0.0
-        self.sdot = 0.0
-        self.sddot = 0.0
+        self.x = np.zeros(PHASE_K2 + 1)
         self._t = 0.0
         self._T = 1.0
         self._s0 = 0.0
+
+    @property
+    def s(self) -> float:
+        """Current phase."""
+        return float(self.x[PHASE_S])
+
+    @property
+    def sdot(self) -> float:
+        """Phase speed ``±1/T``."""
+        return float(self.x[PHASE_SDOT])
+
+    @property
+    def sddot(self) -> float:
+        """Phase acceleration (0)."""
+        return 0.0
 
     def reset(self, duration: float, s0: float = 0.0, reverse: bool = False) -> None:
         """Start a motion of ``duration`` seconds from ``s0`` (decreasing if ``reverse``)."""
         self._T = duration
         self._t = 0.0
         self._s0 = float(s0)
-        self.sdot = (-1.0 if reverse else 1.0) / duration
-        self.s = self._s0
+        self.x[PHASE_SDOT] = (-1.0 if reverse else 1.0) / duration
+        self.x[PHASE_S] = self._s0
 
     def step(self, dt: float) -> None:
         """Advance the phase by ``dt`` seconds."""
         self._t += dt
-        self.s = self._s0 + self._t * self.sdot
+        self.x[PHASE_S] = self._s0 + self._t * self.x[PHASE_SDOT]

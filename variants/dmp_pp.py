@@ -50,7 +50,6 @@ from .dmp_pp_cycle import (
     N_VEC,
     NEEDS_RETIME,
     R_DDPHI,
-    R_DDPHI_PREV,
     R_PHI,
     R_PHI1,
     T_T,
@@ -75,7 +74,8 @@ from .dmp_pp_cycle import (
 )
 from .gmp import GMP, acceleration_prior
 from .late_goal import FOLLOWS, LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
-from .phase_search import search_phases
+from .phase_search import GMPPath, search_phases
+from .phase_search import warm_up as warm_up_search
 from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
@@ -206,7 +206,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
-        warm_up()  # the compiled cycle, loaded (or compiled) here rather than in a step
+        warm_up()  # the compiled cycle and phase search, loaded (or compiled) here, not in a step
+        warm_up_search()
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
@@ -310,12 +311,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _restart_phase(self) -> None:
         """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
         kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
-        x = self._phase.x if isinstance(self._phase, CanonicalSystem) else None
-        if x is None:  # the reference execution's linear phase
-            self._clock[1:] = self._phase.s, self._phase.sdot
-            self._kern[R_DDPHI_PREV] = self._kern[R_DDPHI]
-        else:
-            remember_phase(self._kern, x, self._clock)
+        remember_phase(self._kern, self._phase.x, self._clock)
         self._vec[V_UNDELIVERED] = 0.0  # goal moves the paper's updates left undone (§5.13)
         self._acc_valid = False
 
@@ -616,14 +612,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
             # y_s = y0 + K_s (W^T phi - yhat_d0) and zw = K_s^-1 (y_v - y0) + yhat_d0 the
             # distance is ||K_s (W^T phi(s_k) - zw)|| (a weight-space one would differ for
             # a non-orthogonal K_s such as the classical diagonal one).
-            phases = search_phases(
-                lambda grid: self.basis_.values(grid) @ self.W,
-                zw,
-                self._phase.s,
-                self.n_search,
-                backward=True,
-                transform=None if self._identity_scaling else lambda d: d @ self._KsT,
-            )
+            path = GMPPath(self.basis_, self.W, metric=self._scaling_T())
+            phases = search_phases(path, zw, self._phase.s, self.n_search, backward=True)
         H = self.basis_.values(phases).T.copy()
         r = np.full(points.shape[0], self.tol.via)
         self._apply(H, zw, r, keys=[("via", name, j) for j in range(points.shape[0])])

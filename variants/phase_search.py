@@ -96,6 +96,49 @@ def gmp_nearest(
     return nearest_row(diff)
 
 
+@jit
+def linspace_into(start: float, stop: float, out: FloatArray) -> None:
+    """``out = numpy.linspace(start, stop, len(out))`` bit for bit (``k step + start``)."""
+    num = out.shape[0]
+    if num == 1:
+        out[0] = start
+        return
+    step = (stop - start) / (num - 1)
+    for k in range(num):
+        out[k] = k * step + start
+    out[num - 1] = stop
+
+
+@jit
+def gmp_search(
+    basis: FloatArray,
+    W: FloatArray,
+    affine: FloatArray,
+    metric: FloatArray,
+    points: FloatArray,
+    s_now: float,
+    n_search: int,
+    backward: bool,
+    phases: FloatArray,
+) -> None:
+    """:func:`search_phases` on a :class:`GMPPath` (its arrays), into ``phases`` (L,)."""
+    grid = np.empty(n_search)
+    lo, hi = s_now, 1.0
+    L = points.shape[0]
+    for i in range(L):
+        ell = L - 1 - i if backward else i
+        if backward:
+            linspace_into(hi, lo, grid)
+        else:
+            linspace_into(lo, hi, grid)
+        s = grid[gmp_nearest(grid, basis, W, affine, metric, points[ell])]
+        if backward:
+            hi = s
+        else:
+            lo = s
+        phases[ell] = s
+
+
 class GMPPath:
     """A GMP path ``y(s) = (W^T phi(s) - shift) M + offset`` searched in compiled code.
 
@@ -152,7 +195,10 @@ def warm_up() -> None:
     callable path, :func:`gmp_nearest` for a :class:`GMPPath`).
     """
     nearest_row(np.zeros((1, 1)))
-    GMPPath(GaussianBasis(2), np.zeros((2, 1))).nearest(np.zeros(1), np.zeros(1))
+    path = GMPPath(GaussianBasis(2), np.zeros((2, 1)))
+    path.nearest(np.zeros(1), np.zeros(1))
+    for backward in (False, True):
+        search_phases(path, np.zeros((1, 1)), 0.0, 2, backward=backward)
 
 
 def search_phases(
@@ -208,15 +254,16 @@ def search_phases(
     L = pts.shape[0]
     phases = np.empty(L)
     lo, hi = min(max(s_now, 0.0), 1.0), 1.0
+    if isinstance(path, GMPPath):  # the whole sequential search in one compiled call
+        p = path
+        gmp_search(p.basis, p.W, p.affine, p.metric, pts, lo, n_search, backward, phases)
+        return phases
     for ell in range(L - 1, -1, -1) if backward else range(L):
         grid = np.linspace(hi, lo, n_search) if backward else np.linspace(lo, hi, n_search)
-        if isinstance(path, GMPPath):
-            k = path.nearest(grid, pts[ell])
-        else:
-            diff = path(grid) - pts[ell]
-            if transform is not None:
-                diff = transform(diff)
-            k = nearest_row(np.ascontiguousarray(diff, dtype=float))
+        diff = path(grid) - pts[ell]
+        if transform is not None:
+            diff = transform(diff)
+        k = nearest_row(np.ascontiguousarray(diff, dtype=float))
         s = float(grid[k])
         if backward:
             hi = s
