@@ -73,6 +73,7 @@ from .vmp_step import (
     V_GAP,
     V_H,
     V_MIN_GAP,
+    V_N,
     V_S1,
     V_S_MAX,
     V_S_MIN,
@@ -80,6 +81,7 @@ from .vmp_step import (
     W_B,
     W_W,
     hermite,
+    pack,
     quintic_table,
     vmp_cycle,
     vmp_solve,
@@ -173,31 +175,30 @@ class VMP(PhaseReferenceVariant):
         phase.check_duration(duration)
         phase.reset(duration)
         centers, h, eps, trunc = self.basis_.params
-        x = np.zeros(V_CENTERS + centers.shape[0])
+        N = centers.shape[0]
+        x = np.zeros(V_CENTERS + N)
         x[:V_S1] = phase.x
         x[V_MIN_GAP], x[V_CONTINUITY] = self.min_gap, float(self.continuity)
         x[V_H], x[V_EPS], x[V_TRUNC] = h, eps, trunc
-        x[V_S_MIN], x[V_S_MAX] = self.basis_.s_min, self.basis_.s_max
+        x[V_S_MIN], x[V_S_MAX], x[V_N] = self.basis_.s_min, self.basis_.s_max, N
         x[V_CENTERS:] = centers
-        phase.x = x[:V_S1]  # the phase state is advanced in place by the compiled cycle
-        self._phase, self._x = phase, x
-        self._w = np.zeros((W_W + self.W_.shape[0], y0.shape[0]))
-        self._w[W_W:] = self.W_
-        self._b = self._w[W_B : W_B + 6]
+        w = np.zeros((W_W + N, y0.shape[0]))
+        w[W_W:] = self.W_
+        self._phase, self._x, self._w = phase, x, w
         self._out_shape = (3, y0.shape[0])
         self._t = 0.0
         self._groups: dict[str, _ViaGroup] = {}
         self._start_res = -self._fp_rows0
         self._start_res[0] += y0
-        self._set_goal(goal)
+        self._set_goal(goal)  # packs the via-point list into x and w
         # init (docs/method.md §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
-        hermite(0.0, self._start_res, 1.0, self._goal_res, self._b)
-        x[V_S1], x[V_GAP] = 0.0, 1.0
+        hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[W_B : W_B + 6])
+        self._x[V_S1], self._x[V_GAP] = 0.0, 1.0
         # First calls of the compiled re-solve and reference here, not in a step.
-        vmp_solve(x.copy(), self._w.copy(), self._list_phases, self._list_res, 0.0)
+        vmp_solve(self._x.copy(), self._w.copy(), 0.0)
         self._phase_reference(np.zeros(1))
         out = np.empty(self._out_shape)
-        vmp_cycle(x, self._w, self._list_phases, self._list_res, out, 0.0, False)
+        vmp_cycle(self._x, self._w, out, 0.0)
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -207,7 +208,7 @@ class VMP(PhaseReferenceVariant):
         self._rebuild_list()
 
     def _rebuild_list(self) -> None:
-        """The sorted via-point list: phases (m,) and residuals (m, 3, n)."""
+        """The sorted via-point list, phases (m,) and residuals (m, 3, n), packed into x, w."""
         phases = [np.array([0.0, 1.0])]
         res = [np.stack([self._start_res, self._goal_res])]
         for g in self._groups.values():
@@ -215,13 +216,13 @@ class VMP(PhaseReferenceVariant):
             res.append(g.residuals)
         ph = np.concatenate(phases)
         order = np.argsort(ph, kind="stable")
-        self._list_phases = ph[order]
-        self._list_res = np.concatenate(res)[order]
+        self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
+        self._phase.x = self._x[:V_S1]  # the phase state, advanced in place by the cycle
 
     # ------------------------------------------------------------- helpers
     def _solve(self, s: float) -> None:
         """Re-solve ``A`` at phase ``s`` (continuity rule, docs/method.md §6)."""
-        vmp_solve(self._x, self._w, self._list_phases, self._list_res, s)
+        vmp_solve(self._x, self._w, s)
 
     def _search_phases(
         self, points: FloatArray, s_now: float, goal: FloatArray | None = None
@@ -258,15 +259,16 @@ class VMP(PhaseReferenceVariant):
         """
         phi, d1, d2 = self.basis_.derivatives(s)
         s_flat = np.ascontiguousarray(s, dtype=float)
-        q = np.empty((s_flat.shape[0], 3, self._b.shape[1]))  # (M, 3, n)
-        quintic_table(self._x[V_S1], self._x[V_GAP], self._b, s_flat, q)
+        b = self._w[W_B : W_B + 6]
+        q = np.empty((s_flat.shape[0], 3, b.shape[1]))  # (M, 3, n)
+        quintic_table(self._x[V_S1], self._x[V_GAP], b, s_flat, q)
         return phi @ self.W_ + q[:, 0], d1 @ self.W_ + q[:, 1], d2 @ self.W_ + q[:, 2]
 
     @property
     def A(self) -> FloatArray:
         """The current polynomial coefficients ``A`` (6, n) of eq. (18) (monomial basis)."""
         self._require_started()
-        return monomial(float(self._x[V_S1]), float(self._x[V_GAP]), self._b)
+        return monomial(float(self._x[V_S1]), float(self._x[V_GAP]), self._w[W_B : W_B + 6])
 
     @property
     def segment(self) -> tuple[float, float]:
@@ -285,7 +287,7 @@ class VMP(PhaseReferenceVariant):
         out = np.empty(self._out_shape)
         if changes.goal is None and not changes.added and not changes.removed:
             # the regular cycle: one compiled call (re-solve, phase, state)
-            vmp_cycle(self._x, self._w, self._list_phases, self._list_res, out, dt, True)
+            vmp_cycle(self._x, self._w, out, dt)
             self._t += dt
             return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])
         # Phases first: they depend on the new goal only (same values as searching
@@ -302,11 +304,10 @@ class VMP(PhaseReferenceVariant):
         elif changes.removed:
             self._rebuild_list()
         s = self._phase.s
-        self._solve(s)
         for name, (points, phases) in added.items():
+            self._solve(s)  # after the removals and goal change, or the previous addition
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
-            self._solve(s)
-        vmp_cycle(self._x, self._w, self._list_phases, self._list_res, out, dt, False)
+        vmp_cycle(self._x, self._w, out, dt)  # the last re-solve, the phase and the state
         self._t += dt
         return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])

@@ -1,15 +1,16 @@
 """The compiled control cycle of VMP (docs/method.md §6): polynomial re-solve, phase, state.
 
-VMP's execution lives in a few arrays (index constants below):
+VMP's execution lives in two arrays (index constants below), re-packed when the
+via-point list changes (:func:`pack`):
 
 * ``x``: the canonical system's state (indices ``PHASE_*`` of
   :mod:`dmpbench.variants.canonical`, advanced in place by
   :func:`~dmpbench.variants.canonical.phase_step`), the segment ``s_1`` and its
-  length, ``min_gap``, the continuity flag, the basis parameters, then the
-  ``N`` kernel centres;
-* ``w`` (6 + N, n): the quintic's local coefficients ``b`` (6 rows), then ``W``;
-* ``phases`` (m,) and ``res`` (m, 3, n): the sorted via-point list and its
-  residuals ``(y_v - f_p, 0, 0)`` in the phase domain.
+  length, ``min_gap``, the continuity flag, the basis parameters and ``N``, then
+  the ``N`` kernel centres and the ``m`` phases of the sorted via-point list;
+* ``w`` (6 + N + 3m, n): the quintic's local coefficients ``b`` (6 rows), ``W``
+  (N rows), then the list's residuals ``(y_v - f_p, 0, 0)`` in the phase
+  domain (3 rows per entry).
 
 The quintic ``A^T phi_2(s)`` of eq. (18) is kept as ``q(s) = sum_k b_k sigma^k``,
 ``sigma = (s - s_1)/gap`` (docs/method.md §6, "Numerics").
@@ -26,10 +27,31 @@ from .kernels import gaussian_rows
 
 #: Indices into ``x`` after the phase state: segment start and length, minimum gap, continuity.
 V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY = 9, 10, 11, 12
-#: Basis parameters ``h, eps, truncate, s_min, s_max`` and the first kernel centre.
-V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_CENTERS = 13, 14, 15, 16, 17, 18
-#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the weights ``W``.
+#: Basis parameters ``h, eps, truncate, s_min, s_max``, the number of kernels ``N`` and the
+#: first kernel centre (the list's phases follow the ``N`` centres).
+V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS = 13, 14, 15, 16, 17, 18, 19
+#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the weights ``W`` (the
+#: list's residuals follow the ``N`` rows of ``W``).
 W_B, W_W = 0, 6
+
+
+def pack(
+    x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``(x, w)`` with the via-point list ``phases`` (m,), ``res`` (m, 3, n) in place of theirs.
+
+    The state, parameters, kernels and ``W`` are copied from ``x`` and ``w``.
+    """
+    N = int(x[V_N])
+    head, rows = V_CENTERS + N, W_W + N
+    x_new = np.empty(head + phases.shape[0])
+    x_new[:head] = x[:head]
+    x_new[head:] = phases
+    w_new = np.empty((rows + 3 * res.shape[0], w.shape[1]))
+    w_new[:rows] = w[:rows]
+    w_new[rows:] = res.reshape(-1, w.shape[1])
+    return x_new, w_new
+
 
 #: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
 HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
@@ -117,7 +139,7 @@ def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatA
 
 
 @jit
-def vmp_solve(x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray, s: float) -> None:
+def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     """Re-solve the quintic at phase ``s`` (docs/method.md §6, continuity rule).
 
     ``i_2`` is the first entry of the via-point list from the second on with
@@ -125,6 +147,9 @@ def vmp_solve(x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray,
     ``s_1 = s`` (``s_2 - min_gap`` if ``|s - s_2| < min_gap``) with the current
     quintic's ``(q, q', q'')`` there; without, it is entry ``i_2 - 1``.
     """
+    N = int(x[V_N])
+    phases = x[V_CENTERS + N :]
+    r0 = W_W + N  # the residuals of entry i are the rows r0 + 3 i .. r0 + 3 i + 2 of w
     m = phases.shape[0]
     i2 = 1
     while i2 < m and phases[i2] <= s:
@@ -133,48 +158,49 @@ def vmp_solve(x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray,
         i2 = m - 1
     s2 = phases[i2]
     b = w[W_B : W_B + 6]
-    left = np.empty((3, w.shape[1]))
     if x[V_CONTINUITY] != 0.0:
         min_gap = x[V_MIN_GAP]
         s1 = s2 - min_gap if abs(s - s2) < min_gap else s
+        left = np.empty((3, w.shape[1]))
         quintic_eval(x[V_S1], x[V_GAP], b, s1, left)
     else:
         s1 = phases[i2 - 1]
-        left[:] = res[i2 - 1]
-    hermite(s1, left, s2, res[i2], b)
+        left = w[r0 + 3 * (i2 - 1) : r0 + 3 * i2]
+    hermite(s1, left, s2, w[r0 + 3 * i2 : r0 + 3 * i2 + 3], b)
     x[V_S1] = s1
     x[V_GAP] = s2 - s1
 
 
 @jit
-def vmp_cycle(
-    x: FloatArray,
-    w: FloatArray,
-    phases: FloatArray,
-    res: FloatArray,
-    out: FloatArray,
-    dt: float,
-    solve: bool,
-) -> None:
+def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
     """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt`` (docs/method.md §6).
 
-    Re-solves at the current phase (:func:`vmp_solve`) if ``solve``, advances
-    the canonical system by ``dt`` (eq. (5); ``dt = 0`` does not) and sets the
-    state to the reference there, kinematically::
+    Re-solves at the current phase (:func:`vmp_solve`), advances the canonical
+    system by ``dt`` (eq. (5)) and sets the state to the reference there,
+    kinematically (``dt = 0`` only evaluates the state: the start)::
 
         y   = f_p + q,               f_p = W^T phi(s),  q = A^T phi_2(s) (eq. (18))
         y'  = (f_p' + q') sdot
         y'' = (f_p'' + q'') sdot^2 + (f_p' + q') sddot
     """
-    if solve:
-        vmp_solve(x, w, phases, res, x[PHASE_S])
     if dt > 0.0:
+        vmp_solve(x, w, x[PHASE_S])
         phase_step(x, dt)
     n = w.shape[1]
-    N = w.shape[0] - W_W
+    N = int(x[V_N])
     s, sdot, sddot = x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]
     rows = np.empty((3, N))
-    gaussian_rows(s, x[V_CENTERS:], x[V_H], x[V_EPS], x[V_TRUNC], x[V_S_MIN], x[V_S_MAX], 2, rows)
+    gaussian_rows(
+        s,
+        x[V_CENTERS : V_CENTERS + N],
+        x[V_H],
+        x[V_EPS],
+        x[V_TRUNC],
+        x[V_S_MIN],
+        x[V_S_MAX],
+        2,
+        rows,
+    )
     quintic_eval(x[V_S1], x[V_GAP], w[W_B : W_B + 6], s, out)
     sdot2 = sdot * sdot
     for j in range(n):
