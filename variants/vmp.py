@@ -49,7 +49,9 @@ or near the goal may be assigned phase 1.)
 
 Execution is kinematic: the state is the reference at the current
 ``(s, sdot, sddot)`` of the canonical system (paper eq. (5), d1 = 30), no
-transformation system is integrated.
+transformation system is integrated.  A step is one call of the compiled
+:func:`dmpbench.variants.vmp_step.vmp_cycle` (re-solve, phase, state); the
+via-point search is :class:`dmpbench.variants.phase_search.GMPPath`'s.
 """
 
 from __future__ import annotations
