@@ -14,9 +14,10 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[dev,lasa,dask,peers]'
+	$(BIN)/dmpbench compile  # the variants' machine code into numba's on-disk cache, once
 	touch $(STAMP)
 
-install: $(STAMP) ## create .venv and install dmpbench (editable) with the dev, lasa, dask and peers extras
+install: $(STAMP) ## create .venv, install dmpbench (editable; dev, lasa, dask, peers extras), compile
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .

@@ -120,6 +120,22 @@ def commands() -> list[Command]:
 # --------------------------------------------------------------------------- #
 # built-in commands (implemented in cli_run, cli_list, reproduce, check, compare)
 # --------------------------------------------------------------------------- #
+def _compile_args(p: argparse.ArgumentParser) -> None:
+    """``dmpbench compile`` takes no arguments."""
+
+
+def _compile(args: argparse.Namespace) -> int:
+    import time
+
+    from ..scenarios.compile import compile_variants
+
+    t0 = time.perf_counter()
+    for scenario, name, seconds in compile_variants():
+        print(f"  {scenario} x {name}: {seconds:.1f} s")
+    print(f"compiled variants loaded or compiled in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
 def _compare_args(p: argparse.ArgumentParser) -> None:
     from . import compare  # pandas: only when the parser is built
 
@@ -155,6 +171,12 @@ BUILTIN_COMMANDS: tuple[Command, ...] = (
         check.run,
     ),
     Command("compare", "compare two run directories metric by metric", _compare_args, _compare),
+    Command(
+        "compile",
+        "compile the built-in variants' control cycles once (numba's on-disk cache)",
+        _compile_args,
+        _compile,
+    ),
 )
 for _cmd in BUILTIN_COMMANDS:
     register_command(_cmd)

@@ -156,3 +156,19 @@ def test_no_step_compiles(name: str) -> None:
     after = _signatures()
     grew = {f: (before.get(f, 0), n) for f, n in after.items() if n != before.get(f, 0)}
     assert grew == {}, f"{name}: compiled during steps: {grew}"
+
+
+def test_compile_command_runs_its_cells_and_names_a_failing_one(monkeypatch, capsys) -> None:
+    """``dmpbench compile`` (make install) runs WARM_CELLS; a cell not ``ok`` is named."""
+    from dmpbench.reports.cli import main
+    from dmpbench.scenarios import compile as warm
+    from dmpbench.scenarios import scenario as sc
+
+    assert {s for s, _ in warm.WARM_CELLS} <= set(sc.available())
+    monkeypatch.setattr(warm, "WARM_CELLS", (("close_endpoints", ("dmp", "dmp_pp")),))
+    assert main(["compile"]) == 0
+    out = capsys.readouterr().out
+    assert "close_endpoints x dmp_pp" in out and "compiled variants" in out
+    monkeypatch.setattr(warm, "WARM_CELLS", (("dynamic_via_points", ("dmp",)),))
+    with pytest.raises(RuntimeError, match="dynamic_via_points x dmp ended not_applicable"):
+        warm.compile_variants()

@@ -96,7 +96,8 @@ def remember_phase(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> No
     """The current phase becomes the previous one of the next cycle."""
     clock[T_S_PREV] = phase[PHASE_S]
     clock[T_SDOT_PREV] = phase[PHASE_SDOT]
-    kern[R_DDPHI_PREV, :] = kern[R_DDPHI, :]
+    for j in range(kern.shape[1]):
+        kern[R_DDPHI_PREV, j] = kern[R_DDPHI, j]
 
 
 @jit
@@ -130,7 +131,10 @@ def change_goal(
     """
     gw = vec[V_GW_NEW]
     _to_weight_space(vec[V_GOAL], vec, Ks, gw)
-    dz = gw - vec[V_GW]  # zero for the same goal sent again: nothing undelivered, no jump
+    n = gw.shape[0]
+    dz = np.empty(n)  # zero for the same goal sent again: nothing undelivered, no jump
+    for d in range(n):
+        dz[d] = gw[d] - vec[V_GW, d]
     N = kern.shape[1]
     Ph = np.empty(N)
     if cfg[C_RETIME] == 0.0:
@@ -138,7 +142,7 @@ def change_goal(
     else:
         sd = phase[PHASE_SDOT]
         first = math.ceil(min(phase[PHASE_S], 1.0) * (cfg[C_GRID] - 1.0))  # grid phases >= s
-        left = np.empty(dz.shape[0])
+        left = np.empty(n)
         verdict = paper_update_effect(
             W,
             P,
@@ -157,9 +161,11 @@ def change_goal(
         )
         if verdict != FOLLOWS:
             return verdict
-        vec[V_UNDELIVERED, :] = left
+        for d in range(n):
+            vec[V_UNDELIVERED, d] = left[d]
     replace_value(W, Ph, dz, cfg[C_EPS_F])
-    vec[V_GW, :] = gw
+    for d in range(n):
+        vec[V_GW, d] = gw[d]
     return FOLLOWS
 
 

@@ -177,11 +177,25 @@ def paper_update_effect(
     bound = row_norm * math.sqrt(limits[LIMIT_P0_MAX] * max(hPh, 0.0)) * step_norm
     if M == 0 or bound <= margin:
         return FOLLOWS
-    d_rows = rows @ Ph
-    if math.sqrt(d_rows @ d_rows) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
+    d_rows = np.empty(M)
+    dd = 0.0
+    for j in range(M):
+        acc = 0.0
+        for i in range(N):
+            acc += rows[j, i] * Ph[i]
+        d_rows[j] = acc
+        dd += acc * acc
+    if math.sqrt(dd) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
         return FOLLOWS
-    before = rows @ W
-    after = before + np.outer(d_rows, dz / eps_f)
+    before = np.empty((M, n))
+    after = np.empty((M, n))
+    for j in range(M):
+        for d in range(n):
+            acc = 0.0
+            for i in range(N):
+                acc += rows[j, i] * W[i, d]
+            before[j, d] = acc
+            after[j, d] = acc + d_rows[j] * (dz[d] / eps_f)
     if _peak_rows(after, KsT, identity) > max(_peak_rows(before, KsT, identity), a_ref) + margin:
         return PEAK
     return FOLLOWS

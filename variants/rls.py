@@ -40,9 +40,13 @@ def _solve_small(S: FloatArray, B: FloatArray) -> int:
             return j + 1
         if p != j:
             for c in range(m):
-                S[j, c], S[p, c] = S[p, c], S[j, c]
+                t = S[j, c]
+                S[j, c] = S[p, c]
+                S[p, c] = t
             for c in range(k):
-                B[j, c], B[p, c] = B[p, c], B[j, c]
+                t = B[j, c]
+                B[j, c] = B[p, c]
+                B[p, c] = t
         for i in range(j + 1, m):
             f = S[i, j] / S[j, j]
             for c in range(j + 1, m):
@@ -65,7 +69,8 @@ def symmetric_product(P: FloatArray, x: FloatArray, out: FloatArray) -> None:
     Each entry is summed in the order of ``j`` (the same on every CPU), and the
     row updates vectorise without reassociating any sum.
     """
-    out[:] = 0.0
+    for i in range(P.shape[1]):
+        out[i] = 0.0
     for j in range(P.shape[0]):
         xj = x[j]
         for i in range(P.shape[1]):
@@ -83,7 +88,10 @@ def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, Gt: FloatArray, PHt: F
     unless the innovation matrix is singular).
     """
     N, m = H.shape
-    Ht = np.ascontiguousarray(H.T)
+    Ht = np.empty((m, N))
+    for j in range(N):
+        for k in range(m):
+            Ht[k, j] = H[j, k]
     for k in range(m):
         symmetric_product(P, Ht[k], PHt[k])
     S = np.empty((m, m))
@@ -98,7 +106,9 @@ def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, Gt: FloatArray, PHt: F
         for i in range(N):
             Gt[0, i] = PHt[0, i] / S[0, 0]
         return 0
-    Gt[:, :] = PHt
+    for k in range(m):
+        for i in range(N):
+            Gt[k, i] = PHt[k, i]
     return _solve_small(S, Gt)  # S Gt = (P H)^T
 
 
