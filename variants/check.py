@@ -193,6 +193,26 @@ class CheckReport:
 
 # entry point
 # --------------------------------------------------------------------------- #
+#: The untimed warm-up before the checks may take this many per-check time limits.
+WARM_UP_LIMITS = 10
+
+
+def _warm_up(ctx: _Context) -> None:
+    """One untimed ``fit``/``start``/``step`` before the timed checks.
+
+    A compiled variant's machine code is compiled (or loaded from numba's cache)
+    on its first run, which is no check's time (docs/performance.md §2).  Any
+    error is left for the checks to report.
+    """
+    task = ctx.main
+    try:
+        v = ctx.new(max(ctx.tasks))
+        v.start(task.y0, task.goal, 1.0)
+        v.step(0.01)
+    except Exception:
+        pass  # the checks below report what is wrong
+
+
 def check_variant(
     cls_or_name: type[Variant] | str,
     params: Mapping[str, Any] | None = None,
@@ -251,6 +271,11 @@ def check_variant(
     report = CheckReport(cls.name or cls.__name__, caps)
     dofs = (POSE_DOF,) if "orientation" in caps else (1, 2)
     ctx = _Context(cls, dict(params or {}), {n: _task(n) for n in dofs})
+    warm_limit = None if check_timeout is None else WARM_UP_LIMITS * check_timeout
+    try:  # compiling may take several times a check's limit; a variant that hangs still stops
+        call_with_time_limit(partial(_warm_up, ctx), warm_limit)
+    except TimeLimitExceeded:
+        pass  # each check then runs (and fails) under its own limit
     for name, fn in _CHECKS:
         try:
             message = call_with_time_limit(partial(fn, ctx), check_timeout)

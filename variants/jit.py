@@ -5,9 +5,12 @@ squares, the control cycles) is decorated with :func:`jit`, and nothing else
 compiles.  The options are chosen for reproducible numerics and for cheap
 starts (docs/performance.md):
 
-* ``cache=True``: the machine code is written next to the module
-  (``__pycache__/*.nbi, *.nbc``) on the first call and loaded from there by
-  later processes, parallel sweep workers included;
+* ``cache=True``: the machine code is written to disk on the first call and
+  loaded from there by later processes, parallel sweep workers included.  The
+  cache directory (:func:`cache_dir`) is named by a hash of this package's
+  sources, because numba checks only the time stamp of the file that defines a
+  function, not of the files defining the functions it calls: after an edit of
+  ``kernels.py`` the cycles of other modules would otherwise load stale code;
 * ``fastmath=False``: no sum is reassociated and no multiply-add fused, so a
   compiled function gives the same bits on every CPU (the loops that must be fast
   are written as row updates, which vectorise without reassociation);
@@ -21,7 +24,10 @@ first call in ``fit``/``start``, so no measured step compiles.
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numba
@@ -42,8 +48,39 @@ JIT_OPTIONS: dict[str, Any] = {
 COMPILED: list[Any] = []
 
 
+def sources_hash() -> str:
+    """A hash of the sources of this package's compiled functions (its ``*.py``) and of numba."""
+    h = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> str:
+    """Where the machine code is cached: ``<base>/dmpbench-<sources_hash()>``.
+
+    ``<base>`` is ``NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/numba`` (default
+    ``~/.cache/numba``).  A directory that cannot be written makes numba fall back
+    to its own locations.
+    """
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "numba",
+    )
+    return os.path.join(base, f"dmpbench-{_HASH}")
+
+
+_HASH = sources_hash()
+
+
 def jit(func: F) -> F:
-    """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode)."""
-    compiled: F = numba.njit(**JIT_OPTIONS)(func)
+    """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`."""
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = cache_dir()  # read when numba sets up the function's cache
+    try:
+        compiled: F = numba.njit(**JIT_OPTIONS)(func)
+    finally:
+        numba.config.CACHE_DIR = previous
     COMPILED.append(compiled)
     return compiled
