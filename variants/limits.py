@@ -22,8 +22,19 @@ from .canonical import CanonicalSystem, canonical_gains
 from .dmp_pp import DMPPlusPlus
 from .gmp import GMP
 from .kinematic_limits import ORDERS, KinematicLimits, MPCFailure
-from .mpc import KinematicLimitsMPC, MPCSettings, MPCSolution, horizon_grid
+from .mpc import (
+    KinematicLimitsMPC,
+    MPCSettings,
+    MPCSolution,
+    horizon_grid,
+    plant_euler,
+    plant_finish,
+    predict_phases,
+    solution_check,
+    time_rows,
+)
 from .phase_search import search_phases
+from .phase_search import warm_up as warm_up_search
 from .scaling import make_scaling
 from .validation import euler_step_bound, spring_damper
 
@@ -256,22 +267,48 @@ class LimitedVariant(Variant):
         self.reference_generator.start(y0, goal, duration)
         self._phase = CanonicalSystem(*self._gains)
         self._phase.reset(duration)
-        self._pred = CanonicalSystem(*self._gains)
-        self._pred.reset(duration)
-        self.mpc = KinematicLimitsMPC(n, self.limits_, 1.0 / duration, self.settings)
-        self.mpc.goal = goal.copy()
+        self.mpc = mpc = KinematicLimitsMPC(n, self.limits_, 1.0 / duration, self.settings)
+        mpc.goal = goal.copy()
         self._vias: dict[str, list[_Via]] = {}
-        self._y, self._dy, self._ddy = y0.copy(), np.zeros(n), np.zeros(n)
+        self._via_key: tuple[int, ...] | None = None  # the active via-points of _via_rows
+        self._via_rows = mpc.via_array([])
+        self._x = np.zeros((3, n))  # plant state: rows y, ẏ, ÿ
+        self._x[0] = y0
+        self._hz = np.empty((3, mpc.horizon + 1))  # horizon phases, then the executed point
         self._t = 0.0
         self._w: FloatArray | None = None
+        self._rows = np.zeros((3, mpc.N))  # the plan's time regressors at the new phase
+        self._goal_cmd = np.zeros((3, n))  # the command (g, 0, 0) once s >= 1
+        self._goal_cmd[0] = goal
+        self._cmd = np.zeros((3, n))  # the plan's command (y, ẏ, ÿ)_mpc
         self._solve_times: list[float] = []
         self._iterations: list[int] = []
         self._failures = 0
         self._statuses: dict[str, int] = {}
         self._max_slack = np.zeros((3, n))
-        self._breaches = np.zeros(4, dtype=int)  # cycles outside the hard box: pos, vel, acc, any
-        self._hard_lo, self._hard_hi = self.limits_.hard_lower, self.limits_.hard_upper
-        return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._ddy.copy())
+        # cycles outside the hard box: pos, vel, acc, any
+        self._breaches = np.zeros(4, dtype=np.int64)
+        self._hard = np.stack([self.limits_.hard_lower, self.limits_.hard_upper])
+        self._warm_up()
+        return State(0.0, 0.0, y0.copy(), self._x[1].copy(), self._x[2].copy())
+
+    def _warm_up(self) -> None:
+        """First calls of the compiled cycle, on copies, so that no :meth:`step` compiles.
+
+        The phase search (a via-point group given without phases) included.
+        """
+        mpc, x = self.mpc, self._x
+        warm_up_search()
+        predict_phases(self._phase.x, mpc.horizon_dt, mpc.horizon_dt, self._hz)
+        ref = np.zeros((mpc.horizon, mpc.n))
+        mpc.prepare(self._hz, ref, ref, x, self._via_rows, 0.0, True)
+        solution_check(np.zeros(mpc.nx), mpc.nw, mpc._slack_bound)
+        time_rows(0.0, 1.0, 0.0, mpc.basis.centers, mpc._basis, self._rows)
+        cmd = self._goal_cmd
+        phase = self._phase.x.copy()
+        plant_euler(x.copy(), cmd, phase, mpc.horizon_dt, self.Kp, self.Kd,
+                    mpc.basis.centers, mpc._basis, self._rows)  # fmt: skip
+        plant_finish(x.copy(), cmd, self.Kp, self.Kd, self._hard, self._breaches.copy())
 
     def _check_goal(self, goal: FloatArray) -> None:
         lim = self.limits_
@@ -280,24 +317,6 @@ class LimitedVariant(Variant):
                 f"goal {goal} lies outside the hard position limits "
                 f"[{lim.hard_lower[0]}, {lim.hard_upper[0]}]: the MPC is infeasible"
             )
-
-    def _horizon(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        H, h = self.mpc.horizon, self.mpc.horizon_dt
-        p = self._pred
-        p.s, p.sdot, p.sddot = self._phase.s, self._phase.sdot, self._phase.sddot
-        s, sd, sdd = np.empty(H), np.empty(H), np.empty(H)
-        for k in range(H):
-            if k:
-                p.step(h)
-            s[k], sd[k], sdd[k] = p.s, p.sdot, p.sddot
-        return s, sd, sdd
-
-    def _executed_phase(self, dt: float) -> tuple[float, float, float]:
-        """``(s, ṡ, s̈)`` after this control period: where the plant's next state is commanded."""
-        p = self._pred
-        p.s, p.sdot, p.sddot = self._phase.s, self._phase.sdot, self._phase.sddot
-        p.step(dt)
-        return p.s, p.sdot, p.sddot
 
     def _search(self, points: FloatArray) -> FloatArray:
         """Forward sequential nearest-point phase search on the reference (60 samples)."""
@@ -315,6 +334,7 @@ class LimitedVariant(Variant):
             self._check_goal(changes.goal)
             ref.set_goal(changes.goal)
             self.mpc.goal = changes.goal.copy()
+            self._goal_cmd[0] = changes.goal
         for name in changes.removed:
             for j, v in enumerate(self._vias.pop(name, [])):
                 if v.active:
@@ -322,6 +342,25 @@ class LimitedVariant(Variant):
         for name, (pts, phases) in changes.added.items():
             ph = self._search(pts) if phases is None else phases
             self._vias[name] = [_Via(float(s), y.copy()) for s, y in zip(ph, pts, strict=True)]
+        self._via_key = None  # the via-point objects changed
+
+    def _active_vias(self, s: float) -> FloatArray:
+        """Activate the via-points due at phase ``s``; the QP's rows of those with ``s_v >= s``."""
+        ahead = self.lookahead * self._phase.sdot_d
+        ref = self.reference_generator
+        active: list[_Via] = []
+        for name, vias in self._vias.items():
+            for j, v in enumerate(vias):
+                if not v.active and v.s - ahead <= s <= v.s:
+                    ref.add_via_point(f"{name}#{j}", v.s, v.y)
+                    v.active = True
+                if v.active and v.s >= s:
+                    active.append(v)
+        key = tuple(map(id, active))  # the objects live in self._vias until _apply_changes
+        if key != self._via_key:
+            self._via_key = key
+            self._via_rows = self.mpc.via_array([(v.s, v.y) for v in active])
+        return self._via_rows
 
     def _step(self, dt: float, changes: Changes) -> State:
         if dt > self._h_max:  # refused before any change is applied (the step is atomic)
@@ -331,65 +370,53 @@ class LimitedVariant(Variant):
                 f"{self.Kd:g}); the MPC re-plans once per step, so call step() with a "
                 "shorter control period"
             )
-        self._apply_changes(changes)
-        ph = self._phase
-        s, sd, sdd = ph.s, ph.sdot, ph.sddot
-        ahead = self.lookahead * ph.sdot_d
-        ref = self.reference_generator
-        active: list[tuple[float, FloatArray]] = []
-        for name, vias in self._vias.items():
-            for j, v in enumerate(vias):
-                if not v.active and v.s - ahead <= s <= v.s:
-                    ref.add_via_point(f"{name}#{j}", v.s, v.y)
-                    v.active = True
-                if v.active and v.s >= s:
-                    active.append((v.s, v.y))
-        ref.update(dt)
+        if changes:
+            self._apply_changes(changes)
+        phase = self._phase.x
+        s, sd, sdd = float(phase[0]), float(phase[1]), float(phase[2])
+        via = self._active_vias(s)
+        self.reference_generator.update(dt)
         if s < 1.0:
-            self._plan(s, sd, sdd, active, dt)
-        ym, dym, ddym = self._command(s, sd, sdd)
-        ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
-        self._y = self._y + dt * self._dy
-        self._dy = self._dy + dt * ddy
-        ph.step(dt)
-        self._t += dt
-        ym, dym, ddym = self._command(ph.s, ph.sdot, ph.sddot)
-        self._ddy = self.Kp * (ym - self._y) + self.Kd * (dym - self._dy) + ddym
-        self._count_breaches()
-        return State(self._t, ph.s, self._y.copy(), self._dy.copy(), self._ddy.copy())
-
-    def _count_breaches(self) -> None:
-        """Count this cycle in ``info["hard_limit_breaches"]`` if the plant left the hard box."""
-        lo, hi, out = self._hard_lo, self._hard_hi, False
-        for o, x in enumerate((self._y, self._dy, self._ddy)):
-            if np.any(x < lo[o]) or np.any(x > hi[o]):
-                self._breaches[o] += 1
-                out = True
-        self._breaches[3] += out
-
-    def _plan(
-        self, s: float, sd: float, sdd: float, active: list[tuple[float, FloatArray]], dt: float
-    ) -> None:
-        """Re-solve the MPC from the plant's state at ``(s, ṡ, s̈)``; keep the plan if it fails."""
-        s_h, sd_h, sdd_h = self._horizon()
-        pos, vel = self.reference_generator.reference(s_h, sd_h)
-        sol = self.mpc.solve(
-            s_h,
-            sd_h,
-            sdd_h,
-            pos,
-            vel,
-            (s, sd, sdd, self._y, self._dy, self._ddy),
-            active,
-            period=sd * dt,
-            executed=self._executed_phase(dt),
+            self._plan(s, sd, sdd, via, dt)
+        # the plant: the plan's command at the current phase (the rows of the QP's current
+        # state), Euler, the phase, the command at the new phase (final state once s >= 1)
+        mpc, x = self.mpc, self._x
+        cmd = (
+            self._goal_cmd if s >= 1.0 else mpc.command(self._plan_w(), mpc.current_rows, self._cmd)
         )
+        if plant_euler(x, cmd, phase, dt, self.Kp, self.Kd, mpc.basis.centers, mpc._basis,
+                       self._rows):  # fmt: skip
+            cmd = mpc.command(self._plan_w(), self._rows, self._cmd)
+        else:
+            cmd = self._goal_cmd
+        plant_finish(x, cmd, self.Kp, self.Kd, self._hard, self._breaches)
+        self._t += dt
+        return State(self._t, float(phase[0]), x[0].copy(), x[1].copy(), x[2].copy())
+
+    def _plan_w(self) -> FloatArray:
+        """The plan in force (there is one whenever ``s < 1``: the first cycle plans or raises)."""
+        assert self._w is not None
+        return self._w
+
+    def _plan(self, s: float, sd: float, sdd: float, via: FloatArray, dt: float) -> None:
+        """Re-solve the MPC from the plant's state at ``(s, ṡ, s̈)``; keep the plan if it fails.
+
+        The horizon phases and the executed point come from the compiled
+        :func:`~.mpc.predict_phases`, the QP's data from
+        :meth:`~.mpc.KinematicLimitsMPC.prepare`.
+        """
+        mpc, hz = self.mpc, self._hz
+        H = mpc.horizon
+        predict_phases(self._phase.x, mpc.horizon_dt, dt, hz)
+        pos, vel = self.reference_generator.reference(hz[0, :H].copy(), hz[1, :H].copy())
+        mpc.prepare(hz, pos, vel, self._x, via, sd * dt, True)
+        sol = mpc.solve_prepared()
         self._solve_times.append(sol.solve_time)
         self._iterations.append(sol.iterations)
         self._statuses[sol.status] = self._statuses.get(sol.status, 0) + 1
         if sol.ok:
             self._w = sol.w
-            self._max_slack = np.maximum(self._max_slack, np.abs(sol.slack))
+            np.maximum(self._max_slack, np.abs(sol.slack), out=self._max_slack)
             return
         self._failures += 1
         if self.on_failure == "raise" or self._w is None:
@@ -399,14 +426,6 @@ class LimitedVariant(Variant):
                 sol.status,
                 self._t,
             )
-
-    def _command(self, s: float, sd: float, sdd: float) -> tuple[FloatArray, ...]:
-        """``(y_mpc, ẏ_mpc, ÿ_mpc)``: the plan at ``(s, ṡ, s̈)``; the final state once ``s >= 1``."""
-        if s >= 1.0:
-            g = self.mpc.goal
-            return g, np.zeros_like(g), np.zeros_like(g)
-        assert self._w is not None
-        return self.mpc.evaluate(self._w, s, sd, sdd)
 
 
 class MPCDMPPlusPlus(LimitedVariant):
