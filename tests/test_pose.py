@@ -178,3 +178,40 @@ def test_pose_variants_validate_through_the_base_class_hooks() -> None:
     np.testing.assert_allclose(v.goal, [0.6, 0.0, 0.0, 0.8], rtol=1e-15)  # normalised, aligned
     with pytest.raises(ValueError, match="contains NaN"):
         v.set_goal([np.nan, 0.0, 0.0, 1.0])
+
+
+def test_pose_step_is_the_compiled_decoding_of_the_inner_states_and_never_compiles():
+    """The pose state is the quaternion maps of the two inner states; no step compiles them."""
+    from numba.core.registry import CPUDispatcher
+
+    def signatures() -> dict[str, int]:
+        return {k: len(f.signatures) for k, f in vars(qt).items() if isinstance(f, CPUDispatcher)}
+
+    demo = packing_demo()
+    goal = demo.goal.copy()
+    goal[3:] = qt.product(qt.exp(np.array([0.0, 0.0, 0.3])), goal[3:])
+    v = variants.create("dmp_pp_pose").fit(demo)
+    v.start(demo.y0, goal, 10.0)
+    before = signatures()
+    moved = goal.copy()
+    moved[:3] += 0.02
+    for k in range(40):
+        if k == 10:
+            v.set_goal(moved)
+        if k == 20:
+            v.set_via_points("above", np.vstack([moved, moved]) + [0, 0, 0.05, 0, 0, 0, 0])
+        st = v.step(0.002)
+    assert signatures() == before
+    ori = v.orientation_variant
+    si = ori.inner.state
+    q, w, dw = qt.log_to_quat_state(si.y, si.dy, si.ddy, ori._q0)
+    dq, ddq = qt.quat_derivatives(q, w, dw)
+    for got, want in ((st.y, q), (st.dy, dq), (st.ddy, ddq)):
+        np.testing.assert_array_equal(got[3:], want)
+    np.testing.assert_array_equal(st.omega, w)
+    np.testing.assert_array_equal(st.domega, dw)
+    sp = v.position_variant.state
+    for got, want in ((st.y, sp.y), (st.dy, sp.dy), (st.ddy, sp.ddy)):
+        np.testing.assert_array_equal(got[:3], want)
+    np.testing.assert_array_equal(ori.state.y, q)  # the orientation instance's own state
+    assert ori.state.t == st.t and v.via_point_groups == ("above",)
