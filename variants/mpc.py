@@ -123,7 +123,7 @@ from .kinematic_limits import KinematicLimits
 from .validation import FloatArray
 
 _OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
-#: Indices of the scalar settings in :attr:`KinematicLimitsMPC._cfg` (see :func:`assemble_qp`).
+#: Indices of the scalar settings in :attr:`KinematicLimitsMPC._cfg` (see :func:`qp_data`).
 _C_QVEL, _C_QPOS, _C_REG, _C_FINAL, _C_VIA, _C_VIA_TOL, _C_TOL = 0, 1, 2, 3, 4, 5, 6
 
 
