@@ -1,11 +1,16 @@
 """Curve similarity between an execution and the demo (docs/method-metrics.md §2, L2-L4).
 
-DTW and the discrete Fréchet distance come from the ``similaritymeasures``
-library (Euclidean point distance).  Curves are point sequences in R^n; the
-callers in :mod:`dmpbench.metrics.builtin` pass both curves resampled on the same
-normalized-time grid (:func:`dmpbench.metrics.alignment.resample_normalized`), which is
-what L4 requires (corresponding points, docs/method-metrics.md §2) and keeps
-L2/L3 at a fixed, stated cost.
+DTW and the discrete Fréchet distance are ``similaritymeasures``' definitions
+(Euclidean point distance): the point distances from scipy's ``cdist`` as the
+library computes them, and the library's two dynamic-programming recursions
+compiled (:func:`dtw_accumulate`, :func:`frechet_accumulate`; in pure Python they
+were about 85 % of a sweep cell's time, docs/performance.md §4), with the same
+operations in the same order, so the values are the library's bit for bit.
+Curves are point sequences in R^n; the callers in :mod:`dmpbench.metrics.builtin`
+pass both curves resampled on the same normalized-time grid
+(:func:`dmpbench.metrics.alignment.resample_normalized`), which is what L4
+requires (corresponding points, docs/method-metrics.md §2) and keeps L2/L3 at a
+fixed, stated cost.
 """
 
 from __future__ import annotations
@@ -13,8 +18,60 @@ from __future__ import annotations
 import numpy as np
 import similaritymeasures
 from numpy.typing import ArrayLike
+from scipy.spatial import distance
 
 from ..variants.base import FloatArray, as_finite_array
+from ..variants.jit import jit
+
+
+@jit
+def dtw_accumulate(c: FloatArray) -> FloatArray:
+    """``D_{p,q} = C_{pq} + min(D_{p−1,q}, D_{p,q−1}, D_{p−1,q−1})`` (``similaritymeasures.dtw``).
+
+    The first row and column accumulate ``C`` alone; ``min`` keeps the first of
+    equal values, as Python's.
+    """
+    n, m = c.shape
+    d = np.zeros((n, m))
+    d[0, 0] = c[0, 0]
+    for i in range(1, n):
+        d[i, 0] = d[i - 1, 0] + c[i, 0]
+    for j in range(1, m):
+        d[0, j] = d[0, j - 1] + c[0, j]
+    for i in range(1, n):
+        for j in range(1, m):
+            low = d[i - 1, j]
+            if d[i, j - 1] < low:
+                low = d[i, j - 1]
+            if d[i - 1, j - 1] < low:
+                low = d[i - 1, j - 1]
+            d[i, j] = c[i, j] + low
+    return d
+
+
+@jit
+def frechet_accumulate(c: FloatArray) -> float:
+    """Discrete Fréchet: ``F_{p,q} = max(min(F_{p−1,q}, F_{p,q−1}, F_{p−1,q−1}), C_{pq})``.
+
+    ``similaritymeasures.frechet_dist``'s recursion (Eiter & Mannila 1994); returns
+    ``F`` at the two curves' ends.
+    """
+    n, m = c.shape
+    ca = np.empty((n, m))
+    ca[0, 0] = c[0, 0]
+    for i in range(1, n):
+        ca[i, 0] = c[i, 0] if c[i, 0] > ca[i - 1, 0] else ca[i - 1, 0]
+    for j in range(1, m):
+        ca[0, j] = c[0, j] if c[0, j] > ca[0, j - 1] else ca[0, j - 1]
+    for i in range(1, n):
+        for j in range(1, m):
+            low = ca[i - 1, j]
+            if ca[i, j - 1] < low:
+                low = ca[i, j - 1]
+            if ca[i - 1, j - 1] < low:
+                low = ca[i - 1, j - 1]
+            ca[i, j] = c[i, j] if c[i, j] > low else low
+    return ca[n - 1, m - 1]
 
 
 def _curve(x: ArrayLike, name: str) -> FloatArray:
@@ -41,7 +98,8 @@ def dtw(a: ArrayLike, b: ArrayLike) -> tuple[float, float]:
     the average matched distance in metres.
     """
     a, b = _curves(a, b)
-    total, acc = similaritymeasures.dtw(a, b)
+    acc = dtw_accumulate(distance.cdist(a, b, metric="euclidean"))
+    total = acc[-1, -1]
     path = similaritymeasures.dtw_path(acc)
     return float(total), float(total) / float(len(path))
 
@@ -49,7 +107,7 @@ def dtw(a: ArrayLike, b: ArrayLike) -> tuple[float, float]:
 def frechet(a: ArrayLike, b: ArrayLike) -> float:
     """Discrete Fréchet distance (L3, ``similaritymeasures.frechet_dist``, p = 2) [m]."""
     a, b = _curves(a, b)
-    return float(similaritymeasures.frechet_dist(a, b))
+    return float(frechet_accumulate(distance.cdist(a, b, metric="minkowski", p=2)))
 
 
 def _triangle_areas(p0: FloatArray, p1: FloatArray, p2: FloatArray) -> FloatArray:

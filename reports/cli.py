@@ -132,6 +132,10 @@ def _compile(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     for scenario, name, seconds in compile_variants():
         print(f"  {scenario} x {name}: {seconds:.1f} s")
+    from ..metrics.similarity import dtw, frechet  # the metrics' compiled recursions
+
+    dtw([[0.0], [1.0]], [[0.0], [1.0]])
+    frechet([[0.0], [1.0]], [[0.0], [1.0]])
     print(f"compiled variants loaded or compiled in {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -69,3 +69,25 @@ def test_input_validation() -> None:
         similarity.swept_area(np.zeros((3, 2)), np.zeros((4, 2)))
     with pytest.raises(ValueError, match="2 dimensions"):
         similarity.swept_area(np.zeros((3, 1)), np.zeros((3, 1)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 40),
+    m=st.integers(1, 40),
+    dim=st.integers(1, 3),
+    seed=st.integers(0, 2**31 - 1),
+    tie=st.booleans(),
+)
+def test_compiled_recursions_equal_similaritymeasures_bit_for_bit(n, m, dim, seed, tie) -> None:
+    """dtw/frechet compile the library's recursions: the same values, exactly (ties too)."""
+    import similaritymeasures
+
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=(n, dim)), rng.normal(size=(m, dim))
+    if tie:
+        b[: min(n, m)] = a[: min(n, m)]
+    total, acc = similaritymeasures.dtw(a, b)
+    path = similaritymeasures.dtw_path(acc)
+    assert similarity.dtw(a, b) == (float(total), float(total) / len(path))
+    assert similarity.frechet(a, b) == float(similaritymeasures.frechet_dist(a, b))

@@ -76,11 +76,12 @@ _HASH = sources_hash()
 
 def jit(func: F) -> F:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`."""
-    previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = cache_dir()  # read when numba sets up the function's cache
+    config: Any = numba.config  # its settings are set at run time (no static attributes)
+    previous = config.CACHE_DIR
+    config.CACHE_DIR = cache_dir()  # read when numba sets up the function's cache
     try:
         compiled: F = numba.njit(**JIT_OPTIONS)(func)
     finally:
-        numba.config.CACHE_DIR = previous
+        config.CACHE_DIR = previous
     COMPILED.append(compiled)
     return compiled
