@@ -194,9 +194,18 @@ def time_rows(
 ) -> None:
     """``out`` (3, N) = ``φ, φ̇ = φ' ṡ, φ̈ = φ'' ṡ² + φ' s̈`` at one phase (docs/method.md §1, §7).
 
-    ``basis`` is ``(h, eps, truncate, s_min, s_max)`` of the kernels
-    (:func:`~.kernels.gaussian_rows`); outside ``[s_min, s_max]`` ``φ`` is the
-    first/last unit vector and ``φ̇ = φ̈ = 0``.
+    Outside ``[s_min, s_max]`` ``φ`` is the first/last unit vector and ``φ̇ = φ̈ = 0``.
+
+    Parameters
+    ----------
+    s, sdot, sddot : float
+        Phase, phase speed and phase acceleration.
+    centers : numpy.ndarray, shape (N,)
+        Kernel centres.
+    basis : tuple of float
+        ``(h, eps, truncate, s_min, s_max)`` of the kernels (:func:`~.kernels.gaussian_rows`).
+    out : numpy.ndarray, shape (3, N)
+        Receives the rows.
     """
     h, eps, truncate, s_min, s_max = basis
     gaussian_rows(s, centers, h, eps, truncate, s_min, s_max, 2, out)
@@ -212,7 +221,18 @@ def predict_phases(x: FloatArray, h: float, dt: float, out: FloatArray) -> None:
 
     ``out[:, k] = (s, ṡ, s̈)`` after ``k`` steps of ``h`` for ``k < H`` (``k = 0``
     is the current phase), and ``out[:, H]`` after one control period ``dt``
-    (the executed point); ``out`` is (3, H + 1), ``x`` is left unchanged.
+    (the executed point); ``x`` is left unchanged.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        :attr:`~.canonical.CanonicalSystem.x` of the running phase.
+    h : float
+        Horizon spacing [s].
+    dt : float
+        Control period [s].
+    out : numpy.ndarray, shape (3, H + 1)
+        Receives ``(s, ṡ, s̈)`` per column.
     """
     H = out.shape[1] - 1
     p = x.copy()
@@ -421,8 +441,18 @@ def qp_data(
 def solution_check(x: FloatArray, nw: int, bound: FloatArray) -> int:
     """Check an OSQP solution ``x``: 0 if admissible, 1 if not finite, 2 if a slack is too large.
 
-    The slacks ``σ = x[nw:]`` (order-major) must satisfy ``|σ| <= bound``
-    (``σ̄`` plus the tolerance, flattened like ``σ``).
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n_x,)
+        OSQP's primal solution: the weights, then the slacks ``σ`` (order-major).
+    nw : int
+        Number of weights.
+    bound : numpy.ndarray, shape (3 n,)
+        ``σ̄`` plus the tolerance, flattened like ``σ``: ``|σ| <= bound`` is admissible.
+
+    Returns
+    -------
+    int
     """
     for k in range(x.shape[0]):
         if not math.isfinite(x[k]):

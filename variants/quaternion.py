@@ -396,6 +396,17 @@ def decode_pose(
     ``Q = exp(η) * Q_0``, ``ω = J_η η̇``, ``ω̇ = J_η η̈ + J̇_η η̇`` (eqs. (20), (21),
     (25)) and ``Q̇ = ½ [0, ω] * Q``, ``Q̈ = ½ [0, ω̇] * Q + ½ [0, ω] * Q̇``
     (docs/method-pose.md §3); ``k = 0`` decodes an orientation alone.
+
+    Parameters
+    ----------
+    p, dp, ddp : numpy.ndarray, shape (k,)
+        Position, velocity and acceleration of the position part.
+    e, de, dde : numpy.ndarray, shape (3,)
+        ``η = log(Q * Q̄_0)`` and its time derivatives.
+    q0 : numpy.ndarray, shape (4,)
+        The reference orientation ``Q_0``.
+    out : numpy.ndarray, shape (3 (k + 4) + 6,)
+        Receives the pose state (C-contiguous float64; not checked).
     """
     k = p.shape[0]
     n = k + 4
