@@ -1,8 +1,8 @@
 """Load or compile the machine code of the built-in variants (``dmpbench compile``).
 
 The variants' per-step work is compiled by numba (variants/jit.py) the first
-time it runs on a machine and cached on disk next to the modules; every later
-process loads it from there.  :func:`compile_variants` runs one short cell of
+time it runs on a machine and cached on disk (a directory named by the sources'
+hash); every later process loads it from there.  :func:`compile_variants` runs one short cell of
 every built-in variant on the paper's and the pose suite's scenarios, so that
 this happens once, at installation (``make install``), and not inside the
 first sweep or test (docs/performance.md §2).

@@ -172,3 +172,37 @@ def test_compile_command_runs_its_cells_and_names_a_failing_one(monkeypatch, cap
     monkeypatch.setattr(warm, "WARM_CELLS", (("dynamic_via_points", ("dmp",)),))
     with pytest.raises(RuntimeError, match="dynamic_via_points x dmp ended not_applicable"):
         warm.compile_variants()
+
+
+def _warm_cells() -> list[tuple[str, str]]:
+    from dmpbench.scenarios.compile import WARM_CELLS
+
+    return [(scenario, name) for scenario, names in WARM_CELLS for name in names]
+
+
+@pytest.mark.parametrize(("scenario", "name"), _warm_cells())
+def test_no_step_of_a_scenario_cell_compiles(monkeypatch, scenario: str, name: str) -> None:
+    """Every built-in variant (pose and MPC too) on cells with goal and via-point events.
+
+    The signatures are taken at the first ``step`` (after every ``start``, the inner
+    variants' of a pose variant included).  With the machine code loaded from the cache
+    (as after ``make install``) a function called from Python gains a signature when it is
+    first called, so an entry point not warmed in ``fit``/``start`` shows here.
+    """
+    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.scenarios.scenario import get
+    from dmpbench.variants.base import Variant
+
+    before: dict[str, int] = {}
+    step = Variant.step
+
+    def first_step_snapshot(self, dt):
+        if not before:
+            before.update(_signatures())
+        return step(self, dt)
+
+    monkeypatch.setattr(Variant, "step", first_step_snapshot)
+    cell = run_cell(get(scenario), name)
+    assert cell.status == "ok", cell.note
+    grew = {f: (before.get(f, 0), n) for f, n in _signatures().items() if n != before.get(f, 0)}
+    assert grew == {}, f"{scenario} x {name}: compiled or loaded during steps: {grew}"

@@ -288,12 +288,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._vec[V_Y0] = y0
         self._vec[V_YD0] = self.yd0_
         self._vec[V_K_OFFSET] = self.K * self._offset
-        # Views of the rows the Python side reads (never rebound: the compiled cycle writes them).
-        self._y, self._dy, self._acc_row = self._vec[V_Y], self._vec[V_DY], self._vec[V_ACC]
         self._Ks = np.ascontiguousarray(np.stack([self._KsT, self._KsinvT]))
         self._kern = np.zeros((5, N))
         self._kern[R_PHI1] = self._phi1
-        self._cur = self._kern[R_PHI : R_DDPHI + 1]
         self._H = np.empty((N, 3))
         self._clock = np.zeros(3)
         basis = self.basis_
@@ -307,6 +304,25 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._cfg = np.array(cfg)
         assert self._cfg.shape == (N_CFG,)
         self._acc_valid = False
+
+    # Rows of the packed arrays, as views made on each access (a view kept as an attribute
+    # would be copied apart from its array by copy.deepcopy or pickle).
+    @property
+    def _y(self) -> FloatArray:
+        return self._vec[V_Y]
+
+    @property
+    def _dy(self) -> FloatArray:
+        return self._vec[V_DY]
+
+    @property
+    def _acc_row(self) -> FloatArray:
+        return self._vec[V_ACC]
+
+    @property
+    def _cur(self) -> FloatArray:
+        """``[phi; phi'; phi'']`` at the current phase (rows of ``_kern``)."""
+        return self._kern[R_PHI : R_DDPHI + 1]
 
     def _restart_phase(self) -> None:
         """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""

@@ -132,7 +132,7 @@ def change_goal(
     gw = vec[V_GW_NEW]
     _to_weight_space(vec[V_GOAL], vec, Ks, gw)
     n = gw.shape[0]
-    dz = np.empty(n)  # zero for the same goal sent again: nothing undelivered, no jump
+    dz = np.empty(n)  # ~0 for the same goal sent again (rounding): nothing undelivered, no jump
     for d in range(n):
         dz[d] = gw[d] - vec[V_GW, d]
     N = kern.shape[1]
@@ -326,4 +326,9 @@ def warm_up() -> None:
             W, P, kern, centers, vec, Ks, cfg, clock, phase.x, rows, norms, True, False, 0.01
         )
     advance(W, kern, centers, vec, Ks, cfg, phase.x, clock, False, 0.01)
+    # Entry points the Python side calls itself (loaded from the cache, a caller does not
+    # bring its callees' entry points along): the ledger/measured/group cycles, the
+    # reference execution's goal update.
+    rls_apply_satisfied(P, np.ones((2, 3)), np.ones(3))
+    replace_value(W, np.zeros(2), np.zeros(1), 1.0)
     _warm = True

@@ -57,8 +57,15 @@ def basis_kind(basis: Basis) -> int:
     Raises
     ------
     TypeError
-        For a basis other than :class:`GaussianBasis` and :class:`MollifierBasis`.
+        For a basis other than :class:`GaussianBasis` and :class:`MollifierBasis`, or a
+        subclass of them that overrides ``values``.
     """
+    for cls in (GaussianBasis, MollifierBasis):
+        if isinstance(basis, cls) and type(basis).values is not cls.values:
+            raise TypeError(
+                f"basis {type(basis).__name__} overrides values(): the compiled step evaluates "
+                f"the {cls.__name__} kernels, so its fit and steps would differ"
+            )
     if isinstance(basis, GaussianBasis):
         return BASIS_GAUSSIAN_CLIPPED if basis.truncate is None else BASIS_GAUSSIAN
     if isinstance(basis, MollifierBasis):

@@ -130,6 +130,11 @@ def make_gating(spec: str | Gating) -> Gating:
         must set :attr:`Gating.kind` to a code of :func:`gate_value`).
     """
     if isinstance(spec, Gating):
+        if type(spec).__call__ is not Gating.__call__:  # the step would not call it
+            raise TypeError(
+                f"gating {type(spec).__name__} overrides __call__: the compiled step evaluates "
+                "u(s) from Gating.kind and Gating.param only, so its fit and steps would differ"
+            )
         if spec.kind not in (GATE_LINEAR, GATE_EXPONENTIAL):
             raise TypeError(
                 f"gating {type(spec).__name__} has no compiled kind (Gating.kind must be "

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -57,30 +58,49 @@ def sources_hash() -> str:
     return h.hexdigest()[:16]
 
 
-def cache_dir() -> str:
-    """Where the machine code is cached: ``<base>/dmpbench-<sources_hash()>``.
+def _writable(path: str) -> bool:
+    try:
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError:
+        return False
+    return True
+
+
+def cache_dir() -> str | None:
+    """Where the machine code is cached: ``<base>/dmpbench-<sources_hash()>``, or None.
 
     ``<base>`` is ``NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/numba`` (default
-    ``~/.cache/numba``).  A directory that cannot be written makes numba fall back
-    to its own locations.
+    ``~/.cache/numba``); if that cannot be written, the system's temporary directory.
+    None when neither can: the functions are then compiled in every process, not cached
+    (numba's own fall-back, next to the sources, is not keyed by the sources' hash).
     """
     base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
         "numba",
     )
-    return os.path.join(base, f"dmpbench-{_HASH}")
+    for root in (base, os.path.join(tempfile.gettempdir(), "numba")):
+        path = os.path.join(root, f"dmpbench-{_HASH}")
+        if _writable(path):
+            return path
+    return None
 
 
 _HASH = sources_hash()
+_CACHE_DIR = cache_dir()
 
 
 def jit(func: F) -> F:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`."""
+    if _CACHE_DIR is None:
+        compiled: F = numba.njit(**{**JIT_OPTIONS, "cache": False})(func)
+        COMPILED.append(compiled)
+        return compiled
     config: Any = numba.config  # its settings are set at run time (no static attributes)
     previous = config.CACHE_DIR
-    config.CACHE_DIR = cache_dir()  # read when numba sets up the function's cache
+    config.CACHE_DIR = _CACHE_DIR  # read when numba sets up the function's cache
     try:
-        compiled: F = numba.njit(**JIT_OPTIONS)(func)
+        compiled = numba.njit(**JIT_OPTIONS)(func)
     finally:
         config.CACHE_DIR = previous
     COMPILED.append(compiled)

@@ -120,9 +120,9 @@ def _gaussians(s: float, centers: FloatArray, h: float, psi: FloatArray) -> None
     From the centre ``c_k`` nearest to ``s`` (``d = s - c_k``), the neighbours follow by
     the ratios ``psi_{i+1} / psi_i = exp(h Δc (2 d_i - Δc))`` and
     ``psi_{i-1} / psi_i = exp(-h Δc (2 d_i + Δc))``, each the previous one times
-    ``exp(-2 h Δc^2)``.  Equal to the direct evaluation within ~1e-14 relative where
-    the kernels matter (a few ulps per step; ``psi`` falls as ``exp(-(i-k)^2 / a_h^2)``),
-    and it underflows to 0 as the direct form does.
+    ``exp(-2 h Δc^2)``.  Within ~1e-14 relative of the direct evaluation where the
+    kernels matter (a few ulps per step, against 3e-16 for the direct form; ``psi`` falls
+    as ``exp(-(i-k)^2 / a_h^2)``), and it underflows to 0 as the direct form does.
     """
     N = centers.shape[0]
     dc = (centers[N - 1] - centers[0]) / (N - 1)

@@ -168,6 +168,10 @@ class GMPPath:
         metric: FloatArray | None = None,
     ) -> None:
         centers, h, eps, trunc = basis.params
+        if np.ndim(W) != 2 or np.shape(W)[0] != basis.n_kernels:
+            raise ValueError(
+                f"GMPPath: W must have shape ({basis.n_kernels}, n), got {np.shape(W)}"
+            )
         n = W.shape[1]
         self.basis = np.concatenate(
             [[h, eps, trunc, basis.s_min, basis.s_max, float(basis.truncate is None)], centers]
@@ -181,6 +185,14 @@ class GMPPath:
         if matrix is not None:
             self.affine[A_MATRIX:] = matrix
         self.metric = np.zeros((0, n)) if metric is None else np.ascontiguousarray(metric, float)
+        for name, a, want in (
+            ("shift", shift, (n,)),
+            ("offset", offset, (n,)),
+            ("matrix", matrix, (n, n)),
+            ("metric", metric, (n, n)),
+        ):
+            if a is not None and np.shape(a) != want:
+                raise ValueError(f"GMPPath: {name} must have shape {want}, got {np.shape(a)}")
 
     def nearest(self, grid: FloatArray, point: FloatArray) -> int:
         """Index of the first phase of ``grid`` nearest to ``point`` (:func:`gmp_nearest`)."""
@@ -254,8 +266,13 @@ def search_phases(
     L = pts.shape[0]
     phases = np.empty(L)
     lo, hi = min(max(s_now, 0.0), 1.0), 1.0
+    if int(n_search) != n_search or n_search < 1:
+        raise ValueError(f"search_phases: n_search must be an integer >= 1, got {n_search!r}")
     if isinstance(path, GMPPath):  # the whole sequential search in one compiled call
         p = path
+        n = p.W.shape[1]
+        if pts.ndim != 2 or pts.shape[1] != n:
+            raise ValueError(f"search_phases: points must have shape (L, {n}), got {pts.shape}")
         gmp_search(p.basis, p.W, p.affine, p.metric, pts, lo, n_search, backward, phases)
         return phases
     for ell in range(L - 1, -1, -1) if backward else range(L):

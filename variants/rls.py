@@ -200,8 +200,18 @@ def rls_update(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: Fl
     ------
     numpy.linalg.LinAlgError
         If the innovation matrix ``H^T P H + diag(r)`` is singular.
+    TypeError, ValueError
+        If ``W`` or ``P`` is not a writable C-contiguous float64 array, or a shape
+        does not match (the compiled code does not check bounds).
     """
-    _raise_singular(rls_apply(W, P, _c(H), _c(Z), _c(r)))
+    N, n = _in_place(W, "W", 2).shape
+    _in_place(P, "P", 2)
+    Hc, Zc, rc = _c(H), _c(Z), _c(r)
+    m = _shaped(Hc, "H", (N, -1)).shape[1]
+    _shaped(P, "P", (N, N))
+    _shaped(Zc, "Z", (m, n))
+    _shaped(rc, "r", (m,))
+    _raise_singular(rls_apply(W, P, Hc, Zc, rc))
 
 
 def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
@@ -209,8 +219,14 @@ def rls_update_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> None:
 
     With a zero residual eq. (14a) leaves ``W`` as it is; this is the case of
     DMP++'s current-state constraints, valued with the current weights.
+    ``P``, ``H`` and ``r`` are checked as in :func:`rls_update`.
     """
-    _raise_singular(rls_apply_satisfied(P, _c(H), _c(r)))
+    N = _in_place(P, "P", 2).shape[0]
+    Hc, rc = _c(H), _c(r)
+    _shaped(P, "P", (N, N))
+    m = _shaped(Hc, "H", (N, -1)).shape[1]
+    _shaped(rc, "r", (m,))
+    _raise_singular(rls_apply_satisfied(P, Hc, rc))
 
 
 def replace_values(
@@ -229,9 +245,34 @@ def replace_values(
     ``h h^T / r`` and only the data term ``h z^T / r`` changes).  This is the
     downdate/update pair of eqs. (12)-(15) for the final position in one exact
     rank-1 step, without the cancellation of a near-singular downdate.
-    ``Ph`` is ``P h`` when the caller has computed it already.
+    ``Ph`` is ``P h`` when the caller has computed it already.  Shapes and ``W``
+    are checked as in :func:`rls_update`.
     """
-    replace_value(W, _c(P @ h if Ph is None else Ph), _c(dz), float(r))
+    N, n = _in_place(W, "W", 2).shape
+    Phc = _shaped(_c(P @ h if Ph is None else Ph), "P h", (N,))
+    replace_value(W, Phc, _shaped(_c(dz), "dz", (n,)), float(r))
+
+
+def _in_place(a: FloatArray, name: str, ndim: int) -> FloatArray:
+    """``a`` itself, if the compiled code can update it in place (else a clear error)."""
+    if not isinstance(a, np.ndarray) or a.dtype != np.float64:
+        got = getattr(a, "dtype", type(a).__name__)
+        raise TypeError(f"{name} must be a float64 numpy array (updated in place), got {got}")
+    if a.ndim != ndim or not a.flags.c_contiguous or not a.flags.writeable:
+        raise ValueError(
+            f"{name} must be a writable C-contiguous array with {ndim} dimensions, "
+            f"got shape {a.shape}"
+        )
+    return a
+
+
+def _shaped(a: FloatArray, name: str, shape: tuple[int, ...]) -> FloatArray:
+    """``a`` if its shape is ``shape`` (-1: any length), else ``ValueError`` naming both."""
+    if a.ndim != len(shape) or any(w not in (-1, g) for g, w in zip(a.shape, shape, strict=True)):
+        dims = ["m" if w == -1 else str(w) for w in shape]
+        want = f"({dims[0]},)" if len(dims) == 1 else "(" + ", ".join(dims) + ")"
+        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+    return a
 
 
 def _c(a: FloatArray) -> FloatArray:

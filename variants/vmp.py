@@ -58,6 +58,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import comb
+from typing import Any
 
 import numpy as np
 
@@ -220,6 +221,12 @@ class VMP(PhaseReferenceVariant):
         order = np.argsort(ph, kind="stable")
         self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
         self._phase.x = self._x[:V_S1]  # the phase state, advanced in place by the cycle
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """After ``copy.deepcopy`` or unpickling: the phase state is a view of the cycle's again."""
+        self.__dict__.update(state)
+        if "_x" in state and "_phase" in state:
+            self._phase.x = self._x[:V_S1]
 
     # ------------------------------------------------------------- helpers
     def _solve(self, s: float) -> None:
