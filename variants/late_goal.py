@@ -47,7 +47,6 @@ ACCELERATION_MARGIN = 1.5
 #: remainder is re-timed because it would leave goal moves undelivered, or make the
 #: commanded acceleration jump, or raise the reference's peak acceleration ahead.
 FOLLOWS, MISS, JUMP, PEAK = 0, 1, 2, 3
-VERDICTS = ("", "miss", "jump", "peak")
 
 #: Indices of ``limits`` in :func:`paper_update_effect`.
 LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF, LIMIT_P0_MAX = 0, 1, 2, 3
