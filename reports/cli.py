@@ -152,6 +152,18 @@ def _compare(args: argparse.Namespace) -> int:
     return compare.run(args)
 
 
+def _bench_args(p: argparse.ArgumentParser) -> None:
+    from ..bench import cli as bench_cli
+
+    bench_cli.add_arguments(p)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from ..bench import cli as bench_cli
+
+    return bench_cli.run(args)
+
+
 #: Every subcommand of ``dmpbench``, in the order of ``dmpbench --help``.
 BUILTIN_COMMANDS: tuple[Command, ...] = (
     Command("run", "run scenarios x variants into a results directory", run_arguments, run_run),
@@ -180,6 +192,12 @@ BUILTIN_COMMANDS: tuple[Command, ...] = (
         "compile the built-in variants' control cycles once (numba's on-disk cache)",
         _compile_args,
         _compile,
+    ),
+    Command(
+        "bench",
+        "count the benchmarks' instructions under callgrind; gate them against a baseline",
+        _bench_args,
+        _bench,
     ),
 )
 for _cmd in BUILTIN_COMMANDS:

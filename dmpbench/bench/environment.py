@@ -1,0 +1,83 @@
+"""What instruction counts depend on besides the code: the environment of a counted run.
+
+The same code counts the same instructions only with the same interpreter, the same
+compiled libraries, the same valgrind and the same host CPU (glibc and numpy pick their
+kernels by CPU, numba compiles for :data:`~dmpbench.bench.config.DEFAULT_NUMBA_CPU`).
+:func:`describe` records those; :func:`differences` says which of them differ between
+a baseline and now, so that the gate never compares counts across them.
+"""
+
+from __future__ import annotations
+
+import platform
+import shutil
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+#: Environment variables of every counted run (and of the run that warms numba's cache).
+RUN_SETTINGS = {
+    "PYTHONHASHSEED": "0",  # str/bytes hashes, hence dict and set layouts, fixed
+    "OPENBLAS_NUM_THREADS": "1",  # no BLAS threads: one deterministic instruction stream
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "OPENBLAS_CORETYPE": "Haswell",  # the same OpenBLAS kernels on every x86-64 host
+}
+
+
+def valgrind_version() -> str | None:
+    """``valgrind --version`` (None when valgrind is not on PATH)."""
+    exe = shutil.which("valgrind")
+    if exe is None:
+        return None
+    out = subprocess.run([exe, "--version"], capture_output=True, text=True, check=False)
+    return out.stdout.strip() or None
+
+
+def cpu_model() -> str:
+    """The host CPU's model name (``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        for line in cpuinfo.read_text(errors="replace").splitlines():
+            if line.startswith("model name"):
+                return line.partition(":")[2].strip()
+    return platform.processor() or "unknown"
+
+
+def package_versions(packages: tuple[str, ...]) -> dict[str, str | None]:
+    """Installed version of each distribution (None when it is not installed)."""
+    out: dict[str, str | None] = {}
+    for name in packages:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def describe(packages: tuple[str, ...], numba_cpu: str) -> dict[str, object]:
+    """The environment of a counted run made with this interpreter."""
+    return {
+        "python": f"{sys.implementation.name} {platform.python_version()}",
+        "machine": platform.machine(),
+        "cpu": cpu_model(),
+        "valgrind": valgrind_version(),
+        "numba_cpu": numba_cpu,
+        "settings": dict(RUN_SETTINGS),
+        "packages": package_versions(packages),
+    }
+
+
+def differences(baseline: dict[str, object], now: dict[str, object]) -> list[str]:
+    """Human-readable differences between two environments (empty when they match)."""
+    out = []
+    for key in sorted(set(baseline) | set(now)):
+        a, b = baseline.get(key), now.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            for sub in sorted(set(a) | set(b)):
+                if a.get(sub) != b.get(sub):
+                    out.append(f"{key}.{sub}: {a.get(sub)!r} (baseline) vs {b.get(sub)!r} (now)")
+        elif a != b:
+            out.append(f"{key}: {a!r} (baseline) vs {b!r} (now)")
+    return out
