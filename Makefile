@@ -5,19 +5,30 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= results/paper
 
-.PHONY: help install test test-min typecheck lint reproduce bench bench-gate bench-baseline bench-figure bench-commands clean
+.PHONY: help install constraints test test-min typecheck lint reproduce bench bench-gate bench-baseline bench-figure bench-commands clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-16s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+# Pinned by .ci/constraints.txt: one tested environment (CI's, and the instruction baseline's).
+CONSTRAINTS := .ci/constraints.txt
+
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev,lasa,dask,peers]'
+	$(BIN)/pip install --quiet -c $(CONSTRAINTS) -e '.[dev,lasa,dask,peers]'
 	$(BIN)/dmpbench compile  # the variants' machine code into numba's on-disk cache, once
 	touch $(STAMP)
 
 install: $(STAMP) ## create .venv, install dmpbench (editable; dev, lasa, dask, peers extras), compile
+
+constraints: ## re-pin .ci/constraints.txt from a fresh venv of the newest allowed versions
+	rm -rf build/constraints-venv
+	$(PYTHON) -m venv build/constraints-venv
+	build/constraints-venv/bin/pip install --quiet --upgrade pip
+	build/constraints-venv/bin/pip install --quiet '.[dev,lasa,dask,peers]'
+	{ sed -n '/^#/p' $(CONSTRAINTS); build/constraints-venv/bin/pip freeze | grep -v '^dmpbench'; } > $(CONSTRAINTS).new
+	mv $(CONSTRAINTS).new $(CONSTRAINTS)
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .
@@ -57,29 +68,19 @@ reproduce: $(STAMP) ## run the paper suite and write its report to $(OUT)
 # each) run only in `make bench-commands`; every other bench target deselects them.
 NOT_COMMANDS := -m "not commands"
 
-bench: $(STAMP) ## run the pytest-benchmark suite (not the whole commands) and save the JSON
+bench: $(STAMP) ## wall-clock times of tests/benchmarks (pytest-benchmark; reported, not gated) into .benchmarks/latest.json
 	mkdir -p .benchmarks
 	$(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-json=.benchmarks/latest.json
 
-QUICK_BENCH := $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-min-rounds=5 --benchmark-max-time=0.05
-GATE        := $(BIN)/python tests/benchmarks/gate.py --baseline tests/benchmarks/baseline.json
-
-# A failing first run is measured once more; a regression must show in both (noise bursts do not).
-bench-gate: $(STAMP) ## quick benchmarks + timing gate vs tests/benchmarks/baseline.json (fails on >1.5x)
+# The instruction gate (dmpbench bench, docs/benchmarks.md): instructions per call of every
+# benchmark under valgrind's callgrind, against tests/benchmarks/instructions.json; fails at
+# +5 %, lists every change of 1 % or more ([tool.dmpbench.bench] in pyproject.toml).
+bench-gate: $(STAMP) ## instruction counts of tests/benchmarks vs the committed baseline (fails at +5 %)
 	mkdir -p .benchmarks
-	$(QUICK_BENCH) --benchmark-json=.benchmarks/ci.json
-	$(GATE) .benchmarks/ci.json || { \
-	  echo "bench-gate: measuring again to tell a regression from noise"; \
-	  $(QUICK_BENCH) --benchmark-json=.benchmarks/ci-2.json && \
-	  $(GATE) .benchmarks/ci.json .benchmarks/ci-2.json; }
+	$(BIN)/dmpbench bench gate --out .benchmarks/instructions.json
 
-# Three full runs; per benchmark the run with the median ratio (one lucky or noisy run is outvoted).
-bench-baseline: $(STAMP) ## refresh the committed benchmark baseline (on a quiet machine)
-	mkdir -p .benchmarks
-	for i in 1 2 3; do \
-	  $(BIN)/python -m pytest tests/benchmarks -q --benchmark-only $(NOT_COMMANDS) --benchmark-json=.benchmarks/baseline-$$i.json || exit 1; \
-	done
-	$(BIN)/python tests/benchmarks/gate.py .benchmarks/baseline-1.json .benchmarks/baseline-2.json .benchmarks/baseline-3.json --merge-into tests/benchmarks/baseline.json
+bench-baseline: $(STAMP) ## re-count tests/benchmarks/instructions.json (commit the code first)
+	$(BIN)/dmpbench bench baseline
 
 # The scaling figure: the DMP++ cycle over kernels (10-300) and DoF (1, 3, 7), the peer libraries'
 # own steps at 30 kernels as reference lines (reports/figures_scaling.py).

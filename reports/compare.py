@@ -29,8 +29,8 @@ the run (absolute peaks such as ``peak_velocity_ratio.peak`` and
 change of the jump metrics, the motion extent) are neutral.  A row of a metric
 that is not registered counts as an error.  Metrics declared ``timing``
 (``us_per_step``) are left out by default (``--ignore`` replaces that):
-machines differ, and timing regressions are gated by ``make bench-gate``
-(``tests/benchmarks/gate.py``, calibrated ratios) instead.
+machines differ, and timing regressions are gated on instruction counts instead
+(``dmpbench bench gate``, docs/benchmarks.md).
 """
 
 from __future__ import annotations

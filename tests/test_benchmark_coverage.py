@@ -1,6 +1,6 @@
 """Every built-in variant has a ``fit`` and a ``step`` (or control-cycle) benchmark.
 
-``make bench`` must time every variant's ``fit`` and ``step`` (issues 2, 3, 5);
+``make bench`` and the instruction gate must measure every variant's ``fit`` and ``step``;
 this keeps a new built-in variant from landing without them.  Benchmarks are
 found by name in ``tests/benchmarks`` without running them.
 """

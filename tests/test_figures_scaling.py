@@ -27,7 +27,6 @@ def _cycle(n_dof: int, n_kernels: int, median: float) -> dict:
         "fullname": f"tests/benchmarks/test_bench_scaling.py::{CYCLE_BENCHMARK}"
         f"[{n_dof}dof-{n_kernels}k]",
         "params": {"n_dof": n_dof, "n_kernels": n_kernels},
-        "extra_info": {"calibration": 0.01},
         "stats": {"median": median},
     }
 
@@ -38,7 +37,7 @@ PEERS = [
      "extra_info": {"library": "movement_primitives 0.9.1"}},
     {"name": "test_bench_peer_pydmps_step", "stats": {"median": 2e-5}},  # no library recorded
 ]  # fmt: skip
-OTHER = [{"name": "test_bench_calibration", "stats": {"median": 0.01}}]
+OTHER = [{"name": "test_bench_dmp_fit", "stats": {"median": 0.01}}]  # not drawn
 
 
 def _write(path: Path, benchmarks: list[dict]) -> Path:

@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 from .callgrind import read_dumps
-from .client import cache_dir
 from .config import BenchConfig
 from .environment import RUN_SETTINGS, describe
 
@@ -70,9 +69,6 @@ def run_env(cfg: BenchConfig, target: Target) -> dict[str, str]:
     env["NUMBA_CPU_NAME"] = cfg.numba_cpu
     env["NUMBA_CPU_FEATURES"] = ""  # the CPU name's own features, not the host's
     env.pop("NUMBA_DISABLE_JIT", None)
-    # its own cache: compiled for another CPU than the host's, and never written by a
-    # native process compiling at the same time
-    env["NUMBA_CACHE_DIR"] = str(cache_dir() / f"numba-{cfg.numba_cpu}")
     if target.pythonpath:
         parts = [str(p) for p in target.pythonpath]
         if env.get("PYTHONPATH"):

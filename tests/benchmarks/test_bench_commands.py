@@ -1,4 +1,4 @@
-"""Whole commands, timed once each (issue 12): ``dmpbench reproduce`` (paper) and the LASA sweep.
+"""Whole commands, timed once each: ``dmpbench reproduce`` (paper) and the LASA sweep.
 
 Each runs the installed ``dmpbench`` command as a subprocess on 2 worker processes
 (``--jobs 2``) into a temporary report directory, once
@@ -7,9 +7,9 @@ time, driver start-up, sweep and report included.  They take minutes (measured o
 on the loaded 2-core development machine: paper 136 s, LASA with the peers' variants
 1200 s), so they are marked ``commands``
 and run only with ``make bench-commands`` (``-m commands``, into
-``.benchmarks/commands.json``); ``make bench``, ``make bench-gate`` and
-``make bench-baseline`` deselect them (``-m "not commands"``) and they are not in
-the committed baseline.  Run without ``-m commands`` (e.g. ``pytest
+``.benchmarks/commands.json``); ``make bench`` and the instruction gate
+(``dmpbench bench``, ``pytest-args`` in pyproject.toml) deselect them
+(``-m "not commands"``).  Run without ``-m commands`` (e.g. ``pytest
 tests/benchmarks --benchmark-only``) they skip rather than start a sweep
 (``tests/benchmarks/conftest.py``).
 """

@@ -1,4 +1,4 @@
-"""Benchmarks of the comparison variants (issue 3): fit and one step of DMP-rot, DMP-bio+ and VMP.
+"""Benchmarks of the comparison variants: fit and one step of DMP-rot, DMP-bio+ and VMP.
 
 3 DoF on the Fig. 2 demo (``comp_scalings``, 1012 samples).  The steps are
 regular mid-motion steps (long commanded duration).  VMP's step runs with two
@@ -9,11 +9,15 @@ against the next via-point (docs/method.md §6).
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dmpbench.scenarios import demos
 
 from dmpbench import variants
 
 DT = 0.005
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _fit(name: str):
@@ -21,6 +25,7 @@ def _fit(name: str):
     return demo, variants.create(name).fit(demo)
 
 
+@ONE_CALL
 def test_bench_dmp_rot_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("dmp_rot").fit(demo))
@@ -32,6 +37,7 @@ def test_bench_dmp_rot_step(benchmark) -> None:
     benchmark(v.step, DT)
 
 
+@ONE_CALL
 def test_bench_dmp_bio_plus_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("dmp_bio_plus").fit(demo))
@@ -43,6 +49,7 @@ def test_bench_dmp_bio_plus_step(benchmark) -> None:
     benchmark(v.step, DT)
 
 
+@ONE_CALL
 def test_bench_vmp_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("vmp").fit(demo))

@@ -1,4 +1,4 @@
-"""Benchmarks of the foundation (issue 2): one DMP++ control cycle and one classical DMP step.
+"""Benchmarks of the foundation: one DMP++ control cycle and one classical DMP step.
 
 Run with ``make bench``.  The DMP++ cycle is the paper's online loop body
 (docs/method.md §5.9-§5.11): 3 DoF, 30 kernels, the target moved every cycle, two
@@ -8,11 +8,15 @@ via-point groups with 5 points active.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dmpbench.scenarios import demos
 
 from dmpbench import variants
 
 DT = 0.002
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _dmp_pp_running(scaling: str = "none"):
@@ -69,6 +73,7 @@ def test_bench_dmp_pp_event_cycle(benchmark) -> None:
     assert v.via_point_groups == ("obstacle", "target")
 
 
+@ONE_CALL
 def test_bench_dmp_pp_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("dmp_pp", n_kernels=30).fit(demo))
@@ -81,6 +86,7 @@ def test_bench_dmp_step(benchmark) -> None:
     benchmark(v.step, DT)
 
 
+@ONE_CALL
 def test_bench_dmp_fit(benchmark) -> None:
     demo = demos.load("comp_scalings")
     benchmark(lambda: variants.create("dmp").fit(demo))

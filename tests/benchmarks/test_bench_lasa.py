@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from functools import partial
 
+import pytest
 from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as sc
@@ -26,6 +27,9 @@ from dmpbench.scenarios.cell import run_cell
 from dmpbench.scenarios.sweep import CellSpec, compute_cell
 
 SCENARIO = "lasa_Sine_ring04"
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _metrics() -> list[str]:
@@ -39,6 +43,7 @@ def test_bench_lasa_cell_dmp_pp(benchmark) -> None:
     assert out.record["status"] == "ok" and len(out.rows) > len(_metrics())
 
 
+@ONE_CALL
 def test_bench_lasa_metric_list(benchmark) -> None:
     cell = run_cell(sc.get(SCENARIO), "dmp_pp")
     rows = benchmark(evaluate, cell, _metrics())

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dmpbench.scenarios import demos
 from dmpbench.scenarios import limits as fig6
 
 from dmpbench import variants
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _running(name: str, steps: int):
@@ -45,9 +49,11 @@ def _bench_fit(benchmark, name: str) -> None:
     benchmark(lambda: variants.create(name, limits=fig6.LIMITS).fit(demo))
 
 
+@ONE_CALL
 def test_bench_mpc_dmp_pp_fit(benchmark):
     _bench_fit(benchmark, "mpc_dmp_pp")
 
 
+@ONE_CALL
 def test_bench_mpc_classical_fit(benchmark):
     _bench_fit(benchmark, "mpc_classical")

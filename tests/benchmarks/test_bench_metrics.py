@@ -8,12 +8,16 @@ sample-count-dependent cost is that of a real paper cell.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios import demos
 from dmpbench.scenarios.scenario import CellResult, Event, Scenario
 from dmpbench.variants import Trajectory
 
 from dmpbench import metrics
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _cell() -> CellResult:
@@ -29,12 +33,14 @@ def _cell() -> CellResult:
     return CellResult(sc, "replay", demo, traj, np.full(t.size - 1, 2e-5))
 
 
+@ONE_CALL
 def test_bench_evaluate_all_metrics(benchmark) -> None:
     cell = _cell()
     rows = benchmark(evaluate, cell)
     assert {r[0].split(".")[0] for r in rows} == set(metrics.available())
 
 
+@ONE_CALL
 def test_bench_frechet(benchmark) -> None:
     cell = _cell()
     value = benchmark(metrics.get("frechet").fn, cell)

@@ -1,4 +1,4 @@
-"""One step of the peer libraries' own DMPs, timed on the libraries (issue 12).
+"""One step of the peer libraries' own DMPs, measured on the libraries.
 
 Not through our adapters (``dmpbench.variants.peers``): the library's classes are
 called directly, so the number is the library's cost of one step and nothing of

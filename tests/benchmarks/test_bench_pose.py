@@ -1,4 +1,4 @@
-"""Benchmarks of the pose variants (issue 6): fit and one step on the packing demo (7-D poses).
+"""Benchmarks of the pose variants: fit and one step on the packing demo (7-D poses).
 
 The steps are regular mid-motion steps (long commanded duration) towards a
 target displaced in position and rotated about z, so the orientation part
@@ -8,12 +8,16 @@ target displaced in position and rotated about z, so the orientation part
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from dmpbench.scenarios.pose import packing_demo
 from dmpbench.variants import quaternion as qt
 
 from dmpbench import variants
 
 DT = 0.002
+
+#: Costly calls are counted once under callgrind (counts are deterministic).
+ONE_CALL = pytest.mark.instructions(calls=1)
 
 
 def _goal(demo) -> np.ndarray:
@@ -36,6 +40,7 @@ def _bench_step(benchmark, name: str) -> None:
     benchmark(v.step, DT)
 
 
+@ONE_CALL
 def test_bench_dmp_pose_fit(benchmark) -> None:
     _bench_fit(benchmark, "dmp_pose")
 
@@ -44,6 +49,7 @@ def test_bench_dmp_pose_step(benchmark) -> None:
     _bench_step(benchmark, "dmp_pose")
 
 
+@ONE_CALL
 def test_bench_dmp_pp_pose_fit(benchmark) -> None:
     _bench_fit(benchmark, "dmp_pp_pose")
 

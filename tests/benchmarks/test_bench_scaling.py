@@ -1,4 +1,4 @@
-"""How the cost of one control cycle grows with the kernels and the DoF (issue 12).
+"""How the cost of one control cycle grows with the kernels and the DoF.
 
 ``test_bench_dmp_pp_cycle_scaling`` is the DMP++ control cycle of
 ``test_bench_core.py`` (``set_goal`` then ``step``, the target moved every cycle,
@@ -8,7 +8,7 @@ over ``n_kernels`` in :data:`KERNELS` and the DoF in :data:`DOFS`; its
 are made from the 3-DoF ``comp_scalings`` demo (:func:`scaling_demo`).
 
 ``test_bench_{dmp,dmp_rot,dmp_bio_plus,vmp}_step_30`` are our variants' regular
-steps (the setups of ``test_bench_core.py`` and ``test_bench_issue3.py``) at 3 DoF
+steps (the setups of ``test_bench_core.py`` and ``test_bench_comparison_variants.py``) at 3 DoF
 and 30 kernels, the configuration of the peer libraries' step benchmarks
 (``test_bench_peers.py``), with the same control period :data:`DT`.
 
