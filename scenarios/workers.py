@@ -12,6 +12,17 @@ worker that dies otherwise (killed from outside, a crash in a C extension)
 records its cell ``failed``.  Either way the other workers go on and every
 cell finished so far has been yielded; ``--resume`` retries both kinds.
 
+Every worker leads its own process group, and a worker is always ended with
+its whole group (``SIGKILL`` to the group): the processes a cell started
+(``subprocess``, ``multiprocessing``, a solver binary), which ignore the
+worker's ``SIGALRM`` and may ignore ``SIGTERM`` too, die with it instead of
+surviving the sweep re-parented to ``init``.  The group goes when a worker
+is killed at a cell's limit, when a cell timed out under the in-worker
+watchdog (the worker is replaced: the cell may have left processes behind),
+when the sweep ends, and when the driving process dies.  A process that
+leaves the group on purpose (``setsid``, ``start_new_session``) is not
+followed.
+
 Workers are forked (where the platform has ``fork``) once per sweep, so they
 hold every variant, scenario and metric registered in the driving process,
 ``--plugin`` files included, at no start-up cost; ``--jobs 1`` runs its cells
@@ -49,11 +60,24 @@ def start_method() -> str:
 
 
 def _watch_parent(parent: int) -> None:
-    """End the worker when the driving process is gone (e.g. ``kill -9``), even mid-cell."""
+    """End the worker and its process group when the driving process is gone (e.g.
+    ``kill -9``), even mid-cell."""
     while True:
         time.sleep(1.0)
         if os.getppid() != parent:
-            os._exit(3)
+            try:
+                os.killpg(os.getpgid(0), signal.SIGKILL)  # the worker leads it: itself included
+            finally:
+                os._exit(3)
+
+
+def _lead_group(pid: int) -> None:
+    """Make ``pid`` the leader of a new process group (called by the worker and by its
+    parent, so the group exists whichever runs first)."""
+    try:
+        os.setpgid(pid, pid)
+    except OSError:  # already done by the other side, or the worker has ended
+        pass
 
 
 def _serve(
@@ -72,6 +96,7 @@ def _serve(
     (several workers would otherwise oversubscribe the cores, as joblib's
     workers never did: measured up to 26 % slower cells with ``--jobs 2``).
     """
+    _lead_group(0)
     if one_blas_thread:
         threadpool_limits(limits=1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the driving process's to handle
@@ -123,6 +148,8 @@ class _Worker:
             daemon=True,
         )
         self.proc.start()
+        if self.proc.pid is not None:
+            _lead_group(self.proc.pid)
         child.close()
         self.task: tuple[int, CellSpec] | None = None
         self.given = 0.0
@@ -136,20 +163,31 @@ class _Worker:
         self.conn.send((index, spec))
 
     def stop(self, kill: bool = False) -> None:
-        """End the process: ask it to (``kill`` false), else or if it does not, kill it."""
+        """End the process and its group: ask it to end (``kill`` false) and wait up to 5 s,
+        then kill the group (whatever the cells started; the worker too if it is still on)."""
         if self.stopped:
             return
         self.stopped = True
         if not kill:
             try:
                 self.conn.send(None)
-                self.proc.join(timeout=5.0)
+                wait([self.proc.sentinel], 5.0)  # ended, but not reaped: its pid stays taken
             except OSError:
                 pass
-        if self.proc.is_alive():
-            self.proc.kill()
+        self.kill_group()
         self.proc.join()
         self.conn.close()
+
+    def kill_group(self) -> None:
+        """``SIGKILL`` to the worker's process group (the worker and what its cells started)."""
+        pid = self.proc.pid
+        if pid is not None:
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass  # the group is gone
+        if self.proc.is_alive():  # not its group's leader (setpgid failed): the worker alone
+            self.proc.kill()
 
 
 def _killed_output(spec: CellSpec, wall: float, evaluate: Evaluator | None) -> CellOutput:
@@ -254,10 +292,14 @@ def _collect(w: _Worker, evaluate: Evaluator | None) -> CellOutput | None:
             w.deadline = None  # executed: evaluating its metrics is not limited
         elif kind == "done":
             w.task, w.deadline = None, None
+            if payload.record.get("status") == "timed_out":
+                w.stop(kill=True)  # with what the cell started; the next cell gets a new worker
             return payload  # type: ignore[no-any-return]
         elif kind == "cell":
             w.task, w.deadline = None, None
             cell, wall = payload
+            if cell.status == "timed_out":
+                w.stop(kill=True)
             return output_of(spec, cell, wall, evaluate)
         else:
             exc, text = payload

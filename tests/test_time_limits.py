@@ -243,3 +243,90 @@ def test_dask_says_at_run_start_that_cell_limits_are_not_enforced(
     err = capsys.readouterr().err
     assert "warning: the cell time limit (5 s, --cell-timeout) is not enforced" in err
     assert "dask executor" in err
+
+
+SPAWNS = '''
+import os
+import signal
+import subprocess
+import time
+import numpy as np
+from dmpbench.variants import Changes, Demo, State, Variant, register
+
+
+class Spawns(Variant):
+    """Starts a child process, writes its pid and process group, then hangs ({how})."""
+
+    name = "{name}"
+    label = "Spawns"
+
+    def _fit(self, demo: Demo) -> None:
+        pass
+
+    def _start(self, y0, goal, duration) -> State:
+        z = np.zeros_like(y0)
+        return State(0.0, 0.0, y0.copy(), z, z.copy())
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        if "{how}" == "deaf":  # the worker's watchdog and a polite kill are both ignored
+            signal.signal(signal.SIGALRM, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)  # inherited by the child too
+        child = subprocess.Popen(["sleep", "1234"])
+        with open({pids!r}, "a") as fh:
+            fh.write(f"{{child.pid}} {{os.getpgid(0)}}\\n")
+        time.sleep(3600)
+        raise AssertionError("not reached")
+
+
+register(Spawns)
+'''
+
+
+def _alive(pid: int) -> bool:
+    """True for a running process (a zombie nobody reaped is dead)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+
+
+def _group_members(pgid: int) -> list[int]:
+    members = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == pgid and fields[0] not in ("Z", "X"):
+                members.append(int(entry.name))
+    return members
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
+@pytest.mark.parametrize("how", ["deaf", "alarmed"])
+def test_a_timed_out_cell_leaves_no_process_of_its_group_behind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], how: str
+) -> None:
+    """Before: the worker alone was killed, and the cell's ``sleep 1234`` lived on (PPID 1)."""
+    import json
+
+    name = f"spawns_{how}"
+    pids = tmp_path / "pids.txt"
+    plug = tmp_path / f"{name}.py"
+    plug.write_text(textwrap.dedent(SPAWNS).format(name=name, how=how, pids=str(pids)))
+    out = tmp_path / "run"
+    argv = _run(plug, out, name, "1", "--cell-timeout", "1")
+    argv[argv.index("mirroring")] = "goal_at_start"  # one scenario: goal_at_start twice is one
+    assert main(argv) == 1, capsys.readouterr().err
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["cells"][f"goal_at_start__{name}"]["status"] == "timed_out"
+    started = [tuple(map(int, line.split())) for line in pids.read_text().splitlines()]
+    assert len(started) == 1
+    child, group = started[0]
+    deadline = time.monotonic() + 5.0  # SIGKILL is asynchronous: give the kernel a moment
+    while (_alive(child) or _group_members(group)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(child), f"the cell's child {child} survived"
+    assert _group_members(group) == [], "processes of the cell's group survived"
