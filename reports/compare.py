@@ -15,8 +15,12 @@ value, the new value, the change and a verdict:
 
 ``--fail-on-regression`` fails (exit 1) on a regression and on removed rows
 (a cell or metric of the old run the new one lacks), unless
-``--allow-removed``.  A run repeating a ``(scenario, variant, metric)`` row is
-an error (not compared).
+``--allow-removed``, and on a comparison of no rows.  Both runs are checked
+first, as ``--resume`` checks the cells it keeps
+(:func:`dmpbench.scenarios.integrity.check_run`): a damaged run (a cut or
+edited ``results.csv``, an edited cell record, a missing or unreadable
+``meta.json``) or one whose last sweep did not finish is an error naming the
+file (exit 2), never compared.
 
 "Worse" follows the direction each metric declares (:func:`direction`, read
 from :func:`dmpbench.metrics.metric`'s ``better``/``sub_better``): most metrics
@@ -114,9 +118,12 @@ class Comparison:
         """Why ``--fail-on-regression`` fails (empty: it passes).
 
         Regressions fail it, and so do removed rows (cells or metrics of the
-        old run that the new one lacks) unless ``allow_removed``.
+        old run that the new one lacks) unless ``allow_removed``, and a
+        comparison of no rows at all (nothing was checked).
         """
         problems = []
+        if not len(self.table):
+            problems.append("no rows to compare (both runs hold no metric rows)")
         if len(self.regressions):
             problems.append(f"{len(self.regressions)} regression(s)")
         if len(self.removed) and not allow_removed:
@@ -137,13 +144,33 @@ class Comparison:
 
 
 def read_results(run: str | Path) -> pd.DataFrame:
-    """Read ``run/results.csv`` with the store's reader and NaN rule (validating the columns)."""
-    from ..scenarios.store import read_results_file
+    """``run/results.csv``, read only once the whole run directory checked out.
 
-    path = Path(run) / "results.csv"
-    if not path.is_file():
-        raise FileNotFoundError(f"{run} is not a run directory: {path} does not exist")
-    return read_results_file(path)
+    The run is validated as ``--resume`` validates the cells it keeps and as
+    ``dmpbench report`` reads it (:func:`dmpbench.scenarios.integrity.check_run`):
+    a damaged file (a cut or edited ``results.csv``, an edited cell record, an
+    unreadable ``meta.json``) raises, naming it.  So does a run whose last
+    sweep did not finish (the directory holds the run before it, in part).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``run`` has no ``meta.json`` or ``results.csv``.
+    ValueError
+        If the run is damaged (:class:`~dmpbench.scenarios.integrity.DamagedRunError`)
+        or its last sweep did not finish.
+    """
+    from ..scenarios import history
+    from ..scenarios.integrity import check_run
+
+    checked = check_run(run)
+    last = history.unfinished(history.read_history(checked.meta)[0])
+    if last is not None:
+        raise ValueError(
+            f"{run}: {history.describe_unfinished(last)}; its files show the directory as the "
+            "sweep left it: finish it with --resume before comparing"
+        )
+    return checked.results
 
 
 def compare_runs(

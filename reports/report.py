@@ -33,6 +33,7 @@ import pandas as pd
 
 from ..metrics.registry import is_timing
 from ..scenarios import history, store
+from ..scenarios.integrity import CheckedRun, check_run
 from ..scenarios.run import open_run
 from ..scenarios.store import META_FILE, RESULTS_FILE
 from .figures import FigureResult, write_figures
@@ -169,60 +170,31 @@ def _tables_section(paths: Iterable[Path], out: Path) -> str:
 
 
 class IncompleteRunError(ValueError):
-    """``results.csv`` or the trajectories do not match the run's record of its cells."""
+    """The run's last sweep did not finish: the directory shows the run before it, in part."""
 
 
-def validate_run(run_dir: str | Path, df: pd.DataFrame, meta: dict[str, Any]) -> list[str]:
-    """What ``results.csv`` (read as ``df``) and the trajectories lack against ``meta.json``.
+def validate_run(checked: CheckedRun) -> list[str]:
+    """What a run that passed :func:`dmpbench.scenarios.integrity.check_run` lacks.
 
-    ``meta.json`` records every cell of the run (``cells``: status and, since
-    cell files carry checksums, the number of metric rows).  Checked: every
-    cell of the record has its rows in ``results.csv`` (as many as recorded),
-    ``results.csv`` holds no cell the record lacks, and every cell that ran
-    (``ok``, with trajectory rows) has its trajectory file, and the last
-    sweep of the run history finished (a killed or failed one is a problem:
-    the files show the directory as it left it).  Values are
-    checked while reading (:func:`dmpbench.scenarios.store.read_results_file`:
-    a value that is not a number is an error).
+    The check refuses every file that contradicts the cells (damage: a cut
+    or edited ``results.csv``, an edited record, a missing trajectory); what
+    is left is a run whose last sweep did not finish (killed, stopped or
+    failed: the files show the directory as it left it) and the cells that
+    sweep already rewrote (their rows are left out).
 
     Returns
     -------
     list of str
         One line per problem (empty: the run is complete).
     """
-    cells = meta.get("cells", {})
-    counts: dict[tuple[str, str], int] = {}
-    if len(df):
-        sizes = df.groupby(["scenario", "variant"]).size()
-        level = sizes.index.get_level_values
-        counts = {
-            (str(s), str(v)): int(n) for s, v, n in zip(level(0), level(1), sizes, strict=True)
-        }
     problems = []
-    runs, _ = history.read_history(meta)
+    runs, _ = history.read_history(checked.meta)
     last = history.unfinished(runs)
     if last is not None:
         problems.append(
             f"{history.describe_unfinished(last)} (this shows the directory as the sweep left it)"
         )
-    for rec in cells.values():
-        sc, v = str(rec.get("scenario")), str(rec.get("variant"))
-        have = int(counts.get((sc, v), 0))
-        want = rec.get("rows")
-        if want is not None and have != want:
-            problems.append(f"cell {sc} x {v}: {have} of its {want} metric rows are in results.csv")
-        elif want is None and have == 0 and rec.get("status") == "ok":
-            problems.append(f"cell {sc} x {v}: no metric rows in results.csv")
-        if (
-            rec.get("status") == "ok"
-            and int(rec.get("n_states") or 0) > 0
-            and not store.trajectory_path(Path(run_dir), sc, v).is_file()
-        ):
-            problems.append(f"cell {sc} x {v}: trajectory file missing (its figures lack it)")
-    known = {(str(r.get("scenario")), str(r.get("variant"))) for r in cells.values()}
-    for sc, v in counts:
-        if (sc, v) not in known:
-            problems.append(f"cell {sc} x {v} is in results.csv but not in meta.json")
+    problems += list(checked.incomplete.values())
     return problems
 
 
@@ -262,29 +234,34 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     ------
     FileNotFoundError
         If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
+    dmpbench.scenarios.integrity.DamagedRunError
+        If a file of ``run_dir`` contradicts its cells
+        (:func:`~dmpbench.scenarios.integrity.check_run`: a cut or edited
+        ``results.csv``, an edited cell record or ``meta.json``, a missing or
+        altered trajectory), whatever ``allow_missing`` is.
     IncompleteRunError
-        If ``results.csv`` or the trajectories do not match the run's record
-        of its cells and not ``allow_missing`` (a ``ValueError``: a
-        non-numeric value is one too).
+        If the run's last sweep did not finish and not ``allow_missing``
+        (both are ``ValueError``).
     """
     from .tables import headline_table, write_tables
 
     run = Path(run_dir)
     out = Path(out_dir)
-    last = open_run(run).unfinished if (run / META_FILE).is_file() else None
+    entries, _ = history.read_history(store.read_json(run / META_FILE))
+    last = history.unfinished(entries)
     if last is not None and not (run / RESULTS_FILE).is_file():
         why = history.describe_unfinished(last)
         raise IncompleteRunError(f"{run} has no results.csv yet: {why}")
-    df = read_results(run)
-    data = open_run(run)  # FileNotFoundError without meta.json
-    meta = data.meta
-    problems = validate_run(run, df, meta)
+    checked = check_run(run)  # DamagedRunError naming the file: never reported
+    df, meta = checked.results, checked.meta
+    data = open_run(run)
+    problems = validate_run(checked)
     if problems and not allow_missing:
         shown = "; ".join(problems[:5]) + (
             f"; and {len(problems) - 5} more" if len(problems) > 5 else ""
         )
         raise IncompleteRunError(
-            f"{run} is incomplete or damaged: {shown} "
+            f"{run} is incomplete: {shown} "
             "(rerun the sweep with --resume, or report what is there with --allow-missing)"
         )
     out.mkdir(parents=True, exist_ok=True)

@@ -3,7 +3,9 @@
 A run directory is written by one sweep at a time (:class:`RunLock`, an OS
 lock that dies with its process), only if it is new, empty or marked as a
 dmpbench run (:data:`~dmpbench.scenarios.store.MARKER_FILE`), and dmpbench
-only ever deletes the files it writes itself (docs/run-directory.md §4).
+only ever deletes the files a sweep listed in the directory's manifest before
+writing them (:data:`~dmpbench.scenarios.store.MANIFEST_FILE`), with their
+temporary files, and its summary files (docs/run-directory.md §4).
 """
 
 from __future__ import annotations
@@ -13,12 +15,14 @@ import errno
 import json
 import os
 import socket
+from collections.abc import Iterable
 from pathlib import Path
 
 from .store import (
     CELLS_DIR,
     CODE_FILE,
     LOCK_FILE,
+    MANIFEST_FILE,
     MARKER_FILE,
     META_FILE,
     RESULTS_FILE,
@@ -28,38 +32,103 @@ from .store import (
     write_json,
 )
 
+#: The subdirectories whose files a sweep lists in its manifest.
+_CELL_DIRS = (CELLS_DIR, TRAJECTORIES_DIR, STEP_TIMES_DIR)
 
-def _dmpbench_file(path: Path, out: Path) -> bool:
-    """True for a file name that dmpbench writes under ``cells/``, ``trajectories/``,
-    ``step_times/`` (or a temporary file of :func:`atomic_write`)."""
-    rel = path.relative_to(out).parts
-    if path.name.startswith(".") and path.name.endswith(".tmp"):
-        return True
-    if rel[0] == CELLS_DIR:
-        return len(rel) == 2 and "__" in path.stem and path.suffix in (".csv", ".json")
-    if rel[0] == TRAJECTORIES_DIR:
-        return len(rel) == 3 and path.suffix == ".csv"
-    return rel[0] == STEP_TIMES_DIR and len(rel) == 3 and path.suffix == ".npy"
+
+def record_files(out: Path, paths: Iterable[Path]) -> None:
+    """Add ``paths`` (files about to be written in run directory ``out``) to its manifest.
+
+    Called *before* the files are written, so that a sweep killed while
+    writing them leaves them listed.  The manifest (:data:`MANIFEST_FILE`)
+    holds one path a line, relative to ``out``; a line is added once, and
+    appending keeps a killed sweep's earlier lines intact.
+    """
+    out = Path(out)
+    have = set(listed_files(out))
+    new = [Path(p).relative_to(out).as_posix() for p in paths]
+    new = [rel for rel in dict.fromkeys(new) if rel not in have]
+    if not new:
+        return
+    path = out / MANIFEST_FILE
+    torn = path.is_file() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+    with path.open("a") as fh:  # after a line cut by a kill, a new line: the cut one is ignored
+        fh.write(("\n" if torn else "") + "".join(f"{rel}\n" for rel in new))
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def listed_files(out: Path) -> list[str]:
+    """The paths in the manifest of ``out`` that dmpbench may delete, as written.
+
+    Kept: complete lines (a line cut by a kill has no newline: its file was
+    not written yet) naming a file below ``cells/``, ``trajectories/`` or
+    ``step_times/`` of ``out`` itself (no ``..``, no absolute path, no
+    symbolic link on the way out of the directory); anything else in the
+    manifest is ignored, so an edited manifest cannot make dmpbench delete
+    outside its own subdirectories.
+    """
+    out = Path(out)
+    try:
+        text = (out / MANIFEST_FILE).read_text()
+    except (OSError, UnicodeDecodeError):
+        return []
+    lines = text.split("\n")[:-1]  # the last piece has no newline: cut or empty
+    root = out.resolve()
+    kept = []
+    for rel in dict.fromkeys(lines):
+        parts = Path(rel).parts
+        if not rel or Path(rel).is_absolute() or ".." in parts or len(parts) < 2:
+            continue
+        if parts[0] not in _CELL_DIRS:
+            continue
+        try:
+            (out / rel).resolve().relative_to(root / parts[0])
+        except (ValueError, OSError):
+            continue
+        kept.append(rel)
+    return kept
+
+
+def _temporaries(path: Path) -> list[Path]:
+    """Temporary files :func:`~dmpbench.scenarios.store.atomic_write` leaves for ``path``
+    when it is killed (``.<name>.<pid>.tmp``)."""
+    if not path.parent.is_dir():
+        return []
+    prefix = f".{path.name}."
+    return [
+        f
+        for f in path.parent.iterdir()
+        if f.name.startswith(prefix) and f.name.endswith(".tmp")
+        and f.name[len(prefix) : -len(".tmp")].isdigit()
+    ]  # fmt: skip
 
 
 def clear_outputs(out: Path) -> None:
-    """Remove the cell, trajectory, step-time, results, meta and code files of an earlier sweep.
+    """Remove the files of an earlier sweep: those its manifest lists, ``results.csv``,
+    ``meta.json`` and ``code.json``.
 
-    Only file names dmpbench writes are removed (and directories left empty);
-    call it on a recognised run directory only (:func:`check_run_dir`).
+    The cell, trajectory and step-time files removed are exactly those the
+    manifest lists (:func:`listed_files`) with their temporary files, never
+    files found by their names; directories they leave empty go too; the
+    manifest then starts again.  Call it on a recognised run directory only
+    (:func:`check_run_dir`).
     """
     out = Path(out)
-    for sub in (CELLS_DIR, TRAJECTORIES_DIR, STEP_TIMES_DIR):
-        d = out / sub
-        if not d.is_dir():
-            continue
-        for f in sorted(d.rglob("*"), reverse=True):
-            if f.is_file() and _dmpbench_file(f, out):
+    parents: set[Path] = set()
+    for rel in listed_files(out):
+        path = out / rel
+        for f in [path, *_temporaries(path)]:
+            if f.is_file() or f.is_symlink():
                 f.unlink()
-            elif f.is_dir() and not any(f.iterdir()):
-                f.rmdir()
-    for name in (RESULTS_FILE, META_FILE, CODE_FILE):
-        (out / name).unlink(missing_ok=True)
+        parents.update(p for p in path.parents if p != out and out in p.parents)
+    for d in sorted(parents, key=lambda p: len(p.parts), reverse=True):
+        if d.is_dir() and not d.is_symlink() and not any(d.iterdir()):
+            d.rmdir()
+    for name in (RESULTS_FILE, META_FILE, CODE_FILE, MANIFEST_FILE):
+        path = out / name
+        for f in [path, *_temporaries(path)]:
+            f.unlink(missing_ok=True)
 
 
 # --------------------------------------------------------------------------- #
@@ -183,12 +252,11 @@ class RunLock:
 
 
 def remove_torn_writes(out: Path) -> None:
-    """Delete temporary files a killed sweep left behind (see :func:`atomic_write`)."""
+    """Delete the temporary files a killed sweep left behind (see :func:`atomic_write`):
+    those of the files its manifest lists and of the directory's own summary files."""
     out = Path(out)
-    candidates = [*out.glob(".*.tmp")]
-    for sub in (CELLS_DIR, TRAJECTORIES_DIR, STEP_TIMES_DIR):
-        if (out / sub).is_dir():
-            candidates += (out / sub).rglob(".*.tmp")
-    for f in candidates:
-        if f.is_file():
-            f.unlink()
+    own = [out / n for n in (RESULTS_FILE, META_FILE, CODE_FILE, MARKER_FILE)]
+    for path in [*own, *(out / rel for rel in listed_files(out))]:
+        for f in _temporaries(path):
+            if f.is_file():
+                f.unlink()

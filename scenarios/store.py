@@ -48,8 +48,12 @@ CODE_FILE = "code.json"
 MARKER_FILE = ".dmpbench-run"
 #: The lock file (``fcntl.flock``) held by the sweep writing the directory.
 LOCK_FILE = ".dmpbench-lock"
-#: Version of the cell file format (``schema`` of every cell record).
-CELL_SCHEMA = 2
+#: The manifest: every cell file a sweep wrote, listed before it is written; ``--overwrite``
+#: deletes these files and no others (:mod:`dmpbench.scenarios.rundir`).
+MANIFEST_FILE = ".dmpbench-manifest"
+#: Version of the cell file format (``schema`` of every cell record); 3: the record is
+#: checksummed (``checks.record_sha256``).
+CELL_SCHEMA = 3
 #: How a NaN value is written in ``results.csv``.
 NAN_TEXT = "NaN"
 #: Texts of the ``value`` column read as NaN.
@@ -295,6 +299,32 @@ def sha256_file(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def cell_files(out: Path, scenario: str, variant: str) -> list[Path]:
+    """Every file :func:`write_cell` may write for a cell (record, rows, trajectory, step times)."""
+    key = cell_key(scenario, variant)
+    cells = Path(out) / CELLS_DIR
+    return [
+        cells / f"{key}.json",
+        cells / f"{key}.csv",
+        trajectory_path(out, scenario, variant),
+        step_times_path(out, scenario, variant),
+    ]
+
+
+def record_sha256(record: Mapping[str, Any]) -> str:
+    """SHA-256 of a cell record's content, its own ``checks.record_sha256`` left out.
+
+    The record is hashed as canonical JSON (sorted keys, no spaces) of what
+    it reads back as, so the digest does not depend on the file's layout and
+    is the same when written and when read.
+    """
+    doc = json.loads(json.dumps(dict(record)))
+    checks = doc.get("checks")
+    if isinstance(checks, dict):
+        checks.pop("record_sha256", None)
+    return sha256_text(json.dumps(doc, sort_keys=True, separators=(",", ":")))
+
+
 def write_cell(
     out: Path,
     record: Mapping[str, Any],
@@ -305,9 +335,10 @@ def write_cell(
     """Write a finished cell's files; the metric rows ``cells/<key>.csv`` last (they mark it done).
 
     The record written gets ``schema`` (:data:`CELL_SCHEMA`) and ``checks``:
-    the row count and SHA-256 of the ``.csv`` and the SHA-256 of the
-    trajectory and step-time files, so that :func:`read_cell` can validate
-    every file of the cell.
+    the row count and SHA-256 of the ``.csv``, the SHA-256 of the trajectory
+    and step-time files and of the record itself (:func:`record_sha256`), so
+    that :func:`read_cell` can validate every file of the cell, every field
+    of the record included.
 
     Parameters
     ----------
@@ -334,6 +365,7 @@ def write_cell(
             stale.unlink(missing_ok=True)
     key = cell_key(sc, v)
     full = {**dict(record), "schema": CELL_SCHEMA, "checks": checks}
+    checks["record_sha256"] = record_sha256(full)
     write_text(Path(out) / CELLS_DIR / f"{key}.json", json.dumps(full, indent=1))
     write_text(Path(out) / CELLS_DIR / f"{key}.csv", csv_text)
 
@@ -354,35 +386,46 @@ def read_cell(out: str | Path, key: str) -> tuple[dict[str, Any] | None, str]:
         record's ``checks``; ``(None, "")`` when the cell is not finished (no
         ``.csv`` or no ``.json``); ``(None, problem)`` when a file is invalid
         (unreadable or cut JSON, a record that is not an object, another
-        schema, another cell, a row count or checksum that does not match, a
-        missing or altered trajectory or step-time file).
+        schema, another cell, an edited field of the record, a row count or
+        checksum that does not match, a missing or altered trajectory or
+        step-time file).  ``problem`` names the file by its path in ``out``
+        (``cells/<key>.json``).
+
+    Notes
+    -----
+    This is the one validation of a cell: ``--resume`` uses it to decide
+    what it keeps, and :func:`dmpbench.scenarios.integrity.check_run` (what
+    ``dmpbench report`` and ``dmpbench compare`` read) to refuse a damaged run.
     """
     cells = Path(out) / CELLS_DIR
     rec_path, csv_path = cells / f"{key}.json", cells / f"{key}.csv"
+    rec_name, csv_name = f"{CELLS_DIR}/{key}.json", f"{CELLS_DIR}/{key}.csv"
     if not csv_path.exists() or not rec_path.exists():
         return None, ""
     try:
         record = json.loads(rec_path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return None, f"{rec_path.name} is not readable JSON ({exc})"
+        return None, f"{rec_name} is not readable JSON ({exc})"
     if not isinstance(record, dict):
-        return None, f"{rec_path.name} holds a {type(record).__name__}, not a cell record"
+        return None, f"{rec_name} holds a {type(record).__name__}, not a cell record"
     if record.get("schema") != CELL_SCHEMA:
-        return None, f"{rec_path.name} has schema {record.get('schema')!r}, not {CELL_SCHEMA}"
+        return None, f"{rec_name} has schema {record.get('schema')!r}, not {CELL_SCHEMA}"
     checks = record.get("checks")
     sc, v = record.get("scenario"), record.get("variant")
     if not isinstance(sc, str) or not isinstance(v, str) or cell_key(sc, v) != key:
-        return None, f"{rec_path.name} names another cell ({sc!r}, {v!r})"
+        return None, f"{rec_name} names another cell ({sc!r}, {v!r})"
     if not isinstance(checks, dict) or "status" not in record:
-        return None, f"{rec_path.name} lacks its status or checks"
+        return None, f"{rec_name} lacks its status or checks"
+    if checks.get("record_sha256") != record_sha256(record):
+        return None, f"{rec_name} does not match its checksum (a field of the record was edited)"
     try:
         text = csv_path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
-        return None, f"{csv_path.name} is not readable ({exc})"
+        return None, f"{csv_name} is not readable ({exc})"
     if sha256_text(text) != checks.get("rows_sha256"):
-        return None, f"{csv_path.name} does not match its checksum (cut or edited)"
+        return None, f"{csv_name} does not match its checksum (cut or edited)"
     if count_csv_rows(text) != checks.get("rows"):
-        return None, f"{csv_path.name} has another row count than its record"
+        return None, f"{csv_name} has another row count than its record"
     for name, path in (
         ("trajectory_sha256", trajectory_path(Path(out), sc, v)),
         ("step_times_sha256", step_times_path(Path(out), sc, v)),

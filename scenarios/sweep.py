@@ -447,6 +447,8 @@ class _Sweep:
         try:
             for result in results:
                 rec = {**result.record, "run": run_id}
+                files = st.cell_files(self.out, str(rec["scenario"]), str(rec["variant"]))
+                rundir.record_files(self.out, files)  # listed before written: --overwrite's list
                 st.write_cell(self.out, rec, result.rows, result.trajectory, result.step_times)
                 key = st.cell_key(rec["scenario"], rec["variant"])
                 stored, problem = st.read_cell(self.out, key)  # as stored (with its checks)

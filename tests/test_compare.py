@@ -15,14 +15,11 @@ from dmpbench.scenarios.sweep import run_sweep
 from dmpbench.variants.dmp_pp import DMPPlusPlus
 
 from dmpbench import metrics, variants
+from tests._run_dirs import write_run
 
 
 def _write_run(path: Path, rows: list[tuple[str, str, str, float]]) -> Path:
-    path.mkdir(parents=True)
-    pd.DataFrame(rows, columns=["scenario", "variant", "metric", "value"]).assign(note="").to_csv(
-        path / "results.csv", index=False
-    )
-    return path
+    return write_run(path, rows)
 
 
 def test_directions() -> None:
@@ -181,10 +178,12 @@ def test_real_runs_self_comparison_and_degraded_variant(
     assert (same.table["verdict"] == "unchanged").all() and len(same.table) > 10
     bad = tmp_path / "bad"
     run_sweep(scen, [degraded_variant], bad, evaluate=metrics.registry.evaluate, progress=False)
-    df = pd.read_csv(bad / "results.csv")
-    df["variant"] = "dmp_pp"  # compare the degraded code under the same variant name
-    df.to_csv(bad / "results.csv", index=False)
-    cmp = compare_runs(good, bad)
+    # the degraded code's rows under the same variant name, as a run directory of its own
+    df = compare_runs(bad, bad).table
+    renamed = write_run(
+        tmp_path / "renamed", [(r.scenario, "dmp_pp", r.metric, r.new) for r in df.itertuples()]
+    )
+    cmp = compare_runs(good, renamed)
     flagged = set(cmp.regressions["metric"])
     assert any(m.startswith("goal_error") for m in flagged)
     assert np.isfinite(cmp.table["old"]).any()

@@ -26,6 +26,8 @@ from dmpbench.reports.compare import compare_runs
 from dmpbench.reports.lasa_figures import box_plot
 from dmpbench.reports.lasa_rankings import badness, ranking
 
+from tests._run_dirs import write_run
+
 RATIO = "peak_velocity_ratio.ratio"  # declared best at 1
 ERROR = "shape_error.norm"  # lower is better
 SCORE = "jerk.ldlj"  # higher is better
@@ -39,10 +41,7 @@ def test_the_metrics_used_here_declare_the_expected_directions() -> None:
 
 
 def _write_run(path: Path, rows: list[tuple[str, str, str, float]]) -> Path:
-    path.mkdir(parents=True)
-    frame = pd.DataFrame(rows, columns=["scenario", "variant", "metric", "value"])
-    frame.assign(note="").to_csv(path / "results.csv", index=False)
-    return path
+    return write_run(path, rows)
 
 
 #: (metric, old, new, verdict): the ratio cases of the module table plus error and score cases

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import re
-import shutil
 from pathlib import Path
 
 import pytest
 from dmpbench.reports.report import build_report, clear_generated, read_results
 from dmpbench.reports.tables import _safe_stem
-from dmpbench.scenarios.store import RESULTS_FILE
 from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench import metrics
@@ -45,15 +43,17 @@ def test_rebuild_after_the_metric_set_shrinks_leaves_no_stale_file(
 
     # The same run without the goal_error family, as if the metric had been dropped.
     fewer = tmp_path / "fewer"
-    shutil.copytree(small_run, fewer)
-    df = read_results(fewer)
-    df[~df["metric"].str.startswith("goal_error")].to_csv(fewer / RESULTS_FILE, index=False)
+
+    def without_goal_error(cell):  # type: ignore[no-untyped-def]
+        return [r for r in metrics.registry.evaluate(cell) if not r[0].startswith("goal_error")]
+
+    run_sweep(["close_endpoints"], ["dmp_pp"], fewer, evaluate=without_goal_error, progress=False)
     # Leftovers of some older report, and a file the report does not generate.
     (out / "figures" / "fig9_gone.png").write_bytes(b"\x89PNG stale")
     (out / "tables" / "limit_violation.md").write_text("stale")
     (out / "tables" / "NOTES.txt").write_text("kept: not a generated kind")
 
-    build_report(fewer, out, allow_missing=True)  # an edited results.csv: reported as such
+    build_report(fewer, out)
     second = {p.name for p in (out / "tables").iterdir()}
     assert second == _expected_tables(fewer) | {"NOTES.txt"}
     assert not any(name.startswith("goal_error") for name in second)

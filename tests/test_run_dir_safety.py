@@ -247,6 +247,64 @@ def test_an_existing_run_needs_resume_or_overwrite(tmp_path: Path, capsys) -> No
     assert (out / "cells" / "README").read_text() == "mine too"
 
 
+def test_overwrite_deletes_only_the_files_its_manifest_lists(tmp_path: Path, capsys) -> None:
+    """Before: files matching dmpbench's own name patterns were deleted, foreign or not."""
+    out = tmp_path / "run"
+    args = ["run", "--scenario", "goal_at_start", "mirroring", "--variant", "dmp", "dmp_pp"]
+    assert _main(capsys, *args, "--out", str(out), "--quiet")[0] == 0
+    foreign = {
+        "trajectories/mine/data.csv": "t,y_0\n0,1\n",
+        "trajectories/mirroring/notes.csv": "mine\n",
+        "cells/other__thing.json": "{}",
+        "cells/other__thing.csv": "a,b\n",
+        "step_times/mine/x.npy": "npy",
+        "cells/.x.json.123.tmp": "not a temporary file of this run",
+    }
+    for rel, text in foreign.items():
+        (out / rel).parent.mkdir(parents=True, exist_ok=True)
+        (out / rel).write_text(text)
+    manifest = out / ".dmpbench-manifest"  # store.MANIFEST_FILE
+    with manifest.open("a") as fh:  # lines no sweep writes: ignored
+        fh.write("../outside.txt\n/etc/passwd\nnotes.txt\n")
+    (tmp_path / "outside.txt").write_text("outside")
+    (out / "notes.txt").write_text("mine")
+    # the grid shrinks: the dmp_pp cells of the first run must go, the foreign files stay
+    code, _, err = _main(capsys, *args[:-1], "--out", str(out), "--quiet", "--overwrite")
+    assert code == 0, err
+    for rel, text in foreign.items():
+        assert (out / rel).read_text() == text, rel
+    assert (tmp_path / "outside.txt").read_text() == "outside"
+    assert (out / "notes.txt").read_text() == "mine"
+    assert not (out / "cells" / "mirroring__dmp_pp.json").exists()
+    assert not store.trajectory_path(out, "mirroring", "dmp_pp").exists()
+    assert not store.step_times_path(out, "goal_at_start", "dmp_pp").exists()
+    assert set(manifest.read_text().splitlines()) == {
+        f"{d}/{name}"
+        for sc in ("goal_at_start", "mirroring")
+        for d, name in (
+            ("cells", f"{sc}__dmp.json"),
+            ("cells", f"{sc}__dmp.csv"),
+            ("trajectories", f"{sc}/dmp.csv"),
+            ("step_times", f"{sc}/dmp.npy"),
+        )
+    }
+
+
+def test_a_killed_sweeps_files_are_listed_before_they_are_written(tmp_path: Path) -> None:
+    from dmpbench.scenarios import rundir
+
+    out = tmp_path / "run"
+    out.mkdir()
+    files = store.cell_files(out, "s", "v")
+    rundir.record_files(out, files)
+    (out / store.MANIFEST_FILE).open("a").write("cells/s__w.js")  # a line cut by a kill
+    assert rundir.listed_files(out) == [f.relative_to(out).as_posix() for f in files]
+    rundir.record_files(out, files)  # listed once
+    assert rundir.listed_files(out) == [f.relative_to(out).as_posix() for f in files]
+    rundir.record_files(out, [out / "cells" / "s__w.json"])  # not glued to the cut line
+    assert rundir.listed_files(out)[-1] == "cells/s__w.json"
+
+
 # --------------------------------------------------------------------------- #
 # resume validates every cell file
 # --------------------------------------------------------------------------- #
@@ -324,67 +382,178 @@ def _copy_run(src: Path, dst: Path) -> Path:
     return dst
 
 
-def test_report_of_a_truncated_results_csv_fails(tmp_path: Path, small_run: Path, capsys) -> None:
-    run = _copy_run(small_run, tmp_path / "run")
+def _damaged(capsys, run: Path, tmp_path: Path, file: str) -> str:
+    """Assert that report (with and without --allow-missing) and compare (both ways, with
+    --fail-on-regression) refuse ``run`` with exit 2 naming ``file``; return the message."""
+    good = run.parent / "good"
+    rep = tmp_path / "rep"
+    for argv in (
+        ("report", str(run), "--out", str(rep)),
+        ("report", str(run), "--out", str(rep), "--allow-missing"),
+        ("compare", str(good), str(run), "--fail-on-regression"),
+        ("compare", str(run), str(good), "--fail-on-regression"),
+        ("compare", str(run), str(run)),
+    ):
+        code, _, err = _main(capsys, *argv)
+        assert code == 2, (argv, err)
+        assert err.startswith("dmpbench: error: ") and "Traceback" not in err
+        assert str(run / file) in err or f"{run}: {file}" in err, (argv, err)
+        assert "damaged" in err or "does not exist" in err, err
+    assert not (rep / "index.md").exists()
+    return err
+
+
+@pytest.fixture
+def copies(tmp_path: Path, small_run: Path) -> tuple[Path, Path]:
+    """A valid copy (``good``) and one to damage (``run``) of the small run."""
+    return _copy_run(small_run, tmp_path / "good"), _copy_run(small_run, tmp_path / "run")
+
+
+def test_the_copies_of_the_small_run_are_accepted(copies, tmp_path: Path, capsys) -> None:
+    good, run = copies
+    assert _main(capsys, "compare", str(good), str(run), "--fail-on-regression")[0] == 0
+    assert _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))[0] == 0
+
+
+def test_a_results_csv_cut_mid_number_is_refused(copies, tmp_path: Path, capsys) -> None:
+    """Before: compare read the cut ``4.94096e-06`` as ``4.94`` and exited 0."""
+    _, run = copies
+    text = (run / "results.csv").read_text()
+    lines = text.splitlines(keepends=True)
+    i = next(i for i in range(len(lines) - 1, 0, -1) if len(lines[i].split(",")[3]) > 3)
+    value = lines[i].split(",")[3]
+    start = len("".join(lines[:i])) + lines[i].index("," + value + ",") + 1
+    (run / "results.csv").write_text(text[: start + len(value) // 2])  # a number cut short
+    err = _damaged(capsys, run, tmp_path, "results.csv")
+    assert "cut or edited" in err and repr(value) in err
+
+
+@pytest.mark.parametrize("keep", [0.0, 0.5])
+def test_a_results_csv_with_rows_missing_is_refused(
+    copies, tmp_path: Path, capsys, keep: float
+) -> None:
+    """Before: a header-only results.csv as the old run compared as all rows 'added' (exit 0
+    with --fail-on-regression); half of it was reported with --allow-missing."""
+    _, run = copies
     lines = (run / "results.csv").read_text().splitlines(keepends=True)
-    (run / "results.csv").write_text("".join(lines[: len(lines) // 2]))
-    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
-    assert code == 2 and err.startswith("dmpbench: error: ") and "incomplete" in err
+    (run / "results.csv").write_text("".join(lines[: max(1, int(len(lines) * keep))]))
+    err = _damaged(capsys, run, tmp_path, "results.csv")
     assert "metric rows are in results.csv" in err
-    code, _, err = _main(
-        capsys, "report", str(run), "--out", str(tmp_path / "rep"), "--allow-missing"
+
+
+def test_a_value_edited_in_results_csv_is_refused(copies, tmp_path: Path, capsys) -> None:
+    """Before: report printed the edited value without looking at the cells' checksums."""
+    _, run = copies
+    lines = (run / "results.csv").read_text().splitlines()
+    i, fields = next(
+        (i, ln.split(",")) for i, ln in enumerate(lines[1:], 1) if ln.split(",")[3] != "NaN"
     )
-    assert code == 0, err
-    index = (tmp_path / "rep" / "index.md").read_text()
-    assert "## Missing" in index and "mirroring x dmp_pp" in index
+    was, fields[3] = fields[3], "12345.0"
+    lines[i] = ",".join(fields)
+    (run / "results.csv").write_text("\n".join(lines) + "\n")
+    err = _damaged(capsys, run, tmp_path, "results.csv")
+    assert f"value '12345.0' differs from {was!r}" in err
 
 
-def test_report_lists_missing_trajectories(tmp_path: Path, small_run: Path, capsys) -> None:
-    run = _copy_run(small_run, tmp_path / "run")
-    store.trajectory_path(run, "mirroring", "dmp").unlink()
-    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
-    assert code == 2 and "trajectory file missing" in err
-    assert (
-        _main(capsys, "report", str(run), "--out", str(tmp_path / "r2"), "--allow-missing")[0] == 0
-    )
-    assert "mirroring x dmp: trajectory file missing" in (tmp_path / "r2" / "index.md").read_text()
-
-
-def test_report_of_a_non_number_fails(tmp_path: Path, small_run: Path, capsys) -> None:
-    run = _copy_run(small_run, tmp_path / "run")
+def test_a_non_number_and_a_repeated_row_are_refused(copies, tmp_path: Path, capsys) -> None:
+    _, run = copies
     text = (run / "results.csv").read_text().splitlines()
     fields = text[1].split(",")
     fields[3] = "notanumber"
-    text[1] = ",".join(fields)
-    (run / "results.csv").write_text("\n".join(text) + "\n")
-    code, _, err = _main(capsys, "report", str(run), "--out", str(tmp_path / "rep"))
-    assert code == 2 and "'notanumber' is not a number" in err
+    (run / "results.csv").write_text("\n".join([text[0], ",".join(fields), *text[2:]]) + "\n")
+    assert "'notanumber'" in _damaged(capsys, run, tmp_path, "results.csv")
+    (run / "results.csv").write_text("\n".join([*text, text[1]]) + "\n")
+    assert "repeated or added rows" in _damaged(capsys, run, tmp_path, "results.csv")
+
+
+@pytest.mark.parametrize("how", ["missing", "garbage", "list"])
+def test_a_missing_or_unreadable_meta_json_is_refused(
+    copies, tmp_path: Path, capsys, how: str
+) -> None:
+    """Before: compare did not read meta.json at all and exited 0."""
+    _, run = copies
+    meta = run / "meta.json"
+    if how == "missing":
+        meta.unlink()
+    else:
+        meta.write_text("{not json" if how == "garbage" else "[]")
+    _damaged(capsys, run, tmp_path, "meta.json")
+
+
+def test_a_missing_trajectory_is_refused(copies, tmp_path: Path, capsys) -> None:
+    _, run = copies
+    store.trajectory_path(run, "mirroring", "dmp").unlink()
+    err = _damaged(capsys, run, tmp_path, "trajectories/mirroring/dmp.csv")
+    assert "is missing" in err
+
+
+@pytest.mark.parametrize(
+    ("field", "edit"),
+    [
+        ("n_states", lambda rec: rec.update(n_states=rec["n_states"] + 1)),
+        ("params.n_kernels", lambda rec: rec["params"].update(n_kernels=7)),
+        ("status", lambda rec: rec.update(status="not_applicable")),
+        ("note", lambda rec: rec.update(note="edited")),
+    ],
+)
+def test_an_edited_cell_record_is_refused_everywhere(
+    copies, tmp_path: Path, capsys, field: str, edit
+) -> None:
+    """Before: ``--resume`` kept the edited record and copied it into meta.json; report and
+    compare read it."""
+    _, run = copies
+    key = "mirroring__dmp_pp"
+    path = run / "cells" / f"{key}.json"
+    rec = json.loads(path.read_text())
+    truth = json.loads(path.read_text())
+    edit(rec)
+    path.write_text(json.dumps(rec, indent=1))
+    err = _damaged(capsys, run, tmp_path, f"cells/{key}.json")
+    assert "a field of the record was edited" in err
+    # --resume does not keep it: recomputed, named, and meta.json holds what was computed
+    from dmpbench.metrics.registry import evaluate
+
+    run_sweep(SCENARIOS, ["dmp", "dmp_pp"], run, resume=True, evaluate=evaluate, progress=False)
+    err = capsys.readouterr().err
+    assert f"cell {key} is invalid (cells/{key}.json does not match its checksum" in err
+    cell = json.loads((run / "meta.json").read_text())["cells"][key]
+    assert cell["n_states"] == truth["n_states"] and cell["params"] == truth["params"]
+    assert cell["status"] == truth["status"] and cell["note"] == truth["note"]
+    assert _main(capsys, "report", str(run), "--out", str(tmp_path / "rep2"))[0] == 0
+
+
+def test_an_edited_meta_json_cell_is_refused(copies, tmp_path: Path, capsys) -> None:
+    _, run = copies
+    meta = json.loads((run / "meta.json").read_text())
+    meta["cells"]["mirroring__dmp"]["status"] = "failed"
+    (run / "meta.json").write_text(json.dumps(meta))
+    err = _damaged(capsys, run, tmp_path, "meta.json")
+    assert "status is 'failed', but cells/mirroring__dmp.json records 'ok'" in err
 
 
 # --------------------------------------------------------------------------- #
 # compare's gate
 # --------------------------------------------------------------------------- #
 def test_compare_gate_fails_on_removed_cells(tmp_path: Path, small_run: Path, capsys) -> None:
-    new = _copy_run(small_run, tmp_path / "new")
-    header = (new / "results.csv").read_text().splitlines()[0]
-    (new / "results.csv").write_text(header + "\n")
-    code, _, err = _main(capsys, "compare", str(small_run), str(new), "--fail-on-regression")
-    assert code == 1 and "missing from the new one" in err
-    assert (
-        _main(
-            capsys, "compare", str(small_run), str(new), "--fail-on-regression", "--allow-removed"
-        )[0]
-        == 0
+    from tests._run_dirs import write_run
+
+    rows = store.read_results(small_run)
+    fewer = write_run(
+        tmp_path / "fewer", [tuple(r) for r in rows[rows.variant == "dmp"].itertuples(index=False)]
     )
+    code, _, err = _main(capsys, "compare", str(small_run), str(fewer), "--fail-on-regression")
+    assert code == 1 and "missing from the new one" in err
+    argv = ("compare", str(small_run), str(fewer), "--fail-on-regression", "--allow-removed")
+    assert _main(capsys, *argv)[0] == 0
     assert _main(capsys, "compare", str(small_run), str(small_run), "--fail-on-regression")[0] == 0
 
 
-def test_compare_refuses_duplicate_rows(tmp_path: Path, small_run: Path, capsys) -> None:
-    new = _copy_run(small_run, tmp_path / "new")
-    lines = (new / "results.csv").read_text().splitlines()
-    (new / "results.csv").write_text("\n".join([*lines, lines[1]]) + "\n")
-    code, _, err = _main(capsys, "compare", str(small_run), str(new), "--fail-on-regression")
-    assert code == 2 and "repeat a (scenario, variant, metric)" in err
+def test_compare_gate_fails_when_there_is_nothing_to_compare(tmp_path: Path, capsys) -> None:
+    from tests._run_dirs import write_run
+
+    a, b = write_run(tmp_path / "a", []), write_run(tmp_path / "b", [])
+    code, _, err = _main(capsys, "compare", str(a), str(b), "--fail-on-regression")
+    assert code == 1 and "no rows to compare" in err
 
 
 # --------------------------------------------------------------------------- #
