@@ -90,7 +90,7 @@ def _canonical(value: Any) -> str:
 def _read_meta(run: Path) -> dict[str, Any]:
     path = run / st.META_FILE
     if not path.is_file():
-        raise FileNotFoundError(f"{run} is not a run directory: {path} does not exist")
+        raise FileNotFoundError(f"{path} not found: {run} is not a run directory")
     try:
         meta = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
@@ -189,6 +189,9 @@ def check_run(run_dir: str | Path) -> CheckedRun:
         the cells' rows (cut, edited, reordered, rows missing or added).
     """
     run = Path(run_dir)
+    path = run / st.RESULTS_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: {run} is not a run directory")
     meta = _read_meta(run)
     entries, _ = history.read_history(meta)
     last = history.unfinished(entries)
@@ -215,9 +218,6 @@ def check_run(run_dir: str | Path) -> CheckedRun:
             raise DamagedRunError(run / st.META_FILE, differs)
         records[key] = record
         cell_rows[key] = _csv_rows((run / st.CELLS_DIR / f"{key}.csv").read_text())[1:]
-    path = run / st.RESULTS_FILE
-    if not path.is_file():
-        raise FileNotFoundError(f"{run} is not a run directory: {path} does not exist")
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:

@@ -398,7 +398,7 @@ def _damaged(capsys, run: Path, tmp_path: Path, file: str) -> str:
         assert code == 2, (argv, err)
         assert err.startswith("dmpbench: error: ") and "Traceback" not in err
         assert str(run / file) in err or f"{run}: {file}" in err, (argv, err)
-        assert "damaged" in err or "does not exist" in err, err
+        assert "damaged" in err or "not found" in err, err
     assert not (rep / "index.md").exists()
     return err
 
