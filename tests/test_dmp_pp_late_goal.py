@@ -318,3 +318,39 @@ def test_compiled_task_norms_equal_numpy(kind: str) -> None:
     peak = np.linalg.norm(A @ Ks.T, axis=1).max()
     assert _peak_rows(A, KsT, identity) == pytest.approx(peak, rel=1e-12)
     assert _peak_rows(A[:0], KsT, identity) == 0.0
+
+
+#: Largest distance (m) the churn test lets the motion leave the bounding box of its start,
+#: goals and via-points (docs/method.md §5.13, "Long executions under churn").
+CHURN_MARGIN = 0.25
+
+
+def test_long_execution_under_goal_and_via_point_churn_stays_near_its_targets() -> None:
+    """10^5 cycles of one 400 s execution; goal and via-point groups churned within 1.5 m.
+
+    Every goal move re-times the remainder (about 2000 times here).  Before the re-timing's
+    prior was the un-adapted one, it inherited the adapted weights, so every goal and
+    via-point ever set stayed in the reference after its removal: measured 48 m
+    (one-point groups) with this churn.
+    """
+    rng = np.random.default_rng(3)
+    v = DMPPlusPlus().fit(demos.load("vp"))
+    start = np.zeros(2)
+    v.start(start, [0.5, 0.5], 400.0)
+    targets = [start]
+    y_min, y_max = np.full(2, np.inf), np.full(2, -np.inf)
+    for _ in range(100_000):
+        if rng.random() < 0.02:
+            goal = rng.uniform(-0.5, 1.0, 2)
+            v.set_goal(goal)
+            targets.append(goal)
+        if rng.random() < 0.02:
+            points = rng.uniform(-0.5, 1.0, (int(rng.integers(1, 4)), 2))
+            v.set_via_points("ab"[int(rng.integers(2))], points)
+            targets.extend(points)
+        y = v.step(DT).y
+        y_min, y_max = np.minimum(y_min, y), np.maximum(y_max, y)
+    hull = np.array(targets)
+    assert v._retimed
+    assert np.all(y_min >= hull.min(axis=0) - CHURN_MARGIN), (y_min, hull.min(axis=0))
+    assert np.all(y_max <= hull.max(axis=0) + CHURN_MARGIN), (y_max, hull.max(axis=0))

@@ -643,8 +643,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _retime_remainder(self, gw: FloatArray) -> None:
         """Re-time the rest of the motion towards the goal ``gw`` (docs/method.md §5.13).
 
-        The current reference on ``[s, 1]`` becomes the prior reference ``W_r`` of
-        a new execution over the whole phase (:func:`.late_goal.plan_remainder`), with
+        The prior reference (``W_0``, or the previous remainder's prior) on ``[s, 1]``
+        becomes the prior ``W_r`` of a new execution over the whole phase
+        (:func:`.late_goal.plan_remainder`), with
         ``P = P_0``; the init batch pins the current state at ``s = 0`` and the
         new goal at ``s = 1``, and the via-points not yet passed are re-added at
         their phases mapped onto the new execution.  Its duration is the time
@@ -659,9 +660,12 @@ class DMPPlusPlus(PhaseReferenceVariant):
         vw, aw = self._dy @ self._KsinvT, acc @ self._KsinvT
         stretch = 1.0 / (1.0 - s_now) if s_now < 1.0 else None
         groups = {name: g.future(s_now, stretch, self.basis_) for name, g in self._groups.items()}
+        # The un-adapted prior's remainder, not the adapted W's: the adapted weights carry
+        # the goals and via-points of the past, which would outlive their removal and
+        # accumulate over repeated re-timings (docs/method.md §5.13, "Long executions").
         W_r, W, P, T = plan_remainder(
             self.basis_,
-            self.W,
+            self._W_prior,
             self.P0_,
             s_now,
             self._grid,

@@ -11,8 +11,9 @@ tends to 0 and the goal is no longer followed at all.
 The ``"retime"`` policy of :class:`~dmpbench.variants.dmp_pp.DMPPlusPlus`
 predicts both effects before applying the update (:func:`paper_update_effect`)
 and, when the update would leave the goal moves undelivered or jolt the acceleration,
-re-times the rest of the motion instead: the part of the current reference
-not yet executed, ``s in [s_now, 1]``, becomes the prior reference of a new
+re-times the rest of the motion instead: the part of the prior reference
+(the demonstration's, not the adapted one) not yet executed, ``s in [s_now, 1]``,
+becomes the prior reference of a new
 execution over the whole phase ``[0, 1]`` (:func:`remainder_weights`), which
 starts from the current state and ends at the new goal, with a duration long
 enough to keep its peak acceleration within the demonstrated one
@@ -307,7 +308,9 @@ def plan_remainder(
     Parameters
     ----------
     basis, W, P0 : GaussianBasis, numpy.ndarray, numpy.ndarray
-        Kernels, current weights and the prior ``P_0``.
+        Kernels, the prior weights of the current execution (``W_0``, or the
+        previous remainder's ``W_r``: not the adapted weights, whose past goals and
+        via-points must not outlive their removal) and the prior ``P_0``.
     s_now : float
         Current phase (clamped to [0, 1]).
     grid : numpy.ndarray
