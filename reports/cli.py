@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 
 from ..registry import Registry
@@ -127,9 +127,15 @@ def _compile_args(p: argparse.ArgumentParser) -> None:
 def _compile(args: argparse.Namespace) -> int:
     import time
 
-    from ..scenarios.compile import compile_variants
+    from ..variants.jit import repair_active_cache
 
     t0 = time.perf_counter()
+    repaired = repair_active_cache()  # before any compiled code is loaded
+    if repaired is not None:
+        for damage in repaired.damaged:
+            print(f"  removed a damaged cache file: {damage}")
+    from ..scenarios.compile import compile_variants
+
     for scenario, name, seconds in compile_variants():
         print(f"  {scenario} x {name}: {seconds:.1f} s")
     from ..metrics.similarity import dtw, frechet  # the metrics' compiled recursions
@@ -189,8 +195,17 @@ for _cmd in BUILTIN_COMMANDS:
 # --------------------------------------------------------------------------- #
 # entry point
 # --------------------------------------------------------------------------- #
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered subcommand."""
+def build_parser(with_arguments: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand.
+
+    Parameters
+    ----------
+    with_arguments : collection of str, optional
+        The subcommands whose own arguments are added (default: all).  :func:`main` adds
+        only those of the subcommand typed, so that ``dmpbench --help`` imports no
+        command module (``compare``'s arguments import the metrics, the scenarios and
+        through them compiled code).
+    """
     parser = argparse.ArgumentParser(
         prog="dmpbench",
         description="Benchmark DMP variants on generalization scenarios (DMP++ paper grid).",
@@ -198,14 +213,23 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for cmd in commands():
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
-        cmd.add_arguments(p)
+        if with_arguments is None or cmd.name in with_arguments:
+            cmd.add_arguments(p)
         p.set_defaults(_run=cmd.run)
     return parser
 
 
+def _typed_command(argv: Sequence[str]) -> list[str]:
+    """The subcommand named in ``argv`` (its first word not starting with ``-``), if any."""
+    names = {cmd.name for cmd in commands()}
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return [first] if first in names else []
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``dmpbench`` with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
-    parser = build_parser()
+    typed = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(with_arguments=_typed_command(typed))
     args = parser.parse_args(argv)
     # the command as typed, for the run history of `dmpbench run` (meta.json)
     args._argv = ["dmpbench", *(sys.argv[1:] if argv is None else argv)]

@@ -5,7 +5,9 @@ time it runs on a machine and cached on disk (a directory named by the sources'
 hash); every later process loads it from there.  :func:`compile_variants` runs one short cell of
 every built-in variant on the paper's and the pose suite's scenarios, so that
 this happens once, at installation (``make install``), and not inside the
-first sweep or test (docs/performance.md §2).
+first sweep or test (docs/performance.md §2).  ``dmpbench compile`` first removes the
+cache's damaged files (:func:`dmpbench.variants.jit.repair_active_cache`, before any
+compiled code is loaded), so that it always leaves a cache that verifies.
 """
 
 from __future__ import annotations

@@ -7,10 +7,13 @@ starts (docs/performance.md):
 
 * ``cache=True``: the machine code is written to disk on the first call and
   loaded from there by later processes, parallel sweep workers included.  The
-  cache directory (:func:`cache_dir`) is named by a hash of this package's
-  sources, because numba checks only the time stamp of the file that defines a
-  function, not of the files defining the functions it calls: after an edit of
-  ``kernels.py`` the cycles of other modules would otherwise load stale code;
+  cache directory (:func:`cache_dir`) is named by a hash of the sources of the
+  compiled functions (:func:`key_sources`), because numba checks only the time
+  stamp of the file that defines a function, not of the files defining the
+  functions it calls: after an edit of ``kernels.py`` the cycles of other modules
+  would otherwise load stale code.  The cache is numba's, sealed
+  (:mod:`dmpbench.variants.jit_cache`): every file is verified against its SHA-256
+  before it is loaded, and an entry that fails is recompiled, never run;
 * ``fastmath=False``: no sum is reassociated and no multiply-add fused, so a
   compiled function gives the same bits on every CPU (the loops that must be fast
   are written as row updates, which vectorise without reassociation);
@@ -33,6 +36,8 @@ from typing import Any, TypeVar
 
 import numba
 
+from .jit_cache import CacheReport, repair_cache, sealed_njit
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: The options every compiled function of the package shares.
@@ -49,11 +54,24 @@ JIT_OPTIONS: dict[str, Any] = {
 COMPILED: list[Any] = []
 
 
+#: The modules outside ``variants/`` whose functions :func:`jit` compiles, relative to the
+#: ``dmpbench`` package (their sources are part of the cache key, :func:`key_sources`).
+COMPILED_ELSEWHERE: tuple[str, ...] = ("metrics/similarity.py",)
+
+
+def key_sources() -> list[Path]:
+    """The files the cache directory's name hashes: ``variants/*.py`` and
+    :data:`COMPILED_ELSEWHERE` (every module defining or calling a compiled function)."""
+    here = Path(__file__).parent
+    return sorted(here.glob("*.py")) + [here.parent / name for name in COMPILED_ELSEWHERE]
+
+
 def sources_hash() -> str:
-    """A hash of the sources of this package's compiled functions (its ``*.py``) and of numba."""
+    """A hash of :func:`key_sources` (names and contents) and of numba's version."""
     h = hashlib.sha256(numba.__version__.encode())
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(path.name.encode())
+    root = Path(__file__).parent.parent
+    for path in key_sources():
+        h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
@@ -90,18 +108,31 @@ _HASH = sources_hash()
 _CACHE_DIR = cache_dir()
 
 
+def active_cache_dir() -> str | None:
+    """The cache directory this process's compiled functions use (:func:`cache_dir` at import)."""
+    return _CACHE_DIR
+
+
 def jit(func: F) -> F:
-    """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`."""
+    """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`.
+
+    The cache is sealed (:func:`dmpbench.variants.jit_cache.sealed_njit`): machine code
+    is loaded only after its file verifies, else recompiled.
+    """
+    compiled: F
     if _CACHE_DIR is None:
-        compiled: F = numba.njit(**{**JIT_OPTIONS, "cache": False})(func)
-        COMPILED.append(compiled)
-        return compiled
-    config: Any = numba.config  # its settings are set at run time (no static attributes)
-    previous = config.CACHE_DIR
-    config.CACHE_DIR = _CACHE_DIR  # read when numba sets up the function's cache
-    try:
-        compiled = numba.njit(**JIT_OPTIONS)(func)
-    finally:
-        config.CACHE_DIR = previous
+        compiled = numba.njit(**{**JIT_OPTIONS, "cache": False})(func)
+    else:
+        compiled = sealed_njit(func, _CACHE_DIR, JIT_OPTIONS)
     COMPILED.append(compiled)
     return compiled
+
+
+def repair_active_cache() -> CacheReport | None:
+    """Remove the damaged files of :func:`active_cache_dir` (None when nothing is cached).
+
+    Every ``.nbi``/``.nbc`` file is verified (:func:`dmpbench.variants.jit_cache.repair_cache`)
+    and those that fail are removed, so their functions are compiled anew when next called.
+    Call it before any compiled function of the process runs (``dmpbench compile`` does).
+    """
+    return None if _CACHE_DIR is None else repair_cache(_CACHE_DIR)
