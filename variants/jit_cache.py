@@ -34,6 +34,7 @@ import io
 import itertools
 import os
 import pickle
+import threading
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -131,19 +132,35 @@ def _read_sealed(path: str) -> bytes:
         return unseal(f.read(), path)
 
 
+_HELD: dict[str, int] = {}  # lock files this process holds, with their nesting depth
+_HELD_GUARD = threading.RLock()
+
+
 @contextlib.contextmanager
 def _locked(directory: str) -> Iterator[None]:
-    """Hold the exclusive lock of the cache directory ``directory``."""
+    """Hold the exclusive lock of the cache directory ``directory`` (re-entrant within a
+    process: ``flock`` would block on a second open of the same file by its holder)."""
     if fcntl is None:  # pragma: no cover
         yield
         return
-    os.makedirs(directory, exist_ok=True)
-    with open(os.path.join(directory, LOCK_NAME), "a+b") as f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
+    path = os.path.join(directory, LOCK_NAME)
+    with _HELD_GUARD:
+        if _HELD.get(path):
+            _HELD[path] += 1
+            try:
+                yield
+            finally:
+                _HELD[path] -= 1
+            return
+        os.makedirs(directory, exist_ok=True)
+        with open(path, "a+b") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            _HELD[path] = 1
+            try:
+                yield
+            finally:
+                _HELD.pop(path, None)
+                fcntl.flock(f, fcntl.LOCK_UN)
 
 
 class SealedCacheFile(IndexDataCacheFile):  # type: ignore[misc]
@@ -194,15 +211,16 @@ class SealedCacheFile(IndexDataCacheFile):  # type: ignore[misc]
             payload = _read_sealed(path)
         except DamagedCacheFile as exc:
             raise self._damaged(exc.path, exc.reason) from None
+        f = io.BytesIO(payload)
         try:
-            key, data = pickle.loads(payload)
+            return pickle.load(f), pickle.load(f)  # the key, then the entry
         except Exception as exc:
             raise self._damaged(path, f"does not unpickle ({exc!r})") from None
-        return key, data
 
-    def _save_data(self, name: str, data: Any) -> None:
+    def _save_data(self, name: str, data: tuple[Any, Any]) -> None:
+        key, entry = data
         with self._open_for_write(self._data_path(name)) as f:
-            f.write(seal(self._dump(data)))
+            f.write(seal(self._dump(key) + self._dump(entry)))
 
     # ---- entries -------------------------------------------------------------
     def load(self, key: Any) -> Any:
@@ -329,8 +347,9 @@ def _verify_index(path: Path) -> dict[str, Any]:
 def verify_cache(directory: str | os.PathLike[str]) -> CacheReport:
     """Verify every ``.nbi`` and ``.nbc`` file under ``directory`` (a cache directory).
 
-    A file verifies when its seal holds and it unpickles; a data file named by an index
-    must hold that index's key for it.  A directory that does not exist verifies empty.
+    A file verifies when its seal holds and its index (the index file's table, the
+    data file's key) unpickles; a data file named by an index must hold that index's
+    key for it.  A directory that does not exist verifies empty.
     """
     root = Path(directory)
     damaged: list[DamagedCacheFile] = []
@@ -345,7 +364,8 @@ def verify_cache(directory: str | os.PathLike[str]) -> CacheReport:
     for data in sorted(root.rglob("*.nbc")):
         checked += 1
         try:
-            key, _ = pickle.loads(_read_sealed(str(data)))
+            # the key only: unpickling the entry could import (and run) the modules it names
+            key = pickle.load(io.BytesIO(_read_sealed(str(data))))
         except DamagedCacheFile as exc:
             damaged.append(exc)
             continue
