@@ -343,6 +343,7 @@ def test_random_damage_is_always_recompiled_never_run(
     assert [sum(f.stats.cache_hits.values()) for f in reloaded] == [1, 1, 1]
     assert jit_cache.DISCARDED == []
     rng = random.Random(20261217)
+    kinds = set()
     for round_ in range(20):
         cache = tmp_path / f"round{round_}"
         shutil.copytree(clean_cache, cache)
@@ -355,6 +356,7 @@ def test_random_damage_is_always_recompiled_never_run(
         else:
             blob = blob[: rng.randrange(len(blob))]
             how = f"cut to {len(blob)} bytes"
+        kinds.add((victim.suffix, how.split()[0]))
         victim.write_bytes(bytes(blob))
         monkeypatch.setattr(jit_cache, "DISCARDED", [])
         with warnings.catch_warnings(record=True) as caught:
@@ -369,6 +371,8 @@ def test_random_damage_is_always_recompiled_never_run(
         assert len([w for w in caught if w.category is CompiledCacheWarning]) == 1
         assert verify_cache(cache).damaged == (), (victim.name, how)
         shutil.rmtree(cache)
+    # the seed reaches index and data files, flipped and cut
+    assert kinds == {(".nbi", "bit"), (".nbi", "cut"), (".nbc", "bit"), (".nbc", "cut")}
 
 
 def test_repair_removes_exactly_the_damaged_files(
