@@ -75,9 +75,11 @@ bench: $(STAMP) ## wall-clock times of tests/benchmarks (pytest-benchmark; repor
 # The instruction gate (dmpbench bench, docs/benchmarks.md): instructions per call of every
 # benchmark under valgrind's callgrind, against tests/benchmarks/instructions.json; fails at
 # +5 %, lists every change of 1 % or more ([tool.dmpbench.bench] in pyproject.toml).
+# BENCH_FLAGS=--no-warm skips the native pass when numba's cache already holds the haswell
+# code (.ci/run: `make install` compiled it).
 bench-gate: $(STAMP) ## instruction counts of tests/benchmarks vs the committed baseline (fails at +5 %)
 	mkdir -p .benchmarks
-	$(BIN)/dmpbench bench gate --out .benchmarks/instructions.json
+	$(BIN)/dmpbench bench gate --out .benchmarks/instructions.json $(BENCH_FLAGS)
 
 bench-baseline: $(STAMP) ## re-count tests/benchmarks/instructions.json (commit the code first)
 	$(BIN)/dmpbench bench baseline

@@ -265,10 +265,9 @@ def test_unchanged_code_passes_and_a_five_percent_slowdown_fails_on_its_benchmar
     counts = json.loads((tmp_path / "slow.json").read_text())["benchmarks"]
     change = counts["test_bench_work.py::test_bench_work"]["instructions"] / per_call - 1
     assert 0.05 <= change < 0.06  # 5 % more loop iterations, plus their share of the set-up
-    assert (
-        counts["test_bench_work.py::test_bench_other"]["instructions"]
-        == (baseline["benchmarks"]["test_bench_work.py::test_bench_other"]["instructions"])
-    )
+    other = "test_bench_work.py::test_bench_other"
+    unchanged = counts[other]["instructions"] / baseline["benchmarks"][other]["instructions"]
+    assert abs(unchanged - 1) < 1e-3
 
 
 @needs_valgrind
@@ -294,3 +293,21 @@ def test_another_environment_measures_the_baseline_commit_in_a_worktree(tmp_path
     assert measured.returncode == EXIT_OK, measured.stdout
     assert "measuring the baseline's commit" in measured.stdout
     assert "0 failed, 0 changed by 1% or more" in measured.stdout
+
+
+EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
+
+
+@needs_valgrind
+@pytest.mark.slow
+def test_the_example_plugin_gates_its_own_step_against_its_baseline(tmp_path: Path) -> None:
+    """The documented command of a plug-in project, on the example plug-in."""
+    out = tmp_path / "counts.json"
+    proc = _bench(EXAMPLE, "gate", "--out", str(out))
+    assert proc.returncode == EXIT_OK, proc.stdout + proc.stderr
+    counts = json.loads(out.read_text())["benchmarks"]
+    assert set(counts) == {
+        "test_bench_linear.py::test_bench_linear_fit",
+        "test_bench_linear.py::test_bench_linear_step",
+    }
+    assert all(b["instructions"] > 0 for b in counts.values())

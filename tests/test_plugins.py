@@ -363,7 +363,7 @@ def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120,
     )  # fmt: skip
     assert own.returncode == 0, own.stdout + own.stderr
-    assert "2 passed" in own.stdout
+    assert "4 passed" in own.stdout  # conformance, behaviour, and its fit/step benchmarks
 
     listed = cli("list", "variants")
     assert listed.returncode == 0, listed.stderr

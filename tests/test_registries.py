@@ -320,7 +320,7 @@ def test_plugin_metrics_declare_or_get_the_default(site: Path) -> None:
 def test_the_command_line_lists_every_command_in_one_place() -> None:
     from dmpbench.reports import cli
 
-    names = ["run", "list", "report", "reproduce", "check", "compare", "compile"]
+    names = ["run", "list", "report", "reproduce", "check", "compare", "compile", "bench"]
     assert [c.name for c in cli.BUILTIN_COMMANDS] == names
     assert [c.name for c in cli.commands()][: len(names)] == names
     parser_commands = cli.build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]

@@ -13,6 +13,7 @@ from dmpbench.reports.report import compare_results
 from dmpbench.scenarios import provenance
 from dmpbench.scenarios import scenario as sc
 from dmpbench.scenarios.cell import run_cell
+from dmpbench.scenarios.rundir import record_files
 from dmpbench.scenarios.scenario import CellResult
 from dmpbench.scenarios.store import read_trajectory, trajectory_columns, write_trajectory
 from dmpbench.scenarios.sweep import run_sweep
@@ -222,7 +223,9 @@ def test_resume_after_interruption_loses_nothing(tmp_path):
     assert finished == sorted(
         ["close_endpoints__dmp", "close_endpoints__dmp_pp", "goal_at_start__dmp"]
     )
-    (out / "cells" / ".mirroring__dmp.csv.123.tmp").write_text("partial")  # a torn write
+    # a torn write of a cell's file: the sweep lists a file in its manifest before writing it
+    record_files(out, [out / "cells" / "mirroring__dmp.csv"])
+    (out / "cells" / ".mirroring__dmp.csv.123.tmp").write_text("partial")
     mtimes = {p.name: p.stat().st_mtime_ns for p in (out / "cells").glob("*.csv")}
 
     evaluate, seen = _counting()
@@ -302,15 +305,17 @@ def test_resume_refuses_another_dmpbench_version(tmp_path, monkeypatch):
         _sweep_metrics(tmp_path, ["goal_error"], resume=True)
 
 
-def test_resume_refuses_records_without_run_settings(tmp_path):
+def test_resume_recomputes_records_without_run_settings(tmp_path):
     _sweep_metrics(tmp_path, ["goal_error"])
     path = tmp_path / "cells" / "mirroring__dmp.json"
     rec = json.loads(path.read_text())
     del rec["metrics"], rec["package_version"]  # written before these were stored,
     rec["fingerprint"] = "0123456789abcdef"  # with a hash that did not cover them
     path.write_text(json.dumps(rec))
-    with pytest.raises(ValueError, match="did not record its metric list"):
-        _sweep_metrics(tmp_path, ["goal_error"], resume=True)
+    # the record no longer matches its checksum: recomputed, never trusted
+    _sweep_metrics(tmp_path, ["goal_error"], resume=True)
+    again = json.loads(path.read_text())
+    assert again["metrics"] == ["goal_error"] and again["package_version"]
 
 
 def test_metric_names_need_an_evaluator(tmp_path):

@@ -40,6 +40,7 @@ PACKAGE_DIRS = {
     "dmpbench/scenarios": "scenarios",
     "dmpbench/metrics": "metrics",
     "dmpbench/reports": "reports",
+    "dmpbench/bench": "dmpbench/bench",
 }
 DEMOS = "scenarios/data/paper_demos"
 

@@ -67,6 +67,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="record even with uncommitted changes (the commit then does not hold the code)",
     )
     for q in (c, g, b):
+        q.add_argument(
+            "--no-warm",
+            action="store_true",
+            help="skip the native pass that fills numba's cache first (when it is warm)",
+        )
         q.add_argument("pytest_args", nargs="*", help="more pytest arguments (after --)")
 
 
@@ -105,8 +110,8 @@ def _write(path: Path, data: dict[str, Any]) -> None:
     path.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
 
 
-def _counted(cfg: BenchConfig, extra: list[str]) -> dict[str, Any]:
-    counts = count(cfg, extra_pytest=extra)
+def _counted(cfg: BenchConfig, extra: list[str], warm: bool = True) -> dict[str, Any]:
+    counts = count(cfg, extra_pytest=extra, warm=warm)
     counts["commit"], counts["dirty"] = head_commit(cfg.root)
     return counts
 
@@ -126,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         cfg = _settings(args)
         extra = list(args.pytest_args)
         if args.bench_command == "count":
-            counts = _counted(cfg, extra)
+            counts = _counted(cfg, extra, not args.no_warm)
             _print_counts(counts)
             if args.out:
                 _write(args.out, counts)
@@ -146,7 +151,7 @@ def _baseline(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> i
             "uncommitted changes: commit first, so that the baseline's commit holds the "
             "code it counted (or --allow-dirty)"
         )
-    counts = _counted(cfg, extra)
+    counts = _counted(cfg, extra, not args.no_warm)
     out = args.out or cfg.baseline_path
     _write(out, counts)
     _print_counts(counts)
@@ -159,7 +164,7 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
     if not base_path.is_file():
         raise BenchError(f"no baseline at {base_path}: make one with `dmpbench bench baseline`")
     baseline = read_counts(base_path)
-    now = read_counts(args.counts) if args.counts else _counted(cfg, extra)
+    now = read_counts(args.counts) if args.counts else _counted(cfg, extra, not args.no_warm)
     if args.out:
         _write(args.out, now)
     diffs = environment.differences(baseline["environment"], now["environment"])

@@ -102,6 +102,7 @@ def count(
     *,
     extra_pytest: Sequence[str] = (),
     keep: Path | None = None,
+    warm: bool = True,
 ) -> dict[str, Any]:
     """Count the benchmarks of ``cfg`` (run in ``target``); the counts file's content.
 
@@ -115,6 +116,9 @@ def count(
         More pytest arguments (e.g. ``-k dmp``).
     keep : pathlib.Path, optional
         A directory to keep callgrind's dump files in (default: a temporary one, removed).
+    warm : bool
+        Run the native pass first (default).  Without it, whatever numba has not cached
+        yet compiles under valgrind: slow, though never counted.
 
     Raises
     ------
@@ -132,12 +136,14 @@ def count(
     work = Path(tempfile.mkdtemp(prefix="dmpbench-bench-")) if keep is None else keep
     work.mkdir(parents=True, exist_ok=True)
     try:
-        native = _run(
-            _pytest(cfg, target, work / "native.json", True, extra_pytest),
-            env,
-            target.cwd,
-            "the native run of the benchmarks",
-        )
+        native = 0.0
+        if warm:
+            native = _run(
+                _pytest(cfg, target, work / "native.json", True, extra_pytest),
+                env,
+                target.cwd,
+                "the native run of the benchmarks",
+            )
         cmd = [valgrind, *VALGRIND_ARGS, f"--callgrind-out-file={work}/callgrind.out.%p"]
         counted = _run(
             cmd + _pytest(cfg, target, work / "records.json", False, extra_pytest),
