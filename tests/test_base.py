@@ -53,6 +53,71 @@ def test_demo_arrays_are_read_only(demo_1d: Demo) -> None:
         demo_1d.y[0, 0] = 1.0
 
 
+@pytest.mark.parametrize("name", ["t", "y", "dy", "ddy"])
+@pytest.mark.parametrize("copy", ["none", "pickle", "deepcopy"])
+def test_demo_arrays_cannot_be_made_writeable_again(demo_1d: Demo, name: str, copy: str) -> None:
+    import copy as copy_module
+    import pickle
+
+    demo = {
+        "none": lambda d: d,
+        "pickle": lambda d: pickle.loads(pickle.dumps(d)),
+        "deepcopy": copy_module.deepcopy,
+    }[copy](demo_1d)
+    arr = getattr(demo, name)
+    # Before: the arrays owned their memory (or viewed a writeable array), so either of
+    # these re-enabled writing into the demo every variant of a process shares.
+    with pytest.raises(ValueError, match="WRITEABLE"):
+        arr.setflags(write=True)
+    with pytest.raises(ValueError, match=r"WRITEABLE|read-only"):
+        base = arr.base
+        base.setflags(write=True)
+    np.testing.assert_array_equal(arr, getattr(demo_1d, name))
+
+
+@pytest.mark.parametrize("where", ["demo", "y0", "goal", "via-points"])
+def test_complex_inputs_are_errors_not_warnings(demo_vp: Demo, where: str) -> None:
+    import warnings
+
+    # Before: numpy cast them to float with a ComplexWarning, dropping the imaginary part.
+    z = np.array([0.0, 0.0]) + 1e-3j
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="must be real, got complex"):
+            if where == "demo":
+                Demo(demo_vp.t, demo_vp.y + 1e-3j)
+            v = variants.create("dmp_pp").fit(demo_vp)
+            v.start(z if where == "y0" else [0.0, 0.0], z if where == "goal" else [0.9, 0.0], 6.0)
+            v.set_via_points("p", z[None, :] + 0.3)
+
+
+def test_a_variant_cannot_change_the_arrays_it_is_started_with(demo_vp: Demo) -> None:
+    from dmpbench.variants import Changes, State, Variant
+
+    class Scribbler(Variant):
+        name = "test_scribbler"
+        capabilities = frozenset({"online_goal"})
+
+        def _fit(self, demo: Demo) -> None: ...
+
+        def _start(self, y0, goal, duration) -> State:
+            y0 += 1.0
+            goal += 1.0
+            return State(0.0, 0.0, y0, y0 * 0, y0 * 0)
+
+        def _step(self, dt: float, changes: Changes) -> State:
+            if changes.goal is not None:
+                changes.goal += 1.0
+            return self.state
+
+    y0, goal, other = np.zeros(2), np.ones(2), np.full(2, 2.0)
+    v = Scribbler().fit(demo_vp)
+    v.start(y0, goal, 1.0)
+    v.set_goal(other)
+    v.step(0.01)
+    assert (y0.tolist(), goal.tolist(), other.tolist()) == ([0, 0], [1, 1], [2, 2])
+
+
 def test_registry_lists_and_creates_builtin_variants() -> None:
     names = variants.available()
     assert {"dmp", "dmp_pp"} <= set(names)

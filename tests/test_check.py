@@ -182,6 +182,36 @@ class MisreportsParameter(PointAttractor):
         return st
 
 
+class PhaseRunsAway(PointAttractor):
+    """Reports a phase of 5 t / T: past 1 long before the commanded duration."""
+
+    name = "test_phase_runs_away"
+
+    def _state_now(self) -> State:
+        st = super()._state_now()
+        st.s = 5.0 * self._t * self._w / 10.0
+        return st
+
+
+class ReenablesWriting(PointAttractor):
+    """Makes its demo writeable again and shifts the first sample."""
+
+    name = "test_reenables_writing"
+
+    def _fit(self, demo: Demo) -> None:
+        demo.y.setflags(write=True)
+        demo.y[0] += 0.1
+
+
+class WritesThroughBase(PointAttractor):
+    """Writes into the array its demo's view is a view of."""
+
+    name = "test_writes_through_base"
+
+    def _fit(self, demo: Demo) -> None:
+        demo.dy.base[0] += 0.1
+
+
 # --------------------------------------------------------------------------- #
 @pytest.mark.parametrize("name", variants.available())
 def test_every_registered_variant_conforms(name: str) -> None:
@@ -210,6 +240,7 @@ def test_a_crude_but_honest_baseline_passes() -> None:
         (FallsShort, {"behaviour.goal_reached"}),
         (HidesParameter, {"interface.constructor", "behaviour.params_round_trip"}),
         (MisreportsParameter, {"behaviour.params_round_trip"}),
+        (PhaseRunsAway, {"interface.phase_range"}),
     ],
     ids=lambda x: x.__name__ if isinstance(x, type) else "",
 )
@@ -237,7 +268,7 @@ def test_report_formatting_and_raising() -> None:
     for name in check_names():
         assert name in text
     assert "FAIL  behaviour.dt_convergence" in text
-    assert text.splitlines()[-1] == "DOES NOT CONFORM: 17 checks passed, 1 failed, 3 not applicable"
+    assert text.splitlines()[-1] == "DOES NOT CONFORM: 19 checks passed, 1 failed, 3 not applicable"
     good.raise_for_failures()
     with pytest.raises(ConformanceError, match="dt_convergence"):
         bad.raise_for_failures()
@@ -298,3 +329,23 @@ def test_orientation_variants_are_checked_on_the_pose_demo() -> None:
     report = check_variant(PoseAttractor)
     assert report.passed, report.format()
     assert "7 DoFs" in report["interface.fit"].message
+
+
+@pytest.mark.parametrize(
+    ("cls", "array"), [(ReenablesWriting, "Demo.y"), (WritesThroughBase, "Demo.dy")]
+)
+def test_a_variant_writing_into_its_demo_fails_naming_the_array(cls: type, array: str) -> None:
+    report = check_variant(cls)
+    result = report["interface.inputs_read_only"]
+    assert result.status == "fail" and array in result.message, report.format()
+    # fit() refuses it everywhere, not only in the check (nothing runs on a changed demo)
+    demo = synthetic_demo(2)
+    y, dy = demo.y.copy(), demo.dy.copy()
+    with pytest.raises(RuntimeError, match=array.replace(".", r"\.")):
+        cls().fit(demo)
+    assert np.array_equal(demo.y, y) and np.array_equal(demo.dy, dy)
+
+
+def test_a_phase_past_one_before_the_duration_is_named() -> None:
+    message = check_variant(PhaseRunsAway)["interface.phase_range"].message
+    assert "State.s = " in message and "max(1, t/T_f)" in message

@@ -500,3 +500,38 @@ def test_removed_via_points_leave_the_qp():
     v.step(0.01)
     assert mpc._l[r] == -np.inf and mpc._u[r] == np.inf and v.via_point_groups == ()
     assert v.info["solver_failures"] == 0
+
+
+INF = float("inf")
+#: Bounds OSQP cannot take: it clips |bounds| >= 1e30 (its infinity), so each of these is
+#: a lower limit above every value or an upper limit below every value.
+UNSOLVABLE = [(INF, INF), (-INF, -INF), (1e30, 1e31), (-1e31, -1e30), (-INF, -1e30)]
+
+
+@pytest.mark.parametrize("order", ["position", "velocity", "acceleration"])
+@pytest.mark.parametrize("pair", UNSOLVABLE, ids=str)
+@pytest.mark.parametrize("name", ["mpc_dmp_pp", "mpc_classical"])
+def test_limits_osqp_cannot_take_are_our_error_at_construction(name, pair, order, capfd):
+    # Before: velocity/acceleration (inf, inf) or (-inf, -inf) reached OSQP's setup, which
+    # printed its own error and raised a bare OSQPException: 1 at the first step.
+    with pytest.raises(ValueError, match=rf"limits\['{order}'\] has the (lower|upper) limit"):
+        variants.create(name, limits={order: pair})
+    with pytest.raises(ValueError, match=r"the (lower|upper) limit .* admits no value"):
+        KinematicLimits.from_spec({order: pair}, 2)
+    assert capfd.readouterr().err == ""
+
+
+@pytest.mark.parametrize("name", ["mpc_dmp_pp", "mpc_classical"])
+def test_unlimited_and_one_sided_limits_still_solve(name):
+    demo, y0, goal = _short_task()
+    for spec in ({"velocity": (-INF, INF)}, {"acceleration": (-1e29, INF)}):
+        v = variants.create(name, limits=spec).fit(demo)
+        tr = v.rollout(y0, goal, 1.0, 0.01)
+        assert np.linalg.norm(tr.y[-1] - goal) < 1e-2
+
+
+def test_osqp_infinity_is_the_solvers():
+    import osqp
+    from dmpbench.variants.kinematic_limits import OSQP_INFINITY
+
+    assert osqp.constant("OSQP_INFTY") == OSQP_INFINITY

@@ -148,3 +148,72 @@ def test_random_hyper_parameters_round_trip(
     assert rebuilt.get_params() == got
     _assert_identical(v, rebuilt)
     assert all(not isinstance(x, float) or math.isfinite(x) for x in got.values())
+
+
+# --------------------------------------------------------------------------- #
+# integer parameters
+# --------------------------------------------------------------------------- #
+def _integer_parameters(name: str) -> list[str]:
+    import inspect
+
+    cls = variants.get(name)
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    return [p.name for p in params if p.annotation in (int, "int")]
+
+
+INTEGER_PARAMETERS = [(n, p) for n in variants.available() for p in _integer_parameters(n)] + [
+    ("mpc_dmp_pp", p)
+    for p in ("n_kernels", "horizon", "max_via", "max_iter")  # MPC settings
+]
+NOT_INTEGERS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).filter(lambda x: not float(x).is_integer()),
+    st.integers(2, 60).map(str),
+    st.booleans(),
+    st.just(None),
+    st.just(25 + 0j),
+)
+
+
+def test_every_builtin_counts_its_kernels_with_an_integer_parameter() -> None:
+    counts = ("n_kernels", "n_weights_per_dim", "n_bfs")
+    checked = {n for n, p in INTEGER_PARAMETERS if p in counts}
+    assert checked >= {"dmp", "dmp_rot", "dmp_bio_plus", "dmp_pp", "vmp", "mp_dmp", "pydmps_dmp"}
+    assert "mpc_dmp_pp" in checked
+
+
+@pytest.mark.parametrize(("name", "param"), INTEGER_PARAMETERS, ids=lambda x: str(x))
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(value=NOT_INTEGERS)
+def test_integer_parameters_refuse_non_integers_naming_them(name: str, param: str, value) -> None:
+    # Before: n_kernels=2.5 became 2 and "25" became 25, silently (True became 1).
+    with pytest.raises(TypeError, match=rf"'{param}' must be an integer, got "):
+        variants.create(name, **{param: value})
+
+
+@pytest.mark.parametrize("value", [25, 25.0, np.int64(25)], ids=repr)
+def test_integer_parameters_take_integral_numbers(value) -> None:
+    for name in ("dmp", "dmp_pp", "vmp"):
+        v = variants.create(name, n_kernels=value)
+        assert v.n_kernels == 25 and type(v.get_params()["n_kernels"]) is int
+    assert variants.create("mpc_dmp_pp", n_kernels=value).settings.n_kernels == 25
+
+
+def test_the_integer_check_applies_to_plugin_variants_too() -> None:
+    from dmpbench.variants import Changes, Demo, State
+
+    class Counted(Variant):
+        name = "test_counted"
+
+        def __init__(self, count: int = 3, scale: float = 1.0) -> None:
+            super().__init__()
+            self.count, self.scale = count, scale
+
+        def _fit(self, demo: Demo) -> None: ...
+        def _start(self, y0, goal, duration) -> State: ...  # type: ignore[empty-body]
+        def _step(self, dt: float, changes: Changes) -> State: ...  # type: ignore[empty-body]
+
+    with pytest.raises(TypeError, match=r"Counted: parameter 'count' must be an integer"):
+        Counted(count=2.5)
+    with pytest.raises(TypeError, match=r"'count' must be an integer, got True"):
+        Counted(True)
+    assert Counted(4, scale=2).count == 4

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import dmpbench.metrics.registry as mreg
 import dmpbench.scenarios.scenario as sreg
+import numpy as np
 import pytest
 from dmpbench.variants import plugins
 
@@ -447,3 +448,64 @@ def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:
               "--out", str(out), "--jobs", "2", "--quiet")  # fmt: skip
     assert ran.returncode == 0, ran.stderr
     assert "cli_hold" in (out / "results.csv").read_text()
+
+
+# --------------------------------------------------------------------------- #
+# inputs are read-only to variants
+# --------------------------------------------------------------------------- #
+#: A plug-in whose fit writes into its demo (``{write}`` is one in-place form).
+CORRUPTING_VARIANT = """
+import numpy as np
+from dmpbench import variants
+from dmpbench.variants import Changes, Demo, State, Variant
+
+
+class Corrupter(Variant):
+    name = "fileplug_corrupter"
+    label = "Corrupter"
+
+    def _fit(self, demo: Demo) -> None:
+        {write}
+
+    def _start(self, y0, goal, duration) -> State:
+        self._t, self._g = 0.0, goal
+        z = np.zeros_like(y0)
+        return State(0.0, 0.0, y0.copy(), z, z.copy())
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        self._t += dt
+        z = np.zeros_like(self._g)
+        return State(self._t, min(self._t, 1.0), self._g.copy(), z, z.copy())
+
+
+variants.register(Corrupter)
+"""
+
+IN_PLACE_WRITES = {
+    "setflags": "demo.y.setflags(write=True); demo.y[0] += 0.1",
+    "base": "demo.y.base[0] += 0.1",
+}
+
+
+@pytest.mark.parametrize("form", sorted(IN_PLACE_WRITES))
+def test_a_plugin_writing_into_its_demo_changes_no_other_variant(
+    site: Path, tmp_path: Path, form: str
+) -> None:
+    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.variants import check_variant
+
+    path = tmp_path / "corrupter.py"
+    path.write_text(CORRUPTING_VARIANT.format(write=IN_PLACE_WRITES[form]))
+    plugins.load_plugin_file(path)
+    scenario = sreg.get("mirroring")  # its demo is loaded once per process and shared
+    before = run_cell(scenario, "dmp")
+    bad = run_cell(scenario, "fileplug_corrupter")
+    after = run_cell(scenario, "dmp")
+    # Before: the plug-in ran ("ok") and the dmp cell after it moved (amplitude ratio
+    # 0.9989 -> 2.4657 in the sweep); now its fit fails naming the array it wrote.
+    assert bad.status == "failed" and "Demo.y" in bad.note, bad.note
+    assert before.status == after.status == "ok"
+    assert np.array_equal(before.trajectory.y, after.trajectory.y)
+    assert np.array_equal(before.demo.y, scenario.load_demo().y)
+    report = check_variant("fileplug_corrupter")
+    assert "Demo.y" in report["interface.inputs_read_only"].message, report.format()

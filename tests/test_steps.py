@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from dmpbench.variants import Demo
 from dmpbench.variants.kinematic_limits import KinematicLimits
-from dmpbench.variants.validation import euler_step_bound, euler_substeps
+from dmpbench.variants.validation import MAX_SUBSTEPS, euler_step_bound, euler_substeps
 
 from dmpbench import variants
 
@@ -172,3 +172,75 @@ def test_vmp_refuses_a_via_point_at_the_goal_phase(demo_vp: Demo) -> None:
     for _ in range(2000):
         st = v.step(0.004)
     np.testing.assert_allclose(st.y, [0.9, 0.0], atol=1e-3)
+
+
+# --------------------------------------------------------------------------- #
+# the longest step
+# --------------------------------------------------------------------------- #
+def _started(name: str, duration: float = 1.0) -> variants.Variant:
+    from dmpbench.variants.check import synthetic_demo, synthetic_pose_demo
+
+    v = variants.create(name)
+    demo = synthetic_pose_demo() if "orientation" in v.capabilities else synthetic_demo(2)
+    v.fit(demo)
+    v.start(demo.y0, demo.goal, duration)
+    return v
+
+
+@pytest.mark.parametrize("name", variants.available())
+@pytest.mark.parametrize("dt", [1e7, 1e18, 1e200])
+def test_a_step_beyond_the_longest_is_refused(name: str, dt: float) -> None:
+    # Before: dmp_pp step(1e18) returned |y| ~ 1e3-2e16 (the sub-step count overflowed),
+    # dmp_pp_pose a NaN quaternion at 1e200, and step(1e7) ran for over a minute.
+    v = _started(name)
+    before = v.state
+    with pytest.raises(ValueError, match=r"exceeds the longest step .* commanded durations"):
+        v.step(dt)
+    assert v.state is before  # nothing advanced
+
+
+@pytest.mark.parametrize("name", variants.available())
+def test_the_longest_step_is_bounded_in_durations_and_sub_steps(name: str) -> None:
+    import time
+
+    from dmpbench.variants.base import MAX_STEP_DURATIONS
+
+    v = _started(name, duration=1e5)  # long enough that the sub-step bound is the smaller
+    assert 0 < v.max_step <= MAX_STEP_DURATIONS * 1e5
+    h = getattr(v, "_h_max", None)
+    if h is not None and name not in ("mpc_dmp_pp", "mpc_classical"):
+        assert v.max_step <= MAX_SUBSTEPS * h * (1 + 1e-12)
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError):
+        v.step(np.nextafter(v.max_step, np.inf))
+    try:
+        v.step(v.max_step)
+    except ValueError as exc:  # the MPC's plant refuses dt beyond its stable Euler step
+        assert "stable range" in str(exc)
+    assert time.perf_counter() - t0 < 5.0  # was 11 s at dt = 1e6 (DMP++), > 60 s at 1e7
+
+
+@pytest.mark.parametrize("duration", [0.5, 6.0, 1e4])
+def test_dmp_pp_at_its_longest_step_stays_finite(demo_vp: Demo, duration: float) -> None:
+    v = variants.create("dmp_pp").fit(demo_vp)
+    v.start([0.0, 0.0], [0.9, 0.0], duration)
+    st = v.step(v.max_step)
+    assert np.all(np.isfinite(st.y)) and float(np.abs(st.y).max()) < 1.0
+
+
+def test_substep_count_is_bounded_and_never_overflows() -> None:
+    assert euler_substeps(MAX_SUBSTEPS * 0.04, 0.04) == MAX_SUBSTEPS
+    for dt in (1e6, 1e18, 1e300, float("inf")):
+        with pytest.raises(ValueError, match="sub-steps"):
+            euler_substeps(dt, 0.04)
+
+
+@pytest.mark.parametrize("name", ["dmp", "dmp_pp"])
+def test_the_compiled_sub_stepping_refuses_what_the_base_class_refuses(
+    demo_vp: Demo, name: str
+) -> None:
+    # The hook called directly (no Variant.step in front): the compiled count still holds.
+    v = variants.create(name).fit(demo_vp)
+    v.start([0.0, 0.0], [0.9, 0.0], 1e6)
+    with pytest.raises(ValueError, match="MAX_SUBSTEPS"):
+        v._step(1e18, variants.Changes())

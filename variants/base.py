@@ -17,8 +17,10 @@ helpers in :mod:`dmpbench.variants.validation`; both are re-exported here.
 from __future__ import annotations
 
 import inspect
+import math
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar, Self
+from functools import cache
+from typing import Any, ClassVar, Final, Self
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,7 +35,14 @@ from .data import (
     Trajectory,
     finite_differences,
 )
-from .validation import FloatArray, as_finite_array, as_vector, positive_scalar, vector_shape
+from .validation import (
+    FloatArray,
+    as_finite_array,
+    as_vector,
+    integer,
+    positive_scalar,
+    vector_shape,
+)
 
 __all__ = [
     "CAPABILITIES",
@@ -57,6 +66,13 @@ __all__ = [
 CAPABILITIES: frozenset[str] = frozenset(
     {"online_goal", "via_points", "reverse", "orientation", "kinematic_limits"}
 )
+
+#: The longest step :meth:`Variant.step` takes, in commanded durations of the execution
+#: (docs/plugins.md §2.1); a variant may bound it further (:meth:`Variant._step_limit`).
+MAX_STEP_DURATIONS: Final = 10.0
+
+#: The arrays of a :class:`Demo` that :meth:`Variant.fit` hands to the variant as its own copies.
+_DEMO_ARRAYS: Final = ("t", "y", "dy", "ddy")
 
 
 class UnsupportedFeature(NotImplementedError):
@@ -99,12 +115,26 @@ class Variant(ABC):
     #: The rule :meth:`rollout` uses unless told otherwise.
     stopping: StoppingRule = CONVERGE
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> Self:
+        """Refuse a non-integer for a constructor parameter annotated ``int``, before ``__init__``.
+
+        One check for every variant (built-in or plug-in): ``n_kernels=2.5``,
+        ``"25"`` or ``True`` raise ``TypeError`` naming the class and the
+        parameter instead of becoming ``2``, ``25`` or ``1``; an integral float
+        (``25.0``) is accepted.  ``copy`` and ``pickle`` call ``__new__`` with no
+        arguments: nothing to check.
+        """
+        if args or kwargs:
+            _check_integer_parameters(cls, args, kwargs)
+        return super().__new__(cls)
+
     def __init__(self) -> None:
         self.demo_: Demo | None = None
         self._state: State | None = None
         self._goal: FloatArray | None = None
         self._y0: FloatArray | None = None
         self._duration: float = 0.0
+        self._max_dt: float | None = None  # max_step, set by start()
         self._active_groups: set[str] = set()
         self._pending_goal: FloatArray | None = None
         self._pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None] = {}
@@ -181,6 +211,20 @@ class Variant(ABC):
         """The commanded duration ``T_f`` of the running execution."""
         return self._duration
 
+    @property
+    def max_step(self) -> float:
+        """The longest ``dt`` [s] :meth:`step` accepts in the running execution.
+
+        :data:`MAX_STEP_DURATIONS` commanded durations, or less where the
+        variant bounds its own step (:meth:`_step_limit`, e.g. a sub-stepping
+        integrator: at most :data:`~dmpbench.variants.validation.MAX_SUBSTEPS`
+        sub-steps); docs/plugins.md §2.1.
+        """
+        self._require_started()
+        if self._max_dt is None:  # a subclass's start() that does not call Variant.start
+            self._max_dt = min(MAX_STEP_DURATIONS * self._duration, self._step_limit())
+        return self._max_dt
+
     def supports(self, feature: str) -> bool:
         """Return True if this variant declares ``feature``."""
         return feature in self.capabilities
@@ -202,6 +246,10 @@ class Variant(ABC):
     def fit(self, demo: Demo) -> Self:
         """Learn from one demonstration.
 
+        The variant's hook is handed a private copy of ``demo`` (read-only
+        arrays), so nothing it does can change the demo other variants are
+        fitted on (a scenario's demo is shared within a process).
+
         Parameters
         ----------
         demo : Demo
@@ -211,10 +259,29 @@ class Variant(ABC):
         -------
         Variant
             ``self``.
+
+        Raises
+        ------
+        RuntimeError
+            If the hook changed its copy of the demo (made an array writeable
+            again, or wrote through its base): inputs are read-only
+            (docs/plugins.md §2.1).  The message names the array.
         """
         if not isinstance(demo, Demo):
             raise TypeError(f"fit() expects a Demo, got {type(demo).__name__}")
-        self._fit(demo)
+        own, views = _private_copy(demo)
+        self._fit(own)
+        changed = [
+            name
+            for name, (buf, view) in views.items()
+            if getattr(own, name) is not view or not np.array_equal(buf, getattr(demo, name))
+        ]
+        if changed:
+            raise RuntimeError(
+                f"{self.name or type(self).__name__}: fit() changed its input demo "
+                f"({', '.join(f'Demo.{k}' for k in changed)}); a variant must not write to its "
+                "inputs (docs/plugins.md §2.1)"
+            )
         self.demo_ = demo
         # The execution of the previous fit is over: its goal, start and
         # via-point groups no longer exist (they may not even have its DoFs).
@@ -244,6 +311,7 @@ class Variant(ABC):
         self._pending_goal = None
         self._pending_groups = {}
         self._state = self._start(y0.copy(), goal.copy(), duration)
+        self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
         return self._state
 
     def set_goal(self, goal: ArrayLike) -> None:
@@ -330,6 +398,12 @@ class Variant(ABC):
         State
             The state at ``t + dt``.
 
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not a finite number > 0, or exceeds :attr:`max_step`
+            (docs/plugins.md §2.1).
+
         Notes
         -----
         The pending changes are applied all or nothing: if the hook raises,
@@ -338,6 +412,13 @@ class Variant(ABC):
         """
         self._require_started()
         dt = positive_scalar(dt, "dt")
+        limit = self._max_dt if self._max_dt is not None else self.max_step
+        if dt > limit:
+            raise ValueError(
+                f"{self.name}: dt = {dt!r} s exceeds the longest step {limit:.6g} s of "
+                f"this execution (at most {MAX_STEP_DURATIONS:g} commanded durations, "
+                f"T_f = {self._duration:g} s, and the variant's own bound; docs/plugins.md §2.1)"
+            )
         changes = self._peek_changes()
         self._state = self._step(dt, changes)
         if changes:
@@ -417,6 +498,18 @@ class Variant(ABC):
     def _reverse(self, duration: float) -> State:  # pragma: no cover - capability-guarded
         raise UnsupportedFeature(self.name, "reverse")
 
+    def _step_limit(self) -> float:
+        """The variant's own bound on ``dt`` [s] in the execution just started (default: none).
+
+        Called after :meth:`_start`.  A variant that integrates a step in
+        sub-steps of at most ``h`` returns
+        :func:`~dmpbench.variants.validation.substep_limit` ``(h)``, so that no
+        step takes more than :data:`~dmpbench.variants.validation.MAX_SUBSTEPS`
+        of them; :attr:`max_step` is the smaller of this and
+        :data:`MAX_STEP_DURATIONS` commanded durations.
+        """
+        return math.inf
+
     def _normalize_point(
         self, value: FloatArray, name: str, start: FloatArray | None
     ) -> FloatArray:
@@ -490,3 +583,63 @@ def _constructor_parameters(cls: type[Variant]) -> list[inspect.Parameter]:
     if init is object.__init__:
         return []
     return list(inspect.signature(init).parameters.values())[1:]
+
+
+#: Annotations of an integer parameter (``from __future__ import annotations`` makes them
+#: strings), with whether ``None`` is allowed.
+_INTEGER_ANNOTATIONS: Final = {
+    int: False,
+    "int": False,
+    "int | None": True,
+    "None | int": True,
+    "Optional[int]": True,
+}
+
+
+@cache
+def _integer_parameters(cls: type[Variant]) -> tuple[inspect.Signature, dict[str, bool]]:
+    """``cls.__init__``'s signature and its ``int`` parameters (name -> None allowed)."""
+    init = cls.__init__
+    sig = inspect.signature(init)
+    ints = {}
+    for p in list(sig.parameters.values())[1:]:
+        try:
+            allow_none = _INTEGER_ANNOTATIONS.get(p.annotation)
+        except TypeError:  # an unhashable annotation object: not one of ours
+            allow_none = None
+        if allow_none is not None:
+            ints[p.name] = allow_none
+    return sig, ints
+
+
+def _check_integer_parameters(cls: type[Variant], args: tuple[Any, ...], kwargs: dict) -> None:
+    """Raise ``TypeError`` naming the parameter if an ``int`` one is given a non-integer."""
+    sig, ints = _integer_parameters(cls)
+    if not ints:
+        return
+    try:
+        bound = sig.bind_partial(None, *args, **kwargs).arguments
+    except TypeError:
+        return  # a wrong call: __init__ raises its own TypeError
+    for name, allow_none in ints.items():
+        if name in bound and not (allow_none and bound[name] is None):
+            integer(bound[name], f"{cls.__name__}: parameter '{name}'")
+
+
+def _private_copy(demo: Demo) -> tuple[Demo, dict[str, tuple[FloatArray, FloatArray]]]:
+    """A copy of ``demo`` for one fit, and per array ``(buffer, read-only view of it)``.
+
+    The views are what the copy holds; their writeable buffers are the fit's own.
+    Whatever the hook does to them (``setflags(write=True)``, a write through
+    ``.base``) changes the buffer, which :meth:`Variant.fit` compares with the demo.
+    """
+    own = object.__new__(Demo)
+    views: dict[str, tuple[FloatArray, FloatArray]] = {}
+    for name in _DEMO_ARRAYS:
+        buf = np.array(getattr(demo, name))
+        view = buf.view()
+        view.setflags(write=False)
+        views[name] = (buf, view)
+        object.__setattr__(own, name, view)
+    object.__setattr__(own, "derivative", demo.derivative)
+    return own, views

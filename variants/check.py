@@ -14,13 +14,17 @@ The checks, in order:
     construction with defaults, ``fit`` returning ``self``, ``start`` returning
     a :class:`~dmpbench.variants.base.State` at ``t = 0`` and ``y = y0`` with shapes
     ``(n,)``, ``step(dt)`` advancing ``t`` by exactly ``dt``, ``rollout``
-    returning a consistent :class:`~dmpbench.variants.base.Trajectory`.
+    returning a consistent :class:`~dmpbench.variants.base.Trajectory`, inputs
+    left as they were (``fit`` must not write to its demo, whatever way it
+    tries: the message names the array), and the phase ``State.s`` within
+    ``[0, max(1, t/T_f)]`` (:func:`~dmpbench.variants.check_interface.phase_bound`).
 ``capabilities.*``
     Each optional call (``set_goal``, ``set_via_points``/``clear_via_points``,
     ``reverse``) raises :class:`~dmpbench.variants.base.UnsupportedFeature` when the
     capability is not declared, and works when it is.
 ``validation.*``
-    NaN or wrongly shaped ``y0``/``goal``, ``duration <= 0``, ``dt <= 0``,
+    NaN or wrongly shaped ``y0``/``goal``, ``duration <= 0``, ``dt <= 0`` or
+    beyond :attr:`~dmpbench.variants.base.Variant.max_step`,
     bad online goals and via-points of the wrong dimension raise ``ValueError``.
 ``behaviour.*``
     Determinism (two fresh instances give identical rollouts), the parameter

@@ -18,6 +18,7 @@ from .check_support import (
     Registry,
     _check_state,
     _Context,
+    _execute,
     _expect_value_error,
     _raises,
     _shape_ok,
@@ -133,6 +134,54 @@ def _rollout(ctx: _Context) -> str:
     return f"Trajectory with consistent shapes ({m} samples for {n} DoFs)"
 
 
+@_check("interface.inputs_read_only")
+def _inputs_read_only(ctx: _Context) -> str:
+    for task in ctx.tasks.values():
+        v = ctx.cls(**ctx.params)
+        try:
+            v.fit(task.demo)
+        except RuntimeError as exc:
+            if "changed its input demo" in str(exc):
+                raise CheckFailed(str(exc)) from exc
+            raise
+        y0, goal = task.y0.copy(), task.goal.copy()
+        v.start(y0, goal, DURATION)
+        v.step(DT)
+        if not (np.array_equal(y0, task.y0) and np.array_equal(goal, task.goal)):
+            raise CheckFailed("start() changed the y0 or goal array it was given")
+    return "fit() leaves its demo as it was; start() leaves y0 and goal"
+
+
+#: Round-off allowed on the phase range (relative).
+PHASE_TOL = 1e-9
+
+
+def phase_bound(t: float, duration: float) -> float:
+    """The largest phase of a forward execution at time ``t``: ``max(1, t / T_f)``.
+
+    In [0, 1] until the commanded duration; after it a linear phase
+    ``s = t/T_f`` runs on and the canonical system of DMP++/VMP overshoots 1
+    by less than that (docs/plugins.md §2.1, docs/method.md §5.2).
+    """
+    return max(1.0, t / duration)
+
+
+@_check("interface.phase_range")
+def _phase_range(ctx: _Context) -> str:
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        tr = _execute(ctx.new(n), task.y0, task.goal)
+        for t, s in zip(tr.t.tolist(), tr.s.tolist(), strict=True):
+            hi = phase_bound(t, DURATION)
+            if not (-PHASE_TOL <= s <= hi * (1 + PHASE_TOL)):
+                raise CheckFailed(
+                    f"State.s = {s!r} at t = {t:.4g} s is outside [0, {hi:.4g}] = "
+                    f"[0, max(1, t/T_f)] ({n}-D, T_f = {DURATION:g} s)"
+                )
+        worst = max(worst, float(tr.s.max()))
+    return f"s within [0, max(1, t/T_f)] (largest {worst:.4g})"
+
+
 # --------------------------------------------------------------------------- #
 # capabilities
 # --------------------------------------------------------------------------- #
@@ -233,8 +282,10 @@ def _val_dt(ctx: _Context) -> str:
     _expect_value_error("step(0)", lambda: v.step(0.0))
     _expect_value_error("step(-0.01)", lambda: v.step(-0.01))
     _expect_value_error("step(NaN)", lambda: v.step(math.nan))
+    too_long = 2 * v.max_step
+    _expect_value_error(f"step({too_long:g}) beyond max_step", lambda: v.step(too_long))
     _expect_value_error("rollout() with dt 0", lambda: v.rollout(task.y0, task.goal, 1.0, 0.0))
-    return "dt <= 0 and NaN raise ValueError"
+    return "dt <= 0, NaN and dt > max_step raise ValueError"
 
 
 @_check("validation.online_goal")

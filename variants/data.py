@@ -39,6 +39,18 @@ def finite_differences(t: FloatArray, y: FloatArray, method: str = "central") ->
     raise ValueError(f"unknown finite-difference method '{method}' (use 'central' or 'forward')")
 
 
+def _immutable(arr: FloatArray) -> FloatArray:
+    """A read-only copy of ``arr`` that no one can make writeable again.
+
+    Its memory is a ``bytes`` object: ``setflags(write=True)`` raises on it, and
+    so does writing through ``.base`` (a read-only array over the same bytes).
+    A read-only flag on an array that owns its memory would not do: the owner
+    may set it back.
+    """
+    frozen: FloatArray = np.frombuffer(np.ascontiguousarray(arr).tobytes(), dtype=arr.dtype)
+    return frozen.reshape(arr.shape)
+
+
 @dataclass(frozen=True, eq=False)
 class Demo:
     """One demonstrated trajectory.
@@ -58,8 +70,14 @@ class Demo:
     Raises
     ------
     ValueError
-        If any array is non-finite, shapes disagree, fewer than 2 samples are
-        given or ``t`` is not strictly increasing.
+        If any array is non-finite or complex, shapes disagree, fewer than 2
+        samples are given or ``t`` is not strictly increasing.
+
+    Notes
+    -----
+    The arrays are immutable (read-only, and they cannot be made writeable
+    again): one demo is shared by every variant and metric that uses it
+    (docs/plugins.md §2.1).
     """
 
     # The fields' types are what __post_init__ leaves (validated float arrays); the arguments
@@ -116,7 +134,11 @@ class Demo:
                     )
             object.__setattr__(self, name, val)
         for name in ("t", "y", "dy", "ddy"):
-            getattr(self, name).setflags(write=False)
+            object.__setattr__(self, name, _immutable(getattr(self, name)))
+
+    def __reduce__(self) -> tuple[type[Demo], tuple[object, ...]]:
+        """Pickle and copy through the constructor, so that the copy's arrays are immutable too."""
+        return (type(self), (self.t, self.y, self.dy, self.ddy, self.derivative))
 
     @property
     def n_dof(self) -> int:

@@ -33,7 +33,7 @@ from .forcing_step import Z_G, Z_KST, basis_kind, forcing_step, pack_params, pac
 from .gating import Gating, make_gating
 from .kernels import Basis, GaussianBasis, least_squares_weights
 from .scaling import Scaling, make_scaling
-from .validation import euler_step_bound, spring_damper
+from .validation import euler_step_bound, spring_damper, substep_limit
 
 
 class ForcingTermDMP(Variant):
@@ -128,6 +128,10 @@ class ForcingTermDMP(Variant):
         out = np.empty(self._out_shape)
         forcing_step(self._p, self._z, out, 0.0, 0.0)
         return State(0.0, 0.0, out[0], out[1], out[2])
+
+    def _step_limit(self) -> float:
+        """At most ``MAX_SUBSTEPS`` Euler sub-steps of ``h_max`` (docs/method.md §2)."""
+        return substep_limit(self._h_max)
 
     def _set_goal(self, goal: FloatArray) -> None:
         assert self._y0 is not None  # Variant.start() sets it before the hooks run

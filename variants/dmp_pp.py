@@ -80,7 +80,7 @@ from .reference import PhaseReferenceVariant
 from .rls import replace_values, rls_update, rls_update_satisfied
 from .scaling import Scaling, make_scaling
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
-from .validation import euler_step_bound, integer_at_least, spring_damper
+from .validation import euler_step_bound, integer_at_least, spring_damper, substep_limit
 from .via_groups import ViaPointGroup
 
 __all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
@@ -279,6 +279,10 @@ class DMPPlusPlus(PhaseReferenceVariant):
             acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
             self._acc_valid = True
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
+
+    def _step_limit(self) -> float:
+        """At most ``MAX_SUBSTEPS`` sub-steps of the stable Euler step (docs/method.md §5.11)."""
+        return substep_limit(self._h_max)
 
     def _start_arrays(self, y0: FloatArray) -> None:
         """The packed arrays of the compiled cycle (variants/dmp_pp_cycle.py) for one execution."""

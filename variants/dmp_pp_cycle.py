@@ -35,7 +35,7 @@ from .jit import jit
 from .kernels import gaussian_rows
 from .late_goal import FOLLOWS, paper_update_effect
 from .rls import replace_value, rls_apply_satisfied, symmetric_product
-from .validation import FloatArray
+from .validation import MAX_SUBSTEPS, FloatArray
 
 #: Rows of ``vec``: position, velocity, acceleration (eq. (1) at the current state), goal in
 #: weight space, undelivered goal moves (§5.13), start, demo start, ``K (y0 - K_s yhat_d0)``,
@@ -239,6 +239,8 @@ def advance(
     if not acc_valid:
         acceleration(W, kern, vec, Ks, cfg, phase)
     h_max = cfg[C_H_MAX]
+    if dt > MAX_SUBSTEPS * h_max:  # Variant.step refuses it first (Variant.max_step)
+        raise ValueError("dt needs more than MAX_SUBSTEPS Euler sub-steps")
     n_sub = 1 if dt <= h_max else math.ceil(dt / h_max)
     if n_sub > 1:
         t_end, h = clock[T_T] + dt, dt / n_sub

@@ -32,6 +32,7 @@ from .base import FloatArray
 from .gating import Gating, gate_value
 from .jit import jit
 from .kernels import Basis, GaussianBasis, MollifierBasis, gaussian_rows, mollifier_values
+from .validation import MAX_SUBSTEPS
 
 #: Indices into ``p``: gains, time scale, stable Euler step, formulation (1 = bio).
 P_K, P_D, P_TAU, P_H_MAX, P_BIO = 0, 1, 2, 3, 4
@@ -172,7 +173,8 @@ def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: fl
         y <- y + h y',   y' <- y' + h y''(t, y, y'),   t <- t + h
 
     with ``h = dt`` if ``dt`` is within the stable step ``p[P_H_MAX]``, else
-    ``ceil(dt / h_max)`` equal sub-steps; the forcing is re-evaluated at
+    ``ceil(dt / h_max)`` equal sub-steps (at most :data:`MAX_SUBSTEPS`: a longer
+    ``dt`` raises ``ValueError``); the forcing is re-evaluated at
     ``s = t/tau`` after each (sub-)step (:func:`_forcing`).  ``dt = 0`` only
     evaluates the state at ``t`` (the start of an execution).
     """
@@ -183,6 +185,8 @@ def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: fl
         _forcing(p, z, t / tau, rows)
     else:
         h_max = p[P_H_MAX]
+        if dt > MAX_SUBSTEPS * h_max:  # Variant.step refuses it first (Variant.max_step)
+            raise ValueError("dt needs more than MAX_SUBSTEPS Euler sub-steps")
         steps = 1 if dt <= h_max else math.ceil(dt / h_max)
         h = dt if steps == 1 else dt / steps
         t_end = t + dt

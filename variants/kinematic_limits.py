@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -12,6 +12,10 @@ from .validation import FloatArray
 
 ORDERS = ("position", "velocity", "acceleration")
 
+#: OSQP's infinity (its ``OSQP_INFTY``): the solver takes a bound of this magnitude or more as
+#: unlimited, so a finite limit beyond it would silently be a different limit.
+OSQP_INFINITY = 1e30
+
 
 class MPCFailure(RuntimeError):
     """The kinematic-limits MPC found no admissible solution (infeasible limits, slack overrun)."""
@@ -20,6 +24,24 @@ class MPCFailure(RuntimeError):
         super().__init__(message)
         self.status = status
         self.t = t
+
+
+def _check_solvable(side: str, limit: FloatArray, where: Callable[[int, int], str]) -> None:
+    """Raise ``ValueError`` if a ``side`` (lower/upper) limit admits no value for OSQP.
+
+    ``where(order, dof)`` names the offending entry (its first index in ``limit``).
+    """
+    sign = 1.0 if side == "lower" else -1.0
+    bad = np.atleast_2d(sign * limit >= OSQP_INFINITY)
+    if np.any(bad):
+        o, d = (int(i[0]) for i in np.nonzero(bad))
+        value = np.atleast_2d(limit)[o, d]
+        raise ValueError(
+            f"kinematic limits: {where(o, d)} has the {side} limit {float(value)!r}, which "
+            f"admits no value (OSQP takes |bounds| >= {OSQP_INFINITY:g} as infinite); the {side} "
+            f"limit must be {'<' if sign > 0 else '>'} {sign * OSQP_INFINITY:g} "
+            f"(use {'-' if sign > 0 else ''}inf for none)"
+        )
 
 
 @dataclass(frozen=True)
@@ -32,6 +54,14 @@ class KinematicLimits:
         Soft limits (``±inf`` where unlimited).
     slack : numpy.ndarray, shape (3, n)
         Slack bound ``σ̄``: the hard limits are ``lower - σ̄`` and ``upper + σ̄``.
+
+    Raises
+    ------
+    ValueError
+        For NaN, a lower limit above its upper limit, a negative or infinite
+        slack, or a bound the QP solver cannot take: a lower limit of ``+inf``
+        (or ``>= 1e30``, OSQP's infinity) admits no value, as does an upper
+        limit of ``-inf`` (``<= -1e30``).
     """
 
     lower: FloatArray
@@ -44,6 +74,8 @@ class KinematicLimits:
                 raise ValueError(f"kinematic limits: '{k}' contains NaN")
         if np.any(self.lower > self.upper):
             raise ValueError("a lower kinematic limit exceeds its upper limit")
+        for k in ("lower", "upper"):
+            _check_solvable(k, getattr(self, k), lambda o, d: f"{ORDERS[o]} limit of DoF {d}")
         if np.any(self.slack < 0) or not np.all(np.isfinite(self.slack)):
             raise ValueError("slack limits must be finite and >= 0")
 
@@ -94,12 +126,14 @@ class KinematicLimits:
         Raises
         ------
         ValueError
-            Naming the key whose value contains NaN or is not numeric.
+            Naming the key whose value contains NaN or is not numeric, or whose
+            lower limit is ``+inf`` (upper ``-inf``), see :class:`KinematicLimits`.
         """
         if spec is None or isinstance(spec, KinematicLimits):
             return
         for key, value in dict(spec).items():
             items = value if isinstance(value, (list, tuple)) else [value]
+            arrays = []
             for item in items:
                 try:
                     a = np.asarray(item, dtype=float)
@@ -107,6 +141,10 @@ class KinematicLimits:
                     raise ValueError(f"limits['{key}']: {value!r} is not numeric") from None
                 if np.any(np.isnan(a)):
                     raise ValueError(f"limits['{key}'] contains NaN: {value!r}")
+                arrays.append(a)
+            if key in ORDERS and len(arrays) == 2:
+                for side, a in zip(("lower", "upper"), arrays, strict=True):
+                    _check_solvable(side, a, lambda *_, key=key: f"limits['{key}']")
 
     def to_dict(self) -> dict[str, Any]:
         """``{"lower": (3, n), "upper": (3, n), "slack": (3, n)}`` as nested lists.

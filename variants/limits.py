@@ -36,7 +36,7 @@ from .mpc import (
 from .phase_search import search_phases
 from .phase_search import warm_up as warm_up_search
 from .scaling import make_scaling
-from .validation import euler_step_bound, spring_damper
+from .validation import euler_step_bound, integer_at_least, spring_damper
 
 __all__ = [
     "ORDERS",
@@ -111,7 +111,8 @@ class ClassicalScalingReference:
     """
 
     def __init__(self, n_kernels: int = 25, kernel_width: float = 1.5) -> None:
-        self.n_kernels, self.kernel_width = int(n_kernels), float(kernel_width)
+        self.n_kernels = integer_at_least(n_kernels, "n_kernels", 2)
+        self.kernel_width = float(kernel_width)
         self.scaling = make_scaling("classical")
 
     def fit(self, demo: Demo) -> None:

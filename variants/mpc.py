@@ -120,7 +120,7 @@ from .canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 from .jit import jit
 from .kernels import GaussianBasis, gaussian_rows
 from .kinematic_limits import KinematicLimits
-from .validation import FloatArray
+from .validation import FloatArray, integer
 
 _OK = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 #: Indices of the scalar settings in :attr:`KinematicLimitsMPC._cfg` (see :func:`qp_data`).
@@ -162,7 +162,9 @@ class MPCSettings:
     release_boxes: bool = True
 
     def __post_init__(self) -> None:
-        if int(self.horizon) != self.horizon or self.horizon < 2:
+        for name in ("n_kernels", "horizon", "max_via", "max_iter"):  # the int fields
+            object.__setattr__(self, name, integer(getattr(self, name), f"MPC setting '{name}'"))
+        if self.horizon < 2:
             raise ValueError(f"MPC horizon must be an integer >= 2, got {self.horizon!r}")
         if not self.horizon_dt > 0:
             raise ValueError(f"MPC horizon_dt must be > 0, got {self.horizon_dt!r}")

@@ -259,6 +259,10 @@ class OrientationVariant(Variant):
         st = self.inner.start(np.zeros(3), qt.logdiff(goal, y0), duration)
         return self._decode(st)
 
+    def _step_limit(self) -> float:
+        """The inner variant's longest step."""
+        return self.inner.max_step
+
     def encode(self, q: ArrayLike) -> FloatArray:
         """``logdiff(Q, Q_0)`` of orientation(s) ``(..., 4)`` for the running execution."""
         return qt.logdiff(q, self._q0)
@@ -357,6 +361,10 @@ class PoseVariant(Variant):
         sp = self.position_variant.start(y0[:3], goal[:3], duration)
         self.orientation_variant.start(y0[3:], goal[3:], duration)
         return self._compose(sp, self.orientation_variant.inner.state)
+
+    def _step_limit(self) -> float:
+        """The shorter of the position and orientation variants' longest steps."""
+        return min(self.position_variant.max_step, self.orientation_variant.max_step)
 
     def _step(self, dt: float, changes: Changes) -> State:
         pos, ori = self.position_variant, self.orientation_variant

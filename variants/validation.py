@@ -26,11 +26,24 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
     -------
     numpy.ndarray
         A float64 copy of ``value``.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not numeric, is complex, has another number of
+        dimensions than ``ndim`` or contains NaN or infinite values.
     """
     try:
-        arr = np.array(value, dtype=float)
+        arr = np.array(value)  # a copy, of the dtype numpy infers
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be numeric: {exc}") from exc
+    if arr.dtype.kind == "c":  # a cast to float would only warn, and drop the imaginary part
+        raise ValueError(f"{name} must be real, got complex values (dtype {arr.dtype})")
+    if arr.dtype != np.float64:
+        try:
+            arr = arr.astype(np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must be numeric: {exc}") from exc
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
     if not _all_finite(arr):
@@ -76,11 +89,49 @@ def positive_scalar(value: float, name: str) -> float:
     return x
 
 
-def integer_at_least(value: float, name: str, minimum: int) -> int:
-    """Return ``value`` as an int, raising ``ValueError`` unless it is an integer ``>= minimum``."""
-    if int(value) != value or value < minimum:
+def is_integer(value: object) -> bool:
+    """Whether ``value`` is an integer: an ``int`` or numpy integer, or an integral float.
+
+    ``bool`` is not (``True`` is no count of kernels), nor a string (``"25"``).
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, (int, np.integer)):
+        return True
+    return isinstance(value, (float, np.floating)) and math.isfinite(value) and value == int(value)
+
+
+def integer(value: object, name: str) -> int:
+    """Return ``value`` as an int, raising ``TypeError`` naming ``name`` unless :func:`is_integer`.
+
+    Examples
+    --------
+    >>> integer(25.0, "n_kernels")
+    25
+    >>> integer(2.5, "n_kernels")
+    Traceback (most recent call last):
+    ...
+    TypeError: n_kernels must be an integer, got 2.5 (float)
+    """
+    if not is_integer(value):
+        raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
+    return int(value)  # type: ignore[call-overload]  # is_integer: an int or an integral float
+
+
+def integer_at_least(value: object, name: str, minimum: int) -> int:
+    """Return ``value`` as an int, raising unless it is an integer ``>= minimum``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not an integer (:func:`is_integer`).
+    ValueError
+        If it is below ``minimum``.
+    """
+    n = integer(value, name)
+    if n < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return n
 
 
 def spring_damper(stiffness: float, damping: float | None) -> tuple[float, float]:
@@ -150,8 +201,26 @@ def euler_step_bound(stiffness: float, damping: float, time_scale: float = 1.0) 
     return bound
 
 
+#: The most equal sub-steps one ``Variant.step`` may take: a variant that sub-steps with
+#: ``h`` accepts ``dt <= MAX_SUBSTEPS * h`` (:func:`substep_limit`; docs/plugins.md §2.1).
+MAX_SUBSTEPS = 10_000
+
+
+def substep_limit(bound: float) -> float:
+    """The longest step [s] that :data:`MAX_SUBSTEPS` sub-steps of at most ``bound`` cover."""
+    return MAX_SUBSTEPS * bound
+
+
 def euler_substeps(dt: float, bound: float) -> int:
-    """Number of equal sub-steps of ``dt`` within ``bound`` each (1 if ``dt <= bound``)."""
+    """Number of equal sub-steps of ``dt`` within ``bound`` each (1 if ``dt <= bound``).
+
+    Raises
+    ------
+    ValueError
+        If that would be more than :data:`MAX_SUBSTEPS` (the count stays a small int).
+    """
     if dt <= bound:
         return 1
+    if not dt <= substep_limit(bound):
+        raise ValueError(f"dt = {dt!r} s needs more than {MAX_SUBSTEPS} sub-steps of {bound!r} s")
     return math.ceil(dt / bound)

@@ -24,6 +24,7 @@ import numpy as np
 from .. import quaternion as qt
 from ..base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
 from ..pose import POSE_DIM, PoseState, as_poses
+from ..validation import substep_limit
 from . import library_version
 
 #: The library's default number of weights per dimension (``CartesianDMP(n_weights_per_dim=10)``).
@@ -77,6 +78,10 @@ class MPCartesianDMP(Variant):
         dmp.reset()
         self._y, self._v = y0.copy(), np.zeros(6)
         return self._make_state(0.0)
+
+    def _step_limit(self) -> float:
+        """At most ``MAX_SUBSTEPS`` of the library's ``int_dt`` sub-steps (0.1 ms each)."""
+        return substep_limit(float(self._dmp.int_dt))
 
     def _accelerations(self, t: float) -> FloatArray:
         """``[p'', w']`` of the library's transformation systems at the current state."""
