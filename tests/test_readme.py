@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
+import json
 import re
 from pathlib import Path
 
@@ -30,3 +32,24 @@ def test_readme_summary_matches_the_committed_paper_report() -> None:
     results = README.parent / "results" / "paper" / "results.csv"
     fresh = summary_table(pd.read_csv(results, keep_default_na=False, na_values=["", "NaN"]))
     assert block == fresh
+
+
+def test_readme_performance_table_gives_the_baseline_instruction_counts() -> None:
+    """The instruction column is the committed baseline's (.ci/readme_performance.py)."""
+    root = README.parent
+    baseline = json.loads((root / "tests" / "benchmarks" / "instructions.json").read_text())
+    text = README.read_text(encoding="utf-8")
+    block = text[
+        text.index("<!-- performance-table:start -->") : text.index(
+            "<!-- performance-table:end -->"
+        )
+    ]
+    spec = importlib.util.spec_from_file_location(
+        "readme_performance", root / ".ci" / "readme_performance.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for label, key in module.ROWS:
+        n = baseline["benchmarks"][key]["instructions"]
+        assert f"| {label} | {n:,.0f} |" in block, (label, key)

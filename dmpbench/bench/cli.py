@@ -164,24 +164,32 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
     if not base_path.is_file():
         raise BenchError(f"no baseline at {base_path}: make one with `dmpbench bench baseline`")
     baseline = read_counts(base_path)
-    now = read_counts(args.counts) if args.counts else _counted(cfg, extra, not args.no_warm)
-    if args.out:
-        _write(args.out, now)
-    diffs = environment.differences(baseline["environment"], now["environment"])
+    if args.counts:
+        now = read_counts(args.counts)
+        env_now = now["environment"]
+    else:  # known before counting: a refusal costs nothing
+        env_now = environment.describe(cfg.packages, cfg.numba_cpu)
+    diffs = environment.differences(baseline["environment"], env_now)
+    commit = baseline.get("commit")
+    why = ""
     if diffs or args.same_run:
         why = (
             "requested (--same-run)"
             if not diffs
             else "the environment differs:\n  " + ("\n  ".join(diffs))
         )
-        commit = baseline.get("commit")
         if args.on_mismatch == "refuse" or not commit:
             print(f"dmpbench bench: cannot compare with {base_path}: {why}")
             if not commit:
                 print("  and the baseline records no commit to measure in this run")
             return EXIT_CANNOT_COMPARE
-        print(f"measuring the baseline's commit {commit[:12]} in this run: {why}")
-        baseline = measure_commit(cfg, commit, extra_pytest=extra)
+    if not args.counts:
+        now = _counted(cfg, extra, not args.no_warm)
+    if args.out:
+        _write(args.out, now)
+    if why:
+        print(f"measuring the baseline's commit {str(commit)[:12]} in this run: {why}")
+        baseline = measure_commit(cfg, str(commit), extra_pytest=extra)
     rows = compare(baseline, now, cfg, allow_missing=args.allow_missing)
     print(verdict(rows, baseline, now, cfg))
     return EXIT_REGRESSION if any(r.failed for r in rows) else EXIT_OK

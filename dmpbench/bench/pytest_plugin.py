@@ -31,8 +31,10 @@ from .client import Client, client
 
 #: Counted calls of ``benchmark(fn)`` unless ``--instructions-calls`` says otherwise.
 DEFAULT_CALLS = 10
-#: Uncounted calls before counting (``pedantic``'s ``warmup_rounds`` when larger).
-WARMUP_CALLS = 1
+#: Uncounted calls before counting ``benchmark(fn)``: enough for CPython's adaptive
+#: interpreter to have specialized the target's code (it quickens a code object after a few
+#: executions), so that the counted calls do not depend on what ran before in the process.
+WARMUP_CALLS = 10
 #: The marker that sets one benchmark's counted calls: ``@pytest.mark.instructions(calls=1)``.
 MARKER = "instructions"
 #: Label of the empty callable counted once per call count (the harness's own cost).
@@ -104,9 +106,16 @@ class InstructionBenchmark:
         Where the record goes.
     """
 
-    def __init__(self, key: str, session: CountingSession, calls: int | None = None) -> None:
+    def __init__(
+        self,
+        key: str,
+        session: CountingSession,
+        calls: int | None = None,
+        warmup: int | None = None,
+    ) -> None:
         self.key = key
         self.calls = calls or session.calls
+        self.warmup = WARMUP_CALLS if warmup is None else warmup
         self.name = key.partition("::")[2]
         self.extra_info: dict[str, Any] = {}
         self._session = session
@@ -114,7 +123,7 @@ class InstructionBenchmark:
 
     def __call__(self, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         """Warm up, then count :attr:`calls` calls of ``fn(*args, **kwargs)``."""
-        return self._measure(fn, args, kwargs, self.calls, WARMUP_CALLS)
+        return self._measure(fn, args, kwargs, self.calls, self.warmup)
 
     def pedantic(
         self,
@@ -246,10 +255,16 @@ class CountingSession:
     def benchmark(self, request: pytest.FixtureRequest) -> InstructionBenchmark:
         """The counting ``benchmark`` fixture (replaces pytest-benchmark's)."""
         marker = request.node.get_closest_marker(MARKER)
-        calls = marker.kwargs.get("calls") if marker is not None else None
-        if calls is not None and (not isinstance(calls, int) or calls < 1):
-            raise pytest.UsageError(f"{request.node.nodeid}: {MARKER}(calls=...) must be >= 1")
-        return InstructionBenchmark(benchmark_key(request.node.nodeid), self, calls)
+        opts = dict(marker.kwargs) if marker is not None else {}
+        calls, warmup = opts.pop("calls", None), opts.pop("warmup", None)
+        if opts:
+            raise pytest.UsageError(f"{request.node.nodeid}: {MARKER}() takes calls, warmup")
+        for name, value, low in (("calls", calls, 1), ("warmup", warmup, 0)):
+            if value is not None and (not isinstance(value, int) or value < low):
+                raise pytest.UsageError(
+                    f"{request.node.nodeid}: {MARKER}({name}=) must be >= {low}"
+                )
+        return InstructionBenchmark(benchmark_key(request.node.nodeid), self, calls, warmup)
 
     def pytest_sessionfinish(self, session: pytest.Session) -> None:
         self.out.parent.mkdir(parents=True, exist_ok=True)
@@ -267,7 +282,7 @@ def _jsonable(info: dict[str, Any]) -> dict[str, Any]:
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
-        "markers", f"{MARKER}(calls=N): counted calls of this benchmark in dmpbench bench"
+        "markers", f"{MARKER}(calls=N, warmup=M): counted and warm-up calls in dmpbench bench"
     )
     out = config.getoption("instructions_out")
     if not out:

@@ -28,8 +28,8 @@ from dmpbench.scenarios.sweep import CellSpec, compute_cell
 
 SCENARIO = "lasa_Sine_ring04"
 
-#: Costly calls are counted once under callgrind (counts are deterministic).
-ONE_CALL = pytest.mark.instructions(calls=1)
+#: Costly calls are counted once under callgrind (counts are deterministic), after 3 warm-ups.
+ONE_CALL = pytest.mark.instructions(calls=1, warmup=3)
 
 
 def _metrics() -> list[str]:

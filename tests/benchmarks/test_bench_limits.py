@@ -9,8 +9,8 @@ from dmpbench.scenarios import limits as fig6
 
 from dmpbench import variants
 
-#: Costly calls are counted once under callgrind (counts are deterministic).
-ONE_CALL = pytest.mark.instructions(calls=1)
+#: Costly calls are counted once under callgrind (counts are deterministic), after 3 warm-ups.
+ONE_CALL = pytest.mark.instructions(calls=1, warmup=3)
 
 
 def _running(name: str, steps: int):

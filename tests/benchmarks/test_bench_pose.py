@@ -16,8 +16,8 @@ from dmpbench import variants
 
 DT = 0.002
 
-#: Costly calls are counted once under callgrind (counts are deterministic).
-ONE_CALL = pytest.mark.instructions(calls=1)
+#: Costly calls are counted once under callgrind (counts are deterministic), after 3 warm-ups.
+ONE_CALL = pytest.mark.instructions(calls=1, warmup=3)
 
 
 def _goal(demo) -> np.ndarray:
