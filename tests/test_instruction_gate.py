@@ -22,9 +22,11 @@ from dmpbench.bench import callgrind, config, environment, gate
 from dmpbench.bench.cli import EXIT_CANNOT_COMPARE, EXIT_OK, EXIT_REGRESSION
 
 ROOT = Path(__file__).resolve().parents[1]
-HAVE_VALGRIND = shutil.which("valgrind") is not None
-# .ci/run installs valgrind; a machine without it cannot run the end-to-end tests, and says so
-needs_valgrind = pytest.mark.skipif(not HAVE_VALGRIND, reason="valgrind is not installed")
+HAVE_VALGRIND = shutil.which("valgrind") is not None and shutil.which("cc") is not None
+# .ci/run installs valgrind and gcc; a machine without them cannot count, and says so
+needs_valgrind = pytest.mark.skipif(
+    not HAVE_VALGRIND, reason="valgrind or a C compiler (cc) is not installed"
+)
 
 DUMP = """\
 # callgrind format
@@ -204,9 +206,15 @@ def _git(project: Path, *args: str) -> None:
     subprocess.run(["git", *args], cwd=project, env=env, check=True, capture_output=True)
 
 
-def _bench(project: Path, *args: str) -> subprocess.CompletedProcess[str]:
+def _bench(project: Path, *args: str, warm: bool = False) -> subprocess.CompletedProcess[str]:
+    """``dmpbench bench ARGS`` on ``project`` (the tiny project compiles nothing: no warm-up)."""
     cmd = [sys.executable, "-m", "dmpbench.reports.cli", "bench", "--project", str(project), *args]
-    return subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if not warm and args[0] in ("count", "gate", "baseline"):
+        cmd.append("--no-warm")
+    env = dict(os.environ)
+    if not warm:  # the tiny project (in tmp) compiles nothing: its caches stay in tmp
+        env["XDG_CACHE_HOME"] = str(project.parent / "cache")
+    return subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
 
 
 PYTEST = [sys.executable, "-m", "pytest", "-p", "no:cacheprovider"]
@@ -294,6 +302,12 @@ def test_another_environment_measures_the_baseline_commit_in_a_worktree(tmp_path
     assert "measuring the baseline's commit" in measured.stdout
     assert "0 failed, 0 changed by 1% or more" in measured.stdout
 
+    # what is measured in the worktree is the recorded commit, not the current tree
+    (project / "benchmarks" / "test_bench_work.py").write_text(BENCH.format(n=4400))
+    planted = _bench(project, "gate", "--same-run")
+    assert planted.returncode == EXIT_REGRESSION, planted.stdout
+    assert "FAIL test_bench_work.py::test_bench_work" in planted.stdout
+
 
 EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
 
@@ -303,7 +317,7 @@ EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
 def test_the_example_plugin_gates_its_own_step_against_its_baseline(tmp_path: Path) -> None:
     """The documented command of a plug-in project, on the example plug-in."""
     out = tmp_path / "counts.json"
-    proc = _bench(EXAMPLE, "gate", "--out", str(out))
+    proc = _bench(EXAMPLE, "gate", "--out", str(out), warm=True)
     assert proc.returncode == EXIT_OK, proc.stdout + proc.stderr
     counts = json.loads(out.read_text())["benchmarks"]
     assert set(counts) == {

@@ -58,7 +58,7 @@ def read_dump(path: str | Path) -> Dump:
     total: int | None = None
     names: dict[str, dict[str, str]] = {"ob": {}, "fn": {}}
     current_ob = current_fn = ""
-    functions: dict[str, int] = {}
+    functions: dict[tuple[str, str], int] = {}
     after_calls = False
     events_ok = False
     with p.open(encoding="utf-8", errors="replace") as fh:
@@ -73,7 +73,7 @@ def read_dump(path: str | Path) -> Dump:
                     continue
                 parts = line.split()
                 if len(parts) >= 2:
-                    key = f"{current_ob}:{current_fn}"
+                    key = (current_ob, current_fn)
                     functions[key] = functions.get(key, 0) + int(parts[1])
                 continue
             if line.startswith("calls="):
@@ -83,6 +83,8 @@ def read_dump(path: str | Path) -> Dump:
                 label = line[len(_TRIGGER) :]
             elif line.startswith("events:"):
                 events_ok = line.split()[1:2] == ["Ir"]
+            elif line.startswith("positions:") and line.split()[1:] != ["line"]:
+                raise ValueError(f"{p}: positions {line.split()[1:]}: counted with --dump-instr?")
             elif line.startswith("summary:"):
                 total = int(line.split()[1])
             elif line.startswith(("ob=", "fn=")):
@@ -112,10 +114,9 @@ def _resolve(table: dict[str, str], value: str) -> str:
     return table.get(ident, f"({ident})")
 
 
-def _group(functions: dict[str, int]) -> dict[str, int]:
+def _group(functions: dict[tuple[str, str], int]) -> dict[str, int]:
     out: dict[str, int] = {}
-    for key, cost in functions.items():
-        ob, _, fn = key.rpartition(":")
+    for (ob, fn), cost in functions.items():
         name = UNSYMBOLIZED if _HEX.match(fn) else f"{Path(ob).name}:{fn}" if ob else fn
         out[name] = out.get(name, 0) + cost
     return out

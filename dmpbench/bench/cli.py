@@ -178,10 +178,14 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
             if not diffs
             else "the environment differs:\n  " + ("\n  ".join(diffs))
         )
-        if args.on_mismatch == "refuse" or not commit:
+        here = environment.describe(cfg.packages, cfg.numba_cpu)
+        elsewhere = args.counts and environment.differences(env_now, here)
+        if args.on_mismatch == "refuse" or not commit or elsewhere:
             print(f"dmpbench bench: cannot compare with {base_path}: {why}")
             if not commit:
                 print("  and the baseline records no commit to measure in this run")
+            if elsewhere:
+                print(f"  and {args.counts} was counted in another environment than this one")
             return EXIT_CANNOT_COMPARE
     if not args.counts:
         now = _counted(cfg, extra, not args.no_warm)

@@ -14,6 +14,7 @@ Every key is optional::
     worktree-setup = []                   # command run in a worktree of the baseline commit
                                           # ("{python}": the interpreter counting)
     worktree-pythonpath = ["src"]         # prepended to PYTHONPATH for that worktree
+    worktree-check = ["mypackage"]        # modules that must import from that worktree
 
     [tool.dmpbench.bench.fail-per-benchmark]
     "test_bench_x.py::test_bench_y" = 0.08
@@ -49,6 +50,7 @@ class BenchConfig:
     numba_cpu: str = DEFAULT_NUMBA_CPU
     worktree_setup: tuple[str, ...] = ()
     worktree_pythonpath: tuple[str, ...] = ()
+    worktree_check: tuple[str, ...] = ()
     fail_per_benchmark: dict[str, float] = field(default_factory=dict)
 
     def fail_threshold(self, key: str) -> float:
@@ -71,6 +73,7 @@ _KEYS = {
     "numba-cpu": "numba_cpu",
     "worktree-setup": "worktree_setup",
     "worktree-pythonpath": "worktree_pythonpath",
+    "worktree-check": "worktree_check",
     "fail-per-benchmark": "fail_per_benchmark",
 }
 

@@ -137,16 +137,17 @@ class InstructionBenchmark:
     ) -> Any:
         """pytest-benchmark's ``pedantic``: one counted round of ``iterations`` calls.
 
-        Counts are deterministic, so one round says what ``rounds`` would; ``setup``
-        runs before the round, uncounted.
+        Counts are deterministic, so one round says what ``rounds`` would.  The warm-up is
+        the larger of ``warmup_rounds`` and this benchmark's warm-up (ten calls, or the
+        marker's ``warmup``).  ``setup`` runs once, uncounted, before the warm-up; its
+        arguments serve every call.
         """
         if setup is not None:
             made = setup()
             if made is not None:
                 args, kwargs = made
-        return self._measure(
-            target, tuple(args), dict(kwargs or {}), max(1, iterations), max(1, warmup_rounds)
-        )
+        warmup = max(warmup_rounds, self.warmup)
+        return self._measure(target, tuple(args), dict(kwargs or {}), max(1, iterations), warmup)
 
     def _measure(
         self,
@@ -168,7 +169,7 @@ class InstructionBenchmark:
 
 
 def _count(
-    lib: Client,
+    lib: Client | _NoClient,
     label: str,
     fn: Callable[..., Any],
     args: tuple[Any, ...],
@@ -179,10 +180,30 @@ def _count(
     gc.collect()  # the same collector state before every count
     lib.start_instrumentation()
     lib.zero_stats()
-    for _ in range(calls):
-        fn(*args, **kwargs)
+    _calls(fn, args, kwargs, calls)
     lib.dump_stats_at(label)
     lib.stop_instrumentation()
+
+
+def _calls(fn: Callable[..., Any], args: tuple[Any, ...], kwargs: dict[str, Any], n: int) -> None:
+    """The counted loop (its own function, so that it can be warmed up uncounted)."""
+    for _ in range(n):
+        fn(*args, **kwargs)
+
+
+class _NoClient:
+    """The client requests of a native run: nothing to request."""
+
+    def running_on_valgrind(self) -> bool:
+        return False
+
+    def start_instrumentation(self) -> None:
+        pass
+
+    stop_instrumentation = zero_stats = toggle_collect = start_instrumentation
+
+    def dump_stats_at(self, label: str) -> None:
+        pass
 
 
 def _empty() -> None:
@@ -208,7 +229,8 @@ class CountingSession:
         self.out = out
         self.calls = calls
         self.native = native
-        self.client = client()
+        # natively nothing is counted: no client library (nor a C compiler) needed
+        self.client: Client | _NoClient = _NoClient() if native else client()
         if not native and not self.client.running_on_valgrind():
             raise pytest.UsageError(
                 "--instructions-out counts under valgrind only: run under "
@@ -229,6 +251,8 @@ class CountingSession:
     ) -> str:
         """Count one benchmark (and, once per call count, the empty harness); its label."""
         if calls not in self._harness:
+            for _ in range(WARMUP_CALLS):  # specialized like the benchmarks' loops
+                _calls(_empty, (), {}, calls)
             label = self._label(f"{HARNESS}x{calls}")
             _count(self.client, label, _empty, (), {}, calls)
             self._harness[calls] = label

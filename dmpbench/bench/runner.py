@@ -60,6 +60,9 @@ class Target:
     cwd: Path
     pythonpath: tuple[Path, ...] = ()
     python: str = sys.executable
+    #: Keep the current directory off ``sys.path`` (``PYTHONSAFEPATH``): a worktree's own
+    #: folders must not shadow its ``pythonpath``.
+    safe: bool = False
 
 
 def run_env(cfg: BenchConfig, target: Target) -> dict[str, str]:
@@ -69,6 +72,8 @@ def run_env(cfg: BenchConfig, target: Target) -> dict[str, str]:
     env["NUMBA_CPU_NAME"] = cfg.numba_cpu
     env["NUMBA_CPU_FEATURES"] = ""  # the CPU name's own features, not the host's
     env.pop("NUMBA_DISABLE_JIT", None)
+    if target.safe:
+        env["PYTHONSAFEPATH"] = "1"
     if target.pythonpath:
         parts = [str(p) for p in target.pythonpath]
         if env.get("PYTHONPATH"):

@@ -2,16 +2,22 @@
 
 When the environment of the committed baseline differs from this machine's, its counts
 say nothing about this run.  The gate then checks out the baseline's commit into a
-temporary worktree, runs the project's ``worktree-setup`` command there (for a layout
+worktree, runs the project's ``worktree-setup`` command there (for a layout
 that needs one, e.g. a package assembled from several folders), and counts that tree
-with this interpreter, its ``worktree-pythonpath`` entries first on ``PYTHONPATH``.
+with this interpreter, its ``worktree-pythonpath`` entries first on ``PYTHONPATH`` and
+the current directory off ``sys.path`` (``PYTHONSAFEPATH``), so that a folder of the
+worktree named like the package cannot shadow the path.  The modules named in
+``worktree-check`` must then import from the worktree: otherwise (an editable install
+of the current checkout found first, say) the run would count the current code.
 """
 
 from __future__ import annotations
 
+import fcntl
 import shutil
 import subprocess
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +26,10 @@ from .config import BenchConfig
 from .config import load as load_config
 from .runner import BenchError, Target, count, run_env
 
-#: Where the baseline commits are checked out.
-WORKTREES = cache_dir() / "baseline-worktrees"
+
+def worktrees() -> Path:
+    """Where the baseline commits are checked out (one folder per commit, kept)."""
+    return cache_dir() / "baseline-worktrees"
 
 
 def git(root: Path, *args: str) -> str:
@@ -51,37 +59,89 @@ def head_commit(root: Path) -> tuple[str | None, bool]:
 def measure_commit(
     cfg: BenchConfig, commit: str, *, extra_pytest: Sequence[str] = ()
 ) -> dict[str, Any]:
-    """Count ``commit``'s benchmarks in a temporary worktree (removed afterwards).
+    """Count ``commit``'s benchmarks in a worktree of it, with this interpreter.
+
+    The worktree is kept under :func:`worktrees` for the next measurement of the same
+    commit (numba's cache is keyed by the source files' paths and time stamps, so a kept
+    tree compiles nothing the second time); a lock file keeps two gates measuring the same
+    commit at once from sharing it.  The project may sit in a sub-folder of its repository.
 
     Raises
     ------
     BenchError
-        If the commit is not in the repository or its set-up or run fails.
+        If the commit is not in the repository (a shallow clone: fetch the history), if
+        its set-up or run fails, or if the run imported code from outside the worktree.
     """
-    git(cfg.root, "cat-file", "-e", f"{commit}^{{commit}}")
-    # A fixed place per commit: numba's cache is keyed by the source files' paths, so a
-    # second measurement of the same commit on this machine compiles nothing.
-    tree = WORKTREES / commit[:16]
-    if tree.exists():
-        subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=cfg.root)
-        shutil.rmtree(tree, ignore_errors=True)
-    git(cfg.root, "worktree", "prune")
-    tree.parent.mkdir(parents=True, exist_ok=True)
-    git(cfg.root, "worktree", "add", "--detach", str(tree), commit)
     try:
-        old = load_config(tree)  # the commit's own settings (paths, calls, packages)
-        target = Target(tree, tuple(tree / p for p in old.worktree_pythonpath))
+        git(cfg.root, "cat-file", "-e", f"{commit}^{{commit}}")
+    except BenchError:
+        raise BenchError(
+            f"the baseline's commit {commit[:12]} is not in this repository (a shallow clone? "
+            "fetch the history, e.g. actions/checkout with fetch-depth: 0)"
+        ) from None
+    prefix = git(cfg.root, "rev-parse", "--show-prefix")
+    tree = worktrees() / commit[:16]
+    tree.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(tree.with_suffix(".lock")):
+        if not _is_checkout(tree, commit):
+            if tree.exists():
+                subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=cfg.root)
+                shutil.rmtree(tree, ignore_errors=True)
+            git(cfg.root, "worktree", "prune")
+            git(cfg.root, "worktree", "add", "--detach", str(tree), commit)
+        project = tree / prefix
+        old = load_config(project)  # the commit's own settings (paths, calls, packages)
+        target = Target(project, tuple(project / p for p in old.worktree_pythonpath), safe=True)
         if old.worktree_setup:
             setup = [a.replace("{python}", target.python) for a in old.worktree_setup]
-            proc = subprocess.run(setup, cwd=tree, env=run_env(old, target), check=False)
+            proc = subprocess.run(setup, cwd=project, env=run_env(old, target), check=False)
             if proc.returncode != 0:
-                raise BenchError(f"worktree-setup failed in {tree}: {old.worktree_setup}")
+                raise BenchError(f"worktree-setup failed in {project}: {old.worktree_setup}")
+        if old.worktree_check:
+            _check_imports(old, target, tree)
         counts = count(old, target, extra_pytest=extra_pytest)
-    finally:
-        subprocess.run(
-            ["git", "worktree", "remove", "--force", str(tree)], cwd=cfg.root, check=False
-        )
-        shutil.rmtree(tree, ignore_errors=True)
     counts["commit"] = commit
     counts["dirty"] = False
     return counts
+
+
+def _is_checkout(tree: Path, commit: str) -> bool:
+    if not (tree / ".git").exists():
+        return False
+    try:
+        return git(tree, "rev-parse", "HEAD") == commit and not git(
+            tree, "status", "--porcelain", "--untracked-files=no"
+        )
+    except BenchError:
+        return False
+
+
+def _check_imports(cfg: BenchConfig, target: Target, tree: Path) -> None:
+    """The ``worktree-check`` modules must import from the worktree, not from elsewhere."""
+    code = "import importlib, sys; print(importlib.import_module(sys.argv[1]).__file__)"
+    for module in cfg.worktree_check:
+        proc = subprocess.run(
+            [target.python, "-c", code, module],
+            cwd=target.cwd,
+            env=run_env(cfg, target),
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        where = Path(proc.stdout.strip()).resolve() if proc.returncode == 0 else None
+        if where is None or not where.is_relative_to(tree.resolve()):
+            raise BenchError(
+                f"in the worktree of the baseline's commit, {module} imports from "
+                f"{where or proc.stderr.strip()}, not from {tree}: the measurement would "
+                "count other code (check worktree-setup and worktree-pythonpath)"
+            )
+
+
+@contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    with path.open("a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
