@@ -199,6 +199,14 @@ def check_run(run_dir: str | Path) -> CheckedRun:
     records: dict[str, dict[str, Any]] = {}
     cell_rows: dict[str, list[list[str]]] = {}
     incomplete: dict[str, str] = {}
+    if meta["cells"] and not (run / st.CELLS_DIR).is_dir():
+        raise DamagedRunError(
+            run / st.CELLS_DIR,
+            "missing: this directory has meta.json and results.csv but no cell records, "
+            "like the committed copies of a report under results/; its rows cannot be "
+            "checked: compare or report a directory written by `dmpbench run` or "
+            "`dmpbench reproduce` instead",
+        )
     for key, entry in meta["cells"].items():
         record, problem = st.read_cell(run, key)
         if problem:

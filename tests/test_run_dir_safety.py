@@ -9,6 +9,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -20,6 +21,7 @@ import numpy as np
 import pytest
 from dmpbench.reports.cli import main
 from dmpbench.scenarios import store
+from dmpbench.scenarios.integrity import DamagedRunError, check_run
 from dmpbench.scenarios.sweep import run_sweep
 
 SCENARIOS = ["goal_at_start", "mirroring"]
@@ -662,3 +664,12 @@ def test_check_of_a_variant_that_never_returns_is_stopped(tmp_path: Path, capsys
     code, out, _ = _main(capsys, "check", "check_sleepy", "--plugin", str(plug), "--timeout", "1")
     assert time.monotonic() - t0 < 30
     assert code == 1 and "did not finish within 1 s" in out
+
+
+def test_a_report_only_directory_is_named_as_such(tmp_path: Path) -> None:
+    """The committed results/ copies hold no cell records: refused, saying what they are."""
+    root = Path(__file__).resolve().parents[1]
+    copy = tmp_path / "paper"
+    shutil.copytree(root / "results" / "paper", copy, ignore=shutil.ignore_patterns("figures"))
+    with pytest.raises(DamagedRunError, match="no cell records, like the committed copies"):
+        check_run(copy)
