@@ -64,7 +64,14 @@ def scaling_demo(n_dof: int) -> Demo:
     )
 
 
-@pytest.mark.parametrize("n_kernels", KERNELS, ids=lambda k: f"{k}k")
+#: Under callgrind, the 300-kernel cycle (1.7 M instructions) is counted 5 times, not 50.
+_COUNTED = {300: pytest.mark.instructions(calls=5)}
+
+
+@pytest.mark.parametrize(
+    "n_kernels",
+    [pytest.param(k, marks=_COUNTED.get(k, ()), id=f"{k}k") for k in KERNELS],
+)
 @pytest.mark.parametrize("n_dof", DOFS, ids=lambda n: f"{n}dof")
 def test_bench_dmp_pp_cycle_scaling(benchmark, n_dof: int, n_kernels: int) -> None:
     demo = scaling_demo(n_dof)
