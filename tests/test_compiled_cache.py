@@ -180,8 +180,14 @@ def test_compile_repairs_truncated_index_files(tmp_path: Path) -> None:
     """``dmpbench compile`` over truncated ``.nbi`` files: removes them, recompiles, exits 0
     and leaves a cache that verifies (it used to raise ``UnpicklingError``)."""
     root = _private_cache(tmp_path)
-    cut = _files(root, "quaternion._rows_*.nbi")
-    assert cut
+    # maps that the pose cells of `dmpbench compile` run, so compile must write them again
+    # (other tests may have cached more maps, which compile need not recompile)
+    cut = [
+        i
+        for f in ("exp", "product", "logdiff")
+        for i in _files(root, f"quaternion._rows_{f}-*.nbi")
+    ]
+    assert len(cut) >= 3
     for index in cut:
         index.write_bytes(index.read_bytes()[:20])
     done = _dmpbench(root, "compile")
