@@ -111,8 +111,9 @@ def _write(path: Path, data: dict[str, Any]) -> None:
 
 
 def _counted(cfg: BenchConfig, extra: list[str], warm: bool = True) -> dict[str, Any]:
+    commit, dirty = head_commit(cfg.root)  # before counting: the code that is counted
     counts = count(cfg, extra_pytest=extra, warm=warm)
-    counts["commit"], counts["dirty"] = head_commit(cfg.root)
+    counts["commit"], counts["dirty"] = commit, dirty
     return counts
 
 
