@@ -244,3 +244,16 @@ def test_the_compiled_sub_stepping_refuses_what_the_base_class_refuses(
     v.start([0.0, 0.0], [0.9, 0.0], 1e6)
     with pytest.raises(ValueError, match="MAX_SUBSTEPS"):
         v._step(1e18, variants.Changes())
+
+
+def test_the_longest_step_follows_a_reverse_motions_duration(demo_vp: Demo) -> None:
+    """After ``reverse(duration)`` the bound is that duration's, not the forward one's."""
+    v = variants.create("dmp_pp").fit(demo_vp)
+    v.start(demo_vp.y0, demo_vp.goal, 20.0)
+    for _ in range(5):
+        v.step(0.01)
+    forward = v.max_step
+    v.reverse(0.5)
+    assert v.max_step <= 10 * 0.5 < forward
+    with pytest.raises(ValueError):
+        v.step(6.0)

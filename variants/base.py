@@ -442,6 +442,8 @@ class Variant(ABC):
             )
         duration = self._duration if duration is None else positive_scalar(duration, "duration")
         self._state = self._reverse(duration)
+        # the longest step follows the reverse motion's own duration, as after start()
+        self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
         return self._state
 
     def rollout(

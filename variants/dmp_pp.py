@@ -647,7 +647,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _retime_remainder(self, gw: FloatArray) -> None:
         """Re-time the rest of the motion towards the goal ``gw`` (docs/method.md §5.13).
 
-        The prior reference (``W_0``, or the previous remainder's prior) on ``[s, 1]``
+        The prior reference on ``[s, 1]`` (the execution's prior: ``W_0``, the previous
+        remainder's prior, or with ``warm_start`` the previous execution's adapted weights)
         becomes the prior ``W_r`` of a new execution over the whole phase
         (:func:`.late_goal.plan_remainder`), with
         ``P = P_0``; the init batch pins the current state at ``s = 0`` and the
