@@ -453,33 +453,16 @@ def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- #
 # inputs are read-only to variants
 # --------------------------------------------------------------------------- #
-#: A plug-in whose fit writes into its demo (``{write}`` is one in-place form).
-CORRUPTING_VARIANT = """
-import numpy as np
-from dmpbench import variants
-from dmpbench.variants import Changes, Demo, State, Variant
-
-
-class Corrupter(Variant):
-    name = "fileplug_corrupter"
-    label = "Corrupter"
-
-    def _fit(self, demo: Demo) -> None:
-        {write}
-
-    def _start(self, y0, goal, duration) -> State:
-        self._t, self._g = 0.0, goal
-        z = np.zeros_like(y0)
-        return State(0.0, 0.0, y0.copy(), z, z.copy())
-
-    def _step(self, dt: float, changes: Changes) -> State:
-        self._t += dt
-        z = np.zeros_like(self._g)
-        return State(self._t, min(self._t, 1.0), self._g.copy(), z, z.copy())
-
-
-variants.register(Corrupter)
-"""
+#: A plug-in whose fit writes into its demo (``{write}`` is one in-place form): the good
+#: variant above with that write in its ``_fit``, registered from its file.
+CORRUPTING_VARIANT = (
+    GOOD_VARIANT.replace(
+        "    def _fit(self, demo: Demo) -> None:\n        pass",
+        "    def _fit(self, demo: Demo) -> None:\n        {write}",
+    )
+    + "\nfrom dmpbench import variants\n\nvariants.register(Hold)\n"
+)
+assert "{write}" in CORRUPTING_VARIANT
 
 IN_PLACE_WRITES = {
     "setflags": "demo.y.setflags(write=True); demo.y[0] += 0.1",
@@ -495,7 +478,9 @@ def test_a_plugin_writing_into_its_demo_changes_no_other_variant(
     from dmpbench.variants import check_variant
 
     path = tmp_path / "corrupter.py"
-    path.write_text(CORRUPTING_VARIANT.format(write=IN_PLACE_WRITES[form]))
+    path.write_text(
+        CORRUPTING_VARIANT.format(name="fileplug_corrupter", write=IN_PLACE_WRITES[form])
+    )
     plugins.load_plugin_file(path)
     scenario = sreg.get("mirroring")  # its demo is loaded once per process and shared
     before = run_cell(scenario, "dmp")
