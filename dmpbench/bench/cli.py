@@ -179,8 +179,9 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
             if not diffs
             else "the environment differs:\n  " + ("\n  ".join(diffs))
         )
-        here = environment.describe(cfg.packages, cfg.numba_cpu)
-        elsewhere = args.counts and environment.differences(env_now, here)
+        elsewhere = args.counts and environment.differences(
+            env_now, environment.describe(cfg.packages, cfg.numba_cpu)
+        )
         if args.on_mismatch == "refuse" or not commit or elsewhere:
             print(f"dmpbench bench: cannot compare with {base_path}: {why}")
             if not commit:
