@@ -85,14 +85,14 @@ bench-baseline: $(STAMP) ## re-count tests/benchmarks/instructions.json (commit 
 	$(BIN)/dmpbench bench baseline
 
 # The scaling figure: the DMP++ cycle over kernels (10-300) and DoF (1, 3, 7), the peer libraries'
-# own steps at 30 kernels as reference lines (reports/figures_scaling.py).
+# own steps at 30 kernels as reference lines (reports/figures/scaling.py).
 SCALING_JSON   := .benchmarks/scaling.json
 SCALING_FIGURE := docs/figures/bench_scaling.png
 
 bench-figure: $(STAMP) ## scaling + peer benchmarks into .benchmarks/scaling.json, drawn to docs/figures/bench_scaling.png
 	mkdir -p .benchmarks
 	$(BIN)/python -m pytest tests/benchmarks/test_bench_scaling.py tests/benchmarks/test_bench_peers.py -q --benchmark-only --benchmark-json=$(SCALING_JSON)
-	$(BIN)/python -m dmpbench.reports.figures_scaling $(SCALING_JSON) --out $(SCALING_FIGURE)
+	$(BIN)/python -m dmpbench.reports.figures.scaling $(SCALING_JSON) --out $(SCALING_FIGURE)
 
 bench-commands: $(STAMP) ## time whole commands once each (reproduce, the LASA sweep; minutes) into .benchmarks/commands.json
 	mkdir -p .benchmarks

@@ -11,7 +11,7 @@ and leaving an inner limit re-arms the timer for the outer one.
 The watchdog interrupts Python code between byte codes.  Code that never
 returns to the interpreter (a long C call) or that replaces or ignores
 ``SIGALRM`` is not stopped: run such code in a process that can be killed
-(the sweep's worker processes, :mod:`dmpbench.scenarios.workers`).
+(the sweep's worker processes, :mod:`dmpbench.engine.workers`).
 
 >>> import time
 >>> try:

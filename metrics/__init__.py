@@ -13,7 +13,7 @@ if __name__ != "dmpbench.metrics":  # pragma: no cover - only a wrong import pat
 
 
 from . import builtin
-from . import limits as limits  # Fig. 6 limit metrics (M14)
+from . import kinematic_limits as kinematic_limits  # Fig. 6 limit metrics (M14)
 from . import pose as pose  # orientation metrics
 from .registry import NotApplicable, available, evaluate, get, metric
 

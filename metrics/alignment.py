@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import FloatArray, as_finite_array, finite_differences
+from ..variants.interface import FloatArray, as_finite_array, finite_differences
 
 #: Default size of the normalized-time grid (docs/method-metrics.md §0 suggests Q = 500).
 DEFAULT_GRID = 500

@@ -13,7 +13,7 @@ the metrics here are their orientation counterparts:
 * peak angular velocity and acceleration.
 
 ``angle(Q1, Q2) = ||log(Q1 * Q2^-1)||`` after hemisphere selection
-(:func:`dmpbench.variants.quaternion.angle`, docs/method-pose.md §2), in ``[0, 180]``°.
+(:func:`dmpbench.variants.core.quaternion.angle`, docs/method-pose.md §2), in ``[0, 180]``°.
 Angular rates come from the quaternion derivatives losslessly:
 ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``.
 """
@@ -24,11 +24,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..scenarios.scenario import CellResult
-from ..variants import quaternion as qt
-from ..variants.base import FloatArray
-from ..variants.pose import POSE_DIM, PoseTrajectory
+from ..variants.core import quaternion as qt
+from ..variants.interface import FloatArray
+from ..variants.pose.primitive import POSE_DIM, PoseTrajectory
 from .alignment import dedupe
-from .builtin_reaching import cell_via_point_errors
+from .builtin.reaching import cell_via_point_errors
 from .registry import NotApplicable, metric
 
 
@@ -43,7 +43,7 @@ def orientation_at(t: ArrayLike, q: ArrayLike, times: ArrayLike) -> FloatArray:
     """Orientations at ``times`` on the geodesic between the neighbouring samples.
 
     ``Q(t) = exp(λ log(Q_{k+1} * Q_k^-1)) * Q_k`` with ``λ = (t − t_k)/(t_{k+1} − t_k)``
-    (slerp written with the maps of :mod:`dmpbench.variants.quaternion`); times outside
+    (slerp written with the maps of :mod:`dmpbench.variants.core.quaternion`); times outside
     ``[t_0, t_end]`` take the end samples.
 
     Parameters

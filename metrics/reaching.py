@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import FloatArray, as_finite_array
+from ..variants.interface import FloatArray, as_finite_array
 from .alignment import as_samples
 
 #: [M]'s convergence thresholds (docs/method.md §5.11): position [m] and speed [m/s].

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import FloatArray, as_finite_array
+from ..variants.interface import FloatArray, as_finite_array
 
 
 def _rows(x: ArrayLike, name: str) -> FloatArray:

@@ -20,8 +20,8 @@ import similaritymeasures
 from numpy.typing import ArrayLike
 from scipy.spatial import distance
 
-from ..variants.base import FloatArray, as_finite_array
-from ..variants.jit import jit
+from ..variants.compiled.jit import jit
+from ..variants.interface import FloatArray, as_finite_array
 
 
 @jit

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import FloatArray
+from ..variants.interface import FloatArray
 from .alignment import as_samples, central_difference, dedupe
 
 

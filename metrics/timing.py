@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import as_finite_array
+from ..variants.interface import as_finite_array
 
 
 def step_time_stats(step_times: ArrayLike) -> dict[str, float]:

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..variants.base import FloatArray
+from ..variants.interface import FloatArray
 from .alignment import as_samples, dedupe
 
 #: M9 pass criterion [m].

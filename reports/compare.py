@@ -17,7 +17,7 @@ value, the new value, the change and a verdict:
 (a cell or metric of the old run the new one lacks), unless
 ``--allow-removed``, and on a comparison of no rows.  Both runs are checked
 first, as ``--resume`` checks the cells it keeps
-(:func:`dmpbench.scenarios.integrity.check_run`): a damaged run (a cut or
+(:func:`dmpbench.engine.integrity.check_run`): a damaged run (a cut or
 edited ``results.csv``, an edited cell record, a missing or unreadable
 ``meta.json``) or one whose last sweep did not finish is an error naming the
 file (exit 2), never compared.
@@ -147,7 +147,7 @@ def read_results(run: str | Path) -> pd.DataFrame:
     """``run/results.csv``, read only once the whole run directory checked out.
 
     The run is validated as ``--resume`` validates the cells it keeps and as
-    ``dmpbench report`` reads it (:func:`dmpbench.scenarios.integrity.check_run`):
+    ``dmpbench report`` reads it (:func:`dmpbench.engine.integrity.check_run`):
     a damaged file (a cut or edited ``results.csv``, an edited cell record, an
     unreadable ``meta.json``) raises, naming it.  So does a run whose last
     sweep did not finish (the directory holds the run before it, in part).
@@ -157,11 +157,11 @@ def read_results(run: str | Path) -> pd.DataFrame:
     FileNotFoundError
         If ``run`` has no ``meta.json`` or ``results.csv``.
     ValueError
-        If the run is damaged (:class:`~dmpbench.scenarios.integrity.DamagedRunError`)
+        If the run is damaged (:class:`~dmpbench.engine.integrity.DamagedRunError`)
         or its last sweep did not finish.
     """
-    from ..scenarios import history
-    from ..scenarios.integrity import check_run
+    from ..engine import history
+    from ..engine.integrity import check_run
 
     checked = check_run(run)
     last = history.unfinished(history.read_history(checked.meta)[0])

@@ -34,12 +34,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..engine.results import open_run
+from ..engine.store import META_FILE, RESULTS_FILE
 from ..scenarios.lasa import NEW_START_CASES
-from ..scenarios.run import open_run
-from ..scenarios.store import META_FILE, RESULTS_FILE
 from .compare import direction
 from .figures import FigureResult
-from .lasa_figures import (
+from .figures.lasa import (
     SHAPE_METRIC,
     _label,
     _shape_of,

@@ -10,7 +10,7 @@
     out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
 
 Everything is read from the run directory through
-:mod:`dmpbench.scenarios.store` / :mod:`dmpbench.scenarios.run` (``results.csv``
+:mod:`dmpbench.engine.store` / :mod:`dmpbench.engine.results` (``results.csv``
 under the store's NaN rule, ``meta.json``, trajectories, cell records); no live
 objects.
 
@@ -31,11 +31,11 @@ from typing import Any
 
 import pandas as pd
 
+from ..engine import history, store
+from ..engine.integrity import CheckedRun, check_run
+from ..engine.results import open_run
+from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
-from ..scenarios import history, store
-from ..scenarios.integrity import CheckedRun, check_run
-from ..scenarios.run import open_run
-from ..scenarios.store import META_FILE, RESULTS_FILE
 from .figures import FigureResult, write_figures
 
 INDEX = "index.md"
@@ -49,7 +49,7 @@ GENERATED: dict[str, tuple[str, ...]] = {
 
 
 def read_results(run_dir: str | Path) -> pd.DataFrame:
-    """Read ``results.csv`` of a run directory (:func:`dmpbench.scenarios.store.read_results`).
+    """Read ``results.csv`` of a run directory (:func:`dmpbench.engine.store.read_results`).
 
     Notes are strings (``""`` when empty); ``value`` is float, NaN by the
     store's NaN rule.
@@ -174,7 +174,7 @@ class IncompleteRunError(ValueError):
 
 
 def validate_run(checked: CheckedRun) -> list[str]:
-    """What a run that passed :func:`dmpbench.scenarios.integrity.check_run` lacks.
+    """What a run that passed :func:`dmpbench.engine.integrity.check_run` lacks.
 
     The check refuses every file that contradicts the cells (damage: a cut
     or edited ``results.csv``, an edited record, a missing trajectory); what
@@ -215,7 +215,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     Parameters
     ----------
     run_dir : path
-        Output of ``dmpbench run`` / :func:`dmpbench.scenarios.sweep.run_sweep`.
+        Output of ``dmpbench run`` / :func:`dmpbench.engine.sweep.run_sweep`.
     out_dir : path
         Report directory (created).  Generated files left in its ``tables/``
         and ``figures/`` by an earlier build are deleted first
@@ -234,9 +234,9 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     ------
     FileNotFoundError
         If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
-    dmpbench.scenarios.integrity.DamagedRunError
+    dmpbench.engine.integrity.DamagedRunError
         If a file of ``run_dir`` contradicts its cells
-        (:func:`~dmpbench.scenarios.integrity.check_run`: a cut or edited
+        (:func:`~dmpbench.engine.integrity.check_run`: a cut or edited
         ``results.csv``, an edited cell record or ``meta.json``, a missing or
         altered trajectory), whatever ``allow_missing`` is.
     IncompleteRunError

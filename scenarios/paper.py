@@ -33,7 +33,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..variants.base import FIXED_DURATION
+from ..variants.interface import FIXED_DURATION
 from . import demos
 from .scenario import Event, Scenario, available, get, register, register_suite
 

@@ -11,8 +11,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
-from dmpbench.scenarios import rundir
-from dmpbench.scenarios import store as st
+from dmpbench.engine import ownership as rundir
+from dmpbench.engine import store as st
 
 _T = "2025-01-01T00:00:00+00:00"
 

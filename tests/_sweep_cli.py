@@ -6,7 +6,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from dmpbench.scenarios import store
+from dmpbench.engine import store
 
 
 def sweep_command(

@@ -19,7 +19,7 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 # Under pytest-xdist, one BLAS thread per worker (as for the sweep's workers, and as the
-# ``dmpbench`` command sets for itself, reports/cli.py): the variants work on tiny matrices,
+# ``dmpbench`` command sets for itself, reports/cli): the variants work on tiny matrices,
 # and the workers' BLAS threads would oversubscribe the cores (a 2x2 ``expm`` measured ~50x
 # slower on the loaded 2-core machine).  Set here for this process (numpy is already imported)
 # and in the environment for the tests' subprocesses; a value the user exported wins.  Not for

@@ -4,10 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dmpbench.variants.canonical import CanonicalSystem, LinearPhase
-from dmpbench.variants.gmp import acceleration_prior
-from dmpbench.variants.kernels import GaussianBasis
-from dmpbench.variants.rls import batch_solution, replace_values, rls_update, rls_update_satisfied
+from dmpbench.variants.core.canonical import CanonicalSystem, LinearPhase
+from dmpbench.variants.core.gmp import acceleration_prior
+from dmpbench.variants.core.kernels import GaussianBasis
+from dmpbench.variants.core.rls import (
+    batch_solution,
+    replace_values,
+    rls_update,
+    rls_update_satisfied,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp

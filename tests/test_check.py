@@ -7,14 +7,14 @@ import os
 import numpy as np
 import pytest
 from dmpbench.variants import Changes, Demo, State, Variant, check_variant
-from dmpbench.variants.base import FloatArray
-from dmpbench.variants.check import (
+from dmpbench.variants.checks.suite import (
     CheckReport,
     ConformanceError,
     check_names,
     synthetic_demo,
     synthetic_pose_demo,
 )
+from dmpbench.variants.interface import FloatArray
 
 from dmpbench import variants
 

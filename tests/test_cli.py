@@ -68,7 +68,7 @@ def test_run_writes_results(tmp_path, capsys):
 
 
 def test_resume_with_another_dmpbench_version_is_a_user_error(tmp_path, capsys, monkeypatch):
-    from dmpbench.scenarios import provenance
+    from dmpbench.engine import provenance
 
     argv = ["run", "--scenario", "goal_at_start", "--variant", "dmp", "--out", str(tmp_path)]
     assert _run(capsys, *argv, "--quiet")[0] == 0

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.cli import main
 from dmpbench.reports.compare import compare_runs, direction, to_markdown
-from dmpbench.scenarios.sweep import run_sweep
-from dmpbench.variants.dmp_pp import DMPPlusPlus
+from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus
 
 from dmpbench import metrics, variants
 from tests._run_dirs import write_run

@@ -1,4 +1,4 @@
-"""The compiled building blocks (variants/jit.py) against their equations written in numpy.
+"""The compiled building blocks (variants/compiled/jit.py) against their equations written in numpy.
 
 Each compiled function is the only implementation the package has; these tests keep
 a plain numpy form of the same equation beside it, and check that no step of a
@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
-from dmpbench.variants.canonical import CanonicalSystem
-from dmpbench.variants.jit import COMPILED, JIT_OPTIONS
-from dmpbench.variants.kernels import GaussianBasis
-from dmpbench.variants.rls import rls_update, rls_update_satisfied
+from dmpbench.variants.compiled.jit import COMPILED, JIT_OPTIONS
+from dmpbench.variants.core.canonical import CanonicalSystem
+from dmpbench.variants.core.kernels import GaussianBasis
+from dmpbench.variants.core.rls import rls_update, rls_update_satisfied
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
@@ -160,8 +160,8 @@ def test_no_step_compiles(name: str) -> None:
 
 def test_compile_command_runs_its_cells_and_names_a_failing_one(monkeypatch, capsys) -> None:
     """``dmpbench compile`` (make install) runs WARM_CELLS; a cell not ``ok`` is named."""
+    from dmpbench.engine import compile as warm
     from dmpbench.reports.cli import main
-    from dmpbench.scenarios import compile as warm
     from dmpbench.scenarios import scenario as sc
 
     assert {s for s, _ in warm.WARM_CELLS} <= set(sc.available())
@@ -175,7 +175,7 @@ def test_compile_command_runs_its_cells_and_names_a_failing_one(monkeypatch, cap
 
 
 def _warm_cells() -> list[tuple[str, str]]:
-    from dmpbench.scenarios.compile import WARM_CELLS
+    from dmpbench.engine.compile import WARM_CELLS
 
     return [(scenario, name) for scenario, names in WARM_CELLS for name in names]
 
@@ -189,9 +189,9 @@ def test_no_step_of_a_scenario_cell_compiles(monkeypatch, scenario: str, name: s
     (as after ``make install``) a function called from Python gains a signature when it is
     first called, so an entry point not warmed in ``fit``/``start`` shows here.
     """
-    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.engine.cell import run_cell
     from dmpbench.scenarios.scenario import get
-    from dmpbench.variants.base import Variant
+    from dmpbench.variants.interface import Variant
 
     before: dict[str, int] = {}
     step = Variant.step

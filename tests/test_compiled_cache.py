@@ -1,4 +1,4 @@
-"""The sealed machine-code cache (variants/jit_cache.py): it never crashes and never lies.
+"""The sealed machine-code cache (variants/compiled/cache.py): it never crashes and never lies.
 
 A damaged cache file (truncated, emptied, one bit flipped, written by two processes at
 once) must be detected before numba loads it, recompiled with one warning naming the
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from dmpbench.variants import jit, jit_cache
-from dmpbench.variants.jit import COMPILED, JIT_OPTIONS
-from dmpbench.variants.jit_cache import (
+from dmpbench.variants.compiled import cache as jit_cache
+from dmpbench.variants.compiled import jit
+from dmpbench.variants.compiled.cache import (
     MAGIC,
     CompiledCacheWarning,
     DamagedCacheFile,
@@ -34,6 +34,7 @@ from dmpbench.variants.jit_cache import (
     unseal,
     verify_cache,
 )
+from dmpbench.variants.compiled.jit import COMPILED, JIT_OPTIONS
 from hypothesis import given
 from hypothesis import strategies as st
 from numba.core.caching import _CacheLocator
@@ -43,15 +44,20 @@ CACHE = jit.active_cache_dir()
 needs_cache = pytest.mark.skipif(CACHE is None, reason="no writable cache directory")
 
 
-def _private_cache(tmp_path: Path, needed: tuple[str, ...] = ("variants", "metrics")) -> Path:
-    """A copy of this checkout's part of the cache, as ``NUMBA_CACHE_DIR`` (its root)."""
+def _private_cache(tmp_path: Path) -> Path:
+    """A copy of this checkout's part of the cache, as ``NUMBA_CACHE_DIR`` (its root).
+
+    numba keeps one sub-directory per source folder (named after its absolute path), so
+    only the folders of this checkout's compiled sources are copied: other tests compile
+    copies of the package elsewhere into the same cache.
+    """
     assert CACHE is not None
     root = tmp_path / "numba"
     target = root / Path(CACHE).name
-    for folder in needed:
-        # numba's directory for the functions of the source folder ``folder``
-        sub = _CacheLocator.get_suitable_cache_subpath(str(REPO / folder / "x.py"))
-        shutil.copytree(Path(CACHE) / sub, target / sub)
+    for folder in sorted({source.parent for source in jit.key_sources()}):
+        sub = _CacheLocator.get_suitable_cache_subpath(str(folder / "x.py"))
+        if (Path(CACHE) / sub).is_dir():
+            shutil.copytree(Path(CACHE) / sub, target / sub)
     return root
 
 
@@ -81,7 +87,7 @@ def _dmpbench(cache_root: Path, *argv: str) -> subprocess.CompletedProcess[str]:
 QUATERNION_SCRIPT = """
     import json
     import numpy as np
-    from dmpbench.variants import quaternion as qt
+    from dmpbench.variants.core import quaternion as qt
     r = np.linspace(-1.0, 1.0, 12).reshape(4, 3)
     q = qt.exp(r)
     out = {"exp": q, "product": qt.product(q, q[::-1]), "logdiff": qt.logdiff(q, q[::-1])}
@@ -90,7 +96,7 @@ QUATERNION_SCRIPT = """
 
 
 def _quaternion_reference() -> dict[str, list[Any]]:
-    from dmpbench.variants import quaternion as qt
+    from dmpbench.variants.core import quaternion as qt
 
     r = np.linspace(-1.0, 1.0, 12).reshape(4, 3)
     q = qt.exp(r)
@@ -206,7 +212,7 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     """Zero-length ``.nbc`` files of several functions: the process warns once, naming
     the first entry point, computes the same numbers, and rewrites them (it used to
     raise ``EOFError``)."""
-    root = _private_cache(tmp_path, ("variants",))
+    root = _private_cache(tmp_path)
     emptied = [
         _files(root, f"quaternion._rows_{f}-*.nbc")[0] for f in ("exp", "product", "logdiff")
     ]
@@ -217,7 +223,7 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     assert json.loads(done.stdout) == _quaternion_reference()
     warned = [line for line in done.stderr.splitlines() if "CompiledCacheWarning" in line]
     assert len(warned) == 1, done.stderr
-    assert "dmpbench.variants.quaternion._rows_exp" in warned[0] and "is empty" in warned[0]
+    assert "dmpbench.variants.core.quaternion._rows_exp" in warned[0] and "is empty" in warned[0]
     assert all(d.stat().st_size > 0 for d in emptied)
     assert verify_cache(root).damaged == ()
 
@@ -225,7 +231,7 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
 #: Runs the place-in-box cell (Figs. 3-4) with DMP++ and prints its final position.
 FIG3_SCRIPT = """
     import json
-    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.engine.cell import run_cell
     from dmpbench.scenarios.scenario import get
     cell = run_cell(get("dynamic_via_points"), "dmp_pp")
     print(json.dumps({"status": cell.status, "final": cell.trajectory.y[-1].tolist()}))
@@ -237,11 +243,11 @@ def test_a_flipped_bit_in_the_dmp_pp_cycle_is_recompiled_not_run(tmp_path: Path)
     """One bit flipped in the middle of the DMP++ cycle's machine code: detected, named,
     recompiled; the Figs. 3-4 cell ends where a clean run ends, bit for bit (before, the
     changed code ran: a flipped constant moved the final position by about 1.4)."""
-    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.engine.cell import run_cell
     from dmpbench.scenarios.scenario import get
 
     clean = run_cell(get("dynamic_via_points"), "dmp_pp")
-    root = _private_cache(tmp_path, ("variants",))
+    root = _private_cache(tmp_path)
     (cycle,) = _files(root, "dmp_pp_cycle.online_cycle-*.nbc")
     blob = bytearray(cycle.read_bytes())
     blob[len(blob) // 2] ^= 0x10
@@ -280,7 +286,7 @@ def test_two_processes_compiling_into_one_empty_cache(tmp_path: Path) -> None:
     hits = (
         QUATERNION_SCRIPT
         + """
-    from dmpbench.variants.jit import COMPILED
+    from dmpbench.variants.compiled.jit import COMPILED
     print(sum(sum(f.stats.cache_misses.values()) for f in COMPILED))
     """
     )

@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 import pytest
-from dmpbench.variants.check import synthetic_demo
-from dmpbench.variants.gating import LinearGating
-from dmpbench.variants.kernels import GaussianBasis, MollifierBasis
-from dmpbench.variants.tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES
+from dmpbench.variants.checks.suite import synthetic_demo
+from dmpbench.variants.core.gating import LinearGating
+from dmpbench.variants.core.kernels import GaussianBasis, MollifierBasis
+from dmpbench.variants.dmp_pp.tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES
 
 from dmpbench import variants
 

@@ -23,7 +23,7 @@ import pandas as pd
 import pytest
 from dmpbench.metrics.registry import direction as declared
 from dmpbench.reports.compare import compare_runs
-from dmpbench.reports.lasa_figures import box_plot
+from dmpbench.reports.figures.lasa import box_plot
 from dmpbench.reports.lasa_rankings import badness, ranking
 
 from tests._run_dirs import write_run

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.variants import UnsupportedFeature
-from dmpbench.variants.dmp_bio_plus import DMPBioPlus
-from dmpbench.variants.gating import ExponentialGating, LinearGating
-from dmpbench.variants.kernels import GaussianBasis, MollifierBasis, least_squares_weights
-from dmpbench.variants.scaling import RotoDilatation
+from dmpbench.variants.classical.dmp_bio_plus import DMPBioPlus
+from dmpbench.variants.core.gating import ExponentialGating, LinearGating
+from dmpbench.variants.core.kernels import GaussianBasis, MollifierBasis, least_squares_weights
+from dmpbench.variants.core.scaling import RotoDilatation
 
 from dmpbench import variants
 from tests._demo_shapes import (

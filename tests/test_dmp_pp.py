@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.variants import Demo, Trajectory
-from dmpbench.variants.rls import batch_solution
+from dmpbench.variants.core.rls import batch_solution
 
 from dmpbench import variants
 from tests._demo_shapes import distance_to_polyline, time_normalized_rmse
@@ -108,7 +108,7 @@ def test_vp_demo_at_25_kernels_is_limited_by_the_rest_constraints(demo_vp: Demo)
     under the acceleration metric P0 (§5.6) the cheapest correction is a smooth,
     global one: RMSE 0.9 % / 2.6 %.  With 60 kernels the correction stays local.
     """
-    from dmpbench.variants.gmp import GMP
+    from dmpbench.variants.core.gmp import GMP
 
     u = (demo_vp.t - demo_vp.t[0]) / demo_vp.duration
     fit = GMP.fit(demo_vp, n_kernels=25, width=1.5)

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
-from dmpbench.variants.dmp_pp import DMPPlusPlus
-from dmpbench.variants.rls import batch_solution
+from dmpbench.variants.core.rls import batch_solution
+from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -299,7 +299,7 @@ def test_any_late_move_is_reached_within_the_demonstrated_acceleration(
 @pytest.mark.parametrize("kind", ["identity", "rotation", "diagonal", "full"])
 def test_compiled_task_norms_equal_numpy(kind: str) -> None:
     """The prediction's ``||K_s v||`` and peak row norms (compiled) equal numpy's."""
-    from dmpbench.variants.late_goal import _peak_rows, _task_norm
+    from dmpbench.variants.dmp_pp.late_goal import _peak_rows, _task_norm
 
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))

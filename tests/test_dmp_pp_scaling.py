@@ -23,7 +23,7 @@ from dmpbench.variants import (
     Tolerances,
     Trajectory,
 )
-from dmpbench.variants.scaling import make_scaling
+from dmpbench.variants.core.scaling import make_scaling
 
 from dmpbench import variants
 

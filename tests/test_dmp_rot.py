@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.variants import UnsupportedFeature
-from dmpbench.variants.dmp_rot import DMPRot
-from dmpbench.variants.gating import LinearGating
-from dmpbench.variants.kernels import GaussianBasis
-from dmpbench.variants.scaling import RotationScaling
+from dmpbench.variants.classical.dmp_rot import DMPRot
+from dmpbench.variants.core.gating import LinearGating
+from dmpbench.variants.core.kernels import GaussianBasis
+from dmpbench.variants.core.scaling import RotationScaling
 
 from dmpbench import variants
 from tests._demo_shapes import (

@@ -30,14 +30,16 @@ def _modules() -> list[str]:
         # each package's own folder (an editable install maps every package to its folder)
         path = importlib.import_module(package).__path__
         names |= {m.name for m in pkgutil.walk_packages(path, f"{package}.")}
-    return sorted(names)
+    # a ``__main__`` module runs its command on import; it holds no examples
+    return sorted(n for n in names if not n.endswith(".__main__"))
 
 
 MODULES = _modules()
 
 
 def test_every_package_folder_is_walked() -> None:
-    assert {"dmpbench.source", "dmpbench.variants.dmp_pp", "dmpbench.reports.cli"} <= set(MODULES)
+    expected = {"dmpbench.source", "dmpbench.variants.dmp_pp.primitive", "dmpbench.reports.cli"}
+    assert expected <= set(MODULES)
 
 
 @pytest.mark.parametrize(

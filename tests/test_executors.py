@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from dmpbench.engine.executors import DaskExecutor, LocalExecutor, make_executor
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.cli import main
-from dmpbench.scenarios.executors import DaskExecutor, LocalExecutor, make_executor
-from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench import metrics
 

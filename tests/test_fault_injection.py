@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from dmpbench.engine import store
 from dmpbench.reports.report import is_timing_metric
-from dmpbench.scenarios import store
 
 from tests._sweep_cli import finished_cells, sweep_command
 

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dmpbench.engine.results import Run, open_run
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.figures import final_via_point_groups, write_figures
-from dmpbench.reports.figures_pose import figure_pose, obstacle_faces
-from dmpbench.scenarios.run import Run, open_run
+from dmpbench.reports.figures.pose import figure_pose, obstacle_faces
 from dmpbench.scenarios.scenario import Event, Scenario
-from dmpbench.scenarios.sweep import run_sweep
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection

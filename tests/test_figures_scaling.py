@@ -1,4 +1,4 @@
-"""The benchmark scaling figure (``python -m dmpbench.reports.figures_scaling``, issue 12).
+"""The benchmark scaling figure (``python -m dmpbench.reports.figures.scaling``, issue 12).
 
 Drawn from a tiny synthetic pytest-benchmark JSON: one line per DoF over the
 kernels, a horizontal line per peer step found, none (and no error) without them.
@@ -10,7 +10,7 @@ import json
 from pathlib import Path
 
 import pytest
-from dmpbench.reports.figures_scaling import (
+from dmpbench.reports.figures.scaling import (
     CYCLE_BENCHMARK,
     draw_scaling,
     figure_scaling,

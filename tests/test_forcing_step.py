@@ -12,16 +12,16 @@ import math
 import numpy as np
 import pytest
 from dmpbench.variants import Demo
-from dmpbench.variants.dmp import ForcingTermDMP
-from dmpbench.variants.forcing_step import forcing_step
-from dmpbench.variants.gating import (
+from dmpbench.variants.classical.dmp import ForcingTermDMP
+from dmpbench.variants.compiled.forcing_step import forcing_step
+from dmpbench.variants.core.gating import (
     ExponentialGating,
     Gating,
     LinearGating,
     gate_value,
     make_gating,
 )
-from dmpbench.variants.kernels import GaussianBasis
+from dmpbench.variants.core.kernels import GaussianBasis
 
 from dmpbench import variants
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.scenarios import demos, lasa
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.cell import run_cell
 
 
 def test_lasa_demo_source_loads_in_metres() -> None:

@@ -14,9 +14,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.scenarios import demos, lasa
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.cell import run_cell
 
 VARIANTS = ["dmp", "dmp_bio_plus", "dmp_pp", "dmp_rot", "vmp"]
 

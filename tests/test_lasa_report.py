@@ -18,15 +18,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from dmpbench.engine.cell import run_cell
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.metrics.builtin import COARSE_GRID, SIMILARITY_GRID
 from dmpbench.metrics.registry import evaluate
-from dmpbench.reports import cli, reproduce
+from dmpbench.reports import cli
+from dmpbench.reports.cli import reproduce
 from dmpbench.reports.figures import STYLES
 from dmpbench.reports.lasa_report import LASA_METRICS, build_lasa_report, ranking
 from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.cell import run_cell
-from dmpbench.scenarios.sweep import run_sweep
 from dmpbench.variants import peers
 
 from dmpbench import variants

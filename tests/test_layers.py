@@ -1,8 +1,8 @@
 """The package's import structure: one import name, layers pointing one way, no cycles.
 
 ``dmpbench`` is assembled from the repository folders ``dmpbench/`` (the root),
-``variants/``, ``scenarios/``, ``metrics/`` and ``reports/``; imports point one
-way, variants <- scenarios <- metrics <- reports, the modules' import graph is
+``variants/``, ``scenarios/``, ``engine/``, ``metrics/`` and ``reports/``; imports point
+one way, variants <- scenarios <- engine <- metrics <- reports, the modules' import graph is
 acyclic, and nothing imports a layer under its bare folder name (``import
 variants``), which would load a second copy.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-LAYERS = ["variants", "scenarios", "metrics", "reports"]
+LAYERS = ["variants", "scenarios", "engine", "metrics", "reports"]
 #: Repository folder -> dotted package it is installed as.
 PACKAGES = {"dmpbench": "dmpbench", **{layer: f"dmpbench.{layer}" for layer in LAYERS}}
 
@@ -112,7 +112,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str]:
 def test_the_module_import_graph_is_acyclic() -> None:
     """No two package modules import each other, directly or through others, even lazily."""
     graph = import_graph()
-    assert "dmpbench.variants.registry" in graph["dmpbench.variants.plugins"]
+    assert "dmpbench.variants.registry" in graph["dmpbench.variants"]  # the graph sees edges
     cycle = find_cycle(graph)
     assert not cycle, "import cycle: " + " -> ".join(cycle)
 

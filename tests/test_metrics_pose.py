@@ -16,8 +16,8 @@ from dmpbench.metrics.pose import orientation_at
 from dmpbench.metrics.registry import evaluate, get
 from dmpbench.scenarios.scenario import CellResult, Event, Scenario
 from dmpbench.variants import Demo, Trajectory
-from dmpbench.variants import quaternion as qt
-from dmpbench.variants.pose import PoseDemo
+from dmpbench.variants.core import quaternion as qt
+from dmpbench.variants.pose.primitive import PoseDemo
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -148,7 +148,7 @@ def values(cell: CellResult, names: list[str] | None = None) -> dict[str, float]
 
 
 BUILTIN = [
-    n for n in metrics.available() if get(n).fn.__module__.startswith("dmpbench.metrics.builtin_")
+    n for n in metrics.available() if get(n).fn.__module__.startswith("dmpbench.metrics.builtin.")
 ]
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dmpbench.variants.kernels import GaussianBasis, MollifierBasis
+from dmpbench.variants.core.kernels import GaussianBasis, MollifierBasis
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from dmpbench.engine.store import read_trajectory
 from dmpbench.reports.report import read_results
-from dmpbench.scenarios.store import read_trajectory
 
 
 @pytest.fixture(scope="module")

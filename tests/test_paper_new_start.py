@@ -12,10 +12,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.metrics.builtin import shape_error
 from dmpbench.scenarios import paper
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.cell import run_cell
 
 from dmpbench import variants
 

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 import pytest
 from dmpbench.variants import PAPER_TOLERANCES, Tolerances, Variant
-from dmpbench.variants.check import synthetic_demo, synthetic_pose_demo
-from dmpbench.variants.limits import KinematicLimits
+from dmpbench.variants.checks.suite import synthetic_demo, synthetic_pose_demo
+from dmpbench.variants.kinematic_limits.variants import KinematicLimits
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -65,7 +65,7 @@ def _assert_identical(a: Variant, b: Variant) -> None:
 
 def _jsonable(obj: Any) -> Any:
     """What a run's ``meta.json`` holds: JSON types, dataclasses as field dicts, inf as text."""
-    from dmpbench.scenarios.serial import jsonable
+    from dmpbench.engine.serial import jsonable
 
     return json.loads(json.dumps(jsonable(obj)))
 

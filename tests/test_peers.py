@@ -25,10 +25,10 @@ from types import ModuleType
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.metrics import registry as mreg
 from dmpbench.scenarios import demos
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.cell import run_cell
 from dmpbench.variants import peers
 
 from dmpbench import variants

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dmpbench.variants.kernels import GaussianBasis
-from dmpbench.variants.phase_search import GMPPath, nearest_row, search_phases
+from dmpbench.variants.core.kernels import GaussianBasis
+from dmpbench.variants.core.phase_search import GMPPath, nearest_row, search_phases
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

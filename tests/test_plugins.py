@@ -17,10 +17,9 @@ import dmpbench.metrics.registry as mreg
 import dmpbench.scenarios.scenario as sreg
 import numpy as np
 import pytest
-from dmpbench.variants import plugins
 
+from dmpbench import plugins, variants
 from dmpbench import plugins as loader
-from dmpbench import variants
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "dmpbench-linear-baseline"
@@ -289,7 +288,7 @@ def test_reused_worker_processes_load_plugin_files_given_after_they_started(
 ) -> None:
     """joblib keeps its worker processes between sweeps: a worker started before a
     ``--plugin`` file was loaded (so without it in its environment) still runs its cells."""
-    from dmpbench.scenarios.sweep import run_sweep
+    from dmpbench.engine.sweep import run_sweep
 
     # two cells: both workers start now, before the plug-in file exists
     run_sweep(["goal_at_start", "mirroring"], ["dmp"], tmp_path / "before", jobs=2, progress=False)
@@ -474,7 +473,7 @@ IN_PLACE_WRITES = {
 def test_a_plugin_writing_into_its_demo_changes_no_other_variant(
     site: Path, tmp_path: Path, form: str
 ) -> None:
-    from dmpbench.scenarios.cell import run_cell
+    from dmpbench.engine.cell import run_cell
     from dmpbench.variants import check_variant
 
     path = tmp_path / "corrupter.py"

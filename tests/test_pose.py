@@ -8,12 +8,12 @@ import re
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios.pose import packing_demo
-from dmpbench.scenarios.runner import run_cell
 from dmpbench.scenarios.scenario import get
-from dmpbench.variants import quaternion as qt
-from dmpbench.variants.pose import OrientationVariant, PoseDemo, PoseTrajectory
+from dmpbench.variants.core import quaternion as qt
+from dmpbench.variants.pose.primitive import OrientationVariant, PoseDemo, PoseTrajectory
 
 from dmpbench import metrics, variants
 
@@ -166,7 +166,7 @@ def test_obstacle_packing_passes_obstacle_and_stacked_via_points_in_pose(packing
 
 def test_pose_variants_validate_through_the_base_class_hooks() -> None:
     """Inputs are normalised by the hooks; the validated public methods are the base class's."""
-    from dmpbench.variants.pose import PoseVariant
+    from dmpbench.variants.pose.primitive import PoseVariant
 
     for cls in (PoseVariant, OrientationVariant):
         for method in ("start", "set_goal", "set_via_points"):

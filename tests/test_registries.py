@@ -13,8 +13,8 @@ import dmpbench.metrics.registry as mreg
 import dmpbench.scenarios.scenario as sreg
 import numpy as np
 import pytest
-from dmpbench.variants import plugins
 
+from dmpbench import plugins
 from tests.test_plugins import install_fake_distribution
 from tests.test_plugins import site as site  # the fixture, re-exported
 
@@ -75,7 +75,7 @@ def test_metric_name_clash_raises_naming_both_functions() -> None:
     with pytest.raises(ValueError, match="metric name 'goal_error' is already registered") as exc:
         mreg.metric("goal_error")(goal_error)
     msg = str(exc.value)
-    assert "dmpbench.metrics.builtin_reaching.goal_error" in msg
+    assert "dmpbench.metrics.builtin.reaching.goal_error" in msg
     assert "test_metric_name_clash_raises_naming_both_functions.<locals>.goal_error" in msg
     assert mreg.get("goal_error") is original
 
@@ -163,7 +163,7 @@ def test_plugin_clashing_with_builtins_is_reported_as_broken(site: Path) -> None
     assert errors["goal_error"].group == "dmpbench.metrics"
     assert errors["shadow_sc"].group == "dmpbench.scenarios"
     assert mreg.get("goal_error") is builtin_metric
-    assert mreg.get("mirroring").fn.__module__ == "dmpbench.metrics.builtin_shape"
+    assert mreg.get("mirroring").fn.__module__ == "dmpbench.metrics.builtin.shape"
     assert sreg.get("mirroring") is builtin_scenario
 
 
@@ -248,9 +248,9 @@ def test_a_variant_clash_names_both_classes() -> None:
 
     with pytest.raises(ValueError, match="variant name 'dmp' is already registered by ") as exc:
         variants.register(ClassicalDMP)
-    assert "dmpbench.variants.dmp.ClassicalDMP" in str(exc.value)
+    assert "dmpbench.variants.classical.dmp.ClassicalDMP" in str(exc.value)
     assert "<locals>.ClassicalDMP under it" in str(exc.value)
-    assert variants.get("dmp").__module__ == "dmpbench.variants.dmp"
+    assert variants.get("dmp").__module__ == "dmpbench.variants.classical.dmp"
 
 
 def test_a_command_clash_raises_and_the_same_command_again_is_fine() -> None:

@@ -6,9 +6,9 @@ import re
 from pathlib import Path
 
 import pytest
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.report import build_report, clear_generated, read_results
 from dmpbench.reports.tables import _safe_stem
-from dmpbench.scenarios.sweep import run_sweep
 
 from dmpbench import metrics
 

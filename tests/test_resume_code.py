@@ -16,10 +16,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from dmpbench.scenarios import provenance
+from dmpbench.engine import provenance
 
 import dmpbench
-from dmpbench import metrics, reports, scenarios, variants
+from dmpbench import engine, metrics, reports, scenarios, variants
 from dmpbench.source import repository_root
 
 ROOT = repository_root()
@@ -35,6 +35,7 @@ def _copy_package(site: Path) -> Path:
     for name, mod in (
         ("variants", variants),
         ("scenarios", scenarios),
+        ("engine", engine),
         ("metrics", metrics),
         ("reports", reports),
     ):
@@ -65,7 +66,7 @@ def _git(site: Path, *args: str) -> None:
 
 
 def _edit(pkg: Path) -> None:
-    path = pkg / "variants" / "dmp.py"
+    path = pkg / "variants" / "classical" / "dmp.py"
     path.write_text(path.read_text() + "\n# an edit after the first run\n")
 
 
@@ -87,12 +88,12 @@ def test_resume_after_editing_a_variant_in_a_git_checkout_is_refused(tmp_path: P
     res = _dmpbench(site, out, "--resume")
     assert res.returncode == EXIT_USAGE, res.stderr
     assert "cannot resume in" in res.stderr and "by other code at commit" in res.stderr
-    assert "changed since: variants/dmp.py" in res.stderr
+    assert "changed since: variants/classical/dmp.py" in res.stderr
     assert (out / "results.csv").read_text() == results  # nothing was touched
 
     _git(site, "commit", "-q", "-am", "edit")  # committed, the code still differs from the run's
     res = _dmpbench(site, out, "--resume")
-    assert res.returncode == EXIT_USAGE and "variants/dmp.py" in res.stderr
+    assert res.returncode == EXIT_USAGE and "variants/classical/dmp.py" in res.stderr
     assert "now commit" in res.stderr
 
     assert _dmpbench(site, out, "--overwrite").returncode == 0  # starting over works, then resumes
@@ -110,7 +111,7 @@ def test_resume_after_editing_an_installed_package_is_refused(tmp_path: Path) ->
     _edit(pkg)
     res = _dmpbench(site, out, "--resume")
     assert res.returncode == EXIT_USAGE, res.stderr
-    assert "by other code: changed since: variants/dmp.py" in res.stderr
+    assert "by other code: changed since: variants/classical/dmp.py" in res.stderr
 
 
 def test_code_state_hashes_like_git_and_names_changed_files() -> None:
@@ -119,6 +120,6 @@ def test_code_state_hashes_like_git_and_names_changed_files() -> None:
     new = {"variants/a.py": "1", "variants/b.py": "3", "metrics/c.py": "4"}
     assert provenance.changed_files(old, new) == ["metrics/c.py", "variants/b.py"]
     state = provenance.code_state()
-    assert "variants/base.py" in state.files and "scenarios/sweep.py" in state.files
+    assert "variants/interface.py" in state.files and "engine/sweep.py" in state.files
     assert not any(name.startswith("reports/") for name in state.files)
     assert provenance.CodeState.from_dict(state.to_dict()) == state

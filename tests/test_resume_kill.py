@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from dmpbench.engine.store import read_results_file
 from dmpbench.reports.report import is_timing_metric
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios.store import read_results_file
 
 from tests._sweep_cli import finished_cells, sweep_command
 

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dmpbench.engine import store
+from dmpbench.engine.integrity import DamagedRunError, check_run
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.cli import main
-from dmpbench.scenarios import store
-from dmpbench.scenarios.integrity import DamagedRunError, check_run
-from dmpbench.scenarios.sweep import run_sweep
 
 SCENARIOS = ["goal_at_start", "mirroring"]
 VARIANTS = ["dmp"]
@@ -293,7 +293,7 @@ def test_overwrite_deletes_only_the_files_its_manifest_lists(tmp_path: Path, cap
 
 
 def test_a_killed_sweeps_files_are_listed_before_they_are_written(tmp_path: Path) -> None:
-    from dmpbench.scenarios import rundir
+    from dmpbench.engine import ownership as rundir
 
     out = tmp_path / "run"
     out.mkdir()
@@ -652,7 +652,7 @@ def test_jobs_are_capped_by_cells_and_cpus(tmp_path: Path, capsys) -> None:
     code, _, err = _main(capsys, *_run_args(tmp_path / "run", "--jobs", "1000"))
     assert code == 0
     assert "--jobs 1000 capped to " in err
-    from dmpbench.scenarios.executors import LocalExecutor
+    from dmpbench.engine.executors import LocalExecutor
 
     assert LocalExecutor(1000).workers_for(2) <= 2
     assert LocalExecutor(1000).workers_for(10**6) <= (os.cpu_count() or 1)

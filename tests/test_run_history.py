@@ -11,11 +11,11 @@ import json
 from pathlib import Path
 
 import pytest
+from dmpbench.engine import provenance
+from dmpbench.engine.results import open_run
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.reports.cli import main
-from dmpbench.scenarios import provenance
-from dmpbench.scenarios.run import open_run
 from dmpbench.scenarios.scenario import CellResult
-from dmpbench.scenarios.sweep import run_sweep
 
 SCENARIOS = ["goal_at_start", "mirroring"]
 CODE_STATE = provenance.code_state()

@@ -8,16 +8,16 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from dmpbench.engine import provenance
+from dmpbench.engine.cell import run_cell
+from dmpbench.engine.ownership import record_files
+from dmpbench.engine.store import read_trajectory, trajectory_columns, write_trajectory
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.metrics.registry import evaluate as evaluate_metrics
 from dmpbench.reports.report import compare_results
-from dmpbench.scenarios import provenance
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.cell import run_cell
-from dmpbench.scenarios.rundir import record_files
 from dmpbench.scenarios.scenario import CellResult
-from dmpbench.scenarios.store import read_trajectory, trajectory_columns, write_trajectory
-from dmpbench.scenarios.sweep import run_sweep
-from dmpbench.variants.base import Changes, Demo, State, Variant
+from dmpbench.variants.interface import Changes, Demo, State, Variant
 
 from dmpbench import variants
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dmpbench.variants.scaling import (
+from dmpbench.variants.core.scaling import (
     SCALINGS,
     DiagonalScaling,
     RotationScaling,

@@ -9,10 +9,10 @@ import json
 
 import numpy as np
 import pytest
+from dmpbench.engine.serial import scenario_to_dict
 from dmpbench.scenarios import demos, paper
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.serial import scenario_to_dict
-from dmpbench.variants.base import FIXED_DURATION
+from dmpbench.variants.interface import FIXED_DURATION
 
 PAPER_GRID = [
     "close_endpoints",

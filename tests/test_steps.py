@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.variants import Demo
-from dmpbench.variants.kinematic_limits import KinematicLimits
-from dmpbench.variants.validation import MAX_SUBSTEPS, euler_step_bound, euler_substeps
+from dmpbench.variants.core.dynamics import MAX_SUBSTEPS, euler_step_bound, euler_substeps
+from dmpbench.variants.kinematic_limits.bounds import KinematicLimits
 
 from dmpbench import variants
 
@@ -178,7 +178,7 @@ def test_vmp_refuses_a_via_point_at_the_goal_phase(demo_vp: Demo) -> None:
 # the longest step
 # --------------------------------------------------------------------------- #
 def _started(name: str, duration: float = 1.0) -> variants.Variant:
-    from dmpbench.variants.check import synthetic_demo, synthetic_pose_demo
+    from dmpbench.variants.checks.suite import synthetic_demo, synthetic_pose_demo
 
     v = variants.create(name)
     demo = synthetic_pose_demo() if "orientation" in v.capabilities else synthetic_demo(2)
@@ -203,7 +203,7 @@ def test_a_step_beyond_the_longest_is_refused(name: str, dt: float) -> None:
 def test_the_longest_step_is_bounded_in_durations_and_sub_steps(name: str) -> None:
     import time
 
-    from dmpbench.variants.base import MAX_STEP_DURATIONS
+    from dmpbench.variants.interface import MAX_STEP_DURATIONS
 
     v = _started(name, duration=1e5)  # long enough that the sub-step bound is the smaller
     assert 0 < v.max_step <= MAX_STEP_DURATIONS * 1e5

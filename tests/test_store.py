@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dmpbench.engine import store
+from dmpbench.engine.results import CellRecord, ResultRow, open_run
+from dmpbench.engine.serial import scenario_from_dict, scenario_to_dict
+from dmpbench.engine.sweep import run_sweep
 from dmpbench.scenarios import scenario as registry
-from dmpbench.scenarios import store
-from dmpbench.scenarios.run import CellRecord, ResultRow, open_run
 from dmpbench.scenarios.scenario import Scenario
-from dmpbench.scenarios.serial import scenario_from_dict, scenario_to_dict
-from dmpbench.scenarios.sweep import run_sweep
 
 
 def test_nan_is_written_NaN_and_read_back_with_notes_as_text(tmp_path: Path) -> None:
@@ -84,7 +84,7 @@ def test_no_module_switches_the_matplotlib_backend_or_imports_pyplot() -> None:
     code = (
         "import sys, matplotlib; before = matplotlib.get_backend(); "
         "import dmpbench.reports.report, dmpbench.reports.lasa_report, "
-        "dmpbench.reports.figures_pose, dmpbench.reports.figures_limits; "
+        "dmpbench.reports.figures.pose, dmpbench.reports.figures.kinematic_limits; "
         "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'; "
         "assert matplotlib.get_backend() == before, matplotlib.get_backend()"
     )

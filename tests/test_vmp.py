@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 from dmpbench.variants import CONVERGE, Demo, State, Trajectory, UnsupportedFeature
-from dmpbench.variants.canonical import CanonicalSystem
-from dmpbench.variants.gmp import GMP
-from dmpbench.variants.vmp import VMP, poly_basis
+from dmpbench.variants.core.canonical import CanonicalSystem
+from dmpbench.variants.core.gmp import GMP
+from dmpbench.variants.vmp.primitive import VMP, poly_basis
 
 from dmpbench import variants
 from tests._demo_shapes import time_normalized_rmse

@@ -5,8 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.variants import Demo
-from dmpbench.variants.vmp import monomial, poly_basis
-from dmpbench.variants.vmp_step import hermite, quintic_eval, quintic_table, vmp_cycle, vmp_solve
+from dmpbench.variants.compiled.vmp_step import (
+    hermite,
+    quintic_eval,
+    quintic_table,
+    vmp_cycle,
+    vmp_solve,
+)
+from dmpbench.variants.vmp.primitive import monomial, poly_basis
 
 from dmpbench import variants
 

@@ -29,19 +29,13 @@ from pathlib import Path
 import pytest
 from dmpbench.variants import peers
 
+from tests.test_package_list import package_dirs
+
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Import package -> repository folder (``[tool.setuptools.package-dir]``).
-PACKAGE_DIRS = {
-    "dmpbench": "dmpbench",
-    "dmpbench/variants": "variants",
-    "dmpbench/variants/peers": "variants/peers",
-    "dmpbench/scenarios": "scenarios",
-    "dmpbench/metrics": "metrics",
-    "dmpbench/reports": "reports",
-    "dmpbench/bench": "dmpbench/bench",
-}
+#: Import package (as a path in the wheel) -> repository folder, from pyproject.toml.
+PACKAGE_DIRS = {name.replace(".", "/"): folder for name, folder in package_dirs().items()}
 DEMOS = "scenarios/data/paper_demos"
 
 

@@ -13,7 +13,13 @@ if __name__ != "dmpbench.variants":  # pragma: no cover - only a wrong import pa
 
 
 from . import peers  # noqa: F401  (registers the peer adapters lazily, when installed)
-from .base import (
+from .checks.suite import check_variant
+from .classical.dmp import ClassicalDMP, ForcingTermDMP
+from .classical.dmp_bio_plus import DMPBioPlus
+from .classical.dmp_rot import DMPRot
+from .dmp_pp.primitive import DMPPlusPlus
+from .dmp_pp.tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances
+from .interface import (
     CAPABILITIES,
     CONVERGE,
     FIXED_DURATION,
@@ -26,16 +32,10 @@ from .base import (
     UnsupportedFeature,
     Variant,
 )
-from .check import check_variant
-from .dmp import ClassicalDMP, ForcingTermDMP
-from .dmp_bio_plus import DMPBioPlus
-from .dmp_pp import DMPPlusPlus
-from .dmp_rot import DMPRot
-from .limits import MPCClassical, MPCDMPPlusPlus
-from .pose import ClassicalDMPPose, DMPPlusPlusPose
+from .kinematic_limits.variants import MPCClassical, MPCDMPPlusPlus
+from .pose.primitive import ClassicalDMPPose, DMPPlusPlusPose
 from .registry import available, create, get, register, unregister
-from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances
-from .vmp import VMP
+from .vmp.primitive import VMP
 
 for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
     register(_cls)

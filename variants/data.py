@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .validation import FloatArray, as_finite_array
+from .core.inputs import FloatArray, as_finite_array
 
 
 def finite_differences(t: FloatArray, y: FloatArray, method: str = "central") -> FloatArray:

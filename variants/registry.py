@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any, TypeVar
 
 from ..registry import Registry
-from .base import CAPABILITIES, Variant
+from .interface import CAPABILITIES, Variant
 
 V = TypeVar("V", bound=type[Variant])
 

@@ -1,6 +1,6 @@
 """One full scenario cell: DMP++ on the paper's dynamic via-point task (Figs. 3-4).
 
-:func:`dmpbench.scenarios.cell.run_cell` end to end: demo, fit, 1500 control cycles
+:func:`dmpbench.engine.cell.run_cell` end to end: demo, fit, 1500 control cycles
 with a moving obstacle (via-point group replaced at t > 1.8 s) and a moving
 box (goal change at t > 3 s), every step timed.  This is the number the
 timing gate watches for the whole pipeline; the per-variant benchmarks watch
@@ -9,8 +9,8 @@ the pieces.
 
 from __future__ import annotations
 
+from dmpbench.engine.cell import run_cell
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.cell import run_cell
 
 SCENARIO = "dynamic_via_points"
 VARIANT = "dmp_pp"

@@ -20,11 +20,11 @@ from __future__ import annotations
 from functools import partial
 
 import pytest
+from dmpbench.engine.cell import run_cell
+from dmpbench.engine.sweep import CellSpec, compute_cell
 from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as sc
-from dmpbench.scenarios.cell import run_cell
-from dmpbench.scenarios.sweep import CellSpec, compute_cell
 
 SCENARIO = "lasa_Sine_ring04"
 

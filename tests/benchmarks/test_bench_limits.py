@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
-from dmpbench.scenarios import limits as fig6
+from dmpbench.scenarios import kinematic_limits as fig6
 
 from dmpbench import variants
 

@@ -18,7 +18,7 @@ regular mid-motion one, as in ``test_bench_dmp_step``).
 Each benchmark skips with the reason when its library is not installed
 (``pip install 'dmpbench[bench]'``).  The library and its version are stored in the
 benchmark's ``extra_info["library"]`` (the scaling figure labels its reference
-lines with it, ``python -m dmpbench.reports.figures_scaling``).
+lines with it, ``python -m dmpbench.reports.figures.scaling``).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from dmpbench.scenarios.pose import packing_demo
-from dmpbench.variants import quaternion as qt
+from dmpbench.variants.core import quaternion as qt
 
 from dmpbench import variants
 

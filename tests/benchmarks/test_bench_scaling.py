@@ -13,7 +13,7 @@ and 30 kernels, the configuration of the peer libraries' step benchmarks
 (``test_bench_peers.py``), with the same control period :data:`DT`.
 
 ``make bench-figure`` runs this file and the peers' into a JSON and draws the
-scaling figure from it (``python -m dmpbench.reports.figures_scaling``).
+scaling figure from it (``python -m dmpbench.reports.figures.scaling``).
 """
 
 from __future__ import annotations

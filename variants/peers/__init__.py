@@ -1,7 +1,7 @@
 """The peer libraries' primitives as variants (the optional extra ``peers``).
 
 Each adapter is one small module wrapping one class of an independent Python
-library behind the :class:`~dmpbench.variants.base.Variant` interface:
+library behind the :class:`~dmpbench.variants.interface.Variant` interface:
 
 ========================  ==============================================  ===================
 variant                   what it runs                                    library
@@ -35,7 +35,7 @@ import importlib.util
 from dataclasses import dataclass
 from importlib import metadata
 
-from ..base import Variant
+from ..interface import Variant
 from ..registry import VARIANTS
 
 #: How to install the peer libraries (the optional extra of ``pyproject.toml``).

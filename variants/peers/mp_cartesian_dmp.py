@@ -10,7 +10,7 @@ scaled by the start-goal displacement.
 
 Poses are the suite's 7-vectors ``[x, y, z, q_w, q_x, q_y, q_z]``, the
 library's convention too.  The library's velocity is ``[p', w]`` (6-vector,
-spatial angular velocity); the adapter returns :class:`~dmpbench.variants.pose.PoseState`
+spatial angular velocity); the adapter returns :class:`~dmpbench.variants.pose.primitive.PoseState`
 with ``dy = [p', Q']`` and ``ddy = [p'', Q'']`` (docs/method-pose.md §1),
 the accelerations being the library's transformation systems at the new state.
 """
@@ -21,10 +21,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .. import quaternion as qt
-from ..base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
-from ..pose import POSE_DIM, PoseState, as_poses
-from ..validation import substep_limit
+from ..core import quaternion as qt
+from ..core.dynamics import substep_limit
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..pose.primitive import POSE_DIM, PoseState, as_poses
 from . import library_version
 
 #: The library's default number of weights per dimension (``CartesianDMP(n_weights_per_dim=10)``).

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
 from . import library_version
 
 #: The library's default number of weights per dimension (``ProMP(n_weights_per_dim=10)``).

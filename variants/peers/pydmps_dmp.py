@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
 from . import library_version
 
 #: Kernels per DoF: pydmps has no default; the classical ``dmp``'s number.

@@ -1,0 +1,206 @@
+"""Execution of one (scenario, variant) cell through the public :class:`Variant` interface.
+
+:func:`run_cell` creates the variant with the scenario's settings, fits it to the
+demo, starts it and steps it to the end of the scenario, applying due events
+before each step and timing every ``step(dt)``; the outcome is a
+:class:`~dmpbench.scenarios.scenario.CellResult` in memory (the sweep stores it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+import traceback
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .. import variants
+from ..scenarios.scenario import CellResult, Event, Scenario
+from ..variants import StoppingRule, Trajectory, Variant
+
+#: Samples of the predicted path recorded around events (Fig. 3 uses 40).
+PREDICTED_PATH_SAMPLES = 40
+
+
+def run_cell(
+    scenario: Scenario, variant_name: str, extra_params: Mapping[str, Any] | None = None
+) -> CellResult:
+    """Execute ``variant_name`` on ``scenario``.
+
+    The variant is created with ``scenario.params_for(variant_name)`` updated by
+    ``extra_params``, fitted to the scenario's demo and started at
+    ``(y0, goal, T_f)``.  Before each step every due event is applied through
+    the public interface (``set_goal``, ``set_via_points``,
+    ``clear_via_points``); event times are compared with ``t_k = k·dt`` so
+    the firing step does not depend on accumulated rounding.  Each
+    ``step(dt)`` is timed with :func:`time.perf_counter`.  The loop ends by the
+    scenario's stopping rule, or the variant's own ``stopping`` when the
+    scenario sets none; fixed-duration rules step exactly to ``T_f``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What to execute.
+    variant_name : str
+        A registered variant.
+    extra_params : mapping, optional
+        Constructor keywords overriding the scenario's settings.
+
+    Returns
+    -------
+    CellResult
+        ``status`` is ``"ok"``, ``"not_applicable"`` (the variant lacks a
+        capability the scenario needs; ``note`` names it) or ``"failed"``
+        (an exception inside the cell; ``note`` holds the error and
+        ``info["traceback"]`` the traceback).
+
+    Raises
+    ------
+    ValueError
+        If ``variant_name`` is not registered.
+    """
+    cls = variants.get(variant_name)
+    params = scenario.params_for(variant_name)
+    params.update(extra_params or {})
+    try:
+        demo = scenario.load_demo()
+    except Exception as exc:  # a broken demo must not stop a sweep
+        return _failed_cell(scenario, variant_name, None, params, exc)
+    cell = CellResult(scenario, variant_name, demo, None, np.empty(0), params=params)
+    missing = scenario.capabilities - frozenset(cls.capabilities)
+    unmet = frozenset(cls.requires) - scenario.capabilities
+    if missing:
+        have = ", ".join(sorted(cls.capabilities)) or "none"
+        cell.status = "not_applicable"
+        cell.note = (
+            f"needs capability {', '.join(sorted(missing))} (variant '{variant_name}' has: {have})"
+        )
+        return cell
+    if unmet:
+        cell.status = "not_applicable"
+        cell.note = (
+            f"variant '{variant_name}' runs only on scenarios with {', '.join(sorted(unmet))}"
+        )
+        return cell
+    try:
+        variant = variants.create(variant_name, **params)
+        cell.params = variant.get_params()
+        _execute(variant, scenario, cell)
+    except Exception as exc:
+        return _failed_cell(scenario, variant_name, demo, cell.params, exc)
+    return cell
+
+
+def _failed_cell(
+    scenario: Scenario, variant_name: str, demo: Any, params: dict, exc: BaseException
+) -> CellResult:
+    return CellResult(
+        scenario,
+        variant_name,
+        demo,
+        None,
+        np.empty(0),
+        params=params,
+        status="failed",
+        note=f"{type(exc).__name__}: {exc}",
+        info={"traceback": traceback.format_exc()},
+    )
+
+
+def _apply_event(variant: Variant, event: Event) -> None:
+    # Event.__post_init__ guarantees each kind's fields; the asserts narrow their types
+    if event.kind == "goal":
+        assert event.goal is not None
+        variant.set_goal(event.goal)
+    elif event.kind == "via_points":
+        assert event.group is not None and event.points is not None
+        variant.set_via_points(event.group, event.points, event.phases)
+    else:
+        assert event.group is not None
+        variant.clear_via_points(event.group)
+
+
+def _snapshot(variant: Variant, t: float, when: str) -> dict[str, Any] | None:
+    """The variant's predicted path, if it offers one (DMP++'s Fig. 3 prediction)."""
+    fn = getattr(variant, "predicted_path", None)
+    if not callable(fn):
+        return None
+    path = np.asarray(fn(PREDICTED_PATH_SAMPLES), dtype=float)
+    return {"t": t, "s": float(variant.state.s), "when": when, "path": path.tolist()}
+
+
+def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
+    demo = cell.demo
+    variant.fit(demo)
+    y0 = scenario.start(demo)
+    duration = scenario.commanded_duration(demo)
+    dt = scenario.dt
+    rule: StoppingRule = scenario.stopping if scenario.stopping is not None else variant.stopping
+    goal = np.asarray(scenario.goal, dtype=float)
+    state = variant.start(y0, goal, duration)
+    states = [state]
+    step_times: list[float] = []
+    pending = list(scenario.events)
+    fired: list[dict[str, Any]] = []
+    predictions: list[dict[str, Any]] = []
+    phases: list[dict[str, Any]] = []
+    max_steps = math.ceil(max(rule.max_factor, 1.0) * duration / dt) + 10
+    k = 0
+    while not rule.done(state, goal, duration):
+        if k >= max_steps:
+            raise RuntimeError(f"stopping rule never held within {max_steps} steps")
+        t_k = k * dt
+        due = [e for e in pending if e.due(t_k, dt)]
+        if due:
+            snap = _snapshot(variant, t_k, "before")
+            if snap is not None:
+                predictions.append(snap)
+            for e in due:
+                _apply_event(variant, e)
+                pending.remove(e)
+                if e.kind == "goal":
+                    goal = np.asarray(e.goal, dtype=float)
+            fired.append({"step": k, "t": t_k, "events": [_event_label(e) for e in due]})
+        h = min(dt, duration - state.t) if rule.fixed_duration else dt
+        t0 = time.perf_counter()
+        state = variant.step(h)
+        step_times.append(time.perf_counter() - t0)
+        states.append(state)
+        k += 1
+        if due:
+            snap = _snapshot(variant, t_k, "after")
+            if snap is not None:
+                predictions.append(snap)
+            vpp = getattr(variant, "via_point_phases", None)
+            if isinstance(vpp, Mapping):
+                phases.append(
+                    {"t": t_k, "phases": {g: np.asarray(p).tolist() for g, p in vpp.items()}}
+                )
+        if not (np.all(np.isfinite(state.y)) and np.all(np.isfinite(state.dy))):
+            cell.trajectory = Trajectory.from_states(states)
+            cell.step_times = np.asarray(step_times)
+            raise FloatingPointError(f"non-finite state at t = {state.t:.6g} s")
+    cell.trajectory = Trajectory.from_states(states)
+    cell.step_times = np.asarray(step_times, dtype=float)
+    extra = getattr(variant, "info", None)  # variant statistics, e.g. the MPC's solver failures
+    if isinstance(extra, Mapping):
+        cell.info.update(extra)
+    cell.info.update(
+        {
+            "stopping": dataclasses.asdict(rule),
+            "converged": bool(rule.converged(state, goal, duration)),
+            "duration": duration,
+            "events_fired": fired,
+        }
+    )
+    if predictions:
+        cell.info["predicted_paths"] = predictions
+    if phases:
+        cell.info["via_point_phases"] = phases
+
+
+def _event_label(e: Event) -> str:
+    return f"{e.kind}:{e.group}" if e.group else e.kind

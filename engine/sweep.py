@@ -1,0 +1,492 @@
+"""The sweep: a grid of (scenario, variant) cells run by an executor into a run directory.
+
+:func:`run_sweep` computes every cell with :func:`compute_cell` (no file
+access, so any :class:`~dmpbench.engine.executors.Executor` can run it),
+stores each finished cell as it arrives (:mod:`dmpbench.engine.store`) and
+finally writes ``results.csv`` and ``meta.json``.  With ``resume=True`` it keeps
+the finished cells whose fingerprint (scenario definition, variant, parameters,
+metric list, dmpbench version, code state) still matches and recomputes cells
+whose own definition changed; a finished cell computed with another metric
+list, dmpbench version or code (:func:`dmpbench.engine.provenance.code_state`)
+makes it refuse with a ``ValueError`` naming the difference, so one run
+directory never mixes code states.
+
+Every sweep appends an entry to the directory's run history
+(:mod:`dmpbench.engine.history`) at its start and closes it at its end, so
+a killed sweep stays on record.  Local cells run in worker processes that the
+sweep kills at a cell's time limit when the cell ignores its in-process
+watchdog (:mod:`dmpbench.engine.workers`); on other executors (Dask) the
+limit is not enforced, and the sweep says so when it starts.  The cell itself
+is computed by :mod:`dmpbench.engine.compute` (re-exported here).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from .. import variants
+from ..scenarios.scenario import Scenario
+from ..scenarios.scenario import get as get_scenario
+from . import history, provenance
+from . import ownership as rundir
+from . import store as st
+from .compute import (
+    FAILED_STATUSES,
+    CellOutput,
+    CellSpec,
+    Evaluator,
+    compute_cell,
+    default_cell_timeout,
+    now,
+)
+from .executors import Executor, LocalExecutor
+from .workers import run_cells
+
+__all__ = [
+    "FAILED_STATUSES",
+    "CellOutput",
+    "CellSpec",
+    "Evaluator",
+    "compute_cell",
+    "default_cell_timeout",
+    "run_sweep",
+]
+
+
+# --------------------------------------------------------------------------- #
+# resume
+# --------------------------------------------------------------------------- #
+def _load_record(
+    out: Path,
+    spec: CellSpec,
+    old_code: provenance.CodeState | None,
+    code: provenance.CodeState,
+    invalid: dict[str, str],
+) -> dict[str, Any] | None:
+    """The finished record of ``spec`` in ``out``, or None if absent, invalid or stale.
+
+    An invalid cell (:func:`dmpbench.engine.store.read_cell`) is added to
+    ``invalid`` with the problem and recomputed.
+
+    Raises
+    ------
+    ValueError
+        If the record was computed with another metric list, dmpbench version
+        or code state (these apply to the whole run: resuming would mix results).
+    """
+    record, problem = st.read_cell(out, spec.key)
+    if record is None:
+        if problem:
+            invalid[spec.key] = problem
+        return None
+    if record.get("status") in FAILED_STATUSES:
+        return None  # a failed or timed-out cell is retried (perhaps with a longer --cell-timeout)
+    if record.get("fingerprint") == spec.fingerprint:
+        return record
+    clash = _run_settings_clash(record, spec, old_code, code)
+    if clash:
+        raise ValueError(
+            f"cannot resume in {out}: cell {spec.key} was computed {clash}; "
+            "start over without resume ('dmpbench run --overwrite' without --resume) "
+            "or write to another directory"
+        )
+    return None  # the cell's own definition changed: recompute it
+
+
+def _code_clash(
+    had: Any, spec: CellSpec, old: provenance.CodeState | None, new: provenance.CodeState
+) -> str:
+    if had == spec.code:
+        return ""
+    if had is None:
+        return "by a dmpbench that did not record its code state"
+    if old is not None and old.id == had:
+        files = provenance.changed_files(old.files, new.files)
+        where = f" at commit {old.git_commit[:12]}" if old.git_commit else ""
+        moved = new.git_commit is not None and new.git_commit != old.git_commit
+        now = f" (now commit {new.git_commit[:12]})" if moved and new.git_commit else ""
+        listed = ", ".join(files[:8]) + (f" and {len(files) - 8} more" if len(files) > 8 else "")
+        return f"by other code{where}: changed since: {listed or 'unknown'}{now}"
+    return f"by other code (sources {had}, now {spec.code})"
+
+
+def _run_settings_clash(
+    record: Mapping[str, Any],
+    spec: CellSpec,
+    old_code: provenance.CodeState | None,
+    code: provenance.CodeState,
+) -> str:
+    """What differs between the run-wide settings of ``record`` and ``spec`` ("" if nothing)."""
+    parts = []
+    want = None if spec.metrics is None else list(spec.metrics)
+    if "metrics" not in record:
+        parts.append("by a dmpbench that did not record its metric list")
+    elif record["metrics"] != want:
+        had = record["metrics"]
+        if had is None or want is None:
+            parts.append(f"with metrics {_names(had)} but this run evaluates {_names(want)}")
+        elif set(had) == set(want):
+            parts.append(f"with the same metrics in another order {_names(had)}")
+        else:
+            dropped = [m for m in had if m not in want]
+            added = [m for m in want if m not in had]
+            parts.append(
+                f"with another metric list (not evaluated now: {', '.join(dropped) or '-'}; "
+                f"new: {', '.join(added) or '-'})"
+            )
+    have = record.get("package_version")
+    if have != spec.version:
+        parts.append(f"with dmpbench {have or 'of unknown version'} but this is {spec.version}")
+    changed = _code_clash(record.get("code"), spec, old_code, code)
+    if changed:
+        parts.append(changed)
+    return "; and ".join(parts)
+
+
+def _names(metrics: Sequence[str] | None) -> str:
+    return "(not declared)" if metrics is None else "[" + ", ".join(metrics) + "]"
+
+
+# --------------------------------------------------------------------------- #
+# the sweep
+# --------------------------------------------------------------------------- #
+def _resolve_scenarios(scenarios: Iterable[str | Scenario]) -> list[Scenario]:
+    out: dict[str, Scenario] = {}
+    for sc in scenarios:
+        obj = get_scenario(sc) if isinstance(sc, str) else sc
+        if not isinstance(obj, Scenario):
+            raise TypeError(f"expected a scenario name or Scenario, got {type(sc).__name__}")
+        out.setdefault(obj.name, obj)
+    if not out:
+        raise ValueError("no scenarios to run")
+    return list(out.values())
+
+
+def _resolve_metric_names(
+    names: Sequence[str] | None, evaluate: Evaluator | None
+) -> tuple[str, ...] | None:
+    if names is None:
+        return None
+    if evaluate is None:
+        raise ValueError("metric_names given without an evaluate function")
+    if isinstance(names, str) or not all(isinstance(n, str) and n for n in names):
+        raise ValueError(f"metric_names must be a sequence of non-empty names, got {names!r}")
+    return tuple(names)
+
+
+def _resolve_variants(names: Iterable[str]) -> list[str]:
+    out = list(dict.fromkeys(names))
+    if not out:
+        raise ValueError("no variants to run")
+    for name in out:
+        variants.get(name)  # ValueError listing the available ones
+    return out
+
+
+def run_sweep(
+    scenarios: Iterable[str | Scenario],
+    variant_names: Iterable[str],
+    out_dir: str | Path,
+    jobs: int = 1,
+    resume: bool = False,
+    evaluate: Evaluator | None = None,
+    extra_params: Mapping[str, Mapping[str, Any]] | None = None,
+    progress: bool = True,
+    executor: Executor | None = None,
+    metric_names: Sequence[str] | None = None,
+    overwrite: bool = True,
+    cell_timeout: float | None = None,
+    command: Sequence[str] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every (scenario, variant) cell and write the run directory.
+
+    Parameters
+    ----------
+    scenarios : iterable of str or Scenario
+        Scenario names (or objects), in report order.
+    variant_names : iterable of str
+        Registered variant names.
+    out_dir : path
+        Run directory (created; its format is ``docs/run-directory.md``).
+    jobs : int
+        Worker processes (``-1`` = all cores; never more than cells or CPUs).
+        Results do not depend on it.  Even ``1`` computes the cells in a
+        (forked) worker process, so that a cell over its limit can be killed.
+    resume : bool
+        Keep finished cells of a previous (interrupted) sweep in ``out_dir``
+        and compute only the others (and those whose definition changed).
+        Without it, earlier cell files in ``out_dir`` are discarded.
+    evaluate : callable, optional
+        ``evaluate(cell) -> [(metric, value, note), ...]`` (the CLI passes
+        :func:`dmpbench.metrics.registry.evaluate`); no metric rows when omitted.
+    extra_params : mapping, optional
+        Per-variant constructor keywords applied to every scenario.
+    progress : bool
+        Show a tqdm progress bar on stderr.
+    executor : Executor, optional
+        Where the cells run (default: :class:`~dmpbench.engine.executors.LocalExecutor`
+        with ``jobs`` processes; e.g. a :class:`~dmpbench.engine.executors.DaskExecutor`).
+        Cells are computed on the workers and written here, so the results
+        are the same whichever executor runs them.
+    metric_names : sequence of str, optional
+        The metrics ``evaluate`` computes, in order.  Stored with every cell
+        (with the dmpbench version and code state) so that ``resume`` refuses
+        a directory computed with another metric list.
+    overwrite : bool
+        Without ``resume``, replace the files of an earlier run in ``out_dir``
+        (the command line passes ``--overwrite``; default True).  Whatever it
+        is, dmpbench writes only into a new or empty directory or a
+        directory holding its marker file, deletes only files it writes, and
+        holds an exclusive lock on the directory while the sweep runs.  The
+        run history in ``meta.json`` is kept either way.
+    cell_timeout : float, optional
+        Time limit of every cell [s]; default :func:`default_cell_timeout` of
+        the cell's scenario.  A cell over it is stopped and recorded with
+        status ``timed_out``; the sweep goes on.  With the local executor a
+        cell that ignores the ``SIGALRM`` watchdog has its worker process
+        killed shortly after (:data:`dmpbench.engine.workers.GRACE`); other
+        executors do not enforce it (a warning on stderr says so).
+    command : sequence of str, optional
+        The command recorded in the run history (``argv``; default ``sys.argv``).
+
+    Returns
+    -------
+    list of dict
+        The per-cell records, in grid order.
+
+    Raises
+    ------
+    ValueError
+        For unknown names, bad ``jobs``, ``metric_names`` without ``evaluate``,
+        or (``resume``) finished cells computed with another metric list,
+        dmpbench version or code state;
+        :class:`~dmpbench.engine.ownership.RunDirError` (a ``ValueError``) for
+        a directory that is not a run directory, a run directory without
+        ``resume``/``overwrite``, or one another process is writing.
+    """
+    if executor is None:
+        executor = LocalExecutor(jobs)
+    scs = _resolve_scenarios(scenarios)
+    names = _resolve_variants(variant_names)
+    extra = {k: dict(v) for k, v in (extra_params or {}).items()}
+    metrics = _resolve_metric_names(metric_names, evaluate)
+    if cell_timeout is not None and not cell_timeout > 0:
+        raise ValueError(f"cell_timeout must be > 0 seconds, got {cell_timeout!r}")
+    version = provenance.package_version()
+    code = provenance.code_state()
+    out = Path(out_dir)
+    rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # before creating anything
+    out.mkdir(parents=True, exist_ok=True)
+    with rundir.RunLock(out) as lock:
+        rundir.check_run_dir(out, resume=resume, overwrite=overwrite)  # again, owning it
+        specs = [
+            CellSpec(
+                sc,
+                v,
+                extra.get(v, {}),
+                metrics,
+                version,
+                code.id,
+                default_cell_timeout(sc) if cell_timeout is None else cell_timeout,
+            )
+            for sc in scs
+            for v in names
+        ]
+        sweep = _Sweep(out, specs, scs, names, code, resume, executor, lock.fileno())
+        sweep.command = list(sys.argv if command is None else command)
+        return sweep.run(evaluate, progress)
+
+
+class _Sweep:
+    """One sweep holding the directory's lock: its history entry, cells and ``meta.json``."""
+
+    def __init__(
+        self,
+        out: Path,
+        specs: list[CellSpec],
+        scs: list[Scenario],
+        names: list[str],
+        code: provenance.CodeState,
+        resume: bool,
+        executor: Executor,
+        lock_fd: int | None,
+    ) -> None:
+        self.out, self.specs, self.scs, self.names = out, specs, scs, names
+        self.code, self.resume, self.executor, self.lock_fd = code, resume, executor, lock_fd
+        self.records: dict[str, dict[str, Any]] = {}
+        self.invalid: dict[str, str] = {}
+        self.computed: list[dict[str, Any]] = []
+        self.command: list[str] = list(sys.argv)
+
+    def _meta(self, runs: list[dict[str, Any]], records: Sequence[Mapping[str, Any]]) -> None:
+        st.write_meta(
+            self.out,
+            code=provenance.code_version(self.code),
+            packages=provenance.package_versions(),
+            machine=provenance.machine_info(),
+            runs=runs,
+            scenarios=self.scs,
+            variants={
+                v: {
+                    "label": variants.get(v).label,
+                    "capabilities": sorted(variants.get(v).capabilities),
+                }
+                for v in self.names
+            },
+            records=records,
+            started=history.first_start(runs),
+        )
+
+    def _open_history(self, started: str) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
+        """The directory's history with stale entries closed, and its ``meta.json`` (if read)."""
+        path = self.out / st.META_FILE
+        meta = st.read_json(path) if path.is_file() else None
+        runs, problem = history.read_history(meta)
+        if path.is_file() and meta is None:
+            problem = "it is not readable JSON"
+        if problem:
+            print(
+                f"dmpbench: warning: {path}: {problem}; its run history is kept only in part",
+                file=sys.stderr,
+            )
+        history.close_stale(runs, self.out, started)
+        return runs, meta
+
+    def run(self, evaluate: Evaluator | None, progress: bool) -> list[dict[str, Any]]:
+        """Compute the cells that are not finished and write the directory."""
+        started = now()
+        out = self.out
+        runs, meta = self._open_history(started)
+        had_run = meta is not None or rundir.is_run_dir(out)
+        mode = "resume" if self.resume else ("overwrite" if had_run else "fresh")
+        if self.resume:
+            rundir.remove_torn_writes(out)
+        else:
+            rundir.clear_outputs(out)
+            meta = None
+        if self.resume:
+            stored = st.read_json(out / st.CODE_FILE)
+            old_code = provenance.CodeState.from_dict(stored) if stored else None
+            for spec in self.specs:
+                rec = _load_record(out, spec, old_code, self.code, self.invalid)
+                if rec is not None:
+                    self.records[spec.key] = rec
+        for key, problem in self.invalid.items():
+            print(f"dmpbench: cell {key} is invalid ({problem}): recomputing it", file=sys.stderr)
+        rundir.write_marker(out)
+        st.write_json(out / st.CODE_FILE, self.code.to_dict())
+        entry = history.new_entry(
+            mode=mode,
+            started=started,
+            executor=self.executor.describe(),
+            version=self.specs[0].version,
+            code=provenance.code_version(self.code),
+            n_cells=len(self.specs),
+        )
+        entry["argv"] = self.command
+        entry["cells"].update(reused=len(self.records), invalid=len(self.invalid))
+        if self.invalid:
+            entry["invalid_cells"] = dict(self.invalid)
+        runs.append(entry)
+        self._write_running(runs, meta)
+        try:
+            self._compute(entry["id"], evaluate, progress)
+        except BaseException as exc:
+            status = history.FAILED if isinstance(exc, Exception) else history.INTERRUPTED
+            self._finish(entry, status, f"{type(exc).__name__}: {exc}")
+            try:
+                self._write_running(runs, meta)
+            except OSError:
+                pass  # e.g. the full disk that stopped the sweep: the entry stays "running"
+            raise
+        ordered = [self.records[s.key] for s in self.specs]
+        st.assemble_results(out, [s.key for s in self.specs])
+        self._finish(entry, history.FINISHED)
+        self._meta(runs, ordered)
+        return ordered
+
+    def _write_running(self, runs: list[dict[str, Any]], meta: dict[str, Any] | None) -> None:
+        """``meta.json`` while the sweep runs: the history with its entry, the rest as it was
+        (the cells of the earlier run, which ``results.csv`` still holds), or no cells yet."""
+        if meta is None:
+            self._meta(runs, [])
+        else:
+            st.write_json(self.out / st.META_FILE, {**meta, "runs": runs})
+
+    def _finish(self, entry: dict[str, Any], status: str, error: str = "") -> None:
+        history.finish_entry(
+            entry,
+            status=status,
+            finished=now(),
+            computed=self.computed,
+            reused=len(self.records) - len(self.computed),
+            invalid=self.invalid,
+            error=error,
+        )
+
+    def _compute(self, run_id: str, evaluate: Evaluator | None, progress: bool) -> None:
+        from tqdm import tqdm
+
+        class _Bar(tqdm):  # type: ignore[misc, type-arg]
+            monitor_interval = 0  # no monitor thread: the workers are forked
+
+        todo = [s for s in self.specs if s.key not in self.records]
+        results = self._results(todo, evaluate)
+        bar = _Bar(
+            total=len(self.specs),
+            initial=len(self.records),
+            desc="dmpbench cells",
+            unit="cell",
+            file=sys.stderr,
+            disable=not progress,
+        )
+        try:
+            for result in results:
+                rec = {**result.record, "run": run_id}
+                files = st.cell_files(self.out, str(rec["scenario"]), str(rec["variant"]))
+                rundir.record_files(self.out, files)  # listed before written: --overwrite's list
+                st.write_cell(self.out, rec, result.rows, result.trajectory, result.step_times)
+                key = st.cell_key(rec["scenario"], rec["variant"])
+                stored, problem = st.read_cell(self.out, key)  # as stored (with its checks)
+                if stored is None:
+                    raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
+                self.records[key] = stored
+                self.computed.append(stored)
+                bar.set_postfix_str(key, refresh=False)
+                bar.update(1)
+        finally:
+            bar.close()
+            close = getattr(results, "close", None)
+            if close is not None:
+                close()  # stop the workers now, not when the generator is collected
+
+    def _results(self, todo: list[CellSpec], evaluate: Evaluator | None) -> Iterator[CellOutput]:
+        ex = self.executor
+        if not isinstance(ex, LocalExecutor):
+            limits = sorted({s.timeout for s in todo if s.timeout is not None})
+            if limits:
+                print(
+                    f"dmpbench: warning: the cell time limit ({limits[0]:g} s"
+                    f"{' or more' if len(limits) > 1 else ''}, --cell-timeout) is not enforced "
+                    f"on the {ex.name or type(ex).__name__} executor: cells run in worker "
+                    "threads, where the SIGALRM watchdog cannot stop them, so a cell that "
+                    "never returns holds its worker",
+                    file=sys.stderr,
+                )
+            return ex.map_unordered(partial(compute_cell, evaluate=evaluate), todo)
+        workers = ex.workers_for(len(todo))
+        if ex.jobs > 1 and workers < ex.jobs:
+            print(
+                f"dmpbench: --jobs {ex.jobs} capped to {workers} worker process(es) "
+                f"({len(todo)} cells to compute, {os.cpu_count() or 1} CPUs)",
+                file=sys.stderr,
+            )
+        if not todo:
+            return iter(())
+        close = () if self.lock_fd is None else (self.lock_fd,)
+        return run_cells(todo, evaluate, workers, close_in_workers=close)

@@ -1,0 +1,151 @@
+"""A cell as the built-in metrics see it: compared columns, de-duplicated run, aligned demo.
+
+Samples, derivatives, normalized-time alignment and the pose position part follow the
+conventions stated in :mod:`dmpbench.metrics.builtin` (docs/method-metrics.md §0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...scenarios.scenario import CellResult
+from ...variants.interface import Demo, FloatArray
+from ...variants.pose.primitive import POSE_DIM
+from ..alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
+from ..alignment import resample_normalized as _resample
+from ..registry import NotApplicable
+
+#: Grid size for the O(Q²) curve distances and SEA.
+SIMILARITY_GRID = 300
+#: Grid size of the coarse curve distances ``dtw_coarse`` and ``frechet_coarse``, for
+#: sweeps of thousands of cells (e.g. the ``lasa`` suite) where the 300-point ones
+#: (~55 ms each per cell, pure-Python O(Q²) recursions) dominate the run time.
+COARSE_GRID = 50
+#: Position columns of a pose ``[x, y, z, q_w, q_x, q_y, q_z]`` (:mod:`dmpbench.variants.pose`).
+POSITION = slice(0, 3)
+
+
+def is_pose(cell: CellResult) -> bool:
+    """True when the cell's scenario requires ``orientation`` (``y`` holds poses)."""
+    return "orientation" in cell.scenario.capabilities
+
+
+def compared_columns(cell: CellResult) -> slice:
+    """The columns of ``y`` the built-in metrics compare.
+
+    All of them, except in pose cells (:func:`is_pose`): the position part
+    :data:`POSITION`.  ``NotApplicable`` for an orientation scenario whose
+    samples are not 7-vector poses (no position part to measure in metres).
+    """
+    if not is_pose(cell):
+        return slice(None)
+    tr = cell.trajectory
+    n = cell.demo.n_dof if tr is None else tr.y.shape[1]
+    if n != POSE_DIM:
+        raise NotApplicable(
+            f"orientation scenario with {n}-column samples: no position part "
+            f"(poses are {POSE_DIM}-vectors)"
+        )
+    return POSITION
+
+
+def _demo_part(demo: Demo, cols: slice) -> Demo:
+    if cols == slice(None):
+        return demo
+    return Demo(demo.t, demo.y[:, cols], demo.dy[:, cols], demo.ddy[:, cols])
+
+
+def dof_labels(n: int) -> list[str]:
+    """Sub-metric labels of the DoFs: ``x, y, z`` up to 3, else ``q1..qn``."""
+    return ["x", "y", "z"][:n] if n <= 3 else [f"q{i + 1}" for i in range(n)]
+
+
+def per_dof(values: FloatArray) -> dict[str, float]:
+    """``{label: value}`` of one value per DoF (:func:`dof_labels`)."""
+    return {k: float(v) for k, v in zip(dof_labels(len(values)), values, strict=True)}
+
+
+@dataclass(frozen=True)
+class CellRun:
+    """The execution's samples, de-duplicated, with time from the first sample."""
+
+    t: FloatArray
+    s: FloatArray
+    y: FloatArray
+    dy: FloatArray
+    ddy: FloatArray
+    T_f: float
+    goal: FloatArray
+    y0: FloatArray
+    demo: Demo
+    cols: slice
+
+
+def cell_run(cell: CellResult) -> CellRun:
+    """The compared columns (:func:`compared_columns`) of the run, goal, start and demo."""
+    tr = cell.trajectory
+    if tr is None:
+        raise NotApplicable("no trajectory")
+    cols = compared_columns(cell)
+    t, s, y, dy, ddy = dedupe(tr.t, tr.s, tr.y[:, cols], tr.dy[:, cols], tr.ddy[:, cols])
+    if t.size < 2:
+        raise NotApplicable("trajectory has fewer than 2 distinct samples")
+    return CellRun(
+        t=t - t[0],
+        s=s,
+        y=y,
+        dy=dy,
+        ddy=ddy,
+        T_f=cell.scenario.commanded_duration(cell.demo),
+        goal=cell.scenario.final_goal()[cols],
+        y0=cell.scenario.start(cell.demo)[cols],
+        demo=_demo_part(cell.demo, cols),
+        cols=cols,
+    )
+
+
+def demo_derivatives(d: Demo) -> tuple[FloatArray, FloatArray]:
+    """The demo's velocity and acceleration by central differences of its positions."""
+    dy = central_difference(d.t, d.y)
+    return dy, central_difference(d.t, dy)
+
+
+@dataclass(frozen=True)
+class Aligned:
+    """Execution and demo on one normalized-time grid (derivatives per unit u)."""
+
+    u: FloatArray
+    y: FloatArray
+    dy: FloatArray
+    ddy: FloatArray
+    yd: FloatArray
+    dyd: FloatArray
+    ddyd: FloatArray
+
+
+def aligned(cell: CellResult, n_points: int = DEFAULT_GRID) -> Aligned:
+    """Execution and demo on ``n_points`` of normalized time (``NotApplicable`` if short)."""
+    run = cell_run(cell)
+    if not covers(run.t, run.T_f):
+        raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
+    d = run.demo
+    dyd, ddyd = demo_derivatives(d)
+    T_f, T_d = run.T_f, d.duration
+    return Aligned(
+        u=normalized_grid(n_points),
+        y=_resample(run.t, run.y, T_f, n_points),
+        dy=_resample(run.t, run.dy, T_f, n_points, order=1),
+        ddy=_resample(run.t, run.ddy, T_f, n_points, order=2),
+        yd=_resample(d.t, d.y, T_d, n_points),
+        dyd=_resample(d.t, dyd, T_d, n_points, order=1),
+        ddyd=_resample(d.t, ddyd, T_d, n_points, order=2),
+    )
+
+
+def aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, FloatArray]:
+    """Execution and demo positions only, on the grid of :func:`aligned` (cheaper)."""
+    run = cell_run(cell)
+    if not covers(run.t, run.T_f):
+        raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
+    d = run.demo
+    return _resample(run.t, run.y, run.T_f, n_points), _resample(d.t, d.y, d.duration, n_points)

@@ -1,0 +1,188 @@
+"""The ``dmpbench reproduce`` subcommand: its suites (:data:`REPRODUCTIONS`) and how they run."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ...source import committed_results_dir
+from .common import CLIError, load_registries, positive_int, sweep
+
+
+def paper_variants() -> list[str]:
+    """The variants ``reproduce`` runs: every registered position-space variant.
+
+    The paper's figures are position trajectories; variants declaring the
+    ``orientation`` capability work on poses and are left out.
+    """
+    from ... import variants
+
+    return [v for v in variants.available() if "orientation" not in variants.get(v).capabilities]
+
+
+def suite_variants(scenario_names: Sequence[str]) -> list[str]:
+    """The :func:`paper_variants` that can run at least one of ``scenario_names``.
+
+    A variant whose ``requires`` (scenario features it cannot run without, e.g.
+    the MPC variants' ``kinematic_limits``) no scenario offers is left out
+    rather than filling the report with not-applicable cells.
+    """
+    from ... import variants
+    from ...scenarios import scenario as sc
+
+    offered = [sc.get(name).capabilities for name in scenario_names]
+    return [
+        v for v in paper_variants() if any(variants.get(v).requires <= caps for caps in offered)
+    ]
+
+
+def pose_variants(_scenario_names: Sequence[str]) -> list[str]:
+    """The variants that work on poses (declare ``orientation``)."""
+    from ... import variants
+
+    return [v for v in variants.available() if "orientation" in variants.get(v).capabilities]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """A suite ``dmpbench reproduce --suite NAME`` runs, and how it is reported.
+
+    Attributes
+    ----------
+    suite : str
+        The scenario suite.
+    results : str
+        Folder under the repository's ``results/`` written by default
+        (:func:`dmpbench.source.committed_results_dir`).
+    variants : callable
+        ``variants(scenario_names) -> [variant, ...]``.
+    metrics : callable
+        ``metrics() -> [metric, ...]`` evaluated per cell, or None for every metric.
+    report : str
+        ``"module:function"`` building the report: ``function(run_dir, out_dir) -> index``.
+    """
+
+    suite: str
+    results: str
+    variants: Callable[[Sequence[str]], list[str]]
+    metrics: Callable[[], list[str] | None]
+    report: str
+
+    def build_report(self, run_dir: Path, out_dir: Path) -> Path:
+        """Write the report of ``run_dir`` into ``out_dir``; return its index."""
+        module, _, fn = self.report.partition(":")
+        return Path(getattr(importlib.import_module(module), fn)(run_dir, out_dir))
+
+
+def _lasa_metrics() -> list[str]:
+    from ...scenarios.lasa import grid_config
+
+    return [str(m) for m in grid_config()["metrics"]]
+
+
+#: The suites ``reproduce`` knows.  ``paper``: every position variant, every
+#: metric; ``lasa``: the variants that apply, the metrics of ``lasa.toml``.
+REPRODUCTIONS: dict[str, Reproduction] = {
+    "paper": Reproduction(
+        "paper",
+        "paper",
+        lambda _names: paper_variants(),
+        lambda: None,
+        "dmpbench.reports.report:build_report",
+    ),
+    "pose": Reproduction(
+        "pose",
+        "pose",
+        pose_variants,
+        lambda: None,
+        "dmpbench.reports.report:build_report",
+    ),
+    "lasa": Reproduction(
+        "lasa",
+        "lasa",
+        suite_variants,
+        _lasa_metrics,
+        "dmpbench.reports.lasa_report:build_lasa_report",
+    ),
+}
+
+
+def reproduce_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``dmpbench reproduce``."""
+    p.add_argument(
+        "--suite",
+        default="paper",
+        metavar="NAME",
+        help=f"suite to reproduce: {', '.join(REPRODUCTIONS)} (default: paper)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="report directory (default: results/<suite> of the source checkout)",
+    )
+    p.add_argument(
+        "--keep-run",
+        type=Path,
+        metavar="RUNDIR",
+        help="keep the raw run (trajectories, step times) in RUNDIR",
+    )
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=min(2, os.cpu_count() or 1),
+        metavar="N",
+        help="parallel worker processes (default: 2)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    """Run a :data:`REPRODUCTIONS` suite (default ``paper``) and write its report."""
+    repro = REPRODUCTIONS.get(args.suite)
+    if repro is None:
+        raise CLIError(
+            f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
+        )
+    load_registries()
+    from ...scenarios import scenario as sc
+
+    out = args.out if args.out is not None else committed_results_dir(repro.results)
+    if out is None:
+        raise CLIError(
+            "dmpbench is not running from its source checkout, so there is no results/ "
+            "folder to write to; pass --out DIR"
+        )
+    t0 = time.perf_counter()
+    tmp = None
+    if args.keep_run is None:
+        tmp = tempfile.mkdtemp(prefix="dmpbench-run-")
+        run_dir = Path(tmp)
+    else:
+        run_dir = args.keep_run
+    try:
+        names = sc.suite(repro.suite)
+        code = sweep(
+            names,
+            repro.variants(names),
+            run_dir,
+            args.jobs,
+            False,
+            progress=not args.quiet,
+            metric_names=repro.metrics(),
+            overwrite=True,  # --keep-run: a run directory of an earlier reproduce is replaced
+        )
+        index = repro.build_report(run_dir, out)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    print(f"report: {index} ({time.perf_counter() - t0:.1f} s)")
+    return code

@@ -1,0 +1,168 @@
+"""The report's figures from a run directory: the registry of figures, Fig. 6 and the pose figures.
+
+:func:`write_figures` draws every figure of :data:`FIGURES` whose scenarios
+the run holds: the paper's Figs. 1-4 (:mod:`dmpbench.reports.figures.paper`),
+Fig. 6 (kinematic limits, drawn by :mod:`dmpbench.reports.figures.kinematic_limits`) and
+the pose experiments (:mod:`dmpbench.reports.figures.pose`).  Figures read the
+run through :class:`dmpbench.engine.results.Run`: trajectories, cell records and
+the stored scenario definitions rebuilt as
+:class:`~dmpbench.scenarios.scenario.Scenario` objects; the demo is reloaded by
+name.  Each figure function returns a :class:`FigureResult` (PNG path, title,
+one line of reading computed from the plotted data), a list of them, or None.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects (no pyplot, no
+backend switch), so importing this module leaves matplotlib's state alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ...engine.results import Run
+from ...scenarios.scenario import Scenario
+from .paper import (
+    FIG1_SCENARIOS,
+    FIG1_VARIANTS,
+    FIG2_SCENARIOS,
+    FIG2_VARIANTS,
+    FIG4_VARIANTS,
+    VP_SCENARIO,
+    figure_1,
+    figure_2,
+    figure_3,
+    figure_4,
+    via_point_groups_at,
+)
+from .style import DEMO_STYLE, DPI, STYLES, FigureResult, _save, _style
+
+__all__ = [
+    "DEMO_STYLE",
+    "DPI",
+    "FIG1_SCENARIOS",
+    "FIG1_VARIANTS",
+    "FIG2_SCENARIOS",
+    "FIG2_VARIANTS",
+    "FIG4_VARIANTS",
+    "FIGURES",
+    "LIMITS_SCENARIO",
+    "LIMITS_VARIANTS",
+    "POSE_VARIANT",
+    "STYLES",
+    "VP_SCENARIO",
+    "FigureResult",
+    "_save",
+    "_style",
+    "figure_1",
+    "figure_2",
+    "figure_3",
+    "figure_4",
+    "figure_6",
+    "figure_pose",
+    "final_via_point_groups",
+    "via_point_groups_at",
+    "write_figures",
+]
+
+
+# --------------------------------------------------------------------------- #
+# Fig. 6 and the pose experiments (drawn by reports.figures.kinematic_limits / reports.figures.pose)
+# --------------------------------------------------------------------------- #
+LIMITS_SCENARIO = "kinematic_limits"
+LIMITS_VARIANTS = ("mpc_dmp_pp", "mpc_classical")
+POSE_VARIANT = "dmp_pp_pose"
+
+
+def figure_6(run: Run, out_dir: Path) -> FigureResult | None:
+    """Fig. 6: DMP++ and classical-scaling references through the kinematic-limits MPC."""
+    from .kinematic_limits import figure_limits
+
+    if not run.has(LIMITS_SCENARIO):
+        return None
+    sc = run.scenarios[LIMITS_SCENARIO]
+    found = {v: run.trajectory(LIMITS_SCENARIO, v) for v in LIMITS_VARIANTS}
+    trs = {v: tr for v, tr in found.items() if tr is not None}
+    if not trs:
+        return None
+    extras = sc.extras
+    limits = extras["limits"]
+    demo = run.demo(LIMITS_SCENARIO)
+    duration = sc.commanded_duration(demo)
+    path = out_dir / "fig6_kinematic_limits.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path)
+    vmax = limits["velocity"][1]
+    parts = [
+        f"{_style(v, label=v)['label']}: peak |ẏ| {np.abs(tr.dy).max():.3g} m/s "
+        f"(soft limit {vmax:g}), peak |ÿ| {np.abs(tr.ddy).max():.3g} m/s²"
+        for v, tr in trs.items()
+    ]
+    return FigureResult(path, "Fig. 6: kinematic limits with the MPC", "; ".join(parts) + ".")
+
+
+def final_via_point_groups(sc: Scenario) -> dict[str, np.ndarray]:
+    """The points of every via-point group in force at the end of the run, by group.
+
+    Events apply in order: a ``via_points`` event replaces its group's points,
+    ``clear_via_points`` removes the group.  Groups keep the order in which
+    they first appeared (e.g. ``target``, then ``obstacle``).
+    """
+    return via_point_groups_at(sc)
+
+
+def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
+    """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms.
+
+    Draws the final points of every via-point group (the box's ``target``
+    stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
+    the obstacle itself when the scenario's extras define one.
+    """
+    from ...variants.pose.primitive import PoseDemo
+    from .pose import figure_pose as draw
+
+    results = []
+    for name, sc in run.scenarios.items():
+        tr = run.trajectory(name, POSE_VARIANT)
+        if "orientation" not in sc.requires or tr is None:
+            continue
+        groups = final_via_point_groups(sc)
+        path = out_dir / f"pose_{name}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        demo = run.demo(name)  # a PoseDemo for pose scenarios (scenarios/pose.py)
+        draw(tr, demo if isinstance(demo, PoseDemo) else None, sc.extras, groups or None, path=path)
+        err = float(np.linalg.norm(tr.y[-1, :3] - sc.final_goal()[:3]))
+        reading = f"{sc.description or name}: DMP++ ends {err:.1e} m from the final target"
+        if groups:
+            drawn = ", ".join(f"{g} ({len(p)})" for g, p in groups.items())
+            reading += f"; via-point groups drawn: {drawn}"
+        if "obstacle" in sc.extras:
+            reading += "; the obstacle is the grey block"
+        results.append(FigureResult(path, f"Pose: {name}", reading + "."))
+    return results
+
+
+#: The figures of a report, in order (a function returns one result, a list, or None).
+FIGURES: Sequence[Callable[[Run, Path], FigureResult | list[FigureResult] | None]] = (
+    figure_1,
+    figure_2,
+    figure_3,
+    figure_4,
+    figure_6,
+    figure_pose,
+)
+
+
+def write_figures(run_dir: str | Path | Run, out_dir: str | Path) -> list[FigureResult]:
+    """Draw every figure whose scenarios are in ``run_dir`` (path or open run) into ``out_dir``."""
+    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
+    out = Path(out_dir)
+    results = []
+    for fn in FIGURES:
+        res = fn(run, out)
+        if isinstance(res, FigureResult):
+            results.append(res)
+        elif res:
+            results.extend(res)
+    return results

@@ -1,0 +1,252 @@
+"""The behaviour checks of the conformance suite: determinism, leaks, goals, via-points, reverse."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from ..data import State
+from ..interface import Variant
+from .support import (
+    DT,
+    DT_TOL,
+    DURATION,
+    GOAL_TOL,
+    GOAL_TOL_FIXED,
+    IDENTICAL_TOL,
+    VIA_TOL,
+    CheckFailed,
+    CheckSkipped,
+    Registry,
+    _Context,
+    _execute,
+    _max_diff,
+    _max_steps,
+    _path_distance,
+    registrar,
+)
+from .tasks import _Task
+
+#: The checks of this module, in the order they run.
+CHECKS: Registry = []
+_check = registrar(CHECKS)
+
+
+# --------------------------------------------------------------------------- #
+# behaviour
+# --------------------------------------------------------------------------- #
+@_check("behaviour.determinism")
+def _determinism(ctx: _Context) -> str:
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        a = _execute(ctx.new(n), task.y0, task.goal)
+        b = _execute(ctx.new(n), task.y0, task.goal)
+        d = _max_diff(a, b)
+        if d > IDENTICAL_TOL * task.scale:
+            raise CheckFailed(f"two fresh instances differ by {d:.3g} ({n}-D)")
+        worst = max(worst, d)
+    return f"fresh instances agree (max diff {worst:.1e})"
+
+
+def _disturb(ctx: _Context, task: _Task) -> Callable[[Variant, State, int], None]:
+    """Events that exercise every declared capability during an execution."""
+
+    def events(v: Variant, state: State, k: int) -> None:
+        if k == 20 and ctx.claims("online_goal"):
+            v.set_goal(task.other_goal)
+        if k == 30 and ctx.claims("via_points"):
+            v.set_via_points("leak", task.via)
+
+    return events
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equality of parameter values (mappings, sequences and arrays compared element-wise)."""
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(a, b))
+    try:
+        return bool(a == b)
+    except Exception:
+        return a is b
+
+
+@_check("behaviour.params_round_trip")
+def _params_round_trip(ctx: _Context) -> str:
+    v = ctx.cls(**ctx.params)
+    try:
+        params = v.get_params()
+    except Exception as exc:
+        raise CheckFailed(f"get_params() raised {type(exc).__name__}: {exc}") from exc
+    try:
+        w = ctx.cls(**params)
+    except Exception as exc:
+        raise CheckFailed(
+            f"rebuilding with type(v)(**v.get_params()) raised {type(exc).__name__}: {exc} "
+            "(store each constructor argument as an attribute of the same name)"
+        ) from exc
+    again = w.get_params()
+    changed = sorted(
+        set(params) ^ set(again) | {k for k in params if not _same(params[k], again.get(k))}
+    )
+    if changed:
+        raise CheckFailed(f"the rebuilt variant reports other parameters: {changed}")
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        a = _execute(
+            ctx.cls(**ctx.params).fit(task.demo), task.y0, task.goal, events=_disturb(ctx, task)
+        )
+        b = _execute(
+            ctx.cls(**params).fit(task.demo), task.y0, task.goal, events=_disturb(ctx, task)
+        )
+        d = _max_diff(a, b)
+        if d > IDENTICAL_TOL * task.scale:
+            c = _execute(ctx.new(n), task.y0, task.goal, events=_disturb(ctx, task))
+            if _max_diff(a, c) > IDENTICAL_TOL * task.scale:
+                raise CheckSkipped("not deterministic (behaviour.determinism): nothing to compare")
+            raise CheckFailed(
+                f"the variant rebuilt from get_params() differs by {d:.3g} ({n}-D): "
+                "get_params() must return the constructor arguments"
+            )
+        worst = max(worst, d)
+    return f"{len(params)} parameters rebuild an identical variant (max diff {worst:.1e})"
+
+
+@_check("behaviour.no_state_leak")
+def _no_leak(ctx: _Context) -> str:
+    for n, task in ctx.tasks.items():
+        v = ctx.new(n)
+        first = _execute(v, task.y0, task.goal)
+        _execute(v, task.goal, task.other_goal, dt=0.007, duration=0.6)
+        _execute(v, task.y0, task.goal, events=_disturb(ctx, task))
+        v.start(task.y0, task.other_goal, DURATION)
+        v.step(DT)
+        if ctx.claims("online_goal"):
+            v.set_goal(task.goal)  # pending, never applied: must not survive start()
+        again = _execute(v, task.y0, task.goal)
+        d = _max_diff(first, again)
+        if d > IDENTICAL_TOL * task.scale:
+            raise CheckFailed(
+                f"the same rollout differs by {d:.3g} after other executions ({n}-D): "
+                "start() must reset all execution state"
+            )
+    return "repeated rollouts are identical after other executions"
+
+
+@_check("behaviour.dt_convergence")
+def _dt_convergence(ctx: _Context) -> str:
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        coarse = _execute(ctx.new(n), task.y0, task.goal, dt=DT)
+        fine = _execute(ctx.new(n), task.y0, task.goal, dt=DT / 2)
+        t_end = min(coarse.t[-1], fine.t[-1], DURATION)
+        keep = coarse.t <= t_end + 1e-12
+        yf = np.column_stack([np.interp(coarse.t[keep], fine.t, fine.y[:, k]) for k in range(n)])
+        d = float(np.abs(coarse.y[keep] - yf).max()) / task.scale
+        if d > DT_TOL:
+            raise CheckFailed(
+                f"rollouts with dt={DT} and dt={DT / 2} differ by {d:.1%} of the motion "
+                f"({n}-D, tol {DT_TOL:.0%}): the integration must use dt"
+            )
+        worst = max(worst, d)
+    return f"dt vs dt/2 differ by {worst:.2%} of the motion (tol {DT_TOL:.0%})"
+
+
+def _goal_tol(v: Variant) -> float:
+    return GOAL_TOL_FIXED if v.stopping.fixed_duration else GOAL_TOL
+
+
+@_check("behaviour.goal_reached")
+def _goal_reached(ctx: _Context) -> str:
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        v = ctx.new(n)
+        tr = _execute(v, task.y0, task.goal)
+        err = float(np.linalg.norm(tr.y[-1] - task.goal)) / task.scale
+        tol = _goal_tol(v)
+        if err > tol:
+            raise CheckFailed(
+                f"ends {err:.2%} of the motion away from the goal ({n}-D, tol {tol:.0%})"
+            )
+        worst = max(worst, err)
+    tol = GOAL_TOL_FIXED if ctx.cls.stopping.fixed_duration else GOAL_TOL
+    return f"final error {worst:.2%} of the motion (tol {tol:.0%})"
+
+
+@_check("behaviour.goal_change_reached")
+def _goal_change(ctx: _Context) -> str:
+    if not ctx.claims("online_goal"):
+        raise CheckSkipped("variant does not claim 'online_goal'")
+    worst = 0.0
+    for n, task in ctx.tasks.items():
+        v = ctx.new(n)
+
+        def events(v: Variant, state: State, k: int, task: _Task = task) -> None:
+            if k == int(0.4 * DURATION / DT):
+                v.set_goal(task.other_goal)
+
+        tr = _execute(v, task.y0, task.goal, events=events)
+        err = float(np.linalg.norm(tr.y[-1] - task.other_goal)) / task.scale
+        tol = _goal_tol(v)
+        if err > tol:
+            raise CheckFailed(
+                f"after a goal change at 40% of the motion it ends {err:.2%} away from the "
+                f"new goal ({n}-D, tol {tol:.0%})"
+            )
+        worst = max(worst, err)
+    return f"new goal reached within {worst:.2%} of the motion"
+
+
+@_check("behaviour.via_points_met")
+def _via_met(ctx: _Context) -> str:
+    if not ctx.claims("via_points"):
+        raise CheckSkipped("variant does not claim 'via_points'")
+    results = []
+    # 2-D / pose: a point off the demo path, phase searched by the variant; 1-D: an
+    # overshoot beyond the goal at an explicit phase (see _task).
+    for n, task in ctx.tasks.items():
+        pt, phases = task.via, task.via_phases
+
+        def events(v: Variant, state: State, k: int, pt=pt, phases=phases) -> None:
+            if k == 0:
+                v.set_via_points("check", pt, phases)
+
+        v = ctx.new(n)
+        tr = _execute(v, task.y0, task.goal, events=events)
+        d = _path_distance(tr.y, pt[0]) / task.scale
+        if d > VIA_TOL:
+            raise CheckFailed(
+                f"path passes {d:.2%} of the motion from the via-point ({n}-D, tol {VIA_TOL:.0%})"
+            )
+        err = float(np.linalg.norm(tr.y[-1] - task.goal)) / task.scale
+        if err > _goal_tol(v):
+            raise CheckFailed(f"with a via-point it ends {err:.2%} away from the goal ({n}-D)")
+        results.append(d)
+    return f"closest approach {max(results):.2%} of the motion (tol {VIA_TOL:.0%})"
+
+
+@_check("behaviour.reverse_returns")
+def _reverse_returns(ctx: _Context) -> str:
+    if not ctx.claims("reverse"):
+        raise CheckSkipped("variant does not claim 'reverse'")
+    task = ctx.main
+    v = ctx.new(task.n)
+    _execute(v, task.y0, task.goal)
+    v.reverse()
+    steps = _max_steps(v, DURATION, DT)
+    ys = np.array([v.step(DT).y for _ in range(steps)])
+    err = float(np.linalg.norm(ys[-1] - task.y0)) / task.scale
+    tol = _goal_tol(v)
+    if err > tol:
+        raise CheckFailed(
+            f"reverse motion ends {err:.2%} of the motion away from y0 (tol {tol:.0%})"
+        )
+    return f"returns to y0 within {err:.2%} of the motion"
+
+
+# --------------------------------------------------------------------------- #

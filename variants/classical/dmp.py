@@ -1,0 +1,158 @@
+"""Classical DMP (Ijspeert et al. 2013) as the gmp_lib version used for the paper's figures.
+
+The classical family (classical, DMP-rot, DMP-bio+) shares one implementation,
+:class:`ForcingTermDMP`, and differs only in small strategy objects: the kernel
+basis, the gating ``u(s)``, the spatial scaling ``K_s`` and the formulation.
+
+Classical formulation (docs/method.md §2)::
+
+    tau^2 y'' = K (g - y) - D tau y' + K_s W^T phi(s) u(s)
+    K_s = diag((g - y0) ./ (g_d - y_d0))                   (raw demo endpoints)
+
+trained on ``F_d(s_j) = (tau^2 y_d'' + D tau y_d' - K (g_d - y_d)) / u(s_j)``
+by least squares.  Bio-inspired formulation (Hoffmann 2009, docs/method.md §4)::
+
+    tau^2 y'' = K (g - y) - D tau y' - K (g - y0) u(s) + K M W^T phi(s) u(s)
+
+trained on ``F_d = (tau^2 y_d'' + D tau y_d' - K (g_d - y_d) + K (g_d - y_d0) u) / (K u)``.
+
+Phase ``s = t / tau`` with ``tau = T`` (the commanded duration: temporal
+scaling), explicit Euler with the old values, ``y(0) = y0``, ``y'(0) = 0`` (a step
+longer than the stable Euler step of the spring-damper, :func:`euler_step_bound`,
+is integrated in equal sub-steps within it),
+and a fixed-length rollout that stops at ``T`` (no convergence tail).  A step is
+one call of the compiled :func:`dmpbench.variants.compiled.forcing_step.forcing_step`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..compiled.forcing_step import Z_G, Z_KST, basis_kind, forcing_step, pack_params, pack_state
+from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
+from ..core.gating import Gating, make_gating
+from ..core.kernels import Basis, GaussianBasis, least_squares_weights
+from ..core.scaling import Scaling, make_scaling
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+
+
+class ForcingTermDMP(Variant):
+    """A DMP with a gated forcing term, parametrised by strategies.
+
+    Parameters
+    ----------
+    n_kernels : int
+        Number of kernels (25).
+    stiffness : float
+        ``K`` (400, gmp_lib).
+    damping : float, optional
+        ``D``; default ``2 sqrt(K + 10)``.
+    kernel_width : float
+        Gaussian std scaling ``a_h`` (1.0, gmp_lib).
+    gating : str or Gating
+        ``u(s)``; ``"linear"`` (gmp_lib) or ``"exponential"``.
+    scaling : str or Scaling
+        Spatial scaling ``K_s``.
+    formulation : {"classical", "bio"}
+        Transformation system (see module docstring).
+
+    Attributes
+    ----------
+    K, D : float
+        The gains in force.
+    gate : Gating
+        The gating strategy built from ``gating``.
+    spatial_scaling : Scaling
+        The scaling strategy built from ``scaling``.
+    """
+
+    name = "dmp"
+    label = "DMP"
+    capabilities = frozenset({"online_goal"})
+    stopping = FIXED_DURATION
+
+    def __init__(
+        self,
+        n_kernels: int = 25,
+        stiffness: float = 400.0,
+        damping: float | None = None,
+        kernel_width: float = 1.0,
+        gating: str | Gating = "linear",
+        scaling: str | Scaling = "classical",
+        formulation: str = "classical",
+    ) -> None:
+        super().__init__()
+        if formulation not in ("classical", "bio"):
+            raise ValueError(f"formulation must be 'classical' or 'bio', got {formulation!r}")
+        self.K, self.D = spring_damper(stiffness, damping)
+        self.n_kernels = int(n_kernels)
+        self.stiffness, self.damping = stiffness, damping
+        self.kernel_width = float(kernel_width)
+        self.gating, self.scaling, self.formulation = gating, scaling, formulation
+        self.gate = make_gating(gating)
+        self.spatial_scaling = make_scaling(scaling)
+        self.basis = self._make_basis()
+        basis_kind(self.basis)  # refuses a basis the compiled step cannot evaluate
+
+    def _make_basis(self) -> Basis:
+        """The kernel basis strategy (Gaussians with gmp_lib's normaliser)."""
+        return GaussianBasis(self.n_kernels, self.kernel_width, normalizer_eps=1e-16)
+
+    # ------------------------------------------------------------------ fit
+    def _fit(self, demo: Demo) -> None:
+        tau = demo.duration
+        s = demo.phase
+        u = self.gate(s)[:, None]
+        if np.any(u <= 0):
+            raise ValueError("gating vanishes on the demo phases; cannot divide the forcing target")
+        yd0, gd = demo.y[0], demo.y[-1]
+        F = tau * tau * demo.ddy + self.D * tau * demo.dy - self.K * (gd - demo.y)
+        if self.formulation == "bio":
+            F = (F + self.K * (gd - yd0) * u) / (self.K * u)
+        else:
+            F = F / u
+        self.W_ = least_squares_weights(self.basis.values(s), F)
+        self.yd0_, self.gd_ = yd0.copy(), gd.copy()
+
+    # ---------------------------------------------------------------- start
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._tau = duration
+        self._h_max = euler_step_bound(self.K, self.D, duration)
+        self._t = 0.0
+        bio = self.formulation == "bio"
+        self._p = pack_params(self.K, self.D, duration, self._h_max, bio, self.gate, self.basis)
+        self._z = pack_state(y0, self.W_)
+        self._out_shape = (3, y0.shape[0])
+        self._set_goal(goal)
+        # The state at t = 0 through the compiled step itself (compiled here, not in a step).
+        out = np.empty(self._out_shape)
+        forcing_step(self._p, self._z, out, 0.0, 0.0)
+        return State(0.0, 0.0, out[0], out[1], out[2])
+
+    def _step_limit(self) -> float:
+        """At most ``MAX_SUBSTEPS`` Euler sub-steps of ``h_max`` (docs/method.md §2)."""
+        return substep_limit(self._h_max)
+
+    def _set_goal(self, goal: FloatArray) -> None:
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
+        Ks = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
+        self._g, self.Ks_ = goal, Ks
+        self._z[Z_G] = goal
+        self._z[Z_KST : Z_KST + goal.shape[0]] = Ks.T
+
+    # ----------------------------------------------------------------- step
+    def _step(self, dt: float, changes: Changes) -> State:
+        if changes.goal is not None:
+            self._set_goal(changes.goal)
+        # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
+        out = np.empty(self._out_shape)
+        forcing_step(self._p, self._z, out, self._t, dt)
+        self._t = t = self._t + dt
+        return State(t, t / self._tau, out[0], out[1], out[2])
+
+
+class ClassicalDMP(ForcingTermDMP):
+    """Classical DMP (Ijspeert et al. 2013): diagonal scaling, Gaussian kernels, linear gating."""
+
+    name = "dmp"
+    label = "DMP"

@@ -1,0 +1,337 @@
+"""The compiled DMP++ control cycle (docs/method.md §5.9-§5.11, §5.13; paper eqs. (1), (12)-(15)).
+
+One call of :func:`online_cycle` is one control cycle of the online execution:
+
+1. the current-state constraints (11e): position and velocity at ``(s, sdot)``
+   and acceleration at the previous ``(s_prev, sdot_prev, 0)``, valued with the
+   current weights, so only ``P`` changes (eq. (14b));
+2. a goal change: the paper's final-position replacement ``W += P phi(1) dz^T / eps_f``
+   (Theorem 5), after predicting its effect (:func:`~.late_goal.paper_update_effect`)
+   when late moves are re-timed;
+3. eq. (1) with the updated weights, explicit Euler (in equal sub-steps beyond the
+   stable step) and the exact phase step.
+
+It stops after step 1 and reports :data:`NEEDS_RETIME` when the prediction says the
+remainder must be re-timed (done in Python, rarely); the caller then re-times and
+calls :func:`advance`.  Modes that need Python (the constraint ledger, the measured
+robot state) call the same pieces one by one.
+
+The execution's data live in a few packed arrays owned by
+:class:`~dmpbench.variants.dmp_pp.primitive.DMPPlusPlus` (numba's call costs ~0.1 µs per array
+argument): ``vec`` holds the ``n``-vectors (rows ``V_*``), ``cfg`` the constants of
+the execution (``C_*``), ``clock`` the time and the previous phase (``T_*``),
+``kern`` the kernel rows ``[phi; phi'; phi''; phi''_prev; phi(1)]`` (``R_*``) and
+``Ks`` the pair ``[K_s^T, K_s^-T]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
+from ..core.dynamics import MAX_SUBSTEPS
+from ..core.inputs import FloatArray
+from ..core.kernels import gaussian_rows
+from ..core.rls import replace_value, rls_apply_satisfied, symmetric_product
+from ..dmp_pp.late_goal import FOLLOWS, paper_update_effect
+from .jit import jit
+
+#: Rows of ``vec``: position, velocity, acceleration (eq. (1) at the current state), goal in
+#: weight space, undelivered goal moves (§5.13), start, demo start, ``K (y0 - K_s yhat_d0)``,
+#: the requested goal (task space) and its weight-space image.
+V_Y, V_DY, V_ACC, V_GW, V_UNDELIVERED, V_Y0, V_YD0, V_K_OFFSET, V_GOAL, V_GW_NEW = range(10)
+N_VEC = 10
+
+#: Entries of ``cfg``: gains, the state constraints' ε (p, v, a), the final position's ε,
+#: ``late_goal_tol``, ``a_ref``, ``lambda_max(P_0)``, the stable Euler step, flags, the
+#: prior grid's size and the Gaussian kernels' ``h, eps, truncate, s_min, s_max``.
+(C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_P0_MAX, C_H_MAX) = range(10)
+(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = range(10, 18)
+N_CFG = 18
+
+#: Entries of ``clock``: time, previous phase and phase speed.
+T_T, T_S_PREV, T_SDOT_PREV = range(3)
+
+#: Rows of ``kern``.
+R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1 = range(5)
+
+#: :func:`online_cycle` results besides 0 (the cycle is done).
+NEEDS_RETIME = 1
+
+
+@jit
+def kernel_rows(kern: FloatArray, centers: FloatArray, cfg: FloatArray, s: float) -> None:
+    """``kern[R_PHI:R_DDPHI+1] = [phi; phi'; phi''](s)`` (docs/method.md §1)."""
+    gaussian_rows(
+        s,
+        centers,
+        cfg[C_H],
+        cfg[C_NEPS],
+        cfg[C_TRUNC],
+        cfg[C_SMIN],
+        cfg[C_SMAX],
+        2,
+        kern[R_PHI : R_DDPHI + 1],
+    )
+
+
+@jit
+def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray, H: FloatArray) -> None:
+    """Columns of the current-state constraints (11e) into ``H`` (N, 3).
+
+    ``phi(s)``, ``phi'(s) sdot`` and ``phi''(s_prev) sdot_prev^2`` (the acceleration
+    at the previous phase, with ``sddot = 0``: docs/method.md §5.9).
+    """
+    sd = phase[PHASE_SDOT]
+    sp2 = clock[T_SDOT_PREV] * clock[T_SDOT_PREV]
+    for j in range(kern.shape[1]):
+        H[j, 0] = kern[R_PHI, j]
+        H[j, 1] = kern[R_DPHI, j] * sd
+        H[j, 2] = kern[R_DDPHI_PREV, j] * sp2
+
+
+@jit
+def remember_phase(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> None:
+    """The current phase becomes the previous one of the next cycle."""
+    clock[T_S_PREV] = phase[PHASE_S]
+    clock[T_SDOT_PREV] = phase[PHASE_SDOT]
+    for j in range(kern.shape[1]):
+        kern[R_DDPHI_PREV, j] = kern[R_DDPHI, j]
+
+
+@jit
+def _to_weight_space(z: FloatArray, vec: FloatArray, Ks: FloatArray, out: FloatArray) -> None:
+    """``out = K_s^-1 (z - y0) + yhat_d0`` (positions to weight space)."""
+    n = z.shape[0]
+    for j in range(n):
+        acc = vec[V_YD0, j]
+        for i in range(n):
+            acc += (z[i] - vec[V_Y0, i]) * Ks[1, i, j]
+        out[j] = acc
+
+
+@jit
+def change_goal(
+    W: FloatArray,
+    P: FloatArray,
+    kern: FloatArray,
+    vec: FloatArray,
+    Ks: FloatArray,
+    cfg: FloatArray,
+    phase: FloatArray,
+    rows: FloatArray,
+    row_norms: FloatArray,
+) -> int:
+    """The goal ``vec[V_GOAL]``: the paper's final-position replacement, or a re-timing verdict.
+
+    With ``cfg[C_RETIME]`` the replacement's effect is predicted first
+    (docs/method.md §5.13); a verdict other than ``FOLLOWS`` is returned without
+    changing anything but ``vec[V_GW_NEW]`` (the goal in weight space).
+    """
+    gw = vec[V_GW_NEW]
+    _to_weight_space(vec[V_GOAL], vec, Ks, gw)
+    n = gw.shape[0]
+    dz = np.empty(n)  # ~0 for the same goal sent again (rounding): nothing undelivered, no jump
+    for d in range(n):
+        dz[d] = gw[d] - vec[V_GW, d]
+    N = kern.shape[1]
+    Ph = np.empty(N)
+    if cfg[C_RETIME] == 0.0:
+        symmetric_product(P, kern[R_PHI1], Ph)
+    else:
+        sd = phase[PHASE_SDOT]
+        first = math.ceil(min(phase[PHASE_S], 1.0) * (cfg[C_GRID] - 1.0))  # grid phases >= s
+        left = np.empty(n)
+        verdict = paper_update_effect(
+            W,
+            P,
+            kern[R_PHI1],
+            dz,
+            vec[V_UNDELIVERED],
+            kern[R_PHI : R_DDPHI + 1],
+            (cfg[C_K], cfg[C_D] * sd + phase[PHASE_SDDOT], sd * sd),
+            rows[first:],
+            row_norms[first],
+            Ks[0],
+            cfg[C_IDENTITY] != 0.0,
+            cfg[C_EPS_F : C_P0_MAX + 1],
+            Ph,
+            left,
+        )
+        if verdict != FOLLOWS:
+            return verdict
+        for d in range(n):
+            vec[V_UNDELIVERED, d] = left[d]
+    replace_value(W, Ph, dz, cfg[C_EPS_F])
+    for d in range(n):
+        vec[V_GW, d] = gw[d]
+    return FOLLOWS
+
+
+@jit
+def acceleration(
+    W: FloatArray,
+    kern: FloatArray,
+    vec: FloatArray,
+    Ks: FloatArray,
+    cfg: FloatArray,
+    phase: FloatArray,
+) -> None:
+    """Eq. (1) at the current state into ``vec[V_ACC]``: ``y_s'' + D (y_s' - y') + K (y_s - y)``.
+
+    With ``f^(k) = W^T phi^(k)`` the reference terms combine into one row:
+    ``K y_s + D y_s' + y_s'' = K_s (c^T [f; f'; f'']) + K offset`` with
+    ``c = (K, D sdot + sddot, sdot^2)``.
+    """
+    K, D = cfg[C_K], cfg[C_D]
+    sd = phase[PHASE_SDOT]
+    c0, c1, c2 = K, D * sd + phase[PHASE_SDDOT], sd * sd
+    N, n = W.shape
+    row = np.empty(N)
+    for j in range(N):
+        row[j] = c0 * kern[R_PHI, j] + c1 * kern[R_DPHI, j] + c2 * kern[R_DDPHI, j]
+    f = np.empty(n)
+    for d in range(n):
+        acc = 0.0
+        for j in range(N):
+            acc += row[j] * W[j, d]
+        f[d] = acc
+    identity = cfg[C_IDENTITY] != 0.0
+    for d in range(n):
+        fd = f[d]
+        if not identity:
+            fd = 0.0
+            for i in range(n):
+                fd += f[i] * Ks[0, i, d]
+        vec[V_ACC, d] = fd + vec[V_K_OFFSET, d] - D * vec[V_DY, d] - K * vec[V_Y, d]
+
+
+@jit
+def _euler(vec: FloatArray, h: float) -> None:
+    """``y += h y'``, then ``y' += h y''`` (explicit Euler with the old values)."""
+    for d in range(vec.shape[1]):
+        vec[V_Y, d] += h * vec[V_DY, d]
+        vec[V_DY, d] += h * vec[V_ACC, d]
+
+
+@jit
+def advance(
+    W: FloatArray,
+    kern: FloatArray,
+    centers: FloatArray,
+    vec: FloatArray,
+    Ks: FloatArray,
+    cfg: FloatArray,
+    phase: FloatArray,
+    clock: FloatArray,
+    acc_valid: bool,
+    dt: float,
+) -> None:
+    """Eq. (1) with the current weights, Euler and phase steps (docs/method.md §5.11).
+
+    ``vec[V_ACC]`` is the acceleration of the current state unless ``acc_valid`` is
+    False (the weights changed).  A ``dt`` beyond the stable Euler step ``cfg[C_H_MAX]``
+    is integrated in equal sub-steps with the weights of this cycle.  Afterwards
+    ``vec[V_ACC]`` is the acceleration at the new state (applied at the next step
+    unless the weights change).
+    """
+    if not acc_valid:
+        acceleration(W, kern, vec, Ks, cfg, phase)
+    h_max = cfg[C_H_MAX]
+    if dt > MAX_SUBSTEPS * h_max:  # Variant.step refuses it first (Variant.max_step)
+        raise ValueError("dt needs more than MAX_SUBSTEPS Euler sub-steps")
+    n_sub = 1 if dt <= h_max else math.ceil(dt / h_max)
+    if n_sub > 1:
+        t_end, h = clock[T_T] + dt, dt / n_sub
+        for _ in range(n_sub - 1):
+            _euler(vec, h)
+            phase_step(phase, h)
+            clock[T_T] += h
+            kernel_rows(kern, centers, cfg, phase[PHASE_S])
+            acceleration(W, kern, vec, Ks, cfg, phase)
+        dt, clock[T_T] = h, t_end - h
+    _euler(vec, dt)
+    phase_step(phase, dt)
+    clock[T_T] += dt
+    kernel_rows(kern, centers, cfg, phase[PHASE_S])
+    acceleration(W, kern, vec, Ks, cfg, phase)
+
+
+@jit
+def online_cycle(
+    W: FloatArray,
+    P: FloatArray,
+    kern: FloatArray,
+    centers: FloatArray,
+    vec: FloatArray,
+    Ks: FloatArray,
+    cfg: FloatArray,
+    clock: FloatArray,
+    phase: FloatArray,
+    rows: FloatArray,
+    row_norms: FloatArray,
+    moved: bool,
+    acc_valid: bool,
+    dt: float,
+) -> int:
+    """One control cycle (module docstring): state constraints, goal, then :func:`advance`.
+
+    Returns 0 when done, :data:`NEEDS_RETIME` (state constraints applied, goal
+    not applied, not advanced) or ``-info`` of a singular innovation matrix.
+    """
+    N = kern.shape[1]
+    H = np.empty((N, 3))
+    state_rows(kern, phase, clock, H)
+    info = rls_apply_satisfied(P, H, cfg[C_EPS_P : C_EPS_A + 1])
+    if info != 0:
+        return -info
+    remember_phase(kern, phase, clock)
+    if moved:
+        if change_goal(W, P, kern, vec, Ks, cfg, phase, rows, row_norms) != FOLLOWS:
+            return NEEDS_RETIME
+        acc_valid = False
+    advance(W, kern, centers, vec, Ks, cfg, phase, clock, acc_valid, dt)
+    return 0
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Call every compiled piece of the cycle once, on a tiny execution (N = 2, n = 1).
+
+    Loads the machine code from numba's on-disk cache (or compiles it, once per
+    machine), so that no measured step pays for it: :meth:`DMPPlusPlus.fit` calls this.
+    The specialisations do not depend on ``N`` or ``n``.
+    """
+    global _warm
+    if _warm:
+        return
+    from ..core.canonical import CanonicalSystem
+
+    phase = CanonicalSystem()
+    phase.reset(1.0)
+    W, P = np.zeros((2, 1)), np.eye(2)
+    kern, centers = np.zeros((5, 2)), np.array([0.0, 1.0])
+    vec, Ks = np.zeros((N_VEC, 1)), np.ones((2, 1, 1))
+    cfg = np.ones(N_CFG)
+    cfg[C_SMIN], cfg[C_SMAX], cfg[C_GRID], cfg[C_H_MAX] = -1.0, 2.0, 3.0, 0.5
+    clock, rows, norms = np.zeros(3), np.ones((3, 2)), np.ones(3)
+    kernel_rows(kern, centers, cfg, 0.0)
+    remember_phase(kern, phase.x, clock)
+    state_rows(kern, phase.x, clock, np.empty((2, 3)))
+    for retime in (0.0, 1.0):
+        cfg[C_RETIME] = retime
+        change_goal(W, P, kern, vec, Ks, cfg, phase.x, rows, norms)
+        online_cycle(
+            W, P, kern, centers, vec, Ks, cfg, clock, phase.x, rows, norms, True, False, 0.01
+        )
+    advance(W, kern, centers, vec, Ks, cfg, phase.x, clock, False, 0.01)
+    # Entry points the Python side calls itself (loaded from the cache, a caller does not
+    # bring its callees' entry points along): the ledger/measured/group cycles, the
+    # reference execution's goal update.
+    rls_apply_satisfied(P, np.ones((2, 3)), np.ones(3))
+    replace_value(W, np.zeros(2), np.zeros(1), 1.0)
+    _warm = True

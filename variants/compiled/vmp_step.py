@@ -1,0 +1,218 @@
+"""The compiled control cycle of VMP (docs/method.md §6): polynomial re-solve, phase, state.
+
+VMP's execution lives in two arrays (index constants below), re-packed when the
+via-point list changes (:func:`pack`):
+
+* ``x``: the canonical system's state (indices ``PHASE_*`` of
+  :mod:`dmpbench.variants.core.canonical`, advanced in place by
+  :func:`~dmpbench.variants.core.canonical.phase_step`), the segment ``s_1`` and its
+  length, ``min_gap``, the continuity flag, the basis parameters and ``N``, then
+  the ``N`` kernel centres and the ``m`` phases of the sorted via-point list;
+* ``w`` (6 + N + 3m, n): the quintic's local coefficients ``b`` (6 rows), ``W``
+  (N rows), then the list's residuals ``(y_v - f_p, 0, 0)`` in the phase
+  domain (3 rows per entry).
+
+The quintic ``A^T phi_2(s)`` of eq. (18) is kept as ``q(s) = sum_k b_k sigma^k``,
+``sigma = (s - s_1)/gap`` (docs/method.md §6, "Numerics").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
+from ..core.kernels import gaussian_rows
+from ..interface import FloatArray
+from .jit import jit
+
+#: Indices into ``x`` after the phase state: segment start and length, minimum gap, continuity.
+V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY = 9, 10, 11, 12
+#: Basis parameters ``h, eps, truncate, s_min, s_max``, the number of kernels ``N`` and the
+#: first kernel centre (the list's phases follow the ``N`` centres).
+V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS = 13, 14, 15, 16, 17, 18, 19
+#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the weights ``W`` (the
+#: list's residuals follow the ``N`` rows of ``W``).
+W_B, W_W = 0, 6
+
+
+def pack(
+    x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``(x, w)`` with the via-point list ``phases`` (m,), ``res`` (m, 3, n) in place of theirs.
+
+    The state, parameters, kernels and ``W`` are copied from ``x`` and ``w``.
+    """
+    N = int(x[V_N])
+    head, rows = V_CENTERS + N, W_W + N
+    x_new = np.empty(head + phases.shape[0])
+    x_new[:head] = x[:head]
+    x_new[head:] = phases
+    w_new = np.empty((rows + 3 * res.shape[0], w.shape[1]))
+    w_new[:rows] = w[:rows]
+    w_new[rows:] = res.reshape(-1, w.shape[1])
+    return x_new, w_new
+
+
+#: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
+HERMITE_RIGHT = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
+HERMITE_RIGHT_INV = np.linalg.inv(HERMITE_RIGHT)
+#: d^j/dsigma^j sigma^k at sigma = 1 for k = 0, 1, 2 and j = 0, 1, 2.
+HERMITE_LEFT_AT_1 = np.array([[1.0, 1.0, 1.0], [0.0, 1.0, 2.0], [0.0, 0.0, 2.0]])
+
+
+@jit
+def quintic_eval(s1: float, gap: float, b: FloatArray, s: float, out: FloatArray) -> None:
+    """``out = (q, q', q'')`` at ``s`` (s-derivatives, (3, n)) of ``q = sum_k b_k sigma^k``.
+
+    With ``sigma = (s - s_1)/gap`` and ``g = 1/gap`` the rows mapping ``b`` are
+    ``sigma^k``, ``k sigma^(k-1) g`` and ``k (k-1) sigma^(k-2) g^2`` (docs/method.md §6).
+
+    Raises
+    ------
+    ZeroDivisionError
+        For a segment of zero length (two entries of the via-point list at one
+        phase with ``continuity=False``).
+    """
+    if gap == 0.0:
+        raise ZeroDivisionError("vmp: the polynomial segment has zero length (s_1 = s_2)")
+    x = (s - s1) / gap
+    ig = 1.0 / gap
+    x2 = x * x
+    x3 = x2 * x
+    r0 = (1.0, x, x2, x3, x3 * x, x3 * x2)
+    r1 = (0.0, ig, 2.0 * x * ig, 3.0 * x2 * ig, 4.0 * x3 * ig, 5.0 * x3 * x * ig)
+    r2 = (
+        0.0,
+        0.0,
+        2.0 * ig * ig,
+        6.0 * x * ig * ig,
+        12.0 * x2 * ig * ig,
+        20.0 * x3 * ig * ig,
+    )
+    for j in range(b.shape[1]):
+        q0 = 0.0
+        q1 = 0.0
+        q2 = 0.0
+        for k in range(6):
+            q0 += r0[k] * b[k, j]
+            q1 += r1[k] * b[k, j]
+            q2 += r2[k] * b[k, j]
+        out[0, j] = q0
+        out[1, j] = q1
+        out[2, j] = q2
+
+
+@jit
+def quintic_table(s1: float, gap: float, b: FloatArray, s: FloatArray, out: FloatArray) -> None:
+    """:func:`quintic_eval` at every phase of ``s`` (M,): ``out[m]`` is (3, n) at ``s[m]``."""
+    for m in range(s.shape[0]):
+        quintic_eval(s1, gap, b, s[m], out[m])
+
+
+@jit
+def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatArray) -> None:
+    """``b`` of the quintic with ``(q, q', q'')`` equal to ``left`` at ``s1``, ``right`` at ``s2``.
+
+    The unique solution of the 6x6 system of docs/method.md §6 in
+    ``sigma = (s - s_1)/gap``, ``gap = s_2 - s_1``: the left conditions give
+    ``b_0 = l_0``, ``b_1 = l_1 gap``, ``b_2 = l_2 gap^2/2`` and the right ones the
+    constant 3x3 system ``H b_{3..5} = (r_0, r_1 gap, r_2 gap^2) - L b_{0..2}``
+    (``H``: :data:`HERMITE_RIGHT`, ``L``: :data:`HERMITE_LEFT_AT_1`).
+    """
+    gap = s2 - s1
+    half_gap2 = 0.5 * gap * gap
+    scale = (1.0, gap, gap * gap)
+    L = HERMITE_LEFT_AT_1
+    H_inv = HERMITE_RIGHT_INV
+    for j in range(b.shape[1]):
+        b0 = left[0, j]
+        b1 = left[1, j] * gap
+        b2 = left[2, j] * half_gap2
+        b[0, j] = b0
+        b[1, j] = b1
+        b[2, j] = b2
+        r0 = right[0, j] * scale[0] - (L[0, 0] * b0 + L[0, 1] * b1 + L[0, 2] * b2)
+        r1 = right[1, j] * scale[1] - (L[1, 0] * b0 + L[1, 1] * b1 + L[1, 2] * b2)
+        r2 = right[2, j] * scale[2] - (L[2, 0] * b0 + L[2, 1] * b1 + L[2, 2] * b2)
+        for i in range(3):
+            b[3 + i, j] = H_inv[i, 0] * r0 + H_inv[i, 1] * r1 + H_inv[i, 2] * r2
+
+
+@jit
+def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
+    """Re-solve the quintic at phase ``s`` (docs/method.md §6, continuity rule).
+
+    ``i_2`` is the first entry of the via-point list from the second on with
+    ``s_{v,i_2} > s`` (the last if none).  With continuity the left end is
+    ``s_1 = s`` (``s_2 - min_gap`` if ``|s - s_2| < min_gap``) with the current
+    quintic's ``(q, q', q'')`` there; without, it is entry ``i_2 - 1``.
+    """
+    N = int(x[V_N])
+    phases = x[V_CENTERS + N :]
+    r0 = W_W + N  # the residuals of entry i are the rows r0 + 3 i .. r0 + 3 i + 2 of w
+    m = phases.shape[0]
+    i2 = 1
+    while i2 < m and phases[i2] <= s:
+        i2 += 1
+    if i2 > m - 1:
+        i2 = m - 1
+    s2 = phases[i2]
+    b = w[W_B : W_B + 6]
+    if x[V_CONTINUITY] != 0.0:
+        min_gap = x[V_MIN_GAP]
+        s1 = s2 - min_gap if abs(s - s2) < min_gap else s
+        left = np.empty((3, w.shape[1]))
+        quintic_eval(x[V_S1], x[V_GAP], b, s1, left)
+    else:
+        s1 = phases[i2 - 1]
+        left = w[r0 + 3 * (i2 - 1) : r0 + 3 * i2]
+    hermite(s1, left, s2, w[r0 + 3 * i2 : r0 + 3 * i2 + 3], b)
+    x[V_S1] = s1
+    x[V_GAP] = s2 - s1
+
+
+@jit
+def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
+    """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt`` (docs/method.md §6).
+
+    Re-solves at the current phase (:func:`vmp_solve`), advances the canonical
+    system by ``dt`` (eq. (5)) and sets the state to the reference there,
+    kinematically (``dt = 0`` only evaluates the state: the start)::
+
+        y   = f_p + q,               f_p = W^T phi(s),  q = A^T phi_2(s) (eq. (18))
+        y'  = (f_p' + q') sdot
+        y'' = (f_p'' + q'') sdot^2 + (f_p' + q') sddot
+    """
+    if dt > 0.0:
+        vmp_solve(x, w, x[PHASE_S])
+        phase_step(x, dt)
+    n = w.shape[1]
+    N = int(x[V_N])
+    s, sdot, sddot = x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]
+    rows = np.empty((3, N))
+    gaussian_rows(
+        s,
+        x[V_CENTERS : V_CENTERS + N],
+        x[V_H],
+        x[V_EPS],
+        x[V_TRUNC],
+        x[V_S_MIN],
+        x[V_S_MAX],
+        2,
+        rows,
+    )
+    quintic_eval(x[V_S1], x[V_GAP], w[W_B : W_B + 6], s, out)
+    sdot2 = sdot * sdot
+    for j in range(n):
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        for i in range(N):
+            wij = w[W_W + i, j]
+            f0 += rows[0, i] * wij
+            f1 += rows[1, i] * wij
+            f2 += rows[2, i] * wij
+        ds = f1 + out[1, j]
+        out[0, j] = f0 + out[0, j]
+        out[2, j] = (f2 + out[2, j]) * sdot2 + ds * sddot
+        out[1, j] = ds * sdot

@@ -1,0 +1,316 @@
+"""Phase (canonical) systems.
+
+:class:`CanonicalSystem` is the paper's eq. (5)::
+
+    s'' = d1 (sdot_d - sdot)              for s < s_f
+    s'' = -d2 sdot - k2 (s - s_f)         for s >= s_f
+
+with ``s(0) = 0`` and ``sdot(0) = sdot_d = 1/T_f`` (docs/method.md §5.2: d1 = 30,
+d2 = 100, k2 = 2000).  Both branches are linear, so each step is integrated in
+closed form: while ``s < s_f`` the first-order speed law has an exponential
+solution (``s = t/T_f`` exactly when ``sdot = sdot_d``); the crossing instant
+is found inside the step and the overdamped tail is propagated with the exact
+2x2 transition matrix (in closed form from the tail's eigenvalues).  The step is
+the compiled :func:`phase_step` on the state vector :attr:`CanonicalSystem.x`, which the
+compiled control cycles advance directly.  Reverse execution runs the same law mirrored, from
+``s = 1`` towards ``s_f = 0`` with ``sdot_d = -1/T_f``.
+
+:class:`LinearPhase` is ``s = t/T`` (``sdot = 1/T``, ``s'' = 0``), used by the
+gmp_lib baselines and Fig. 2's DMP++ reference (docs/method.md §2, §5.2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..compiled.jit import jit
+from ..interface import FloatArray
+
+#: Largest phase overshoot past ``s_f`` accepted at :meth:`CanonicalSystem.check_duration`.
+MAX_PHASE_OVERSHOOT = 0.05
+
+
+def _tail_peak(d2: float, k2: float) -> float:
+    """Peak ``max_t x(t)`` of ``x'' = -d2 x' - k2 x``, ``x(0) = 0``, ``x'(0) = 1`` (closed form)."""
+    a = 0.5 * d2
+    disc = a * a - k2
+    if disc > 0:  # overdamped: roots r1 > r2
+        q = math.sqrt(disc)
+        r1, r2 = -a + q, -a - q
+        t = math.log(r2 / r1) / (r1 - r2)
+        return (math.exp(r1 * t) - math.exp(r2 * t)) / (r1 - r2)
+    if disc == 0:
+        return 1.0 / (a * math.e)
+    w = math.sqrt(-disc)
+    t = math.atan2(w, a) / w
+    return math.exp(-a * t) * math.sin(w * t) / w
+
+
+def canonical_gains(d1: float, d2: float, k2: float) -> tuple[float, float, float]:
+    """Validated gains ``(d1, d2, k2)`` of eq. (5).
+
+    Raises
+    ------
+    ValueError
+        Unless every gain is a finite number > 0 (the message names it).
+    """
+    for name, v in (("d1", d1), ("d2", d2), ("k2", k2)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"canonical system gain {name} must be > 0, got {v!r}")
+    return float(d1), float(d2), float(k2)
+
+
+class CanonicalSystem:
+    """The phase dynamics of eq. (5), integrated exactly.
+
+    Parameters
+    ----------
+    d1 : float
+        Speed-tracking gain while ``s`` has not reached ``s_f``.
+    d2, k2 : float
+        Damping and stiffness of the tail that settles ``s`` at ``s_f``.
+
+    Attributes
+    ----------
+    s, sdot, sddot : float
+        Current phase, phase speed and phase acceleration.
+    """
+
+    def __init__(self, d1: float = 30.0, d2: float = 100.0, k2: float = 2000.0) -> None:
+        self.d1, self.d2, self.k2 = canonical_gains(d1, d2, k2)
+        #: ``[s, sdot, sddot, sdot_d, s_f, sign, d1, d2, k2]`` (indices ``PHASE_*``).
+        self.x = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, self.d1, self.d2, self.k2])
+
+    @property
+    def s(self) -> float:
+        """Current phase."""
+        return float(self.x[PHASE_S])
+
+    @s.setter
+    def s(self, value: float) -> None:
+        self.x[PHASE_S] = value
+
+    @property
+    def sdot(self) -> float:
+        """Current phase speed."""
+        return float(self.x[PHASE_SDOT])
+
+    @sdot.setter
+    def sdot(self, value: float) -> None:
+        self.x[PHASE_SDOT] = value
+
+    @property
+    def sddot(self) -> float:
+        """Current phase acceleration."""
+        return float(self.x[PHASE_SDDOT])
+
+    @sddot.setter
+    def sddot(self, value: float) -> None:
+        self.x[PHASE_SDDOT] = value
+
+    @property
+    def sdot_d(self) -> float:
+        """Desired phase speed ``±1/T_f``."""
+        return float(self.x[PHASE_SDOT_D])
+
+    @property
+    def s_f(self) -> float:
+        """Final phase (1 forward, 0 reverse)."""
+        return float(self.x[PHASE_S_F])
+
+    def reset(self, duration: float, s0: float = 0.0, reverse: bool = False) -> None:
+        """Start a motion of ``duration`` seconds from phase ``s0``.
+
+        Forward: towards ``s_f = 1`` with ``sdot_d = 1/duration``.  Reverse:
+        towards ``s_f = 0`` with ``sdot_d = -1/duration``.
+        """
+        sign = -1.0 if reverse else 1.0
+        x = self.x
+        x[PHASE_SIGN] = sign
+        x[PHASE_S_F] = 0.0 if reverse else 1.0
+        x[PHASE_SDOT_D] = sign / duration
+        x[PHASE_S] = float(s0)
+        x[PHASE_SDOT] = x[PHASE_SDOT_D]
+        x[PHASE_SDDOT] = phase_law(x, x[PHASE_S], x[PHASE_SDOT])
+
+    def check_duration(self, duration: float) -> None:
+        """Refuse a duration so short that the tail overshoots ``s_f`` by more than 5 %.
+
+        The phase reaches ``s_f`` with speed ``1/duration``; the tail (linear)
+        then overshoots by ``c / duration`` (``c`` = the peak of its unit-speed
+        response, 7.6e-3 s for (100, 2000)), and the reference would be
+        evaluated far outside [0, 1] (measured: VMP passed |y| = 6.6e4 for
+        ``T_f = 1`` ms, 5e9 for 0.1 ms).
+
+        Raises
+        ------
+        ValueError
+            Giving the shortest accepted duration.
+        """
+        c = _tail_peak(self.d2, self.k2)
+        if c / duration > MAX_PHASE_OVERSHOOT:
+            raise ValueError(
+                f"duration {duration:.4g} s is too short for the canonical system "
+                f"(d2={self.d2:g}, k2={self.k2:g}): the phase would overshoot 1 by "
+                f"{c / duration:.3g} (at most {MAX_PHASE_OVERSHOOT:g}); use a duration "
+                f">= {c / MAX_PHASE_OVERSHOOT:.4g} s"
+            )
+
+    def shortest_duration(self) -> float:
+        """The shortest duration :meth:`check_duration` accepts (0.152 s for (100, 2000))."""
+        return _tail_peak(self.d2, self.k2) / MAX_PHASE_OVERSHOOT
+
+    def step(self, dt: float) -> None:
+        """Advance the phase by ``dt`` seconds (exact for both branches)."""
+        phase_step(self.x, float(dt))
+
+
+#: Indices into :attr:`CanonicalSystem.x`.
+PHASE_S, PHASE_SDOT, PHASE_SDDOT, PHASE_SDOT_D, PHASE_S_F, PHASE_SIGN = 0, 1, 2, 3, 4, 5
+PHASE_D1, PHASE_D2, PHASE_K2 = 6, 7, 8
+
+
+@jit
+def phase_law(x: FloatArray, s: float, sdot: float) -> float:
+    """``s''`` of eq. (5) at ``(s, sdot)`` for the gains and target in ``x``."""
+    if x[PHASE_SIGN] * (s - x[PHASE_S_F]) >= 0.0:
+        return -x[PHASE_D2] * sdot - x[PHASE_K2] * (s - x[PHASE_S_F])
+    return x[PHASE_D1] * (x[PHASE_SDOT_D] - sdot)
+
+
+@jit
+def _drive(x: FloatArray, s0: float, v0: float, tau: float) -> tuple[float, float]:
+    """The speed law ``s'' = d1 (sdot_d - sdot)`` over ``tau`` seconds, in closed form."""
+    d1, sdot_d = x[PHASE_D1], x[PHASE_SDOT_D]
+    if v0 == sdot_d:
+        return s0 + v0 * tau, v0
+    e = math.exp(-d1 * tau)
+    dv = v0 - sdot_d
+    return s0 + sdot_d * tau + dv * (1.0 - e) / d1, sdot_d + dv * e
+
+
+@jit
+def _tail(x: FloatArray, s0: float, v0: float, tau: float) -> tuple[float, float]:
+    """The tail ``x'' = -d2 x' - k2 x`` (``x = s - s_f``) over ``tau``: ``exp(A tau) (x, v)``.
+
+    With ``a = d2/2`` and the eigenvalues ``-a ± q`` of ``A = [[0, 1], [-k2, -d2]]``,
+    ``q^2 = a^2 - k2``: ``exp(A tau) = e^{-a tau} (C I + S (A + a I))`` with
+    ``C = cosh(q tau)``, ``S = sinh(q tau)/q`` (overdamped; ``cos``/``sin`` of
+    ``w = sqrt(-q^2)`` underdamped, ``1`` and ``tau`` critically damped).
+    """
+    d2, k2, s_f = x[PHASE_D2], x[PHASE_K2], x[PHASE_S_F]
+    a = 0.5 * d2
+    disc = a * a - k2
+    if disc > 0.0:
+        q = math.sqrt(disc)
+        # e^{-a tau} cosh, sinh without overflow: e^{(q - a) tau} (1 ± e^{-2 q tau}) / 2
+        ep = math.exp((q - a) * tau)
+        em = math.exp((-q - a) * tau)
+        c = 0.5 * (ep + em)
+        sn = 0.5 * (ep - em) / q
+    elif disc < 0.0:
+        w = math.sqrt(-disc)
+        e = math.exp(-a * tau)
+        c = e * math.cos(w * tau)
+        sn = e * math.sin(w * tau) / w
+    else:
+        e = math.exp(-a * tau)
+        c = e
+        sn = e * tau
+    x0 = s0 - s_f
+    # exp(A tau) = [[c + a sn, sn], [-k2 sn, c - a sn]]
+    return s_f + (c + a * sn) * x0 + sn * v0, -k2 * sn * x0 + (c - a * sn) * v0
+
+
+@jit
+def _crossing(x: FloatArray, s: float, v: float, dt: float) -> float:
+    """The instant in ``(0, dt]`` at which the speed law reaches ``s_f`` (safeguarded Newton)."""
+    sign, s_f = x[PHASE_SIGN], x[PHASE_S_F]
+    lo, hi = 0.0, dt
+    tau = dt
+    for _ in range(200):
+        si, vi = _drive(x, s, v, tau)
+        g = sign * (si - s_f)
+        if g >= 0.0:
+            hi = tau
+        else:
+            lo = tau
+        slope = sign * vi
+        nxt = tau - g / slope if slope > 0.0 else 0.5 * (lo + hi)
+        if not (lo < nxt < hi):
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - tau) <= 4e-16 * dt or hi - lo <= 4e-16 * dt:
+            return nxt
+        tau = nxt
+    return tau
+
+
+@jit
+def phase_step(x: FloatArray, dt: float) -> None:
+    """Advance the phase state ``x`` (:attr:`CanonicalSystem.x`) by ``dt``, exactly.
+
+    While ``s`` has not reached ``s_f`` the speed law is integrated in closed
+    form; a step that crosses ``s_f`` finds the crossing instant and continues
+    with the tail's transition for the rest of the step.
+    """
+    s, v = x[PHASE_S], x[PHASE_SDOT]
+    sign, s_f = x[PHASE_SIGN], x[PHASE_S_F]
+    if sign * (s - s_f) < 0.0:
+        s1, v1 = _drive(x, s, v, dt)
+        if sign * (s1 - s_f) >= 0.0:
+            if v == x[PHASE_SDOT_D]:
+                tau = (s_f - s) / v
+            else:
+                tau = _crossing(x, s, v, dt)
+            vc = _drive(x, s, v, tau)[1]
+            s1, v1 = _tail(x, s_f, vc, dt - tau)
+        s, v = s1, v1
+    else:
+        s, v = _tail(x, s, v, dt)
+    x[PHASE_S] = s
+    x[PHASE_SDOT] = v
+    x[PHASE_SDDOT] = phase_law(x, s, v)
+
+
+class LinearPhase:
+    """``s = t / T`` with constant ``sdot = 1/T`` and ``sddot = 0`` (no clamping).
+
+    Its state vector :attr:`x` has the layout of :attr:`CanonicalSystem.x`
+    (``x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]``), so code reading a phase reads either.
+    """
+
+    def __init__(self) -> None:
+        self.x = np.zeros(PHASE_K2 + 1)
+        self._t = 0.0
+        self._T = 1.0
+        self._s0 = 0.0
+
+    @property
+    def s(self) -> float:
+        """Current phase."""
+        return float(self.x[PHASE_S])
+
+    @property
+    def sdot(self) -> float:
+        """Phase speed ``±1/T``."""
+        return float(self.x[PHASE_SDOT])
+
+    @property
+    def sddot(self) -> float:
+        """Phase acceleration (0)."""
+        return 0.0
+
+    def reset(self, duration: float, s0: float = 0.0, reverse: bool = False) -> None:
+        """Start a motion of ``duration`` seconds from ``s0`` (decreasing if ``reverse``)."""
+        self._T = duration
+        self._t = 0.0
+        self._s0 = float(s0)
+        self.x[PHASE_SDOT] = (-1.0 if reverse else 1.0) / duration
+        self.x[PHASE_S] = self._s0
+
+    def step(self, dt: float) -> None:
+        """Advance the phase by ``dt`` seconds."""
+        self._t += dt
+        self.x[PHASE_S] = self._s0 + self._t * self.x[PHASE_SDOT]

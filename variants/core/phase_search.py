@@ -1,0 +1,290 @@
+"""The sequential nearest-point search that assigns phases to via-points given without them.
+
+:func:`search_phases` runs the sequential search (docs/method.md §5.10, §6, §7)
+on a path that is either a callable sampled in numpy (any reference) or a
+:class:`GMPPath`, a GMP ``W^T phi(s)`` under an affine map whose samples and
+distances are computed in one compiled call per via-point
+(:func:`gmp_nearest`).  Either way the first minimiser is picked by the
+compiled rule of :func:`nearest_row`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from ..compiled.jit import jit
+from .inputs import FloatArray
+from .kernels import GaussianBasis, gaussian_rows
+
+#: Indices into the basis vector of :func:`gmp_nearest`: ``h, eps, truncate, s_min, s_max``,
+#: whether ``s`` is clipped to ``[s_min, s_max]`` (untruncated basis), then the centres.
+B_H, B_EPS, B_TRUNC, B_S_MIN, B_S_MAX, B_CLIP, B_CENTERS = 0, 1, 2, 3, 4, 5, 6
+#: Rows of the affine map of :func:`gmp_nearest`: ``shift``, ``offset``, then ``M`` (n rows).
+A_SHIFT, A_OFFSET, A_MATRIX = 0, 1, 2
+
+
+@jit
+def nearest_row(diff: FloatArray) -> int:
+    """The first ``k`` minimising ``||diff[k]||`` (the first NaN norm if any, as ``argmin``)."""
+    best, k_best = math.inf, 0
+    for k in range(diff.shape[0]):
+        acc = 0.0
+        for j in range(diff.shape[1]):
+            acc += diff[k, j] * diff[k, j]
+        d = math.sqrt(acc)
+        if d != d:
+            return k
+        if d < best:
+            best, k_best = d, k
+    return k_best
+
+
+@jit
+def gmp_nearest(
+    grid: FloatArray,
+    basis: FloatArray,
+    W: FloatArray,
+    affine: FloatArray,
+    metric: FloatArray,
+    point: FloatArray,
+) -> int:
+    """:func:`nearest_row` of ``(y(s_k) - point) T`` over the phases ``s_k`` of ``grid``.
+
+    ``y(s) = (W^T phi(s) - shift) M + offset`` with ``phi`` as
+    :meth:`GaussianBasis.values` (``basis``: indices ``B_*``) and ``shift``,
+    ``offset``, ``M`` the rows ``A_*`` of ``affine``; ``affine`` with no ``M``
+    rows (shape (2, n)) means ``M = I``, ``metric`` with no rows means ``T = I``.
+    """
+    N, n = W.shape
+    centers = basis[B_CENTERS:]
+    rows = np.empty((3, N))
+    v = np.empty(n)
+    a = np.empty(n)
+    diff = np.empty((grid.shape[0], n))
+    use_matrix = affine.shape[0] > A_MATRIX
+    use_metric = metric.shape[0] > 0
+    for k in range(grid.shape[0]):
+        s = grid[k]
+        if basis[B_CLIP] != 0.0:
+            s = min(max(s, basis[B_S_MIN]), basis[B_S_MAX])
+        h, eps, trunc = basis[B_H], basis[B_EPS], basis[B_TRUNC]
+        gaussian_rows(s, centers, h, eps, trunc, basis[B_S_MIN], basis[B_S_MAX], 0, rows)
+        for j in range(n):
+            acc = 0.0
+            for i in range(N):
+                acc += rows[0, i] * W[i, j]
+            v[j] = acc - affine[A_SHIFT, j]
+        for j in range(n):
+            if use_matrix:
+                acc = 0.0
+                for i in range(n):
+                    acc += v[i] * affine[A_MATRIX + i, j]
+            else:
+                acc = v[j]
+            a[j] = acc + affine[A_OFFSET, j] - point[j]
+        for j in range(n):
+            if use_metric:
+                acc = 0.0
+                for i in range(n):
+                    acc += a[i] * metric[i, j]
+                diff[k, j] = acc
+            else:
+                diff[k, j] = a[j]
+    return nearest_row(diff)
+
+
+@jit
+def linspace_into(start: float, stop: float, out: FloatArray) -> None:
+    """``out = numpy.linspace(start, stop, len(out))`` bit for bit (``k step + start``)."""
+    num = out.shape[0]
+    if num == 1:
+        out[0] = start
+        return
+    step = (stop - start) / (num - 1)
+    for k in range(num):
+        out[k] = k * step + start
+    out[num - 1] = stop
+
+
+@jit
+def gmp_search(
+    basis: FloatArray,
+    W: FloatArray,
+    affine: FloatArray,
+    metric: FloatArray,
+    points: FloatArray,
+    s_now: float,
+    n_search: int,
+    backward: bool,
+    phases: FloatArray,
+) -> None:
+    """:func:`search_phases` on a :class:`GMPPath` (its arrays), into ``phases`` (L,)."""
+    grid = np.empty(n_search)
+    lo, hi = s_now, 1.0
+    L = points.shape[0]
+    for i in range(L):
+        ell = L - 1 - i if backward else i
+        if backward:
+            linspace_into(hi, lo, grid)
+        else:
+            linspace_into(lo, hi, grid)
+        s = grid[gmp_nearest(grid, basis, W, affine, metric, points[ell])]
+        if backward:
+            hi = s
+        else:
+            lo = s
+        phases[ell] = s
+
+
+class GMPPath:
+    """A GMP path ``y(s) = (W^T phi(s) - shift) M + offset`` searched in compiled code.
+
+    Distances to a point ``p`` are ``||(y(s) - p) T||``.
+
+    Parameters
+    ----------
+    basis : GaussianBasis
+        The kernels of ``phi``.
+    W : numpy.ndarray, shape (N, n)
+        The weights.
+    shift, offset : numpy.ndarray, shape (n,), optional
+        Subtracted before and added after ``M`` (default 0).
+    matrix : numpy.ndarray, shape (n, n), optional
+        ``M`` (default: the identity, not multiplied).
+    metric : numpy.ndarray, shape (n, n), optional
+        ``T``, applied to the differences (default: the identity, not multiplied).
+    """
+
+    def __init__(
+        self,
+        basis: GaussianBasis,
+        W: FloatArray,
+        shift: FloatArray | None = None,
+        matrix: FloatArray | None = None,
+        offset: FloatArray | None = None,
+        metric: FloatArray | None = None,
+    ) -> None:
+        centers, h, eps, trunc = basis.params
+        if np.ndim(W) != 2 or np.shape(W)[0] != basis.n_kernels:
+            raise ValueError(
+                f"GMPPath: W must have shape ({basis.n_kernels}, n), got {np.shape(W)}"
+            )
+        n = W.shape[1]
+        self.basis = np.concatenate(
+            [[h, eps, trunc, basis.s_min, basis.s_max, float(basis.truncate is None)], centers]
+        )
+        self.W = np.ascontiguousarray(W, dtype=float)
+        self.affine = np.zeros((A_MATRIX + (0 if matrix is None else n), n))
+        if shift is not None:
+            self.affine[A_SHIFT] = shift
+        if offset is not None:
+            self.affine[A_OFFSET] = offset
+        if matrix is not None:
+            self.affine[A_MATRIX:] = matrix
+        self.metric = np.zeros((0, n)) if metric is None else np.ascontiguousarray(metric, float)
+        for name, a, want in (
+            ("shift", shift, (n,)),
+            ("offset", offset, (n,)),
+            ("matrix", matrix, (n, n)),
+            ("metric", metric, (n, n)),
+        ):
+            if a is not None and np.shape(a) != want:
+                raise ValueError(f"GMPPath: {name} must have shape {want}, got {np.shape(a)}")
+
+    def nearest(self, grid: FloatArray, point: FloatArray) -> int:
+        """Index of the first phase of ``grid`` nearest to ``point`` (:func:`gmp_nearest`)."""
+        return int(gmp_nearest(grid, self.basis, self.W, self.affine, self.metric, point))
+
+
+def warm_up() -> None:
+    """Make the first calls of the compiled search (call it in ``fit``/``start``).
+
+    A variant whose steps may search phases calls this, so that the first step
+    adding a via-point group compiles nothing (:func:`nearest_row` for a
+    callable path, :func:`gmp_nearest` for a :class:`GMPPath`).
+    """
+    nearest_row(np.zeros((1, 1)))
+    path = GMPPath(GaussianBasis(2), np.zeros((2, 1)))
+    path.nearest(np.zeros(1), np.zeros(1))
+    for backward in (False, True):
+        search_phases(path, np.zeros((1, 1)), 0.0, 2, backward=backward)
+
+
+def search_phases(
+    path: Callable[[FloatArray], FloatArray] | GMPPath,
+    points: FloatArray,
+    s_now: float,
+    n_search: int,
+    backward: bool = False,
+    transform: Callable[[FloatArray], FloatArray] | None = None,
+) -> FloatArray:
+    """Phases of ``points`` by a sequential search on sampled phases (docs/method.md §5.10, §6, §7).
+
+    Forward (VMP, the limits MPC): for ``l = 1..L`` the phase ``s_l`` is the
+    first minimiser of ``||path(s_k) - y_l||`` over ``n_search`` phases from
+    ``s_lo`` up to 1, then ``s_lo <- s_l`` (initially the current phase).
+    Backward (DMP++, [M]): for ``l = L..1`` over ``n_search`` phases from
+    ``s_hi`` down to the current phase (first minimiser from ``s_hi``), then
+    ``s_hi <- s_l`` (initially 1).  Either way the phases are ordered like the
+    points.
+
+    Parameters
+    ----------
+    path : callable or GMPPath
+        ``path(grid (M,)) -> (M, n)``: the curve the points are compared with;
+        a :class:`GMPPath` is sampled and compared in compiled code.
+    points : numpy.ndarray, shape (L, n)
+        The points, in traversal order, in the coordinates of ``path``.
+    s_now : float
+        Current phase (clamped to [0, 1]).
+    n_search : int
+        Samples per search.
+    backward : bool
+        Search from the last point backwards (see above).
+    transform : callable, optional
+        Applied to the differences ``path - y_l`` (M, n) before the norm, e.g.
+        ``d @ K_s^T`` to measure a weight-space difference in task space (a
+        callable ``path`` only; a :class:`GMPPath` has its ``metric``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (L,)
+        Non-decreasing phases in ``[s_now, 1]``.
+
+    Raises
+    ------
+    ValueError
+        If a ``transform`` is given with a :class:`GMPPath`.
+    """
+    compiled = isinstance(path, GMPPath)
+    if compiled and transform is not None:
+        raise ValueError("search_phases: a GMPPath takes its metric, not a transform")
+    pts = np.ascontiguousarray(points, dtype=float)
+    L = pts.shape[0]
+    phases = np.empty(L)
+    lo, hi = min(max(s_now, 0.0), 1.0), 1.0
+    if int(n_search) != n_search or n_search < 1:
+        raise ValueError(f"search_phases: n_search must be an integer >= 1, got {n_search!r}")
+    if isinstance(path, GMPPath):  # the whole sequential search in one compiled call
+        p = path
+        n = p.W.shape[1]
+        if pts.ndim != 2 or pts.shape[1] != n:
+            raise ValueError(f"search_phases: points must have shape (L, {n}), got {pts.shape}")
+        gmp_search(p.basis, p.W, p.affine, p.metric, pts, lo, n_search, backward, phases)
+        return phases
+    for ell in range(L - 1, -1, -1) if backward else range(L):
+        grid = np.linspace(hi, lo, n_search) if backward else np.linspace(lo, hi, n_search)
+        diff = path(grid) - pts[ell]
+        if transform is not None:
+            diff = transform(diff)
+        k = nearest_row(np.ascontiguousarray(diff, dtype=float))
+        s = float(grid[k])
+        if backward:
+            hi = s
+        else:
+            lo = s
+        phases[ell] = s
+    return phases

@@ -1,0 +1,424 @@
+"""Cartesian pose (position + unit quaternion) for any position variant (paper Sec. 2, eq. (9)).
+
+Orientation is encoded as a 3-D "position" ``η = log(Q * Q̄_0)`` (paper Sec. 2,
+docs/method-pose.md §3) and run by an unchanged position variant; the result
+is decoded with ``Q = exp(η) * Q_0``, ``ω = J_η η̇`` and ``ω̇ = J_η η̈ + J̇_η η̇``
+(eqs. (20), (21), (25)).  The paper's alternative, integrating eq. (9)
+``ω̇ = ω̇_s - D(ω - ω_s) - K log(Q * Q̄_s)`` on S³, is equivalent for a
+velocity-resolved robot and is not implemented (docs/method-pose.md §3 (b)).
+
+Array convention (the variant interface and the runner's CSV carry arrays only)
+----------------------------------------------------------------------------
+* A **pose** is the 7-vector ``[x, y, z, q_w, q_x, q_y, q_z]`` (scalar-first
+  quaternion).  :meth:`Variant.start`, :meth:`Variant.set_goal` and
+  :meth:`Variant.set_via_points` of the pose variants take poses (via-points
+  ``(L, 7)``); quaternions are normalised and sign-aligned, a wrong length or a
+  (near) zero quaternion raises ``ValueError``.
+* ``State.y`` is the pose; ``State.dy`` and ``State.ddy`` are its **time
+  derivatives** ``[ṗ, Q̇]`` and ``[p̈, Q̈]`` (7-vectors, so ``dy`` has the shape
+  of ``y`` and finite differences of ``y`` approximate ``dy``).  The angular
+  rates follow losslessly: ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``
+  (:func:`split_pose_rates`); :class:`PoseState` also stores them.
+* :class:`OrientationVariant` alone uses the 4-vector ``Q`` the same way.
+
+Variants
+--------
+``dmp_pp_pose`` (DMP++) and ``dmp_pose`` (classical DMP, for a fair comparison)
+run one position instance and one orientation instance of the same variant with
+identical phase laws.  Via-point phases found by the position instance's
+search are given to the orientation instance (docs/method-pose.md §5.6, the
+default it suggests).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..classical.dmp import ClassicalDMP
+from ..core import quaternion as qt
+from ..dmp_pp.primitive import DMPPlusPlus
+from ..interface import Changes, Demo, FloatArray, State, Trajectory, Variant, as_finite_array
+
+POSE_DIM = 7
+_PASSED = frozenset({"online_goal", "via_points"})
+#: The (empty) position part of an orientation-only decoding.
+_NO_POSITION = np.zeros(0)
+
+
+# --------------------------------------------------------------------------- #
+# pose arrays
+# --------------------------------------------------------------------------- #
+def as_poses(value: ArrayLike, name: str, ref: ArrayLike | None = None) -> FloatArray:
+    """Validate pose(s) ``(..., 7)``: finite, unit quaternion (normalised), optionally sign-aligned.
+
+    Parameters
+    ----------
+    value : array_like, shape (7,) or (L, 7)
+        ``[x, y, z, q_w, q_x, q_y, q_z]``.
+    name : str
+        Used in error messages.
+    ref : array_like, shape (4,), optional
+        Quaternions are flipped to the hemisphere of ``ref``.
+    """
+    arr = as_finite_array(value, name)
+    if arr.shape[-1:] != (POSE_DIM,):
+        raise ValueError(
+            f"{name} must be pose 7-vectors [x, y, z, qw, qx, qy, qz], got shape {arr.shape}"
+        )
+    q = qt.normalize(arr[..., 3:], f"quaternion of {name}")
+    if ref is not None:
+        q = qt.align(q, ref)
+    return np.concatenate([arr[..., :3], q], axis=-1)
+
+
+def pose_vector(position: ArrayLike, quaternion: ArrayLike) -> FloatArray:
+    """Stack position ``(..., 3)`` and quaternion ``(..., 4)`` into poses ``(..., 7)``."""
+    p = np.asarray(position, dtype=float)
+    return as_poses(np.concatenate([p, np.asarray(quaternion, dtype=float)], axis=-1), "pose")
+
+
+def split_pose_rates(
+    y: ArrayLike, dy: ArrayLike, ddy: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``(p, Q, ṗ, ω, p̈, ω̇)`` from pose arrays ``y, dy, ddy`` of shape ``(..., 7)``."""
+    y, dy, ddy = (np.asarray(a, dtype=float) for a in (y, dy, ddy))
+    q = y[..., 3:]
+    return (
+        y[..., :3],
+        q,
+        dy[..., :3],
+        qt.angular_velocity(q, dy[..., 3:]),
+        ddy[..., :3],
+        qt.angular_acceleration(q, ddy[..., 3:]),
+    )
+
+
+# init=False: Demo's __init__ (the same fields; it runs this class's __post_init__), whose
+# declared signature takes array_like arguments.
+@dataclass(frozen=True, eq=False, init=False)
+class PoseDemo(Demo):
+    """A demonstration whose ``y`` is the pose ``(m, 7)`` (positions then quaternions).
+
+    The quaternion columns are normalised and made sign-continuous
+    (:func:`dmpbench.variants.core.quaternion.unwrap`) before the derivatives are taken.
+    Build one with :meth:`from_arrays`.
+    """
+
+    def __post_init__(self) -> None:
+        y = as_finite_array(self.y, "PoseDemo.y", ndim=2)
+        if y.shape[1] != POSE_DIM:
+            raise ValueError(f"PoseDemo.y must have shape (m, 7), got {y.shape}")
+        q = qt.unwrap(qt.normalize(y[:, 3:], "PoseDemo quaternions"))
+        object.__setattr__(self, "y", np.column_stack([y[:, :3], q]))
+        super().__post_init__()
+
+    @classmethod
+    def from_arrays(
+        cls, t: ArrayLike, position: ArrayLike, quaternion: ArrayLike, derivative: str = "central"
+    ) -> PoseDemo:
+        """Build from times ``(m,)``, positions ``(m, 3)`` and quaternions ``(m, 4)``."""
+        p = as_finite_array(position, "PoseDemo position", ndim=2)
+        q = as_finite_array(quaternion, "PoseDemo quaternion", ndim=2)
+        if p.shape[1] != 3 or q.shape[1] != 4 or p.shape[0] != q.shape[0]:
+            raise ValueError(
+                f"need positions (m, 3) and quaternions (m, 4), got {p.shape}, {q.shape}"
+            )
+        return cls(t, np.column_stack([p, q]), derivative=derivative)
+
+    @property
+    def position(self) -> FloatArray:
+        """Positions ``(m, 3)``."""
+        return self.y[:, :3]
+
+    @property
+    def quaternion(self) -> FloatArray:
+        """Unit quaternions ``(m, 4)`` (sign-continuous)."""
+        return self.y[:, 3:]
+
+
+@dataclass
+class PoseState(State):
+    """A :class:`State` with the angular rates of its quaternion part.
+
+    Attributes
+    ----------
+    omega, domega : numpy.ndarray, shape (3,)
+        Spatial angular velocity and acceleration.
+    """
+
+    omega: FloatArray = field(default_factory=lambda: np.zeros(3))
+    domega: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def position(self) -> FloatArray:
+        """Position part (empty for an orientation-only state)."""
+        return self.y[:-4]
+
+    @property
+    def quaternion(self) -> FloatArray:
+        """Unit quaternion ``[w, x, y, z]``."""
+        return self.y[-4:]
+
+
+@dataclass
+class PoseTrajectory:
+    """Named views of a pose :class:`Trajectory` (columns as in the module docstring)."""
+
+    t: FloatArray
+    s: FloatArray
+    position: FloatArray
+    quaternion: FloatArray
+    velocity: FloatArray
+    omega: FloatArray
+    acceleration: FloatArray
+    domega: FloatArray
+
+    @classmethod
+    def from_trajectory(cls, traj: Trajectory) -> PoseTrajectory:
+        """Split a trajectory whose ``y`` is ``(M, 7)`` poses."""
+        if traj.y.shape[1] != POSE_DIM:
+            raise ValueError(f"a pose trajectory has 7 columns in y, got {traj.y.shape[1]}")
+        p, q, dp, w, ddp, dw = split_pose_rates(traj.y, traj.dy, traj.ddy)
+        return cls(traj.t, traj.s, p, q, dp, w, ddp, dw)
+
+
+def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
+    """A :class:`PoseState` of views of a :func:`~.quaternion.decode_pose` result ``out``.
+
+    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation).
+    """
+    n = k + 4
+    return PoseState(
+        t,
+        s,
+        out[:n],
+        out[n : 2 * n],
+        out[2 * n : 3 * n],
+        omega=out[3 * n : 3 * n + 3],
+        domega=out[3 * n + 3 : 3 * n + 6],
+    )
+
+
+# --------------------------------------------------------------------------- #
+# orientation through any position variant
+# --------------------------------------------------------------------------- #
+class OrientationVariant(Variant):
+    """Run a 3-DoF position variant on ``η = log(Q * Q̄_0)`` (paper Sec. 2).
+
+    ``y`` is the unit quaternion ``Q`` (4,), ``dy = Q̇``, ``ddy = Q̈``.  The demo
+    (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
+    sample with :func:`dmpbench.variants.core.quaternion.log_sequence`; an execution from
+    ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
+    ``logdiff(Q_g, Q_0)``; via-points map the same way (docs/method-pose.md §3).
+
+    Parameters
+    ----------
+    inner : Variant
+        An unfitted 3-DoF position variant.
+    """
+
+    name = "orientation"
+    label = "orientation"
+    capabilities = frozenset({"orientation"})
+
+    def __init__(self, inner: Variant) -> None:
+        super().__init__()
+        if not isinstance(inner, Variant):
+            raise TypeError(f"inner must be a Variant, got {type(inner).__name__}")
+        self.inner = inner
+        self.capabilities = frozenset(inner.capabilities & _PASSED) | {"orientation"}
+        self.stopping = inner.stopping
+        self.label = f"{inner.label or inner.name} (orientation)"
+
+    # ------------------------------------------------------------ validation
+    def _normalize_point(
+        self, value: FloatArray, name: str, start: FloatArray | None
+    ) -> FloatArray:
+        """Unit quaternion; a goal is sign-aligned with the start ``Q_0``."""
+        q = qt.normalize(value, name)
+        return q if start is None else qt.align(q, start)
+
+    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
+        """Via-point orientations ``(L, 4)``, normalised and sign-aligned with ``Q_0``."""
+        return qt.align(qt.normalize(points, f"via-point quaternions of '{group}'"), self._q0)
+
+    # ---------------------------------------------------------------- hooks
+    def _fit(self, demo: Demo) -> None:
+        if demo.n_dof != 4:
+            raise ValueError(f"orientation demo must have quaternions (m, 4), got n = {demo.n_dof}")
+        q = qt.normalize(demo.y, "demo quaternions")
+        eta = qt.log_sequence(q, q[0])
+        self.inner.fit(Demo(demo.t, eta, derivative=demo.derivative))
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._q0 = y0
+        st = self.inner.start(np.zeros(3), qt.logdiff(goal, y0), duration)
+        return self._decode(st)
+
+    def _step_limit(self) -> float:
+        """The inner variant's longest step."""
+        return self.inner.max_step
+
+    def encode(self, q: ArrayLike) -> FloatArray:
+        """``logdiff(Q, Q_0)`` of orientation(s) ``(..., 4)`` for the running execution."""
+        return qt.logdiff(q, self._q0)
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        inner = self.inner
+        if changes.goal is not None:
+            inner.set_goal(self.encode(changes.goal))
+        for name in changes.removed:
+            if name not in changes.added:
+                inner.clear_via_points(name)
+        for name, (pts, ph) in changes.added.items():
+            inner.set_via_points(name, self.encode(pts), ph)
+        return self._decode(inner.step(dt))
+
+    def _decode(self, st: State) -> PoseState:
+        """The orientation state of the inner state ``st`` (:func:`~.quaternion.decode_pose`)."""
+        out = np.empty(3 * 4 + 6)
+        qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
+        return _pose_state(st.t, st.s, out, 0)
+
+    def _advance(self, dt: float) -> State:
+        """Advance by ``dt`` without decoding; return the inner variant's new state.
+
+        With nothing pending (the usual cycle) only the inner variant steps;
+        pending goal or via-point changes take the full :meth:`step`.  The
+        caller decodes (and sets :attr:`state`), as :class:`PoseVariant` does
+        together with its position part.
+        """
+        if self._pending_goal is not None or self._pending_groups:
+            self.step(dt)
+        else:
+            self.inner.step(dt)
+        return self.inner.state
+
+
+# --------------------------------------------------------------------------- #
+# position + orientation
+# --------------------------------------------------------------------------- #
+class PoseVariant(Variant):
+    """Position and orientation together: 7-vector poses through one interface.
+
+    Subclasses set :attr:`position_class`; both the position and the
+    orientation instance are built from it with the constructor keywords
+    (``orientation_params`` overrides them for the orientation).
+
+    Parameters
+    ----------
+    orientation_params : dict, optional
+        Keywords overriding ``params`` for the orientation instance.
+    **params
+        Hyper-parameters of the underlying position variant.
+    """
+
+    position_class: ClassVar[type[Variant]]
+    #: Pose variants run on pose scenarios only (7-vector goals and via-points).
+    requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
+
+    def __init__(self, orientation_params: dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__()
+        self.orientation_params = orientation_params
+        self.params = dict(params)
+        self.position_variant = self.position_class(**params)
+        self.orientation_variant = OrientationVariant(
+            self.position_class(**{**params, **(orientation_params or {})})
+        )
+        self.stopping = self.position_variant.stopping
+
+    # ------------------------------------------------------------ validation
+    def _normalize_point(
+        self, value: FloatArray, name: str, start: FloatArray | None
+    ) -> FloatArray:
+        """A pose 7-vector (unit quaternion); a goal's is sign-aligned with the start's."""
+        return as_poses(value, name, ref=None if start is None else start[3:])
+
+    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
+        """Via-point poses ``(L, 7)`` (one 7-vector is one point), sign-aligned with the start."""
+        assert self._y0 is not None  # set_via_points() requires start(), which sets it
+        return as_poses(np.atleast_2d(points), f"via-points of group '{group}'", self._y0[3:])
+
+    @property
+    def via_point_phases(self) -> dict[str, FloatArray]:
+        """Assigned via-point phases (of the position instance, shared by orientation)."""
+        return dict(getattr(self.position_variant, "via_point_phases", {}))
+
+    # ---------------------------------------------------------------- hooks
+    def _fit(self, demo: Demo) -> None:
+        if demo.n_dof != POSE_DIM:
+            raise ValueError(f"pose demo must have y of shape (m, 7), got n = {demo.n_dof}")
+        self.position_variant.fit(
+            Demo(demo.t, demo.y[:, :3], demo.dy[:, :3], demo.ddy[:, :3], demo.derivative)
+        )
+        self.orientation_variant.fit(Demo(demo.t, demo.y[:, 3:], derivative=demo.derivative))
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        sp = self.position_variant.start(y0[:3], goal[:3], duration)
+        self.orientation_variant.start(y0[3:], goal[3:], duration)
+        return self._compose(sp, self.orientation_variant.inner.state)
+
+    def _step_limit(self) -> float:
+        """The shorter of the position and orientation variants' longest steps."""
+        return min(self.position_variant.max_step, self.orientation_variant.max_step)
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        pos, ori = self.position_variant, self.orientation_variant
+        if changes:
+            if changes.goal is not None:
+                pos.set_goal(changes.goal[:3])
+            for name in changes.removed:
+                if name not in changes.added:
+                    pos.clear_via_points(name)
+            for name, (pts, ph) in changes.added.items():
+                pos.set_via_points(name, pts[:, :3], ph)
+        sp = pos.step(dt)
+        if changes:
+            # Orientation after position, so that searched phases can be shared
+            # (docs/method-pose.md §5.6).
+            found = getattr(pos, "via_point_phases", None) or {}
+            if changes.goal is not None:
+                ori.set_goal(changes.goal[3:])
+            for name in changes.removed:
+                if name not in changes.added:
+                    ori.clear_via_points(name)
+            for name, (pts, ph) in changes.added.items():
+                ori.set_via_points(name, pts[:, 3:], found.get(name) if ph is None else ph)
+        return self._compose(sp, ori._advance(dt))
+
+    def _compose(self, sp: State, si: State) -> PoseState:
+        """The pose state of the position state ``sp`` and the inner orientation state ``si``.
+
+        One compiled call decodes the orientation and stacks the pose
+        (:func:`~.quaternion.decode_pose`); the orientation instance's
+        :attr:`~Variant.state` is set to views of the same result.
+        """
+        ori = self.orientation_variant
+        out = np.empty(3 * POSE_DIM + 6)
+        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
+        st = _pose_state(sp.t, sp.s, out, 3)
+        w, dw = st.omega, st.domega
+        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], omega=w, domega=dw)
+        return st
+
+
+class DMPPlusPlusPose(PoseVariant):
+    """DMP++ on Cartesian pose (paper Sec. 5): position and ``log(Q * Q̄_0)`` orientation."""
+
+    name = "dmp_pp_pose"
+    label = "DMP++ (pose)"
+    capabilities = frozenset({"online_goal", "via_points", "orientation"})
+    position_class = DMPPlusPlus
+
+
+class ClassicalDMPPose(PoseVariant):
+    """The classical DMP on Cartesian pose, orientation in ``log(Q * Q̄_0)`` (for comparison)."""
+
+    name = "dmp_pose"
+    label = "DMP (pose)"
+    capabilities = frozenset({"online_goal", "orientation"})
+    position_class = ClassicalDMP
