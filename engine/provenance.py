@@ -23,6 +23,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from dmpbench import blas
+
 #: (label, import name, recursive) of the packages whose sources compute the cells;
 #: ``dmpbench.reports`` only reads results and is left out.
 SOURCE_PACKAGES: tuple[tuple[str, str, bool], ...] = (
@@ -237,10 +239,11 @@ def package_versions() -> dict[str, str]:
 
 
 def machine_info() -> dict[str, Any]:
-    """Platform and CPU count of the machine running the sweep."""
+    """Platform, CPU count and BLAS kernels of the machine running the sweep."""
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
         "processor": platform.processor(),
         "cpu_count": os.cpu_count(),
+        "blas_kernels": blas.kernels(),
     }

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import os
 
+# isort: off
+import dmpbench  # noqa: F401  (first: it pins the BLAS kernels before numpy loads them)
+
+# isort: on
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
