@@ -514,9 +514,3 @@ def write_meta(
         "layout": LAYOUT,
     }
     write_json(Path(out) / META_FILE, meta)
-
-
-def previous_runs(out: Path) -> list[dict[str, Any]]:
-    """The ``runs`` list of an existing ``meta.json`` (empty when there is none)."""
-    meta = read_json(Path(out) / META_FILE)
-    return list(meta.get("runs", [])) if meta else []

@@ -83,7 +83,6 @@ _SER_D = (np.stack([_SER_ALPHA, _SER_BETA, _SER_GAMMA], axis=-1)[1:]
 _EYE3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 Q4 = tuple[float, float, float, float]
 V3 = tuple[float, float, float]
-M33 = tuple[float, ...]
 
 
 @jit

@@ -75,12 +75,6 @@ def as_poses(value: ArrayLike, name: str, ref: ArrayLike | None = None) -> Float
     return np.concatenate([arr[..., :3], q], axis=-1)
 
 
-def pose_vector(position: ArrayLike, quaternion: ArrayLike) -> FloatArray:
-    """Stack position ``(..., 3)`` and quaternion ``(..., 4)`` into poses ``(..., 7)``."""
-    p = np.asarray(position, dtype=float)
-    return as_poses(np.concatenate([p, np.asarray(quaternion, dtype=float)], axis=-1), "pose")
-
-
 def split_pose_rates(
     y: ArrayLike, dy: ArrayLike, ddy: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
