@@ -395,7 +395,8 @@ def test_terminal_command_follows_a_changed_goal():
 
 def test_mpc_qp_data_and_plan_match_their_equations():
     """The compiled QP data against the formulation written in numpy (docs/method.md §7)."""
-    from dmpbench.variants.kinematic_limits.mpc import KinematicLimitsMPC, predict_phases
+    from dmpbench.variants.compiled.mpc_qp import predict_phases
+    from dmpbench.variants.kinematic_limits.mpc import KinematicLimitsMPC
 
     demo, y0, goal = _short_task()
     v = variants.create("mpc_dmp_pp").fit(demo)

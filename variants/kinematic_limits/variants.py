@@ -17,6 +17,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from ..compiled.mpc_qp import plant_euler, plant_finish, predict_phases, solution_check, time_rows
 from ..core.canonical import CanonicalSystem, canonical_gains
 from ..core.dynamics import euler_step_bound, spring_damper
 from ..core.gmp import GMP
@@ -27,17 +28,8 @@ from ..core.scaling import make_scaling
 from ..dmp_pp.primitive import DMPPlusPlus
 from ..interface import Changes, Demo, FloatArray, State, StoppingRule, Variant
 from .bounds import ORDERS, KinematicLimits, MPCFailure
-from .mpc import (
-    KinematicLimitsMPC,
-    MPCSettings,
-    MPCSolution,
-    horizon_grid,
-    plant_euler,
-    plant_finish,
-    predict_phases,
-    solution_check,
-    time_rows,
-)
+from .mpc import KinematicLimitsMPC
+from .settings import MPCSettings, MPCSolution, horizon_grid
 
 __all__ = [
     "ORDERS",
@@ -167,7 +159,7 @@ class LimitedVariant(Variant):
     ``hard_limit_breaches``: the number of control cycles whose plant state
     ``(y, ẏ, ÿ)`` left the hard limits, per order and for any order.  It is 0
     whenever the QP enforces the limits at the executed point (deviation 5 of
-    the module docstring); the PD tail after ``s >= 1`` (deviation 3) is
+    docs/method.md §7); the PD tail after ``s >= 1`` (deviation 3) is
     counted as well.
 
     Parameters
@@ -404,7 +396,7 @@ class LimitedVariant(Variant):
         """Re-solve the MPC from the plant's state at ``(s, ṡ, s̈)``; keep the plan if it fails.
 
         The horizon phases and the executed point come from the compiled
-        :func:`~.mpc.predict_phases`, the QP's data from
+        :func:`~dmpbench.variants.compiled.mpc_qp.predict_phases`, the QP's data from
         :meth:`~.mpc.KinematicLimitsMPC.prepare`.
         """
         mpc, hz = self.mpc, self._hz
