@@ -2,12 +2,19 @@
 
 Every run directory is self-describing (``results.csv`` with tidy rows
 ``scenario, variant, metric, value, note`` and ``meta.json``).  The comparison
-joins the two on ``(scenario, variant, metric)`` and, per row, reports the old
-value, the new value, the change and a verdict:
+joins the two on ``(scenario, variant, metric)`` (with ``--variants A B``: the
+rows of variant A, old, with those of variant B, new, on ``(scenario, metric)``,
+in one run or two) and, per row, reports the old value, the new value, the
+change and a verdict.  Rows without a value in both runs (n/a -> n/a) are left
+out and only counted.  A change counts when it passes all three thresholds,
+each on the metric's own scale: more than ``threshold`` relative to the old
+badness, more than ``atol``, and more than ``floor`` times the metric's typical
+magnitude (the median ``|value|`` of that metric row over both runs), so that
+a ratio moving from 0.9963 to 0.9953 (badness 27 % higher, but 0.1 % of the
+ratio) is unchanged:
 
-* ``regression`` -- the new value is worse by more than the relative
-  threshold (and more than ``atol``), or a value turned into NaN (a cell that
-  ran before no longer does);
+* ``regression`` -- the new value is worse by more than the thresholds, or a
+  value turned into NaN (a cell that ran before no longer does);
 * ``improvement`` -- the same in the good direction;
 * ``changed`` -- an informational value (no better direction) moved by more
   than the threshold;
@@ -39,11 +46,9 @@ machines differ, and timing regressions are gated on instruction counts instead
 
 from __future__ import annotations
 
-import argparse
 import fnmatch
 import json
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -78,31 +83,52 @@ def _badness(value: float, how: str) -> float:
     return value
 
 
-def _verdict(old: float, new: float, how: str, threshold: float, atol: float) -> str:
+def _verdict(
+    old: float, new: float, how: str, threshold: float, atol: float, floor: float = 0.0
+) -> str:
+    """The verdict of one row; ``floor`` is the smallest value change that counts."""
     old_nan, new_nan = math.isnan(old), math.isnan(new)
     if old_nan and new_nan:
-        return "unchanged"
+        return "n/a"
     if new_nan:
         return "regression"
     if old_nan:
         return "improvement"
     b_old, b_new = _badness(old, how), _badness(new, how)
     delta = b_new - b_old
-    if abs(delta) <= atol or abs(delta) <= threshold * abs(b_old):
+    if abs(delta) <= atol or abs(delta) <= threshold * abs(b_old) or abs(new - old) <= floor:
         return "unchanged"
     if how == "neutral":
         return "changed"
     return "regression" if delta > 0 else "improvement"
 
 
+def metric_scales(*frames: pd.DataFrame) -> dict[str, float]:
+    """The typical magnitude of every metric row: median ``|value|`` over its finite values."""
+    rows = pd.concat([f[["metric", "value"]] for f in frames], ignore_index=True)
+    size = rows["value"].to_numpy(dtype=float)
+    ok = np.isfinite(size)
+    finite = pd.DataFrame({"metric": rows["metric"][ok], "size": np.abs(size[ok])})
+    return {str(k): float(v) for k, v in finite.groupby("metric")["size"].median().items()}
+
+
 @dataclass
 class Comparison:
-    """The joined table and the settings that produced it."""
+    """The joined table and the settings that produced it.
+
+    ``table`` holds every row with a value in at least one run; ``n_both_na``
+    counts the rows without a value in either (n/a -> n/a), left out.
+    ``variants`` is ``(A, B)`` for a comparison of variant A with variant B.
+    """
 
     table: pd.DataFrame
     threshold: float
     run_a: Path
     run_b: Path
+    atol: float = 1e-9
+    floor: float = 0.0
+    n_both_na: int = 0
+    variants: tuple[str, str] | None = None
 
     @property
     def regressions(self) -> pd.DataFrame:
@@ -123,7 +149,7 @@ class Comparison:
         """
         problems = []
         if not len(self.table):
-            problems.append("no rows to compare (both runs hold no metric rows)")
+            problems.append("no rows to compare (both runs hold no metric row with a value)")
         if len(self.regressions):
             problems.append(f"{len(self.regressions)} regression(s)")
         if len(self.removed) and not allow_removed:
@@ -140,7 +166,13 @@ class Comparison:
         parts = [f"{counts.get(k, 0)} {k}" for k in ("regression", "improvement", "unchanged")]
         optional = ("changed", "added", "removed")
         parts += [f"{counts.get(k, 0)} {k}" for k in optional if counts.get(k, 0)]
-        return f"{len(self.table)} rows compared: " + ", ".join(parts)
+        na = f" ({self.n_both_na} n/a in both left out)" if self.n_both_na else ""
+        return f"{len(self.table)} rows compared{na}: " + ", ".join(parts)
+
+    @property
+    def unchanged(self) -> bool:
+        """True when every row compared is ``unchanged`` (no row added or removed)."""
+        return bool((self.table["verdict"] == "unchanged").all())
 
 
 def read_results(run: str | Path) -> pd.DataFrame:
@@ -173,19 +205,36 @@ def read_results(run: str | Path) -> pd.DataFrame:
     return checked.results
 
 
+def _variant_rows(df: pd.DataFrame, run: str | Path, variant: str, label: str) -> pd.DataFrame:
+    """The rows of ``variant`` in ``df``, relabelled ``label`` so that two variants join."""
+    import difflib
+
+    known = list(dict.fromkeys(df["variant"]))
+    if variant not in known:
+        near = difflib.get_close_matches(variant, known, n=3, cutoff=0.4)
+        hint = f"; closest: {', '.join(near)}" if near else ""
+        raise ValueError(
+            f"--variants: {run} has no variant '{variant}'{hint} (it has {', '.join(known)})"
+        )
+    return df[df["variant"] == variant].assign(variant=label)
+
+
 def compare_runs(
     run_a: str | Path,
-    run_b: str | Path,
+    run_b: str | Path | None = None,
     threshold: float = 0.1,
     atol: float = 1e-9,
     ignore: tuple[str, ...] | None = None,
+    floor: float = 0.01,
+    variants: tuple[str, str] | None = None,
 ) -> Comparison:
     """Join two runs and give each ``(scenario, variant, metric)`` a verdict.
 
     Parameters
     ----------
     run_a, run_b : path
-        The old and the new run directory.
+        The old and the new run directory (``run_b`` defaults to ``run_a``, for
+        ``variants`` within one run).
     threshold : float
         Relative change (of the metric's badness) that counts as a change.
     atol : float
@@ -193,6 +242,12 @@ def compare_runs(
     ignore : tuple of str, optional
         ``fnmatch`` patterns of metric names to leave out; default: the rows
         of metrics declared ``timing`` (:func:`dmpbench.metrics.registry.is_timing`).
+    floor : float
+        Value changes at or below this fraction of the metric's typical magnitude
+        (:func:`metric_scales` over both runs) are never flagged.
+    variants : (str, str), optional
+        Compare variant ``A`` of ``run_a`` (old) with variant ``B`` of ``run_b`` (new)
+        per ``(scenario, metric)``; the table's variant column reads ``B vs A``.
 
     Returns
     -------
@@ -200,6 +255,12 @@ def compare_runs(
     """
     if not threshold >= 0:
         raise ValueError(f"threshold must be >= 0, got {threshold!r}")
+    if not floor >= 0:
+        raise ValueError(f"floor must be >= 0, got {floor!r}")
+    if run_b is None:
+        if variants is None:
+            raise ValueError("compare needs a second run directory, or --variants A B")
+        run_b = run_a
 
     def left_out(metric: str) -> bool:
         if ignore is None:
@@ -211,6 +272,10 @@ def compare_runs(
         return df[~drop.astype(bool)]
 
     a, b = kept(read_results(run_a)), kept(read_results(run_b))
+    if variants is not None:
+        label = f"{variants[1]} vs {variants[0]}"
+        a = _variant_rows(a, run_a, variants[0], label)
+        b = _variant_rows(b, run_b, variants[1], label)
     for run, df in ((run_a, a), (run_b, b)):
         dup = df[df.duplicated(KEYS, keep=False)]
         if len(dup):
@@ -220,6 +285,7 @@ def compare_runs(
                 f"({first['scenario']}, {first['variant']}, {first['metric']}): "
                 "results.csv is damaged or was concatenated; not comparing"
             )
+    scales = metric_scales(a, b)
     merged = pd.merge(
         a[[*KEYS, "value"]],
         b[[*KEYS, "value"]],
@@ -232,13 +298,19 @@ def compare_runs(
     for old, new, side, metric in zip(
         merged["value_old"], merged["value_new"], merged["_merge"], merged["metric"], strict=True
     ):
-        if side == "left_only":
-            verdicts.append("removed")
+        if side == "left_only":  # between variants, a row without value on one side is n/a
+            lost = variants is not None and math.isnan(float(old))
+            verdicts.append("n/a" if lost else "removed")
         elif side == "right_only":
-            verdicts.append("added")
+            verdicts.append("n/a" if variants is not None and math.isnan(float(new)) else "added")
         else:
-            verdicts.append(_verdict(float(old), float(new), direction(metric), threshold, atol))
+            least = floor * scales.get(str(metric), 0.0)
+            verdicts.append(
+                _verdict(float(old), float(new), direction(metric), threshold, atol, least)
+            )
     merged["verdict"] = verdicts
+    n_both_na = int((merged["verdict"] == "n/a").sum())
+    merged = merged[merged["verdict"] != "n/a"]
     old, new = merged["value_old"].to_numpy(float), merged["value_new"].to_numpy(float)
     with np.errstate(divide="ignore", invalid="ignore"):
         merged["change"] = new - old
@@ -252,7 +324,7 @@ def compare_runs(
         .rename(columns={"value_old": "old", "value_new": "new"})
         .reset_index(drop=True)
     )
-    return Comparison(table, threshold, Path(run_a), Path(run_b))
+    return Comparison(table, threshold, Path(run_a), Path(run_b), atol, floor, n_both_na, variants)
 
 
 def _fmt(x: float) -> str:
@@ -289,7 +361,12 @@ def _rows(cmp: Comparison, changed_only: bool) -> list[list[str]]:
 
 
 def to_text(cmp: Comparison, changed_only: bool = False) -> str:
-    """A fixed-width table for the terminal, regressions first."""
+    """A fixed-width table of the cells for the terminal, regressions first.
+
+    ``dmpbench compare`` prints the per variant x metric summary
+    (:func:`dmpbench.reports.compare_summary.summary_text`) and this table only with
+    ``--cells``.
+    """
     header = ["scenario", "variant", "metric", "old", "new", "change", "verdict"]
     rows = _rows(cmp, changed_only)
     widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(header)]
@@ -297,52 +374,3 @@ def to_text(cmp: Comparison, changed_only: bool = False) -> str:
     out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     out.append(cmp.summary())
     return "\n".join(out) + "\n"
-
-
-# --------------------------------------------------------------------------- #
-# CLI
-# --------------------------------------------------------------------------- #
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``dmpbench compare``."""
-    p.add_argument("run_a", type=Path, help="the old run directory")
-    p.add_argument("run_b", type=Path, help="the new run directory")
-    p.add_argument("--threshold", type=float, default=0.1, help="relative change flagged (0.1)")
-    p.add_argument("--atol", type=float, default=1e-9, help="absolute changes ignored (1e-9)")
-    p.add_argument(
-        "--ignore",
-        action="append",
-        default=None,
-        metavar="PATTERN",
-        help="metric name pattern to leave out (repeatable; default: the timing metrics)",
-    )
-    p.add_argument("--changed-only", action="store_true", help="print only changed rows")
-    p.add_argument("--markdown", type=Path, help="also write the comparison as Markdown here")
-    p.add_argument(
-        "--fail-on-regression",
-        action="store_true",
-        help="exit with status 1 on any regression or removed row",
-    )
-    p.add_argument(
-        "--allow-removed",
-        action="store_true",
-        help="with --fail-on-regression: rows of the old run missing from the new one pass",
-    )
-
-
-def run(args: argparse.Namespace) -> int:
-    """Execute ``dmpbench compare`` (a missing or malformed run raises ``FileNotFoundError``
-    or ``ValueError``, which the command line reports as a user error)."""
-    ignore = tuple(args.ignore) if args.ignore is not None else None
-    cmp = compare_runs(args.run_a, args.run_b, args.threshold, args.atol, ignore)
-    if args.markdown is not None and not args.markdown.parent.is_dir():
-        raise ValueError(
-            f"--markdown {args.markdown}: folder {args.markdown.parent} does not exist"
-        )
-    print(to_text(cmp, args.changed_only), end="")
-    if args.markdown is not None:
-        args.markdown.write_text(to_markdown(cmp, args.changed_only))
-    problems = cmp.gate(allow_removed=getattr(args, "allow_removed", False))
-    if args.fail_on_regression and problems:
-        print("dmpbench: compare: gate failed: " + "; ".join(problems), file=sys.stderr)
-        return 1
-    return 0

@@ -6,7 +6,7 @@ A :class:`Command` is a name, a one-line help, a function adding its arguments
 to an ``argparse`` sub-parser and a function running it; the modules
 implementing commands (:mod:`dmpbench.reports.cli.run_report` for ``run`` and
 ``report``, :mod:`dmpbench.reports.cli.listing`, :mod:`dmpbench.reports.cli.reproduce`,
-:mod:`dmpbench.reports.cli.check`, :mod:`dmpbench.reports.compare`) export those two
+:mod:`dmpbench.reports.cli.check`, :mod:`dmpbench.reports.compare_summary`) export those two
 functions and do not import this module; what they share is in
 :mod:`dmpbench.reports.cli.common`.  Commands live in :data:`COMMANDS`, a
 :class:`dmpbench.registry.Registry`; code that embeds dmpbench (a plug-in, a
@@ -147,15 +147,15 @@ def _compile(args: argparse.Namespace) -> int:
 
 
 def _compare_args(p: argparse.ArgumentParser) -> None:
-    from .. import compare  # pandas: only when the parser is built
+    from .. import compare_summary  # pandas: only when the parser is built
 
-    compare.add_arguments(p)
+    compare_summary.add_arguments(p)
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from .. import compare
+    from .. import compare_summary
 
-    return compare.run(args)
+    return compare_summary.run(args)
 
 
 def _bench_args(p: argparse.ArgumentParser) -> None:
@@ -192,7 +192,12 @@ BUILTIN_COMMANDS: tuple[Command, ...] = (
         check.add_arguments,
         check.run,
     ),
-    Command("compare", "compare two run directories metric by metric", _compare_args, _compare),
+    Command(
+        "compare",
+        "compare two run directories (or two variants) per variant x metric",
+        _compare_args,
+        _compare,
+    ),
     Command(
         "compile",
         "compile the built-in variants' control cycles once (numba's on-disk cache)",
