@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import shutil
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -209,7 +209,12 @@ def _missing_section(problems: list[str]) -> str:
     )
 
 
-def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool = False) -> Path:
+def build_report(
+    run_dir: str | Path,
+    out_dir: str | Path,
+    allow_missing: bool = False,
+    figure_variants: Sequence[str] | None = None,
+) -> Path:
     """Write the report of results directory ``run_dir`` into ``out_dir``.
 
     Parameters
@@ -229,6 +234,10 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     allow_missing : bool
         Report an incomplete run (:func:`validate_run`), listing what is
         missing in a "Missing" section of ``index.md``, instead of failing.
+    figure_variants : sequence of str, optional
+        ``--figure-variants``: the variants the figures draw instead of their
+        built-in lists, or ``+name`` to add one
+        (:func:`dmpbench.reports.figures.write_figures`).
 
     Raises
     ------
@@ -268,7 +277,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
     clear_generated(out)
     _copy(run / RESULTS_FILE, out / RESULTS_FILE)
     _copy(run / META_FILE, out / META_FILE)
-    figs = write_figures(data, out / FIGURES_DIR)
+    figs = write_figures(data, out / FIGURES_DIR, figure_variants)
     tables = write_tables(df, out / TABLES_DIR)
     n_cells = len(meta.get("cells", {}))
     n_ok = sum(1 for c in meta.get("cells", {}).values() if c["status"] == "ok")

@@ -9,6 +9,10 @@ the stored scenario definitions rebuilt as
 :class:`~dmpbench.scenarios.scenario.Scenario` objects; the demo is reloaded by
 name.  Each figure function returns a :class:`FigureResult` (PNG path, title,
 one line of reading computed from the plotted data), a list of them, or None.
+Figures 1, 2, 4 and 6 draw their built-in variant lists (``FIG*_VARIANTS``,
+:data:`LIMITS_VARIANTS`) unless ``write_figures(..., figure_variants=...)``
+(``--figure-variants``) names others: plug-ins and peers are drawn with their
+labels and styles of their own (:class:`FigureVariants`).
 
 Figures are drawn on :class:`matplotlib.figure.Figure` objects (no pyplot, no
 backend switch), so importing this module leaves matplotlib's state alone.
@@ -30,13 +34,14 @@ from .paper import (
     FIG2_VARIANTS,
     FIG4_VARIANTS,
     VP_SCENARIO,
+    bound,
     figure_1,
     figure_2,
     figure_3,
     figure_4,
     via_point_groups_at,
 )
-from .style import DEMO_STYLE, DPI, STYLES, FigureResult, _save, _style
+from .style import DEMO_STYLE, DPI, STYLES, FigureResult, FigureVariants, _save, _style
 
 __all__ = [
     "DEMO_STYLE",
@@ -53,6 +58,7 @@ __all__ = [
     "STYLES",
     "VP_SCENARIO",
     "FigureResult",
+    "FigureVariants",
     "_save",
     "_style",
     "figure_1",
@@ -75,14 +81,17 @@ LIMITS_VARIANTS = ("mpc_dmp_pp", "mpc_classical")
 POSE_VARIANT = "dmp_pp_pose"
 
 
-def figure_6(run: Run, out_dir: Path) -> FigureResult | None:
+def figure_6(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None
+) -> FigureResult | None:
     """Fig. 6: DMP++ and classical-scaling references through the kinematic-limits MPC."""
     from .kinematic_limits import figure_limits
 
     if not run.has(LIMITS_SCENARIO):
         return None
     sc = run.scenarios[LIMITS_SCENARIO]
-    found = {v: run.trajectory(LIMITS_SCENARIO, v) for v in LIMITS_VARIANTS}
+    sel = bound(run, variants)
+    found = {v: run.trajectory(LIMITS_SCENARIO, v) for v in sel.pick(LIMITS_VARIANTS)}
     trs = {v: tr for v, tr in found.items() if tr is not None}
     if not trs:
         return None
@@ -92,10 +101,10 @@ def figure_6(run: Run, out_dir: Path) -> FigureResult | None:
     duration = sc.commanded_duration(demo)
     path = out_dir / "fig6_kinematic_limits.png"
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path)
+    figure_limits(trs, limits, extras.get("via_points", ()), demo, duration, path, sel)
     vmax = limits["velocity"][1]
     parts = [
-        f"{_style(v, label=v)['label']}: peak |ẏ| {np.abs(tr.dy).max():.3g} m/s "
+        f"{sel.style(v, label=v)['label']}: peak |ẏ| {np.abs(tr.dy).max():.3g} m/s "
         f"(soft limit {vmax:g}), peak |ÿ| {np.abs(tr.ddy).max():.3g} m/s²"
         for v, tr in trs.items()
     ]
@@ -112,8 +121,12 @@ def final_via_point_groups(sc: Scenario) -> dict[str, np.ndarray]:
     return via_point_groups_at(sc)
 
 
-def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
+def figure_pose(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None
+) -> list[FigureResult]:
     """The packing experiment (Sec. 5): DMP++'s oriented 3-D path and velocity norms.
+
+    Always DMP++'s pose variant; ``variants`` is accepted for a uniform signature.
 
     Draws the final points of every via-point group (the box's ``target``
     stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
@@ -143,8 +156,11 @@ def figure_pose(run: Run, out_dir: Path) -> list[FigureResult]:
     return results
 
 
-#: The figures of a report, in order (a function returns one result, a list, or None).
-FIGURES: Sequence[Callable[[Run, Path], FigureResult | list[FigureResult] | None]] = (
+#: The figures of a report, in order: ``fn(run, out_dir, variants)`` returns one result,
+#: a list, or None.
+FIGURES: Sequence[
+    Callable[[Run, Path, FigureVariants], FigureResult | list[FigureResult] | None]
+] = (
     figure_1,
     figure_2,
     figure_3,
@@ -154,13 +170,35 @@ FIGURES: Sequence[Callable[[Run, Path], FigureResult | list[FigureResult] | None
 )
 
 
-def write_figures(run_dir: str | Path | Run, out_dir: str | Path) -> list[FigureResult]:
-    """Draw every figure whose scenarios are in ``run_dir`` (path or open run) into ``out_dir``."""
+def write_figures(
+    run_dir: str | Path | Run,
+    out_dir: str | Path,
+    figure_variants: Sequence[str] | None = None,
+) -> list[FigureResult]:
+    """Draw every figure whose scenarios are in ``run_dir`` (path or open run) into ``out_dir``.
+
+    Parameters
+    ----------
+    run_dir : path or Run
+        The run directory.
+    out_dir : path
+        Where the PNG files go.
+    figure_variants : sequence of str, optional
+        ``--figure-variants``: the variants to draw instead of each figure's built-in
+        list (``a b`` or ``a,b``), or ``+a`` to draw ``a`` as well
+        (:meth:`FigureVariants.parse`).
+
+    Raises
+    ------
+    ValueError
+        If ``figure_variants`` names a variant the run does not hold.
+    """
     run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
     out = Path(out_dir)
+    sel = bound(run, FigureVariants.parse(figure_variants))
     results = []
     for fn in FIGURES:
-        res = fn(run, out)
+        res = fn(run, out, sel)
         if isinstance(res, FigureResult):
             results.append(res)
         elif res:

@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from ...engine.store import read_trajectory
 from ...variants.interface import Demo, Trajectory
 from ...variants.kinematic_limits.variants import ORDERS, KinematicLimits
+from .style import FigureVariants
 
 STYLE: dict[str, dict[str, Any]] = {
     "mpc_dmp_pp": {"color": "tab:blue", "ls": "-", "label": "DMP++"},
@@ -33,6 +34,7 @@ def figure_limits(
     demo: Demo | None = None,
     duration: float | None = None,
     path: str | Path | None = None,
+    variants: FigureVariants | None = None,
 ) -> Figure:
     """Draw the three Fig. 6 panels; save to ``path`` when given.
 
@@ -50,6 +52,8 @@ def figure_limits(
         ``T_f`` (default: the demo duration, else 5 s).
     path : path, optional
         Where to save the PNG.
+    variants : FigureVariants, optional
+        Labels and styles of the variants :data:`STYLE` does not know (plug-ins).
 
     Returns
     -------
@@ -69,7 +73,10 @@ def figure_limits(
             ax.plot(demo.phase * T, x, "-.", color="tab:green", label="demo")
         for name, tr in trajs.items():
             x = (tr.y, tr.dy, tr.ddy)[o][:, 0]
-            ax.plot(tr.t, x, **STYLE.get(name, {"label": name}))
+            st = STYLE.get(name)
+            if st is None:
+                st = (variants or FigureVariants()).style(name)
+            ax.plot(tr.t, x, **st)
         for bound in (lim.lower, lim.upper):
             if np.isfinite(bound[o, 0]):
                 ax.axhline(bound[o, 0], color="magenta", ls="--", lw=0.8)

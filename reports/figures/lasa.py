@@ -20,7 +20,7 @@ from ...scenarios.scenario import Scenario
 from ..compare import direction
 from ..lasa_rankings import BETTER, badness
 from ..tables import _validated, format_value
-from .style import DEMO_STYLE, STYLES, FigureResult, _save, _style
+from .style import DEMO_STYLE, STYLES, FigureResult, FigureVariants, _save
 
 #: Metric row that picks the representative shapes of the small multiples.
 SHAPE_METRIC = "shape_error.norm"
@@ -30,18 +30,29 @@ LOG_SPAN = {"lower": 100.0, "one": 10.0}
 VIEW_FACTOR = 1.0
 
 
-def _label(variant: str) -> str:
+def _label(variant: str, styles: FigureVariants | None = None) -> str:
+    if styles is not None:
+        return styles.label(variant)
     return str(STYLES.get(variant, {}).get("label", variant))
 
 
-def _colour(variant: str, k: int) -> Any:
-    return STYLES.get(variant, {}).get("color", f"C{k}")
+def _colour(variant: str, styles: FigureVariants | None) -> Any:
+    return (styles or FigureVariants()).style(variant)["color"]
 
 
 def box_plot(
-    results: pd.DataFrame, metric: str, title: str, variants: Sequence[str], path: Path
+    results: pd.DataFrame,
+    metric: str,
+    title: str,
+    variants: Sequence[str],
+    path: Path,
+    styles: FigureVariants | None = None,
 ) -> FigureResult | None:
-    """One box per variant of ``metric`` over the sweep (None when nothing has a value)."""
+    """One box per variant of ``metric`` over the sweep (None when nothing has a value).
+
+    ``styles`` gives the labels and colours of variants without a built-in style.
+    """
+    lbl = (styles or FigureVariants()).label
     df = _validated(results)
     sub = df[(df["metric"] == metric) & np.isfinite(df["value"])]
     data = {v: sub.loc[sub["variant"] == v, "value"].to_numpy(dtype=float) for v in variants}
@@ -59,10 +70,10 @@ def box_plot(
         medianprops={"color": "black", "lw": 1.4},
         flierprops={"marker": ".", "markersize": 3, "alpha": 0.4},
     )
-    for k, (patch, v) in enumerate(zip(box["boxes"], names, strict=True)):
-        patch.set_facecolor(_colour(v, k))
+    for patch, v in zip(box["boxes"], names, strict=True):
+        patch.set_facecolor(_colour(v, styles))
         patch.set_alpha(0.55)
-    ax.set_xticks(range(1, len(names) + 1), [f"{_label(v)}\n(n={data[v].size})" for v in names])
+    ax.set_xticks(range(1, len(names) + 1), [f"{lbl(v)}\n(n={data[v].size})" for v in names])
     allv = np.concatenate(list(data.values()))
     pos = allv[allv > 0]
     span = LOG_SPAN.get(how)
@@ -79,7 +90,7 @@ def box_plot(
     ax.set_title(f"{title} -- {BETTER[how]}", fontsize=10)
     missing = [v for v in variants if v not in data]
     if missing:
-        ax.set_xlabel(f"not applicable: {', '.join(_label(v) for v in missing)}", fontsize=8)
+        ax.set_xlabel(f"not applicable: {', '.join(lbl(v) for v in missing)}", fontsize=8)
     ax.grid(axis="y", alpha=0.3, which="both")
     fig.tight_layout()
     _save(fig, path)
@@ -87,16 +98,16 @@ def box_plot(
     best, worst = min(med, key=lambda v: (med[v], v)), max(med, key=lambda v: (med[v], v))
     stat = "median" if how != "one" else "median |r−1|"
     reading = (
-        f"Best {stat}: {_label(best)} ({format_value(med[best], 3)}); "
-        f"worst: {_label(worst)} ({format_value(med[worst], 3)})"
+        f"Best {stat}: {lbl(best)} ({format_value(med[best], 3)}); "
+        f"worst: {lbl(worst)} ({format_value(med[worst], 3)})"
     )
     if how == "higher":
         reading = (
-            f"Best median: {_label(best)} ({format_value(-med[best], 3)}); "
-            f"worst: {_label(worst)} ({format_value(-med[worst], 3)})"
+            f"Best median: {lbl(best)} ({format_value(-med[best], 3)}); "
+            f"worst: {lbl(worst)} ({format_value(-med[worst], 3)})"
         )
     if missing:
-        reading += f"; no value for {', '.join(_label(v) for v in missing)} (not applicable)"
+        reading += f"; no value for {', '.join(lbl(v) for v in missing)} (not applicable)"
     return FigureResult(path, title, reading + ".")
 
 
@@ -140,8 +151,14 @@ def small_multiples(
     variants: Sequence[str],
     ring: int,
     path: Path,
+    styles: FigureVariants | None = None,
 ) -> FigureResult | None:
-    """Paths of every variant and the demo for ``shapes`` at ring goal ``ring`` (mm)."""
+    """Paths of every variant and the demo for ``shapes`` at ring goal ``ring`` (mm).
+
+    ``styles`` gives the labels and styles of variants without a built-in one.
+    """
+    sel = styles or FigureVariants()
+    lbl = sel.label
     found = [(s, ring_scenario(run.scenarios, s, ring)) for s in shapes]
     cases = [(s, name) for s, name in found if name is not None]
     if not cases:
@@ -168,12 +185,12 @@ def small_multiples(
             if tr is None:
                 continue
             path_mm = 1e3 * tr.y
-            ax.plot(*path_mm.T, **_style(v, label=_label(v)))
+            ax.plot(*path_mm.T, **sel.style(v))
             if np.all(path_mm >= lo - reach) and np.all(path_mm <= hi + reach):
                 anchor = np.vstack([anchor, path_mm])
             else:
                 off_view.append(
-                    f"{_label(v)} leaves the view (max |y| {np.abs(path_mm).max():.0f} mm)"
+                    f"{lbl(v)} leaves the view (max |y| {np.abs(path_mm).max():.0f} mm)"
                 )
             e = float(err.get((name, v), math.nan))
             if math.isfinite(e):
@@ -199,7 +216,7 @@ def small_multiples(
         if scores:
             best = min(scores, key=lambda v: (scores[v], v))
             wins[best] = wins.get(best, 0) + 1
-            title += f"  (lowest E_shape: {_label(best)}, {1e3 * scores[best]:.2f} mm)"
+            title += f"  (lowest E_shape: {lbl(best)}, {1e3 * scores[best]:.2f} mm)"
         ax.set_title(title, fontsize=9)
         ax.set_aspect("equal", adjustable="box")
         ax.grid(alpha=0.3)
@@ -218,7 +235,5 @@ def small_multiples(
         f"over the sweep) at ring goal #{ring}"
     )
     if lead is not None:
-        reading += (
-            f"; the lowest shape error in {wins[lead]} of {len(cases)} panels: {_label(lead)}"
-        )
+        reading += f"; the lowest shape error in {wins[lead]} of {len(cases)} panels: {lbl(lead)}"
     return FigureResult(path, f"Representative shapes at ring goal #{ring}", reading + ".")

@@ -3,7 +3,10 @@
 Each ``figure_*`` function takes a :class:`dmpbench.engine.results.Run` (typed
 scenarios with their events, trajectories, cell records) and returns a
 :class:`~dmpbench.reports.figures.style.FigureResult` or None when the run
-holds none of the figure's scenarios.
+holds none of the figure's scenarios.  The ``*_VARIANTS`` lists are each
+figure's built-in default; a :class:`~dmpbench.reports.figures.style.FigureVariants`
+(``--figure-variants``) replaces or extends them, plug-ins and peers drawn with
+their labels and styles of their own.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from ...engine.results import Run
 from ...scenarios.scenario import Scenario
 from ...variants.core.gmp import GMP
 from ...variants.interface import Demo, Trajectory, finite_differences
-from .style import DEMO_STYLE, STYLES, FigureResult, _save, _style
+from .style import DEMO_STYLE, FigureResult, FigureVariants, _save, variant_labels
 
 FIG1_SCENARIOS = ("close_endpoints", "goal_at_start", "mirroring")
 FIG1_VARIANTS = ("dmp_pp", "dmp")
@@ -31,10 +34,17 @@ VP_SCENARIO = "dynamic_via_points"
 FIG4_VARIANTS = ("dmp_pp", "vmp")
 
 
+def bound(run: Run, variants: FigureVariants | None) -> FigureVariants:
+    """``variants`` (default: the built-in lists) checked against ``run``, with its labels."""
+    return (variants or FigureVariants()).bind(run.variants, variant_labels(run.meta))
+
+
 # --------------------------------------------------------------------------- #
 # Fig. 1
 # --------------------------------------------------------------------------- #
-def figure_1(run: Run, out_dir: Path) -> FigureResult | None:
+def figure_1(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None
+) -> FigureResult | None:
     """Fig. 1: three 1-DoF cases, position/velocity/acceleration, demo dash-dot.
 
     The classical DMP of the first case is drawn with the scenario's
@@ -43,6 +53,8 @@ def figure_1(run: Run, out_dir: Path) -> FigureResult | None:
     cases = [sc for sc in FIG1_SCENARIOS if run.has(sc)]
     if not cases:
         return None
+    sel = bound(run, variants)
+    drawn = sel.pick(FIG1_VARIANTS)
     fig = Figure(figsize=(13, 3.1 * len(cases)))
     axes = fig.subplots(len(cases), 3, squeeze=False)
     facts: list[str] = []
@@ -53,15 +65,15 @@ def figure_1(run: Run, out_dir: Path) -> FigureResult | None:
         for col, (attr, ylabel) in enumerate((("y", "y"), ("dy", "ẏ"), ("ddy", "ÿ"))):
             ax = axes[row, col]
             ax.plot(demo.t, getattr(demo, attr)[:, 0], **DEMO_STYLE)
-            for v in FIG1_VARIANTS:
+            for v in drawn:
                 tr = run.trajectory(name, v)
                 if tr is None:
                     continue
                 k = float(scale_map.get(v, 1.0))
-                label = STYLES.get(v, {}).get("label", v)
+                label = sel.label(v)
                 if k != 1.0:
                     label = f"{label}/{1 / k:g}" if (1 / k).is_integer() else f"{label}×{k:g}"
-                ax.plot(tr.t, k * getattr(tr, attr)[:, 0], **_style(v, label=label))
+                ax.plot(tr.t, k * getattr(tr, attr)[:, 0], **sel.style(v, label=label))
             if col == 0:
                 ax.axhline(sc.goal[0], color="tab:red", lw=0.8, ls="--", label="g")
             ax.set_ylabel(ylabel)
@@ -70,21 +82,21 @@ def figure_1(run: Run, out_dir: Path) -> FigureResult | None:
                 ax.set_xlabel("t [s]")
         axes[row, 0].set_title(f"{sc.figure}: {name}", loc="left", fontsize=10)
         axes[row, 0].legend(fontsize=8, loc="best")
-        facts.append(_fig1_fact(run, name))
+        facts.append(_fig1_fact(run, name, drawn, sel))
     fig.suptitle("Fig. 1: DMP++ versus classical DMP (1 DoF)")
     fig.tight_layout()
     path = _save(fig, out_dir / "fig1_dmp_pp_vs_dmp.png")
     return FigureResult(path, "Fig. 1: 1-DoF DMP++ vs classical DMP", "; ".join(facts) + ".")
 
 
-def _fig1_fact(run: Run, name: str) -> str:
+def _fig1_fact(run: Run, name: str, drawn: tuple[str, ...], sel: FigureVariants) -> str:
     parts = []
-    for v in FIG1_VARIANTS:
+    for v in drawn:
         tr = run.trajectory(name, v)
         if tr is None:
             continue
         y = tr.y[:, 0]
-        label = STYLES.get(v, {}).get("label", v)
+        label = sel.label(v)
         parts.append(f"{label} range [{y.min():.4g}, {y.max():.4g}]")
     return f"{name}: " + ", ".join(parts)
 
@@ -92,11 +104,14 @@ def _fig1_fact(run: Run, name: str) -> str:
 # --------------------------------------------------------------------------- #
 # Fig. 2
 # --------------------------------------------------------------------------- #
-def figure_2(run: Run, out_dir: Path, axis: int = 2) -> FigureResult | None:
+def figure_2(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None, axis: int = 2
+) -> FigureResult | None:
     """Fig. 2: four targets; 3-D paths (top) and z velocity/acceleration (bottom)."""
     cases = [sc for sc in FIG2_SCENARIOS if run.has(sc)]
     if not cases:
         return None
+    sel = bound(run, variants)
     ncol = len(cases)
     fig = Figure(figsize=(4.2 * ncol, 10))
     zmax: dict[str, list[str]] = {}
@@ -111,11 +126,11 @@ def figure_2(run: Run, out_dir: Path, axis: int = 2) -> FigureResult | None:
         axv.plot(demo.t, demo.dy[:, axis], **DEMO_STYLE)
         axa.plot(demo.t, demo.ddy[:, axis], **DEMO_STYLE)
         zmax.setdefault("demo", []).append(f"{demo.y[:, axis].max():.3f}")
-        for v in FIG2_VARIANTS:
+        for v in sel.pick(FIG2_VARIANTS):
             tr = run.trajectory(name, v)
             if tr is None:
                 continue
-            st = _style(v)
+            st = sel.style(v)
             ax3.plot(*tr.y.T, **st)
             axv.plot(tr.t, tr.dy[:, axis], **st)
             axa.plot(tr.t, tr.ddy[:, axis], **st)
@@ -223,8 +238,14 @@ def _scene(ax: Axes, sc: Scenario, t: float, faded: bool = False) -> None:
 # --------------------------------------------------------------------------- #
 # Fig. 3
 # --------------------------------------------------------------------------- #
-def figure_3(run: Run, out_dir: Path) -> FigureResult | None:
-    """Fig. 3: DMP++ predicted paths before/after each event, executed path so far."""
+def figure_3(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None
+) -> FigureResult | None:
+    """Fig. 3: DMP++ predicted paths before/after each event, executed path so far.
+
+    Always DMP++'s (the predicted paths are its own); ``variants`` is accepted
+    for a uniform signature and not used.
+    """
     if not run.has(VP_SCENARIO):
         return None
     rec = run.record(VP_SCENARIO, "dmp_pp")
@@ -304,12 +325,15 @@ def _demo_norms(demo: Demo, duration: float, t: np.ndarray) -> tuple[np.ndarray,
     return np.linalg.norm(dy, axis=1), np.linalg.norm(ddy, axis=1)
 
 
-def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
+def figure_4(
+    run: Run, out_dir: Path, variants: FigureVariants | None = None
+) -> FigureResult | None:
     """Fig. 4: final 2-D paths of DMP++ and VMP; ||ẏ||, ||ÿ|| (forward differences) vs demo."""
     if not run.has(VP_SCENARIO):
         return None
     sc = run.scenarios[VP_SCENARIO]
-    found = {v: run.trajectory(VP_SCENARIO, v) for v in FIG4_VARIANTS}
+    sel = bound(run, variants)
+    found = {v: run.trajectory(VP_SCENARIO, v) for v in sel.pick(FIG4_VARIANTS)}
     trs = {v: tr for v, tr in found.items() if tr is not None}
     if not trs:
         return None
@@ -324,7 +348,7 @@ def figure_4(run: Run, out_dir: Path) -> FigureResult | None:
     peaks: list[str] = []
     t_demo: np.ndarray | None = None
     for v, tr in trs.items():
-        st = _style(v)
+        st = sel.style(v)
         axp.plot(tr.y[:, 0], tr.y[:, 1], **st)
         dy = finite_differences(tr.t, tr.y, "forward")
         ddy = finite_differences(tr.t, dy, "forward")
