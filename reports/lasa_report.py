@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -38,7 +38,7 @@ from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..scenarios.lasa import NEW_START_CASES
 from .compare import direction
-from .figures import FigureResult
+from .figures import FigureResult, FigureVariants
 from .figures.lasa import (
     SHAPE_METRIC,
     _label,
@@ -48,6 +48,8 @@ from .figures.lasa import (
     ring_scenario,
     small_multiples,
 )
+from .figures.style import variant_labels
+from .lasa_cells import duration, execution, lasa_scenarios, trimmed_meta, variants_that_ran
 from .lasa_rankings import (
     BETTER,
     badness,
@@ -105,45 +107,27 @@ class _Section:
     figure: FigureResult | None
 
 
-def _trimmed_meta(meta: dict[str, Any]) -> dict[str, Any]:
-    """Provenance without the per-scenario and per-cell details (kept in the run's meta.json)."""
-    status: dict[str, int] = {}
-    for rec in meta.get("cells", {}).values():
-        status[rec["status"]] = status.get(rec["status"], 0) + 1
-    runs = [{k: v for k, v in r.items() if k != "computed_cells"} for r in meta.get("runs", [])]
-    keep = ("code", "packages", "machine", "started", "finished", "variants")
-    out = {k: meta[k] for k in keep if k in meta}
-    out.update(runs=runs, n_scenarios=len(meta.get("scenarios", {})), cell_status=status)
-    return out
-
-
-def _duration(meta: dict[str, Any]) -> str:
-    """The sweep's wall time from the last run record (1 s resolution)."""
-    import datetime as dt
-
-    runs = meta.get("runs") or []
-    try:
-        a = dt.datetime.fromisoformat(runs[-1]["started"])
-        b = dt.datetime.fromisoformat(runs[-1]["finished"])
-    except (IndexError, KeyError, TypeError, ValueError):
-        return "unknown"
-    return f"{(b - a).total_seconds():.0f} s"
-
-
-def _execution(meta: dict[str, Any]) -> str:
-    """``executor local, jobs 2`` from the last run record."""
-    last = (meta.get("runs") or [{}])[-1]
-    return ", ".join(f"{k} {last[k]}" for k in ("executor", "jobs") if k in last) or "n/a"
+def _left_out_note(left_out: dict[str, str], other_scenarios: int) -> list[str]:
+    """One paragraph naming the variants and scenarios of the run that are not ranked."""
+    parts = []
+    if left_out:
+        why = "; ".join(f"`{v}`: {note or 'not applicable'}" for v, note in left_out.items())
+        parts.append(f"Not ranked, no LASA cell applies to them: {why}.")
+    if other_scenarios > 0:
+        parts.append(f"The run's {other_scenarios} other scenarios are not LASA cells.")
+    return [" ".join(parts) + "\n"] if parts else []
 
 
 def _rel(path: Path, root: Path) -> str:
     return path.resolve().relative_to(root.resolve()).as_posix()
 
 
-def _headline(summary: pd.DataFrame, columns: dict[str, str]) -> str:
+def _headline(
+    summary: pd.DataFrame, columns: dict[str, str], label: Callable[[str], str] = _label
+) -> str:
     header = ["variant", *(columns[m] for m in summary.columns[:-1]), "mean rank"]
     rows = [
-        [f"{_label(v)} (`{v}`)", *(format_value(x, 3) for x in row)]
+        [f"{label(v)} (`{v}`)", *(format_value(x, 3) for x in row)]
         for v, row in zip(summary.index, summary.to_numpy(), strict=True)
     ]
     return markdown_grid(header, rows)
@@ -214,6 +198,7 @@ def _new_start_section(
     cases: dict[str, str],
     n_shapes: int,
     columns: dict[str, str],
+    label: Callable[[str], str] = _label,
 ) -> list[str]:
     ranks, medians = tables
     count = {
@@ -232,15 +217,15 @@ def _new_start_section(
         "the translation (`tests/test_lasa_new_starts.py`; docs/method-scenarios.md §6). "
         "These cells count in the headline ranks and in every per-metric section below; here "
         "they are ranked alone "
-        f"(1 = best). Best mean rank: {_label(lead)} "
+        f"(1 = best). Best mean rank: {label(lead)} "
         f"({format_value(ranks.loc[lead, 'mean rank'], 3)}).\n",
-        _headline(ranks, columns),
+        _headline(ranks, columns, label),
         f"\nAlso as [CSV]({TABLES_DIR}/new_starts_ranks.csv), "
         f"[Markdown]({TABLES_DIR}/new_starts_ranks.md), "
         f"[LaTeX]({TABLES_DIR}/new_starts_ranks.tex).\n",
         "Median shape error and final goal error [m] over the cells at the demo's start and "
         "over each group of new starts. Median E_shape on the start ring / at the demo's start: "
-        + ", ".join(f"{_label(v)} {format_value(r, 3)}" for v, r in ratio.items())
+        + ", ".join(f"{label(v)} {format_value(r, 3)}" for v, r in ratio.items())
         + ".\n",
         to_markdown(medians, digits=3),
         f"Table: [CSV]({TABLES_DIR}/new_starts_medians.csv), "
@@ -280,20 +265,29 @@ def readme_table(report_dir: str | Path) -> str:
 
 
 def build_lasa_report(
-    run_dir: str | Path, out_dir: str | Path, ring: int = 4, n_shapes: int = 6
+    run_dir: str | Path,
+    out_dir: str | Path,
+    ring: int = 4,
+    n_shapes: int = 6,
+    figure_variants: Sequence[str] | None = None,
 ) -> Path:
-    """Write the LASA report of results directory ``run_dir`` into ``out_dir``.
+    """Write the LASA report of the LASA cells of results directory ``run_dir`` into ``out_dir``.
 
     Parameters
     ----------
     run_dir : path
-        A results directory of the ``lasa`` suite (``dmpbench run --suite lasa``).
+        A results directory with LASA cells (``dmpbench run --suite lasa``, with
+        ``--shapes`` or ``--scenario 'lasa_*'`` for a part of the suite); its other
+        cells are not ranked (:mod:`dmpbench.reports.lasa_cells`).
     out_dir : path
         Report directory (created; its generated tables/ and figures/ files are replaced).
     ring : int
         Ring-goal index of the small-multiples figure.
     n_shapes : int
         Number of representative shapes drawn.
+    figure_variants : sequence of str, optional
+        ``--figure-variants``: the variants the small multiples draw (default: every
+        ranked one; ``+name`` adds one; :class:`~dmpbench.reports.figures.FigureVariants`).
 
     Returns
     -------
@@ -305,13 +299,24 @@ def build_lasa_report(
     FileNotFoundError
         If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
     ValueError
-        If the results hold none of :data:`LASA_METRICS`.
+        If the run holds no LASA cell, or the results none of :data:`LASA_METRICS`.
     """
     run = open_run(run_dir)  # FileNotFoundError without meta.json
+    names = lasa_scenarios(run)
+    if not names:
+        raise ValueError(
+            f"{run_dir} holds no LASA cells (run them with dmpbench run --suite lasa, "
+            "--shapes NAME,... or --scenario 'lasa_*')"
+        )
+    scenarios = {n: run.scenarios[n] for n in names}
     df = _validated(run.results())
+    df = df[df["scenario"].isin(set(names))].reset_index(drop=True)
     out = Path(out_dir)
     meta = run.meta
-    variants = list(meta.get("variants", {})) or list(dict.fromkeys(df["variant"]))
+    listed = list(meta.get("variants", {})) or list(dict.fromkeys(df["variant"]))
+    variants, left_out = variants_that_ran(meta, names, listed)
+    df = df[df["variant"].isin(set(variants))].reset_index(drop=True)
+    styles = FigureVariants.parse(figure_variants).bind(variants, variant_labels(meta))
     present = set(df["metric"])
     chosen = [(m, t) for m, t, _ in LASA_METRICS if m in present]
     if not chosen:
@@ -328,7 +333,7 @@ def build_lasa_report(
     tables_dir, figures_dir = out / TABLES_DIR, out / FIGURES_DIR
     if Path(run_dir).resolve() != out.resolve():
         shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
-    (out / META_FILE).write_text(json.dumps(_trimmed_meta(meta), indent=1))
+    (out / META_FILE).write_text(json.dumps(trimmed_meta(meta), indent=1))
 
     rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants)
     summary = rank_summary(rankings, variants)
@@ -343,11 +348,11 @@ def build_lasa_report(
             m,
             t,
             rankings[m],
-            box_plot(df, m, t, variants, figures_dir / f"box_{_safe_stem(m)}.png"),
+            box_plot(df, m, t, variants, figures_dir / f"box_{_safe_stem(m)}.png", styles),
         )
         for m, t in chosen
     ]
-    cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in run.scenarios.items()}
+    cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in scenarios.items()}
     new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], variants)
     if new_starts is not None:
         for stem, table, caption in (
@@ -363,29 +368,30 @@ def build_lasa_report(
             (tables_dir / f"{stem}.tex").write_text(
                 to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
             )
-    shapes = representative_shapes(df, run.scenarios, n_shapes)
-    multiples = small_multiples(
-        run, df, shapes, variants, ring, figures_dir / f"shapes_ring{ring:02d}.png"
-    )
+    shapes = representative_shapes(df, scenarios, n_shapes)
+    path = figures_dir / f"shapes_ring{ring:02d}.png"
+    multiples = small_multiples(run, df, shapes, styles.pick(variants), ring, path, styles)
 
-    cells = meta.get("cells", {})
+    every = meta.get("cells", {})
+    cells = {k: every[k] for n in names for v in variants if (k := f"{n}__{v}") in every}
     status = {
         s: sum(1 for c in cells.values() if c["status"] == s)
         for s in ("ok", "not_applicable", "failed")
     }
-    shape_names = sorted({s for s in _shape_of(run.scenarios).values() if s})
+    shape_names = sorted({s for s in _shape_of(scenarios).values() if s})
     cases: dict[str, int] = {}
-    for sc in run.scenarios.values():
+    for sc in scenarios.values():
         case = sc.extras.get("case", "other")
         cases[case] = cases.get(case, 0) + 1
     per_shape = ", ".join(f"{n // max(len(shape_names), 1)} {c}" for c, n in cases.items())
     parts = [
         "# LASA handwriting sweep: variants ranked per metric\n",
-        f"{len(shape_names)} shapes × {len(meta.get('scenarios', {})) // max(len(shape_names), 1)} "
+        f"{len(shape_names)} shapes × {len(scenarios) // max(len(shape_names), 1)} "
         f"scenarios ({per_shape} per shape) × {len(variants)} variants "
         f"({', '.join(f'`{v}`' for v in variants)}) = {len(cells)} cells: {status['ok']} ran, "
         f"{status['not_applicable']} not applicable, {status['failed']} failed. "
-        f"Sweep wall time {_duration(meta)} ({_execution(meta)}).\n",
+        f"Sweep wall time {duration(meta)} ({execution(meta)}).\n",
+        *_left_out_note(left_out, len(meta.get("scenarios", {})) - len(names)),
         "This directory is generated by `dmpbench reproduce --suite lasa`; do not edit it by hand. "
         'Statistics per variant run over its cells with a value; "worst" is the cell value '
         "farthest in the bad direction; ranks order the mean badness "
@@ -393,12 +399,12 @@ def build_lasa_report(
         "## Headline: rank per metric (1 = best)\n",
         "Mean rank over the metrics a variant has values for (the via-point rank only for "
         "variants with via-point support).\n",
-        _headline(summary, columns),
+        _headline(summary, columns, styles.label),
         f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
         f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
     ]
     if new_starts is not None:
-        parts += _new_start_section(new_starts, cases_of, len(shape_names), columns)
+        parts += _new_start_section(new_starts, cases_of, len(shape_names), columns, styles.label)
     for sec in sections:
         stem = f"ranking_{_safe_stem(sec.metric)}"
         parts.append(f"## {sec.title}\n")

@@ -8,8 +8,11 @@ this module, never :mod:`dmpbench.reports.cli`, which imports them.
 from __future__ import annotations
 
 import argparse
+import difflib
+import fnmatch
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 #: Exit code of usage and input errors.
@@ -26,19 +29,108 @@ def load_registries() -> None:
     """Import the packages whose import registers variants, scenarios and metrics."""
 
 
-def select_scenarios(args: argparse.Namespace) -> list[str]:
-    """The scenarios of ``--suite`` and ``--scenario``, in order, without repeats."""
+#: Characters that make a ``--scenario`` word a glob pattern (:mod:`fnmatch`).
+GLOB_CHARS = frozenset("*?[")
+#: How many of the closest names an error about an unknown name suggests.
+CLOSEST = 5
+
+
+def closest(name: str, choices: Sequence[str], what: str) -> str:
+    """``unknown <what> '<name>'`` with the closest of ``choices`` (never all of them)."""
+    pattern = "".join(c for c in name if c not in GLOB_CHARS)
+    near = difflib.get_close_matches(pattern, list(choices), n=CLOSEST, cutoff=0.5)
+    hint = f"; closest: {', '.join(near)}" if near else ""
+    return f"unknown {what} '{name}'{hint} ({len(choices)} known; dmpbench list shows them)"
+
+
+def match_scenarios(word: str) -> list[str]:
+    """The scenarios ``word`` names: itself, or every match of a glob (``'lasa_Angle_*'``).
+
+    Raises
+    ------
+    ValueError
+        If no scenario has the name or matches the pattern; the message lists the
+        closest names (:func:`closest`), not every scenario.
+    """
     from ...scenarios import scenario as sc
 
+    if GLOB_CHARS.isdisjoint(word):
+        try:
+            sc.get(word)
+        except ValueError:
+            raise ValueError(closest(word, sc.available(), "scenario")) from None
+        return [word]
+    found = fnmatch.filter(sc.available(), word)
+    if not found:
+        raise ValueError(closest(word, sc.available(), "scenario").replace("unknown", "no", 1))
+    return found
+
+
+def parse_shapes(words: Sequence[str] | None) -> list[str]:
+    """The LASA shapes of ``--shapes Angle,Sine`` (repeatable), checked against the dataset.
+
+    Raises
+    ------
+    CLIError
+        Naming an unknown shape and the closest known ones.
+    """
+    from ...scenarios import lasa
+
+    shapes = [p.strip() for w in words or () for p in w.split(",") if p.strip()]
+    if not shapes:
+        return []
+    try:
+        known = lasa.shapes()
+    except ImportError as exc:
+        raise CLIError(f"--shapes: {exc}") from None
+    for shape in shapes:
+        if shape not in known:
+            raise CLIError(closest(shape, known, "LASA shape"))
+    return list(dict.fromkeys(shapes))
+
+
+def keep_shapes(names: Sequence[str], shapes: Sequence[str]) -> list[str]:
+    """``names`` without the LASA scenarios of other shapes than ``shapes`` (all: no shapes).
+
+    Scenarios of other suites stay.  An empty result of LASA scenarios is an error.
+    """
+    from ...scenarios import lasa
+    from ...scenarios import scenario as sc
+    from ...scenarios.paper import SUITE_TAG
+
+    if not shapes:
+        return list(names)
+    kept = []
+    n_lasa = 0
+    for name in names:
+        extras = sc.get(name).extras
+        if lasa.SUITE not in (extras.get(SUITE_TAG) or ()):
+            kept.append(name)
+        elif extras.get("shape") in shapes:
+            kept.append(name)
+            n_lasa += 1
+    if not n_lasa:
+        raise CLIError(f"--shapes {','.join(shapes)}: none of the chosen scenarios is of them")
+    return kept
+
+
+def select_scenarios(args: argparse.Namespace) -> list[str]:
+    """The scenarios of ``--suite`` and ``--scenario`` (names or globs), in order, without
+    repeats; ``--shapes`` keeps the LASA scenarios of those shapes (alone: the ``lasa``
+    suite's)."""
+    from ...scenarios import scenario as sc
+
+    shapes = parse_shapes(getattr(args, "shapes", None))
     names: list[str] = []
     for suite in args.suite or []:
         names += sc.suite(suite)
-    for name in args.scenario or []:
-        sc.get(name)
-        names.append(name)
+    for word in args.scenario or []:
+        names += match_scenarios(word)
+    if not names and shapes:
+        names = sc.suite("lasa")
     if not names:
         raise CLIError("choose scenarios with --suite NAME or --scenario NAME ...")
-    return list(dict.fromkeys(names))
+    return keep_shapes(list(dict.fromkeys(names)), shapes)
 
 
 def select_variants(args: argparse.Namespace) -> list[str]:
@@ -47,7 +139,10 @@ def select_variants(args: argparse.Namespace) -> list[str]:
 
     names = args.variant or variants.available()
     for name in names:
-        variants.get(name)
+        try:
+            variants.get(name)
+        except ValueError:
+            raise ValueError(closest(name, variants.available(), "variant")) from None
     return list(dict.fromkeys(names))
 
 

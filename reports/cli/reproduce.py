@@ -13,7 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ...source import committed_results_dir
-from .common import CLIError, load_registries, positive_int, sweep
+from .check import add_plugin_argument, load_plugins
+from .common import CLIError, keep_shapes, load_registries, parse_shapes, positive_int, sweep
+from .run_report import add_figure_variants_argument
 
 
 def paper_variants() -> list[str]:
@@ -66,7 +68,8 @@ class Reproduction:
     metrics : callable
         ``metrics() -> [metric, ...]`` evaluated per cell, or None for every metric.
     report : str
-        ``"module:function"`` building the report: ``function(run_dir, out_dir) -> index``.
+        ``"module:function"`` building the report: ``function(run_dir, out_dir) -> index``;
+        with ``--figure-variants``, ``function(run_dir, out_dir, figure_variants=[...])``.
     """
 
     suite: str
@@ -75,10 +78,15 @@ class Reproduction:
     metrics: Callable[[], list[str] | None]
     report: str
 
-    def build_report(self, run_dir: Path, out_dir: Path) -> Path:
+    def build_report(
+        self, run_dir: Path, out_dir: Path, figure_variants: Sequence[str] | None = None
+    ) -> Path:
         """Write the report of ``run_dir`` into ``out_dir``; return its index."""
         module, _, fn = self.report.partition(":")
-        return Path(getattr(importlib.import_module(module), fn)(run_dir, out_dir))
+        build = getattr(importlib.import_module(module), fn)
+        if figure_variants:
+            return Path(build(run_dir, out_dir, figure_variants=list(figure_variants)))
+        return Path(build(run_dir, out_dir))
 
 
 def _lasa_metrics() -> list[str]:
@@ -142,7 +150,15 @@ def reproduce_arguments(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="parallel worker processes (default: 2)",
     )
+    p.add_argument(
+        "--shapes",
+        action="append",
+        metavar="A,B",
+        help="with --suite lasa: only these LASA shapes, e.g. Angle,Sine",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_figure_variants_argument(p)
+    add_plugin_argument(p)
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -153,6 +169,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
             f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
         )
     load_registries()
+    load_plugins(args)
     from ...scenarios import scenario as sc
 
     out = args.out if args.out is not None else committed_results_dir(repro.results)
@@ -169,7 +186,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     else:
         run_dir = args.keep_run
     try:
-        names = sc.suite(repro.suite)
+        names = keep_shapes(sc.suite(repro.suite), parse_shapes(args.shapes))
         code = sweep(
             names,
             repro.variants(names),
@@ -180,7 +197,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
             metric_names=repro.metrics(),
             overwrite=True,  # --keep-run: a run directory of an earlier reproduce is replaced
         )
-        index = repro.build_report(run_dir, out)
+        index = repro.build_report(run_dir, out, args.figure_variants)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -24,7 +24,18 @@ from .common import (
 def run_arguments(p: argparse.ArgumentParser) -> None:
     """Add the arguments of ``dmpbench run``."""
     p.add_argument("--suite", action="append", metavar="NAME", help="run a suite (repeatable)")
-    p.add_argument("--scenario", nargs="+", metavar="NAME", help="scenarios to run")
+    p.add_argument(
+        "--scenario",
+        nargs="+",
+        metavar="NAME",
+        help="scenarios to run: names or globs, e.g. 'lasa_Angle_*' (quote them)",
+    )
+    p.add_argument(
+        "--shapes",
+        action="append",
+        metavar="A,B",
+        help="only the LASA scenarios of these shapes (alone: of the lasa suite), e.g. Angle,Sine",
+    )
     p.add_argument("--variant", nargs="+", metavar="NAME", help="variants (default: all)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="results directory")
     p.add_argument(
@@ -106,12 +117,52 @@ def report_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="report an incomplete run, listing what is missing, instead of failing",
     )
+    add_figure_variants_argument(p)
+
+
+def add_figure_variants_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--figure-variants`` (the variants the report's figures draw)."""
+    p.add_argument(
+        "--figure-variants",
+        nargs="+",
+        metavar="NAME",
+        help="variants the figures draw instead of the built-in ones (a b, or a,b); "
+        "+NAME draws NAME as well",
+    )
 
 
 def run_report(args: argparse.Namespace) -> int:
-    """``dmpbench report``: tables, figures and ``index.md`` of a results directory."""
-    from ..report import build_report
+    """``dmpbench report``: tables, figures and ``index.md`` of a results directory.
 
-    index = build_report(args.results, args.out, allow_missing=args.allow_missing)
-    print(f"report: {index}")
+    A run of LASA cells only gets the ranked LASA report
+    (:func:`dmpbench.reports.lasa_report.build_lasa_report`); a run of LASA and other
+    cells the report of every cell in ``OUT`` and the LASA report in ``OUT/lasa``.
+    """
+    from ...engine.integrity import check_run
+    from ...engine.results import open_run
+    from ..lasa_cells import lasa_scenarios
+    from ..lasa_report import build_lasa_report
+    from ..report import IncompleteRunError, build_report, validate_run
+
+    figure_variants = args.figure_variants
+    run = open_run(args.results)  # FileNotFoundError without meta.json
+    lasa = lasa_scenarios(run)
+    if not lasa or len(lasa) < len(run.scenarios):
+        index = build_report(
+            args.results,
+            args.out,
+            allow_missing=args.allow_missing,
+            figure_variants=figure_variants,
+        )
+        print(f"report: {index}")
+    if lasa:
+        problems = validate_run(check_run(args.results))  # damaged runs raise here
+        if problems and not args.allow_missing:
+            raise IncompleteRunError(
+                f"{args.results} is incomplete: {problems[0]} (rerun the sweep with --resume, "
+                "or report what is there with --allow-missing)"
+            )
+        out = args.out if len(lasa) == len(run.scenarios) else args.out / "lasa"
+        index = build_lasa_report(args.results, out, figure_variants=figure_variants)
+        print(f"LASA report: {index}")
     return 0
