@@ -493,3 +493,54 @@ def test_a_plugin_writing_into_its_demo_changes_no_other_variant(
     assert np.array_equal(before.demo.y, scenario.load_demo().y)
     report = check_variant("fileplug_corrupter")
     assert "Demo.y" in report["interface.inputs_read_only"].message, report.format()
+
+
+#: A plug-in whose ``_step`` reads an attribute its ``_start`` never sets: a bug, not a
+#: contract violation, that every check stepping the variant runs into.
+FORGETFUL_VARIANT = GOOD_VARIANT.format(name="cli_forgetful").replace(
+    "self._t, self._g = 0.0, goal", "self._g = goal"
+) + ("\nfrom dmpbench import variants\nvariants.register(Hold)\n")
+
+
+def test_check_shows_where_an_unexpected_error_was_raised_once(tmp_path: Path) -> None:
+    path = tmp_path / "forgetful.py"
+    path.write_text(FORGETFUL_VARIANT)
+    raising = next(
+        i for i, ln in enumerate(FORGETFUL_VARIANT.splitlines(), 1) if "self._t += dt" in ln
+    )
+    cli = _cli(tmp_path, tmp_path)
+    for quiet in ((), ("--quiet",)):
+        checked = cli("check", "cli_forgetful", "--plugin", str(path), *quiet)
+        assert checked.returncode == 1, checked.stdout + checked.stderr
+        out = checked.stdout
+        assert out.count("no attribute '_t'") == 1, out
+        first = next(ln for ln in out.splitlines() if "no attribute '_t'" in ln)
+        assert first.split()[0] == "FAIL" and "unexpected AttributeError" in first
+        after = out.splitlines()[out.splitlines().index(first) + 1 :]
+        frames = [ln.strip() for ln in after[:3] if ln.strip().startswith("at ")]
+        assert frames and frames[-1] == f"at forgetful.py:{raising} in _step: self._t += dt"
+        repeats = [ln for ln in out.splitlines() if "the same error as" in ln]
+        assert len(repeats) >= 2, out
+        assert all(ln.split()[0] == "FAIL" for ln in repeats)
+        assert "DOES NOT CONFORM" in out
+
+
+def test_unexpected_errors_are_keyed_by_type_message_and_line() -> None:
+    from dmpbench.variants.checks import errors
+
+    def boom(text: str) -> None:
+        raise AttributeError(text)
+
+    caught = []
+    for text in ("a", "a", "b"):
+        try:
+            boom(text)
+        except AttributeError as exc:
+            caught.append(exc)
+    keys = [errors.error_key(e) for e in caught]
+    assert keys[0] == keys[1] != keys[2]
+    frames = errors.last_frames(caught[0])
+    assert frames[-1].endswith("in boom: raise AttributeError(text)")
+    assert len(errors.last_frames(caught[0], n=1)) == 1
+    with pytest.raises(ValueError, match="positive number of frames"):
+        errors.last_frames(caught[0], n=0)

@@ -147,10 +147,5 @@ def run(args: argparse.Namespace) -> int:
         else:
             reports.append(rep)
     for rep in reports:
-        if args.quiet:
-            lines = rep.format().splitlines()
-            fails = [ln for ln in lines[1:-1] if ln.lstrip().startswith("FAIL")]
-            print("\n".join([lines[0], *fails, lines[-1]]))
-        else:
-            print(rep.format())
+        print(rep.format(failures_only=args.quiet))
     return 0 if all(r.passed for r in reports) and not timed_out else EXIT_NONCONFORMING

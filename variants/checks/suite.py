@@ -35,6 +35,11 @@ The checks, in order:
     for fixed-duration variants), a changed goal reached, via-points met
     within :data:`VIA_TOL` and a reverse motion that returns to the start.
 
+A check that fails on an exception it does not expect (a bug in the variant,
+not a contract violation) shows the last frames of its traceback
+(``file:line``); the same error in later checks is named, not repeated
+(:mod:`dmpbench.variants.checks.errors`).
+
 Every check runs under its own time limit (:data:`CHECK_TIME_LIMIT`,
 ``check_timeout``; ``dmpbench check --check-timeout``): a check over it fails
 with "timed out after X s" and the remaining checks still run.  The limit is
@@ -52,6 +57,7 @@ from typing import Any, Literal
 from ...watchdog import TimeLimitExceeded, call_with_time_limit
 from ..interface import Variant
 from . import behaviour as check_behaviour
+from . import errors
 from . import interface as check_interface
 from .support import (
     DT,
@@ -114,11 +120,19 @@ class CheckResult:
         ``"skip"`` means not applicable (a capability the variant does not claim).
     message : str
         What was measured, or why it failed / does not apply.
+    frames : tuple of str
+        For a check that failed on an unexpected exception (a bug in the
+        variant rather than a contract violation), the last frames of its
+        traceback, ``"path:line in function: source"``, outermost first
+        (:func:`dmpbench.variants.checks.errors.last_frames`); empty
+        otherwise, and for a later check failing with the same error (its
+        message names the check that shows them).
     """
 
     name: str
     status: Status
     message: str = ""
+    frames: tuple[str, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -172,13 +186,25 @@ class CheckReport:
     def __iter__(self) -> Iterator[CheckResult]:
         return iter(self.results)
 
-    def format(self) -> str:
-        """A human-readable table, one line per check, and a summary line."""
+    def format(self, failures_only: bool = False) -> str:
+        """A human-readable table, one line per check, and a summary line.
+
+        Parameters
+        ----------
+        failures_only : bool
+            List only the failed checks (``dmpbench check --quiet``).
+
+        Each failure on an unexpected exception is followed by the last
+        frames of its traceback, indented, one line each.
+        """
         caps = ", ".join(sorted(self.capabilities)) or "none"
         lines = [f"conformance of variant '{self.variant}' (capabilities: {caps})"]
         width = max((len(r.name) for r in self.results), default=10)
         for r in self.results:
+            if failures_only and r.status != "fail":
+                continue
             lines.append(f"  {r.status.upper():4}  {r.name:<{width}}  {r.message}")
+            lines += [f"        at {frame}" for frame in r.frames]
         n = {s: sum(r.status == s for r in self.results) for s in ("pass", "fail", "skip")}
         verdict = "CONFORMS" if self.passed else "DOES NOT CONFORM"
         lines.append(
@@ -192,7 +218,10 @@ class CheckReport:
     def raise_for_failures(self) -> None:
         """Raise :class:`ConformanceError` listing the failed checks, if any."""
         if not self.passed:
-            details = "; ".join(f"{r.name}: {r.message}" for r in self.failures)
+            details = "; ".join(
+                f"{r.name}: {r.message}" + (f" (at {r.frames[-1]})" if r.frames else "")
+                for r in self.failures
+            )
             raise ConformanceError(f"variant '{self.variant}' fails {details}")
 
 
@@ -216,6 +245,21 @@ def _warm_up(ctx: _Context) -> None:
         v.step(0.01)
     except Exception:
         pass  # the checks below report what is wrong
+
+
+def _unexpected(
+    name: str, exc: Exception, first_seen: dict[tuple[str, str, str], str]
+) -> CheckResult:
+    """The failure of check ``name`` on an exception it did not expect.
+
+    The first check to hit a given error (:func:`~.errors.error_key`) shows it
+    with its traceback's last frames; later ones name that check.
+    """
+    key = errors.error_key(exc)
+    first = first_seen.setdefault(key, name)
+    if first != name:
+        return CheckResult(name, "fail", errors.same_as_message(exc, first))
+    return CheckResult(name, "fail", errors.describe(exc), errors.last_frames(exc))
 
 
 def check_variant(
@@ -281,6 +325,7 @@ def check_variant(
         call_with_time_limit(partial(_warm_up, ctx), warm_limit)
     except TimeLimitExceeded:
         pass  # each check then runs (and fails) under its own limit
+    first_seen: dict[tuple[str, str, str], str] = {}  # unexpected error -> first check
     for name, fn in _CHECKS:
         try:
             message = call_with_time_limit(partial(fn, ctx), check_timeout)
@@ -292,6 +337,6 @@ def check_variant(
         except CheckFailed as exc:
             result = CheckResult(name, "fail", str(exc))
         except Exception as exc:
-            result = CheckResult(name, "fail", f"unexpected {type(exc).__name__}: {exc}")
+            result = _unexpected(name, exc, first_seen)
         report.results.append(result)
     return report
