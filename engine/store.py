@@ -165,7 +165,9 @@ def parse_value(text: str) -> float:
     return math.nan if s in NA_TEXTS else float(s)
 
 
-def _csv_field(value: Any) -> str:
+def csv_field(value: Any) -> str:
+    """``value`` as one ``results.csv`` field: quoted (RFC 4180) when it holds ``,"`` or a line
+    break."""
     s = str(value)
     if any(c in s for c in ',"\n\r'):
         s = '"' + s.replace('"', '""') + '"'
@@ -177,7 +179,7 @@ def rows_to_csv(rows: Iterable[Sequence[Any]]) -> str:
     lines = [",".join(RESULT_COLUMNS)]
     for scenario, variant, metric, value, note in rows:
         fields = (scenario, variant, metric, format_value(value), note)
-        lines.append(",".join(_csv_field(x) for x in fields))
+        lines.append(",".join(csv_field(x) for x in fields))
     return "\n".join(lines) + "\n"
 
 

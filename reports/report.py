@@ -4,8 +4,11 @@
 
     out_dir/index.md          headline table, figures with one line of reading each,
                               tables, per-cell status, provenance
-    out_dir/results.csv       copy of the run's tidy results
-    out_dir/meta.json         copy of the run's provenance (code, packages, machine)
+    out_dir/results.csv       the run's tidy results without the timing metrics' rows
+    out_dir/meta.json         the run's provenance (code, packages, scenarios, cells)
+                              without what describes the run itself
+    out_dir/timings/...       what changes on every run (reports.volatile): timing rows,
+                              run times, machine, git commit, history; not committed
     out_dir/tables/...        reports.tables.write_tables output (CSV, Markdown, LaTeX)
     out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
 
@@ -24,7 +27,6 @@ file behind.  Other files in those directories are left alone.
 from __future__ import annotations
 
 import math
-import shutil
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -37,6 +39,8 @@ from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
 from .figures import FigureResult, write_figures
+from .volatile import TABLES_DIR as VOLATILE_TABLES
+from .volatile import VOLATILE_DIR, describe_volatile, split_results, write_report_files
 
 INDEX = "index.md"
 TABLES_DIR = "tables"
@@ -45,6 +49,8 @@ FIGURES_DIR = "figures"
 GENERATED: dict[str, tuple[str, ...]] = {
     TABLES_DIR: ("*.csv", "*.md", "*.tex"),
     FIGURES_DIR: ("*.png",),
+    VOLATILE_DIR: ("*.csv", "*.json"),
+    f"{VOLATILE_DIR}/{VOLATILE_TABLES}": ("*.csv", "*.md", "*.tex"),
 }
 
 
@@ -63,16 +69,11 @@ def is_timing_metric(metric: str) -> bool:
     return is_timing(metric)
 
 
-def _copy(src: Path, dst: Path) -> None:
-    if src.resolve() != dst.resolve():
-        shutil.copyfile(src, dst)
-
-
 def clear_generated(out_dir: str | Path) -> list[Path]:
-    """Delete the files a previous report wrote into ``out_dir/tables`` and ``out_dir/figures``.
+    """Delete the files a previous report wrote into ``out_dir/tables``, ``figures``, ``timings``.
 
-    Only files matching :data:`GENERATED` directly inside those two
-    directories are removed; subdirectories and other files stay.
+    Only files matching :data:`GENERATED` directly inside those
+    directories are removed; other subdirectories and files stay.
 
     Returns
     -------
@@ -119,21 +120,17 @@ def _status_table(meta: dict[str, Any]) -> str:
 
 
 def provenance(meta: dict[str, Any]) -> str:
-    """Markdown bullet lines: code version, run times, machine and packages of ``meta.json``."""
+    """Markdown bullet lines: code version and packages of ``meta.json``.
+
+    Only what identifies the computation (the code state id, the packages):
+    the run's times, machine and git commit change on every run and are in
+    the report's ``timings/run.json`` (:mod:`dmpbench.reports.volatile`).
+    """
     code = meta.get("code", {})
-    commit = code.get("git_commit") or "n/a"
-    dirty = " (with uncommitted changes)" if code.get("git_dirty") else ""
-    if code.get("sources"):
-        dirty += f", sources `{code['sources']}`"
-    mach = meta.get("machine", {})
+    sources = f", code state `{code['sources']}`" if code.get("sources") else ""
     pk = meta.get("packages", {})
     pkgs = ", ".join(f"{k} {v}" for k, v in pk.items())
-    return (
-        f"- code: dmpbench {code.get('package_version', '?')}, git commit `{commit}`{dirty}\n"
-        f"- run: {meta.get('started', '?')} → {meta.get('finished', '?')}\n"
-        f"- machine: {mach.get('platform', '?')}, {mach.get('cpu_count', '?')} CPUs\n"
-        f"- packages: {pkgs}"
-    )
+    return f"- code: dmpbench {code.get('package_version', '?')}{sources}\n- packages: {pkgs}"
 
 
 def _variant_list(meta: dict[str, Any]) -> str:
@@ -264,10 +261,15 @@ def build_report(run_dir: str | Path, out_dir: str | Path, allow_missing: bool =
             f"{run} is incomplete: {shown} "
             "(rerun the sweep with --resume, or report what is there with --allow-missing)"
         )
+    if out.resolve() == run.resolve():
+        raise ValueError(
+            f"{out} is the run directory itself; write the report into another one "
+            "(e.g. --out RUN/report)"
+        )
     out.mkdir(parents=True, exist_ok=True)
     clear_generated(out)
-    _copy(run / RESULTS_FILE, out / RESULTS_FILE)
-    _copy(run / META_FILE, out / META_FILE)
+    df, timing = split_results(df)
+    write_report_files(run, out, meta, timing)
     figs = write_figures(data, out / FIGURES_DIR)
     tables = write_tables(df, out / TABLES_DIR)
     n_cells = len(meta.get("cells", {}))
@@ -285,6 +287,7 @@ This directory is generated; do not edit it by hand.  The copies committed in th
 repository's `results/<suite>/` are regenerated by `dmpbench reproduce --suite <suite>`
 (`make reproduce` for the paper suite); `tests/test_report.py` re-runs the paper
 suite and checks that the committed numbers still match (timing metrics excluded).
+{describe_volatile()}
 
 {_missing_section(problems)}## Headline
 
@@ -306,7 +309,7 @@ suite and checks that the committed numbers still match (timing metrics excluded
 {provenance(meta)}
 
 Files: [results.csv](results.csv) (tidy `scenario,variant,metric,value,note`),
-[meta.json](meta.json) (code version, packages, machine, scenario definitions,
+[meta.json](meta.json) (code version, packages, scenario definitions,
 per-cell parameters).
 """
     index_path = out / INDEX

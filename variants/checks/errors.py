@@ -76,10 +76,7 @@ def describe(exc: BaseException) -> str:
 
 def same_as_message(exc: BaseException, first_check: str) -> str:
     """The message of a later check failing with the error ``first_check`` already showed."""
-    return (
-        f"unexpected {type(exc).__name__}, the same error as {first_check} "
-        f"(shown there)"
-    )
+    return f"unexpected {type(exc).__name__}, the same error as {first_check} (shown there)"
 
 
 __all__ = ["N_FRAMES", "describe", "error_key", "last_frames", "same_as_message"]
