@@ -29,7 +29,7 @@ from .cell import run_cell
 from .serial import jsonable
 
 #: ``evaluate(cell) -> [(metric, value, note), ...]``, injected by the caller.
-Evaluator = Callable[[CellResult], list[tuple[str, float, str]]]
+Evaluator = Callable[[CellResult], list[tuple[str, float | str, str]]]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,7 +73,7 @@ class CellOutput:
     """Everything a finished cell produced, computed without touching the disk."""
 
     record: dict[str, Any]
-    rows: list[tuple[str, float, str]]
+    rows: list[tuple[str, float | str, str]]
     trajectory: Trajectory | None
     step_times: np.ndarray
 
@@ -144,12 +144,33 @@ def run_limited(spec: CellSpec) -> tuple[CellResult, float]:
     return cell, time.perf_counter() - t0
 
 
+def _stored(
+    metric: str, value: float | str, note: str, status: str
+) -> tuple[str, float | str, str]:
+    """A metric row as stored: a missing value as its state, always with a note.
+
+    ``value`` is a number or a state (:data:`~dmpbench.engine.store.MISSING_STATES`).
+    A NaN number is the state of a cell that did not run (``status``,
+    :data:`~dmpbench.engine.store.CELL_STATES`), else
+    :data:`~dmpbench.engine.store.UNDEFINED` with
+    :data:`~dmpbench.engine.store.NAN_NOTE` unless the evaluator gave a note.
+    """
+    if isinstance(value, str):
+        st.format_value(value)  # a state name, or ValueError
+        return metric, value, note or f"value {value}"
+    v = float(value)
+    if math.isnan(v):
+        state = st.CELL_STATES.get(status, st.FAILED) if status != "ok" else st.UNDEFINED
+        return metric, state, note or (st.NAN_NOTE if state == st.UNDEFINED else status)
+    return metric, v, note
+
+
 def output_of(
     spec: CellSpec, cell: CellResult, wall: float, evaluate: Evaluator | None
 ) -> CellOutput:
     """Evaluate ``cell`` and build its record: the :class:`CellOutput` the sweep stores."""
     rows = [
-        (m, float(val), note or (st.NAN_NOTE if math.isnan(float(val)) else ""))
+        _stored(m, val, note, cell.status)
         for m, val, note in (evaluate(cell) if evaluate is not None else [])
     ]
     record = {

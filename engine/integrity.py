@@ -129,7 +129,7 @@ def _results_problem(
 ) -> str:
     """The first difference between ``results.csv`` rows and the cells' rows ("" if none
     outside the cells in ``skip``)."""
-    if not rows or rows[0] != list(st.RESULT_COLUMNS):
+    if not rows or tuple(rows[0]) not in (st.RESULT_COLUMNS, st.LEGACY_RESULT_COLUMNS):
         return f"its header is not {','.join(st.RESULT_COLUMNS)}"
     grouped: dict[str, list[tuple[int, list[str]]]] = {}
     for line, row in enumerate(rows[1:], start=2):
@@ -230,10 +230,9 @@ def check_run(run_dir: str | Path) -> CheckedRun:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise DamagedRunError(path, f"not readable ({exc})") from None
-    expected = "".join(
-        [",".join(st.RESULT_COLUMNS) + "\n"]
-        + [(run / st.CELLS_DIR / f"{k}.csv").read_text().split("\n", 1)[1] for k in records]
-    )
+    texts = [(run / st.CELLS_DIR / f"{k}.csv").read_text().split("\n", 1) for k in records]
+    header = texts[0][0] if texts else ",".join(st.RESULT_COLUMNS)
+    expected = "".join([header + "\n"] + [t[1] for t in texts])
     if text != expected:
         problem = _results_problem(_csv_rows(text), cell_rows, set(incomplete))
         if problem or not incomplete:

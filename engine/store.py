@@ -8,12 +8,17 @@ read it with :func:`read_results` or, as typed objects,
 :mod:`dmpbench.engine.ownership`.  The format is documented in ``docs/run-directory.md``.
 
 NaN rule (one for every reader and writer)
-    A metric value that is undefined (not applicable, cell not run) is written
-    as the literal :data:`NAN_TEXT` ``NaN`` with a note saying why.  On
-    reading, only the ``value`` column can be NaN: the texts of
-    :data:`NA_TEXTS` (``NaN``, ``nan``, the empty string, ``n/a``) read as NaN,
-    anything else must parse as a float (``inf`` does); other columns are
-    text as written, and an empty or missing ``note`` is ``""``, never NaN.
+    A metric value that does not exist is written as the literal
+    :data:`NAN_TEXT` ``NaN``, its ``state`` column names why
+    (:data:`MISSING_STATES`): ``n/a`` (does not apply to this variant or
+    scenario), ``not reached`` (the motion never reached what the metric
+    measures), ``failed`` or ``timed out`` (the cell did not run to its end) or
+    ``undefined`` (the metric gave NaN without saying why), and its note says
+    why.  On reading, only the ``value`` column can be NaN: the texts of
+    :data:`NA_TEXTS` read as NaN, anything else must parse as a float (``inf``
+    does); a file without the ``state`` column (written before the states)
+    gets one by :func:`missing_state`; other columns are text as written, and
+    an empty or missing ``note`` is ``""``, never NaN.
 """
 
 from __future__ import annotations
@@ -36,7 +41,10 @@ from ..scenarios.scenario import Scenario
 from ..variants import Trajectory
 from .serial import jsonable, scenario_to_dict
 
-RESULT_COLUMNS = ("scenario", "variant", "metric", "value", "note")
+#: Columns of ``results.csv``: ``state`` names why a value is missing (``""`` for a number).
+RESULT_COLUMNS = ("scenario", "variant", "metric", "value", "note", "state")
+#: The columns of run directories written before the states (still read).
+LEGACY_RESULT_COLUMNS = RESULT_COLUMNS[:5]
 CELLS_DIR = "cells"
 TRAJECTORIES_DIR = "trajectories"
 STEP_TIMES_DIR = "step_times"
@@ -54,11 +62,25 @@ MANIFEST_FILE = ".dmpbench-manifest"
 #: Version of the cell file format (``schema`` of every cell record); 3: the record is
 #: checksummed (``checks.record_sha256``).
 CELL_SCHEMA = 3
-#: How a NaN value is written in ``results.csv``.
+#: State of a value that does not apply to the variant or the scenario.
+NOT_APPLICABLE = "n/a"
+#: State of a value the motion never got to (the goal was never reached and held).
+NOT_REACHED = "not reached"
+#: State of every value of a cell that failed (an error, a non-finite state).
+FAILED = "failed"
+#: State of every value of a cell stopped at its time limit.
+TIMED_OUT = "timed out"
+#: State of a NaN value a metric returned without saying why.
+UNDEFINED = "undefined"
+#: Why a metric value is missing: written in its ``value`` field, with the reason as note.
+MISSING_STATES = (NOT_APPLICABLE, NOT_REACHED, FAILED, TIMED_OUT, UNDEFINED)
+#: The state of every value of a cell that did not run, by the cell's status.
+CELL_STATES = {"not_applicable": NOT_APPLICABLE, "failed": FAILED, "timed_out": TIMED_OUT}
+#: How a NaN value was written before the states (still read: old run directories).
 NAN_TEXT = "NaN"
 #: Texts of the ``value`` column read as NaN.
 NA_TEXTS = frozenset({"NaN", "nan", "", "n/a"})
-#: Note given to a NaN metric value that came without one.
+#: Note given to a NaN metric value that came without one (state :data:`UNDEFINED`).
 NAN_NOTE = "metric value is NaN (undefined for this run)"
 
 
@@ -138,19 +160,35 @@ def _save_npy(path: Path, arr: np.ndarray) -> None:
 # --------------------------------------------------------------------------- #
 @dataclass(frozen=True)
 class ResultRow:
-    """One row of ``results.csv``."""
+    """One row of ``results.csv``; ``state`` is ``""`` for a number, else why it is missing."""
 
     scenario: str
     variant: str
     metric: str
     value: float
     note: str = ""
+    state: str = ""
 
 
-def format_value(value: float) -> str:
-    """A value as written: :data:`NAN_TEXT` for NaN, else the shortest exact ``repr``."""
+def format_value(value: float | str) -> tuple[str, str]:
+    """``(value, state)`` fields of a value as written.
+
+    A number is its shortest exact ``repr`` with state ``""``; a missing
+    value is :data:`NAN_TEXT` with its state: ``value`` itself when it is a
+    state name (:data:`MISSING_STATES`), :data:`UNDEFINED` for a NaN number.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is a string that is not a state name.
+    """
+    if isinstance(value, str):
+        if value not in MISSING_STATES:
+            states = ", ".join(MISSING_STATES)
+            raise ValueError(f"a missing value's state must be one of {states}, got {value!r}")
+        return NAN_TEXT, value
     v = float(value)
-    return NAN_TEXT if math.isnan(v) else repr(v)
+    return (NAN_TEXT, UNDEFINED) if math.isnan(v) else (repr(v), "")
 
 
 def parse_value(text: str) -> float:
@@ -165,6 +203,18 @@ def parse_value(text: str) -> float:
     return math.nan if s in NA_TEXTS else float(s)
 
 
+def missing_state(text: str, note: str = "") -> str:
+    """The state of a ``value`` field of a file without ``state`` (written before the states).
+
+    ``""`` for a number; a missing value is :data:`UNDEFINED` when its note is
+    :data:`NAN_NOTE`, else :data:`NOT_APPLICABLE`, which is how such
+    directories always rendered it (they did not record the difference).
+    """
+    if str(text).strip() not in NA_TEXTS:
+        return ""
+    return UNDEFINED if note == NAN_NOTE else NOT_APPLICABLE
+
+
 def csv_field(value: Any) -> str:
     """``value`` as one ``results.csv`` field: quoted (RFC 4180) when it holds ``,"`` or a line
     break."""
@@ -175,16 +225,24 @@ def csv_field(value: Any) -> str:
 
 
 def rows_to_csv(rows: Iterable[Sequence[Any]]) -> str:
-    """``results.csv`` text of ``(scenario, variant, metric, value, note)`` rows, header first."""
+    """``results.csv`` text of ``(scenario, variant, metric, value, note)`` rows, header first.
+
+    ``value`` is a number or the state of a missing value (:func:`format_value`).
+    """
     lines = [",".join(RESULT_COLUMNS)]
     for scenario, variant, metric, value, note in rows:
-        fields = (scenario, variant, metric, format_value(value), note)
+        text, state = format_value(value)
+        fields = (scenario, variant, metric, text, note, state)
         lines.append(",".join(csv_field(x) for x in fields))
     return "\n".join(lines) + "\n"
 
 
 def read_results_file(path: str | Path) -> pd.DataFrame:
     """Read a results CSV with the NaN rule (``value`` float, other columns text).
+
+    The frame has the file's columns, ``state`` included: ``""`` where
+    ``value`` is a number, the missing value's state otherwise (a file
+    without the column gets it from :func:`missing_state`).
 
     Raises
     ------
@@ -203,6 +261,12 @@ def read_results_file(path: str | Path) -> pd.DataFrame:
     if "note" not in df.columns:
         df["note"] = ""
     text = df["value"].str.strip()
+    if "state" not in df.columns:  # written before the states
+        df["state"] = [missing_state(t, n) for t, n in zip(text, df["note"], strict=True)]
+    bad_state = set(df["state"]) - {"", *MISSING_STATES}
+    if bad_state:
+        states = ", ".join(MISSING_STATES)
+        raise ValueError(f"{path}: state {sorted(bad_state)[0]!r} is not one of {states}")
     try:
         df["value"] = pd.to_numeric(text.where(~text.isin(NA_TEXTS)), errors="raise")
     except (ValueError, TypeError):
@@ -330,7 +394,7 @@ def record_sha256(record: Mapping[str, Any]) -> str:
 def write_cell(
     out: Path,
     record: Mapping[str, Any],
-    rows: Sequence[tuple[str, float, str]],
+    rows: Sequence[tuple[str, float | str, str]],
     trajectory: Trajectory | None,
     step_times: np.ndarray,
 ) -> None:
@@ -349,6 +413,7 @@ def write_cell(
     record : mapping
         The JSON record (``scenario`` and ``variant`` name the cell).
     rows : sequence of (metric, value, note)
+        ``value`` a number or the state of a missing value (:func:`format_value`).
     trajectory : Trajectory or None
         Written with ``step_times``; None removes stale trajectory/step-time files.
     step_times : numpy.ndarray
@@ -445,12 +510,19 @@ def read_cell(out: str | Path, key: str) -> tuple[dict[str, Any] | None, str]:
 
 
 def assemble_results(out: Path, keys: Sequence[str]) -> None:
-    """Write ``results.csv``: the cells' metric rows in the order of ``keys``."""
+    """Write ``results.csv``: the cells' metric rows in the order of ``keys``.
+
+    The header is the cells' (:data:`RESULT_COLUMNS`, or :data:`LEGACY_RESULT_COLUMNS` for
+    the cells of an older run directory).
+    """
     parts = []
-    for key in keys:
+    header = ",".join(RESULT_COLUMNS) + "\n"
+    for i, key in enumerate(keys):
         text = (Path(out) / CELLS_DIR / f"{key}.csv").read_text()
-        parts.append(text.split("\n", 1)[1])
-    write_text(Path(out) / RESULTS_FILE, ",".join(RESULT_COLUMNS) + "\n" + "".join(parts))
+        first, rest = text.split("\n", 1)
+        header = first + "\n" if i == 0 else header
+        parts.append(rest)
+    write_text(Path(out) / RESULTS_FILE, header + "".join(parts))
 
 
 # --------------------------------------------------------------------------- #

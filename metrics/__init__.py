@@ -15,6 +15,15 @@ if __name__ != "dmpbench.metrics":  # pragma: no cover - only a wrong import pat
 from . import builtin
 from . import kinematic_limits as kinematic_limits  # Fig. 6 limit metrics (M14)
 from . import pose as pose  # orientation metrics
-from .registry import NotApplicable, available, evaluate, get, metric
+from .registry import MissingValue, NotApplicable, NotReached, available, evaluate, get, metric
 
-__all__ = ["NotApplicable", "available", "builtin", "evaluate", "get", "metric"]
+__all__ = [
+    "MissingValue",
+    "NotApplicable",
+    "NotReached",
+    "available",
+    "builtin",
+    "evaluate",
+    "get",
+    "metric",
+]

@@ -4,28 +4,30 @@ A metric is a pure function of one :class:`dmpbench.scenarios.scenario.CellResul
 (trajectory, scenario, demo, step times) returning a float or a mapping of
 sub-names to floats (``{"x": 1.0}`` from metric ``amplitude_ratio`` becomes the
 row ``amplitude_ratio.x``).  A metric that does not apply to a cell raises
-:class:`NotApplicable` with the reason; the runner records NaN and the note.
+:class:`NotApplicable` with the reason; the runner records ``n/a`` and the note.
 
 Every metric declares (:func:`metric`) its units, which way is better for its
 rows (:data:`DIRECTIONS`: ``"lower"`` for errors, ``"higher"`` for scores and
 pass flags, ``"one"`` for ratios to the demonstration, ``"neutral"`` for values
 that only describe the run), per sub-row where they differ, and whether it is
-a timing (wall time: machine-dependent, left out of comparisons).  Reports read
+a timing (wall time: machine-dependent, left out of comparisons).  A value
+that does not exist is a :class:`MissingValue` naming why: :class:`NotApplicable`
+(``n/a``) or :class:`NotReached` (``not reached``).  Reports read
 these declarations through :func:`direction` and :func:`is_timing`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any, Literal
 
+from ..engine.store import CELL_STATES, FAILED, NOT_APPLICABLE, NOT_REACHED, UNDEFINED
 from ..registry import Registry, qualified_name
 from ..scenarios.scenario import CellResult
 
-MetricValue = float | Mapping[str, float]
+MetricValue = float | Mapping[str, "float | MissingValue"]
 MetricFn = Callable[[CellResult], MetricValue]
 Direction = Literal["lower", "higher", "one", "neutral"]
 #: The directions a metric row can declare.
@@ -34,8 +36,33 @@ DIRECTIONS: tuple[str, ...] = ("lower", "higher", "one", "neutral")
 METRICS_GROUP = "dmpbench.metrics"
 
 
-class NotApplicable(Exception):
-    """A metric does not apply to a cell; the message says why."""
+class MissingValue(Exception):
+    """A metric value that does not exist, and why (the message).
+
+    Raised by a metric for all its rows, or returned as the value of one
+    sub-row (``{"overrun": NotReached("...")}``); the runner stores the row
+    as the subclass's :attr:`state` (docs/run-directory.md §2) with the
+    message as note.
+    """
+
+    #: The state written in the row's ``value`` field (``store.MISSING_STATES``).
+    state: str = UNDEFINED
+
+
+class NotApplicable(MissingValue):
+    """A metric does not apply to a cell (stored ``n/a``); the message says why."""
+
+    state = NOT_APPLICABLE
+
+
+class NotReached(MissingValue):
+    """The motion never got to what the metric measures (stored ``not reached``).
+
+    E.g. the time the goal is reached, of a motion still moving at its end:
+    a failure of the variant in this cell, not a metric that does not apply.
+    """
+
+    state = NOT_REACHED
 
 
 @dataclass(frozen=True)
@@ -205,26 +232,38 @@ def is_timing(row: str) -> bool:
     return m is not None and m.timing
 
 
-def evaluate(cell: CellResult, names: list[str] | None = None) -> list[tuple[str, float, str]]:
+def evaluate(
+    cell: CellResult, names: list[str] | None = None
+) -> list[tuple[str, float | str, str]]:
     """Compute metrics for ``cell`` as ``(metric, value, note)`` rows.
 
-    Cells that did not run give one NaN row per metric with the cell's note.
-    A metric raising :class:`NotApplicable` gives NaN with its reason.
+    ``value`` is a number, or the state of a missing value
+    (:data:`dmpbench.engine.store.MISSING_STATES`) with the reason as note:
+    cells that did not run give one row per metric of the cell's state
+    (``n/a``, ``failed``, ``timed out``) with the cell's note; a metric
+    raising, or returning for a sub-row, a :class:`MissingValue` (such as
+    :class:`NotApplicable` or :class:`NotReached`) gives its state and message.
     """
-    rows: list[tuple[str, float, str]] = []
+    rows: list[tuple[str, float | str, str]] = []
     for name in names or available():
         m = _METRICS[name] if name in _METRICS else get(name)
         if cell.status != "ok" or cell.trajectory is None:
-            rows.append((name, math.nan, cell.note or cell.status))
+            rows.append((name, CELL_STATES.get(cell.status, FAILED), cell.note or cell.status))
             continue
         try:
             value = m.fn(cell)
-        except NotApplicable as exc:
-            rows.append((name, math.nan, str(exc)))
+        except MissingValue as exc:
+            rows.append((name, exc.state, str(exc)))
             continue
         if isinstance(value, Mapping):
             for sub, v in value.items():
-                rows.append((f"{name}.{sub}", float(v), ""))
+                rows.append(_row(f"{name}.{sub}", v))
         else:
-            rows.append((name, float(value), ""))
+            rows.append(_row(name, value))
     return rows
+
+
+def _row(name: str, value: float | MissingValue) -> tuple[str, float | str, str]:
+    if isinstance(value, MissingValue):
+        return name, value.state, str(value)
+    return name, float(value), ""

@@ -3,8 +3,10 @@
 :func:`write_tables` writes, for every metric, a variant × scenario table as
 CSV, Markdown and LaTeX (booktabs); :func:`headline_table` condenses the most
 telling metrics into one Markdown table per (scenario, variant) for the README.
-Missing values print as ``n/a``; the Markdown tables list the notes explaining
-them (e.g. "variant does not support via_points").  Row and column order is
+A missing value prints as its state (``n/a`` does not apply, ``not reached``,
+``failed``, ``timed out``, ``undefined``: docs/run-directory.md §2); the
+Markdown tables list the notes explaining them (e.g. "variant does not support
+via_points").  Row and column order is
 the order of first appearance in ``results`` (the runner's order).
 """
 
@@ -17,10 +19,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from .cells import NA, format_value, shown_value, states_like, to_csv_text
+
 #: Columns of the runner's ``results.csv``.
 REQUIRED_COLUMNS = ("scenario", "variant", "metric", "value", "note")
-#: How missing values print.
-NA = "n/a"
 
 #: (metric row, column label) of the README headline table, in column order.
 HEADLINE: tuple[tuple[str, str], ...] = (
@@ -68,6 +70,12 @@ def _validated(results: pd.DataFrame) -> pd.DataFrame:
         df[col] = df[col].astype(str)
     df["value"] = pd.to_numeric(df["value"], errors="coerce").astype(float)
     df["note"] = df["note"].fillna("").astype(str)
+    if "state" in results.columns:
+        df["state"] = results["state"].fillna("").astype(str).to_numpy()
+    else:  # a frame without states: every missing value is n/a
+        df["state"] = ""
+    df.loc[df["value"].isna() & (df["state"] == ""), "state"] = NA
+    df.loc[df["value"].notna(), "state"] = ""
     dup = df.duplicated(["scenario", "variant", "metric"], keep=False)
     if dup.any():
         first = df.loc[dup].iloc[0]
@@ -110,21 +118,35 @@ def _pivot(df: pd.DataFrame, metric: str) -> pd.DataFrame:
     return table
 
 
+def _state_pivot(df: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """The states of :func:`_pivot`'s cells: ``""`` for a value, ``n/a`` for a cell without row."""
+    rows = list(dict.fromkeys(df["variant"]))
+    cols = list(dict.fromkeys(df["scenario"]))
+    sub = df[df["metric"] == metric]
+    table = sub.pivot(index="variant", columns="scenario", values="state")
+    return table.reindex(index=rows, columns=cols).astype(object).fillna(NA).astype(str)
+
+
+def state_table(results: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """Variant × scenario table of the states of ``metric`` (``""`` where it has a value).
+
+    Parameters
+    ----------
+    results : pandas.DataFrame
+        Tidy results (a ``state`` column as :func:`dmpbench.engine.store.read_results`
+        gives; without one every missing value is ``n/a``).
+    metric : str
+        A value of the ``metric`` column.
+    """
+    df = _validated(results)
+    if metric not in set(df["metric"]):
+        raise ValueError(f"metric '{metric}' not in results")
+    return _state_pivot(df, metric)
+
+
 # --------------------------------------------------------------------------- #
 # formatting
 # --------------------------------------------------------------------------- #
-def format_value(value: float, digits: int = 4) -> str:
-    """``digits`` significant digits; integers without decimals; NaN as ``n/a``."""
-    v = float(value)
-    if math.isnan(v):
-        return NA
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    if v == int(v) and abs(v) < 1e6:
-        return str(int(v))
-    return f"{v:.{digits}g}"
-
-
 def latex_escape(text: str) -> str:
     """Escape LaTeX special characters in ``text``."""
     return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in str(text))
@@ -147,17 +169,24 @@ def markdown_grid(header: Sequence[str], rows: Sequence[Sequence[str]], n_label:
     return "\n".join(lines) + "\n"
 
 
-def to_markdown(table: pd.DataFrame, digits: int = 4) -> str:
-    """Markdown for a variant × scenario table (values via :func:`format_value`)."""
+def to_markdown(table: pd.DataFrame, digits: int = 4, states: pd.DataFrame | None = None) -> str:
+    """Markdown for a variant × scenario table (values via :func:`format_value`).
+
+    ``states`` (:func:`state_table`) names the missing values; without it they print ``n/a``.
+    """
     header = [str(table.index.name or ""), *map(str, table.columns)]
     rows = [
-        [str(idx), *(format_value(v, digits) for v in row)]
-        for idx, row in zip(table.index, table.to_numpy(), strict=True)
+        [str(idx), *(shown_value(v, st, digits) for v, st in zip(row, st_row, strict=True))]
+        for idx, row, st_row in zip(
+            table.index, table.to_numpy(), states_like(table, states), strict=True
+        )
     ]
     return markdown_grid(header, rows)
 
 
-def _latex_value(value: float, digits: int) -> str:
+def _latex_value(value: float, digits: int, state: str = NA) -> str:
+    if math.isnan(value):
+        return latex_escape(state or NA)
     text = format_value(value, digits)
     if text in ("inf", "-inf"):
         return "$\\infty$" if text == "inf" else "$-\\infty$"
@@ -165,9 +194,16 @@ def _latex_value(value: float, digits: int) -> str:
 
 
 def to_latex(
-    table: pd.DataFrame, caption: str | None = None, label: str | None = None, digits: int = 4
+    table: pd.DataFrame,
+    caption: str | None = None,
+    label: str | None = None,
+    digits: int = 4,
+    states: pd.DataFrame | None = None,
 ) -> str:
-    """A booktabs ``table`` environment for a variant × scenario table (names escaped)."""
+    """A booktabs ``table`` environment for a variant × scenario table (names escaped).
+
+    ``states`` (:func:`state_table`) names the missing values; without it they print ``n/a``.
+    """
     ncol = len(table.columns)
     lines = ["\\begin{table}[ht]", "\\centering"]
     if caption:
@@ -181,8 +217,13 @@ def to_latex(
         + " \\\\",
         "\\midrule",
     ]
-    for idx, row in zip(table.index, table.to_numpy(), strict=True):
-        cells = [latex_escape(idx), *(_latex_value(v, digits) for v in row)]
+    for idx, row, st_row in zip(
+        table.index, table.to_numpy(), states_like(table, states), strict=True
+    ):
+        cells = [
+            latex_escape(idx),
+            *(_latex_value(v, digits, st) for v, st in zip(row, st_row, strict=True)),
+        ]
         lines.append(" & ".join(cells) + " \\\\")
     lines += ["\\bottomrule", "\\end{tabular}", "\\end{table}"]
     return "\n".join(lines) + "\n"
@@ -202,11 +243,12 @@ def _describe(metric: str) -> str:
 
 
 def _notes(df: pd.DataFrame, metric: str) -> list[str]:
+    """``- state (cells): note`` per distinct (state, note) of ``metric``'s missing values."""
     sub = df[(df["metric"] == metric) & df["value"].isna() & (df["note"] != "")]
-    by_note: dict[str, list[str]] = {}
+    by_note: dict[tuple[str, str], list[str]] = {}
     for r in sub.itertuples():
-        by_note.setdefault(str(r.note), []).append(f"{r.variant} × {r.scenario}")
-    return [f"- {NA} ({', '.join(cells)}): {note}" for note, cells in by_note.items()]
+        by_note.setdefault((str(r.state), str(r.note)), []).append(f"{r.variant} × {r.scenario}")
+    return [f"- {state} ({', '.join(cells)}): {note}" for (state, note), cells in by_note.items()]
 
 
 def _safe_stem(metric: str) -> str:
@@ -261,18 +303,19 @@ def write_tables(
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for stem, m in stems.items():
-        table = _pivot(df, m)
+        table, states = _pivot(df, m), _state_pivot(df, m)
         caption = _describe(m)
         csv_path = out / f"{stem}.csv"
-        table.to_csv(csv_path, na_rep=NA, float_format="%.10g")
+        csv_path.write_text(to_csv_text(table, states), encoding="utf-8")
         md_path = out / f"{stem}.md"
         notes = _notes(df, m)
-        md = f"### {_md_cell(caption)}\n\n" + to_markdown(table)
+        md = f"### {_md_cell(caption)}\n\n" + to_markdown(table, states=states)
         if notes:
             md += "\n" + "\n".join(notes) + "\n"
         md_path.write_text(md, encoding="utf-8")
         tex_path = out / f"{stem}.tex"
-        tex_path.write_text(to_latex(table, caption=caption, label=f"tab:{stem}"), encoding="utf-8")
+        tex = to_latex(table, caption=caption, label=f"tab:{stem}", states=states)
+        tex_path.write_text(tex, encoding="utf-8")
         written += [csv_path, md_path, tex_path]
     return written
 
@@ -305,8 +348,11 @@ def headline_table(
     header = ["scenario", "variant", *(lab for _, lab in shown)]
     col = {m: j for j, m in enumerate(wide.columns)}
     grid = wide.to_numpy(dtype=float)  # rows in the order of ``order``
+    states = df.pivot(index=["scenario", "variant"], columns="metric", values="state")
+    filled = states.reindex(index=wide.index, columns=wide.columns).astype(object).fillna(NA)
+    sgrid = filled.to_numpy()
     rows = [
-        [sc, var, *(format_value(grid[i, col[m]], digits) for m, _ in shown)]
+        [sc, var, *(shown_value(grid[i, col[m]], str(sgrid[i, col[m]]), digits) for m, _ in shown)]
         for i, (sc, var) in enumerate(order)
     ]
     return markdown_grid(header, rows, n_label=2)
@@ -359,7 +405,8 @@ def summary_table(
 
     A column lists candidate variant names (e.g. DMP++ is ``dmp_pp``, or
     ``mpc_dmp_pp`` in the kinematic-limits scenario); the first one with a
-    value is shown, ``n/a`` when none applies.  The default columns are
+    value is shown, else the state of the first one that has a row (``n/a``,
+    ``not reached``, ...), ``n/a`` when none has.  The default columns are
     :data:`SUMMARY_COLUMNS`, then those of :data:`PEER_SUMMARY_COLUMNS` whose
     variants have rows in ``results`` (a run with the ``peers`` extra).
     """
@@ -372,7 +419,9 @@ def summary_table(
     keys = zip(
         df["scenario"].astype(str), df["variant"].astype(str), df["metric"].astype(str), strict=True
     )
-    values = dict(zip(keys, df["value"].to_numpy(dtype=float), strict=True))
+    keyed = list(keys)
+    values = dict(zip(keyed, df["value"].to_numpy(dtype=float), strict=True))
+    states = dict(zip(keyed, df["state"], strict=True))
     header = ["what", *(label for _, label in variant_columns)]
     body = []
     for scenario, metric, label in rows:
@@ -380,6 +429,7 @@ def summary_table(
         for names, _ in variant_columns:
             found = [values.get((scenario, v, metric), math.nan) for v in names]
             shown = next((x for x in found if not math.isnan(x)), math.nan)
-            cells.append(format_value(shown, digits))
+            state = next((states[k] for v in names if (k := (scenario, v, metric)) in states), NA)
+            cells.append(shown_value(shown, state, digits))
         body.append(cells)
     return markdown_grid(header, body, n_label=1)

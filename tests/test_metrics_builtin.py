@@ -64,7 +64,7 @@ def cell_for(
     return CellResult(sc, "synthetic", demo, traj, st_)
 
 
-def values(cell: CellResult, names: list[str] | None = None) -> dict[str, float]:
+def values(cell: CellResult, names: list[str] | None = None) -> dict[str, float | str]:
     return {m: v for m, v, _ in evaluate(cell, names)}
 
 
@@ -198,7 +198,10 @@ def test_goal_error_and_overrun() -> None:
     v = values(cell_for(traj, T_f, goal=[1.0, 2.1]), ["goal_error"])
     assert v["goal_error.position"] == pytest.approx(0.1)
     assert v["goal_error.reached"] == 0.0
-    assert math.isnan(v["goal_error.overrun"])
+    assert v["goal_error.overrun"] == "not reached"  # a failure of the motion, not n/a
+    note = {m: n for m, _, n in evaluate(cell_for(traj, T_f, goal=[1.0, 2.1]), ["goal_error"])}
+    assert "never settles at the goal" in note["goal_error.overrun"]
+    assert "ends 0.1 m from it at 0 m/s" in note["goal_error.overrun"]
 
 
 def test_goal_error_uses_the_displaced_goal() -> None:
@@ -252,7 +255,7 @@ def test_via_point_error_without_via_points_is_not_applicable() -> None:
     rows = evaluate(cell_for(timed(arc, T_D), T_D), ["via_point_error"])
     assert len(rows) == 1
     name, value, note = rows[0]
-    assert name == "via_point_error" and math.isnan(value) and "no via-point" in note
+    assert name == "via_point_error" and value == "n/a" and "no via-point" in note
 
 
 def test_acceleration_jump_at_a_goal_event() -> None:
@@ -270,7 +273,7 @@ def test_acceleration_jump_at_a_goal_event() -> None:
 def test_event_metrics_ignore_setup_events_at_the_start() -> None:
     ev = (Event(0.0, "via_points", group="g", points=((0.5, 0.0),)),)
     rows = evaluate(cell_for(timed(line, 1.0), 1.0, events=ev), ["acceleration_jump"])
-    assert math.isnan(rows[0][1]) and "no event" in rows[0][2]
+    assert rows[0][1] == "n/a" and "no event" in rows[0][2]
 
 
 def test_jerk_metric_of_a_sine_period() -> None:
@@ -301,7 +304,7 @@ def test_a_run_ending_before_T_f_is_not_applicable_for_aligned_metrics() -> None
     short = Trajectory(*(getattr(traj, k)[keep] for k in ("t", "s", "y", "dy", "ddy")))
     rows = {m: (v, n) for m, v, n in evaluate(cell_for(short, T_D), ["shape_error", "frechet"])}
     for name in ("shape_error", "frechet"):
-        assert math.isnan(rows[name][0]) and "before T_f" in rows[name][1]
+        assert rows[name][0] == "n/a" and "before T_f" in rows[name][1]
 
 
 def test_repeated_time_stamps_do_not_change_results() -> None:
@@ -313,12 +316,18 @@ def test_repeated_time_stamps_do_not_change_results() -> None:
     assert a == pytest.approx(b)
 
 
-def test_failed_and_not_applicable_cells_give_nan_rows_with_the_note() -> None:
+@pytest.mark.parametrize(
+    ("status", "state"),
+    [("not_applicable", "n/a"), ("failed", "failed"), ("timed_out", "timed out")],
+)
+def test_cells_that_did_not_run_give_rows_of_their_state_with_the_note(
+    status: str, state: str
+) -> None:
     cell = cell_for(timed(arc, T_D), T_D)
-    cell.status, cell.note, cell.trajectory = "not_applicable", "needs via_points", None
+    cell.status, cell.note, cell.trajectory = status, "needs via_points", None
     rows = evaluate(cell, ["goal_error", "jerk"])
     assert [r[0] for r in rows] == ["goal_error", "jerk"]
-    assert all(math.isnan(r[1]) and r[2] == "needs via_points" for r in rows)
+    assert all(r[1] == state and r[2] == "needs via_points" for r in rows)
 
 
 def test_swept_area_needs_two_dofs() -> None:

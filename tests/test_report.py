@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from dmpbench.engine.store import MISSING_STATES
 from dmpbench.reports.cli import paper_variants
 from dmpbench.reports.report import build_report, compare_results, is_timing_metric, read_results
 from dmpbench.reports.tables import write_tables
@@ -97,7 +98,8 @@ def test_committed_paper_report_matches_a_fresh_run(paper_run):
 
 
 def _read_table(path: Path) -> pd.DataFrame:
-    return pd.read_csv(path, index_col=0, na_values=["n/a"], keep_default_na=False)
+    """A metric table's CSV: every state of a missing value reads as NaN."""
+    return pd.read_csv(path, index_col=0, na_values=list(MISSING_STATES), keep_default_na=False)
 
 
 def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):

@@ -154,9 +154,14 @@ def test_sweep_output_contract(tmp_path, boom_variant):
     assert status[("dynamic_via_points", "dmp_pp")] == "ok"
 
     text = (tmp_path / "results.csv").read_text()
-    assert "\ndynamic_via_points,dmp,final_error,NaN,needs capability via_points" in text
-    df = pd.read_csv(tmp_path / "results.csv")  # pandas' defaults read the literal NaN
-    assert list(df.columns) == ["scenario", "variant", "metric", "value", "note"]
+    line = next(ln for ln in text.splitlines() if ln.startswith("dynamic_via_points,dmp,final"))
+    assert line.startswith("dynamic_via_points,dmp,final_error,NaN,needs capability via_points")
+    assert line.endswith(",n/a")
+    assert f"\ngoal_at_start,{boom_variant},final_error,NaN," in text
+    df = pd.read_csv(tmp_path / "results.csv", keep_default_na=False, na_values={"value": ["NaN"]})
+    assert list(df.columns) == ["scenario", "variant", "metric", "value", "note", "state"]
+    assert set(df.state[df.variant == boom_variant]) == {"failed", "n/a"}
+    assert (df.state[df.value.isna()] != "").all() and (df.state[df.value.notna()] == "").all()
     assert df.value.dtype == float and len(df) == 2 * len(scs) * len(vs)
     na = df[(df.scenario == "dynamic_via_points") & (df.variant == "dmp")]
     assert na.value.isna().all() and na.note.str.contains("via_points").all()

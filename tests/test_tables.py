@@ -137,3 +137,55 @@ def test_bad_input_is_rejected(results, tmp_path: Path) -> None:
         headline_table([])  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="empty"):
         headline_table(results.iloc[:0])
+
+
+@pytest.fixture
+def stated(tmp_path: Path) -> pd.DataFrame:
+    """Results with every kind of missing value, read back from a results.csv."""
+    from dmpbench.engine import store
+
+    rows = [
+        ("close", "dmp_pp", "goal_error.overrun", 0.25, ""),
+        ("close", "promp", "goal_error.overrun", store.NOT_REACHED, "ends still moving"),
+        ("via", "dmp_pp", "goal_error.overrun", 0.5, ""),
+        ("via", "promp", "goal_error.overrun", store.FAILED, "ValueError: boom"),
+        ("via", "dmp", "goal_error.overrun", store.NOT_APPLICABLE, "needs via_points"),
+        ("close", "dmp", "goal_error.overrun", store.TIMED_OUT, "timed out after 1 s"),
+    ]
+    path = tmp_path / "results.csv"
+    path.write_text(store.rows_to_csv(rows))
+    return store.read_results_file(path)
+
+
+def test_every_table_tells_not_applicable_from_failures(stated, tmp_path: Path) -> None:
+    write_tables(stated, tmp_path)
+    md = (tmp_path / "goal_error.overrun.md").read_text()
+    assert "| promp | not reached | failed |" in md
+    assert "| dmp | timed out | n/a |" in md
+    assert "- not reached (promp × close): ends still moving" in md
+    assert "- n/a (dmp × via): needs via_points" in md and "- failed (promp × via)" in md
+    csv = (tmp_path / "goal_error.overrun.csv").read_text().splitlines()
+    assert csv == [
+        "variant,close,via", "dmp_pp,0.25,0.5", "promp,not reached,failed", "dmp,timed out,n/a"
+    ]  # fmt: skip
+    tex = (tmp_path / "goal_error.overrun.tex").read_text()
+    assert "promp & not reached & failed \\\\" in tex
+    head = headline_table(stated, columns=[("goal_error.overrun", "overrun")])
+    assert "| close | promp | not reached |" in head and "| via | dmp | n/a |" in head
+
+
+def test_summary_shows_the_state_of_a_missing_value(stated) -> None:
+    from dmpbench.reports.tables import summary_table
+
+    text = summary_table(
+        stated,
+        rows=[("close", "goal_error.overrun", "overrun"), ("via", "goal_error.overrun", "o")],
+        variant_columns=[(("promp",), "ProMP"), (("dmp",), "DMP"), (("x",), "X")],
+    )
+    assert "| overrun | not reached | timed out | n/a |" in text
+    assert "| o | failed | n/a | n/a |" in text
+
+
+def test_a_frame_without_states_prints_every_missing_value_as_na(results) -> None:
+    assert "needs capability" not in to_markdown(metric_table(results, "goal_error.position"))
+    assert "| dmp | 0.0086 | n/a |" in to_markdown(metric_table(results, "goal_error.position"))

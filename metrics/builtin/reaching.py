@@ -11,7 +11,7 @@ import numpy as np
 
 from ...scenarios.scenario import CellResult
 from .. import reaching, viapoints
-from ..registry import NotApplicable, metric
+from ..registry import NotApplicable, NotReached, metric
 from .cell_view import cell_run
 
 
@@ -21,8 +21,14 @@ from .cell_view import cell_run
     "m, m/s, m/s^2, s",
     sub_better={"reached": "higher"},
 )
-def goal_error(cell: CellResult) -> dict[str, float]:
-    """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached).
+def goal_error(cell: CellResult) -> dict[str, float | NotReached]:
+    """Final errors and the overrun ``t_reach − T_f`` (``reached = 0`` if never reached).
+
+    A motion that never settles at the goal (within
+    :data:`~dmpbench.metrics.reaching.POSITION_TOL` and
+    :data:`~dmpbench.metrics.reaching.VELOCITY_TOL` until its end) has no
+    reaching time: its overrun is :class:`~dmpbench.metrics.registry.NotReached`
+    (stored ``not reached``), saying how far from the goal and how fast it ended.
 
     Pose cells: position part only (``||p(t_end) − p_g||`` [m], ``||ṗ||``,
     ``||p̈||``; reaching by position); the orientation error is
@@ -31,12 +37,20 @@ def goal_error(cell: CellResult) -> dict[str, float]:
     run = cell_run(cell)
     pos, vel, acc = reaching.final_errors(run.y, run.dy, run.ddy, run.goal)
     t_reach = reaching.reaching_time(run.t, run.y, run.dy, run.goal)
+    reached = bool(np.isfinite(t_reach))
+    overrun: float | NotReached = t_reach - run.T_f
+    if not reached:
+        overrun = NotReached(
+            f"never settles at the goal (within {reaching.POSITION_TOL:g} m and "
+            f"{reaching.VELOCITY_TOL:g} m/s until the end): it ends {pos:.3g} m from it "
+            f"at {vel:.3g} m/s"
+        )
     return {
         "position": pos,
         "velocity": vel,
         "acceleration": acc,
-        "overrun": t_reach - run.T_f,
-        "reached": float(np.isfinite(t_reach)),
+        "overrun": overrun,
+        "reached": float(reached),
     }
 
 
