@@ -17,7 +17,7 @@ VARIANTS = ["dmp", "dmp_pp", "vmp"]
 
 
 def _deterministic(run: Path) -> pd.DataFrame:
-    df = pd.read_csv(run / "results.csv")
+    df = pd.read_csv(run / "results.csv", keep_default_na=False, na_values={"value": ["NaN"]})
     df = df[~df["metric"].str.startswith("us_per_step")]  # wall times differ run to run
     return df.sort_values(["scenario", "variant", "metric"]).reset_index(drop=True)
 

@@ -122,7 +122,8 @@ def test_registry_metrics_of_a_packing_run_separate_metres_and_degrees(packing):
     sc, cell, tr = packing
     rows = _rows(cell)
     values = {k: v for k, (v, _) in rows.items()}
-    assert all(note for v, note in rows.values() if math.isnan(v))  # NaN only with a reason
+    missing = [(v, note) for v, note in rows.values() if isinstance(v, str) or math.isnan(v)]
+    assert all(isinstance(v, str) and note for v, note in missing)  # a state, with a reason
     assert not [k for k in rows if re.search(r"\.q\d$", k)]  # no per-quaternion-component rows
     g = sc.final_goal()
     assert values["goal_error.position"] == pytest.approx(np.linalg.norm(tr.position[-1] - g[:3]))

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 from dmpbench.engine.sweep import run_sweep
+from dmpbench.metrics.registry import is_timing
 from dmpbench.reports.report import build_report, clear_generated, read_results
 from dmpbench.reports.tables import _safe_stem
 
@@ -24,7 +25,7 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _expected_tables(run: Path) -> set[str]:
-    names = dict.fromkeys(read_results(run)["metric"])
+    names = dict.fromkeys(m for m in read_results(run)["metric"] if not is_timing(m))
     return {f"{_safe_stem(m)}.{ext}" for m in names for ext in ("csv", "md", "tex")}
 
 
