@@ -4,8 +4,11 @@
 
     out_dir/index.md          headline table, figures with one line of reading each,
                               tables, per-cell status, provenance
-    out_dir/results.csv       copy of the run's tidy results
-    out_dir/meta.json         copy of the run's provenance (code, packages, machine)
+    out_dir/results.csv       the run's tidy results without the timing metrics' rows
+    out_dir/meta.json         the run's provenance (code, packages, scenarios, cells)
+                              without what describes the run itself
+    out_dir/timings/...       what changes on every run (reports.volatile): timing rows,
+                              run times, machine, git commit, history; not committed
     out_dir/tables/...        reports.tables.write_tables output (CSV, Markdown, LaTeX)
     out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
 
@@ -24,7 +27,6 @@ file behind.  Other files in those directories are left alone.
 from __future__ import annotations
 
 import math
-import shutil
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -37,6 +39,8 @@ from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
 from .figures import FigureResult, write_figures
+from .volatile import TABLES_DIR as VOLATILE_TABLES
+from .volatile import VOLATILE_DIR, describe_volatile, split_results, write_report_files
 
 INDEX = "index.md"
 TABLES_DIR = "tables"
@@ -45,6 +49,8 @@ FIGURES_DIR = "figures"
 GENERATED: dict[str, tuple[str, ...]] = {
     TABLES_DIR: ("*.csv", "*.md", "*.tex"),
     FIGURES_DIR: ("*.png",),
+    VOLATILE_DIR: ("*.csv", "*.json"),
+    f"{VOLATILE_DIR}/{VOLATILE_TABLES}": ("*.csv", "*.md", "*.tex"),
 }
 
 
@@ -63,16 +69,11 @@ def is_timing_metric(metric: str) -> bool:
     return is_timing(metric)
 
 
-def _copy(src: Path, dst: Path) -> None:
-    if src.resolve() != dst.resolve():
-        shutil.copyfile(src, dst)
-
-
 def clear_generated(out_dir: str | Path) -> list[Path]:
-    """Delete the files a previous report wrote into ``out_dir/tables`` and ``out_dir/figures``.
+    """Delete the files a previous report wrote into ``out_dir/tables``, ``figures``, ``timings``.
 
-    Only files matching :data:`GENERATED` directly inside those two
-    directories are removed; subdirectories and other files stay.
+    Only files matching :data:`GENERATED` directly inside those
+    directories are removed; other subdirectories and files stay.
 
     Returns
     -------
@@ -118,22 +119,46 @@ def _status_table(meta: dict[str, Any]) -> str:
     return "\n".join(lines + ([""] + notes if notes else []))
 
 
+#: What each state of a missing value means, for the report's count of them.
+_STATE_WORDS = {
+    store.NOT_APPLICABLE: "does not apply",
+    store.NOT_REACHED: "the motion never got there",
+    store.FAILED: "the cell failed",
+    store.TIMED_OUT: "the cell ran out of time",
+    store.UNDEFINED: "NaN without a reason",
+}
+
+
+def _missing_counts(df: pd.DataFrame) -> str:
+    """``"N of them missing: a n/a (do not apply), b not reached (...)"`` of a results frame."""
+    states = df["state"] if "state" in df.columns else df["value"].isna().map({True: "n/a"})
+    counts = states[df["value"].isna()].value_counts()
+    if counts.empty:
+        return "none of them missing"
+    parts = [
+        f"{int(counts[s])} `{s}` ({_STATE_WORDS[s]})"
+        for s in store.MISSING_STATES
+        if s in counts.index
+    ]
+    return (
+        f"{int(counts.sum())} of them missing: "
+        + ", ".join(parts)
+        + ", each with its reason in the `note` column of [results.csv](results.csv)"
+    )
+
+
 def provenance(meta: dict[str, Any]) -> str:
-    """Markdown bullet lines: code version, run times, machine and packages of ``meta.json``."""
+    """Markdown bullet lines: code version and packages of ``meta.json``.
+
+    Only what identifies the computation (the code state id, the packages):
+    the run's times, machine and git commit change on every run and are in
+    the report's ``timings/run.json`` (:mod:`dmpbench.reports.volatile`).
+    """
     code = meta.get("code", {})
-    commit = code.get("git_commit") or "n/a"
-    dirty = " (with uncommitted changes)" if code.get("git_dirty") else ""
-    if code.get("sources"):
-        dirty += f", sources `{code['sources']}`"
-    mach = meta.get("machine", {})
+    sources = f", code state `{code['sources']}`" if code.get("sources") else ""
     pk = meta.get("packages", {})
     pkgs = ", ".join(f"{k} {v}" for k, v in pk.items())
-    return (
-        f"- code: dmpbench {code.get('package_version', '?')}, git commit `{commit}`{dirty}\n"
-        f"- run: {meta.get('started', '?')} → {meta.get('finished', '?')}\n"
-        f"- machine: {mach.get('platform', '?')}, {mach.get('cpu_count', '?')} CPUs\n"
-        f"- packages: {pkgs}"
-    )
+    return f"- code: dmpbench {code.get('package_version', '?')}{sources}\n- packages: {pkgs}"
 
 
 def _variant_list(meta: dict[str, Any]) -> str:
@@ -273,27 +298,31 @@ def build_report(
             f"{run} is incomplete: {shown} "
             "(rerun the sweep with --resume, or report what is there with --allow-missing)"
         )
+    if out.resolve() == run.resolve():
+        raise ValueError(
+            f"{out} is the run directory itself; write the report into another one "
+            "(e.g. --out RUN/report)"
+        )
     out.mkdir(parents=True, exist_ok=True)
     clear_generated(out)
-    _copy(run / RESULTS_FILE, out / RESULTS_FILE)
-    _copy(run / META_FILE, out / META_FILE)
+    df, timing = split_results(df)
+    write_report_files(run, out, meta, timing)
     figs = write_figures(data, out / FIGURES_DIR, figure_variants)
     tables = write_tables(df, out / TABLES_DIR)
     n_cells = len(meta.get("cells", {}))
     n_ok = sum(1 for c in meta.get("cells", {}).values() if c["status"] == "ok")
-    n_nan = int(df["value"].isna().sum())
     n_rows = len(df)
     index = f"""# dmpbench report
 
 Scenarios: {", ".join(f"`{s}`" for s in meta.get("scenarios", {}))}.
 Variants: {_variant_list(meta)}.
-{n_ok} of {n_cells} cells ran; {n_rows} metric rows, {n_nan} of them NaN (not applicable, with
-the reason in the `note` column of [results.csv](results.csv)).
+{n_ok} of {n_cells} cells ran; {n_rows} metric rows, {_missing_counts(df)}.
 
 This directory is generated; do not edit it by hand.  The copies committed in the
 repository's `results/<suite>/` are regenerated by `dmpbench reproduce --suite <suite>`
 (`make reproduce` for the paper suite); `tests/test_report.py` re-runs the paper
 suite and checks that the committed numbers still match (timing metrics excluded).
+{describe_volatile()}
 
 {_missing_section(problems)}## Headline
 
@@ -314,13 +343,18 @@ suite and checks that the committed numbers still match (timing metrics excluded
 
 {provenance(meta)}
 
-Files: [results.csv](results.csv) (tidy `scenario,variant,metric,value,note`),
-[meta.json](meta.json) (code version, packages, machine, scenario definitions,
+Files: [results.csv](results.csv) (tidy `scenario,variant,metric,value,note,state`),
+[meta.json](meta.json) (code version, packages, scenario definitions,
 per-cell parameters).
 """
     index_path = out / INDEX
     index_path.write_text(index)
     return index_path
+
+
+def _number(value: object) -> float:
+    """A value of a results frame: a number, or a value field as written (a state is NaN)."""
+    return store.parse_value(value) if isinstance(value, str) else float(value)  # type: ignore[arg-type]
 
 
 def compare_results(
@@ -335,8 +369,8 @@ def compare_results(
         more than ``atol + rtol·|b|`` (NaN equals NaN).  Timing metrics are skipped.
     """
     key = ["scenario", "variant", "metric"]
-    va = a[~a["metric"].map(is_timing_metric)].set_index(key)["value"]
-    vb = b[~b["metric"].map(is_timing_metric)].set_index(key)["value"]
+    va = a[~a["metric"].map(is_timing_metric)].set_index(key)["value"].map(_number)
+    vb = b[~b["metric"].map(is_timing_metric)].set_index(key)["value"].map(_number)
     diffs = [f"only in first: {k}" for k in va.index.difference(vb.index)]
     diffs += [f"only in second: {k}" for k in vb.index.difference(va.index)]
     for k in va.index.intersection(vb.index):
