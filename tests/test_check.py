@@ -235,7 +235,7 @@ def test_a_crude_but_honest_baseline_passes() -> None:
         (FakeViaPoints, {"behaviour.via_points_met"}),
         (AcceptsNaN, {"validation.start_inputs"}),
         (SilentGoal, {"capabilities.online_goal"}),
-        (Noisy, {"behaviour.determinism", "behaviour.no_state_leak"}),
+        (Noisy, {"behaviour.determinism", "behaviour.no_state_leak", "closed_loop.ignored"}),
         (NoLabel, {"interface.attributes"}),
         (FallsShort, {"behaviour.goal_reached"}),
         (HidesParameter, {"interface.constructor", "behaviour.params_round_trip"}),
@@ -268,7 +268,7 @@ def test_report_formatting_and_raising() -> None:
     for name in check_names():
         assert name in text
     assert "FAIL  behaviour.dt_convergence" in text
-    assert text.splitlines()[-1] == "DOES NOT CONFORM: 19 checks passed, 1 failed, 3 not applicable"
+    assert text.splitlines()[-1] == "DOES NOT CONFORM: 21 checks passed, 1 failed, 4 not applicable"
     good.raise_for_failures()
     with pytest.raises(ConformanceError, match="dt_convergence"):
         bad.raise_for_failures()

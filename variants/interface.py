@@ -64,7 +64,7 @@ __all__ = [
 
 #: Capabilities a variant may declare.
 CAPABILITIES: frozenset[str] = frozenset(
-    {"online_goal", "via_points", "reverse", "orientation", "kinematic_limits"}
+    {"online_goal", "via_points", "reverse", "orientation", "kinematic_limits", "measured_state"}
 )
 
 #: The longest step :meth:`Variant.step` takes, in commanded durations of the execution
@@ -390,8 +390,25 @@ class Variant(ABC):
         """Names of the active via-point groups."""
         return tuple(sorted(self._active_groups))
 
-    def step(self, dt: float) -> State:
+    def step(
+        self,
+        dt: float,
+        y_measured: ArrayLike | None = None,
+        dy_measured: ArrayLike | None = None,
+    ) -> State:
         """Advance the execution by ``dt`` seconds, applying pending changes first.
+
+        Parameters
+        ----------
+        dt : float
+            Control period of this step [s].
+        y_measured : array_like, shape (n,), optional
+            The robot's measured position at the start of the step (a closed-loop
+            step, docs/plugins.md §2.2).  A variant declaring ``measured_state``
+            uses it (phase stopping, current-state constraints); every other
+            variant ignores it and steps exactly as without it.
+        dy_measured : array_like, shape (n,), optional
+            The measured velocity (only with ``y_measured``).
 
         Returns
         -------
@@ -402,7 +419,8 @@ class Variant(ABC):
         ------
         ValueError
             If ``dt`` is not a finite number > 0, or exceeds :attr:`max_step`
-            (docs/plugins.md §2.1).
+            (docs/plugins.md §2.1); if a measured vector is not finite or not of
+            shape ``(n,)``, or ``dy_measured`` is given without ``y_measured``.
 
         Notes
         -----
@@ -419,11 +437,27 @@ class Variant(ABC):
                 f"this execution (at most {MAX_STEP_DURATIONS:g} commanded durations, "
                 f"T_f = {self._duration:g} s, and the variant's own bound; docs/plugins.md §2.1)"
             )
+        if y_measured is not None or dy_measured is not None:
+            measured = self._measured_input(y_measured, dy_measured)
+            if "measured_state" in self.capabilities:
+                self._measure(*measured)
         changes = self._peek_changes()
         self._state = self._step(dt, changes)
         if changes:
             self._commit_changes(changes)
         return self._state
+
+    def _measured_input(
+        self, y_measured: ArrayLike | None, dy_measured: ArrayLike | None
+    ) -> tuple[FloatArray, FloatArray | None]:
+        """The measured state of a closed-loop step, checked (finite, shape ``(n,)``)."""
+        if y_measured is None:
+            raise ValueError(f"{self.name}: dy_measured given without y_measured")
+        n = self.n_dof
+        y = as_vector(y_measured, "y_measured", n)
+        if dy_measured is None:
+            return y, None
+        return y, as_vector(dy_measured, "dy_measured", n)
 
     def reverse(self, duration: float | None = None) -> State:
         """Start executing the adapted path backwards, from the current state to its start.
@@ -496,6 +530,14 @@ class Variant(ABC):
     @abstractmethod
     def _step(self, dt: float, changes: Changes) -> State:
         """Apply ``changes``, advance by ``dt`` and return the new state."""
+
+    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:  # noqa: B027
+        """Take the measured state before the next :meth:`_step` (``measured_state`` only).
+
+        Called by :meth:`step` with the checked measurement, only on a variant
+        that declares ``measured_state``; ``dy`` is None when no velocity was
+        measured.  Default: nothing (docs/plugins.md §2.2).
+        """
 
     def _reverse(self, duration: float) -> State:  # pragma: no cover - capability-guarded
         raise UnsupportedFeature(self.name, "reverse")

@@ -34,6 +34,11 @@ The checks, in order:
     reached (within :data:`GOAL_TOL` of the motion size, :data:`GOAL_TOL_FIXED`
     for fixed-duration variants), a changed goal reached, via-points met
     within :data:`VIA_TOL` and a reverse motion that returns to the start.
+``closed_loop.*``
+    Closed-loop steps (``step(dt, y_measured, dy_measured)``): a variant that
+    does not declare ``measured_state`` gives identical output with and without
+    the measurements; one that declares it is deterministic under them; bad
+    measurements raise ``ValueError`` (``validation.measured_state``).
 
 A check that fails on an exception it does not expect (a bug in the variant,
 not a contract violation) shows the last frames of its traceback
@@ -57,6 +62,7 @@ from typing import Any, Literal
 from ...watchdog import TimeLimitExceeded, call_with_time_limit
 from ..interface import Variant
 from . import behaviour as check_behaviour
+from . import closed_loop as check_closed_loop
 from . import errors
 from . import interface as check_interface
 from .support import (
@@ -100,7 +106,7 @@ Status = Literal["pass", "fail", "skip"]
 CHECK_TIME_LIMIT = 30.0
 
 #: Every check, in the order :func:`check_variant` runs them.
-_CHECKS = [*check_interface.CHECKS, *check_behaviour.CHECKS]
+_CHECKS = [*check_interface.CHECKS, *check_behaviour.CHECKS, *check_closed_loop.CHECKS]
 
 
 def check_names() -> list[str]:

@@ -20,15 +20,31 @@ Phase ``s = t / tau`` with ``tau = T`` (the commanded duration: temporal
 scaling), explicit Euler with the old values, ``y(0) = y0``, ``y'(0) = 0`` (a step
 longer than the stable Euler step of the spring-damper, :func:`euler_step_bound`,
 is integrated in equal sub-steps within it),
-and a fixed-length rollout that stops at ``T`` (no convergence tail).  A step is
+and a fixed-length rollout that stops at ``T`` (no convergence tail).
+
+Phase stopping (Ijspeert et al. 2013; docs/method.md §2.1): with
+``phase_stopping = a_e > 0`` the variant declares ``measured_state`` and a step
+given the measured position ``y_m`` runs on a clock slowed by
+``1 + a_e ||y_m - y||^2``, the phase and the transformation system alike, so
+the command waits for a robot that is held back.  A step is
 one call of the compiled :func:`dmpbench.variants.compiled.forcing_step.forcing_step`.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..compiled.forcing_step import Z_G, Z_KST, basis_kind, forcing_step, pack_params, pack_state
+from ..compiled.forcing_step import (
+    Z_G,
+    Z_KST,
+    Z_Y,
+    basis_kind,
+    forcing_step,
+    pack_params,
+    pack_state,
+)
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
@@ -55,6 +71,9 @@ class ForcingTermDMP(Variant):
         Spatial scaling ``K_s``.
     formulation : {"classical", "bio"}
         Transformation system (see module docstring).
+    phase_stopping : float
+        Gain ``a_e`` [1/m^2] of phase stopping (docs/method.md §2.1); 0 (default)
+        ignores a measured state, > 0 declares ``measured_state``.
 
     Attributes
     ----------
@@ -80,10 +99,18 @@ class ForcingTermDMP(Variant):
         gating: str | Gating = "linear",
         scaling: str | Scaling = "classical",
         formulation: str = "classical",
+        phase_stopping: float = 0.0,
     ) -> None:
         super().__init__()
         if formulation not in ("classical", "bio"):
             raise ValueError(f"formulation must be 'classical' or 'bio', got {formulation!r}")
+        gain = float(phase_stopping)
+        if not (math.isfinite(gain) and gain >= 0.0):
+            raise ValueError(f"phase_stopping must be a finite gain >= 0, got {phase_stopping!r}")
+        self.phase_stopping = phase_stopping
+        self._gain = gain
+        if gain > 0.0:
+            self.capabilities = type(self).capabilities | {"measured_state"}
         self.K, self.D = spring_damper(stiffness, damping)
         self.n_kernels = int(n_kernels)
         self.stiffness, self.damping = stiffness, damping
@@ -118,7 +145,9 @@ class ForcingTermDMP(Variant):
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         self._tau = duration
         self._h_max = euler_step_bound(self.K, self.D, duration)
-        self._t = 0.0
+        self._t = 0.0  # the phase clock: s = _t / tau
+        self._time: float | None = None  # the execution's time once phase stopping slowed _t
+        self._rate = 1.0  # phase-clock rate of the next step (phase stopping)
         bio = self.formulation == "bio"
         self._p = pack_params(self.K, self.D, duration, self._h_max, bio, self.gate, self.basis)
         self._z = pack_state(y0, self.W_)
@@ -141,14 +170,30 @@ class ForcingTermDMP(Variant):
         self._z[Z_KST : Z_KST + goal.shape[0]] = Ks.T
 
     # ----------------------------------------------------------------- step
+    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:
+        """Phase stopping: the next step's clock runs at ``1 / (1 + a_e ||y_m - y||^2)``."""
+        e2 = float(np.sum((y - self._z[Z_Y]) ** 2))
+        self._rate = 1.0 / (1.0 + self._gain * e2)
+
     def _step(self, dt: float, changes: Changes) -> State:
         if changes.goal is not None:
             self._set_goal(changes.goal)
+        rate, self._rate = self._rate, 1.0
         # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
         out = np.empty(self._out_shape)
-        forcing_step(self._p, self._z, out, self._t, dt)
-        self._t = t = self._t + dt
-        return State(t, t / self._tau, out[0], out[1], out[2])
+        if rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
+            forcing_step(self._p, self._z, out, self._t, dt)
+            self._t = t = self._t + dt
+            return State(t, t / self._tau, out[0], out[1], out[2])
+        if self._time is None:
+            self._time = self._t
+        # Phase stopping (docs/method.md §2.1): the system runs dt * rate on its own clock;
+        # in the execution's time its velocity is rate * dy (and acceleration rate^2 * ddy).
+        forcing_step(self._p, self._z, out, self._t, dt * rate)
+        self._t += dt * rate
+        self._time += dt
+        s = self._t / self._tau
+        return State(self._time, s, out[0], rate * out[1], rate * rate * out[2])
 
 
 class ClassicalDMP(ForcingTermDMP):

@@ -193,6 +193,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.spatial_scaling = make_scaling(scaling)
         self.execution = execution
         self.adapt_to_state = bool(adapt_to_state)
+        if self.adapt_to_state:  # a closed-loop step's measurement feeds the state constraints
+            self.capabilities = type(self).capabilities | {"measured_state"}
         self.warm_start = bool(warm_start)
         self.record_constraints = bool(record_constraints)
         if late_goal not in LATE_GOAL_POLICIES:
@@ -470,6 +472,17 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._require_started()
         n = self.n_dof
         self._measured = (as_vector(y, "measured y", n), as_vector(dy, "measured dy", n))
+
+    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:
+        """A closed-loop step's measurement, as :meth:`set_measured_state` (``adapt_to_state``).
+
+        Without a measured velocity the velocity of the current state stands in
+        (so only the position constraint can change).  The reference execution
+        and a reverse motion have no state constraints: they ignore it.
+        """
+        if self.execution != "online" or self._reversing:
+            return
+        self.set_measured_state(y, self.state.dy if dy is None else dy)
 
     def _check_change_allowed(self, request: str) -> None:
         """Refuse goal and via-point requests while reversing (the weights are frozen)."""

@@ -23,6 +23,7 @@ transformation system evaluated at the new state.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -41,6 +42,12 @@ class MPDMP(Variant):
     ----------
     n_weights_per_dim : int
         Kernels per DoF (the library's default, 10, unless a scenario fixes it).
+    p_gain : float
+        The library's tracking-error gain (``DMP(p_gain=...)``, default 0): its
+        ``DMP.step(last_y, last_yd)`` couples the error between its own state and
+        ``last_y``.  A closed-loop step passes the measured state as ``last_y``
+        and ``last_yd``; with ``p_gain > 0`` the adapter declares ``measured_state``
+        (docs/peers.md §2), with 0 the library ignores ``last_y`` and so does it.
     """
 
     name = "mp_dmp"
@@ -49,10 +56,17 @@ class MPDMP(Variant):
     # The library's open_loop() runs exactly the execution time: no convergence tail.
     stopping = FIXED_DURATION
 
-    def __init__(self, n_weights_per_dim: int = LIBRARY_N_WEIGHTS) -> None:
+    def __init__(self, n_weights_per_dim: int = LIBRARY_N_WEIGHTS, p_gain: float = 0.0) -> None:
         super().__init__()
         self.n_weights_per_dim = int(n_weights_per_dim)
+        gain = float(p_gain)
+        if not (math.isfinite(gain) and gain >= 0.0):
+            raise ValueError(f"p_gain must be a finite gain >= 0, got {p_gain!r}")
+        self.p_gain = p_gain
+        if gain > 0.0:
+            self.capabilities = type(self).capabilities | {"measured_state"}
         self._dmp: Any = None
+        self._last: tuple[FloatArray, FloatArray] | None = None
 
     def _fit(self, demo: Demo) -> None:
         from movement_primitives.dmp import DMP
@@ -62,6 +76,7 @@ class MPDMP(Variant):
             n_dims=demo.n_dof,
             execution_time=float(T[-1]),
             n_weights_per_dim=self.n_weights_per_dim,
+            p_gain=float(self.p_gain),
         )
         dmp.imitate(T, np.array(demo.y, dtype=float))
         self._dmp = dmp
@@ -73,6 +88,7 @@ class MPDMP(Variant):
         dmp.configure(t=0.0, start_y=y0.copy(), goal_y=goal.copy())
         dmp.reset()
         self._y, self._dy = y0.copy(), np.zeros_like(y0)
+        self._last = None
         return State(0.0, 0.0, y0.copy(), self._dy.copy(), self._acceleration(0.0))
 
     def _acceleration(self, t: float) -> FloatArray:
@@ -83,12 +99,17 @@ class MPDMP(Variant):
         acc = dmp.alpha_y * (dmp.beta_y * (dmp.goal_y - self._y) - tau * self._dy) + f
         return np.asarray(acc / tau**2, dtype=float)
 
+    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:
+        """The next ``DMP.step`` gets the measured state as ``last_y, last_yd``."""
+        self._last = (y.copy(), self._dy.copy() if dy is None else dy.copy())
+
     def _step(self, dt: float, changes: Changes) -> State:
         dmp = self._dmp
         if changes.goal is not None:
             dmp.configure(goal_y=changes.goal.copy())
         dmp.dt_ = dt
-        y, dy = dmp.step(self._y, self._dy)
+        last, self._last = self._last, None
+        y, dy = dmp.step(self._y, self._dy) if last is None else dmp.step(*last)
         self._y, self._dy = np.asarray(y, dtype=float), np.asarray(dy, dtype=float)
         t = float(dmp.t)
         return State(t, t / dmp.execution_time_, self._y.copy(), self._dy.copy(),

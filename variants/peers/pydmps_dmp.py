@@ -21,6 +21,7 @@ its time units: ``State.ddy = tau * ddy``.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,11 @@ class PyDMPsDMP(Variant):
     ----------
     n_bfs : int
         Kernels per DoF (25; pydmps requires it).
+    phase_stopping : float
+        Gain ``a_e`` [1/m^2]: a closed-loop step passes pydmps' ``step`` the
+        ``error = a_e ||y_m - y||^2`` that its error coupling divides the canonical
+        system and the dynamics by (docs/peers.md §2); 0 (default) ignores the
+        measured state, > 0 declares ``measured_state``.
     """
 
     name = "pydmps_dmp"
@@ -47,9 +53,17 @@ class PyDMPsDMP(Variant):
     # pydmps' rollout() runs exactly run_time / tau: no convergence tail.
     stopping = FIXED_DURATION
 
-    def __init__(self, n_bfs: int = N_BFS) -> None:
+    def __init__(self, n_bfs: int = N_BFS, phase_stopping: float = 0.0) -> None:
         super().__init__()
         self.n_bfs = int(n_bfs)
+        gain = float(phase_stopping)
+        if not (math.isfinite(gain) and gain >= 0.0):
+            raise ValueError(f"phase_stopping must be a finite gain >= 0, got {phase_stopping!r}")
+        self.phase_stopping = phase_stopping
+        self._gain = gain
+        self._error = 0.0
+        if gain > 0.0:
+            self.capabilities = type(self).capabilities | {"measured_state"}
         self._dmp: Any = None
 
     def _fit(self, demo: Demo) -> None:
@@ -68,6 +82,7 @@ class PyDMPsDMP(Variant):
         dmp.reset_state()
         self._tau = 1.0 / duration
         self._t = 0.0
+        self._error = 0.0
         return State(0.0, 0.0, y0.copy(), np.zeros_like(y0), self._acceleration())
 
     def _acceleration(self) -> FloatArray:
@@ -79,12 +94,17 @@ class PyDMPsDMP(Variant):
         ddy = (dmp.ay * (dmp.by * (dmp.goal - dmp.y) - dmp.dy / tau) + f) * tau
         return np.asarray(tau * ddy, dtype=float)
 
+    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:
+        """pydmps' error coupling of the next step: ``a_e ||y_m - y||^2``."""
+        self._error = self._gain * float(np.sum((y - np.asarray(self._dmp.y, dtype=float)) ** 2))
+
     def _step(self, dt: float, changes: Changes) -> State:
         dmp = self._dmp
         if changes.goal is not None:
             dmp.goal = changes.goal.copy()
         dmp.dt = dmp.cs.dt = dt
-        y, dy, _ = dmp.step(tau=self._tau)
+        error, self._error = self._error, 0.0
+        y, dy, _ = dmp.step(tau=self._tau, error=error) if error else dmp.step(tau=self._tau)
         self._t += dt
         return State(
             self._t,
