@@ -20,6 +20,7 @@ import numpy as np
 from .. import variants
 from ..scenarios.scenario import CellResult, Event, Scenario
 from ..variants import StoppingRule, Trajectory, Variant
+from .plant import PlantRun
 
 #: Samples of the predicted path recorded around events (Fig. 3 uses 40).
 PREDICTED_PATH_SAMPLES = 40
@@ -38,7 +39,10 @@ def run_cell(
     the firing step does not depend on accumulated rounding.  Each
     ``step(dt)`` is timed with :func:`time.perf_counter`.  The loop ends by the
     scenario's stopping rule, or the variant's own ``stopping`` when the
-    scenario sets none; fixed-duration rules step exactly to ``T_f``.
+    scenario sets none; fixed-duration rules step exactly to ``T_f``.  A
+    scenario with a plant (docs/method-scenarios.md §9) steps the variant with
+    the plant's measured position, ``step(dt, y_measured)``, and the executed
+    trajectory is the plant's (:class:`~dmpbench.engine.plant.PlantRun`).
 
     Parameters
     ----------
@@ -148,6 +152,7 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
     predictions: list[dict[str, Any]] = []
     phases: list[dict[str, Any]] = []
     max_steps = math.ceil(max(rule.max_factor, 1.0) * duration / dt) + 10
+    plant = None if scenario.plant is None else PlantRun(scenario.plant, state.y, dt)
     k = 0
     while not rule.done(state, goal, duration):
         if k >= max_steps:
@@ -165,9 +170,16 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
                     goal = np.asarray(e.goal, dtype=float)
             fired.append({"step": k, "t": t_k, "events": [_event_label(e) for e in due]})
         h = min(dt, duration - state.t) if rule.fixed_duration else dt
-        t0 = time.perf_counter()
-        state = variant.step(h)
-        step_times.append(time.perf_counter() - t0)
+        if plant is None:
+            t0 = time.perf_counter()
+            state = variant.step(h)
+            step_times.append(time.perf_counter() - t0)
+        else:
+            y_measured = plant.measured()
+            t0 = time.perf_counter()
+            state = variant.step(h, y_measured)
+            step_times.append(time.perf_counter() - t0)
+            plant.follow(state.y, state.t, h)
         states.append(state)
         k += 1
         if due:
@@ -180,10 +192,10 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
                     {"t": t_k, "phases": {g: np.asarray(p).tolist() for g, p in vpp.items()}}
                 )
         if not (np.all(np.isfinite(state.y)) and np.all(np.isfinite(state.dy))):
-            cell.trajectory = Trajectory.from_states(states)
+            cell.trajectory = _executed(states, plant)
             cell.step_times = np.asarray(step_times)
             raise FloatingPointError(f"non-finite state at t = {state.t:.6g} s")
-    cell.trajectory = Trajectory.from_states(states)
+    cell.trajectory = _executed(states, plant)
     cell.step_times = np.asarray(step_times, dtype=float)
     extra = getattr(variant, "info", None)  # variant statistics, e.g. the MPC's solver failures
     if isinstance(extra, Mapping):
@@ -200,6 +212,11 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
         cell.info["predicted_paths"] = predictions
     if phases:
         cell.info["via_point_phases"] = phases
+
+
+def _executed(states: list[Any], plant: PlantRun | None) -> Trajectory:
+    """The executed trajectory: the variant's states, or the plant's positions."""
+    return Trajectory.from_states(states) if plant is None else plant.trajectory(states)
 
 
 def _event_label(e: Event) -> str:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..scenarios.plant import Plant
 from ..scenarios.scenario import Event, Scenario
 from ..variants import StoppingRule
 
@@ -118,6 +119,12 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
         if kw.get("stopping") is not None:
             kw["stopping"] = StoppingRule(**kw["stopping"])
         kw["requires"] = frozenset(kw.get("requires") or ())
+        if kw.get("plant") is not None:
+            plant = dict(kw["plant"])
+            for key in ("push_times", "push_offset"):
+                if plant.get(key) is not None:
+                    plant[key] = tuple(plant[key])
+            kw["plant"] = Plant(**plant)
         return Scenario(**kw)
     except (KeyError, TypeError) as exc:
         raise ValueError(f"not a stored scenario ({exc}): {dict(data)!r:.200}") from exc

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..registry import Registry
 from ..variants import Demo, StoppingRule, Trajectory
+from .plant import Plant
 
 EventKind = Literal["goal", "via_points", "clear_via_points"]
 
@@ -110,6 +111,11 @@ class Scenario:
     extras : mapping
         Scenario data used by metrics and figures (obstacle/box geometry,
         limits, ...).
+    demo_derivative : str
+        How the demo's derivatives are computed for training.
+    plant : Plant, optional
+        The robot between command and measurement (docs/method-scenarios.md
+        §9); None (default): perfect tracking, executed open loop.
     """
 
     name: str
@@ -126,6 +132,7 @@ class Scenario:
     figure: str = ""
     extras: Mapping[str, Any] = field(default_factory=dict)
     demo_derivative: str = "forward"
+    plant: Plant | None = None
 
     def __post_init__(self) -> None:
         if not self.dt > 0:
@@ -133,6 +140,8 @@ class Scenario:
         if self.duration is not None and not self.duration > 0:
             raise ValueError(f"scenario '{self.name}': duration must be > 0")
         object.__setattr__(self, "events", tuple(sorted(self.events, key=lambda e: e.t)))
+        if self.plant is not None and not isinstance(self.plant, Plant):
+            raise TypeError(f"scenario '{self.name}': plant must be a Plant, got {self.plant!r}")
 
     @property
     def capabilities(self) -> frozenset[str]:

@@ -1,0 +1,69 @@
+"""Simulation of a scenario's :class:`~dmpbench.scenarios.plant.Plant` in the run loop.
+
+The runner steps the variant with the plant's measured position
+(``step(dt, y_measured)``) and the plant follows each new command
+(docs/method-scenarios.md §9): held, it stays where it is; otherwise it tracks
+with its first-order lag (exactly discretised for a command held over the
+step, ``x += (1 - exp(-dt/lag)) (c - x)``) or, for ``lag = 0``, is at the
+command; a push adds its offset at the first sample at or after its time.  The
+executed trajectory is the plant's positions, with velocities and
+accelerations by central differences (one-sided at the ends).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..scenarios.plant import Plant
+from ..variants import FloatArray, State, Trajectory
+
+
+class PlantRun:
+    """One execution of ``plant`` from ``y0`` at control period ``dt``."""
+
+    def __init__(self, plant: Plant, y0: FloatArray, dt: float) -> None:
+        self.plant = plant
+        self.dt = dt
+        self.x = np.array(y0, dtype=float)
+        n = self.x.shape[0]
+        if plant.push_offset is not None and len(plant.push_offset) != n:
+            raise ValueError(f"plant: push_offset has {len(plant.push_offset)} values for {n} DoFs")
+        self._offset = np.zeros(n) if plant.push_offset is None else np.array(plant.push_offset)
+        self._pushes = sorted(plant.push_times)
+        self._rng = np.random.default_rng(plant.seed)
+        self.positions = [self.x.copy()]
+
+    def measured(self) -> FloatArray:
+        """The measured position now: the plant's plus bounded uniform noise."""
+        if self.plant.noise == 0.0:
+            return self.x.copy()
+        return self.x + self._rng.uniform(-self.plant.noise, self.plant.noise, self.x.shape)
+
+    def follow(self, command: FloatArray, t_next: float, h: float) -> FloatArray:
+        """Advance over a step of length ``h`` ending at ``t_next`` towards ``command``."""
+        plant = self.plant
+        if not plant.held(t_next, self.dt):
+            if plant.lag > 0.0:
+                self.x = self.x + (1.0 - math.exp(-h / plant.lag)) * (command - self.x)
+            else:
+                self.x = np.array(command, dtype=float)
+        tol = 1e-9 * self.dt
+        while self._pushes and self._pushes[0] <= t_next + tol:
+            self._pushes.pop(0)
+            self.x = self.x + self._offset
+        self.positions.append(self.x.copy())
+        return self.x
+
+    def trajectory(self, states: list[State]) -> Trajectory:
+        """The executed trajectory: the plant's positions at the states' times and phases."""
+        t = np.array([st.t for st in states], dtype=float)
+        y = np.array(self.positions, dtype=float)
+        if y.shape[0] < 2:
+            zeros = np.zeros_like(y)
+            return Trajectory(t=t, s=np.array([st.s for st in states]), y=y, dy=zeros, ddy=zeros)
+        dy = np.gradient(y, t, axis=0)
+        ddy = np.gradient(dy, t, axis=0)
+        s = np.array([st.s for st in states], dtype=float)
+        return Trajectory(t=t, s=s, y=y, dy=dy, ddy=ddy)
