@@ -14,6 +14,7 @@ if __name__ != "dmpbench.metrics":  # pragma: no cover - only a wrong import pat
 
 from . import builtin
 from . import kinematic_limits as kinematic_limits  # Fig. 6 limit metrics (M14)
+from . import perturbation as perturbation  # recovery through a perturbed plant
 from . import pose as pose  # orientation metrics
 from .registry import MissingValue, NotApplicable, NotReached, available, evaluate, get, metric
 

@@ -13,4 +13,5 @@ if __name__ != "dmpbench.scenarios":  # pragma: no cover - only a wrong import p
 from . import kinematic_limits as kinematic_limits  # Fig. 6 kinematic limits
 from . import lasa as lasa  # the LASA demo source and the lazily provided "lasa" suite
 from . import paper as paper  # registers the paper scenarios and the "paper" suite
+from . import perturbation as perturbation  # the plant-perturbed demos, "perturbation" suite
 from . import pose as pose  # pose packing scenarios and the "pose" suite

@@ -89,6 +89,22 @@ class Reproduction:
         return Path(build(run_dir, out_dir))
 
 
+def _general_metrics() -> list[str]:
+    """Every metric but the perturbation ones (they need a scenario with a plant)."""
+    from ...metrics.perturbation import PREFIX
+    from ...metrics.registry import available
+
+    return [m for m in available() if not m.startswith(PREFIX)]
+
+
+def _perturbation_metrics() -> list[str]:
+    """The perturbation metrics (docs/method-metrics.md §6)."""
+    from ...metrics.perturbation import PREFIX
+    from ...metrics.registry import available
+
+    return [m for m in available() if m.startswith(PREFIX)]
+
+
 def _lasa_metrics() -> list[str]:
     from ...scenarios.lasa import grid_config
 
@@ -96,20 +112,22 @@ def _lasa_metrics() -> list[str]:
 
 
 #: The suites ``reproduce`` knows.  ``paper``: every position variant, every
-#: metric; ``lasa``: the variants that apply, the metrics of ``lasa.toml``.
+#: metric but the perturbation ones; ``lasa``: the variants that apply, the
+#: metrics of ``lasa.toml``; ``perturbation``: the variants that apply, the
+#: perturbation metrics (docs/method-metrics.md §6).
 REPRODUCTIONS: dict[str, Reproduction] = {
     "paper": Reproduction(
         "paper",
         "paper",
         lambda _names: paper_variants(),
-        lambda: None,
+        _general_metrics,
         "dmpbench.reports.report:build_report",
     ),
     "pose": Reproduction(
         "pose",
         "pose",
         pose_variants,
-        lambda: None,
+        _general_metrics,
         "dmpbench.reports.report:build_report",
     ),
     "lasa": Reproduction(
@@ -118,6 +136,13 @@ REPRODUCTIONS: dict[str, Reproduction] = {
         suite_variants,
         _lasa_metrics,
         "dmpbench.reports.lasa_report:build_lasa_report",
+    ),
+    "perturbation": Reproduction(
+        "perturbation",
+        "perturbation",
+        suite_variants,
+        _perturbation_metrics,
+        "dmpbench.reports.perturbation_report:build_perturbation_report",
     ),
 }
 

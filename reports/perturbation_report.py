@@ -1,0 +1,93 @@
+"""The report of the ``perturbation`` suite (docs/method-scenarios.md §9, method-metrics.md §6).
+
+One table per perturbation kind: a row per variant and configuration (``open``:
+defaults; ``closed``: the closed-loop settings), a column per perturbation
+metric, each value the mean over the suite's demos and goal settings (fixed
+and moving); ``results.csv`` holds every cell's numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pandas as pd
+
+from ..engine.results import open_run
+from ..engine.store import META_FILE, RESULTS_FILE
+from ..metrics.perturbation import PREFIX
+from ..metrics.registry import get
+from ..scenarios import scenario as sc
+from .tables import to_markdown
+
+#: The perturbation kinds, in report order, with one line each.
+KINDS = {
+    "hold": "held 0.5 s from mid-motion (perfect tracking)",
+    "push": "pushed across the motion by 10 % of the amplitude at 0.3 and 0.7 T_f",
+    "lag": "first-order tracking with a 50 ms time constant",
+    "noise": "measurement noise bounded by 1 mm",
+}
+
+
+def summary(df: pd.DataFrame, kind: str) -> pd.DataFrame:
+    """Mean of each perturbation metric per ``variant (configuration)`` for ``kind``.
+
+    ``df`` is a results table (``scenario, variant, metric, value``) of the suite.
+    """
+    extras = {name: sc.get(name).extras for name in df["scenario"].unique()}
+    rows = df[df["scenario"].map(lambda n: extras[n].get("perturbation") == kind)]
+    rows = rows[rows["metric"].str.startswith(PREFIX)].copy()
+    rows["row"] = [
+        f"{v} ({extras[s]['configuration']})"
+        for s, v in zip(rows["scenario"], rows["variant"], strict=True)
+    ]
+    table = rows.pivot_table(index="row", columns="metric", values="value", aggfunc="mean")
+    table.columns = [c.removeprefix(PREFIX) for c in table.columns]
+    return table
+
+
+def build_perturbation_report(run_dir: str | Path, out_dir: str | Path) -> Path:
+    """Write the perturbation report of ``run_dir`` into ``out_dir``; return ``index.md``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``run_dir`` lacks ``results.csv`` or ``meta.json``.
+    """
+    run = open_run(run_dir)
+    df = run.results()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if Path(run_dir).resolve() != out.resolve():
+        shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
+        meta = {k: v for k, v in run.meta.items() if k not in ("cells", "runs")}
+        (out / META_FILE).write_text(json.dumps(meta, indent=1))
+    metrics = sorted(m for m in df["metric"].unique() if m.startswith(PREFIX))
+    lines = [
+        "# Perturbations: recovering when the robot is not where the primitive thinks",
+        "",
+        "The paper demos `vp` and `comp_scalings` through a perturbed plant, each with the "
+        "goal fixed and moved at 0.25 T_f (docs/method-scenarios.md §9). `open`: every "
+        "variant with its defaults; `closed`: `dmp` and `pydmps_dmp` with phase stopping "
+        "(a_e = 1e5 1/m^2), `dmp_pp` with its current-state constraints (the other variants "
+        "ignore the measurement). Each value is the mean over the two demos and the two goal "
+        "settings; `results.csv` has every cell.",
+        "",
+        "| metric | unit | better | what |",
+        "|---|---|---|---|",
+    ]
+    for m in metrics:
+        spec = get(m)
+        lines.append(
+            f"| {m.removeprefix(PREFIX)} | {spec.units} | {spec.better} | {spec.description} |"
+        )
+    for kind, text in KINDS.items():
+        table = summary(df, kind)
+        if table.empty:
+            continue
+        table.index.name = "variant (configuration)"
+        lines += ["", f"## {kind}: {text}", "", to_markdown(table)]
+    index = out / "index.md"
+    index.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return index

@@ -1,0 +1,83 @@
+"""The perturbation suite: phase stopping and DMP++'s state constraints recover; metrics apply."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from dmpbench.engine.cell import run_cell
+from dmpbench.metrics import perturbation as pm
+from dmpbench.metrics.registry import NotApplicable
+from dmpbench.reports.cli.reproduce import REPRODUCTIONS
+from dmpbench.scenarios import perturbation
+from dmpbench.scenarios import scenario as sc
+
+
+def _cell(name: str, variant: str):
+    cell = run_cell(sc.get(name), variant)
+    assert cell.status == "ok", cell.note
+    return cell
+
+
+def test_the_suite_crosses_demos_plants_goals_and_configurations():
+    names = sc.suite("perturbation")
+    assert len(names) == len(perturbation.DEMOS) * 4 * 2 * 2
+    assert all(sc.get(n).plant is not None for n in names)
+    assert not set(names) & set(sc.suite("paper"))
+    assert all(sc.get(n).plant is None for n in sc.suite("paper"))
+
+
+def test_phase_stopping_halves_at_least_the_acceleration_burst_after_a_hold():
+    ratios = {
+        config: pm.peak_acceleration_ratio(_cell(f"perturbation_hold_vp_{config}", "dmp"))
+        for config in ("open", "closed")
+    }
+    # measured: 1880 open, 161 with phase stopping (perfect tracking releases in one sample)
+    assert ratios["closed"] <= 0.5 * ratios["open"], ratios
+
+
+@pytest.mark.parametrize("demo", perturbation.DEMOS)
+@pytest.mark.parametrize("moving", ["", "_moving"])
+def test_dmp_pp_with_state_constraints_reaches_the_goal_within_1_mm_after_a_push(demo, moving):
+    cell = _cell(f"perturbation_push_{demo}{moving}_closed", "dmp_pp")
+    assert pm.goal_error(cell) < 1e-3
+    assert pm.path_deviation(cell) > 0.05  # it did follow the pushed robot
+
+
+def test_a_variant_that_ignores_the_noise_runs_its_unperturbed_path():
+    cell = _cell("perturbation_noise_vp_open", "dmp")
+    assert pm.path_deviation(cell) == 0.0
+    assert pm.settling_time(cell) == 0.0
+    assert pm.peak_acceleration_ratio(cell) == pytest.approx(1.0, rel=1e-2)  # differences
+    assert pm.overshoot(cell) == 0.0
+
+
+def test_the_lag_delays_the_executed_motion_by_about_its_time_constant():
+    cell = _cell("perturbation_lag_vp_open", "vmp")
+    ref = pm.unperturbed(cell)
+    run = cell.trajectory
+    # the robot lags the command: its largest offset is about peak speed times 50 ms
+    lag_offset = float(np.linalg.norm(run.y - ref.y, axis=1).max())
+    peak_speed = float(np.linalg.norm(ref.dy, axis=1).max())
+    assert lag_offset == pytest.approx(peak_speed * perturbation.LAG, rel=0.2)
+
+
+def test_the_metrics_do_not_apply_without_a_plant():
+    cell = _cell("dynamic_via_points", "vmp")
+    for fn in (pm.goal_error, pm.settling_time, pm.peak_acceleration_ratio, pm.path_deviation):
+        with pytest.raises(NotApplicable, match="no plant"):
+            fn(cell)
+
+
+def test_only_the_perturbation_suite_computes_the_perturbation_metrics():
+    assert all(m.startswith(pm.PREFIX) for m in REPRODUCTIONS["perturbation"].metrics())
+    for suite in ("paper", "pose"):
+        assert not any(m.startswith(pm.PREFIX) for m in REPRODUCTIONS[suite].metrics())
+
+
+def test_the_across_direction_is_a_unit_vector_orthogonal_to_the_motion():
+    for d in ([1.0, 0.0], [0.78, 0.06], [0.6, 0.6, 0.4]):
+        v = perturbation.across(np.array(d))
+        assert math.isclose(float(np.linalg.norm(v)), 1.0)
+        assert abs(float(v @ np.array(d))) < 1e-12
