@@ -120,3 +120,21 @@ def test_the_closed_loop_checks_pass_for_both_kinds(name, params):
     assert report["closed_loop.used"].status == ("pass" if uses else "skip")
     assert report["closed_loop.ignored"].status == ("skip" if uses else "pass")
     assert report["validation.measured_state"].status == "pass"
+
+
+@pytest.mark.parametrize(
+    ("name", "params", "module"),
+    [
+        ("pydmps_dmp", {"phase_stopping": 1e5}, "pydmps"),
+        ("mp_dmp", {"p_gain": 1.0}, "movement_primitives"),
+        ("pydmps_dmp", {}, "pydmps"),
+        ("mp_dmp", {}, "movement_primitives"),
+    ],
+)
+def test_the_peer_adapters_pass_the_closed_loop_checks(name, params, module):
+    pytest.importorskip(module)
+    report = check_variant(name, params)
+    assert report.passed, report.format()
+    uses = bool(params)
+    assert variants.create(name, **params).supports("measured_state") is uses
+    assert report["closed_loop.used" if uses else "closed_loop.ignored"].status == "pass"

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from dmpbench.engine.cell import run_cell
 from dmpbench.metrics import perturbation as pm
-from dmpbench.metrics.registry import NotApplicable
+from dmpbench.metrics.registry import NotApplicable, evaluate
 from dmpbench.reports.cli.reproduce import REPRODUCTIONS
 from dmpbench.scenarios import perturbation
 from dmpbench.scenarios import scenario as sc
@@ -33,7 +35,7 @@ def test_phase_stopping_halves_at_least_the_acceleration_burst_after_a_hold():
         config: pm.peak_acceleration_ratio(_cell(f"perturbation_hold_vp_{config}", "dmp"))
         for config in ("open", "closed")
     }
-    # measured: 1880 open, 161 with phase stopping (perfect tracking releases in one sample)
+    # measured on vp: 3168 open, 326 with phase stopping (the release is one sample's jump)
     assert ratios["closed"] <= 0.5 * ratios["open"], ratios
 
 
@@ -81,3 +83,24 @@ def test_the_across_direction_is_a_unit_vector_orthogonal_to_the_motion():
         v = perturbation.across(np.array(d))
         assert math.isclose(float(np.linalg.norm(v)), 1.0)
         assert abs(float(v @ np.array(d))) < 1e-12
+
+
+COMMITTED = Path(__file__).resolve().parents[1] / "results" / "perturbation"
+
+
+def test_the_committed_perturbation_report_matches_fresh_cells():
+    """results/perturbation is regenerated (`dmpbench reproduce --suite perturbation`)."""
+    committed = pd.read_csv(COMMITTED / "results.csv")
+    variants = REPRODUCTIONS["perturbation"].variants(sc.suite("perturbation"))
+    cells = set(zip(committed.scenario, committed.variant, strict=True))
+    assert cells == {(s, v) for s in sc.suite("perturbation") for v in variants}
+    assert "## hold" in (COMMITTED / "index.md").read_text()
+    names = REPRODUCTIONS["perturbation"].metrics()
+    for scenario, variant in [
+        ("perturbation_hold_vp_closed", "dmp"),
+        ("perturbation_push_vp_closed", "dmp_pp"),
+    ]:
+        fresh = dict((m, v) for m, v, _ in evaluate(_cell(scenario, variant), names))
+        rows = committed[(committed.scenario == scenario) & (committed.variant == variant)]
+        for metric, value in zip(rows.metric, rows.value, strict=True):
+            assert fresh[metric] == pytest.approx(value, rel=1e-6, abs=1e-12), metric
