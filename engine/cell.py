@@ -41,7 +41,7 @@ def run_cell(
     scenario's stopping rule, or the variant's own ``stopping`` when the
     scenario sets none; fixed-duration rules step exactly to ``T_f``.  A
     scenario with a plant (docs/method-scenarios.md §9) steps the variant with
-    the plant's measured position, ``step(dt, y_measured)``, and the executed
+    the plant's measured state, ``step(dt, y_measured, dy_measured)``, and the executed
     trajectory is the plant's (:class:`~dmpbench.engine.plant.PlantRun`).
 
     Parameters
@@ -175,9 +175,9 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
             state = variant.step(h)
             step_times.append(time.perf_counter() - t0)
         else:
-            y_measured = plant.measured()
+            y_measured, dy_measured = plant.measured(), plant.measured_velocity()
             t0 = time.perf_counter()
-            state = variant.step(h, y_measured)
+            state = variant.step(h, y_measured, dy_measured)
             step_times.append(time.perf_counter() - t0)
             plant.follow(state.y, state.t, h)
         states.append(state)

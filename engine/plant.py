@@ -1,7 +1,7 @@
 """Simulation of a scenario's :class:`~dmpbench.scenarios.plant.Plant` in the run loop.
 
-The runner steps the variant with the plant's measured position
-(``step(dt, y_measured)``) and the plant follows each new command
+The runner steps the variant with the plant's measured position and velocity
+(``step(dt, y_measured, dy_measured)``) and the plant follows each new command
 (docs/method-scenarios.md §9): held, it stays where it is; otherwise it tracks
 with its first-order lag (exactly discretised for a command held over the
 step, ``x += (1 - exp(-dt/lag)) (c - x)``) or, for ``lag = 0``, is at the
@@ -34,12 +34,23 @@ class PlantRun:
         self._pushes = sorted(plant.push_times)
         self._rng = np.random.default_rng(plant.seed)
         self.positions = [self.x.copy()]
+        self._last_h = dt
 
     def measured(self) -> FloatArray:
         """The measured position now: the plant's plus bounded uniform noise."""
         if self.plant.noise == 0.0:
             return self.x.copy()
         return self.x + self._rng.uniform(-self.plant.noise, self.plant.noise, self.x.shape)
+
+    def measured_velocity(self) -> FloatArray:
+        """The measured velocity now: the backward difference of the robot's last two positions.
+
+        Zero before the first step (the robot starts at rest).  Not noisy: the
+        noise is on the measured position only.
+        """
+        if len(self.positions) < 2:
+            return np.zeros_like(self.x)
+        return (self.positions[-1] - self.positions[-2]) / self._last_h
 
     def follow(self, command: FloatArray, t_next: float, h: float) -> FloatArray:
         """Advance over a step of length ``h`` ending at ``t_next`` towards ``command``."""
@@ -54,6 +65,7 @@ class PlantRun:
             self._pushes.pop(0)
             self.x = self.x + self._offset
         self.positions.append(self.x.copy())
+        self._last_h = h
         return self.x
 
     def trajectory(self, states: list[State]) -> Trajectory:

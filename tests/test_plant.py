@@ -99,3 +99,12 @@ def test_a_scenario_with_a_plant_survives_the_run_directory_round_trip():
     sc = _scenario(Plant(lag=0.05, push_times=(0.5, 1.0), push_offset=(0.1,), noise=1e-3))
     assert scenario_from_dict(scenario_to_dict(sc)) == sc
     assert scenario_from_dict(scenario_to_dict(_scenario(None))).plant is None
+
+
+def test_the_measured_velocity_is_the_robots_backward_difference():
+    run = PlantRun(Plant(hold_start=0.02, hold_duration=0.02, noise=1e-3), np.zeros(1), DT)
+    assert np.array_equal(run.measured_velocity(), np.zeros(1))  # at rest before the first step
+    run.follow(np.array([0.1]), DT, DT)
+    assert run.measured_velocity()[0] == pytest.approx(0.1 / DT)  # not noisy
+    run.follow(np.array([0.2]), 2 * DT, DT)  # held
+    assert run.measured_velocity()[0] == 0.0
