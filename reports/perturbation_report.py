@@ -8,18 +8,18 @@ and moving); ``results.csv`` holds every cell's numbers.
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
 import pandas as pd
 
 from ..engine.results import open_run
-from ..engine.store import META_FILE, RESULTS_FILE
+from ..engine.store import META_FILE, RESULTS_FILE, write_json
 from ..metrics.perturbation import PREFIX
 from ..metrics.registry import get
 from ..scenarios import scenario as sc
 from .tables import to_markdown
+from .volatile import split_meta
 
 #: The perturbation kinds, in report order, with one line each.
 KINDS = {
@@ -61,8 +61,8 @@ def build_perturbation_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     if Path(run_dir).resolve() != out.resolve():
         shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
-        meta = {k: v for k, v in run.meta.items() if k not in ("cells", "runs")}
-        (out / META_FILE).write_text(json.dumps(meta, indent=1))
+        stable, _ = split_meta(run.meta)  # when, where and how long it ran: not committed
+        write_json(out / META_FILE, stable)
     metrics = sorted(m for m in df["metric"].unique() if m.startswith(PREFIX))
     lines = [
         "# Perturbations: recovering when the robot is not where the primitive thinks",
