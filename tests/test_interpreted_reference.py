@@ -38,7 +38,12 @@ from dmpbench.scenarios.scenario import get
 scenario, name, factor = sys.argv[1], sys.argv[2], float(sys.argv[3])
 sc = get(scenario)
 cell = run_cell(dataclasses.replace(sc, dt=sc.dt * factor), name)
-values = {m: v for m, v, _ in evaluate(cell)}
+def number(value):
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return str(value)
+values = {m: number(v) for m, v, _ in evaluate(cell)}
 print(json.dumps({"status": cell.status, "note": cell.note, "values": values}))
 """
 
@@ -47,7 +52,15 @@ def _values(scenario: str, name: str) -> tuple[str, dict[str, float]]:
     sc = get(scenario)
     sc = dataclasses.replace(sc, dt=sc.dt * LONGER_PERIOD.get(scenario, 1))
     cell = run_cell(sc, name)
-    return cell.status, {m: float(v) for m, v, _ in evaluate(cell)}
+    return cell.status, {m: _number(v) for m, v, _ in evaluate(cell)}
+
+
+def _number(value: object) -> float | str:
+    """A metric's value, or the name of its state (``n/a``, ``not reached``, ...) if it has none."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return str(value)
 
 
 def _interpreted(scenario: str, name: str) -> dict[str, object]:
@@ -64,7 +77,9 @@ def _interpreted(scenario: str, name: str) -> dict[str, object]:
     return dict(json.loads(done.stdout.splitlines()[-1]))
 
 
-def _same(a: float, b: float) -> bool:
+def _same(a: float | str, b: float | str) -> bool:
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     return a == b or abs(a - b) <= 1e-12 * max(abs(a), abs(b))
@@ -76,7 +91,7 @@ def test_interpreted_cell_gives_the_compiled_numbers(scenario: str, name: str) -
     assert status == "ok"
     result = _interpreted(scenario, name)
     assert result["status"] == "ok", result["note"]
-    interpreted = {m: float(v) for m, v in dict(result["values"]).items()}  # type: ignore[arg-type]
+    interpreted = dict(result["values"])  # type: ignore[call-overload]
     assert interpreted.keys() == compiled.keys()
     values = [m for m in compiled if not is_timing_metric(m)]
     assert len(values) > 20  # the cell computed its metrics
