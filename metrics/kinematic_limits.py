@@ -2,9 +2,11 @@
 
 Limits come from ``scenario.extras["limits"]`` (``{"position": (lo, hi),
 "velocity": ..., "acceleration": ..., "slack": (σp, σv, σa)}``), hard limits
-being the soft ones widened by the slack bounds.  Positions, velocities and
-accelerations are the trajectory's ``y``, ``dy``, ``ddy`` (de-duplicated time
-stamps); the per-sample excess is the largest over the DoFs.  Every metric is
+being the soft ones widened by the slack bounds.  Velocities and accelerations
+are those of the executed positions ``y`` (central differences on de-duplicated
+time stamps, docs/method-metrics.md §1.8); the sub-rows ``commanded.*`` repeat
+each metric on the reported ``dy``, ``ddy`` (the MPC's state, what Fig. 6
+plots).  The per-sample excess is the largest over the DoFs.  Every metric is
 reported per order (``pos``, ``vel``, ``acc``) plus an overall entry; cells
 of scenarios without limits are :class:`~metrics.registry.NotApplicable`.
 
@@ -15,18 +17,23 @@ per control cycle) are read from ``cell.info`` as recorded by the limits MPC
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from ..scenarios.scenario import CellResult
 from ..variants.kinematic_limits.variants import ORDERS, KinematicLimits
+from .kinematics import executed_derivatives
 from .registry import NotApplicable, metric
 
 _SHORT = {"position": "pos", "velocity": "vel", "acceleration": "acc"}
 
 
-def _signals(cell: CellResult) -> tuple[np.ndarray, list[np.ndarray], KinematicLimits]:
+def _signals(
+    cell: CellResult, commanded: bool = False
+) -> tuple[np.ndarray, list[np.ndarray], KinematicLimits]:
+    """Times, ``[y, v, a]`` and the limits; ``commanded``: the reported ``dy``, ``ddy``."""
     spec = cell.scenario.extras.get("limits")
     if spec is None:
         raise NotApplicable("the scenario defines no kinematic limits (extras['limits'])")
@@ -34,7 +41,20 @@ def _signals(cell: CellResult) -> tuple[np.ndarray, list[np.ndarray], KinematicL
     assert tr is not None
     keep = np.concatenate([[True], np.diff(tr.t) > 0])
     lim = KinematicLimits.from_spec(spec, tr.y.shape[1])
-    return tr.t[keep], [tr.y[keep], tr.dy[keep], tr.ddy[keep]], lim
+    t, y = tr.t[keep], tr.y[keep]
+    if commanded:
+        return t, [y, tr.dy[keep], tr.ddy[keep]], lim
+    if t.size < 2:
+        raise NotApplicable("trajectory has fewer than 2 distinct samples")
+    v, a = executed_derivatives(t, y)
+    return t, [y, v, a], lim
+
+
+def _both(fn: Callable[[CellResult, bool], dict[str, float]], cell: CellResult) -> dict[str, float]:
+    """``fn`` on the executed signals, then on the reported ones as ``commanded.<row>``."""
+    out = fn(cell, False)
+    out.update({f"commanded.{k}": v for k, v in fn(cell, True).items()})
+    return out
 
 
 def _excess(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -42,8 +62,8 @@ def _excess(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.max(np.maximum(0.0, np.maximum(x - hi, lo - x)), axis=1)
 
 
-def _violation(cell: CellResult, hard: bool) -> dict[str, float]:
-    _, xs, lim = _signals(cell)
+def _violation(cell: CellResult, hard: bool, commanded: bool) -> dict[str, float]:
+    _, xs, lim = _signals(cell, commanded)
     lo = lim.hard_lower if hard else lim.lower
     hi = lim.hard_upper if hard else lim.upper
     out = {
@@ -56,32 +76,39 @@ def _violation(cell: CellResult, hard: bool) -> dict[str, float]:
 
 @metric(
     "limit_violation_soft",
-    "M14: largest excess over the soft limits, per order (pos/vel/acc) and overall (max)",
+    "M14: largest excess over the soft limits, per order (pos/vel/acc) and overall (max); "
+    "commanded.*: on the reported dy, ddy",
     "m, m/s, m/s²",
 )
 def limit_violation_soft(cell: CellResult) -> dict[str, float]:
     """``V_o^soft = max_t max(0, x_o - ub_o, lb_o - x_o)``."""
-    return _violation(cell, hard=False)
+    return _both(lambda c, cmd: _violation(c, hard=False, commanded=cmd), cell)
 
 
 @metric(
     "limit_violation_hard",
-    "M14: largest excess over the hard limits (soft ± slack bound); 0 for a feasible MPC run",
+    "M14: largest excess over the hard limits (soft ± slack bound); commanded.*: on the "
+    "reported dy, ddy (0 for a feasible MPC run)",
     "m, m/s, m/s²",
 )
 def limit_violation_hard(cell: CellResult) -> dict[str, float]:
     """``V_o^hard``: as the soft violation with the hard limits."""
-    return _violation(cell, hard=True)
+    return _both(lambda c, cmd: _violation(c, hard=True, commanded=cmd), cell)
 
 
 @metric(
     "time_outside_soft_limits",
-    "M14: fraction of the run outside the soft limits, per order and for any order",
+    "M14: fraction of the run outside the soft limits, per order and for any order; "
+    "commanded.*: on the reported dy, ddy",
     "1",
 )
 def time_outside_soft_limits(cell: CellResult) -> dict[str, float]:
     """``F_o = (1/t_end) ∫ 1[x_o ∉ [lb_o, ub_o]] dt`` (left Riemann sum on the samples)."""
-    t, xs, lim = _signals(cell)
+    return _both(_time_outside, cell)
+
+
+def _time_outside(cell: CellResult, commanded: bool) -> dict[str, float]:
+    t, xs, lim = _signals(cell, commanded)
     dt = np.diff(t)
     span = float(t[-1] - t[0])
     if span <= 0:
@@ -94,12 +121,17 @@ def time_outside_soft_limits(cell: CellResult) -> dict[str, float]:
 
 @metric(
     "limit_violation_integrated",
-    "M14: time integral of the excess over the soft limits, per order (pos/vel/acc) and max",
+    "M14: time integral of the excess over the soft limits, per order (pos/vel/acc) and max; "
+    "commanded.*: on the reported dy, ddy",
     "m·s, m, m/s",
 )
 def limit_violation_integrated(cell: CellResult) -> dict[str, float]:
     """``I_o = ∫ max(0, x_o - ub_o, lb_o - x_o) dt`` (trapezoidal rule on the samples)."""
-    t, xs, lim = _signals(cell)
+    return _both(_integrated, cell)
+
+
+def _integrated(cell: CellResult, commanded: bool) -> dict[str, float]:
+    t, xs, lim = _signals(cell, commanded)
     out = {
         _SHORT[o]: float(np.trapezoid(_excess(x, lim.lower[i], lim.upper[i]), t))
         for i, (o, x) in enumerate(zip(ORDERS, xs, strict=True))

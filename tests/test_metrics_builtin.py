@@ -192,8 +192,9 @@ def test_goal_error_and_overrun() -> None:
     traj = Trajectory(t, t / T_f, y, dy, np.zeros_like(y))
     v = values(cell_for(traj, T_f, goal=[1.0, 2.0]), ["goal_error"])
     assert v["goal_error.position"] == pytest.approx(0.0, abs=1e-12)
-    assert v["goal_error.velocity"] == 0.0
-    assert v["goal_error.overrun"] == pytest.approx(late, abs=dt)
+    assert v["goal_error.velocity"] == pytest.approx(0.0, abs=1e-9)  # the positions' velocity
+    # the positions' central difference settles one sample after the kink
+    assert v["goal_error.overrun"] == pytest.approx(late, abs=1.5 * dt)
     assert v["goal_error.reached"] == 1.0
     v = values(cell_for(traj, T_f, goal=[1.0, 2.1]), ["goal_error"])
     assert v["goal_error.position"] == pytest.approx(0.1)
@@ -255,16 +256,35 @@ def test_via_point_error_without_via_points_is_not_applicable() -> None:
     assert name == "via_point_error" and math.isnan(value) and "no via-point" in note
 
 
+def integrated(t: np.ndarray, ddy: np.ndarray) -> Trajectory:
+    """Positions from accelerations by semi-implicit Euler at the samples' step."""
+    dt = t[1] - t[0]
+    dy = np.vstack([np.zeros((1, ddy.shape[1])), np.cumsum(ddy[:-1] * dt, axis=0)])
+    y = np.vstack([np.zeros((1, ddy.shape[1])), np.cumsum(dy[1:] * dt, axis=0)])
+    return Trajectory(t, t / t[-1], y, dy, ddy)
+
+
 def test_acceleration_jump_at_a_goal_event() -> None:
     dt, T_f = 0.01, 2.0
     t = np.arange(0.0, T_f + dt / 2, dt)
     ddy = (0.1 * t + (t > 1.0 + 1e-9))[:, None]  # the step lands one sample after t_e
-    traj = Trajectory(t, t / T_f, np.zeros_like(ddy), np.zeros_like(ddy), ddy)
+    traj = integrated(t, ddy)  # the positions' second difference is ddy itself
     ev = (Event(1.0, "goal", goal=(0.0,), strict=True),)
     v = values(cell_for(traj, T_f, goal=[0.0], events=ev, dt=dt), ["acceleration_jump"])
     assert v["acceleration_jump.at_1s"] == pytest.approx(1.0 + 0.1 * dt)
     assert v["acceleration_jump.typical"] == pytest.approx(0.1 * dt)
     assert v["acceleration_jump.ratio"] == pytest.approx((1.0 + 0.1 * dt) / (0.1 * dt))
+
+
+def test_acceleration_jump_sees_the_positions_not_the_report() -> None:
+    """The same positions with a smooth reported acceleration: the step is still seen."""
+    dt, T_f = 0.01, 2.0
+    t = np.arange(0.0, T_f + dt / 2, dt)
+    traj = integrated(t, (0.1 * t + (t > 1.0 + 1e-9))[:, None])
+    smooth = Trajectory(t, traj.s, traj.y, traj.dy, 0.1 * t[:, None])
+    ev = (Event(1.0, "goal", goal=(0.0,), strict=True),)
+    v = values(cell_for(smooth, T_f, goal=[0.0], events=ev, dt=dt), ["acceleration_jump"])
+    assert v["acceleration_jump.at_1s"] == pytest.approx(1.0 + 0.1 * dt)
 
 
 def test_event_metrics_ignore_setup_events_at_the_start() -> None:
@@ -282,7 +302,8 @@ def test_jerk_metric_of_a_sine_period() -> None:
         return f, A * w * np.cos(w * u)[:, None], -A * w**2 * np.sin(w * u)[:, None]
 
     v = values(cell_for(timed(sine, T_f, dt=1e-4), T_f, demo=make_demo()), ["jerk"])
-    assert v["jerk.integrated"] == pytest.approx(np.pi * A**2 * w**5, rel=1e-4)
+    # the third difference of positions; its end samples are one-sided (5e-4 of the total)
+    assert v["jerk.integrated"] == pytest.approx(np.pi * A**2 * w**5, rel=1e-3)
     assert v["jerk.ldlj"] == pytest.approx(-math.log(8 * np.pi**4), abs=1e-3)
     assert v["jerk.peak"] == pytest.approx(A * w**3, rel=1e-4)
 

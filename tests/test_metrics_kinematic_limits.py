@@ -59,8 +59,13 @@ _A = math.asin(0.75)  # 4 sin(π t) = 3 at π t = a, π - a (and the mirrored lo
 I_ACC = 2.0 * ((8.0 / math.pi) * math.cos(_A) - 3.0 * (math.pi - 2.0 * _A) / math.pi)
 
 
+def _commanded(rows: dict[str, float]) -> dict[str, float]:
+    """The ``commanded.*`` rows (on the reported dy, ddy) without their prefix."""
+    return {k.removeprefix("commanded."): v for k, v in rows.items() if k.startswith("commanded.")}
+
+
 def test_integrated_violation_matches_the_hand_computed_integrals():
-    v = get("limit_violation_integrated").fn(_cell(_trajectory(GRID)))
+    v = _commanded(get("limit_violation_integrated").fn(_cell(_trajectory(GRID))))
     assert v["pos"] == pytest.approx(I_POS, rel=1e-9)  # piecewise linear, kinks on samples
     assert v["vel"] == pytest.approx(I_VEL, rel=1e-9)
     assert v["acc"] == pytest.approx(I_ACC, rel=1e-4)  # trapezoid on a smooth lobe
@@ -69,12 +74,12 @@ def test_integrated_violation_matches_the_hand_computed_integrals():
 
 def test_max_violations_and_time_fraction_on_the_same_case():
     cell = _cell(_trajectory(GRID))
-    soft = get("limit_violation_soft").fn(cell)
-    hard = get("limit_violation_hard").fn(cell)
+    soft = _commanded(get("limit_violation_soft").fn(cell))
+    hard = _commanded(get("limit_violation_hard").fn(cell))
     assert soft["pos"] == pytest.approx(0.2) and hard["pos"] == pytest.approx(0.1)
     assert soft["vel"] == pytest.approx(1.0) and hard["vel"] == pytest.approx(0.8)
     assert soft["acc"] == pytest.approx(1.0, abs=1e-6) and hard["acc"] == pytest.approx(0.5)
-    frac = get("time_outside_soft_limits").fn(cell)
+    frac = _commanded(get("time_outside_soft_limits").fn(cell))
     assert frac["pos"] == pytest.approx(0.5, abs=DT)  # (0.5, 1.5) of 2 s
     assert frac["vel"] == pytest.approx(1.0, abs=DT)
     assert frac["acc"] == pytest.approx(2 * (math.pi - 2 * _A) / math.pi / T_END, abs=2 * DT)
@@ -95,7 +100,18 @@ def test_within_limits_gives_zero_everywhere():
     z = np.zeros((len(t), 1))
     tr = Trajectory(t=t, s=t / T_END, y=0.5 * np.sin(t)[:, None], dy=z, ddy=z)
     v = get("limit_violation_integrated").fn(_cell(tr))
-    assert v == {"pos": 0.0, "vel": 0.0, "acc": 0.0, "max": 0.0}
+    assert set(v.values()) == {0.0} and len(v) == 8
+
+
+def test_executed_rows_measure_the_positions_not_the_reported_state():
+    """Positions moving at 2.5 m/s (0.5 over the limit) while the variant reports standing still."""
+    t = GRID
+    z = np.zeros((len(t), 1))
+    fast = Trajectory(t=t, s=t / T_END, y=(2.5 * t - 2.5)[:, None], dy=z, ddy=z)
+    soft = get("limit_violation_soft").fn(_cell(fast))
+    assert soft["vel"] == pytest.approx(0.5, rel=1e-9)  # executed: 2.5 m/s
+    assert soft["commanded.vel"] == 0.0  # what it reported
+    assert get("time_outside_soft_limits").fn(_cell(fast))["vel"] == pytest.approx(1.0, abs=DT)
 
 
 def test_worst_dof_counts_per_sample():

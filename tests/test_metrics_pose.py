@@ -161,7 +161,8 @@ def test_goal_errors_split_into_metres_and_degrees(pose_values) -> None:
     v = pose_values
     assert v["goal_error.position"] == pytest.approx(np.linalg.norm(GOAL_OFFSET), rel=1e-9)
     assert v["orientation_goal_error_deg"] == pytest.approx(GOAL_ANGLE_DEG, rel=1e-9)
-    assert v["goal_error.velocity"] == pytest.approx(0.0, abs=1e-12)  # ṗ only (Q̇ is not 0)
+    # ṗ only (Q̇ is not 0), from the positions: one-sided difference at the end, O(dt²)
+    assert v["goal_error.velocity"] == pytest.approx(0.0, abs=1e-5)
     assert v["goal_error.reached"] == 0.0  # 3 mm off: the position never reaches the goal
     assert get("goal_error").units.startswith("m,")
     assert get("orientation_goal_error_deg").units == "deg"

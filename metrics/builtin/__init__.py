@@ -3,18 +3,19 @@
 They are defined by topic and registered when this module imports them:
 :mod:`~dmpbench.metrics.builtin.reaching` (M9, M10), :mod:`~dmpbench.metrics.builtin.shape`
 (M1-M8, L1), :mod:`~dmpbench.metrics.builtin.smoothness` (M11-M13),
-:mod:`~dmpbench.metrics.builtin.similarity` (L2-L4) and :mod:`~dmpbench.metrics.builtin.cost`;
+:mod:`~dmpbench.metrics.builtin.similarity` (L2-L4), :mod:`~dmpbench.metrics.builtin.verdicts`
+(state consistency, position jumps, named failures) and :mod:`~dmpbench.metrics.builtin.cost`;
 the cell view they share is :mod:`dmpbench.metrics.builtin.cell_view`.
 
 Conventions (docs/method-metrics.md §0; shared by every built-in metric)
 
 * Samples.  Repeated time stamps are dropped first (the first sample of a stamp
   is kept).  Time is measured from the first logged sample.
-* Derivatives.  Executions use their *logged* ``dy`` and ``ddy`` (for variants
-  run kinematically, e.g. VMP, these are the reference's); the demo uses
-  central differences of its positions (one-sided at the ends), the same for
-  every demo whatever derivatives the scenario loaded for training.  The jerk
-  is the central difference of the logged acceleration.
+* Derivatives.  Executions and the demo alike use central differences of
+  their *positions* (one-sided at the ends; docs/method-metrics.md §1.8), never
+  the ``dy``/``ddy`` a variant reports; the reported ones enter only
+  ``state_consistency`` and the ``commanded*`` sub-rows (what the paper's
+  figures plot).  The jerk is the third difference of the positions.
 * Alignment.  Point-by-point comparisons with the demo use normalized time
   ``u = t / T`` (``T = T_f`` for the execution, ``T_d`` for the demo) on
   ``Q = 500`` points (300 for DTW and Fréchet, whose cost is O(Q²), and for
@@ -54,9 +55,11 @@ from .shape import (
 )
 from .similarity import dtw, dtw_coarse, frechet, frechet_coarse, swept_area
 from .smoothness import acceleration_jump, jerk, velocity_jump
+from .verdicts import FAILURE_REASONS, failure, position_jump, state_consistency
 
 __all__ = [
     "COARSE_GRID",
+    "FAILURE_REASONS",
     "POSITION",
     "SIMILARITY_GRID",
     "acceleration_jump",
@@ -67,6 +70,7 @@ __all__ = [
     "dof_labels",
     "dtw",
     "dtw_coarse",
+    "failure",
     "frechet",
     "frechet_coarse",
     "goal_error",
@@ -77,8 +81,10 @@ __all__ = [
     "path_length_ratio",
     "peak_acceleration_ratio",
     "peak_velocity_ratio",
+    "position_jump",
     "rmse_demo",
     "shape_error",
+    "state_consistency",
     "swept_area",
     "us_per_step",
     "velocity_jump",

@@ -13,6 +13,7 @@ from ...variants.interface import Demo, FloatArray
 from ...variants.pose.primitive import POSE_DIM
 from ..alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
 from ..alignment import resample_normalized as _resample
+from ..kinematics import executed_derivatives
 from ..registry import NotApplicable
 
 #: Grid size for the O(Q²) curve distances and SEA.
@@ -67,13 +68,20 @@ def per_dof(values: FloatArray) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class CellRun:
-    """The execution's samples, de-duplicated, with time from the first sample."""
+    """The execution's samples, de-duplicated, with time from the first sample.
+
+    ``v`` and ``a`` are the velocity and acceleration of the executed positions
+    (:func:`dmpbench.metrics.kinematics.executed_derivatives`), which every kinematic
+    metric uses; ``dy`` and ``ddy`` are what the variant reported (commanded).
+    """
 
     t: FloatArray
     s: FloatArray
     y: FloatArray
     dy: FloatArray
     ddy: FloatArray
+    v: FloatArray
+    a: FloatArray
     T_f: float
     goal: FloatArray
     y0: FloatArray
@@ -90,12 +98,15 @@ def cell_run(cell: CellResult) -> CellRun:
     t, s, y, dy, ddy = dedupe(tr.t, tr.s, tr.y[:, cols], tr.dy[:, cols], tr.ddy[:, cols])
     if t.size < 2:
         raise NotApplicable("trajectory has fewer than 2 distinct samples")
+    v, a = executed_derivatives(t, y)
     return CellRun(
         t=t - t[0],
         s=s,
         y=y,
         dy=dy,
         ddy=ddy,
+        v=v,
+        a=a,
         T_f=cell.scenario.commanded_duration(cell.demo),
         goal=cell.scenario.final_goal()[cols],
         y0=cell.scenario.start(cell.demo)[cols],
@@ -112,7 +123,11 @@ def demo_derivatives(d: Demo) -> tuple[FloatArray, FloatArray]:
 
 @dataclass(frozen=True)
 class Aligned:
-    """Execution and demo on one normalized-time grid (derivatives per unit u)."""
+    """Execution and demo on one normalized-time grid (derivatives per unit u).
+
+    The execution's ``dy`` and ``ddy`` are the executed positions' derivatives
+    (:attr:`CellRun.v`, :attr:`CellRun.a`), not the reported ones.
+    """
 
     u: FloatArray
     y: FloatArray
@@ -134,8 +149,8 @@ def aligned(cell: CellResult, n_points: int = DEFAULT_GRID) -> Aligned:
     return Aligned(
         u=normalized_grid(n_points),
         y=_resample(run.t, run.y, T_f, n_points),
-        dy=_resample(run.t, run.dy, T_f, n_points, order=1),
-        ddy=_resample(run.t, run.ddy, T_f, n_points, order=2),
+        dy=_resample(run.t, run.v, T_f, n_points, order=1),
+        ddy=_resample(run.t, run.a, T_f, n_points, order=2),
         yd=_resample(d.t, d.y, T_d, n_points),
         dyd=_resample(d.t, dyd, T_d, n_points, order=1),
         ddyd=_resample(d.t, ddyd, T_d, n_points, order=2),

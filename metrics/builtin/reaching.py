@@ -17,20 +17,22 @@ from .cell_view import cell_run
 
 @metric(
     "goal_error",
-    "M10: final ||y-g||, ||dy||, ||ddy|| and reaching-time overrun t_reach - T_f",
+    "M10: final ||y-g||, ||v||, ||a|| (executed positions) and reaching-time overrun t_reach - T_f",
     "m, m/s, m/s^2, s",
     sub_better={"reached": "higher"},
 )
 def goal_error(cell: CellResult) -> dict[str, float]:
     """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached).
 
+    Velocities and accelerations are the executed positions' (docs/method-metrics.md §1.8).
+
     Pose cells: position part only (``||p(t_end) − p_g||`` [m], ``||ṗ||``,
     ``||p̈||``; reaching by position); the orientation error is
     ``orientation_goal_error_deg`` (:mod:`dmpbench.metrics.pose`).
     """
     run = cell_run(cell)
-    pos, vel, acc = reaching.final_errors(run.y, run.dy, run.ddy, run.goal)
-    t_reach = reaching.reaching_time(run.t, run.y, run.dy, run.goal)
+    pos, vel, acc = reaching.final_errors(run.y, run.v, run.a, run.goal)
+    t_reach = reaching.reaching_time(run.t, run.y, run.v, run.goal)
     return {
         "position": pos,
         "velocity": vel,

@@ -88,47 +88,65 @@ def motion_extent(cell: CellResult) -> float:
 
 
 #: The absolute peaks beside a peak ratio only describe the run.
-_PEAKS_NEUTRAL: dict[str, Direction] = {"peak": "neutral", "demo_peak": "neutral"}
+_PEAKS_NEUTRAL: dict[str, Direction] = {
+    "peak": "neutral",
+    "demo_peak": "neutral",
+    "commanded_peak": "neutral",
+}
 
 
 def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
+    """Peak of the executed positions' derivative of ``order``, and of the reported one.
+
+    ``ratio``/``peak`` come from the positions (docs/method-metrics.md §1.8);
+    ``commanded_ratio``/``commanded_peak`` from the reported ``dy``/``ddy`` (what the
+    paper's figures plot).
+    """
     run = cell_run(cell)
     dyd, ddyd = demo_derivatives(run.demo)
-    gen = run.dy if order == 1 else run.ddy
+    executed = run.v if order == 1 else run.a
+    reported = run.dy if order == 1 else run.ddy
     dem = dyd if order == 1 else ddyd
-    peak = shape.peak_norm(gen)
     demo_peak = shape.peak_norm(dem) * (run.demo.duration / run.T_f) ** order
-    ratio = peak / demo_peak if demo_peak > 0 else float("nan")
-    return {"ratio": ratio, "peak": peak, "demo_peak": demo_peak}
+    out: dict[str, float] = {}
+    for prefix, gen in (("", executed), ("commanded_", reported)):
+        peak = shape.peak_norm(gen)
+        out[f"{prefix}ratio"] = peak / demo_peak if demo_peak > 0 else float("nan")
+        out[f"{prefix}peak"] = peak
+    out["demo_peak"] = demo_peak
+    return {k: out[k] for k in ("ratio", "peak", "demo_peak", "commanded_ratio", "commanded_peak")}
 
 
 @metric(
     "peak_velocity_ratio",
-    "M7: max||dy|| over the run, relative to the demo's max||dyd|| * T_d/T_f",
+    "M7: max||v|| of the executed positions over the run, relative to the demo's "
+    "max||dyd|| * T_d/T_f; commanded_*: the same from the reported dy",
     "1 (peaks in m/s)",
     better="one",
     sub_better=_PEAKS_NEUTRAL,
 )
 def peak_velocity_ratio(cell: CellResult) -> dict[str, float]:
-    """``v_max / (max||ẏ_d|| T_d/T_f)``."""
+    """``v_max / (max||ẏ_d|| T_d/T_f)``, ``v`` = central difference of the positions."""
     return _peak_ratio(cell, 1)
 
 
 @metric(
     "peak_acceleration_ratio",
-    "M7: max||ddy|| over the run, relative to the demo's max||ddyd|| * (T_d/T_f)^2",
+    "M7: max||a|| of the executed positions over the run, relative to the demo's "
+    "max||ddyd|| * (T_d/T_f)^2; commanded_*: the same from the reported ddy",
     "1 (peaks in m/s^2)",
     better="one",
     sub_better=_PEAKS_NEUTRAL,
 )
 def peak_acceleration_ratio(cell: CellResult) -> dict[str, float]:
-    """``a_max / (max||ÿ_d|| (T_d/T_f)²)``."""
+    """``a_max / (max||ÿ_d|| (T_d/T_f)²)``, ``a`` = second central difference of the positions."""
     return _peak_ratio(cell, 2)
 
 
 @metric(
     "acceleration_profile_error",
-    "M1 E_acc: normalized-time acceleration profile distance to the demo (0: same profile)",
+    "M1 E_acc: normalized-time acceleration profile distance to the demo (0: same profile); "
+    "executed positions' acceleration",
     "1",
 )
 def acceleration_profile_error(cell: CellResult) -> float:
@@ -139,7 +157,8 @@ def acceleration_profile_error(cell: CellResult) -> float:
 
 @metric(
     "velocity_profile_error",
-    "M2 E_vel: normalized-time velocity profile distance to the demo (0: same profile)",
+    "M2 E_vel: normalized-time velocity profile distance to the demo (0: same profile); "
+    "executed positions' velocity",
     "1",
 )
 def velocity_profile_error(cell: CellResult) -> float:

@@ -1,6 +1,8 @@
 """The registered smoothness metrics of a cell: jumps at events and jerk (M11-M13).
 
-Position part in pose cells; see the conventions of :mod:`dmpbench.metrics.builtin`.
+Every one is computed from the executed positions (their central differences,
+docs/method-metrics.md §1.8), not from the reported ``dy``/``ddy``.  Position part
+in pose cells; see the conventions of :mod:`dmpbench.metrics.builtin`.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
     run = cell_run(cell)
     times = _event_times(cell, run)
     dt = cell.scenario.dt
-    x = run.ddy if order == 2 else run.dy
+    x = run.a if order == 2 else run.v
     per, typical = smoothness.jumps_at_events(run.t, x, times, dt)
     scale = 1.0 if order == 2 else 1.0 / dt
     worst = float(np.nanmax(per)) if np.any(np.isfinite(per)) else float("nan")
@@ -42,8 +44,8 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
 
 @metric(
     "acceleration_jump",
-    "M11: max ||ddy_{k+1} - ddy_k|| within 2 dt of each event, max over events, "
-    "typical (median) step and their ratio",
+    "M11: max ||a_{k+1} - a_k|| (executed positions) within 2 dt of each event, max over "
+    "events, typical (median) step and their ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
 )
@@ -58,7 +60,8 @@ def acceleration_jump(cell: CellResult) -> dict[str, float]:
 
 @metric(
     "velocity_jump",
-    "M13: max ||dy_{k+1} - dy_k|| / dt within 2 dt of each event, typical step and ratio",
+    "M13: max ||v_{k+1} - v_k|| / dt (executed positions) within 2 dt of each event, "
+    "typical step and ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
 )
@@ -69,18 +72,19 @@ def velocity_jump(cell: CellResult) -> dict[str, float]:
 
 @metric(
     "jerk",
-    "M12: integrated squared jerk, LDLJ (higher is smoother) and peak jerk over the run",
+    "M12: integrated squared jerk, LDLJ (higher is smoother) and peak jerk over the run, "
+    "from the third difference of the executed positions",
     "m^2/s^5, 1, m/s^3",
     sub_better={"ldlj": "higher"},
 )
 def jerk(cell: CellResult) -> dict[str, float]:
-    """``J = ∫||j||² dt``, ``LDLJ`` and ``max||j||`` with ``j`` = d(logged ddy)/dt."""
+    """``J = ∫||j||² dt``, ``LDLJ`` and ``max||j||`` with ``j = D a = D³ y`` (positions)."""
     run = cell_run(cell)
-    j = smoothness.jerk_profile(run.t, run.ddy)
+    j = smoothness.jerk_profile(run.t, run.a)
     J = smoothness.integrated_squared_jerk(run.t, j)
     duration = float(run.t[-1] - run.t[0])
     return {
         "integrated": J,
-        "ldlj": smoothness.log_dimensionless_jerk(duration, shape.peak_norm(run.dy), J),
+        "ldlj": smoothness.log_dimensionless_jerk(duration, shape.peak_norm(run.v), J),
         "peak": shape.peak_norm(j),
     }
