@@ -11,6 +11,8 @@
     out_dir/tables/ranks.*              rank of every variant on every metric
     out_dir/tables/new_starts_ranks.*   the same over the cells with a new start only
     out_dir/tables/new_starts_medians.* median shape and goal errors, demo start vs new starts
+    out_dir/tables/failures.*           failed cells per variant and scenario family
+    out_dir/tables/family_<family>.*    verdict ranks per family (failures first)
     out_dir/figures/box_<metric>.png    distribution over the sweep, one box per variant
     out_dir/figures/shapes_ring<k>.png  representative shapes at one ring goal
 
@@ -48,6 +50,7 @@ from .figures.lasa import (
     ring_scenario,
     small_multiples,
 )
+from .lasa_families import families_section
 from .lasa_rankings import (
     BETTER,
     badness,
@@ -322,6 +325,7 @@ def build_lasa_report(
     # the rows used below: the chosen metric rows and their families' NaN rows of
     # cells that did not run (so every cell of every variant is still counted)
     used = {m for m, _ in chosen} | {m.split(".", 1)[0] for m, _ in chosen}
+    used |= {m for m in present if m.split(".", 1)[0] == "failure"}  # the verdicts
     df = df[df["metric"].isin(used)].reset_index(drop=True)
     out.mkdir(parents=True, exist_ok=True)
     clear_generated(out)  # the output set is exactly this report's (no stale tables/figures)
@@ -397,6 +401,9 @@ def build_lasa_report(
         f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
         f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
     ]
+    labels = {v: _label(v) for v in variants}
+    chosen_rows = [m for m, _ in chosen]
+    parts += families_section(df, cases_of, chosen_rows, variants, columns, tables_dir, labels)
     if new_starts is not None:
         parts += _new_start_section(new_starts, cases_of, len(shape_names), columns)
     for sec in sections:

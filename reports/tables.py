@@ -24,6 +24,7 @@ NA = "n/a"
 
 #: (metric row, column label) of the README headline table, in column order.
 HEADLINE: tuple[tuple[str, str], ...] = (
+    ("failure.any", "failed"),
     ("goal_error.position", "‖y−g‖ end [m]"),
     ("goal_error.overrun", "t_reach−T_f [s]"),
     ("amplitude_ratio.overscaling", "O"),
@@ -323,10 +324,23 @@ PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
     ("displaced_target_d", "shape_error.norm", "Fig. 2d shape error E_shape [m]"),
     ("dynamic_via_points", "via_point_error.max", "Figs. 3-4 via-point error [m]"),
     ("dynamic_via_points", "goal_error.position", "Figs. 3-4 final goal error [m]"),
-    ("dynamic_via_points", "peak_acceleration_ratio.ratio", "Figs. 3-4 peak ‖ÿ‖ / demo's"),
-    ("kinematic_limits", "time_outside_soft_limits.any", "Fig. 6 time outside soft limits"),
-    ("kinematic_limits", "limit_violation_integrated.acc", "Fig. 6 ∫ soft acc. excess [m/s]"),
-    ("kinematic_limits", "limit_violation_hard.max", "Fig. 6 hard-limit violation"),
+    # the paper's Figs. 3-4 and 6 plot the commanded (reported) acceleration and MPC state
+    (
+        "dynamic_via_points",
+        "peak_acceleration_ratio.commanded_ratio",
+        "Figs. 3-4 peak ‖ÿ‖ / demo's",
+    ),
+    (
+        "kinematic_limits",
+        "time_outside_soft_limits.commanded.any",
+        "Fig. 6 time outside soft limits",
+    ),
+    (
+        "kinematic_limits",
+        "limit_violation_integrated.commanded.acc",
+        "Fig. 6 ∫ soft acc. excess [m/s]",
+    ),
+    ("kinematic_limits", "limit_violation_hard.commanded.max", "Fig. 6 hard-limit violation"),
     ("new_start", "shape_error.norm", "New start (3-D): shape error E_shape [m]"),
     ("translated_start_goal", "shape_error.norm", "Start and goal translated: E_shape [m]"),
 )
