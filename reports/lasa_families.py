@@ -154,20 +154,15 @@ def families_section(
         )
     fams = [f for f, _ in FAMILIES if f in per_family]
     head = ["variant", *(f"{f}: failed / cells" for f in fams), "reasons"]
+    grid = {c: counts[c].to_numpy(dtype=float) for c in counts.columns}
     rows = []
-    for v in variants:
-        reasons = [
-            f"{r} {int(sum(counts.loc[v, f'{f}: {r}'] for f in fams))}"
-            for r in FAILURE_REASONS
-            if sum(counts.loc[v, f"{f}: {r}"] for f in fams) > 0
-        ]
+    for i, v in enumerate(variants):
+        totals = {r: sum(grid[f"{f}: {r}"][i] for f in fams) for r in FAILURE_REASONS}
+        reasons = [f"{r} {int(n)}" for r, n in totals.items() if n > 0]
         rows.append(
             [
                 f"{label.get(v, v)} (`{v}`)",
-                *(
-                    f"{int(counts.loc[v, f'{f}: failed'])} / {int(counts.loc[v, f'{f}: cells'])}"
-                    for f in fams
-                ),
+                *(f"{int(grid[f'{f}: failed'][i])} / {int(grid[f'{f}: cells'][i])}" for f in fams),
                 ", ".join(reasons) or "none",
             ]
         )

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...scenarios.scenario import CellResult
-from .. import shape, smoothness
+from .. import kinematics, shape, smoothness
 from ..registry import NotApplicable, metric
 from .cell_view import CellRun, cell_run
 
@@ -83,8 +83,11 @@ def jerk(cell: CellResult) -> dict[str, float]:
     j = smoothness.jerk_profile(run.t, run.a)
     J = smoothness.integrated_squared_jerk(run.t, j)
     duration = float(run.t[-1] - run.t[0])
+    speed = shape.peak_norm(run.v)
+    # positions moving slower than the floor (a frozen run's rounding noise): no motion
+    speed = speed if speed >= kinematics.SCALE_FLOOR else 0.0
     return {
         "integrated": J,
-        "ldlj": smoothness.log_dimensionless_jerk(duration, shape.peak_norm(run.v), J),
+        "ldlj": smoothness.log_dimensionless_jerk(duration, speed, J),
         "peak": shape.peak_norm(j),
     }
