@@ -24,6 +24,7 @@ from ..engine.serial import jsonable, scenario_to_dict
 from ..scenarios.plant import Plant
 from ..scenarios.scenario import CellResult
 from ..variants import Trajectory
+from .kinematics import executed_derivatives
 from .registry import NotApplicable, metric
 
 #: The prefix of every metric of this module.
@@ -121,11 +122,17 @@ def settling_time(cell: CellResult) -> float:
     "1",
 )
 def peak_acceleration_ratio(cell: CellResult) -> float:
-    """``max ||y''(t)||`` for ``t >=`` the end of the perturbation, over the unperturbed peak."""
+    """``max ||y''(t)||`` for ``t >=`` the end of the perturbation, over the unperturbed peak.
+
+    Both accelerations are the executed positions' (docs/method-metrics.md §1.8), not the
+    ones the variant reports: a release that makes the robot jump shows in them.
+    """
     plant = _plant(cell)
     run, ref = _run(cell), unperturbed(cell)
-    after = np.linalg.norm(run.ddy[_after(run, plant.perturbation_end)], axis=1)
-    peak_ref = float(np.linalg.norm(ref.ddy, axis=1).max())
+    run_acc = executed_derivatives(run.t, run.y)[1]
+    ref_acc = executed_derivatives(ref.t, ref.y)[1]
+    after = np.linalg.norm(run_acc[_after(run, plant.perturbation_end)], axis=1)
+    peak_ref = float(np.linalg.norm(ref_acc, axis=1).max())
     if peak_ref == 0.0:
         raise NotApplicable("the unperturbed run does not accelerate")
     return float(after.max()) / peak_ref

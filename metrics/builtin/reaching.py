@@ -17,7 +17,7 @@ from .cell_view import cell_run
 
 @metric(
     "goal_error",
-    "M10: final ||y-g||, ||dy||, ||ddy|| and reaching-time overrun t_reach - T_f",
+    "M10: final ||y-g||, ||v||, ||a|| (executed positions) and reaching-time overrun t_reach - T_f",
     "m, m/s, m/s^2, s",
     sub_better={"reached": "higher"},
 )
@@ -30,13 +30,15 @@ def goal_error(cell: CellResult) -> dict[str, float | NotReached]:
     reaching time: its overrun is :class:`~dmpbench.metrics.registry.NotReached`
     (stored ``not reached``), saying how far from the goal and how fast it ended.
 
+    Velocities and accelerations are the executed positions' (docs/method-metrics.md §1.8).
+
     Pose cells: position part only (``||p(t_end) − p_g||`` [m], ``||ṗ||``,
     ``||p̈||``; reaching by position); the orientation error is
     ``orientation_goal_error_deg`` (:mod:`dmpbench.metrics.pose`).
     """
     run = cell_run(cell)
-    pos, vel, acc = reaching.final_errors(run.y, run.dy, run.ddy, run.goal)
-    t_reach = reaching.reaching_time(run.t, run.y, run.dy, run.goal)
+    pos, vel, acc = reaching.final_errors(run.y, run.v, run.a, run.goal)
+    t_reach = reaching.reaching_time(run.t, run.y, run.v, run.goal)
     reached = bool(np.isfinite(t_reach))
     overrun: float | NotReached = t_reach - run.T_f
     if not reached:
