@@ -54,10 +54,17 @@ def _violation(cell: CellResult, hard: bool) -> dict[str, float]:
     return out
 
 
+#: Units of the per-order rows (``max``: the largest excess over all orders, in the
+#: limits' own units, so mixed).
+_PER_ORDER = {"pos": "m", "vel": "m/s", "acc": "m/s²", "max": "m, m/s or m/s²"}
+_PER_ORDER_INTEGRATED = {"pos": "m·s", "vel": "m", "acc": "m/s", "max": "m·s, m or m/s"}
+
+
 @metric(
     "limit_violation_soft",
     "M14: largest excess over the soft limits, per order (pos/vel/acc) and overall (max)",
     "m, m/s, m/s²",
+    sub_units=_PER_ORDER,
 )
 def limit_violation_soft(cell: CellResult) -> dict[str, float]:
     """``V_o^soft = max_t max(0, x_o - ub_o, lb_o - x_o)``."""
@@ -68,6 +75,7 @@ def limit_violation_soft(cell: CellResult) -> dict[str, float]:
     "limit_violation_hard",
     "M14: largest excess over the hard limits (soft ± slack bound); 0 for a feasible MPC run",
     "m, m/s, m/s²",
+    sub_units=_PER_ORDER,
 )
 def limit_violation_hard(cell: CellResult) -> dict[str, float]:
     """``V_o^hard``: as the soft violation with the hard limits."""
@@ -96,6 +104,7 @@ def time_outside_soft_limits(cell: CellResult) -> dict[str, float]:
     "limit_violation_integrated",
     "M14: time integral of the excess over the soft limits, per order (pos/vel/acc) and max",
     "m·s, m, m/s",
+    sub_units=_PER_ORDER_INTEGRATED,
 )
 def limit_violation_integrated(cell: CellResult) -> dict[str, float]:
     """``I_o = ∫ max(0, x_o - ub_o, lb_o - x_o) dt`` (trapezoidal rule on the samples)."""
@@ -121,6 +130,7 @@ def _info(cell: CellResult, key: str) -> Any:
     "M14: largest |slack| of the MPC solutions, per order (pos/vel/acc) and max; "
     "at most the slack bound",
     "m, m/s, m/s²",
+    sub_units=_PER_ORDER,
 )
 def max_slack(cell: CellResult) -> dict[str, float]:
     """``max_t |σ_o(t)|`` over the DoFs (``cell.info["max_slack"]``, shape (3, n))."""

@@ -57,6 +57,9 @@ class Metric:
     sub_better : mapping of str to str
         Direction of particular sub-rows (``{"reached": "higher"}``).  A row
         ``name.a.b`` takes the entry ``"a.b"``, else ``"a"``, else ``better``.
+    sub_units : mapping of str to str
+        Units of particular sub-rows where ``units`` lists several
+        (``{"position": "m", "overrun": "s"}``), looked up as ``sub_better``.
     timing : bool
         The rows measure wall time (not reproducible; comparisons leave them out).
     """
@@ -68,6 +71,7 @@ class Metric:
     better: Direction = "lower"
     sub_better: Mapping[str, Direction] = field(default_factory=dict)
     timing: bool = False
+    sub_units: Mapping[str, str] = field(default_factory=dict)
 
     def direction(self, sub: str = "") -> Direction:
         """Which way is better for the row ``name.sub`` (``sub = ""``: the row ``name``)."""
@@ -76,6 +80,18 @@ class Metric:
                 return self.sub_better[sub]
             sub = sub.rpartition(".")[0]
         return self.better
+
+    def unit(self, sub: str = "") -> str:
+        """Units of the row ``name.sub``: its ``sub_units`` entry, else ``units``.
+
+        A metric whose ``units`` list several (a comma or a parenthesis in
+        them) and that declares none for this sub-row gives ``""`` (unknown).
+        """
+        while sub:
+            if sub in self.sub_units:
+                return self.sub_units[sub]
+            sub = sub.rpartition(".")[0]
+        return "" if any(c in self.units for c in ",(") else self.units
 
 
 def _qualified(fn: Callable[..., object]) -> str:
@@ -123,6 +139,7 @@ def metric(
     better: Direction = "lower",
     sub_better: Mapping[str, Direction] | None = None,
     timing: bool = False,
+    sub_units: Mapping[str, str] | None = None,
 ) -> Callable[[MetricFn], MetricFn]:
     """Decorator registering ``fn`` as metric ``name`` with its declaration.
 
@@ -140,6 +157,8 @@ def metric(
         Directions of the sub-rows that differ from ``better`` (see :class:`Metric`).
     timing : bool
         The metric measures wall time.
+    sub_units : mapping, optional
+        Units of the sub-rows when ``units`` lists several (see :class:`Metric`).
 
     Notes
     -----
@@ -157,10 +176,11 @@ def metric(
     if not name or not isinstance(name, str):
         raise ValueError(f"a metric needs a non-empty name, got {name!r}")
     subs = dict(sub_better or {})
+    sub_u = dict(sub_units or {})
 
     def deco(fn: MetricFn) -> MetricFn:
         text = description or (fn.__doc__ or "").strip()
-        METRICS.register(Metric(name, fn, text, units, better, subs, timing))
+        METRICS.register(Metric(name, fn, text, units, better, subs, timing, sub_u))
         return fn
 
     return deco
@@ -197,6 +217,12 @@ def direction(row: str) -> Direction:
     """
     m, sub = _declared(row)
     return "lower" if m is None else m.direction(sub)
+
+
+def unit(row: str) -> str:
+    """Units of the result row ``row`` (:meth:`Metric.unit`); ``""`` when not declared."""
+    m, sub = _declared(row)
+    return "" if m is None else m.unit(sub)
 
 
 def is_timing(row: str) -> bool:

@@ -20,6 +20,13 @@ from .cell_view import cell_run
     "M10: final ||y-g||, ||dy||, ||ddy|| and reaching-time overrun t_reach - T_f",
     "m, m/s, m/s^2, s",
     sub_better={"reached": "higher"},
+    sub_units={
+        "position": "m",
+        "velocity": "m/s",
+        "acceleration": "m/s²",
+        "overrun": "s",
+        "reached": "1",
+    },
 )
 def goal_error(cell: CellResult) -> dict[str, float]:
     """Final errors and the overrun ``t_reach − T_f`` (NaN, ``reached = 0`` if never reached).
@@ -101,6 +108,7 @@ def cell_via_point_errors(cell: CellResult) -> list[viapoints.ViaPointError]:
     "max over them, count, pass (<= 1e-3 m), phase error when phases are explicit",
     "m",
     sub_better={"passed": "higher", "n_counted": "neutral", "n_skipped": "neutral"},
+    sub_units={"passed": "1", "n_counted": "1", "n_skipped": "1", "phase_max": "1"},
 )
 def via_point_error(cell: CellResult) -> dict[str, float]:
     """Path (and phase) errors of via-points reached while active (:mod:`.viapoints`).

@@ -108,6 +108,7 @@ def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
     "1 (peaks in m/s)",
     better="one",
     sub_better=_PEAKS_NEUTRAL,
+    sub_units={"ratio": "1", "peak": "m/s", "demo_peak": "m/s"},
 )
 def peak_velocity_ratio(cell: CellResult) -> dict[str, float]:
     """``v_max / (max||ẏ_d|| T_d/T_f)``."""
@@ -120,6 +121,7 @@ def peak_velocity_ratio(cell: CellResult) -> dict[str, float]:
     "1 (peaks in m/s^2)",
     better="one",
     sub_better=_PEAKS_NEUTRAL,
+    sub_units={"ratio": "1", "peak": "m/s²", "demo_peak": "m/s²"},
 )
 def peak_acceleration_ratio(cell: CellResult) -> dict[str, float]:
     """``a_max / (max||ÿ_d|| (T_d/T_f)²)``."""

@@ -59,6 +59,7 @@ def frechet_coarse(cell: CellResult) -> float:
     f"L4: swept error area to the demo ({SIMILARITY_GRID} normalized-time points) "
     "and divided by the demo path length",
     "m^2, m",
+    sub_units={"area": "m²", "normalized": "m"},
 )
 def swept_area(cell: CellResult) -> dict[str, float]:
     """SEA and SEA / L_demo (n >= 2)."""

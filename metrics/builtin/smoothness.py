@@ -46,6 +46,7 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
     "typical (median) step and their ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
+    sub_units={"ratio": "1", "max": "m/s²", "typical": "m/s²"},
 )
 def acceleration_jump(cell: CellResult) -> dict[str, float]:
     """``Δa_e`` per event, ``max``, ``typical`` and ``ratio = max / typical``.
@@ -61,6 +62,7 @@ def acceleration_jump(cell: CellResult) -> dict[str, float]:
     "M13: max ||dy_{k+1} - dy_k|| / dt within 2 dt of each event, typical step and ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
+    sub_units={"ratio": "1", "max": "m/s²", "typical": "m/s²"},
 )
 def velocity_jump(cell: CellResult) -> dict[str, float]:
     """Velocity continuity at events: should equal the acceleration magnitude."""
@@ -72,6 +74,7 @@ def velocity_jump(cell: CellResult) -> dict[str, float]:
     "M12: integrated squared jerk, LDLJ (higher is smoother) and peak jerk over the run",
     "m^2/s^5, 1, m/s^3",
     sub_better={"ldlj": "higher"},
+    sub_units={"integrated": "m²/s⁵", "ldlj": "1", "peak": "m/s³"},
 )
 def jerk(cell: CellResult) -> dict[str, float]:
     """``J = ∫||j||² dt``, ``LDLJ`` and ``max||j||`` with ``j`` = d(logged ddy)/dt."""
