@@ -1,11 +1,11 @@
-"""Report tables from the tidy results (``scenario, variant, metric, value, note``).
+"""Table building blocks for the tidy results (``scenario, variant, metric, value, note``).
 
-:func:`write_tables` writes, for every metric, a variant × scenario table as
-CSV, Markdown and LaTeX (booktabs); :func:`headline_table` condenses the most
-telling metrics into one Markdown table per (scenario, variant) for the README.
-Missing values print as ``n/a``; the Markdown tables list the notes explaining
-them (e.g. "variant does not support via_points").  Row and column order is
-the order of first appearance in ``results`` (the runner's order).
+Validation, the variant × scenario pivot (:func:`metric_table`), number
+formatting and the Markdown and LaTeX (booktabs) renderers the reports share.
+The report's own tables are :mod:`dmpbench.reports.verdict` (the first screen)
+and :mod:`dmpbench.reports.metric_tables` (one table per metric).  Missing
+values print as ``n/a``; row and column order is the order of first appearance
+in ``results`` (the runner's order).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
-from pathlib import Path
 
 import pandas as pd
 
@@ -21,24 +20,6 @@ import pandas as pd
 REQUIRED_COLUMNS = ("scenario", "variant", "metric", "value", "note")
 #: How missing values print.
 NA = "n/a"
-
-#: (metric row, column label) of the README headline table, in column order.
-HEADLINE: tuple[tuple[str, str], ...] = (
-    ("goal_error.position", "‖y−g‖ end [m]"),
-    ("goal_error.overrun", "t_reach−T_f [s]"),
-    ("amplitude_ratio.overscaling", "O"),
-    ("mirroring.corr", "corr(r, r_d)"),
-    ("motion_extent", "max‖y−y0‖ [m]"),
-    ("shape_error.norm", "E_shape [m]"),
-    ("acceleration_profile_error", "E_acc"),
-    ("via_point_error.max", "via-point err [m]"),
-    ("peak_velocity_ratio.ratio", "v_max ratio"),
-    ("peak_acceleration_ratio.ratio", "a_max ratio"),
-    ("acceleration_jump.ratio", "Δa at events / typical"),
-    ("limit_violation_soft.vel", "vel. limit excess [m/s]"),
-    ("jerk.ldlj", "LDLJ"),
-    ("us_per_step.median", "µs/step"),
-)
 
 _LATEX_SPECIAL = {
     "\\": r"\textbackslash{}",
@@ -51,6 +32,21 @@ _LATEX_SPECIAL = {
     "}": r"\}",
     "~": r"\textasciitilde{}",
     "^": r"\textasciicircum{}",
+    # the report's Unicode symbols, for pdflatex
+    "²": r"\textsuperscript{2}",
+    "³": r"\textsuperscript{3}",
+    "⁵": r"\textsuperscript{5}",
+    "·": r"$\cdot$",
+    "µ": r"$\mu$",
+    "‖": r"$\|$",
+    "−": r"$-$",
+    "Δ": r"$\Delta$",
+    "∫": r"$\int$",
+    "×": r"$\times$",
+    "ÿ": r"$\ddot{y}$",
+    "→": r"$\to$",
+    "↓": r"$\downarrow$",
+    "↑": r"$\uparrow$",
 }
 
 
@@ -134,11 +130,18 @@ def _md_cell(text: str) -> str:
     return str(text).replace("|", r"\|").replace("\n", " ")
 
 
-def markdown_grid(header: Sequence[str], rows: Sequence[Sequence[str]], n_label: int = 1) -> str:
-    """A GitHub Markdown table; the first ``n_label`` columns left-, others right-aligned."""
+def markdown_grid(
+    header: Sequence[str], rows: Sequence[Sequence[str]], n_label: int = 1, n_text: int = 0
+) -> str:
+    """A GitHub Markdown table: values right-aligned, labels and text left-aligned.
+
+    The first ``n_label`` and the last ``n_text`` columns are left-aligned
+    (labels, words), the others right-aligned (values).
+    """
     if any(len(r) != len(header) for r in rows):
         raise ValueError("every row needs one cell per header column")
-    align = [":---" if i < n_label else "---:" for i in range(len(header))]
+    n = len(header)
+    align = [":---" if i < n_label or i >= n - n_text else "---:" for i in range(n)]
     lines = [
         "| " + " | ".join(_md_cell(h) for h in header) + " |",
         "| " + " | ".join(align) + " |",
@@ -201,185 +204,5 @@ def _describe(metric: str) -> str:
     return f"{metric}{units}: {m.description}" if m.description else f"{metric}{units}"
 
 
-def _notes(df: pd.DataFrame, metric: str) -> list[str]:
-    sub = df[(df["metric"] == metric) & df["value"].isna() & (df["note"] != "")]
-    by_note: dict[str, list[str]] = {}
-    for r in sub.itertuples():
-        by_note.setdefault(str(r.note), []).append(f"{r.variant} × {r.scenario}")
-    return [f"- {NA} ({', '.join(cells)}): {note}" for note, cells in by_note.items()]
-
-
 def _safe_stem(metric: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", metric).strip("._") or "metric"
-
-
-# --------------------------------------------------------------------------- #
-# public writers
-# --------------------------------------------------------------------------- #
-def write_tables(
-    results: pd.DataFrame, out_dir: Path, metrics: list[str] | None = None
-) -> list[Path]:
-    """Write ``<metric>.csv``, ``<metric>.md`` and ``<metric>.tex`` per metric.
-
-    Parameters
-    ----------
-    results : pandas.DataFrame
-        Tidy results with columns ``scenario, variant, metric, value, note``
-        (the runner's ``results.csv``).
-    out_dir : pathlib.Path
-        Directory to write into (created if needed).  Existing files are
-        overwritten but never deleted: a caller that owns the directory
-        removes stale tables first (:func:`dmpbench.reports.report.build_report` does).
-    metrics : list of str, optional
-        Metric rows to tabulate (default: every one in ``results``, in order of
-        appearance).
-
-    Returns
-    -------
-    list of pathlib.Path
-        The files written, three per metric (csv, md, tex).
-
-    Raises
-    ------
-    ValueError
-        If columns are missing, a (scenario, variant, metric) repeats or a
-        requested metric is absent.
-    """
-    df = _validated(results)
-    present = list(dict.fromkeys(df["metric"]))
-    names = present if metrics is None else list(dict.fromkeys(metrics))
-    unknown = [m for m in names if m not in set(present)]
-    if unknown:
-        raise ValueError(f"metric(s) {unknown} not in results")
-    stems: dict[str, str] = {}
-    for m in names:
-        stem = _safe_stem(m)
-        if stem in stems:
-            raise ValueError(f"metrics '{stems[stem]}' and '{m}' map to one file name '{stem}'")
-        stems[stem] = m
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
-    for stem, m in stems.items():
-        table = _pivot(df, m)
-        caption = _describe(m)
-        csv_path = out / f"{stem}.csv"
-        table.to_csv(csv_path, na_rep=NA, float_format="%.10g")
-        md_path = out / f"{stem}.md"
-        notes = _notes(df, m)
-        md = f"### {_md_cell(caption)}\n\n" + to_markdown(table)
-        if notes:
-            md += "\n" + "\n".join(notes) + "\n"
-        md_path.write_text(md, encoding="utf-8")
-        tex_path = out / f"{stem}.tex"
-        tex_path.write_text(to_latex(table, caption=caption, label=f"tab:{stem}"), encoding="utf-8")
-        written += [csv_path, md_path, tex_path]
-    return written
-
-
-def headline_table(
-    results: pd.DataFrame, columns: Sequence[tuple[str, str]] = HEADLINE, digits: int = 3
-) -> str:
-    """Compact Markdown table of the most telling metrics per (scenario, variant).
-
-    A column appears only when its metric has at least one value in
-    ``results``; rows follow the order of first appearance.
-
-    Parameters
-    ----------
-    results : pandas.DataFrame
-        Tidy results (see :func:`write_tables`).
-    columns : sequence of (metric, label)
-        Metric rows to show and their column headers (default :data:`HEADLINE`).
-    digits : int
-        Significant digits.
-    """
-    df = _validated(results)
-    if df.empty:
-        raise ValueError("results are empty")
-    have = df.dropna(subset=["value"])
-    shown = [(m, lab) for m, lab in columns if m in set(have["metric"])]
-    wide = df.pivot(index=["scenario", "variant"], columns="metric", values="value")
-    order = list(dict.fromkeys(zip(df["scenario"], df["variant"], strict=True)))
-    wide = wide.reindex(index=pd.MultiIndex.from_tuples(order, names=["scenario", "variant"]))
-    header = ["scenario", "variant", *(lab for _, lab in shown)]
-    col = {m: j for j, m in enumerate(wide.columns)}
-    grid = wide.to_numpy(dtype=float)  # rows in the order of ``order``
-    rows = [
-        [sc, var, *(format_value(grid[i, col[m]], digits) for m, _ in shown)]
-        for i, (sc, var) in enumerate(order)
-    ]
-    return markdown_grid(header, rows, n_label=2)
-
-
-#: The README's summary of the paper suite: (scenario, metric, what it shows).
-PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
-    ("close_endpoints", "amplitude_ratio.overscaling", "Fig. 1a overscaling O (1 = demo size)"),
-    ("goal_at_start", "motion_extent", "Fig. 1b motion max‖y−y0‖ [m] (0 = frozen)"),
-    ("mirroring", "mirroring.corr", "Fig. 1c shape correlation (−1 = mirrored)"),
-    ("displaced_target_a", "amplitude_ratio.z", "Fig. 2a z-amplitude ratio (1 = demo height)"),
-    ("displaced_target_b", "amplitude_ratio.z", "Fig. 2b z-amplitude ratio"),
-    ("displaced_target_c", "shape_error.norm", "Fig. 2c shape error E_shape [m]"),
-    ("displaced_target_d", "shape_error.norm", "Fig. 2d shape error E_shape [m]"),
-    ("dynamic_via_points", "via_point_error.max", "Figs. 3-4 via-point error [m]"),
-    ("dynamic_via_points", "goal_error.position", "Figs. 3-4 final goal error [m]"),
-    ("dynamic_via_points", "peak_acceleration_ratio.ratio", "Figs. 3-4 peak ‖ÿ‖ / demo's"),
-    ("kinematic_limits", "time_outside_soft_limits.any", "Fig. 6 time outside soft limits"),
-    ("kinematic_limits", "limit_violation_integrated.acc", "Fig. 6 ∫ soft acc. excess [m/s]"),
-    ("kinematic_limits", "limit_violation_hard.max", "Fig. 6 hard-limit violation"),
-    ("new_start", "shape_error.norm", "New start (3-D): shape error E_shape [m]"),
-    ("translated_start_goal", "shape_error.norm", "Start and goal translated: E_shape [m]"),
-)
-
-
-#: The README summary's columns: candidate variant names and the header.
-SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
-    (("dmp_pp", "mpc_dmp_pp"), "DMP++"),
-    (("dmp", "mpc_classical"), "DMP"),
-    (("dmp_rot",), "DMP-rot"),
-    (("dmp_bio_plus",), "DMP-bio+"),
-    (("vmp",), "VMP"),
-)
-#: Columns of the peer libraries' variants (``dmpbench[peers]``), shown when the results have
-#: them; the library versions are in the report's variant list and meta.json.
-PEER_SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
-    (("mp_dmp",), "movement_primitives DMP"),
-    (("pydmps_dmp",), "pydmps DMP"),
-    (("mp_promp",), "movement_primitives ProMP"),
-)
-
-
-def summary_table(
-    results: pd.DataFrame,
-    rows: Sequence[tuple[str, str, str]] = PAPER_SUMMARY,
-    variant_columns: Sequence[tuple[Sequence[str], str]] | None = None,
-    digits: int = 3,
-) -> str:
-    """One Markdown row per (scenario, metric), one column per variant family.
-
-    A column lists candidate variant names (e.g. DMP++ is ``dmp_pp``, or
-    ``mpc_dmp_pp`` in the kinematic-limits scenario); the first one with a
-    value is shown, ``n/a`` when none applies.  The default columns are
-    :data:`SUMMARY_COLUMNS`, then those of :data:`PEER_SUMMARY_COLUMNS` whose
-    variants have rows in ``results`` (a run with the ``peers`` extra).
-    """
-    df = _validated(results)
-    if variant_columns is None:
-        present = set(df["variant"].astype(str))
-        variant_columns = SUMMARY_COLUMNS + tuple(
-            c for c in PEER_SUMMARY_COLUMNS if present & set(c[0])
-        )
-    keys = zip(
-        df["scenario"].astype(str), df["variant"].astype(str), df["metric"].astype(str), strict=True
-    )
-    values = dict(zip(keys, df["value"].to_numpy(dtype=float), strict=True))
-    header = ["what", *(label for _, label in variant_columns)]
-    body = []
-    for scenario, metric, label in rows:
-        cells = [label]
-        for names, _ in variant_columns:
-            found = [values.get((scenario, v, metric), math.nan) for v in names]
-            shown = next((x for x in found if not math.isnan(x)), math.nan)
-            cells.append(format_value(shown, digits))
-        body.append(cells)
-    return markdown_grid(header, body, n_label=1)

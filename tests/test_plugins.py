@@ -387,7 +387,7 @@ def test_installed_example_is_listed_checked_and_run(tmp_path: Path) -> None:
     made = cli("report", str(out), "--out", str(report))
     assert made.returncode == 0, made.stderr
     index = (report / "index.md").read_text()
-    assert any(ln.startswith("| mirroring | linear |") for ln in index.splitlines())
+    assert any(ln.startswith("| Min-jerk line |") for ln in index.splitlines())  # its label
 
 
 def test_cli_plugin_option_and_broken_plugins(tmp_path: Path) -> None:

@@ -6,12 +6,12 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 from dmpbench.reports.cli import paper_variants
+from dmpbench.reports.metric_tables import write_tables
 from dmpbench.reports.report import build_report, compare_results, is_timing_metric, read_results
-from dmpbench.reports.tables import write_tables
+from dmpbench.reports.verdict import variant_labels
 from dmpbench.scenarios import scenario as sc
 from dmpbench.variants import peers
 
@@ -45,7 +45,7 @@ def test_report_has_every_cell(paper_run):
     assert set(zip(df.scenario, df.variant, strict=True)) == expected
     index = (report_dir / "index.md").read_text()
     for s in sc.suite("paper"):
-        assert f"| {s} |" in index
+        assert f"`{s}`" in index
     meta = json.loads((report_dir / "meta.json").read_text())
     assert set(meta["cells"]) == {f"{s}__{v}" for s, v in expected}
     # NaN values always carry a note
@@ -62,7 +62,7 @@ def test_figures_are_non_empty_pngs_linked_from_index(paper_run):
         data = p.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000, p
         assert f"(figures/{p.name})" in index
-    assert "## Headline" in index and "dynamic_via_points" in index
+    assert index.index("| Fig. 1 (1-DoF) |") < index.index("## Figures") < index.index("## Tables")
 
 
 def test_index_links_resolve(paper_run):
@@ -96,20 +96,12 @@ def test_committed_paper_report_matches_a_fresh_run(paper_run):
     assert committed_figs == fresh_figs, "results/paper/figures is stale; run `make reproduce`"
 
 
-def _read_table(path: Path) -> pd.DataFrame:
-    return pd.read_csv(path, index_col=0, na_values=["n/a"], keep_default_na=False)
-
-
 def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
-    """results/paper/tables/ holds exactly the tables a fresh run writes, with its numbers.
+    """results/paper/tables/ holds exactly the tables a fresh run writes.
 
     The file set must be equal (no stale table of a metric the results no longer
-    have).  The CSV tables of deterministic metrics hold the fresh values (same
-    tolerance as the results check; timing metrics, ``us_per_step*``, excluded);
-    the Markdown and LaTeX tables, rounded for display, must be exactly what
-    the committed results.csv renders to.  Without the ``peers`` extra the CSV
-    tables' rows of the peer variants (:data:`ABSENT_PEERS`) are left out of
-    the comparison with the fresh run.
+    have); the tables, rounded for display, must be exactly what the committed
+    results.csv renders to (its numbers are checked against the fresh run above).
     """
     _, report_dir = paper_run
     committed_dir, fresh_dir = COMMITTED / "tables", report_dir / "tables"
@@ -120,16 +112,10 @@ def test_committed_paper_tables_match_a_fresh_report(paper_run, tmp_path):
         "results/paper/tables is stale; regenerate with `make reproduce`: "
         f"{len(stale)} only committed {stale[:6]}, {len(missing)} only fresh {missing[:6]}"
     )
-    for name in sorted(n for n in fresh if n.endswith(".csv") and not is_timing_metric(n)):
-        old = _without_absent_peers(_read_table(committed_dir / name), column=None)
-        new = _read_table(fresh_dir / name)
-        assert list(old.index) == list(new.index) and list(old.columns) == list(new.columns), name
-        np.testing.assert_allclose(
-            old.to_numpy(float), new.to_numpy(float), rtol=1e-6, atol=1e-12, err_msg=name
-        )
     rendered = tmp_path / "tables"
-    write_tables(read_results(COMMITTED), rendered)
-    for name in sorted(n for n in committed if n.endswith((".md", ".tex"))):
+    labels = variant_labels(json.loads((COMMITTED / "meta.json").read_text()))
+    write_tables(read_results(COMMITTED), rendered, labels)
+    for name in sorted(committed):
         assert (committed_dir / name).read_text() == (rendered / name).read_text(), name
 
 

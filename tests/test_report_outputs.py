@@ -15,7 +15,7 @@ from dmpbench import metrics
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Fig. 1a (``close_endpoints``) with DMP++ and every metric: a fig1 and ~60 tables."""
+    """Fig. 1a (``close_endpoints``) with DMP++ and every metric: a fig1 and a table per metric."""
     run = tmp_path_factory.mktemp("small") / "run"
     run_sweep(
         ["close_endpoints"], ["dmp_pp"], run, evaluate=metrics.registry.evaluate, progress=False
@@ -24,8 +24,10 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _expected_tables(run: Path) -> set[str]:
-    names = dict.fromkeys(read_results(run)["metric"])
-    return {f"{_safe_stem(m)}.{ext}" for m in names for ext in ("csv", "md", "tex")}
+    """One Markdown and one LaTeX table per metric (family) with a value."""
+    df = read_results(run)
+    names = dict.fromkeys(m.partition(".")[0] for m in df.loc[df["value"].notna(), "metric"])
+    return {f"{_safe_stem(m)}.{ext}" for m in names for ext in ("md", "tex")}
 
 
 def _figures_linked(out: Path) -> set[str]:
@@ -39,7 +41,7 @@ def test_rebuild_after_the_metric_set_shrinks_leaves_no_stale_file(
     build_report(small_run, out)
     first = {p.name for p in (out / "tables").iterdir()}
     assert first == _expected_tables(small_run)
-    assert "goal_error.position.csv" in first
+    assert "goal_error.md" in first and "goal_error.tex" in first
 
     # The same run without the goal_error family, as if the metric had been dropped.
     fewer = tmp_path / "fewer"

@@ -1,21 +1,18 @@
-"""Report tables: files, content, NaN handling and escaping."""
+"""Report tables: one file pair per metric, events as rows, NaN handling, bold best, escaping."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
-from dmpbench.reports.tables import (
-    format_value,
-    headline_table,
-    latex_escape,
-    metric_table,
-    to_markdown,
-    write_tables,
-)
+from dmpbench.reports.metric_tables import write_tables
+from dmpbench.reports.tables import format_value, latex_escape, metric_table, to_markdown
+
+from dmpbench import metrics  # noqa: F401  (registers the built-in metrics)
+
+from ._markdown import check_tables, markdown_tables
 
 
 @pytest.fixture
@@ -32,6 +29,8 @@ def results() -> pd.DataFrame:
         ("fig3_via", "dmp_pp", "via_point_error.max", 0.0017, ""),
         ("fig3_via", "dmp_pp", "via_point_error.n_counted", 4.0, ""),
         ("fig1_top", "dmp_pp", "acceleration_jump.ratio", math.inf, ""),
+        ("fig1_top", "dmp_pp", "acceleration_jump.at_1.8s", 0.5, ""),
+        ("fig1_top", "dmp_pp", "acceleration_jump.at_3s", 0.25, ""),
     ]
     return pd.DataFrame(rows, columns=["scenario", "variant", "metric", "value", "note"])
 
@@ -45,49 +44,58 @@ def test_metric_table_is_variant_by_scenario_in_appearance_order(results) -> Non
     assert math.isnan(metric_table(results, "via_point_error.max").loc["dmp", "fig1_top"])
 
 
-def test_write_tables_writes_three_files_per_metric(results, tmp_path: Path) -> None:
-    paths = write_tables(results, tmp_path / "tables")
-    metrics = list(dict.fromkeys(results["metric"]))
-    assert len(paths) == 3 * len(metrics)
-    assert all(p.exists() and p.stat().st_size > 0 for p in paths)
-    assert {p.name for p in paths} == {
-        f"{m}.{ext}" for m in metrics for ext in ("csv", "md", "tex")
-    }
+LABELS = {"dmp_pp": "DMP++", "dmp": "DMP"}
 
 
-def test_csv_round_trips_with_na(results, tmp_path: Path) -> None:
-    write_tables(results, tmp_path, ["goal_error.position"])
-    text = (tmp_path / "goal_error.position.csv").read_text()
-    assert "n/a" in text
-    back = pd.read_csv(tmp_path / "goal_error.position.csv", index_col=0)
-    assert back.loc["dmp_pp", "fig1_top"] == pytest.approx(1.2345e-5)
-    assert np.isnan(back.loc["dmp", "fig3_via"])
+def test_write_tables_writes_one_markdown_and_latex_file_per_metric(results, tmp_path) -> None:
+    paths = write_tables(results, tmp_path / "tables", LABELS)
+    families = ["goal_error", "amplitude_ratio", "via_point_error", "acceleration_jump"]
+    assert {p.name for p in paths} == {f"{m}.{ext}" for m in families for ext in ("md", "tex")}
+    assert all(p.stat().st_size > 0 for p in paths)
 
 
-def test_markdown_content_and_notes(results, tmp_path: Path) -> None:
-    write_tables(results, tmp_path, ["goal_error.position"])
-    md = (tmp_path / "goal_error.position.md").read_text()
+def test_markdown_rows_are_cells_with_a_value_and_the_best_is_bold(results, tmp_path) -> None:
+    write_tables(results, tmp_path, LABELS, ["goal_error"])
+    md = (tmp_path / "goal_error.md").read_text()
     lines = md.splitlines()
-    assert lines[0].startswith("### goal_error.position [m, m/s, m/s^2, s]: M10")
-    assert "| variant | fig1_top | fig3_via |" in lines
-    assert "| :--- | ---: | ---: |" in lines
-    assert "| dmp_pp | 1.234e-05 | 9.3e-07 |" in lines
-    assert "| dmp | 0.0086 | n/a |" in lines
-    assert "- n/a (dmp × fig3_via): needs capability via_points" in lines
+    assert lines[0].startswith("### goal_error [m, m/s, m/s^2, s]: M10")
+    assert "| scenario | variant | position ↓ [m] |" in lines
+    assert "| fig1_top | DMP++ | **1.234e-05** |" in lines  # labels, not ids; best in bold
+    assert "| fig1_top | DMP | 0.0086 |" in lines
+    assert "| fig3_via | DMP++ | 9.3e-07 |" in lines  # alone in its scenario: nothing to mark
+    assert not any(ln.startswith("| fig3_via | DMP |") for ln in lines)  # no value: left out
+    assert "Cells without a value, not shown: 1 (needs capability via_points)." in lines
+    check_tables(markdown_tables(md), "goal_error.md")
 
 
-def test_latex_is_booktabs_and_escaped(results, tmp_path: Path) -> None:
-    write_tables(results, tmp_path, ["amplitude_ratio.overscaling", "acceleration_jump.ratio"])
-    tex = (tmp_path / "amplitude_ratio.overscaling.tex").read_text()
-    for cmd in ("\\toprule", "\\midrule", "\\bottomrule", "\\begin{tabular}{lrr}"):
+def test_values_at_events_are_rows_of_one_table(results, tmp_path) -> None:
+    write_tables(results, tmp_path, LABELS, ["acceleration_jump"])
+    md = (tmp_path / "acceleration_jump.md").read_text()
+    assert "| scenario | variant | event t [s] | at the event ↓ [m/s²] |" in md
+    assert "| fig1_top | DMP++ | 1.8 | 0.5 |" in md and "| fig1_top | DMP++ | 3 | 0.25 |" in md
+    assert "at_1.8s" not in md
+    check_tables(markdown_tables(md), "acceleration_jump.md")
+
+
+def test_latex_is_booktabs_with_labels_units_and_bold_best(results, tmp_path) -> None:
+    write_tables(results, tmp_path, LABELS, ["amplitude_ratio", "acceleration_jump"])
+    tex = (tmp_path / "amplitude_ratio.tex").read_text()
+    for cmd in ("\\toprule", "\\midrule", "\\bottomrule", "\\begin{tabular}{llr}"):
         assert cmd in tex
-    assert "variant & fig1\\_top & fig3\\_via \\\\" in tex
-    assert "dmp\\_pp & 0.799 & 1.53 \\\\" in tex
-    assert "dmp & 1080 & n/a \\\\" in tex
-    assert "\\label{tab:amplitude_ratio.overscaling}" in tex
-    assert "\\caption{amplitude\\_ratio.overscaling" in tex
-    inf_tex = (tmp_path / "acceleration_jump.ratio.tex").read_text()
-    assert "$\\infty$" in inf_tex
+    assert "scenario & variant & overscaling $\\to 1$ [1] \\\\" in tex
+    assert "fig1\\_top & DMP++ & \\textbf{0.799} \\\\" in tex
+    assert "fig1\\_top & DMP & 1080 \\\\" in tex
+    assert "\\label{tab:amplitude_ratio}" in tex and "\\caption{amplitude\\_ratio" in tex
+    assert tex.startswith("\\begin{table}") and tex.rstrip().endswith("\\end{table}")
+    inf_tex = (tmp_path / "acceleration_jump.tex").read_text()
+    assert "$\\infty$" in inf_tex and "event t [s]" in inf_tex
+
+
+def test_a_state_word_is_shown_as_it_is(results, tmp_path) -> None:
+    words = results.astype({"value": object})
+    words.loc[3, "value"] = "not reached"
+    write_tables(words, tmp_path, LABELS, ["goal_error"])
+    assert "| fig3_via | DMP | not reached |" in (tmp_path / "goal_error.md").read_text()
 
 
 def test_latex_escape_covers_the_special_characters() -> None:
@@ -113,27 +121,10 @@ def test_markdown_escapes_pipes() -> None:
     assert "a\\|b" in md
 
 
-def test_headline_table(results) -> None:
-    md = headline_table(results)
-    lines = md.splitlines()
-    header = lines[0]
-    assert header.startswith("| scenario | variant | ‖y−g‖ end [m] |")
-    assert "O" in header.split(" | ")
-    assert "via-point err [m]" in header
-    assert "LDLJ" not in header  # not in the results: column left out
-    assert len(lines) == 2 + 4  # header, alignment, four (scenario, variant) rows
-    assert lines[2] == "| fig1_top | dmp_pp | 1.23e-05 | 0.799 | n/a | inf |"
-    assert lines[5] == "| fig3_via | dmp | n/a | n/a | n/a | n/a |"
-
-
 def test_bad_input_is_rejected(results, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="lack the column"):
         write_tables(results.drop(columns="note"), tmp_path)
     with pytest.raises(ValueError, match="duplicate"):
         write_tables(pd.concat([results, results.iloc[:1]]), tmp_path)
     with pytest.raises(ValueError, match="not in results"):
-        write_tables(results, tmp_path, ["nope"])
-    with pytest.raises(TypeError, match="DataFrame"):
-        headline_table([])  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="empty"):
-        headline_table(results.iloc[:0])
+        write_tables(results, tmp_path, metrics=["nope"])
