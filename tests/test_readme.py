@@ -22,16 +22,19 @@ def test_readme_python_example_runs() -> None:
 
 
 def test_readme_summary_matches_the_committed_paper_report() -> None:
-    """The README's summary table is regenerated from results/paper/results.csv."""
+    """The README's summary is the verdict of results/paper (reports.verdict, as index.md's)."""
     import pandas as pd
-    from dmpbench.reports.tables import summary_table
+    from dmpbench.reports.verdict import variant_labels, verdict_markdown
 
     text = README.read_text()
     start, end = "<!-- paper-summary:start -->\n", "<!-- paper-summary:end -->"
     block = text[text.index(start) + len(start) : text.index(end)]
-    results = README.parent / "results" / "paper" / "results.csv"
-    fresh = summary_table(pd.read_csv(results, keep_default_na=False, na_values=["", "NaN"]))
-    assert block == fresh
+    paper = README.parent / "results" / "paper"
+    results = pd.read_csv(paper / "results.csv", keep_default_na=False, na_values=["", "NaN"])
+    labels = variant_labels(json.loads((paper / "meta.json").read_text()))
+    assert block == verdict_markdown(results, labels)
+    index = (paper / "index.md").read_text()
+    assert block in index  # the same tables open the report
 
 
 def test_readme_performance_table_gives_the_baseline_instruction_counts() -> None:

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ...source import committed_results_dir
-from .common import CLIError, load_registries, positive_int, sweep
+from .check import add_plugin_argument, load_plugins
+from .common import CLIError, positive_int, sweep
 
 
 def paper_variants() -> list[str]:
@@ -143,6 +144,7 @@ def reproduce_arguments(p: argparse.ArgumentParser) -> None:
         help="parallel worker processes (default: 2)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plugin_argument(p)  # its variants run beside the built-ins, in the verdict and tables
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -152,7 +154,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
         raise CLIError(
             f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
         )
-    load_registries()
+    load_plugins(args)
     from ...scenarios import scenario as sc
 
     out = args.out if args.out is not None else committed_results_dir(repro.results)
