@@ -9,6 +9,8 @@ import pandas as pd
 import pytest
 from dmpbench.reports.metric_tables import write_tables
 from dmpbench.reports.tables import format_value, latex_escape, metric_table, to_markdown
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dmpbench import metrics  # noqa: F401  (registers the built-in metrics)
 
@@ -128,3 +130,31 @@ def test_bad_input_is_rejected(results, tmp_path: Path) -> None:
         write_tables(pd.concat([results, results.iloc[:1]]), tmp_path)
     with pytest.raises(ValueError, match="not in results"):
         write_tables(results, tmp_path, metrics=["nope"])
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["s1", "s2", "s3"]),
+            st.sampled_from(["a", "b"]),
+            st.sampled_from(["shape_error.norm", "goal_error.position", "acceleration_jump.at_1s"]),
+            st.one_of(st.just(math.nan), st.floats(-10, 10), st.just("not reached")),
+        ),
+        min_size=1,
+        max_size=12,
+        unique_by=lambda r: r[:3],
+    )
+)
+def test_no_written_table_has_an_all_na_row_or_a_column_without_direction(rows) -> None:
+    import tempfile
+
+    df = pd.DataFrame(
+        [(*r, "" if r[3] == r[3] else "does not apply") for r in rows],
+        columns=["scenario", "variant", "metric", "value", "note"],
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        for path in write_tables(df, Path(tmp)):
+            if path.suffix == ".md":
+                tables = markdown_tables(path.read_text())
+                assert tables  # a file is written only for a metric with a value
+                check_tables(tables, path.name)
