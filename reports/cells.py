@@ -63,3 +63,31 @@ def to_csv_text(table: pd.DataFrame, states: pd.DataFrame | None = None) -> str:
         for row, sr in zip(table.to_numpy(float), states_like(table, states), strict=True)
     ]
     return pd.DataFrame(rows, index=table.index, columns=table.columns).to_csv()
+
+
+def state_words(results: pd.DataFrame) -> pd.DataFrame:
+    """``results`` with each missing value that failed (any state but ``n/a``) as its state word.
+
+    The verdict and the metric tables show a value that is a word as that word, and leave out
+    what does not apply; so ``not reached``, ``failed``, ``timed out`` and ``undefined`` stay
+    visible while ``n/a`` cells are counted as not applying.  A frame without a ``state``
+    column is returned unchanged.
+
+    Examples
+    --------
+    >>> df = pd.DataFrame({"value": [0.5, float("nan"), float("nan")],
+    ...                    "state": ["", "not reached", "n/a"]})
+    >>> state_words(df)["value"].tolist()
+    [0.5, 'not reached', nan]
+    """
+    if "state" not in results.columns:
+        return results
+    value = results["value"]
+    numeric = pd.to_numeric(value, errors="coerce")
+    state = results["state"].fillna("").astype(str)
+    failed = numeric.isna() & ~state.isin(["", NA])
+    if not failed.any():
+        return results
+    out = results.copy()
+    out["value"] = value.astype(object).where(~failed, state)
+    return out

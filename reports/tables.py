@@ -1,4 +1,4 @@
-"""Report tables from the tidy results (``scenario, variant, metric, value, note``).
+"""Table building blocks for the tidy results (``scenario, variant, metric, value, note``).
 
 :func:`write_tables` writes, for every metric, a variant × scenario table as
 CSV, Markdown and LaTeX (booktabs); :func:`headline_table` condenses the most
@@ -54,6 +54,21 @@ _LATEX_SPECIAL = {
     "}": r"\}",
     "~": r"\textasciitilde{}",
     "^": r"\textasciicircum{}",
+    # the report's Unicode symbols, for pdflatex
+    "²": r"\textsuperscript{2}",
+    "³": r"\textsuperscript{3}",
+    "⁵": r"\textsuperscript{5}",
+    "·": r"$\cdot$",
+    "µ": r"$\mu$",
+    "‖": r"$\|$",
+    "−": r"$-$",
+    "Δ": r"$\Delta$",
+    "∫": r"$\int$",
+    "×": r"$\times$",
+    "ÿ": r"$\ddot{y}$",
+    "→": r"$\to$",
+    "↓": r"$\downarrow$",
+    "↑": r"$\uparrow$",
 }
 
 
@@ -157,11 +172,18 @@ def _md_cell(text: str) -> str:
     return str(text).replace("|", r"\|").replace("\n", " ")
 
 
-def markdown_grid(header: Sequence[str], rows: Sequence[Sequence[str]], n_label: int = 1) -> str:
-    """A GitHub Markdown table; the first ``n_label`` columns left-, others right-aligned."""
+def markdown_grid(
+    header: Sequence[str], rows: Sequence[Sequence[str]], n_label: int = 1, n_text: int = 0
+) -> str:
+    """A GitHub Markdown table: values right-aligned, labels and text left-aligned.
+
+    The first ``n_label`` and the last ``n_text`` columns are left-aligned
+    (labels, words), the others right-aligned (values).
+    """
     if any(len(r) != len(header) for r in rows):
         raise ValueError("every row needs one cell per header column")
-    align = [":---" if i < n_label else "---:" for i in range(len(header))]
+    n = len(header)
+    align = [":---" if i < n_label or i >= n - n_text else "---:" for i in range(n)]
     lines = [
         "| " + " | ".join(_md_cell(h) for h in header) + " |",
         "| " + " | ".join(align) + " |",

@@ -146,4 +146,4 @@ def test_position_jump_without_events_is_not_applicable() -> None:
     t = np.linspace(0.0, 1.0, 101)
     traj = Trajectory(t, t, t[:, None], np.ones((101, 1)), np.zeros((101, 1)))
     (row,) = evaluate(_cell(traj), ["position_jump"])
-    assert math.isnan(row[1]) and "no event" in row[2]
+    assert row[1] == "n/a" and "no event" in row[2]

@@ -154,7 +154,7 @@ def test_cells_without_limits_are_not_applicable(name):
     with pytest.raises(NotApplicable, match="no kinematic limits"):
         get(name).fn(_cell(_trajectory(GRID), limits=None))
     rows = evaluate(_cell(_trajectory(GRID), limits=None), [name])
-    assert rows and all(math.isnan(v) and "no kinematic limits" in note for _, v, note in rows)
+    assert rows and all(v == "n/a" and "no kinematic limits" in note for _, v, note in rows)
 
 
 @pytest.mark.parametrize("name", ["max_slack", "hard_limit_breaches", "solver_failures"])

@@ -7,7 +7,6 @@ part in metres and :mod:`dmpbench.metrics.pose` adds the orientation errors in d
 
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
@@ -193,7 +192,10 @@ def test_builtin_metrics_of_a_pose_cell_are_those_of_its_position_part(pose_valu
     pose = {k: v for k, v in pose_values.items() if k.split(".")[0] in BUILTIN}
     assert pose.keys() == pos.keys()
     for key, val in pos.items():
-        assert pose[key] == pytest.approx(val, rel=1e-12, abs=1e-15, nan_ok=True), key
+        if isinstance(val, str):  # the state of a missing value
+            assert pose[key] == val, key
+        else:
+            assert pose[key] == pytest.approx(val, rel=1e-12, abs=1e-15, nan_ok=True), key
     assert not [k for k in pose if re.search(r"\.q\d$", k)]  # rows x, y, z only
     assert {"shape_error.z", "rmse_demo.z", "amplitude_ratio.z", "mirroring.sign.z"} <= set(pose)
 
@@ -218,7 +220,7 @@ def test_a_7_dof_cell_without_orientation_keeps_every_column() -> None:
     diff = np.asarray(cell.scenario.goal) - cell.trajectory.y[-1]
     assert v["goal_error.position"] == pytest.approx(np.linalg.norm(diff), rel=1e-12)
     assert v["goal_error.position"] > np.linalg.norm(GOAL_OFFSET) * 1.5  # quaternion part in
-    assert math.isnan(v["orientation_goal_error_deg"])
+    assert v["orientation_goal_error_deg"] == "n/a"
 
 
 def test_orientation_cells_without_a_position_part_are_not_applicable() -> None:
@@ -232,7 +234,7 @@ def test_orientation_cells_without_a_position_part_are_not_applicable() -> None:
     rows = {m: (v, note) for m, v, note in evaluate(cell, ["goal_error", "shape_error"])}
     for name in ("goal_error", "shape_error"):
         value, note = rows[name]
-        assert math.isnan(value) and "no position part" in note, name
+        assert value == "n/a" and "no position part" in note, name
 
 
 def test_orientation_at_interpolates_on_the_geodesic() -> None:

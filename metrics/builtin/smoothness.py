@@ -48,6 +48,7 @@ def _jumps(cell: CellResult, order: int) -> dict[str, float]:
     "events, typical (median) step and their ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
+    sub_units={"ratio": "1", "max": "m/s²", "typical": "m/s²"},
 )
 def acceleration_jump(cell: CellResult) -> dict[str, float]:
     """``Δa_e`` per event, ``max``, ``typical`` and ``ratio = max / typical``.
@@ -64,6 +65,7 @@ def acceleration_jump(cell: CellResult) -> dict[str, float]:
     "typical step and ratio",
     "m/s^2 (ratio 1)",
     sub_better={"typical": "neutral"},
+    sub_units={"ratio": "1", "max": "m/s²", "typical": "m/s²"},
 )
 def velocity_jump(cell: CellResult) -> dict[str, float]:
     """Velocity continuity at events: should equal the acceleration magnitude."""
@@ -76,6 +78,7 @@ def velocity_jump(cell: CellResult) -> dict[str, float]:
     "from the third difference of the executed positions",
     "m^2/s^5, 1, m/s^3",
     sub_better={"ldlj": "higher"},
+    sub_units={"integrated": "m²/s⁵", "ldlj": "1", "peak": "m/s³"},
 )
 def jerk(cell: CellResult) -> dict[str, float]:
     """``J = ∫||j||² dt``, ``LDLJ`` and ``max||j||`` with ``j = D a = D³ y`` (positions)."""
