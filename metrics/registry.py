@@ -18,6 +18,7 @@ these declarations through :func:`direction` and :func:`is_timing`.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
@@ -114,11 +115,22 @@ class Metric:
         A metric whose ``units`` list several (a comma or a parenthesis in
         them) and that declares none for this sub-row gives ``""`` (unknown).
         """
+        # a reported (commanded) sub-row has the unit of its executed twin, and a value at
+        # one event (``at_1.8s``) that of the maximum over the events
+        for prefix in ("commanded.", "commanded_"):
+            if sub.startswith(prefix):
+                return self.unit(sub[len(prefix) :])
+        if _EVENT_SUB.fullmatch(sub):
+            sub = "max"
         while sub:
             if sub in self.sub_units:
                 return self.sub_units[sub]
             sub = sub.rpartition(".")[0]
         return "" if any(c in self.units for c in ",(") else self.units
+
+
+#: A sub-row holding a metric's value at one event (``at_1.8s``).
+_EVENT_SUB = re.compile(r"at_[0-9.]+s")
 
 
 def _qualified(fn: Callable[..., object]) -> str:

@@ -197,11 +197,13 @@ def test_real_runs_self_comparison_and_degraded_variant(
 _FORMER_PATTERNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("neutral", ("*.demo_peak", "peak_velocity_ratio.peak", "peak_acceleration_ratio.peak",
                  "angular_velocity_peak", "angular_acceleration_peak", "*.n_counted",
-                 "*.n_skipped", "*.typical", "motion_extent")),
+                 "*.n_skipped", "*.typical", "motion_extent",
+                 # the reported (commanded) peaks beside the executed ones, and the reference step
+                 "*.commanded_peak", "position_jump.reference_step")),
     ("higher", ("jerk.ldlj*", "*.ldlj", "mirroring.*", "mirroring", "*.reached", "*.passed")),
     ("one", ("amplitude_ratio", "amplitude_ratio.*", "path_length_ratio", "path_length_ratio.*",
              "peak_velocity_ratio", "peak_velocity_ratio.ratio", "peak_acceleration_ratio",
-             "peak_acceleration_ratio.ratio")),
+             "peak_acceleration_ratio.ratio", "*.commanded_ratio")),
 )  # fmt: skip
 
 

@@ -63,8 +63,12 @@ def test_plant_stays_within_the_hard_limits_and_says_so(cells, name):
     tr, lim = cell.trajectory, KinematicLimits.from_spec(fig6.LIMITS, 1)
     for o, x in enumerate((tr.y, tr.dy, tr.ddy)):
         assert _within(x, lim.hard_lower[o, 0], lim.hard_upper[o, 0]), f"{name}, order {o}"
-    hard = metrics.get("limit_violation_hard").fn(cell)
-    assert hard == {"pos": 0.0, "vel": 0.0, "acc": 0.0, "max": 0.0}
+    hard = metrics.get("limit_violation_hard").fn(cell)  # executed positions' and commanded
+    assert hard == {
+        f"{kind}{order}": 0.0
+        for kind in ("", "commanded.")
+        for order in ("pos", "vel", "acc", "max")
+    }
     assert cell.info["hard_limit_breaches"] == {"pos": 0, "vel": 0, "acc": 0, "any": 0}
     slack = metrics.get("max_slack").fn(cell)
     for o, key in enumerate(("pos", "vel", "acc")):

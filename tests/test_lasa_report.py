@@ -30,7 +30,7 @@ from dmpbench.scenarios import lasa
 from dmpbench.scenarios import scenario as registry
 from dmpbench.variants import peers
 
-from dmpbench import variants
+from dmpbench import metrics, variants
 from dmpbench.source import committed_results_dir, repository_root
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -248,7 +248,9 @@ def test_reproduce_defaults_to_the_paper_suite() -> None:
     args = cli.build_parser().parse_args(["reproduce"])
     assert args.suite == "paper" and args.out is None and args.jobs == min(2, os.cpu_count() or 1)
     assert cli.REPRODUCTIONS["paper"].results == "paper"
-    assert cli.REPRODUCTIONS["paper"].metrics() is None  # every metric, as before
+    general = cli.REPRODUCTIONS["paper"].metrics()  # every metric but the perturbation ones
+    assert general is not None and "goal_error" in general
+    assert set(general) == {m for m in metrics.available() if not m.startswith("perturbation_")}
     assert cli.REPRODUCTIONS["lasa"].results == "lasa"
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 from dmpbench.engine.sweep import run_sweep
+from dmpbench.metrics.registry import is_timing
 from dmpbench.reports.report import build_report, clear_generated, read_results
 from dmpbench.reports.tables import _safe_stem
 
@@ -26,7 +27,9 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _expected_tables(run: Path) -> set[str]:
     """One Markdown and one LaTeX table per metric (family) with a value."""
     df = read_results(run)
-    names = dict.fromkeys(m.partition(".")[0] for m in df.loc[df["value"].notna(), "metric"])
+    rows = df.loc[df["value"].notna(), "metric"]
+    # timing metrics' tables go to timings/ (reports.volatile), not tables/
+    names = dict.fromkeys(m.partition(".")[0] for m in rows if not is_timing(m))
     return {f"{_safe_stem(m)}.{ext}" for m in names for ext in ("md", "tex")}
 
 

@@ -244,26 +244,35 @@ def test_dmpbench_runs_from_the_wheel(venv: Path, workdir: Path) -> None:
     assert (out / "index.md").is_file()
     assert any((out / "figures").glob("*.png"))
     assert sorted(os.listdir(workdir)) == ["report"]  # wrote nothing else
-    # the committed reference's tables, with its numbers (to 1e-3: exactness, which another
-    # BLAS build or dependency version can move by ~1e-5, is test_report's business)
-    committed = ROOT / "results" / "paper" / "tables"
-    assert {p.name for p in (out / "tables").glob("*.csv")} == {
-        p.name for p in committed.glob("*.csv")
+    # the committed reference's tables and numbers (to 1e-3: exactness, which another BLAS
+    # build or dependency version can move by ~1e-5, is test_report's business)
+    committed = ROOT / "results" / "paper"
+    assert {p.name for p in (out / "tables").iterdir()} == {
+        p.name for p in (committed / "tables").iterdir()
     }
     # the fresh environment has no peers extra: the committed peers' rows are left out
     peer_names = {p.name for p in peers.PEERS}
-    for table in ("shape_error.csv", "via_point_error.csv"):
-        new = _read_table(out / "tables" / table)
-        old = {k: v for k, v in _read_table(committed / table).items() if k[0] not in peer_names}
-        assert new.keys() == old.keys(), (table, set(new) ^ set(old))
-        for key, value in old.items():
-            assert _same(new[key], value), (table, key, new[key], value)
+    families = ("shape_error", "via_point_error")
+    new = _read_rows(out / "results.csv", families)
+    old = {
+        k: v
+        for k, v in _read_rows(committed / "results.csv", families).items()
+        if k[1] not in peer_names
+    }
+    assert new.keys() == old.keys(), set(new) ^ set(old)
+    for key, value in old.items():
+        assert _same(new[key], value), (key, new[key], value)
 
 
-def _read_table(path: Path) -> dict[tuple[str, str], str]:
+def _read_rows(path: Path, families: tuple[str, ...]) -> dict[tuple[str, str, str], str]:
+    """``(scenario, variant, metric) -> value`` of a results.csv's rows of ``families``."""
     with path.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
-    return {(r["variant"], k): v for r in rows for k, v in r.items() if k != "variant"}
+    return {
+        (r["scenario"], r["variant"], r["metric"]): r["value"]
+        for r in rows
+        if r["metric"].partition(".")[0] in families
+    }
 
 
 def _same(a: str, b: str) -> bool:

@@ -90,6 +90,7 @@ def _position_jump(cell: CellResult, run: CellRun) -> dict[str, float] | None:
     "largest step elsewhere; jumped (1) when larger",
     "m (ratio 1)",
     sub_better={"reference_step": "neutral"},
+    sub_units={"max": "m", "reference_step": "m", "ratio": "1", "jumped": "1"},
 )
 def position_jump(cell: CellResult) -> dict[str, float]:
     """``max`` = max over events of ``J_e`` [m], ``reference_step`` ``s_ref`` [m], ``ratio``.
