@@ -248,6 +248,25 @@ def _declared(row: str) -> tuple[Metric | None, str]:
     return METRICS.entries.get(family), sub
 
 
+def badness(value: Any, how: str) -> Any:
+    """How far ``value`` is from the best for direction ``how``: smaller is better.
+
+    ``lower`` (and ``neutral``, which has no better side) reads the value itself,
+    ``higher`` its negative and ``one`` its distance from 1.  ``value`` is a number or a
+    numpy array (elementwise).
+
+    >>> badness(0.9, "one"), badness(2.0, "higher"), badness(3.0, "lower")
+    (0.09999999999999998, -2.0, 3.0)
+    """
+    if how not in DIRECTIONS:
+        raise ValueError(f"unknown direction {how!r}; use one of {', '.join(DIRECTIONS)}")
+    if how == "higher":
+        return -value
+    if how == "one":
+        return abs(value - 1.0)
+    return value
+
+
 def direction(row: str) -> Direction:
     """Which way is better for the result row ``row`` (``"goal_error.reached"``).
 

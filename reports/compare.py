@@ -56,6 +56,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import registry as metric_registry
+from ..metrics.registry import badness
 
 KEYS = ["scenario", "variant", "metric"]
 
@@ -75,14 +76,6 @@ def direction(metric: str) -> str:
     return metric_registry.direction(metric)
 
 
-def _badness(value: float, how: str) -> float:
-    if how == "higher":
-        return -value
-    if how == "one":
-        return abs(value - 1.0)
-    return value
-
-
 def _verdict(
     old: float, new: float, how: str, threshold: float, atol: float, floor: float = 0.0
 ) -> str:
@@ -94,7 +87,7 @@ def _verdict(
         return "regression"
     if old_nan:
         return "improvement"
-    b_old, b_new = _badness(old, how), _badness(new, how)
+    b_old, b_new = badness(old, how), badness(new, how)
     delta = b_new - b_old
     if abs(delta) <= atol or abs(delta) <= threshold * abs(b_old) or abs(new - old) <= floor:
         return "unchanged"

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..metrics.registry import badness as metric_badness
 from .compare import direction
 from .tables import _describe, _safe_stem, _validated, to_latex, to_markdown
 
@@ -25,14 +26,9 @@ BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "clos
 
 def badness(values: np.ndarray | pd.Series, how: str) -> np.ndarray:
     """How bad values are for a metric of direction ``how`` (``lower``/``higher``/``one``)."""
-    v = np.asarray(values, dtype=float)
-    if how == "lower":
-        return v
-    if how == "higher":
-        return -v
-    if how == "one":
-        return np.abs(v - 1.0)
-    raise ValueError(f"unknown direction {how!r} (use 'lower', 'higher' or 'one')")
+    if how not in BETTER:
+        raise ValueError(f"unknown direction {how!r} (use 'lower', 'higher' or 'one')")
+    return np.asarray(metric_badness(np.asarray(values, dtype=float), how))
 
 
 def ranking(

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..metrics.registry import direction, unit
+from ..metrics.registry import badness, direction, unit
 from .tables import _describe, _safe_stem, format_value, latex_escape, markdown_grid
 from .verdict import ARROWS, NA, Value, _reason, as_value, header, is_number
 
@@ -31,10 +31,6 @@ EVENT_ROW = re.compile(r"^at_(?P<t>.+)s$")
 #: Direction marks in LaTeX headers.
 LATEX_ARROWS = {"lower": r"$\downarrow$", "higher": r"$\uparrow$", "one": r"$\to 1$"}
 LATEX_ARROWS["neutral"] = "(info)"
-
-
-def _badness(value: float, how: str) -> float:
-    return -value if how == "higher" else abs(value - 1.0) if how == "one" else value
 
 
 class _Table:
@@ -62,7 +58,7 @@ class _Table:
                 by_scenario: dict[tuple[str, ...], list[tuple[float, int]]] = {}
                 for i, (lab, vals) in enumerate(self.rows):
                     if is_number(vals[j]):
-                        bad = _badness(float(vals[j]), how)
+                        bad = badness(float(vals[j]), how)
                         key = tuple(lab[k] for k in self.compare)
                         by_scenario.setdefault(key, []).append((bad, i))
                 for items in by_scenario.values():

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..metrics.registry import direction, unit
+from ..metrics.registry import badness, direction, unit
 from .cells import state_words
 from .failures import FAILURE_KINDS, FAILURE_WORDS, NA, Value, as_value, failures, is_number
 from .tables import REQUIRED_COLUMNS, format_value, markdown_grid
@@ -200,14 +200,6 @@ def groups_for(scenarios: Sequence[str], results: pd.DataFrame | None = None) ->
     return out
 
 
-def _badness(value: float, how: str) -> float:
-    if how == "higher":
-        return -value
-    if how == "one":
-        return abs(value - 1.0)
-    return value
-
-
 def _column_values(
     cells: Mapping[tuple[str, str], Mapping[str, Value]], col: Column, group: Group, variant: str
 ) -> Value:
@@ -279,7 +271,7 @@ def group_table(
     best: list[set[str]] = []
     for j, c in enumerate(group.columns):
         how = direction(c.row)
-        bad = {v: _badness(float(x[j]), how) for v, x in grid.items() if is_number(x[j])}
+        bad = {v: badness(float(x[j]), how) for v, x in grid.items() if is_number(x[j])}
         top = min(bad.values()) if bad else math.nan
         best.append({v for v, b in bad.items() if how != "neutral" and b <= top + 1e-12 * abs(top)})
         if how != "neutral":
