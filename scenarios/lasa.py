@@ -13,8 +13,11 @@ and converted to metres (``scale`` in ``scenarios/data/lasa.toml``).
   a goal that jumps mid-motion, a via-point taken from a second
   demonstration of the same shape, and new starts: a ring of starts around
   the demonstrated start (demo goal) and start and goal displaced together,
-  a pure translation of both among them.  The scenarios are provided lazily (the
-  dataset is read only when a ``lasa_*`` scenario or the suite is asked for).
+  a pure translation of both among them, and the held-out human demonstrations
+  (case ``heldout``): start, goal and duration of another demonstration of the
+  shape, scored against that demonstration (:func:`heldout_scenarios`).  The
+  scenarios are provided lazily (the dataset is read only when a ``lasa_*``
+  scenario or the suite is asked for).
 """
 
 from __future__ import annotations
@@ -162,6 +165,7 @@ def shape_scenarios(shape: str) -> list[Scenario]:
         )
     )
     out.extend(_new_start_scenarios(shape, demo, cfg, extras))
+    out.extend(heldout_scenarios(shape, cfg, extras))
     return out
 
 
@@ -216,6 +220,57 @@ def _new_start_scenarios(
                     translation=translation,
                 ),
                 **base,
+            )
+        )
+    return out
+
+
+#: The case of the held-out-demonstration scenarios (the report's own section).
+HELDOUT_CASE = "heldout"
+#: ``Scenario.extras`` key naming the demonstration a cell is scored against
+#: (:func:`dmpbench.metrics.builtin.cell_view.reference_demo`); default: the fitted demo.
+REFERENCE = "reference"
+
+
+def heldout_scenarios(shape: str, cfg: dict[str, Any], extras: Any) -> list[Scenario]:
+    """The held-out human demonstrations of ``shape`` as ground truth.
+
+    The variants learn the suite's demonstration (``demos.demonstration``); for every
+    index ``k`` of ``grid.heldout.demonstrations`` the cell starts at demonstration
+    ``k``'s first sample with its last sample as the goal and its duration as ``T_f``,
+    and the metrics compare the execution with demonstration ``k``
+    (``extras["reference"] = "lasa:<shape>/<k>"``): what a person did from that start
+    is the reference, not the fitted demo moved there.
+
+    Raises
+    ------
+    ValueError
+        If a held-out index is the fitted demonstration's or not one of the shape's.
+    """
+    held = cfg["grid"].get(HELDOUT_CASE)
+    if not held:
+        return []
+    fitted = int(cfg["demos"]["demonstration"])
+    dt = float(cfg["execution"]["dt"])
+    out: list[Scenario] = []
+    for k in (int(x) for x in held["demonstrations"]):
+        if k == fitted:
+            raise ValueError(
+                f"lasa.toml: held-out demonstration {k} is the fitted one; hold out another"
+            )
+        spec = f"lasa:{shape}/{k}"
+        ref = load_demo(f"{shape}/{k}")  # ValueError naming the valid range
+        out.append(
+            Scenario(
+                name=f"{PREFIX}{shape}_heldout{k}",
+                demo=f"lasa:{shape}",
+                y0=_vec(ref.y0),
+                goal=_vec(ref.goal),
+                duration=float(ref.duration),
+                dt=dt,
+                description=f"LASA {shape}: start, goal and duration of human demonstration "
+                f"{k}, scored against it",
+                extras=extras(HELDOUT_CASE, 600 + k, **{REFERENCE: spec, "demonstration": k}),
             )
         )
     return out

@@ -7,7 +7,9 @@ conventions stated in :mod:`dmpbench.metrics.builtin` (docs/method-metrics.md §
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
+from ...scenarios import demos
 from ...scenarios.scenario import CellResult
 from ...variants.interface import Demo, FloatArray
 from ...variants.pose.primitive import POSE_DIM
@@ -47,6 +49,35 @@ def compared_columns(cell: CellResult) -> slice:
             f"(poses are {POSE_DIM}-vectors)"
         )
     return POSITION
+
+
+#: ``Scenario.extras`` key of the demonstration a cell is scored against (held-out demos).
+REFERENCE = "reference"
+
+
+@lru_cache(maxsize=256)
+def _load_reference(spec: str, derivative: str) -> Demo:
+    return demos.load(spec, derivative=derivative)
+
+
+def reference_demo(cell: CellResult) -> Demo:
+    """The demonstration the metrics compare the execution with.
+
+    The fitted demo (``cell.demo``), unless the scenario names another one in
+    ``extras["reference"]`` (a :func:`dmpbench.scenarios.demos.load` name, e.g. the held-out
+    ``"lasa:Angle/3"`` of the LASA ``heldout`` cases, docs/method-scenarios.md): then every
+    built-in metric that reads "the demo" (shape error, RMSE, DTW, Fréchet, amplitude and
+    peak ratios) measures the execution against that demonstration instead.
+    """
+    spec = cell.scenario.extras.get(REFERENCE)
+    if spec is None:
+        return cell.demo
+    if not isinstance(spec, str):
+        raise ValueError(
+            f"scenario '{cell.scenario.name}': extras['{REFERENCE}'] must be a demo name, "
+            f"got {spec!r}"
+        )
+    return _load_reference(spec, cell.scenario.demo_derivative)
 
 
 def _demo_part(demo: Demo, cols: slice) -> Demo:
@@ -99,7 +130,7 @@ def cell_run(cell: CellResult) -> CellRun:
         T_f=cell.scenario.commanded_duration(cell.demo),
         goal=cell.scenario.final_goal()[cols],
         y0=cell.scenario.start(cell.demo)[cols],
-        demo=_demo_part(cell.demo, cols),
+        demo=_demo_part(reference_demo(cell), cols),
         cols=cols,
     )
 
