@@ -3,7 +3,7 @@
 ``build_lasa_report(run_dir, out_dir)`` reads a results directory of the
 ``lasa`` suite (``results.csv``, ``meta.json``, the trajectory CSVs) and writes::
 
-    out_dir/index.md                    headline ranks, one section per metric, figures
+    out_dir/index.md                    headline rank bands, one section per metric, figures
     out_dir/results.csv                 copy of the run's tidy results
     out_dir/meta.json                   provenance (code, packages, machine, run times,
                                         variants, cell status counts)
@@ -11,7 +11,13 @@
     out_dir/tables/ranks.*              rank of every variant on every metric
     out_dir/tables/new_starts_ranks.*   the same over the cells with a new start only
     out_dir/tables/new_starts_medians.* median shape and goal errors, demo start vs new starts
+    out_dir/tables/bands.*, friedman.*  rank bands (Friedman over the shapes, Nemenyi post-hoc)
+                                        and each metric's test (lasa_statistics.py)
+    out_dir/tables/stats_<metric>.*     mean rank, band, median and its 95 % interval
+    out_dir/tables/new_starts_bands.*   the same over the cells with a new start only
+    out_dir/tables/heldout_*            scores against the held-out human demonstrations
     out_dir/figures/box_<metric>.png    distribution over the sweep, one box per variant
+    out_dir/figures/cd_<metric>.png     critical-difference diagram per headline metric
     out_dir/figures/shapes_ring<k>.png  representative shapes at one ring goal
 
 Statistics of a metric for a variant run over the cells where it has a value
@@ -20,7 +26,10 @@ support -- are counted, not averaged).  "Better" follows
 :func:`dmpbench.reports.compare.direction`: errors are better low, LDLJ high, ratios to
 the demonstration close to 1.  Variants are ranked by the mean *badness*
 (``value``, ``-value`` or ``|value - 1|``), ties broken by the median badness;
-"worst" is the cell value of largest badness.
+"worst" is the cell value of largest badness.  The headline gives the rank bands that
+the significance tests allow (docs/method-metrics.md §5); the held-out cells (case
+``heldout``), scored against another demonstration, are left out of every ranking but
+their own section.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ import pandas as pd
 
 from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
-from ..scenarios.lasa import NEW_START_CASES
+from ..scenarios.lasa import HELDOUT_CASE, NEW_START_CASES
 from .compare import direction
 from .figures import FigureResult
 from .figures.lasa import (
@@ -48,6 +57,7 @@ from .figures.lasa import (
     ring_scenario,
     small_multiples,
 )
+from .lasa_metrics import LASA_METRICS
 from .lasa_rankings import (
     BETTER,
     badness,
@@ -56,8 +66,11 @@ from .lasa_rankings import (
     subset_rankings,
     write_rankings,
 )
+from .lasa_readme import readme_heldout_table, readme_table
+from .lasa_sections import _headline, _headline_section, _heldout_section, _rel
+from .lasa_significance import bands_markdown, friedman_line, heldout_tables, significance
 from .report import clear_generated, provenance
-from .tables import _safe_stem, _validated, format_value, markdown_grid, to_latex, to_markdown
+from .tables import _safe_stem, _validated, format_value, to_latex, to_markdown
 
 __all__ = [
     "LASA_METRICS",
@@ -68,6 +81,7 @@ __all__ = [
     "new_start_tables",
     "rank_summary",
     "ranking",
+    "readme_heldout_table",
     "readme_table",
     "representative_shapes",
     "ring_scenario",
@@ -78,20 +92,6 @@ __all__ = [
 INDEX = "index.md"
 TABLES_DIR = "tables"
 FIGURES_DIR = "figures"
-
-#: (metric row, title, headline column) ranked and plotted, in report order.
-LASA_METRICS: tuple[tuple[str, str, str], ...] = (
-    ("goal_error.position", "final goal error ‖y_end − g‖ [m]", "goal"),
-    ("via_point_error.max", "via-point distance [m]", "via-point"),
-    ("shape_error.norm", "shape error E_shape [m]", "E_shape"),
-    ("rmse_demo.norm", "RMSE to the demo [m]", "RMSE"),
-    ("dtw_coarse", "DTW distance to the demo [m]", "DTW"),
-    ("frechet_coarse", "Fréchet distance to the demo [m]", "Fréchet"),
-    ("amplitude_ratio.overscaling", "overscaling O", "O"),
-    ("peak_velocity_ratio.ratio", "peak velocity ratio", "v_max"),
-    ("peak_acceleration_ratio.ratio", "peak acceleration ratio", "a_max"),
-    ("jerk.ldlj", "smoothness LDLJ", "LDLJ"),
-)
 
 
 # --------------------------------------------------------------------------- #
@@ -134,19 +134,6 @@ def _execution(meta: dict[str, Any]) -> str:
     """``executor local, jobs 2`` from the last run record."""
     last = (meta.get("runs") or [{}])[-1]
     return ", ".join(f"{k} {last[k]}" for k in ("executor", "jobs") if k in last) or "n/a"
-
-
-def _rel(path: Path, root: Path) -> str:
-    return path.resolve().relative_to(root.resolve()).as_posix()
-
-
-def _headline(summary: pd.DataFrame, columns: dict[str, str]) -> str:
-    header = ["variant", *(columns[m] for m in summary.columns[:-1]), "mean rank"]
-    rows = [
-        [f"{_label(v)} (`{v}`)", *(format_value(x, 3) for x in row)]
-        for v, row in zip(summary.index, summary.to_numpy(), strict=True)
-    ]
-    return markdown_grid(header, rows)
 
 
 #: Metric rows of the new-start medians table (column label, row).
@@ -249,36 +236,6 @@ def _new_start_section(
     ]
 
 
-def readme_table(report_dir: str | Path) -> str:
-    """The README's LASA ranking: the headline ranks, then the new-start ranks as a row group.
-
-    Read from ``tables/ranks.csv`` and ``tables/new_starts_ranks.csv`` of a LASA report
-    (``results/lasa``); ``tests/test_lasa_readme.py`` checks the README against it.
-    """
-    tables = Path(report_dir) / TABLES_DIR
-    columns = {m: c for m, _, c in LASA_METRICS}
-    groups = [("all scenarios", tables / "ranks.csv")]
-    if (tables / "new_starts_ranks.csv").is_file():
-        groups.append(("new starts only", tables / "new_starts_ranks.csv"))
-    frames = [
-        (label, pd.read_csv(path, index_col="variant", na_values=["n/a"])) for label, path in groups
-    ]
-    metrics = [m for m, _, _ in LASA_METRICS if m in frames[0][1].columns]
-    header = ["variant", *(columns[m] for m in metrics), "mean rank"]
-    rows: list[list[str]] = []
-    for label, frame in frames:
-        rows.append([f"*{label}*", *([""] * (len(header) - 1))])
-        for v, row in frame.iterrows():
-            rows.append(
-                [
-                    f"{_label(str(v))} (`{v}`)",
-                    *(format_value(row.get(m, np.nan), 3) for m in metrics),
-                    format_value(row["mean rank"], 3),
-                ]
-            )
-    return markdown_grid(header, rows)
-
-
 def build_lasa_report(
     run_dir: str | Path, out_dir: str | Path, ring: int = 4, n_shapes: int = 6
 ) -> Path:
@@ -329,8 +286,14 @@ def build_lasa_report(
     if Path(run_dir).resolve() != out.resolve():
         shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
     (out / META_FILE).write_text(json.dumps(_trimmed_meta(meta), indent=1))
+    cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in run.scenarios.items()}
+    shape_of = _shape_of(run.scenarios)
+    # the held-out demos are scored against another reference: their own section only
+    is_heldout = df["scenario"].map(lambda n: cases_of.get(n) == HELDOUT_CASE).astype(bool)
+    heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
 
     rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants)
+    sig = significance(df, chosen, shape_of, variants, tables_dir, figures_dir)
     summary = rank_summary(rankings, variants)
     summary.to_csv(tables_dir / "ranks.csv", na_rep="n/a", float_format="%.10g")
     (tables_dir / "ranks.md").write_text(to_markdown(summary), encoding="utf-8")
@@ -347,9 +310,11 @@ def build_lasa_report(
         )
         for m, t in chosen
     ]
-    cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in run.scenarios.items()}
     new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], variants)
+    new_sig = None
     if new_starts is not None:
+        new = df[df["scenario"].map(lambda n: cases_of.get(n) in NEW_START_CASES).astype(bool)]
+        new_sig = significance(new, chosen, shape_of, variants, tables_dir, stem="new_starts_")
         for stem, table, caption in (
             ("new_starts_ranks", new_starts[0], "Rank per metric over the LASA new-start cells"),
             (
@@ -363,6 +328,7 @@ def build_lasa_report(
             (tables_dir / f"{stem}.tex").write_text(
                 to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
             )
+    heldout = heldout_tables(heldout_df, shape_of, variants, tables_dir, figures_dir)
     shapes = representative_shapes(df, run.scenarios, n_shapes)
     multiples = small_multiples(
         run, df, shapes, variants, ring, figures_dir / f"shapes_ring{ring:02d}.png"
@@ -390,15 +356,20 @@ def build_lasa_report(
         'Statistics per variant run over its cells with a value; "worst" is the cell value '
         "farthest in the bad direction; ranks order the mean badness "
         "(error, −LDLJ, |ratio − 1|).\n",
-        "## Headline: rank per metric (1 = best)\n",
-        "Mean rank over the metrics a variant has values for (the via-point rank only for "
-        "variants with via-point support).\n",
-        _headline(summary, columns),
-        f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
-        f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
     ]
+    parts += _headline_section(sig, summary, columns, out)
     if new_starts is not None:
         parts += _new_start_section(new_starts, cases_of, len(shape_names), columns)
+        if new_sig is not None:
+            parts += [
+                "Rank bands over the new-start cells alone (same tests, shapes as blocks; "
+                f"[CSV]({TABLES_DIR}/new_starts_bands.csv)). "
+                + friedman_line(new_sig, columns)
+                + "\n",
+                bands_markdown(new_sig, columns),
+            ]
+    if heldout is not None:
+        parts += _heldout_section(heldout, cases_of, len(shape_names), out)
     for sec in sections:
         stem = f"ranking_{_safe_stem(sec.metric)}"
         parts.append(f"## {sec.title}\n")

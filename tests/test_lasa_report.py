@@ -53,10 +53,12 @@ CASES = (
     "via_point",
     "start02",
     "startgoal_translate",
+    "heldout2",  # scored against human demonstration 2: its own section, not in the rankings
 )
 SHAPES = ("Angle", "Sine")
 #: line01 is alpha = 0 (goal at the start: the classical DMPs do not move).
 SCENARIOS = [f"lasa_{shape}_{case}" for shape in SHAPES for case in CASES]
+RANKED = [s for s in SCENARIOS if "_heldout" not in s]
 
 
 def _metrics() -> list[str]:
@@ -80,8 +82,13 @@ def lasa_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 
 
 def _raw_results(run_dir: Path) -> list[dict[str, str]]:
+    """The ranked rows of the run (the held-out cells have their own section)."""
     with (run_dir / "results.csv").open(newline="") as fh:
-        return list(csv.DictReader(fh))
+        return [r for r in csv.DictReader(fh) if "_heldout" not in r["scenario"]]
+
+
+def _ranked(df: pd.DataFrame) -> pd.DataFrame:
+    return df[~df.scenario.str.contains("_heldout")]
 
 
 def _expected_stats(rows: list[dict[str, str]], metric: str, variant: str, how: str) -> dict:
@@ -130,7 +137,7 @@ def test_ranking_table_matches_statistics_of_results_csv(lasa_report, metric, ho
     for v, exp in expected.items():
         got = table.loc[v]
         assert got["cells"] == exp["n"]
-        assert got["cells"] + got["n/a"] == len(SCENARIOS)  # every cell counted once
+        assert got["cells"] + got["n/a"] == len(RANKED)  # every ranked cell counted once
         if exp["n"] == 0:
             assert math.isnan(got["rank"]) and math.isnan(got["mean"])
             continue
@@ -173,7 +180,13 @@ def test_figures_are_non_empty_pngs_and_index_links_resolve(lasa_report) -> None
     index = (out / "index.md").read_text()
     pngs = sorted((out / "figures").glob("*.png"))
     names = {p.name for p in pngs}
-    assert {f"box_{m}.png" for m, _, _ in LASA_METRICS} | {"shapes_ring04.png"} == names
+    expected = {f"box_{m}.png" for m, _, _ in LASA_METRICS} | {"shapes_ring04.png"}
+    expected |= {f"cd_{m}.png" for m, _, _ in LASA_METRICS}  # a CD diagram per headline metric
+    expected |= {
+        f"heldout_cd_{m}.png"
+        for m in ("dtw_coarse", "frechet_coarse", "shape_error.norm", "goal_error.position")
+    }
+    assert expected == names
     for p in pngs:
         data = p.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000, p
@@ -188,8 +201,8 @@ def test_figures_are_non_empty_pngs_and_index_links_resolve(lasa_report) -> None
 def test_index_readings_are_computed_from_the_data(lasa_report) -> None:
     run_dir, out = lasa_report
     index = (out / "index.md").read_text()
-    table = ranking(pd.read_csv(run_dir / "results.csv"), "shape_error.norm")
-    df = pd.read_csv(run_dir / "results.csv")
+    df = _ranked(pd.read_csv(run_dir / "results.csv"))
+    table = ranking(df, "shape_error.norm")
     sub = df[df.metric == "shape_error.norm"].dropna(subset=["value"])
     medians = sub.groupby("variant").value.median()
     best, worst = medians.idxmin(), medians.idxmax()
@@ -203,7 +216,7 @@ def test_index_readings_are_computed_from_the_data(lasa_report) -> None:
 
 def test_small_multiples_pick_shapes_by_median_shape_error(lasa_report) -> None:
     run_dir, out = lasa_report
-    df = pd.read_csv(run_dir / "results.csv")
+    df = _ranked(pd.read_csv(run_dir / "results.csv"))
     sub = df[df.metric == "shape_error.norm"].dropna(subset=["value"])
     sub = sub.assign(shape=sub.scenario.str.split("_").str[1])
     easiest = sub.groupby("shape").value.median().sort_values().index.tolist()
@@ -310,7 +323,7 @@ def test_new_start_section_ranks_only_the_new_start_cells(lasa_report) -> None:
     index = (out / "index.md").read_text()
     assert "## New start points" in index
     section = index.split("## New start points", 1)[1].split("\n## ", 1)[0]
-    df = pd.read_csv(run_dir / "results.csv")
+    df = _ranked(pd.read_csv(run_dir / "results.csv"))
     new = [
         f"lasa_{shape}_{case}" for shape in SHAPES for case in ("start02", "startgoal_translate")
     ]
@@ -334,3 +347,54 @@ def test_new_start_section_ranks_only_the_new_start_cells(lasa_report) -> None:
         assert medians.loc[v, "E_shape: demo start"] == pytest.approx(demo_start.value.median())
     assert "(new_starts_ranks.csv)" not in section  # links are relative to tables/
     assert "(tables/new_starts_ranks.csv)" in section
+
+
+# --------------------------------------------------------------------------- #
+# significance and the held-out demonstrations
+# --------------------------------------------------------------------------- #
+def test_headline_gives_bands_friedman_p_values_and_a_cd_diagram_per_metric(lasa_report) -> None:
+    _, out = lasa_report
+    index = (out / "index.md").read_text()
+    headline = index.split("## Headline", 1)[1].split("\n## ", 1)[0]
+    assert "Friedman p-values over the shapes:" in headline
+    assert "mean position ± sd" in headline
+    friedman = pd.read_csv(out / "tables" / "friedman.csv", index_col="metric")
+    assert set(friedman.index) == {m for m, _, _ in LASA_METRICS}
+    assert (
+        friedman.loc["shape_error.norm", "shapes"],
+        friedman.loc["shape_error.norm", "test"],
+    ) == (
+        len(SHAPES),
+        "friedman",
+    )
+    for m, _, _ in LASA_METRICS:
+        assert f"(figures/cd_{m}.png)" in headline
+    bands = pd.read_csv(out / "tables" / "bands.csv", index_col="variant", keep_default_na=False)
+    assert set(bands.index) == set(VARIANTS)
+    assert bands.loc["dmp", "via_point_error.max"] == "n/a"  # no via-point support
+
+
+def test_heldout_cells_are_scored_against_the_held_out_demo_and_reported_apart(
+    lasa_report,
+) -> None:
+    run_dir, out = lasa_report
+    df = pd.read_csv(run_dir / "results.csv")
+    for shape in SHAPES:
+        name = f"lasa_{shape}_heldout2"
+        sc = registry.get(name)
+        assert sc.extras["reference"] == f"lasa:{shape}/2" and sc.demo == f"lasa:{shape}"
+        # ranking tables count only the ranked cells
+    table = _read_ranking(out / "tables" / "ranking_shape_error.norm.csv")
+    assert table.loc["dmp_pp", "cells"] == len(SHAPES) * (len(CASES) - 1)
+    index = (out / "index.md").read_text()
+    section = index.split("## Held-out human demonstrations", 1)[1].split("\n## ", 1)[0]
+    medians = pd.read_csv(out / "tables" / "heldout_medians.csv", index_col="variant")
+    held = df[df.scenario.str.contains("_heldout") & (df.metric == "dtw_coarse")]
+    for v in VARIANTS:
+        vals = held[held.variant == v].value
+        assert medians.loc[v, "cells"] == len(SHAPES)
+        assert medians.loc[v, "DTW"] == pytest.approx(vals.median())
+        assert (
+            medians.loc[v, "DTW 95% low"] <= medians.loc[v, "DTW"] <= medians.loc[v, "DTW 95% high"]
+        )
+        assert f"(`{v}`)" in section
