@@ -23,6 +23,14 @@ def _read(path: Path) -> pd.DataFrame:
     return pd.read_csv(path, index_col="variant", na_values=["n/a"], keep_default_na=False)
 
 
+def _read_bands(path: Path) -> pd.DataFrame:
+    """A bands table as text (a band such as ``"2"`` stays a band, ``"n/a"`` stays ``n/a``)."""
+    frame = pd.read_csv(path, index_col="variant", dtype=str, keep_default_na=False)
+    for col in ("mean position", "sd"):
+        frame[col] = frame[col].astype(float)
+    return frame
+
+
 def readme_table(report_dir: str | Path) -> str:
     """The README's LASA ranking: rank bands over the sweep, then over the new starts.
 
@@ -35,7 +43,7 @@ def readme_table(report_dir: str | Path) -> str:
     groups = [("all scenarios but the held-out demos", tables / "bands.csv")]
     if (tables / "new_starts_bands.csv").is_file():
         groups.append(("new starts only", tables / "new_starts_bands.csv"))
-    frames = [(label, _read(path)) for label, path in groups]
+    frames = [(label, _read_bands(path)) for label, path in groups]
     metrics = [m for m, _, _ in LASA_METRICS if m in frames[0][1].columns]
     header = ["variant", *(columns[m] for m in metrics), "mean position ± sd"]
     rows: list[list[str]] = []
