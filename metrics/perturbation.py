@@ -1,4 +1,4 @@
-"""Recovery metrics of cells executed through a perturbed plant (docs/method-metrics.md §6).
+"""Recovery metrics of cells executed through a perturbed plant (docs/method-metrics.md §7).
 
 Each compares the executed (plant) trajectory with the *unperturbed run*: the
 same scenario and variant settings executed without the plant (perfect

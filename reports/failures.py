@@ -4,7 +4,7 @@
 *freezes*, *mirrors*, *does not settle*, *jumps*, *jumps in position* or
 *misreports its state*; each kind reads one metric
 row against a documented threshold (:data:`FAILURE_KINDS`,
-docs/method-metrics.md §7).  Another kind is one more entry there.  A value may
+docs/method-metrics.md §8).  Another kind is one more entry there.  A value may
 be a word (a cell state such as ``not reached``); words never count.
 """
 
@@ -44,7 +44,7 @@ class FailureKind:
 
 
 #: The failure kinds :func:`failures` looks for, in report order.  A new kind is one more
-#: entry here (docs/method-metrics.md §7 gives the reasons for the thresholds).
+#: entry here (docs/method-metrics.md §8 gives the reasons for the thresholds).
 FAILURE_KINDS: tuple[FailureKind, ...] = (
     FailureKind(
         "overscales",

@@ -1,4 +1,4 @@
-"""The report of the ``perturbation`` suite (docs/method-scenarios.md §9, method-metrics.md §6).
+"""The report of the ``perturbation`` suite (docs/method-scenarios.md §9, method-metrics.md §7).
 
 One table per perturbation kind: a row per variant and configuration (``open``:
 defaults; ``closed``: the closed-loop settings), a column per perturbation

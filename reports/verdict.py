@@ -10,7 +10,7 @@ their mean rank over the columns, and the failures :func:`failures` finds in the
 group's cells.  Variants without any value in a group are left out and listed
 once, with the reason, below the tables.  Scenarios of no known group (another
 suite, a plug-in scenario) form one group whose columns are medians over its
-scenarios (:func:`groups_for`).  Definitions: docs/method-metrics.md §7.
+scenarios (:func:`groups_for`).  Definitions: docs/method-metrics.md §8.
 """
 
 from __future__ import annotations

@@ -98,7 +98,7 @@ def _general_metrics() -> list[str]:
 
 
 def _perturbation_metrics() -> list[str]:
-    """The perturbation metrics (docs/method-metrics.md §6)."""
+    """The perturbation metrics (docs/method-metrics.md §7)."""
     from ...metrics.perturbation import PREFIX
     from ...metrics.registry import available
 
@@ -114,7 +114,7 @@ def _lasa_metrics() -> list[str]:
 #: The suites ``reproduce`` knows.  ``paper``: every position variant, every
 #: metric but the perturbation ones; ``lasa``: the variants that apply, the
 #: metrics of ``lasa.toml``; ``perturbation``: the variants that apply, the
-#: perturbation metrics (docs/method-metrics.md §6).
+#: perturbation metrics (docs/method-metrics.md §7).
 REPRODUCTIONS: dict[str, Reproduction] = {
     "paper": Reproduction(
         "paper",
