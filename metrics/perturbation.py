@@ -25,7 +25,7 @@ from ..scenarios.plant import Plant
 from ..scenarios.scenario import CellResult
 from ..variants import Trajectory
 from .kinematics import executed_derivatives
-from .registry import NotApplicable, metric
+from .registry import NotApplicable, NotReached, metric
 
 #: The prefix of every metric of this module.
 PREFIX: Final = "perturbation_"
@@ -72,6 +72,21 @@ def _amplitude(cell: CellResult, run: Trajectory) -> float:
     return float(np.linalg.norm(cell.scenario.final_goal() - run.y[0]))
 
 
+def _recovery_start(cell: CellResult, plant: Plant) -> float:
+    """When the recovery begins: the end of the perturbation, past a push's own impulse.
+
+    A push moves the robot by its offset within one control period, which the executed
+    acceleration shows as about offset/dt² over the two samples of its stencil: that is the
+    plant's doing, not the variant's, so the window starts two periods later.  A hold ends
+    with the release, whose acceleration is the variant's (how far its command ran away).
+    """
+    end = plant.perturbation_end
+    hold_end = plant.hold_start + plant.hold_duration if plant.hold_start is not None else -1.0
+    if plant.push_times and max(plant.push_times) >= hold_end:
+        return end + 2.0 * cell.scenario.dt
+    return end
+
+
 def _after(run: Trajectory, t: float) -> np.ndarray:
     """Samples at or after ``t`` (a small tolerance for the step grid)."""
     return run.t >= t - 1e-9 * max(1.0, abs(t))
@@ -102,6 +117,8 @@ def settling_time(cell: CellResult) -> float:
     or noise alone); both runs are compared at the same times.
     """
     plant = _plant(cell)
+    if not plant.perturbed:
+        raise NotApplicable("no hold or push: a lag or noise acts throughout, nothing ends")
     run, ref = _run(cell), unperturbed(cell)
     m = min(len(run), len(ref))
     dev = np.linalg.norm(run.y[:m] - ref.y[:m], axis=1)
@@ -112,7 +129,7 @@ def settling_time(cell: CellResult) -> float:
         return 0.0
     last = int(outside[-1])
     if last + 1 >= m:
-        raise NotApplicable("the run does not settle within its duration")
+        raise NotReached("the run does not settle within its duration")
     return float(run.t[last + 1] - t_end)
 
 
@@ -131,7 +148,7 @@ def peak_acceleration_ratio(cell: CellResult) -> float:
     run, ref = _run(cell), unperturbed(cell)
     run_acc = executed_derivatives(run.t, run.y)[1]
     ref_acc = executed_derivatives(ref.t, ref.y)[1]
-    after = np.linalg.norm(run_acc[_after(run, plant.perturbation_end)], axis=1)
+    after = np.linalg.norm(run_acc[_after(run, _recovery_start(cell, plant))], axis=1)
     peak_ref = float(np.linalg.norm(ref_acc, axis=1).max())
     if peak_ref == 0.0:
         raise NotApplicable("the unperturbed run does not accelerate")

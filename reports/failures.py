@@ -1,7 +1,7 @@
 """Failures named in words, read from a cell's metric values (the verdict's ``fails`` column).
 
 :func:`failures` is the one place that decides whether a cell *overscales*,
-*freezes*, *mirrors*, *does not settle*, *jumps*, *jumps in position* or
+*freezes*, *mirrors*, *does not settle*, *steps in acceleration*, *jumps in position* or
 *misreports its state*; each kind reads one metric
 row against a documented threshold (:data:`FAILURE_KINDS`,
 docs/method-metrics.md §8).  Another kind is one more entry there.  A value may
@@ -71,7 +71,7 @@ FAILURE_KINDS: tuple[FailureKind, ...] = (
         "the goal is not reached and kept (M10 `goal_error.reached` = 0)",
     ),
     FailureKind(
-        "jumps",
+        "steps in acceleration",
         "acceleration_jump.ratio",
         lambda v: v > 20.0,
         "acceleration step at an event > 20× the run's typical step",

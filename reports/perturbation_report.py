@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -91,3 +92,40 @@ def build_perturbation_report(run_dir: str | Path, out_dir: str | Path) -> Path:
     index = out / "index.md"
     index.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return index
+
+
+#: The README's rows: (perturbation kind, metric, label).
+README_ROWS: tuple[tuple[str, str, str], ...] = (
+    ("hold", "peak_acceleration_ratio", "hold: peak acceleration after release / unperturbed peak"),
+    ("hold", "path_deviation", "hold: path deviation from the unperturbed path [m]"),
+    ("push", "goal_error", "push: goal error [m]"),
+    ("push", "peak_acceleration_ratio", "push: peak acceleration after it / unperturbed peak"),
+    ("lag", "goal_error", "lag 50 ms: goal error at T_f + 2 s [m]"),
+    ("noise", "path_deviation", "noise 1 mm: path deviation [m]"),
+)
+#: The README's columns: (row of :func:`summary`, label).
+README_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("dmp (open)", "`dmp` open"),
+    ("dmp (closed)", "`dmp` phase stopping"),
+    ("dmp_pp (open)", "`dmp_pp` open"),
+    ("dmp_pp (closed)", "`dmp_pp` state constraints"),
+    ("vmp (open)", "`vmp`"),
+)
+
+
+def readme_table(results: pd.DataFrame) -> str:
+    """The README's perturbation table: :data:`README_ROWS` x :data:`README_COLUMNS` means."""
+    from .cells import format_value
+    from .tables import markdown_grid
+
+    tables = {kind: summary(results, kind) for kind in {k for k, _, _ in README_ROWS}}
+    body = []
+    for kind, metric, label in README_ROWS:
+        table = tables[kind]
+        cells = []
+        for row, _ in README_COLUMNS:
+            has = row in table.index and metric in table.columns
+            value: Any = table.loc[row, metric] if has else float("nan")
+            cells.append(format_value(float(value), 3))
+        body.append([label, *cells])
+    return markdown_grid(["perturbation: metric", *(c for _, c in README_COLUMNS)], body)

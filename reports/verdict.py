@@ -6,11 +6,12 @@ README's summary of the paper suite.  Per :class:`Group` (the paper's Figs. 1, 2
 one column per (scenario, metric row) that matters in the group, headed by its
 direction (:data:`ARROWS`) and unit (both declared in
 :mod:`dmpbench.metrics.registry`), the best value in bold, the variants ordered by
-their mean rank over the columns, and the failures :func:`failures` finds in the
-group's cells.  Variants without any value in a group are left out and listed
-once, with the reason, below the tables.  Scenarios of no known group (another
-suite, a plug-in scenario) form one group whose columns are medians over its
-scenarios (:func:`groups_for`).  Definitions: docs/method-metrics.md §8.
+the number of their cells that fail, then their mean rank over the columns, and
+the failures :func:`failures` finds in the group's cells.  Variants without any
+value in a group are left out and listed once, with the reason, below the tables.
+Scenarios of no known group (another suite, a plug-in scenario) form one group whose
+columns are medians over its scenarios (:func:`groups_for`).
+Definitions: docs/method-metrics.md §8.
 """
 
 from __future__ import annotations
@@ -279,7 +280,11 @@ def group_table(
             for v, b in bad.items():
                 ranks[v].append(1.0 + ladder.index(b))
     mean_rank = {v: (float(np.mean(r)) if r else math.inf) for v, r in ranks.items()}
-    order = sorted(grid, key=lambda v: (mean_rank[v], labels.get(v, v)))
+    # fewer failed cells first, then the mean rank: a failure is not averaged away
+    failed = {
+        v: sum(1 for s in group.tags if failures(cells.get((s, v), {}), group.kinds)) for v in grid
+    }
+    order = sorted(grid, key=lambda v: (failed[v], mean_rank[v], labels.get(v, v)))
     head = [group.title, *(header(c.label, c.row) for c in group.columns), "mean rank ↓", "fails"]
     body = []
     for v in order:

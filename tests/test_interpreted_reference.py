@@ -2,10 +2,10 @@
 
 numba compiles the same Python functions that run with ``NUMBA_DISABLE_JIT=1``, so every
 compiled entry point can be debugged, stepped through and covered as Python.  For each cell of
-:data:`dmpbench.engine.compile.WARM_CELLS` (together they reach every compiled path of the
-built-in variants: goal moves, via-point groups added and moved, the kinematic-limits MPC,
-poses), a subprocess with the JIT disabled computes every metric, and the values must equal
-the compiled ones to 1e-12 relative.  The long cells (the MPC's 2500 cycles, the pose
+:data:`dmpbench.engine.compile.WARM_CELLS` (the cells ``dmpbench compile`` runs to warm the
+cache: goal moves, via-point groups added and moved, the kinematic-limits MPC, poses), a
+subprocess with the JIT disabled computes every metric, and the values must equal the compiled
+ones to 1e-12 relative.  The long cells (the MPC's 2500 cycles, the pose
 DMP++'s 1500) run with a control period 8x and 5x as long, so that the interpreted run
 takes seconds: the comparison holds for any cell, not only the committed ones.
 """

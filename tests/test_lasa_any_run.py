@@ -39,14 +39,14 @@ def test_run_with_shapes_holds_the_suite_cells_of_those_shapes(lasa_run) -> None
     run, _ = lasa_run
     scenarios = set(pd.read_csv(run / "results.csv")["scenario"])
     expected = {sc.name for shape in SHAPES for sc in lasa.shape_scenarios(shape)}
-    assert scenarios == expected and len(expected) == 2 * 38
+    assert scenarios == expected and len(expected) == 2 * 44
 
 
 def test_report_on_the_run_is_the_ranked_lasa_report(lasa_run) -> None:
     _, report = lasa_run
     index = (report / "index.md").read_text()
     assert index.startswith("# LASA handwriting sweep: variants ranked per metric")
-    assert "2 shapes × 38 scenarios" in index and "2 variants" in index
+    assert "2 shapes × 44 scenarios" in index and "2 variants" in index
     assert f"{LABEL} (`{NAME}`)" in index  # the plug-in is ranked under its label
     ranks = pd.read_csv(report / "tables" / "ranks.csv", index_col="variant")
     assert set(ranks.index) == {"dmp", NAME}

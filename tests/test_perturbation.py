@@ -50,7 +50,8 @@ def test_dmp_pp_with_state_constraints_reaches_the_goal_within_1_mm_after_a_push
 def test_a_variant_that_ignores_the_noise_runs_its_unperturbed_path():
     cell = _cell("perturbation_noise_vp_open", "dmp")
     assert pm.path_deviation(cell) == 0.0
-    assert pm.settling_time(cell) == 0.0
+    with pytest.raises(NotApplicable, match="nothing ends"):  # noise acts throughout
+        pm.settling_time(cell)
     assert pm.peak_acceleration_ratio(cell) == pytest.approx(1.0, rel=1e-2)  # differences
     assert pm.overshoot(cell) == 0.0
 

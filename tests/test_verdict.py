@@ -54,7 +54,7 @@ def test_failures_name_each_kind_by_its_threshold() -> None:
         "mirrors",
         "does not settle",
     ]
-    assert failures({"acceleration_jump.ratio": 592.0}) == ["jumps"]
+    assert failures({"acceleration_jump.ratio": 592.0}) == ["steps in acceleration"]
     assert failures({"acceleration_jump.ratio": 592.0}, kinds=("mirrors",)) == []
 
 

@@ -89,7 +89,7 @@ def test_check_variant_takes_a_per_check_limit() -> None:
         check_variant("dmp", check_timeout=0.0)
 
 
-def test_time_limits_nest() -> None:
+def test_watchdog_time_limits_nest() -> None:
     """An inner limit inside an outer one: each expires to its own call, none fires later."""
     import signal
 

@@ -118,7 +118,7 @@ def commands() -> list[Command]:
 
 
 # --------------------------------------------------------------------------- #
-# built-in commands (implemented in cli_run, cli_list, reproduce, check, compare)
+# built-in commands (implemented in run_report, listing, reproduce, check, compare)
 # --------------------------------------------------------------------------- #
 def _compile_args(p: argparse.ArgumentParser) -> None:
     """``dmpbench compile`` takes no arguments."""

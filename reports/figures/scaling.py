@@ -260,7 +260,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         result = figure_scaling(args.json, args.out)
     except (ValueError, OSError) as exc:
-        print(f"figures_scaling: error: {exc}", file=sys.stderr)
+        print(f"reports.figures.scaling: error: {exc}", file=sys.stderr)
         return 2
     print(f"{result.path}: {result.reading}")
     return 0

@@ -90,7 +90,7 @@ def _ignored(ctx: _Context) -> str:
 
 @_check("closed_loop.used")
 def _used(ctx: _Context) -> str:
-    """A variant that declares ``measured_state`` is deterministic under the same measurements."""
+    """A variant that declares ``measured_state`` uses the measurements, deterministically."""
     worst, moved = 0.0, 0.0
     for n, task in ctx.tasks.items():
         if not ctx.new(n).supports("measured_state"):
@@ -103,6 +103,11 @@ def _used(ctx: _Context) -> str:
         worst = max(worst, d)
         open_loop = _closed_loop(ctx.new(n), task, measure=False)
         moved = max(moved, _max_diff(a, open_loop))
+    if moved <= IDENTICAL_TOL * max(task.scale for task in ctx.tasks.values()):
+        raise CheckFailed(
+            "declares measured_state but the measurements change nothing: the closed-loop run "
+            "equals the open-loop one (declare it only if the step uses them)"
+        )
     how = "changed its length" if math.isinf(moved) else f"moved it by {moved:.3g}"
     return f"deterministic (max diff {worst:.1e}); the measurements {how}"
 
