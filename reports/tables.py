@@ -1,13 +1,14 @@
 """Table building blocks for the tidy results (``scenario, variant, metric, value, note``).
 
 :func:`write_tables` writes, for every metric, a variant × scenario table as
-CSV, Markdown and LaTeX (booktabs); :func:`headline_table` condenses the most
-telling metrics into one Markdown table per (scenario, variant) for the README.
-A missing value prints as its state (``n/a`` does not apply, ``not reached``,
-``failed``, ``timed out``, ``undefined``: docs/run-directory.md §2); the
-Markdown tables list the notes explaining them (e.g. "variant does not support
-via_points").  Row and column order is
-the order of first appearance in ``results`` (the runner's order).
+CSV, Markdown and LaTeX (booktabs): the timing tables under a report's
+``timings/`` (:mod:`dmpbench.reports.volatile`); the report's own tables are
+:mod:`dmpbench.reports.metric_tables` and its first screen
+:mod:`dmpbench.reports.verdict`.  A missing value prints as its state (``n/a``
+does not apply, ``not reached``, ``failed``, ``timed out``, ``undefined``:
+docs/run-directory.md §2); the Markdown tables list the notes explaining them
+(e.g. "variant does not support via_points").  Row and column order is the order
+of first appearance in ``results`` (the runner's order).
 """
 
 from __future__ import annotations
@@ -23,25 +24,6 @@ from .cells import NA, format_value, shown_value, states_like, to_csv_text
 
 #: Columns of the runner's ``results.csv``.
 REQUIRED_COLUMNS = ("scenario", "variant", "metric", "value", "note")
-
-#: (metric row, column label) of the README headline table, in column order.
-HEADLINE: tuple[tuple[str, str], ...] = (
-    ("failure.any", "failed"),
-    ("goal_error.position", "‖y−g‖ end [m]"),
-    ("goal_error.overrun", "t_reach−T_f [s]"),
-    ("amplitude_ratio.overscaling", "O"),
-    ("mirroring.corr", "corr(r, r_d)"),
-    ("motion_extent", "max‖y−y0‖ [m]"),
-    ("shape_error.norm", "E_shape [m]"),
-    ("acceleration_profile_error", "E_acc"),
-    ("via_point_error.max", "via-point err [m]"),
-    ("peak_velocity_ratio.ratio", "v_max ratio"),
-    ("peak_acceleration_ratio.ratio", "a_max ratio"),
-    ("acceleration_jump.ratio", "Δa at events / typical"),
-    ("limit_violation_soft.vel", "vel. limit excess [m/s]"),
-    ("jerk.ldlj", "LDLJ"),
-    ("us_per_step.median", "µs/step"),
-)
 
 _LATEX_SPECIAL = {
     "\\": r"\textbackslash{}",
@@ -341,131 +323,3 @@ def write_tables(
         tex_path.write_text(tex, encoding="utf-8")
         written += [csv_path, md_path, tex_path]
     return written
-
-
-def headline_table(
-    results: pd.DataFrame, columns: Sequence[tuple[str, str]] = HEADLINE, digits: int = 3
-) -> str:
-    """Compact Markdown table of the most telling metrics per (scenario, variant).
-
-    A column appears only when its metric has at least one value in
-    ``results``; rows follow the order of first appearance.
-
-    Parameters
-    ----------
-    results : pandas.DataFrame
-        Tidy results (see :func:`write_tables`).
-    columns : sequence of (metric, label)
-        Metric rows to show and their column headers (default :data:`HEADLINE`).
-    digits : int
-        Significant digits.
-    """
-    df = _validated(results)
-    if df.empty:
-        raise ValueError("results are empty")
-    have = df.dropna(subset=["value"])
-    shown = [(m, lab) for m, lab in columns if m in set(have["metric"])]
-    wide = df.pivot(index=["scenario", "variant"], columns="metric", values="value")
-    order = list(dict.fromkeys(zip(df["scenario"], df["variant"], strict=True)))
-    wide = wide.reindex(index=pd.MultiIndex.from_tuples(order, names=["scenario", "variant"]))
-    header = ["scenario", "variant", *(lab for _, lab in shown)]
-    col = {m: j for j, m in enumerate(wide.columns)}
-    grid = wide.to_numpy(dtype=float)  # rows in the order of ``order``
-    states = df.pivot(index=["scenario", "variant"], columns="metric", values="state")
-    filled = states.reindex(index=wide.index, columns=wide.columns).astype(object).fillna(NA)
-    sgrid = filled.to_numpy()
-    rows = [
-        [sc, var, *(shown_value(grid[i, col[m]], str(sgrid[i, col[m]]), digits) for m, _ in shown)]
-        for i, (sc, var) in enumerate(order)
-    ]
-    return markdown_grid(header, rows, n_label=2)
-
-
-#: The README's summary of the paper suite: (scenario, metric, what it shows).
-PAPER_SUMMARY: tuple[tuple[str, str, str], ...] = (
-    ("close_endpoints", "amplitude_ratio.overscaling", "Fig. 1a overscaling O (1 = demo size)"),
-    ("goal_at_start", "motion_extent", "Fig. 1b motion max‖y−y0‖ [m] (0 = frozen)"),
-    ("mirroring", "mirroring.corr", "Fig. 1c shape correlation (−1 = mirrored)"),
-    ("displaced_target_a", "amplitude_ratio.z", "Fig. 2a z-amplitude ratio (1 = demo height)"),
-    ("displaced_target_b", "amplitude_ratio.z", "Fig. 2b z-amplitude ratio"),
-    ("displaced_target_c", "shape_error.norm", "Fig. 2c shape error E_shape [m]"),
-    ("displaced_target_d", "shape_error.norm", "Fig. 2d shape error E_shape [m]"),
-    ("dynamic_via_points", "via_point_error.max", "Figs. 3-4 via-point error [m]"),
-    ("dynamic_via_points", "goal_error.position", "Figs. 3-4 final goal error [m]"),
-    # the paper's Figs. 3-4 and 6 plot the commanded (reported) acceleration and MPC state
-    (
-        "dynamic_via_points",
-        "peak_acceleration_ratio.commanded_ratio",
-        "Figs. 3-4 peak ‖ÿ‖ / demo's",
-    ),
-    (
-        "kinematic_limits",
-        "time_outside_soft_limits.commanded.any",
-        "Fig. 6 time outside soft limits",
-    ),
-    (
-        "kinematic_limits",
-        "limit_violation_integrated.commanded.acc",
-        "Fig. 6 ∫ soft acc. excess [m/s]",
-    ),
-    ("kinematic_limits", "limit_violation_hard.commanded.max", "Fig. 6 hard-limit violation"),
-    ("new_start", "shape_error.norm", "New start (3-D): shape error E_shape [m]"),
-    ("translated_start_goal", "shape_error.norm", "Start and goal translated: E_shape [m]"),
-)
-
-
-#: The README summary's columns: candidate variant names and the header.
-SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
-    (("dmp_pp", "mpc_dmp_pp"), "DMP++"),
-    (("dmp", "mpc_classical"), "DMP"),
-    (("dmp_rot",), "DMP-rot"),
-    (("dmp_bio_plus",), "DMP-bio+"),
-    (("vmp",), "VMP"),
-)
-#: Columns of the peer libraries' variants (``dmpbench[peers]``), shown when the results have
-#: them; the library versions are in the report's variant list and meta.json.
-PEER_SUMMARY_COLUMNS: tuple[tuple[tuple[str, ...], str], ...] = (
-    (("mp_dmp",), "movement_primitives DMP"),
-    (("pydmps_dmp",), "pydmps DMP"),
-    (("mp_promp",), "movement_primitives ProMP"),
-)
-
-
-def summary_table(
-    results: pd.DataFrame,
-    rows: Sequence[tuple[str, str, str]] = PAPER_SUMMARY,
-    variant_columns: Sequence[tuple[Sequence[str], str]] | None = None,
-    digits: int = 3,
-) -> str:
-    """One Markdown row per (scenario, metric), one column per variant family.
-
-    A column lists candidate variant names (e.g. DMP++ is ``dmp_pp``, or
-    ``mpc_dmp_pp`` in the kinematic-limits scenario); the first one with a
-    value is shown, else the state of the first one that has a row (``n/a``,
-    ``not reached``, ...), ``n/a`` when none has.  The default columns are
-    :data:`SUMMARY_COLUMNS`, then those of :data:`PEER_SUMMARY_COLUMNS` whose
-    variants have rows in ``results`` (a run with the ``peers`` extra).
-    """
-    df = _validated(results)
-    if variant_columns is None:
-        present = set(df["variant"].astype(str))
-        variant_columns = SUMMARY_COLUMNS + tuple(
-            c for c in PEER_SUMMARY_COLUMNS if present & set(c[0])
-        )
-    keys = zip(
-        df["scenario"].astype(str), df["variant"].astype(str), df["metric"].astype(str), strict=True
-    )
-    keyed = list(keys)
-    values = dict(zip(keyed, df["value"].to_numpy(dtype=float), strict=True))
-    states = dict(zip(keyed, df["state"], strict=True))
-    header = ["what", *(label for _, label in variant_columns)]
-    body = []
-    for scenario, metric, label in rows:
-        cells = [label]
-        for names, _ in variant_columns:
-            found = [values.get((scenario, v, metric), math.nan) for v in names]
-            shown = next((x for x in found if not math.isnan(x)), math.nan)
-            state = next((states[k] for v in names if (k := (scenario, v, metric)) in states), NA)
-            cells.append(shown_value(shown, state, digits))
-        body.append(cells)
-    return markdown_grid(header, body, n_label=1)
