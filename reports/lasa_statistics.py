@@ -243,14 +243,32 @@ def bootstrap_median(
     if not np.isfinite(v).all():
         raise ValueError("bootstrap_median needs finite values")
     codes, uniques = pd.factorize(np.asarray(groups))
-    g = len(uniques)
-    by_group = [v[codes == i] for i in range(g)]
     rng = np.random.default_rng(seed)
-    picks = rng.integers(0, g, size=(n_resamples, g))
-    meds = np.array([np.median(np.concatenate([by_group[i] for i in row])) for row in picks])
+    picks = rng.integers(0, len(uniques), size=(n_resamples, len(uniques)))
+    meds = _resampled_medians(v, codes, picks)
     tail = 100.0 * (1.0 - level) / 2.0
     low, high = np.percentile(meds, [tail, 100.0 - tail])
     return float(np.median(v)), float(low), float(high)
+
+
+def _resampled_medians(values: np.ndarray, codes: np.ndarray, picks: np.ndarray) -> np.ndarray:
+    """Median of every resample: the groups ``picks[r]`` drawn, their values concatenated.
+
+    Equal, bit for bit, to ``np.median`` of each concatenation, without building them:
+    a resample holds ``counts[r, c]`` copies of every value of group ``c``, so on the
+    sorted values its cumulative copy counts locate the two middle order statistics
+    (one when the total is odd), whose mean is the median.
+    """
+    n = len(picks)
+    counts = np.zeros((n, int(codes.max()) + 1), dtype=np.int64)
+    np.add.at(counts, (np.arange(n)[:, None], picks), 1)
+    order = np.argsort(values, kind="stable")
+    ordered = values[order]
+    cum = np.cumsum(counts[:, codes[order]], axis=1)
+    total = cum[:, -1:]
+    lower = (cum <= (total - 1) // 2).sum(axis=1)
+    upper = (cum <= total // 2).sum(axis=1)
+    return (ordered[lower] + ordered[upper]) / 2.0
 
 
 def median_intervals(

@@ -155,6 +155,30 @@ def test_bootstrap_resamples_whole_shapes() -> None:
     assert med == lo == hi == 2.0
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.integers(0, 7), min_size=1, max_size=60),
+    st.integers(0, 2**32 - 1),
+    st.booleans(),
+)
+def test_bootstrap_interval_is_the_percentiles_of_concatenated_resamples(
+    group_list: list[int], seed: int, ties: bool
+) -> None:
+    """Without concatenating, the resampled medians are those of the concatenations, exactly."""
+    rng = np.random.default_rng(seed)
+    groups = pd.Series(group_list)
+    values = rng.standard_normal(len(groups))
+    values = np.round(values, 1) if ties else values
+    codes, uniques = pd.factorize(groups.to_numpy())
+    by_group = [values[codes == i] for i in range(len(uniques))]
+    picks = np.random.default_rng(3).integers(0, len(uniques), size=(50, len(uniques)))
+    naive = [np.median(np.concatenate([by_group[i] for i in row])) for row in picks]
+    tail = 100.0 * (1.0 - 0.95) / 2.0  # as bootstrap_median computes the 95 % tails
+    expected = (float(np.median(values)), *np.percentile(naive, [tail, 100.0 - tail]))
+    got = bootstrap_median(pd.Series(values), groups, seed=3, n_resamples=50)
+    assert got == tuple(float(x) for x in expected)
+
+
 def test_bootstrap_bad_input_is_a_clear_error() -> None:
     v, g = pd.Series([1.0, 2.0]), pd.Series([0, 1])
     with pytest.raises(ValueError, match="level"):
