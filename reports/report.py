@@ -10,7 +10,8 @@
     out_dir/timings/...       what changes on every run (reports.volatile): timing rows,
                               run times, machine, git commit, history; not committed
     out_dir/tables/...        reports.metric_tables.write_tables output (Markdown, LaTeX)
-    out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures)
+    out_dir/figures/*.png     reports.figures (the paper's Figs. 1-4 and 6, pose figures,
+                              one figure of every variant per paper scenario group)
 
 Everything is read from the run directory through
 :mod:`dmpbench.engine.store` / :mod:`dmpbench.engine.results` (``results.csv``
@@ -38,7 +39,7 @@ from ..engine.integrity import CheckedRun, check_run
 from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
-from .figures import FigureResult, write_figures
+from .figures import FigureResult, write_comparison_figures, write_figures
 from .verdict import _reason
 from .volatile import TABLES_DIR as VOLATILE_TABLES
 from .volatile import VOLATILE_DIR, describe_volatile, split_results, write_report_files
@@ -184,6 +185,23 @@ def _figure_section(figs: Iterable[FigureResult], out: Path) -> str:
     return "\n".join(parts) if parts else "_No figure scenarios in this run._\n"
 
 
+def _comparison_section(figs: Sequence[FigureResult], out: Path) -> str:
+    """Links to the comparison figures (every variant per scenario group), one reading each."""
+    if not figs:
+        return ""
+    links = "\n".join(
+        f"- [{f.title}]({f.path.relative_to(out).as_posix()}): {f.reading}" for f in figs
+    )
+    return (
+        "## Every variant, per scenario group\n\n"
+        "One figure per group above, drawing every variant whose cell there ran, under its "
+        "label: the path, then the velocity and acceleration from the executed positions "
+        "(norms beyond 1-D), the demo dash-dot at the commanded duration.  Each panel spans "
+        "the demo's scale; a variant that leaves it is cut at the edge and named in the panel "
+        f"(docs/run-directory.md §5).\n\n{links}\n\n"
+    )
+
+
 def _tables_section(paths: Iterable[Path], out: Path) -> str:
     """Inline links to the Markdown tables (CSV and LaTeX versions sit alongside)."""
     links = []
@@ -318,6 +336,7 @@ def build_report(
     df, timing = split_results(df)
     write_report_files(run, out, meta, timing)
     figs = write_figures(data, out / FIGURES_DIR, figure_variants)
+    compared = write_comparison_figures(data, out / FIGURES_DIR, figure_variants)
     labels = variant_labels(meta)
     tables = write_tables(df, out / TABLES_DIR, labels)
     n_cells = len(meta.get("cells", {}))
@@ -328,7 +347,7 @@ def build_report(
 {legend()}
 
 {verdict_markdown(df, labels)}
-{_missing_section(problems)}## Figures
+{_missing_section(problems)}{_comparison_section(compared, out)}## Figures
 
 {_figure_section(figs, out)}
 ## Tables

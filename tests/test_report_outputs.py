@@ -63,7 +63,7 @@ def test_rebuild_after_the_metric_set_shrinks_leaves_no_stale_file(
     assert second == _expected_tables(fewer) | {"NOTES.txt"}
     assert not any(name.startswith("goal_error") for name in second)
     figures = {p.name for p in (out / "figures").iterdir()}
-    assert figures == _figures_linked(out) == {"fig1_dmp_pp_vs_dmp.png"}
+    assert figures == _figures_linked(out) == {"fig1_dmp_pp_vs_dmp.png", "compare_fig_1_1_dof.png"}
     assert (out / "tables" / "NOTES.txt").read_text() == "kept: not a generated kind"
 
 

@@ -13,6 +13,8 @@ Figures 1, 2, 4 and 6 draw their built-in variant lists (``FIG*_VARIANTS``,
 :data:`LIMITS_VARIANTS`) unless ``write_figures(..., figure_variants=...)``
 (``--figure-variants``) names others: plug-ins and peers are drawn with their
 labels and styles of their own (:class:`FigureVariants`).
+:func:`write_comparison_figures` adds one figure per paper scenario group of the
+verdict drawing every variant of the run (:mod:`dmpbench.reports.figures.comparison`).
 
 Figures are drawn on :class:`matplotlib.figure.Figure` objects (no pyplot, no
 backend switch), so importing this module leaves matplotlib's state alone.
@@ -69,6 +71,7 @@ __all__ = [
     "figure_pose",
     "final_via_point_groups",
     "via_point_groups_at",
+    "write_comparison_figures",
     "write_figures",
 ]
 
@@ -204,3 +207,26 @@ def write_figures(
         elif res:
             results.extend(res)
     return results
+
+
+def write_comparison_figures(
+    run_dir: str | Path | Run,
+    out_dir: str | Path,
+    figure_variants: Sequence[str] | None = None,
+) -> list[FigureResult]:
+    """Draw the comparison figure of every paper scenario group ``run_dir`` holds.
+
+    Each draws every variant of the run whose cell there has a trajectory
+    (:func:`dmpbench.reports.figures.comparison.comparison_figures`);
+    ``figure_variants`` only keeps the plug-ins' styles the same as in
+    :func:`write_figures`.
+
+    Raises
+    ------
+    ValueError
+        If ``figure_variants`` names a variant the run does not hold.
+    """
+    from .comparison import comparison_figures
+
+    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
+    return comparison_figures(run, Path(out_dir), FigureVariants.parse(figure_variants))
