@@ -162,3 +162,35 @@ def test_reproduce_runs_a_plugin_file_and_draws_it_when_asked(
     index = (out / "index.md").read_text()
     fig1 = index[index.index("### Fig. 1") :].split("###")[1]
     assert LABEL in fig1
+    compared = index[index.index("## Every variant") : index.index("## Figures")]
+    assert "(figures/compare_fig_1_1_dof.png)" in compared and LABEL in compared
+
+
+def test_run_writes_its_report_with_the_figure_variants(tmp_path: Path) -> None:
+    """``run --report OUT --figure-variants +linear``: the report of the run just made."""
+    plugin = linear_plugin_file(tmp_path)
+    argv = ["run", "--scenario", "close_endpoints", "--variant", "dmp_pp", "dmp", NAME]
+    report = tmp_path / "report"
+    try:
+        code = main(
+            [*argv, "--plugin", str(plugin), "--out", str(tmp_path / "run"), "--quiet"]
+            + ["--report", str(report), "--figure-variants", f"+{NAME}"]
+        )
+    finally:
+        forget_plugin()
+    assert code == 0
+    index = (report / "index.md").read_text()
+    assert LABEL in index[index.index("### Fig. 1") :].split("###")[1]
+    assert (report / "figures" / "compare_fig_1_1_dof.png").is_file()
+
+
+def test_figure_variants_without_a_report_to_draw_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = ["run", "--scenario", "close_endpoints", "--out", str(tmp_path / "r")]
+    assert main([*run, "--figure-variants", "+dmp"]) == 2
+    assert "add --report OUT" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()  # refused before the sweep
+    argv = ["reproduce", "--suite", "perturbation", "--out", str(tmp_path / "p")]
+    assert main([*argv, "--figure-variants", "+dmp"]) == 2
+    assert "the perturbation report draws no figures" in capsys.readouterr().err

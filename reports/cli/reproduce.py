@@ -70,6 +70,8 @@ class Reproduction:
     report : str
         ``"module:function"`` building the report: ``function(run_dir, out_dir) -> index``;
         with ``--figure-variants``, ``function(run_dir, out_dir, figure_variants=[...])``.
+    figures : bool
+        Whether that report draws figures (and so takes ``--figure-variants``).
     """
 
     suite: str
@@ -77,11 +79,22 @@ class Reproduction:
     variants: Callable[[Sequence[str]], list[str]]
     metrics: Callable[[], list[str] | None]
     report: str
+    figures: bool = True
 
     def build_report(
         self, run_dir: Path, out_dir: Path, figure_variants: Sequence[str] | None = None
     ) -> Path:
-        """Write the report of ``run_dir`` into ``out_dir``; return its index."""
+        """Write the report of ``run_dir`` into ``out_dir``; return its index.
+
+        Raises
+        ------
+        ValueError
+            If ``figure_variants`` are given for a report without figures.
+        """
+        if figure_variants and not self.figures:
+            raise ValueError(
+                f"--figure-variants: the {self.suite} report draws no figures (it is tables only)"
+            )
         module, _, fn = self.report.partition(":")
         build = getattr(importlib.import_module(module), fn)
         if figure_variants:
@@ -143,6 +156,7 @@ REPRODUCTIONS: dict[str, Reproduction] = {
         suite_variants,
         _perturbation_metrics,
         "dmpbench.reports.perturbation_report:build_perturbation_report",
+        figures=False,
     ),
 }
 
@@ -192,6 +206,10 @@ def run_reproduce(args: argparse.Namespace) -> int:
     if repro is None:
         raise CLIError(
             f"unknown suite '{args.suite}' for reproduce; choose from {', '.join(REPRODUCTIONS)}"
+        )
+    if args.figure_variants and not repro.figures:  # before the sweep, not after it
+        raise CLIError(
+            f"--figure-variants: the {repro.suite} report draws no figures (it is tables only)"
         )
     load_registries()
     load_plugins(args)

@@ -7,6 +7,7 @@ that :data:`dmpbench.reports.cli.BUILTIN_COMMANDS` wires into the parser.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
 
 from .check import add_plugin_argument, load_plugins
@@ -79,11 +80,20 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="dask.distributed scheduler address, e.g. tcp://10.0.0.5:8786 (with --executor dask)",
     )
+    p.add_argument(
+        "--report",
+        type=Path,
+        metavar="OUT",
+        help="then write the run's report into OUT, as 'dmpbench report DIR --out OUT' does",
+    )
+    add_figure_variants_argument(p)
     add_plugin_argument(p)
 
 
 def run_run(args: argparse.Namespace) -> int:
-    """``dmpbench run``: the chosen scenarios x variants into ``--out``."""
+    """``dmpbench run``: the chosen scenarios x variants into ``--out`` (and ``--report``)."""
+    if args.figure_variants and args.report is None:
+        raise CLIError("--figure-variants chooses what a report's figures draw: add --report OUT")
     load_registries()
     load_plugins(args)
     names = select_scenarios(args)
@@ -105,6 +115,8 @@ def run_run(args: argparse.Namespace) -> int:
         command=getattr(args, "_argv", None),
     )
     print(f"results: {args.out / 'results.csv'}")
+    if args.report is not None:
+        write_report(args.out, args.report, figure_variants=args.figure_variants)
     return code
 
 
@@ -138,31 +150,40 @@ def run_report(args: argparse.Namespace) -> int:
     (:func:`dmpbench.reports.lasa_report.build_lasa_report`); a run of LASA and other
     cells the report of every cell in ``OUT`` and the LASA report in ``OUT/lasa``.
     """
+    write_report(args.results, args.out, args.allow_missing, args.figure_variants)
+    return 0
+
+
+def write_report(
+    results: Path,
+    out: Path,
+    allow_missing: bool = False,
+    figure_variants: Sequence[str] | None = None,
+) -> None:
+    """The report of run directory ``results`` into ``out`` (see :func:`run_report`).
+
+    ``figure_variants`` (``--figure-variants``) reaches the figures of both reports.
+    """
     from ...engine.integrity import check_run
     from ...engine.results import open_run
     from ..lasa_cells import lasa_scenarios
     from ..lasa_report import build_lasa_report
     from ..report import IncompleteRunError, build_report, validate_run
 
-    figure_variants = args.figure_variants
-    run = open_run(args.results)  # FileNotFoundError without meta.json
+    run = open_run(results)  # FileNotFoundError without meta.json
     lasa = lasa_scenarios(run)
     if not lasa or len(lasa) < len(run.scenarios):
         index = build_report(
-            args.results,
-            args.out,
-            allow_missing=args.allow_missing,
-            figure_variants=figure_variants,
+            results, out, allow_missing=allow_missing, figure_variants=figure_variants
         )
         print(f"report: {index}")
     if lasa:
-        problems = validate_run(check_run(args.results))  # damaged runs raise here
-        if problems and not args.allow_missing:
+        problems = validate_run(check_run(results))  # damaged runs raise here
+        if problems and not allow_missing:
             raise IncompleteRunError(
-                f"{args.results} is incomplete: {problems[0]} (rerun the sweep with --resume, "
+                f"{results} is incomplete: {problems[0]} (rerun the sweep with --resume, "
                 "or report what is there with --allow-missing)"
             )
-        out = args.out if len(lasa) == len(run.scenarios) else args.out / "lasa"
-        index = build_lasa_report(args.results, out, figure_variants=figure_variants)
+        where = out if len(lasa) == len(run.scenarios) else out / "lasa"
+        index = build_lasa_report(results, where, figure_variants=figure_variants)
         print(f"LASA report: {index}")
-    return 0
