@@ -5,19 +5,26 @@ Every run directory is self-describing (``results.csv`` with tidy rows
 joins the two on ``(scenario, variant, metric)`` (with ``--variants A B``: the
 rows of variant A, old, with those of variant B, new, on ``(scenario, metric)``,
 in one run or two) and, per row, reports the old value, the new value, the
-change and a verdict.  Rows without a value in both runs (n/a -> n/a) are left
-out and only counted.  A change counts when it passes all three thresholds,
-each on the metric's own scale: more than ``threshold`` relative to the old
+change and a verdict.  A missing value shows its state (``n/a``, ``not
+reached``, ``failed``, ``timed out``, ``undefined``: the ``state`` column of
+``results.csv``).  Rows without a value in both runs and in the same state
+(n/a -> n/a) are left out and only counted; a row whose state changed (n/a ->
+not reached, not reached -> failed) is a change like any other.  A change of
+a value counts when it passes all three thresholds, each on the metric's own
+scale: more than ``threshold`` relative to the old
 badness, more than ``atol``, and more than ``floor`` times the metric's typical
 magnitude (the median ``|value|`` of that metric row over both runs), so that
 a ratio moving from 0.9963 to 0.9953 (badness 27 % higher, but 0.1 % of the
 ratio) is unchanged:
 
-* ``regression`` -- the new value is worse by more than the thresholds, or a
-  value turned into NaN (a cell that ran before no longer does);
-* ``improvement`` -- the same in the good direction;
+* ``regression`` -- the new value is worse by more than the thresholds, a
+  value turned into a missing one (a cell that ran before no longer does), or
+  a missing value's state turned into ``failed`` or ``timed out``;
+* ``improvement`` -- the same in the good direction (a value where there was
+  none; ``failed`` or ``timed out`` turned into another state);
 * ``changed`` -- an informational value (no better direction) moved by more
-  than the threshold;
+  than the threshold, or a missing value's state changed otherwise
+  (``n/a`` -> ``not reached``);
 * ``unchanged``, ``added`` (only in B), ``removed`` (only in A).
 
 ``--fail-on-regression`` fails (exit 1) on a regression and on removed rows
@@ -55,10 +62,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..engine import store
 from ..metrics import registry as metric_registry
 from ..metrics.registry import badness
 
 KEYS = ["scenario", "variant", "metric"]
+#: States of a missing value that say the cell did not finish (worse than any other state).
+UNFINISHED = (store.FAILED, store.TIMED_OUT)
 
 
 def direction(metric: str) -> str:
@@ -77,12 +87,36 @@ def direction(metric: str) -> str:
 
 
 def _verdict(
-    old: float, new: float, how: str, threshold: float, atol: float, floor: float = 0.0
+    old: float,
+    new: float,
+    how: str,
+    threshold: float,
+    atol: float,
+    floor: float = 0.0,
+    states: tuple[str, str] = (store.NOT_APPLICABLE, store.NOT_APPLICABLE),
 ) -> str:
-    """The verdict of one row; ``floor`` is the smallest value change that counts."""
+    """The verdict of one row; ``floor`` is the smallest value change that counts.
+
+    ``states`` are the old and new states of missing values (:data:`store.MISSING_STATES`);
+    a row missing in both runs in the same state is ``"n/a"`` (left out).
+
+    Examples
+    --------
+    >>> _verdict(float("nan"), float("nan"), "lower", 0.1, 1e-9, states=("n/a", "n/a"))
+    'n/a'
+    >>> _verdict(float("nan"), float("nan"), "lower", 0.1, 1e-9, states=("n/a", "not reached"))
+    'changed'
+    >>> _verdict(float("nan"), float("nan"), "lower", 0.1, 1e-9, states=("not reached", "failed"))
+    'regression'
+    """
     old_nan, new_nan = math.isnan(old), math.isnan(new)
     if old_nan and new_nan:
-        return "n/a"
+        was, now = states
+        if was == now:
+            return "n/a"
+        if now in UNFINISHED:
+            return "regression"
+        return "improvement" if was in UNFINISHED else "changed"
     if new_nan:
         return "regression"
     if old_nan:
@@ -109,8 +143,10 @@ def metric_scales(*frames: pd.DataFrame) -> dict[str, float]:
 class Comparison:
     """The joined table and the settings that produced it.
 
-    ``table`` holds every row with a value in at least one run; ``n_both_na``
-    counts the rows without a value in either (n/a -> n/a), left out.
+    ``table`` holds every row with a value in at least one run or whose state
+    changed, with the states of missing values in ``state_old`` and
+    ``state_new`` (``""`` for a value); ``n_both_na`` counts the rows without a
+    value in either, in the same state (n/a -> n/a), left out.
     ``variants`` is ``(A, B)`` for a comparison of variant A with variant B.
     """
 
@@ -159,7 +195,11 @@ class Comparison:
         parts = [f"{counts.get(k, 0)} {k}" for k in ("regression", "improvement", "unchanged")]
         optional = ("changed", "added", "removed")
         parts += [f"{counts.get(k, 0)} {k}" for k in optional if counts.get(k, 0)]
-        na = f" ({self.n_both_na} n/a in both left out)" if self.n_both_na else ""
+        na = (
+            f" ({self.n_both_na} n/a in both left out: no value, the same state)"
+            if self.n_both_na
+            else ""
+        )
         return f"{len(self.table)} rows compared{na}: " + ", ".join(parts)
 
     @property
@@ -280,16 +320,24 @@ def compare_runs(
             )
     scales = metric_scales(a, b)
     merged = pd.merge(
-        a[[*KEYS, "value"]],
-        b[[*KEYS, "value"]],
+        _with_states(a)[[*KEYS, "value", "state"]],
+        _with_states(b)[[*KEYS, "value", "state"]],
         on=KEYS,
         how="outer",
         suffixes=("_old", "_new"),
         indicator=True,
     )
+    merged["state_old"] = merged["state_old"].fillna("").astype(str)
+    merged["state_new"] = merged["state_new"].fillna("").astype(str)
     verdicts = []
-    for old, new, side, metric in zip(
-        merged["value_old"], merged["value_new"], merged["_merge"], merged["metric"], strict=True
+    for old, new, side, metric, was, now in zip(
+        merged["value_old"],
+        merged["value_new"],
+        merged["_merge"],
+        merged["metric"],
+        merged["state_old"],
+        merged["state_new"],
+        strict=True,
     ):
         if side == "left_only":  # between variants, a row without value on one side is n/a
             lost = variants is not None and math.isnan(float(old))
@@ -299,7 +347,9 @@ def compare_runs(
         else:
             least = floor * scales.get(str(metric), 0.0)
             verdicts.append(
-                _verdict(float(old), float(new), direction(metric), threshold, atol, least)
+                _verdict(
+                    float(old), float(new), direction(metric), threshold, atol, least, (was, now)
+                )
             )
     merged["verdict"] = verdicts
     n_both_na = int((merged["verdict"] == "n/a").sum())
@@ -320,8 +370,20 @@ def compare_runs(
     return Comparison(table, threshold, Path(run_a), Path(run_b), atol, floor, n_both_na, variants)
 
 
-def _fmt(x: float) -> str:
-    return "n/a" if isinstance(x, float) and math.isnan(x) else f"{x:.6g}"
+def _with_states(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with a ``state`` column: ``""`` for a value, the missing value's state otherwise
+    (``n/a`` where a frame without states has none)."""
+    state = df["state"].fillna("").astype(str) if "state" in df.columns else ""
+    out = df.assign(state=state)
+    missing = out["value"].isna() & (out["state"] == "")
+    return out.assign(state=out["state"].where(~missing, store.NOT_APPLICABLE))
+
+
+def _fmt(x: float, state: str = "") -> str:
+    """A value with 6 significant digits, or the state of a missing one (``n/a`` if unknown)."""
+    if isinstance(x, float) and math.isnan(x):
+        return state or store.NOT_APPLICABLE
+    return f"{x:.6g}"
 
 
 def to_markdown(cmp: Comparison, changed_only: bool = False) -> str:
@@ -346,10 +408,11 @@ def _rows(cmp: Comparison, changed_only: bool) -> list[list[str]]:
     if changed_only:
         t = t[t["verdict"] != "unchanged"]
     old, new, change = (t[c].to_numpy(dtype=float) for c in ("old", "new", "change"))
-    columns = (t["scenario"], t["variant"], t["metric"], old, new, change, t["verdict"])
+    was, now = t["state_old"], t["state_new"]
+    columns = (t["scenario"], t["variant"], t["metric"], old, was, new, now, change, t["verdict"])
     return [
-        [str(s), str(v), str(m), _fmt(o), _fmt(n), _fmt(c), str(verdict)]
-        for s, v, m, o, n, c, verdict in zip(*columns, strict=True)
+        [str(s), str(v), str(m), _fmt(o, w), _fmt(n, x), _fmt(c, "–"), str(verdict)]
+        for s, v, m, o, w, n, x, c, verdict in zip(*columns, strict=True)
     ]
 
 

@@ -25,14 +25,17 @@ def write_run(path: Path, rows: Iterable[Sequence[object]]) -> Path:
     path : pathlib.Path
         Created.
     rows : iterable of (scenario, variant, metric, value) or (..., note)
-        In order; each (scenario, variant) becomes one ``ok`` cell.
+        In order; each (scenario, variant) becomes one ``ok`` cell.  A ``value``
+        that is a state name (``"not reached"``, ...) is written as a missing
+        value in that state.
     """
     path.mkdir(parents=True)
-    cells: dict[tuple[str, str], list[tuple[str, float, str]]] = {}
+    cells: dict[tuple[str, str], list[tuple[str, float | str, str]]] = {}
     for row in rows:
         sc, v, metric, value, *note = row
+        shown = value if isinstance(value, str) else float(value)  # type: ignore[arg-type]
         cells.setdefault((str(sc), str(v)), []).append(
-            (str(metric), float(value), str(note[0]) if note else "")  # type: ignore[arg-type]
+            (str(metric), shown, str(note[0]) if note else "")
         )
     records = []
     for (sc, v), cell_rows in cells.items():
