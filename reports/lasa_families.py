@@ -20,7 +20,8 @@ import pandas as pd
 
 from ..metrics.builtin import FAILURE_REASONS
 from .lasa_rankings import rank_summary, subset_rankings
-from .tables import _validated, format_value, markdown_grid, to_latex, to_markdown
+from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
+from .tables import _validated, markdown_grid
 
 #: Scenario families of the LASA sweep: (label, the ``extras["case"]`` values it pools).
 FAMILIES: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -146,12 +147,16 @@ def families_section(
         (f"family_{_safe(f)}", t, f"Verdict ranks over the LASA {f} cells")
         for f, t in per_family.items()
     ]
+
+    def name(v: str) -> str:
+        return label.get(v, v)
+
     for stem, table, caption in files:
-        table.to_csv(tables_dir / f"{stem}.csv", na_rep="n/a", float_format="%.10g")
-        (tables_dir / f"{stem}.md").write_text(to_markdown(table), encoding="utf-8")
-        (tables_dir / f"{stem}.tex").write_text(
-            to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
+        cols = Columns(
+            directions={str(c): "lower" for c in table.columns if not str(c).endswith(": cells")},
+            titles=columns,
         )
+        write_labelled(table, tables_dir / stem, cols, caption, label=name)
     fams = [f for f, _ in FAMILIES if f in per_family]
     head = ["variant", *(f"{f}: failed / cells" for f in fams), "reasons"]
     grid = {c: counts[c].to_numpy(dtype=float) for c in counts.columns}
@@ -181,20 +186,10 @@ def families_section(
     for f in fams:
         t = per_family[f]
         shown = [m for m in metrics if m in t.columns]
-        header = ["rank", "variant", "failed", *(columns.get(m, m) for m in shown), "mean rank"]
-        body = [
-            [
-                format_value(t.loc[v, "rank"], 3),
-                f"{label.get(str(v), str(v))} (`{v}`)",
-                format_value(t.loc[v, "failed"], 3),
-                *(format_value(t.loc[v, m], 3) for m in shown),
-                format_value(t.loc[v, "mean rank"], 3),
-            ]
-            for v in t.index
-        ]
+        shown_table = t[["rank", "failed", *shown, "mean rank"]]
         parts += [
             f"### {f}\n",
-            markdown_grid(header, body, n_label=2),
+            labelled_markdown(shown_table, rank_columns(shown_table, columns), 3, name),
             f"\nTable: [CSV]({tables_dir.name}/family_{_safe(f)}.csv).\n",
         ]
     return parts

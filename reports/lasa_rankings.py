@@ -10,15 +10,17 @@ median badness; "worst" is the cell value of largest badness.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..metrics.registry import badness as metric_badness
+from ..metrics.registry import unit
 from .compare import direction
-from .tables import _describe, _safe_stem, _validated, to_latex, to_markdown
+from .lasa_tables import Columns, write_labelled
+from .tables import _describe, _safe_stem, _validated
 
 #: How each direction reads in captions.
 BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "closest to 1 is best"}
@@ -97,10 +99,27 @@ def ranking(
     return table
 
 
+def ranking_columns(metric: str) -> Columns:
+    """How a :func:`ranking` table of ``metric`` reads: directions and units of its columns."""
+    how = direction(metric)
+    values = ("mean", "median", "worst")
+    directions = {"rank": "lower", "mean |r-1|": "lower"}
+    if how != "neutral":  # a value without a better side has no best to mark
+        directions |= {c: how for c in values}
+    return Columns(directions=directions, units={c: unit(metric) for c in values})
+
+
 def write_rankings(
-    results: pd.DataFrame, out_dir: Path, metrics: Sequence[str], variants: Sequence[str]
+    results: pd.DataFrame,
+    out_dir: Path,
+    metrics: Sequence[str],
+    variants: Sequence[str],
+    label: Callable[[str], str] | None = None,
 ) -> dict[str, pd.DataFrame]:
-    """Write ``ranking_<metric>.csv/.md/.tex`` for every metric; return the tables."""
+    """Write ``ranking_<metric>.csv/.md/.tex`` for every metric; return the tables.
+
+    ``label`` maps a variant id to its display label in the Markdown and LaTeX tables.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tables: dict[str, pd.DataFrame] = {}
@@ -108,12 +127,10 @@ def write_rankings(
         table = ranking(results, m, variants)
         stem = f"ranking_{_safe_stem(m)}"
         caption = f"Ranking over the LASA sweep ({BETTER[direction(m)]}) -- {_describe(m)}"
-        table.to_csv(out / f"{stem}.csv", na_rep="n/a", float_format="%.10g")
-        md = f"### {caption}\n\n" + to_markdown(table)
-        (out / f"{stem}.md").write_text(md, encoding="utf-8")
-        (out / f"{stem}.tex").write_text(
-            to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
-        )
+        if label is None:
+            write_labelled(table, out / stem, ranking_columns(m), caption)
+        else:
+            write_labelled(table, out / stem, ranking_columns(m), caption, label=label)
         tables[m] = table
     return tables
 

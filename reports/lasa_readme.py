@@ -12,6 +12,7 @@ import pandas as pd
 
 from .figures.lasa import _label
 from .lasa_metrics import LASA_METRICS
+from .lasa_significance import HELDOUT_METRICS, PAIRS_STEM, findings
 from .tables import format_value, markdown_grid
 
 TABLES_DIR = "tables"
@@ -92,3 +93,34 @@ def readme_heldout_table(report_dir: str | Path) -> str:
             row.append(band)
         rows.append(row)
     return markdown_grid(header, rows)
+
+
+#: Short column label of every LASA metric row.
+LASA_COLUMNS = {m: c for m, _, c in LASA_METRICS}
+#: The README's findings: (row-group title, file-name prefix of the report's tables).
+FINDINGS_SCOPES = (
+    ("all scenarios but the held-out demos", ""),
+    ("new starts only", "new_starts_"),
+    ("held-out human demonstrations", "heldout_"),
+)
+
+
+def readme_findings(report_dir: str | Path) -> str:
+    """The README's sentences: per scope and metric, the differences the post-hoc test supports.
+
+    Read from ``tables/<prefix>pairs.csv`` and ``tables/<prefix>bands.csv`` of a LASA
+    report (:func:`dmpbench.reports.lasa_significance.findings`); scopes without tables
+    are left out.
+    """
+    tables = Path(report_dir) / TABLES_DIR
+    lines = []
+    for title, prefix in FINDINGS_SCOPES:
+        pairs_path, bands_path = tables / f"{prefix}{PAIRS_STEM}.csv", tables / f"{prefix}bands.csv"
+        if not (pairs_path.is_file() and bands_path.is_file()):
+            continue
+        pairs = pd.read_csv(pairs_path, keep_default_na=False)
+        analysed = [c for c in _read_bands(bands_path).columns if c not in ("mean position", "sd")]
+        columns = dict(HELDOUT_METRICS) if prefix == "heldout_" else LASA_COLUMNS
+        lines.append(f"*{title}*:")
+        lines += [f"- {line}" for line in findings(pairs, analysed, columns)]
+    return "\n".join(lines) + "\n" if lines else ""

@@ -68,14 +68,22 @@ from .lasa_rankings import (
     badness,
     rank_summary,
     ranking,
+    ranking_columns,
     subset_rankings,
     write_rankings,
 )
-from .lasa_readme import readme_heldout_table, readme_table
+from .lasa_readme import readme_findings, readme_heldout_table, readme_table
 from .lasa_sections import _headline, _headline_section, _heldout_section, _rel
-from .lasa_significance import bands_markdown, friedman_line, heldout_tables, significance
+from .lasa_significance import (
+    bands_markdown,
+    findings_markdown,
+    friedman_line,
+    heldout_tables,
+    significance,
+)
+from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
 from .report import clear_generated, provenance
-from .tables import _safe_stem, _validated, format_value, to_latex, to_markdown
+from .tables import _safe_stem, _validated, format_value
 
 __all__ = [
     "LASA_METRICS",
@@ -86,6 +94,7 @@ __all__ = [
     "new_start_tables",
     "rank_summary",
     "ranking",
+    "readme_findings",
     "readme_heldout_table",
     "readme_table",
     "representative_shapes",
@@ -181,6 +190,12 @@ def new_start_tables(
     return ranks, table.reindex(ranks.index)
 
 
+def median_columns(medians: pd.DataFrame) -> Columns:
+    """The new-start medians read as errors: lower is better, in metres."""
+    cols = [str(c) for c in medians.columns]
+    return Columns(directions=dict.fromkeys(cols, "lower"), units=dict.fromkeys(cols, "m"))
+
+
 def _new_start_section(
     tables: tuple[pd.DataFrame, pd.DataFrame],
     cases: dict[str, str],
@@ -215,7 +230,7 @@ def _new_start_section(
         "over each group of new starts. Median E_shape on the start ring / at the demo's start: "
         + ", ".join(f"{label(v)} {format_value(r, 3)}" for v, r in ratio.items())
         + ".\n",
-        to_markdown(medians, digits=3),
+        labelled_markdown(medians, median_columns(medians), digits=3, label=label),
         f"Table: [CSV]({TABLES_DIR}/new_starts_medians.csv), "
         f"[Markdown]({TABLES_DIR}/new_starts_medians.md), "
         f"[LaTeX]({TABLES_DIR}/new_starts_medians.tex).\n",
@@ -299,14 +314,15 @@ def build_lasa_report(
     is_heldout = df["scenario"].map(lambda n: cases_of.get(n) == HELDOUT_CASE).astype(bool)
     heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
 
-    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants)
+    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants, styles.label)
     sig = significance(df, chosen, shape_of, variants, tables_dir, figures_dir)
     summary = rank_summary(rankings, variants)
-    summary.to_csv(tables_dir / "ranks.csv", na_rep="n/a", float_format="%.10g")
-    (tables_dir / "ranks.md").write_text(to_markdown(summary), encoding="utf-8")
-    (tables_dir / "ranks.tex").write_text(
-        to_latex(summary, caption="Rank per metric over the LASA sweep", label="tab:lasa_ranks"),
-        encoding="utf-8",
+    write_labelled(
+        summary,
+        tables_dir / "ranks",
+        rank_columns(summary, columns),
+        "Rank per metric over the LASA sweep (1 = best)",
+        label=styles.label,
     )
     sections = [
         _Section(
@@ -322,19 +338,20 @@ def build_lasa_report(
     if new_starts is not None:
         new = df[df["scenario"].map(lambda n: cases_of.get(n) in NEW_START_CASES).astype(bool)]
         new_sig = significance(new, chosen, shape_of, variants, tables_dir, stem="new_starts_")
-        for stem, table, caption in (
-            ("new_starts_ranks", new_starts[0], "Rank per metric over the LASA new-start cells"),
-            (
-                "new_starts_medians",
-                new_starts[1],
-                "Median errors [m] at the demo's start and at new starts (LASA)",
-            ),
-        ):
-            table.to_csv(tables_dir / f"{stem}.csv", na_rep="n/a", float_format="%.10g")
-            (tables_dir / f"{stem}.md").write_text(to_markdown(table), encoding="utf-8")
-            (tables_dir / f"{stem}.tex").write_text(
-                to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
-            )
+        write_labelled(
+            new_starts[0],
+            tables_dir / "new_starts_ranks",
+            rank_columns(new_starts[0], columns),
+            "Rank per metric over the LASA new-start cells (1 = best)",
+            label=styles.label,
+        )
+        write_labelled(
+            new_starts[1],
+            tables_dir / "new_starts_medians",
+            median_columns(new_starts[1]),
+            "Median errors at the demo's start and at new starts (LASA)",
+            label=styles.label,
+        )
     heldout = heldout_tables(heldout_df, shape_of, variants, tables_dir, figures_dir)
     shapes = representative_shapes(df, scenarios, n_shapes)
     path = figures_dir / f"shapes_ring{ring:02d}.png"
@@ -378,6 +395,9 @@ def build_lasa_report(
                 + friedman_line(new_sig, columns)
                 + "\n",
                 bands_markdown(new_sig, columns),
+                "\nSupported differences "
+                f"([new_starts_pairs.csv]({TABLES_DIR}/new_starts_pairs.csv)):\n",
+                findings_markdown(new_sig, columns),
             ]
     if heldout is not None:
         parts += _heldout_section(heldout, cases_of, len(shape_names), out)
@@ -388,7 +408,8 @@ def build_lasa_report(
             f"`{sec.metric}` ({BETTER[direction(sec.metric)]}). "
             + (sec.figure.reading if sec.figure else "")
         )
-        parts.append("\n" + to_markdown(sec.table))
+        table_md = labelled_markdown(sec.table, ranking_columns(sec.metric), label=styles.label)
+        parts.append("\n" + table_md)
         parts.append(
             f"Table: [CSV]({TABLES_DIR}/{stem}.csv), [Markdown]({TABLES_DIR}/{stem}.md), "
             f"[LaTeX]({TABLES_DIR}/{stem}.tex).\n"

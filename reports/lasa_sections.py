@@ -13,8 +13,15 @@ import pandas as pd
 
 from ..scenarios.lasa import HELDOUT_CASE
 from .figures.lasa import _label
-from .lasa_significance import bands_markdown, friedman_line, interval_markdown, method_text
-from .tables import format_value, markdown_grid
+from .lasa_significance import (
+    bands_markdown,
+    findings_markdown,
+    friedman_line,
+    interval_markdown,
+    method_text,
+)
+from .lasa_statistics import ALPHA
+from .lasa_tables import labelled_markdown, rank_columns
 
 TABLES_DIR = "tables"
 
@@ -26,12 +33,8 @@ def _rel(path: Path, root: Path) -> str:
 def _headline(
     summary: pd.DataFrame, columns: dict[str, str], label: Callable[[str], str] = _label
 ) -> str:
-    header = ["variant", *(columns[m] for m in summary.columns[:-1]), "mean rank"]
-    rows = [
-        [f"{label(v)} (`{v}`)", *(format_value(x, 3) for x in row)]
-        for v, row in zip(summary.index, summary.to_numpy(), strict=True)
-    ]
-    return markdown_grid(header, rows)
+    """Ranks per metric and the mean rank, labelled, the best of each column in bold."""
+    return labelled_markdown(summary, rank_columns(summary, columns), digits=3, label=label)
 
 
 def _headline_section(
@@ -43,6 +46,9 @@ def _headline_section(
         parts += [
             method_text() + " " + friedman_line(sig, columns) + "\n",
             bands_markdown(sig, columns),
+            f"\nThe differences the post-hoc test supports (p < {ALPHA}; every other pair cannot "
+            f"be told apart; [pairs.csv]({TABLES_DIR}/pairs.csv)):\n",
+            findings_markdown(sig, columns),
             f"\nAlso as [CSV]({TABLES_DIR}/bands.csv), [Markdown]({TABLES_DIR}/bands.md); "
             f"the tests per metric in [friedman.csv]({TABLES_DIR}/friedman.csv), each metric's "
             f"mean ranks, bands and median intervals in `{TABLES_DIR}/stats_<metric>.csv`.\n",
@@ -86,6 +92,8 @@ def _heldout_section(
             + friedman_line(sig, columns)
             + "\n",
             bands_markdown(sig, columns),
+            f"\nSupported differences ([heldout_pairs.csv]({TABLES_DIR}/heldout_pairs.csv)):\n",
+            findings_markdown(sig, columns),
         ]
         for fig in sig.figures.values():
             parts.append(f"\n![{fig.title}]({_rel(fig.path, out)})\n")

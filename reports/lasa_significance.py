@@ -146,7 +146,61 @@ def significance(
     omnibus = omnibus_table(analyses)
     write_table(bands, tables_dir / f"{stem}bands", digits=3)
     write_table(omnibus, tables_dir / f"{stem}friedman")
+    significant_pairs(analyses).to_csv(
+        tables_dir / f"{stem}{PAIRS_STEM}.csv", index=False, float_format="%.10g"
+    )
     return Significance(analyses, bands, omnibus, tables, figures)
+
+
+#: File stem of the table of significant pairs (``<stem>pairs.csv``).
+PAIRS_STEM = "pairs"
+PAIR_COLUMNS = ("metric", "better", "worse", "p-value")
+
+
+def significant_pairs(analyses: Mapping[str, MetricStatistics]) -> pd.DataFrame:
+    """Every pair the post-hoc test tells apart: metric, better, worse, p-value.
+
+    ``better`` has the lower mean rank; the rows follow the metrics' order, then the
+    mean-rank order of ``better`` and of ``worse``.  A metric whose omnibus test does
+    not reject has no row.
+    """
+    rows = []
+    for m, st in analyses.items():
+        order = list(st.mean_ranks.index)
+        for i, a in enumerate(order):
+            for b in order[i + 1 :]:
+                p = float(st.p_values.loc[a, b])
+                if p < ALPHA:
+                    rows.append((m, a, b, p))
+    return pd.DataFrame(rows, columns=list(PAIR_COLUMNS))
+
+
+def findings(pairs: pd.DataFrame, metrics: Sequence[str], columns: Mapping[str, str]) -> list[str]:
+    """One sentence per metric saying which differences the post-hoc test supports.
+
+    ``pairs`` is :func:`significant_pairs` (or its CSV); ``metrics`` are the metrics
+    analysed, in report order; ``columns`` their short labels.  A metric without a
+    significant pair says so, so that no order is read into its ranks.
+    """
+    out = []
+    for m in metrics:
+        sub = pairs[pairs["metric"] == m]
+        name = columns.get(m, m)
+        if sub.empty:
+            out.append(f"**{name}**: no difference is significant.")
+            continue
+        parts = []
+        for better, group in sub.groupby("better", sort=False):
+            worse = ", ".join(f"`{w}`" for w in group["worse"])
+            parts.append(f"`{better}` better than {worse}")
+        out.append(f"**{name}**: " + "; ".join(parts) + ".")
+    return out
+
+
+def findings_markdown(sig: Significance, columns: Mapping[str, str]) -> str:
+    """:func:`findings` of an analysis as a Markdown list."""
+    lines = findings(significant_pairs(sig.analyses), list(sig.analyses), columns)
+    return "\n".join(f"- {line}" for line in lines)
 
 
 def bands_markdown(sig: Significance, columns: Mapping[str, str]) -> str:
@@ -175,7 +229,9 @@ def method_text() -> str:
     return (
         "Blocks are the shapes: per shape a variant's score is its median badness (error, "
         "−LDLJ, |ratio − 1|) over the shape's cells in which every compared variant has a "
-        "value; ranks within a shape (1 = best) are averaged over the shapes. The Friedman "
+        "value or failed (a failed cell, not reached or with a failure verdict, has the worst "
+        "badness; cells where a variant does not apply are left out); ranks within a shape "
+        "(1 = best) are averaged over the shapes. The Friedman "
         "test asks whether the variants differ at all; Nemenyi's post-hoc test "
         "(scikit-posthocs, family-wise over all pairs) tells pairs apart at p < "
         f"{ALPHA}. A band lo–hi spans the ranks the tests do not contradict: lo = 1 + the "

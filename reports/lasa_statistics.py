@@ -4,9 +4,14 @@ Definitions (docs/method-metrics.md, "Statistics over the shapes"):
 
 * **Blocks.** One block per LASA shape.  For a metric, the compared variants are those
   with a finite value in at least one cell; the cells are the scenarios in which *every*
-  compared variant has a finite value (a complete block design).  A variant's score in a
-  block is the median *badness* (:func:`dmpbench.reports.lasa_rankings.badness`) over the
-  shape's cells, so every shape weighs the same whatever its number of cells.
+  compared variant has a verdict (a complete block design): a finite value, or a failed
+  cell.  A cell fails when the variant's run failed or timed out, when the metric says
+  ``not reached``, or when the cell's failure verdict (``failure.any``) is 1; a failed
+  cell has the worst badness (``+inf``, failures tie), whatever value it has.  Cells
+  where a compared variant does not apply (``n/a``, ``undefined``) are left out.  A
+  variant's score in a block is the median *badness*
+  (:func:`dmpbench.reports.lasa_rankings.badness`) over the shape's cells, so every
+  shape weighs the same whatever its number of cells.
 * **Omnibus test.** The Friedman test (``scipy.stats.friedmanchisquare``) over the
   variants, the shapes as blocks; with only two variants the two-sided Wilcoxon
   signed-rank test on the block scores instead.
@@ -34,6 +39,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ..engine.store import FAILED, NOT_REACHED, TIMED_OUT
 from .compare import direction
 from .lasa_rankings import badness
 from .tables import _validated
@@ -87,6 +93,29 @@ class MetricStatistics:
         return bool(self.p_values.to_numpy(dtype=float)[i, j] < ALPHA)
 
 
+#: Result states that make a cell a failure of the variant (store.MISSING_STATES).
+FAILED_STATES = frozenset({FAILED, TIMED_OUT})
+#: The failure verdict row of a cell (docs/method-metrics.md §1.8).
+FAILURE_ROW = "failure.any"
+
+
+def failed_cells(results: pd.DataFrame, metric: str) -> pd.DataFrame:
+    """Scenario x variant: True where the cell is a failure for ``metric``.
+
+    A cell fails when any of its rows is ``failed`` or ``timed out`` (the run did not
+    finish), when its ``metric`` row is ``not reached``, or when its failure verdict
+    :data:`FAILURE_ROW` is 1.  Cells with no such row are absent (not False).
+    """
+    df = _validated(results)
+    hit = (
+        df["state"].isin(FAILED_STATES)
+        | ((df["metric"] == metric) & (df["state"] == NOT_REACHED))
+        | ((df["metric"] == FAILURE_ROW) & (df["value"] == 1.0))
+    )
+    flagged = df.loc[hit, ["scenario", "variant"]].drop_duplicates().assign(failed=True)
+    return flagged.pivot(index="scenario", columns="variant", values="failed")
+
+
 def block_scores(
     results: pd.DataFrame,
     metric: str,
@@ -107,17 +136,23 @@ def block_scores(
         If a scenario of ``results`` has no shape in ``shape_of``.
     """
     df = _validated(results)
-    sub = df[(df["metric"] == metric) & df["variant"].isin(set(variants))]
+    df = df[df["variant"].isin(set(variants))]
+    sub = df[df["metric"] == metric]
     wide = sub.pivot_table(index="scenario", columns="variant", values="value", aggfunc="first")
     wide = wide.astype(float)
     compared = [v for v in variants if v in wide.columns and np.isfinite(wide[v]).any()]
     wide = wide[compared]
-    wide = wide[np.isfinite(wide.to_numpy()).all(axis=1)] if compared else wide.iloc[:0]
+    failed = failed_cells(df, metric).reindex(index=wide.index, columns=compared).notna()
+    verdict = np.isfinite(wide.to_numpy()) | failed.to_numpy()
+    keep = verdict.all(axis=1) if compared else np.zeros(len(wide), dtype=bool)
+    wide, failed = wide[keep], failed[keep]
     missing = sorted(set(wide.index) - set(shape_of))
     if missing:
         raise ValueError(f"scenarios without a shape: {missing[:5]}")
     how = direction(metric)
-    bad = pd.DataFrame(badness(wide.to_numpy(), how), index=wide.index, columns=compared)
+    with np.errstate(invalid="ignore"):
+        values = np.where(failed.to_numpy(), np.inf, badness(wide.to_numpy(), how))
+    bad = pd.DataFrame(values, index=wide.index, columns=compared)
     bad["shape"] = [shape_of[s] for s in bad.index]
     scores = bad.groupby("shape", sort=True)[compared].median()
     return scores, len(wide)
@@ -139,6 +174,22 @@ def _bands(mean_ranks: pd.Series, p_values: pd.DataFrame) -> pd.Series:
     return pd.Series(out, name="band")
 
 
+def _finite(scores: pd.DataFrame) -> pd.DataFrame:
+    """``scores`` with every failed block (``+inf``) worth more than every finite score.
+
+    Ranks within a block are unchanged (failures still tie with each other and rank
+    last); the libraries' tests then see finite numbers, and the signed-rank test finite
+    differences: two failed blocks differ by 0, a failed and a finite one by more than
+    any two finite scores do.
+    """
+    values = scores.to_numpy(dtype=float)
+    finite = values[np.isfinite(values)]
+    worst = 2.0 * float(np.max(np.abs(finite))) + 1.0 if finite.size else 1.0
+    return pd.DataFrame(
+        np.where(np.isposinf(values), worst, values), index=scores.index, columns=scores.columns
+    )
+
+
 def analyse(scores: pd.DataFrame, metric: str, n_cells: int) -> MetricStatistics:
     """Omnibus test, post-hoc p-values, mean ranks and bands of block ``scores``.
 
@@ -153,6 +204,7 @@ def analyse(scores: pd.DataFrame, metric: str, n_cells: int) -> MetricStatistics
     """
     names = [str(c) for c in scores.columns]
     k, n = len(names), len(scores)
+    scores = _finite(scores)
     ranks = scores.rank(axis=1, method="average")
     mean_ranks = ranks.mean(axis=0).sort_values(kind="stable") if n else pd.Series(dtype=float)
     ones = pd.DataFrame(1.0, index=names, columns=names)

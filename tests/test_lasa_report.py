@@ -159,7 +159,10 @@ def test_variants_without_via_points_are_unranked_on_via_point_error(lasa_report
     assert set(table.dropna(subset=["rank"]).index) == {"dmp_pp", "vmp"}
     md = (out / "tables" / "ranking_via_point_error.max.md").read_text()
     tex = (out / "tables" / "ranking_via_point_error.max.tex").read_text()
-    assert "| dmp_pp |" in md and "dmp\\_pp" in tex and "\\toprule" in tex
+    best = table.index[0]
+    assert f"(`{best}`) | **1** |" in md and "| median ↓ [m] |" in md
+    assert " & \\textbf{1} & " in tex and "median $\\downarrow$ [m]" in tex
+    assert "\\toprule" in tex
 
 
 def test_headline_ranks_are_the_ranking_tables_ranks(lasa_report) -> None:
@@ -209,7 +212,7 @@ def test_index_readings_are_computed_from_the_data(lasa_report) -> None:
     section = index.split("## shape error", 1)[1].split("\n## ", 1)[0]
     assert f"Best median: {STYLES[best]['label']} (" in section
     assert f"worst: {STYLES[worst]['label']} (" in section
-    assert f"| {table.index[0]} | 1 |" in section  # the ranking table, best first
+    assert f"(`{table.index[0]}`) | **1** |" in section  # the ranking table, best first
     assert f"{len(SHAPES)} shapes × {len(CASES)} scenarios" in index
     assert "0 failed" in index
 

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import scikit_posthocs as sp
-from dmpbench.reports.lasa_significance import significance
+from dmpbench.reports.lasa_significance import findings, significance, significant_pairs
 from dmpbench.reports.lasa_statistics import (
     ALPHA,
     analyse,
@@ -105,6 +105,41 @@ def test_a_missing_cell_drops_that_scenario_for_every_variant() -> None:
     df, shape_of = _tidy(vals)
     scores, _ = block_scores(df, "shape_error.norm", shape_of, list(vals))
     assert "none" not in scores.columns
+
+
+def test_a_not_reached_value_ranks_worst_instead_of_dropping_the_cell() -> None:
+    vals = _separated(n_shapes=5)
+    vals["good"][:3] = np.nan  # shape s00: never reached
+    df, shape_of = _tidy(vals)
+    df["state"] = np.where(df["value"].isna(), "not reached", "")
+    scores, n_cells = block_scores(df, "shape_error.norm", shape_of, list(vals))
+    assert n_cells == 15  # no cell dropped
+    assert scores.loc["s00", "good"] == np.inf
+    assert scores.loc["s00"].idxmax() == "good" and scores.loc["s01"].idxmin() == "good"
+
+
+def test_a_failed_cell_ranks_worst_whatever_its_value() -> None:
+    """The best values, on cells whose failure verdict is 1, earn the last rank."""
+    vals = _separated()
+    df, shape_of = _tidy(vals)
+    verdicts = df[df["variant"] == "good"].assign(metric="failure.any", value=1.0)
+    df = pd.concat([df, verdicts], ignore_index=True)
+    st_ = metric_statistics(df, "shape_error.norm", shape_of, list(vals))
+    assert st_.n_cells == 60
+    assert list(st_.mean_ranks.index) == ["mid", "bad", "good"]
+    assert st_.significant("good", "mid")
+
+
+def test_a_failed_or_timed_out_run_ranks_worst_and_n_a_is_left_out() -> None:
+    vals = _separated(n_shapes=6)
+    vals["good"][:3], vals["mid"][3:6], vals["bad"][6:9] = np.nan, np.nan, np.nan
+    df, shape_of = _tidy(vals)
+    state = {"good": "failed", "mid": "timed out", "bad": "n/a"}
+    df["state"] = [state[v] if np.isnan(x) else "" for v, x in zip(df["variant"], df["value"])]
+    scores, n_cells = block_scores(df, "shape_error.norm", shape_of, list(vals))
+    assert n_cells == 15  # only the three n/a cells are left out
+    assert scores.loc["s00", "good"] == scores.loc["s01", "mid"] == np.inf
+    assert "s02" not in scores.index  # every cell of shape s02 was n/a for "bad"
 
 
 def test_two_variants_use_the_wilcoxon_signed_rank_test() -> None:
@@ -220,3 +255,33 @@ def test_headline_shows_mean_position_only_with_its_spread(tmp_path: Path) -> No
     assert (tmp_path / "stats_shape_error.norm.csv").is_file()
     png = tmp_path / "figures" / "cd_shape_error.norm.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_significant_pairs_are_exactly_the_pairs_the_post_hoc_test_tells_apart() -> None:
+    df, shape_of = _tidy(_separated())
+    st_ = metric_statistics(df, "shape_error.norm", shape_of, ["bad", "mid", "good"])
+    pairs = significant_pairs({"shape_error.norm": st_})
+    expected = {
+        (a, b)
+        for a in st_.mean_ranks.index
+        for b in st_.mean_ranks.index
+        if st_.mean_ranks[a] < st_.mean_ranks[b] and st_.significant(a, b)
+    }
+    assert set(zip(pairs["better"], pairs["worse"], strict=True)) == expected
+    assert ("good", "bad") in expected
+    assert (pairs["p-value"] < ALPHA).all()
+    [sentence] = findings(pairs, ["shape_error.norm"], {"shape_error.norm": "E_shape"})
+    assert sentence.startswith("**E_shape**: `good` better than ")
+    assert "`bad`" in sentence
+
+
+def test_findings_say_so_when_no_difference_is_significant() -> None:
+    rng = np.random.default_rng(1)
+    same = rng.uniform(0.0, 1.0, 30)
+    df, shape_of = _tidy({"a": same, "b": same.copy(), "c": same.copy()})
+    st_ = metric_statistics(df, "shape_error.norm", shape_of, ["a", "b", "c"])
+    pairs = significant_pairs({"shape_error.norm": st_})
+    assert pairs.empty
+    assert findings(pairs, ["shape_error.norm"], {}) == [
+        "**shape_error.norm**: no difference is significant."
+    ]
