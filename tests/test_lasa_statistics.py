@@ -135,7 +135,9 @@ def test_a_failed_or_timed_out_run_ranks_worst_and_n_a_is_left_out() -> None:
     vals["good"][:3], vals["mid"][3:6], vals["bad"][6:9] = np.nan, np.nan, np.nan
     df, shape_of = _tidy(vals)
     state = {"good": "failed", "mid": "timed out", "bad": "n/a"}
-    df["state"] = [state[v] if np.isnan(x) else "" for v, x in zip(df["variant"], df["value"])]
+    df["state"] = [
+        state[v] if np.isnan(x) else "" for v, x in zip(df["variant"], df["value"], strict=True)
+    ]
     scores, n_cells = block_scores(df, "shape_error.norm", shape_of, list(vals))
     assert n_cells == 15  # only the three n/a cells are left out
     assert scores.loc["s00", "good"] == scores.loc["s01", "mid"] == np.inf
