@@ -1,48 +1,66 @@
-"""Load or compile the machine code of the built-in variants (``dmpbench compile``).
+"""Load or compile the machine code of the compiled core (``dmpbench compile``).
 
-The variants' per-step work is compiled by numba (variants/compiled/jit.py) the first
-time it runs on a machine and cached on disk (a directory named by the sources'
-hash); every later process loads it from there.  :func:`compile_variants` runs one short cell of
-every built-in variant on the paper's and the pose suite's scenarios, so that
-this happens once, at installation (``make install``), and not inside the
-first sweep or test (docs/performance.md §2).  ``dmpbench compile`` first removes the
-cache's damaged files (:func:`dmpbench.variants.compiled.jit.repair_active_cache`, before any
-compiled code is loaded), so that it always leaves a cache that verifies.
+The per-step work is compiled (variants/compiled/jit.py) the first time it runs on a
+machine and cached on disk (a directory named by the compiled sources' hash); every later
+process loads it from there.  :func:`compile_variants` loads every entry point of the
+registry (:data:`dmpbench.variants.compiled.entry_points.ENTRY_POINTS`, each with the
+signatures it is called with), so that this happens once, at installation (``make
+install``), and not inside the first sweep or test (docs/performance.md §2).  The
+quaternion maps (:data:`~dmpbench.variants.compiled.jit.COMPILED_ELSEWHERE`) are not
+registered yet: one short cell per pose variant (:data:`UNREGISTERED_CELLS`) loads them
+until they are.  ``dmpbench compile`` first removes the cache's damaged files
+(:func:`dmpbench.variants.compiled.jit.repair_active_cache`, before any compiled code is
+loaded), so that it always leaves a cache that verifies.
 """
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
+import sys
 import time
 
 from ..scenarios.scenario import get
+from ..variants import compiled
+from ..variants.compiled.entry_points import ENTRY_POINTS, warm
 from .cell import run_cell
 
-#: ``(scenario, variants)``: together they reach every compiled path of the built-in
-#: variants (goal moves, via-point groups added and moved, kinematic limits, poses).
-WARM_CELLS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("dynamic_via_points", ("dmp_pp", "vmp")),
-    ("displaced_target_a", ("dmp", "dmp_rot", "dmp_bio_plus", "dmp_pp", "vmp")),
-    ("close_endpoints", ("dmp_pp",)),
-    ("kinematic_limits", ("mpc_classical", "mpc_dmp_pp")),
+#: ``(scenario, variants)`` of the compiled functions outside the registry (the quaternion
+#: maps of the pose variants); empty once every compiled function is an entry point or
+#: called from one.
+UNREGISTERED_CELLS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("pose_box_displaced", ("dmp_pose", "dmp_pp_pose")),
     ("pose_packing_obstacle", ("dmp_pp_pose",)),
 )
 
 
-def compile_variants() -> list[tuple[str, str, float]]:
-    """Run each cell of :data:`WARM_CELLS`; return ``(scenario, variant, seconds)`` per cell.
+def compile_variants() -> list[tuple[str, float]]:
+    """Load (or compile) every entry point, module by module, then :data:`UNREGISTERED_CELLS`.
+
+    Returns
+    -------
+    list of (str, float)
+        What was loaded (a module and its number of signatures, or a cell) and the seconds
+        it took.
 
     Raises
     ------
     RuntimeError
         If a cell does not finish ``ok`` (naming it and its note).
     """
+    for info in pkgutil.iter_modules(compiled.__path__):  # every module of the compiled core
+        importlib.import_module(f"{compiled.__name__}.{info.name}")
     times = []
-    for scenario, names in WARM_CELLS:
+    for module in dict.fromkeys(entry.module for entry in ENTRY_POINTS):
+        t0 = time.perf_counter()
+        count = warm(sys.modules[module])
+        what = f"{module.rsplit('.', 1)[-1]} ({count} signatures)"
+        times.append((what, time.perf_counter() - t0))
+    for scenario, names in UNREGISTERED_CELLS:
         for name in names:
             t0 = time.perf_counter()
             cell = run_cell(get(scenario), name)
             if cell.status != "ok":
                 raise RuntimeError(f"compile: {scenario} x {name} ended {cell.status}: {cell.note}")
-            times.append((scenario, name, time.perf_counter() - t0))
+            times.append((f"{scenario} x {name}", time.perf_counter() - t0))
     return times

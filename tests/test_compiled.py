@@ -22,6 +22,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from dmpbench import variants
+from tests._compiled_cells import PAIRS
 
 
 def _gaussians_reference(b: GaussianBasis, s: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -158,29 +159,27 @@ def test_no_step_compiles(name: str) -> None:
     assert grew == {}, f"{name}: compiled during steps: {grew}"
 
 
-def test_compile_command_runs_its_cells_and_names_a_failing_one(monkeypatch, capsys) -> None:
-    """``dmpbench compile`` (make install) runs WARM_CELLS; a cell not ``ok`` is named."""
+def test_compile_command_loads_every_entry_point_and_names_a_failing_cell(
+    monkeypatch, capsys
+) -> None:
+    """``dmpbench compile`` (make install) loads the registry module by module, then the
+    cells of the unregistered compiled functions; a cell not ``ok`` is named."""
     from dmpbench.engine import compile as warm
     from dmpbench.reports.cli import main
     from dmpbench.scenarios import scenario as sc
 
-    assert {s for s, _ in warm.WARM_CELLS} <= set(sc.available())
-    monkeypatch.setattr(warm, "WARM_CELLS", (("close_endpoints", ("dmp", "dmp_pp")),))
+    assert {s for s, _ in warm.UNREGISTERED_CELLS} <= set(sc.available())
+    monkeypatch.setattr(warm, "UNREGISTERED_CELLS", (("close_endpoints", ("dmp",)),))
     assert main(["compile"]) == 0
     out = capsys.readouterr().out
-    assert "close_endpoints x dmp_pp" in out and "compiled variants" in out
-    monkeypatch.setattr(warm, "WARM_CELLS", (("dynamic_via_points", ("dmp",)),))
+    assert "dmp_pp_cycle (7 signatures)" in out and "similarity (2 signatures)" in out
+    assert "close_endpoints x dmp" in out and "compiled variants" in out
+    monkeypatch.setattr(warm, "UNREGISTERED_CELLS", (("dynamic_via_points", ("dmp",)),))
     with pytest.raises(RuntimeError, match="dynamic_via_points x dmp ended not_applicable"):
         warm.compile_variants()
 
 
-def _warm_cells() -> list[tuple[str, str]]:
-    from dmpbench.engine.compile import WARM_CELLS
-
-    return [(scenario, name) for scenario, names in WARM_CELLS for name in names]
-
-
-@pytest.mark.parametrize(("scenario", "name"), _warm_cells())
+@pytest.mark.parametrize(("scenario", "name"), PAIRS)
 def test_no_step_of_a_scenario_cell_compiles(monkeypatch, scenario: str, name: str) -> None:
     """Every built-in variant (pose and MPC too) on cells with goal and via-point events.
 

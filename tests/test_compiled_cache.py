@@ -34,7 +34,7 @@ from dmpbench.variants.compiled.cache import (
     unseal,
     verify_cache,
 )
-from dmpbench.variants.compiled.jit import COMPILED, JIT_OPTIONS
+from dmpbench.variants.compiled.jit import JIT_OPTIONS
 from hypothesis import given
 from hypothesis import strategies as st
 from numba.core.caching import _CacheLocator
@@ -119,19 +119,6 @@ def test_a_sealed_file_changed_anywhere_does_not_verify(payload: bytes, data: An
     for damaged in (bytes(flipped), blob[:cut]):
         with pytest.raises(DamagedCacheFile):
             unseal(damaged, "f")
-
-
-def test_every_compiled_source_is_in_the_cache_key() -> None:
-    """The cache directory's hash covers every file defining a compiled function
-    (metrics/similarity.py included): an edit of any of them selects a fresh cache."""
-    import dmpbench.metrics.similarity  # noqa: F401  (compiles the metrics' recursions)
-
-    from dmpbench import variants  # noqa: F401
-
-    key = {p.resolve() for p in jit.key_sources()}
-    sources = {Path(f.py_func.__code__.co_filename).resolve() for f in COMPILED}
-    assert sources <= key, sorted(map(str, sources - key))
-    assert (REPO / "metrics" / "similarity.py").resolve() in key
 
 
 @needs_cache

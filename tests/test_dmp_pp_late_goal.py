@@ -299,7 +299,7 @@ def test_any_late_move_is_reached_within_the_demonstrated_acceleration(
 @pytest.mark.parametrize("kind", ["identity", "rotation", "diagonal", "full"])
 def test_compiled_task_norms_equal_numpy(kind: str) -> None:
     """The prediction's ``||K_s v||`` and peak row norms (compiled) equal numpy's."""
-    from dmpbench.variants.dmp_pp.late_goal import _peak_rows, _task_norm
+    from dmpbench.variants.compiled.late_goal import peak_rows, task_norm
 
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -313,11 +313,11 @@ def test_compiled_task_norms_equal_numpy(kind: str) -> None:
     identity = kind == "identity"
     for _ in range(5):
         v = rng.normal(size=3)
-        assert _task_norm(v, KsT, identity) == pytest.approx(np.linalg.norm(Ks @ v), rel=1e-12)
+        assert task_norm(v, KsT, identity) == pytest.approx(np.linalg.norm(Ks @ v), rel=1e-12)
     A = rng.normal(size=(7, 3))
     peak = np.linalg.norm(A @ Ks.T, axis=1).max()
-    assert _peak_rows(A, KsT, identity) == pytest.approx(peak, rel=1e-12)
-    assert _peak_rows(A[:0], KsT, identity) == 0.0
+    assert peak_rows(A, KsT, identity) == pytest.approx(peak, rel=1e-12)
+    assert peak_rows(A[:0], KsT, identity) == 0.0
 
 
 #: Largest distance (m) the churn test lets the motion leave the bounding box of its start,

@@ -14,11 +14,11 @@ import pytest
 from dmpbench.variants import Demo
 from dmpbench.variants.classical.dmp import ForcingTermDMP
 from dmpbench.variants.compiled.forcing_step import forcing_step
+from dmpbench.variants.compiled.gating import gate_value
 from dmpbench.variants.core.gating import (
     ExponentialGating,
     Gating,
     LinearGating,
-    gate_value,
     make_gating,
 )
 from dmpbench.variants.core.kernels import GaussianBasis

@@ -2,8 +2,8 @@
 
 numba compiles the same Python functions that run with ``NUMBA_DISABLE_JIT=1``, so every
 compiled entry point can be debugged, stepped through and covered as Python.  For each cell of
-:data:`dmpbench.engine.compile.WARM_CELLS` (the cells ``dmpbench compile`` runs to warm the
-cache: goal moves, via-point groups added and moved, the kinematic-limits MPC, poses), a
+``tests/_compiled_cells.py`` (cells that reach every compiled path: goal moves, via-point
+groups added and moved, the kinematic-limits MPC, poses), a
 subprocess with the JIT disabled computes every metric, and the values must equal the compiled
 ones to 1e-12 relative.  The long cells (the MPC's 2500 cycles, the pose
 DMP++'s 1500) run with a control period 8x and 5x as long, so that the interpreted run
@@ -21,14 +21,15 @@ import sys
 
 import pytest
 from dmpbench.engine.cell import run_cell
-from dmpbench.engine.compile import WARM_CELLS
 from dmpbench.metrics.registry import evaluate
 from dmpbench.reports.report import is_timing_metric
 from dmpbench.scenarios.scenario import get
 
+from tests._compiled_cells import PAIRS
+
 #: Control period multipliers of the cells that would take a minute interpreted.
 LONGER_PERIOD = {"kinematic_limits": 8, "pose_box_displaced": 5, "pose_packing_obstacle": 5}
-CELLS = [(scenario, name) for scenario, names in WARM_CELLS for name in names]
+CELLS = PAIRS
 
 SCRIPT = """
 import dataclasses, json, sys

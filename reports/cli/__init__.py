@@ -136,12 +136,8 @@ def _compile(args: argparse.Namespace) -> int:
             print(f"  removed a damaged cache file: {damage}")
     from ...engine.compile import compile_variants
 
-    for scenario, name, seconds in compile_variants():
-        print(f"  {scenario} x {name}: {seconds:.1f} s")
-    from ...metrics.similarity import dtw, frechet  # the metrics' compiled recursions
-
-    dtw([[0.0], [1.0]], [[0.0], [1.0]])
-    frechet([[0.0], [1.0]], [[0.0], [1.0]])
+    for what, seconds in compile_variants():
+        print(f"  {what}: {seconds:.1f} s")
     print(f"compiled variants loaded or compiled in {time.perf_counter() - t0:.1f} s")
     return 0
 
@@ -200,7 +196,7 @@ BUILTIN_COMMANDS: tuple[Command, ...] = (
     ),
     Command(
         "compile",
-        "compile the built-in variants' control cycles once (numba's on-disk cache)",
+        "compile the built-in variants' control cycles once (into the on-disk machine-code cache)",
         _compile_args,
         _compile,
     ),

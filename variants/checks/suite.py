@@ -240,7 +240,7 @@ WARM_UP_LIMITS = 10
 def _warm_up(ctx: _Context) -> None:
     """One untimed ``fit``/``start``/``step`` before the timed checks.
 
-    A compiled variant's machine code is compiled (or loaded from numba's cache)
+    A compiled variant's machine code is compiled (or loaded from the on-disk cache)
     on its first run, which is no check's time (docs/performance.md §2).  Any
     error is left for the checks to report.
     """

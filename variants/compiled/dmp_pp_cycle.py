@@ -30,13 +30,14 @@ import math
 
 import numpy as np
 
-from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
-from ..core.dynamics import MAX_SUBSTEPS
-from ..core.inputs import FloatArray
-from ..core.kernels import gaussian_rows
-from ..core.rls import replace_value, rls_apply_satisfied, symmetric_product
-from ..dmp_pp.late_goal import FOLLOWS, paper_update_effect
+from ..interface import FloatArray
+from .basis import gaussian_rows
+from .entry_points import ARRAY1, ARRAY2, ARRAY3, BOOL, FLOAT, signature
 from .jit import jit
+from .late_goal import FOLLOWS, paper_update_effect
+from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
+from .rls import replace_value, rls_apply_satisfied, symmetric_product
+from .substeps import MAX_SUBSTEPS
 
 #: Rows of ``vec``: position, velocity, acceleration (eq. (1) at the current state), goal in
 #: weight space, undelivered goal moves (§5.13), start, demo start, ``K (y0 - K_s yhat_d0)``,
@@ -61,7 +62,7 @@ R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1 = range(5)
 NEEDS_RETIME = 1
 
 
-@jit
+@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, FLOAT),))
 def kernel_rows(kern: FloatArray, centers: FloatArray, cfg: FloatArray, s: float) -> None:
     """``kern[R_PHI:R_DDPHI+1] = [phi; phi'; phi''](s)`` (docs/method.md §1)."""
     gaussian_rows(
@@ -77,7 +78,7 @@ def kernel_rows(kern: FloatArray, centers: FloatArray, cfg: FloatArray, s: float
     )
 
 
-@jit
+@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, ARRAY2),))
 def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray, H: FloatArray) -> None:
     """Columns of the current-state constraints (11e) into ``H`` (N, 3).
 
@@ -92,7 +93,7 @@ def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray, H: FloatA
         H[j, 2] = kern[R_DDPHI_PREV, j] * sp2
 
 
-@jit
+@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1),))
 def remember_phase(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> None:
     """The current phase becomes the previous one of the next cycle."""
     clock[T_S_PREV] = phase[PHASE_S]
@@ -112,7 +113,9 @@ def _to_weight_space(z: FloatArray, vec: FloatArray, Ks: FloatArray, out: FloatA
         out[j] = acc
 
 
-@jit
+@jit(
+    signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY3, ARRAY1, ARRAY1, ARRAY2, ARRAY1),)
+)
 def change_goal(
     W: FloatArray,
     P: FloatArray,
@@ -170,7 +173,7 @@ def change_goal(
     return FOLLOWS
 
 
-@jit
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY3, ARRAY1, ARRAY1),))
 def acceleration(
     W: FloatArray,
     kern: FloatArray,
@@ -216,7 +219,11 @@ def _euler(vec: FloatArray, h: float) -> None:
         vec[V_DY, d] += h * vec[V_ACC, d]
 
 
-@jit
+@jit(
+    signatures=(
+        signature(ARRAY2, ARRAY2, ARRAY1, ARRAY2, ARRAY3, ARRAY1, ARRAY1, ARRAY1, BOOL, FLOAT),
+    )
+)
 def advance(
     W: FloatArray,
     kern: FloatArray,
@@ -259,7 +266,26 @@ def advance(
     acceleration(W, kern, vec, Ks, cfg, phase)
 
 
-@jit
+@jit(
+    signatures=(
+        signature(
+            ARRAY2,
+            ARRAY2,
+            ARRAY2,
+            ARRAY1,
+            ARRAY2,
+            ARRAY3,
+            ARRAY1,
+            ARRAY1,
+            ARRAY1,
+            ARRAY2,
+            ARRAY1,
+            BOOL,
+            BOOL,
+            FLOAT,
+        ),
+    )
+)
 def online_cycle(
     W: FloatArray,
     P: FloatArray,

@@ -28,11 +28,14 @@ import math
 
 import numpy as np
 
-from ..core.dynamics import MAX_SUBSTEPS
-from ..core.gating import Gating, gate_value
-from ..core.kernels import Basis, GaussianBasis, MollifierBasis, gaussian_rows, mollifier_values
+from ..core.gating import Gating
+from ..core.kernels import Basis, GaussianBasis, MollifierBasis
 from ..interface import FloatArray
+from .basis import gaussian_rows, mollifier_values
+from .entry_points import ARRAY1, ARRAY2, FLOAT, signature
+from .gating import gate_value
 from .jit import jit
+from .substeps import MAX_SUBSTEPS
 
 #: Indices into ``p``: gains, time scale, stable Euler step, formulation (1 = bio).
 P_K, P_D, P_TAU, P_H_MAX, P_BIO = 0, 1, 2, 3, 4
@@ -164,7 +167,7 @@ def _acceleration(p: FloatArray, z: FloatArray, out: FloatArray) -> None:
         out[j] = a / tau2
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT, FLOAT),))
 def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: float) -> None:
     """Advance the execution ``(p, z)`` from ``t`` by ``dt``; ``out = (y, y', y'')`` (3, n).
 

@@ -7,11 +7,12 @@ starts (docs/performance.md):
 
 * ``cache=True``: the machine code is written to disk on the first call and
   loaded from there by later processes, parallel sweep workers included.  The
-  cache directory (:func:`cache_dir`) is named by a hash of the sources of the
-  compiled functions (:func:`key_sources`), because numba checks only the time
-  stamp of the file that defines a function, not of the files defining the
-  functions it calls: after an edit of ``kernels.py`` the cycles of other modules
-  would otherwise load stale code.  The cache is numba's, sealed
+  cache directory (:func:`cache_dir`) is named by a hash of the compiled sources
+  (:func:`key_sources`: the modules of this package), because numba checks only the
+  time stamp of the file that defines a function, not of the files defining the
+  functions it calls: after an edit of ``basis.py`` the cycles of other modules
+  would otherwise load stale code.  The Python shells are not in the key, so an edit
+  of them (a docstring of ``core/kernels.py``) keeps the machine code.  The cache is numba's, sealed
   (:mod:`dmpbench.variants.compiled.cache`): every file is verified against its SHA-256
   before it is loaded, and an entry that fails is recompiled, never run;
 * ``fastmath=False``: no sum is reassociated and no multiply-add fused, so a
@@ -32,11 +33,12 @@ import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import numba
 
-from .cache import CacheReport, repair_cache, sealed_njit
+from .cache import MAGIC, CacheReport, repair_cache, sealed_njit
+from .entry_points import register
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -54,24 +56,41 @@ JIT_OPTIONS: dict[str, Any] = {
 COMPILED: list[Any] = []
 
 
-#: The modules outside ``variants/`` whose functions :func:`jit` compiles, relative to the
-#: ``dmpbench`` package root (their sources are part of the cache key, :func:`key_sources`).
-COMPILED_ELSEWHERE: tuple[str, ...] = ("metrics/similarity.py",)
+#: Modules of this package that hold no compiled code: the compiler (its options are hashed
+#: as values, :data:`JIT_OPTIONS`), the sealed cache (its format as :data:`~.cache.MAGIC`),
+#: the registry of entry points and the package's docstring.  Every other module of the
+#: package is a compiled source.
+INFRASTRUCTURE: tuple[str, ...] = ("__init__.py", "cache.py", "entry_points.py", "jit.py")
+
+#: Compiled sources outside this package, relative to the ``dmpbench`` package root
+#: (the quaternion maps, until they move here).
+COMPILED_ELSEWHERE: tuple[str, ...] = ("variants/core/quaternion.py",)
 
 
-def key_sources() -> list[Path]:
-    """The files the cache directory's name hashes: ``variants/**/*.py`` and
-    :data:`COMPILED_ELSEWHERE` (every module defining or calling a compiled function)."""
-    variants = Path(__file__).parents[1]
-    root = variants.parent
-    return sorted(variants.rglob("*.py")) + [root / name for name in COMPILED_ELSEWHERE]
+def key_sources(root: Path | None = None) -> list[Path]:
+    """The compiled sources: every module of ``variants/compiled`` but :data:`INFRASTRUCTURE`,
+    and :data:`COMPILED_ELSEWHERE`.
+
+    ``root`` is the ``dmpbench`` package root (default: this installation's).  The Python
+    shells that call the compiled code (``variants/core``, the variants, the metrics) are
+    not sources of the key: editing them leaves the machine code valid.
+    """
+    root = Path(__file__).parents[2] if root is None else root
+    package = root / "variants" / "compiled"
+    own = [
+        p for p in package.rglob("*.py") if p.relative_to(package).as_posix() not in INFRASTRUCTURE
+    ]
+    return sorted(own) + [root / name for name in COMPILED_ELSEWHERE]
 
 
-def sources_hash() -> str:
-    """A hash of :func:`key_sources` (names and contents) and of numba's version."""
+def sources_hash(root: Path | None = None) -> str:
+    """A hash of :func:`key_sources` (names and contents), numba's version, the options
+    (:data:`JIT_OPTIONS`) and the cache's file format (:data:`~.cache.MAGIC`)."""
+    root = Path(__file__).parents[2] if root is None else root
     h = hashlib.sha256(numba.__version__.encode())
-    root = Path(__file__).parents[2]
-    for path in key_sources():
+    h.update(repr(sorted(JIT_OPTIONS.items())).encode())
+    h.update(MAGIC)
+    for path in key_sources(root):
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
@@ -114,19 +133,31 @@ def active_cache_dir() -> str | None:
     return _CACHE_DIR
 
 
-def jit(func: F) -> F:
+@overload
+def jit(func: F, *, signatures: tuple[str, ...] = ()) -> F: ...
+@overload
+def jit(*, signatures: tuple[str, ...] = ()) -> Callable[[F], F]: ...
+def jit(func: F | None = None, *, signatures: tuple[str, ...] = ()) -> F | Callable[[F], F]:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`.
 
     The cache is sealed (:func:`dmpbench.variants.compiled.cache.sealed_njit`): machine code
-    is loaded only after its file verifies, else recompiled.
+    is loaded only after its file verifies, else recompiled.  ``@jit(signatures=...)``
+    makes the function an entry point (:mod:`.entry_points`): called from Python with
+    arguments of those types; a plain ``@jit`` function is called from compiled code only.
     """
-    compiled: F
-    if _CACHE_DIR is None:
-        compiled = numba.njit(**{**JIT_OPTIONS, "cache": False})(func)
-    else:
-        compiled = sealed_njit(func, _CACHE_DIR, JIT_OPTIONS)
-    COMPILED.append(compiled)
-    return compiled
+
+    def compile_(f: F) -> F:
+        compiled: F
+        if _CACHE_DIR is None:
+            compiled = numba.njit(**{**JIT_OPTIONS, "cache": False})(f)
+        else:
+            compiled = sealed_njit(f, _CACHE_DIR, JIT_OPTIONS)
+        COMPILED.append(compiled)
+        if signatures:
+            register(compiled, tuple(signatures))
+        return compiled
+
+    return compile_ if func is None else compile_(func)
 
 
 def repair_active_cache() -> CacheReport | None:

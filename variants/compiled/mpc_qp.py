@@ -12,10 +12,22 @@ import math
 
 import numpy as np
 
-from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
-from ..core.inputs import FloatArray
-from ..core.kernels import gaussian_rows
+from ..interface import FloatArray
+from .basis import gaussian_rows
+from .entry_points import (
+    ARRAY1,
+    ARRAY2,
+    ARRAY3,
+    BOOL,
+    FLOAT,
+    FLOAT_TUPLE5,
+    INT,
+    INT_ARRAY1,
+    INT_ARRAY2,
+    signature,
+)
 from .jit import jit
+from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 
 # positions of the scalar settings in the array of :func:`qp_settings`
 _C_QVEL, _C_QPOS, _C_REG, _C_FINAL, _C_VIA, _C_VIA_TOL, _C_TOL = 0, 1, 2, 3, 4, 5, 6
@@ -39,7 +51,7 @@ def qp_settings(
     return packed
 
 
-@jit
+@jit(signatures=(signature(FLOAT, FLOAT, FLOAT, ARRAY1, FLOAT_TUPLE5, ARRAY2),))
 def time_rows(
     s: float,
     sdot: float,
@@ -71,7 +83,7 @@ def time_rows(
         out[1, j] = d1 * sdot
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, FLOAT, FLOAT, ARRAY2),))
 def predict_phases(x: FloatArray, h: float, dt: float, out: FloatArray) -> None:
     """Horizon phases from the canonical-system state ``x`` (eq. (5), ``phase_step``).
 
@@ -101,7 +113,25 @@ def predict_phases(x: FloatArray, h: float, dt: float, out: FloatArray) -> None:
     out[0, H], out[1, H], out[2, H] = p[PHASE_S], p[PHASE_SDOT], p[PHASE_SDDOT]
 
 
-@jit
+@jit(
+    signatures=(
+        signature(
+            ARRAY2,
+            ARRAY2,
+            ARRAY2,
+            ARRAY1,
+            ARRAY2,
+            FLOAT,
+            FLOAT,
+            FLOAT,
+            BOOL,
+            ARRAY1,
+            FLOAT_TUPLE5,
+            ARRAY3,
+            ARRAY3,
+        ),
+    )
+)
 def qp_regressors(
     hz: FloatArray,
     ref_pos: FloatArray,
@@ -147,7 +177,32 @@ def qp_regressors(
             refs[1, k, d] = 0.0 if past else ref_vel[k, d]
 
 
-@jit
+@jit(
+    signatures=(
+        signature(
+            ARRAY2,
+            ARRAY2,
+            ARRAY2,
+            ARRAY2,
+            ARRAY3,
+            ARRAY2,
+            ARRAY2,
+            ARRAY1,
+            FLOAT,
+            FLOAT,
+            FLOAT,
+            BOOL,
+            BOOL,
+            INT,
+            ARRAY2,
+            ARRAY3,
+            ARRAY1,
+            ARRAY2,
+            INT_ARRAY2,
+            ARRAY1,
+        ),
+    )
+)
 def qp_data(
     HvHv: FloatArray,
     HvV: FloatArray,
@@ -293,7 +348,7 @@ def qp_data(
         out[base + k] = W[idx[0, k], idx[1, k]]
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, INT, ARRAY1),))
 def solution_check(x: FloatArray, nw: int, bound: FloatArray) -> int:
     """Check an OSQP solution ``x``: 0 if admissible, 1 if not finite, 2 if a slack is too large.
 
@@ -319,7 +374,11 @@ def solution_check(x: FloatArray, nw: int, bound: FloatArray) -> int:
     return 0
 
 
-@jit
+@jit(
+    signatures=(
+        signature(ARRAY2, ARRAY2, ARRAY1, FLOAT, FLOAT, FLOAT, ARRAY1, FLOAT_TUPLE5, ARRAY2),
+    )
+)
 def plant_euler(
     state: FloatArray,
     cmd: FloatArray,
@@ -351,7 +410,7 @@ def plant_euler(
     return True
 
 
-@jit
+@jit(signatures=(signature(ARRAY2, ARRAY2, FLOAT, FLOAT, ARRAY3, INT_ARRAY1),))
 def plant_finish(
     state: FloatArray,
     cmd: FloatArray,

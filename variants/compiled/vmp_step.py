@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
-from ..core.kernels import gaussian_rows
 from ..interface import FloatArray
+from .basis import gaussian_rows
+from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, signature
 from .jit import jit
+from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 
 #: Indices into ``x`` after the phase state: segment start and length, minimum gap, continuity.
 V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY = 9, 10, 11, 12
@@ -102,14 +103,14 @@ def quintic_eval(s1: float, gap: float, b: FloatArray, s: float, out: FloatArray
         out[2, j] = q2
 
 
-@jit
+@jit(signatures=(signature(FLOAT, FLOAT, ARRAY2, ARRAY1, ARRAY3),))
 def quintic_table(s1: float, gap: float, b: FloatArray, s: FloatArray, out: FloatArray) -> None:
     """:func:`quintic_eval` at every phase of ``s`` (M,): ``out[m]`` is (3, n) at ``s[m]``."""
     for m in range(s.shape[0]):
         quintic_eval(s1, gap, b, s[m], out[m])
 
 
-@jit
+@jit(signatures=(signature(FLOAT, ARRAY2, FLOAT, ARRAY2, ARRAY2),))
 def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatArray) -> None:
     """``b`` of the quintic with ``(q, q', q'')`` equal to ``left`` at ``s1``, ``right`` at ``s2``.
 
@@ -138,7 +139,7 @@ def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatA
             b[3 + i, j] = H_inv[i, 0] * r0 + H_inv[i, 1] * r1 + H_inv[i, 2] * r2
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, ARRAY2, FLOAT),))
 def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     """Re-solve the quintic at phase ``s`` (docs/method.md §6, continuity rule).
 
@@ -171,7 +172,7 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     x[V_GAP] = s2 - s1
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),))
 def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
     """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt`` (docs/method.md §6).
 

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from ..compiled.substeps import MAX_SUBSTEPS
+
 
 def spring_damper(stiffness: float, damping: float | None) -> tuple[float, float]:
     """Validated gains ``(K, D)`` of a transformation system; default ``D = 2 sqrt(K + 10)``.
@@ -72,11 +74,6 @@ def euler_step_bound(stiffness: float, damping: float, time_scale: float = 1.0) 
         if mag2 > 0 and -lam.real > 1e-9 * abs(lam):  # undamped: sub-steps cannot help
             bound = min(bound, -lam.real / mag2)
     return bound
-
-
-#: The most equal sub-steps one ``Variant.step`` may take: a variant that sub-steps with
-#: ``h`` accepts ``dt <= MAX_SUBSTEPS * h`` (:func:`substep_limit`; docs/plugins.md §2.1).
-MAX_SUBSTEPS = 10_000
 
 
 def substep_limit(bound: float) -> float:

@@ -13,34 +13,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..compiled.jit import jit
+from ..compiled.gating import GATE_EXPONENTIAL, GATE_LINEAR, gate_table
 from ..interface import FloatArray
-
-#: Kind codes of :func:`gate_value`.
-GATE_LINEAR, GATE_EXPONENTIAL = 0, 1
-
-
-@jit
-def gate_value(kind: int, param: float, s: float) -> float:
-    """``u(s)`` of the gating ``kind`` (docs/method.md §2).
-
-    ``GATE_LINEAR``: ``u = max(0, 1 - (1 - u_end) s)`` with ``param = u_end``;
-    ``GATE_EXPONENTIAL``: ``u = exp(-alpha s)`` with ``param = alpha``.
-    A NaN phase gives NaN (as numpy's ``maximum``).
-    """
-    if kind == GATE_EXPONENTIAL:
-        return math.exp(-param * s)
-    u = 1.0 - (1.0 - param) * s
-    if u < 0.0:
-        return 0.0
-    return u
-
-
-@jit
-def gate_table(kind: int, param: float, s: FloatArray, out: FloatArray) -> None:
-    """:func:`gate_value` at every phase of ``s`` (M,) into ``out`` (M,)."""
-    for m in range(s.shape[0]):
-        out[m] = gate_value(kind, param, s[m])
 
 
 class Gating:

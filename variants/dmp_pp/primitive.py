@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
 from ..compiled.dmp_pp_cycle import (
     C_A_REF,
     N_CFG,
@@ -68,19 +69,19 @@ from ..compiled.dmp_pp_cycle import (
     online_cycle,
     remember_phase,
     state_rows,
-    warm_up,
 )
+from ..compiled.entry_points import warm
+from ..compiled.late_goal import FOLLOWS
 from ..core.canonical import CanonicalSystem, LinearPhase, canonical_gains
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gmp import GMP, acceleration_prior
 from ..core.inputs import integer_at_least
 from ..core.phase_search import GMPPath, search_phases
-from ..core.phase_search import warm_up as warm_up_search
 from ..core.reference import PhaseReferenceVariant
 from ..core.rls import replace_values, rls_update, rls_update_satisfied
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, as_vector
-from .late_goal import FOLLOWS, LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
+from .late_goal import LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointGroup
 
@@ -209,8 +210,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
-        warm_up()  # the compiled cycle and phase search, loaded (or compiled) here, not in a step
-        warm_up_search()
+        # the machine code of the cycle, the phase search, the RLS and the re-timing's
+        # prediction: loaded (or compiled) here, not in a step
+        warm(dmp_pp_cycle, phase_search, rls, late_goal)
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()

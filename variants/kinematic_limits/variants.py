@@ -17,13 +17,14 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
-from ..compiled.mpc_qp import plant_euler, plant_finish, predict_phases, solution_check, time_rows
+from ..compiled import mpc_qp, phase_search
+from ..compiled.entry_points import warm
+from ..compiled.mpc_qp import plant_euler, plant_finish, predict_phases
 from ..core.canonical import CanonicalSystem, canonical_gains
 from ..core.dynamics import euler_step_bound, spring_damper
 from ..core.gmp import GMP
 from ..core.inputs import integer_at_least
 from ..core.phase_search import search_phases
-from ..core.phase_search import warm_up as warm_up_search
 from ..core.scaling import make_scaling
 from ..dmp_pp.primitive import DMPPlusPlus
 from ..interface import Changes, Demo, FloatArray, State, StoppingRule, Variant
@@ -287,22 +288,13 @@ class LimitedVariant(Variant):
         return State(0.0, 0.0, y0.copy(), self._x[1].copy(), self._x[2].copy())
 
     def _warm_up(self) -> None:
-        """First calls of the compiled cycle, on copies, so that no :meth:`step` compiles.
-
-        The phase search (a via-point group given without phases) included.
-        """
-        mpc, x = self.mpc, self._x
-        warm_up_search()
+        """The compiled cycle's and the phase search's machine code, and a first QP data
+        preparation on copies, so that no :meth:`step` compiles."""
+        warm(mpc_qp, phase_search)
+        mpc = self.mpc
         predict_phases(self._phase.x, mpc.horizon_dt, mpc.horizon_dt, self._hz)
         ref = np.zeros((mpc.horizon, mpc.n))
-        mpc.prepare(self._hz, ref, ref, x, self._via_rows, 0.0, True)
-        solution_check(np.zeros(mpc.nx), mpc.nw, mpc._slack_bound)
-        time_rows(0.0, 1.0, 0.0, mpc.basis.centers, mpc._basis, self._rows)
-        cmd = self._goal_cmd
-        phase = self._phase.x.copy()
-        plant_euler(x.copy(), cmd, phase, mpc.horizon_dt, self.Kp, self.Kd,
-                    mpc.basis.centers, mpc._basis, self._rows)  # fmt: skip
-        plant_finish(x.copy(), cmd, self.Kp, self.Kd, self._hard, self._breaches.copy())
+        mpc.prepare(self._hz, ref, ref, self._x, self._via_rows, 0.0, True)
 
     def _check_goal(self, goal: FloatArray) -> None:
         lim = self.limits_

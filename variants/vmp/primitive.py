@@ -62,6 +62,8 @@ from typing import Any
 
 import numpy as np
 
+from ..compiled import phase_search, vmp_step
+from ..compiled.entry_points import warm
 from ..compiled.vmp_step import (
     V_CENTERS,
     V_CONTINUITY,
@@ -85,7 +87,7 @@ from ..compiled.vmp_step import (
 from ..core.canonical import PHASE_S, CanonicalSystem, canonical_gains
 from ..core.gmp import GMP
 from ..core.inputs import integer_at_least
-from ..core.phase_search import GMPPath, search_phases, warm_up
+from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
@@ -170,7 +172,7 @@ class VMP(PhaseReferenceVariant):
         self._fp_rows0 = np.vstack(self.basis_.derivatives(0.0)) @ self.W_  # (3, n)
         self._fp_rows1 = np.vstack(self.basis_.derivatives(1.0)) @ self.W_
         self._search_scaling = DiagonalScaling()
-        warm_up()  # the compiled search's first calls (not in the step that adds a group)
+        warm(vmp_step, phase_search)  # the cycle's and the search's machine code, not in a step
 
     # ---------------------------------------------------------------- start
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
@@ -197,9 +199,6 @@ class VMP(PhaseReferenceVariant):
         # init (docs/method.md §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
         hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[W_B : W_B + 6])
         self._x[V_S1], self._x[V_GAP] = 0.0, 1.0
-        # First calls of the compiled re-solve and reference here, not in a step.
-        vmp_solve(self._x.copy(), self._w.copy(), 0.0)
-        self._phase_reference(np.zeros(1))
         out = np.empty(self._out_shape)
         vmp_cycle(self._x, self._w, out, 0.0)
         return State(0.0, phase.s, out[0], out[1], out[2])

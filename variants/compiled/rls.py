@@ -1,0 +1,168 @@
+"""Recursive least squares, compiled: one batch of eqs. (12)-(15) (docs/method.md §5.5).
+
+The checked Python entry points are :func:`dmpbench.variants.core.rls.rls_update`,
+:func:`~dmpbench.variants.core.rls.rls_update_satisfied` and
+:func:`~dmpbench.variants.core.rls.replace_values`; the DMP++ cycle calls these
+functions directly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..interface import FloatArray
+from .entry_points import ARRAY1, ARRAY2, FLOAT, signature
+from .jit import jit
+
+
+@jit
+def _solve_small(S: FloatArray, B: FloatArray) -> int:
+    """Solve ``S X = B`` in place of ``B`` (m, k) by LU with partial pivoting (``S`` destroyed).
+
+    Returns 0, or ``j + 1`` when the ``j``-th pivot is exactly zero (LAPACK's
+    ``info`` of ``dgesv``): ``S`` may be indefinite when constraints are removed.
+    """
+    m = S.shape[0]
+    k = B.shape[1]
+    for j in range(m):
+        p = j
+        for i in range(j + 1, m):
+            if abs(S[i, j]) > abs(S[p, j]):
+                p = i
+        if S[p, j] == 0.0:
+            return j + 1
+        if p != j:
+            for c in range(m):
+                t = S[j, c]
+                S[j, c] = S[p, c]
+                S[p, c] = t
+            for c in range(k):
+                t = B[j, c]
+                B[j, c] = B[p, c]
+                B[p, c] = t
+        for i in range(j + 1, m):
+            f = S[i, j] / S[j, j]
+            for c in range(j + 1, m):
+                S[i, c] -= f * S[j, c]
+            for c in range(k):
+                B[i, c] -= f * B[j, c]
+    for j in range(m - 1, -1, -1):
+        for c in range(k):
+            acc = B[j, c]
+            for i in range(j + 1, m):
+                acc -= S[j, i] * B[i, c]
+            B[j, c] = acc / S[j, j]
+    return 0
+
+
+@jit
+def symmetric_product(P: FloatArray, x: FloatArray, out: FloatArray) -> None:
+    """``out = P x`` for a symmetric ``P``, as ``sum_j x_j P[j, :]``.
+
+    Each entry is summed in the order of ``j`` (the same on every CPU), and the
+    row updates vectorise without reassociating any sum.
+    """
+    for i in range(P.shape[1]):
+        out[i] = 0.0
+    for j in range(P.shape[0]):
+        xj = x[j]
+        for i in range(P.shape[1]):
+            out[i] += xj * P[j, i]
+
+
+@jit
+def rls_gain(P: FloatArray, H: FloatArray, r: FloatArray, Gt: FloatArray, PHt: FloatArray) -> int:
+    """``PH = P H`` and ``G = P H (H^T P H + diag(r))^-1`` (eqs. (12c), (14c)), transposed.
+
+    ``P`` is symmetric (every update keeps it so).
+
+    ``H`` is (N, m); ``Gt`` and ``PHt`` receive ``G^T`` and ``(P H)^T`` (m, N), whose
+    rows the downdate reads contiguously.  Returns the ``info`` of the solve (0
+    unless the innovation matrix is singular).
+    """
+    N, m = H.shape
+    Ht = np.empty((m, N))
+    for j in range(N):
+        for k in range(m):
+            Ht[k, j] = H[j, k]
+    for k in range(m):
+        symmetric_product(P, Ht[k], PHt[k])
+    S = np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            sab = 0.0
+            for j in range(N):
+                sab += Ht[a, j] * PHt[b, j]
+            S[a, b] = sab
+        S[a, a] += r[a]
+    if m == 1:
+        for i in range(N):
+            Gt[0, i] = PHt[0, i] / S[0, 0]
+        return 0
+    for k in range(m):
+        for i in range(N):
+            Gt[k, i] = PHt[k, i]
+    return _solve_small(S, Gt)  # S Gt = (P H)^T
+
+
+@jit
+def rls_downdate(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
+    """``P <- P - G H^T P`` (eqs. (12b), (14b)), kept symmetric: ``P = (Q + Q^T) / 2``."""
+    m, N = Gt.shape
+    for i in range(N):
+        for k in range(m):
+            g = Gt[k, i]
+            for j in range(N):
+                P[i, j] -= g * PHt[k, j]
+    for i in range(N):
+        for j in range(i + 1, N):
+            v = (P[i, j] + P[j, i]) * 0.5
+            P[i, j] = v
+            P[j, i] = v
+
+
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1),))
+def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> int:
+    """One batch of eqs. (12)/(14) on ``W`` and ``P`` in place; returns the solve's ``info``."""
+    N, m = H.shape
+    n = W.shape[1]
+    Gt = np.empty((m, N))
+    PHt = np.empty((m, N))
+    info = rls_gain(P, H, r, Gt, PHt)
+    if info != 0:
+        return info
+    E = np.empty((m, n))  # residual Z - H^T W
+    for k in range(m):
+        for d in range(n):
+            acc = Z[k, d]
+            for j in range(N):
+                acc -= H[j, k] * W[j, d]
+            E[k, d] = acc
+    for i in range(N):
+        for d in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += Gt[k, i] * E[k, d]
+            W[i, d] += acc
+    rls_downdate(P, Gt, PHt)
+    return 0
+
+
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY1),))
+def rls_apply_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> int:
+    """The constraints ``H`` with zero residual: only ``P`` changes (eq. (14b))."""
+    N, m = H.shape
+    Gt = np.empty((m, N))
+    PHt = np.empty((m, N))
+    info = rls_gain(P, H, r, Gt, PHt)
+    if info == 0:
+        rls_downdate(P, Gt, PHt)
+    return info
+
+
+@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, FLOAT),))
+def replace_value(W: FloatArray, Ph: FloatArray, dz: FloatArray, r: float) -> None:
+    """``W += P h dz^T / r``: the value of one active constraint moved by ``dz``."""
+    for i in range(W.shape[0]):
+        for d in range(W.shape[1]):
+            W[i, d] += Ph[i] * (dz[d] / r)
