@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import pkgutil
 import shutil
 import subprocess
 import sys
@@ -19,7 +20,9 @@ from pathlib import Path
 
 import dmpbench.metrics.similarity  # noqa: F401  (defines nothing compiled, uses the metrics' recursions)
 import pytest
+from dmpbench.variants import compiled
 from dmpbench.variants.compiled import entry_points, jit
+from dmpbench.variants.compiled.layout import Layout
 
 from dmpbench import variants  # noqa: F401  (imports every built-in variant)
 from tests._compiled_cells import PAIRS
@@ -238,3 +241,65 @@ def test_the_cells_call_entry_points_only_with_their_signatures(scenario: str, n
     evaluate(run_cell(get(scenario), name))
     extra = {k: v - declared[k] for k, v in _entry_signatures().items() if v - declared[k]}
     assert extra == {}
+
+
+# --------------------------------------------------------------------------- #
+# packed layouts
+# --------------------------------------------------------------------------- #
+def _layouts() -> list[tuple[types.ModuleType, str, Layout]]:
+    for info in pkgutil.iter_modules(compiled.__path__):
+        importlib.import_module(f"{compiled.__name__}.{info.name}")
+    return [
+        (module, name, obj)
+        for mod_name, module in sorted(sys.modules.items())
+        if mod_name.startswith(f"{compiled.__name__}.")
+        for name, obj in vars(module).items()
+        if isinstance(obj, Layout)
+    ]
+
+
+def test_every_layout_constant_is_its_field_index() -> None:
+    """The compiled module's constants (``V_GOAL``) are the layout's indices, name by name."""
+    found = _layouts()
+    assert {name for _, name, _ in found} >= {"VEC", "CFG", "CLOCK", "KERN"}
+    for module, name, layout in found:
+        for constant, index in layout.constants().items():
+            assert getattr(module, constant) == index, f"{module.__name__}.{name}: {constant}"
+
+
+def test_no_layout_constant_is_imported_outside_the_compiled_package() -> None:
+    """Python code indexes a packed array by field name (``VEC.goal``), never by a constant."""
+    constants = {c for _, _, layout in _layouts() for c in layout.constants()}
+    wrong = []
+    for folder in SOURCE_DIRS:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if path.is_relative_to(PACKAGE):
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ImportFrom) and "compiled" in (node.module or ""):
+                    wrong += [f"{path.name}: {a.name}" for a in node.names if a.name in constants]
+    assert wrong == []
+
+
+def test_a_layout_packs_by_name_and_names_what_is_wrong() -> None:
+    layout = Layout("demo", ("k", "d"), "X_")
+    assert layout.pack(d=2.0, k=1.0).tolist() == [1.0, 2.0]
+    assert (layout.k, layout.d, len(layout)) == (0, 1, 2)
+    assert layout.zeros(3).shape == (2, 3)
+    with pytest.raises(ValueError, match=r"missing \['d'\], unknown \['q'\]"):
+        layout.pack(k=1.0, q=0.0)
+    with pytest.raises(AttributeError, match="layout demo has no field 'x'"):
+        _ = layout.x
+    with pytest.raises(ValueError, match="distinct identifiers"):
+        Layout("bad", ("a", "a"), "B_")
+
+
+def test_no_hand_kept_warm_up_remains() -> None:
+    """Variants warm their entry points through the registry, not by calling them."""
+    hits = []
+    for folder in SOURCE_DIRS:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            text = path.read_text()
+            if "def warm_up(" in text or "\n_warm = " in text or "WARM_CELLS" in text:
+                hits.append(path.relative_to(ROOT).as_posix())
+    assert hits == []

@@ -18,10 +18,11 @@ robot state) call the same pieces one by one.
 
 The execution's data live in a few packed arrays owned by
 :class:`~dmpbench.variants.dmp_pp.primitive.DMPPlusPlus` (numba's call costs ~0.1 µs per array
-argument): ``vec`` holds the ``n``-vectors (rows ``V_*``), ``cfg`` the constants of
-the execution (``C_*``), ``clock`` the time and the previous phase (``T_*``),
-``kern`` the kernel rows ``[phi; phi'; phi''; phi''_prev; phi(1)]`` (``R_*``) and
-``Ks`` the pair ``[K_s^T, K_s^-T]``.
+argument): ``vec`` holds the ``n``-vectors (:data:`VEC`), ``cfg`` the constants of
+the execution (:data:`CFG`), ``clock`` the time and the previous phase (:data:`CLOCK`),
+``kern`` the kernel rows (:data:`KERN`) and ``Ks`` the pair ``[K_s^T, K_s^-T]``.  The
+layouts are declared once (:class:`~.layout.Layout`); the Python side indexes them by name
+(``VEC.goal``), never by these constants.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from .basis import gaussian_rows
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, BOOL, FLOAT, signature
 from .jit import jit
 from .late_goal import FOLLOWS, paper_update_effect
+from .layout import Layout
 from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 from .rls import replace_value, rls_apply_satisfied, symmetric_product
 from .substeps import MAX_SUBSTEPS
@@ -42,21 +44,33 @@ from .substeps import MAX_SUBSTEPS
 #: Rows of ``vec``: position, velocity, acceleration (eq. (1) at the current state), goal in
 #: weight space, undelivered goal moves (§5.13), start, demo start, ``K (y0 - K_s yhat_d0)``,
 #: the requested goal (task space) and its weight-space image.
-V_Y, V_DY, V_ACC, V_GW, V_UNDELIVERED, V_Y0, V_YD0, V_K_OFFSET, V_GOAL, V_GW_NEW = range(10)
-N_VEC = 10
+VEC = Layout(
+    "vec",
+    ("y", "dy", "acc", "gw", "undelivered", "y0", "yd0", "k_offset", "goal", "gw_new"),
+    "V_",
+)
+V_Y, V_DY, V_ACC, V_GW, V_UNDELIVERED, V_Y0, V_YD0, V_K_OFFSET, V_GOAL, V_GW_NEW = VEC.indices
 
 #: Entries of ``cfg``: gains, the state constraints' ε (p, v, a), the final position's ε,
 #: ``late_goal_tol``, ``a_ref``, ``lambda_max(P_0)``, the stable Euler step, flags, the
-#: prior grid's size and the Gaussian kernels' ``h, eps, truncate, s_min, s_max``.
-(C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_P0_MAX, C_H_MAX) = range(10)
-(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = range(10, 18)
-N_CFG = 18
+#: prior grid's size and the Gaussian kernels' ``h, eps, truncate, s_min, s_max``
+#: (``eps_f .. p0_max`` are the ``limits`` of :func:`~.late_goal.paper_update_effect`).
+CFG = Layout(
+    "cfg",
+    ("k", "d", "eps_p", "eps_v", "eps_a", "eps_f", "tol", "a_ref", "p0_max", "h_max")
+    + ("identity", "retime", "grid", "h", "neps", "trunc", "smin", "smax"),
+    "C_",
+)
+(C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_P0_MAX, C_H_MAX) = CFG.indices[:10]
+(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = CFG.indices[10:]
 
 #: Entries of ``clock``: time, previous phase and phase speed.
-T_T, T_S_PREV, T_SDOT_PREV = range(3)
+CLOCK = Layout("clock", ("t", "s_prev", "sdot_prev"), "T_")
+T_T, T_S_PREV, T_SDOT_PREV = CLOCK.indices
 
-#: Rows of ``kern``.
-R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1 = range(5)
+#: Rows of ``kern``: ``[phi; phi'; phi''; phi''_prev; phi(1)]``.
+KERN = Layout("kern", ("phi", "dphi", "ddphi", "ddphi_prev", "phi1"), "R_")
+R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1 = KERN.indices
 
 #: :func:`online_cycle` results besides 0 (the cycle is done).
 NEEDS_RETIME = 1
@@ -320,44 +334,3 @@ def online_cycle(
         acc_valid = False
     advance(W, kern, centers, vec, Ks, cfg, phase, clock, acc_valid, dt)
     return 0
-
-
-_warm = False
-
-
-def warm_up() -> None:
-    """Call every compiled piece of the cycle once, on a tiny execution (N = 2, n = 1).
-
-    Loads the machine code from numba's on-disk cache (or compiles it, once per
-    machine), so that no measured step pays for it: :meth:`DMPPlusPlus.fit` calls this.
-    The specialisations do not depend on ``N`` or ``n``.
-    """
-    global _warm
-    if _warm:
-        return
-    from ..core.canonical import CanonicalSystem
-
-    phase = CanonicalSystem()
-    phase.reset(1.0)
-    W, P = np.zeros((2, 1)), np.eye(2)
-    kern, centers = np.zeros((5, 2)), np.array([0.0, 1.0])
-    vec, Ks = np.zeros((N_VEC, 1)), np.ones((2, 1, 1))
-    cfg = np.ones(N_CFG)
-    cfg[C_SMIN], cfg[C_SMAX], cfg[C_GRID], cfg[C_H_MAX] = -1.0, 2.0, 3.0, 0.5
-    clock, rows, norms = np.zeros(3), np.ones((3, 2)), np.ones(3)
-    kernel_rows(kern, centers, cfg, 0.0)
-    remember_phase(kern, phase.x, clock)
-    state_rows(kern, phase.x, clock, np.empty((2, 3)))
-    for retime in (0.0, 1.0):
-        cfg[C_RETIME] = retime
-        change_goal(W, P, kern, vec, Ks, cfg, phase.x, rows, norms)
-        online_cycle(
-            W, P, kern, centers, vec, Ks, cfg, clock, phase.x, rows, norms, True, False, 0.01
-        )
-    advance(W, kern, centers, vec, Ks, cfg, phase.x, clock, False, 0.01)
-    # Entry points the Python side calls itself (loaded from the cache, a caller does not
-    # bring its callees' entry points along): the ledger/measured/group cycles, the
-    # reference execution's goal update.
-    rls_apply_satisfied(P, np.ones((2, 3)), np.ones(3))
-    replace_value(W, np.zeros(2), np.zeros(1), 1.0)
-    _warm = True

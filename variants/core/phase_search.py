@@ -86,20 +86,6 @@ class GMPPath:
         return int(gmp_nearest(grid, self.basis, self.W, self.affine, self.metric, point))
 
 
-def warm_up() -> None:
-    """Make the first calls of the compiled search (call it in ``fit``/``start``).
-
-    A variant whose steps may search phases calls this, so that the first step
-    adding a via-point group compiles nothing (:func:`nearest_row` for a
-    callable path, :func:`gmp_nearest` for a :class:`GMPPath`).
-    """
-    nearest_row(np.zeros((1, 1)))
-    path = GMPPath(GaussianBasis(2), np.zeros((2, 1)))
-    path.nearest(np.zeros(1), np.zeros(1))
-    for backward in (False, True):
-        search_phases(path, np.zeros((1, 1)), 0.0, 2, backward=backward)
-
-
 def search_phases(
     path: Callable[[FloatArray], FloatArray] | GMPPath,
     points: FloatArray,

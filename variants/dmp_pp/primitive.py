@@ -44,24 +44,11 @@ from numpy.typing import ArrayLike
 
 from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
 from ..compiled.dmp_pp_cycle import (
-    C_A_REF,
-    N_CFG,
-    N_VEC,
+    CFG,
+    CLOCK,
+    KERN,
     NEEDS_RETIME,
-    R_DDPHI,
-    R_PHI,
-    R_PHI1,
-    T_T,
-    V_ACC,
-    V_DY,
-    V_GOAL,
-    V_GW,
-    V_GW_NEW,
-    V_K_OFFSET,
-    V_UNDELIVERED,
-    V_Y,
-    V_Y0,
-    V_YD0,
+    VEC,
     acceleration,
     advance,
     change_goal,
@@ -272,13 +259,13 @@ class DMPPlusPlus(PhaseReferenceVariant):
         gw = self._to_weight_space(goal)
         zeros = np.zeros(n)
         self._apply(*self._endpoint_batch(self._to_weight_space(y0), zeros, zeros, gw, sd))
-        self._a_ref = self._cfg[C_A_REF] = max(
+        self._a_ref = self._cfg[CFG.a_ref] = max(
             peak_acceleration(self._ddphi_grid, self.W, self._scaling_T()) * sd * sd, 1e-12
         )
         self._retimed = False
         self._W_whole = None
         self._rest_rows = self._acceleration_rows(sd)
-        self._vec[V_GW] = gw
+        self._vec[VEC.gw] = gw
         self._restart_phase()
         if self.execution == "online":  # the first call of the compiled cycle: here, not in step
             acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
@@ -292,52 +279,67 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _start_arrays(self, y0: FloatArray) -> None:
         """The packed arrays of the compiled cycle (compiled/dmp_pp_cycle.py) for one execution."""
         n, N = y0.shape[0], self.basis_.n_kernels
-        self._vec = np.zeros((N_VEC, n))
-        self._vec[V_Y] = y0
-        self._vec[V_Y0] = y0
-        self._vec[V_YD0] = self.yd0_
-        self._vec[V_K_OFFSET] = self.K * self._offset
+        self._vec = VEC.zeros(n)
+        self._vec[VEC.y] = y0
+        self._vec[VEC.y0] = y0
+        self._vec[VEC.yd0] = self.yd0_
+        self._vec[VEC.k_offset] = self.K * self._offset
         self._Ks = np.ascontiguousarray(np.stack([self._KsT, self._KsinvT]))
-        self._kern = np.zeros((5, N))
-        self._kern[R_PHI1] = self._phi1
+        self._kern = KERN.zeros(N)
+        self._kern[KERN.phi1] = self._phi1
         self._H = np.empty((N, 3))
-        self._clock = np.zeros(3)
+        self._clock = CLOCK.zeros()
         basis = self.basis_
         centers, h, eps, trunc = basis.params
         self._centers = centers
         self._r_state = np.array(self.tol.state)
-        cfg = [self.K, self.D, *self.tol.state, self.tol.final[0], self.late_goal_tol, 0.0]
-        cfg += [self._p0_max, self._h_max, float(self._identity_scaling)]
-        cfg += [float(self.late_goal == "retime"), float(self.prior_grid), h, eps, trunc]
-        cfg += [basis.s_min, basis.s_max]
-        self._cfg = np.array(cfg)
-        assert self._cfg.shape == (N_CFG,)
+        eps_p, eps_v, eps_a = self.tol.state
+        self._cfg = CFG.pack(
+            k=self.K,
+            d=self.D,
+            eps_p=eps_p,
+            eps_v=eps_v,
+            eps_a=eps_a,
+            eps_f=self.tol.final[0],
+            tol=self.late_goal_tol,
+            a_ref=0.0,  # set by start (the reference's own peak acceleration)
+            p0_max=self._p0_max,
+            h_max=self._h_max,
+            identity=self._identity_scaling,
+            retime=self.late_goal == "retime",
+            grid=self.prior_grid,
+            h=h,
+            neps=eps,
+            trunc=trunc,
+            smin=basis.s_min,
+            smax=basis.s_max,
+        )
         self._acc_valid = False
 
     # Rows of the packed arrays, as views made on each access (a view kept as an attribute
     # would be copied apart from its array by copy.deepcopy or pickle).
     @property
     def _y(self) -> FloatArray:
-        return self._vec[V_Y]
+        return self._vec[VEC.y]
 
     @property
     def _dy(self) -> FloatArray:
-        return self._vec[V_DY]
+        return self._vec[VEC.dy]
 
     @property
     def _acc_row(self) -> FloatArray:
-        return self._vec[V_ACC]
+        return self._vec[VEC.acc]
 
     @property
     def _cur(self) -> FloatArray:
         """``[phi; phi'; phi'']`` at the current phase (rows of ``_kern``)."""
-        return self._kern[R_PHI : R_DDPHI + 1]
+        return self._kern[KERN.phi : KERN.ddphi + 1]
 
     def _restart_phase(self) -> None:
         """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
         kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
         remember_phase(self._kern, self._phase.x, self._clock)
-        self._vec[V_UNDELIVERED] = 0.0  # goal moves the paper's updates left undone (§5.13)
+        self._vec[VEC.undelivered] = 0.0  # goal moves the paper's updates left undone (§5.13)
         self._acc_valid = False
 
     # ------------------------------------------------------------- helpers
@@ -519,7 +521,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         """:func:`~.dmp_pp_cycle.online_cycle`: state constraints, goal, eq. (1), Euler, phase."""
         moved = goal is not None
         if moved:
-            self._vec[V_GOAL] = goal
+            self._vec[VEC.goal] = goal
         self._n_state += 1
         status = online_cycle(
             self.W,
@@ -548,9 +550,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
         return self._state_now()
 
     def _state_now(self) -> State:
-        """The state after a step: ``y, y', y''`` are rows of one copy of ``vec[V_Y:V_ACC+1]``."""
-        y, dy, ddy = self._vec[V_Y : V_ACC + 1].copy()
-        return State(float(self._clock[T_T]), float(self._phase.x[0]), y, dy, ddy)
+        """The state after a step: ``y, y', y''`` are rows of one copy of ``vec[y:acc+1]``."""
+        y, dy, ddy = self._vec[VEC.y : VEC.acc + 1].copy()
+        return State(float(self._clock[CLOCK.t]), float(self._phase.x[0]), y, dy, ddy)
 
     def _cycle_update(self, goal: FloatArray | None) -> None:
         """docs/method.md §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.
@@ -593,7 +595,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         if it would leave more than ``late_goal_tol`` of the goal moves undelivered, or
         jolt the acceleration, the rest of the motion is re-timed instead.
         """
-        self._vec[V_GOAL] = goal
+        self._vec[VEC.goal] = goal
         verdict = change_goal(
             self.W,
             self.P,
@@ -610,11 +612,15 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _after_goal_change(self, verdict: int) -> None:
         """Record a followed goal change, or re-time the remainder (``verdict`` != FOLLOWS)."""
         if verdict != FOLLOWS:
-            self._retime_remainder(self._vec[V_GW_NEW].copy())
+            self._retime_remainder(self._vec[VEC.gw_new].copy())
             return
         self._acc_valid = False
         if self._ledger is not None:
-            self._ledger["final_p"] = (self._phi1.copy(), self._vec[V_GW].copy(), self.tol.final[0])
+            self._ledger["final_p"] = (
+                self._phi1.copy(),
+                self._vec[VEC.gw].copy(),
+                self.tol.final[0],
+            )
 
     def _move_final_position(self, gw: FloatArray, Ph: FloatArray | None = None) -> None:
         """Downdate the old final position and add the new one ``gw`` (eqs. (12)-(15)).
@@ -624,9 +630,9 @@ class DMPPlusPlus(PhaseReferenceVariant):
         ``gw`` is the goal in weight space, ``Ph`` is ``P phi(1)`` when the caller has it.
         """
         rf = self.tol.final[0]
-        replace_values(self.W, self.P, self._phi1, gw - self._vec[V_GW], rf, Ph)
+        replace_values(self.W, self.P, self._phi1, gw - self._vec[VEC.gw], rf, Ph)
         self._acc_valid = False
-        self._vec[V_GW] = gw
+        self._vec[VEC.gw] = gw
         if self._ledger is not None:
             self._ledger["final_p"] = (self._phi1.copy(), gw.copy(), rf)
 
@@ -701,7 +707,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.W, self.P = W, P
         self._W_prior = W_r
         self._groups = groups
-        self._vec[V_GW] = gw
+        self._vec[VEC.gw] = gw
         self._retimed = True
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(T)
@@ -737,11 +743,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
         clock = self._clock
         if self.execution == "reference" and not self._reversing:
             ph.step(dt)
-            clock[T_T] += dt
+            clock[CLOCK.t] += dt
             kernel_rows(self._kern, self._centers, self._cfg, ph.s)
             ys, dys, ddys = self._reference_now()
             self._y[:], self._dy[:] = ys, dys
-            return State(float(clock[T_T]), ph.s, ys.copy(), dys.copy(), ddys)
+            return State(float(clock[CLOCK.t]), ph.s, ys.copy(), dys.copy(), ddys)
         advance(
             self.W,
             self._kern,
