@@ -249,19 +249,30 @@ def test_the_cells_call_entry_points_only_with_their_signatures(scenario: str, n
 def _layouts() -> list[tuple[types.ModuleType, str, Layout]]:
     for info in pkgutil.iter_modules(compiled.__path__):
         importlib.import_module(f"{compiled.__name__}.{info.name}")
-    return [
-        (module, name, obj)
-        for mod_name, module in sorted(sys.modules.items())
-        if mod_name.startswith(f"{compiled.__name__}.")
-        for name, obj in vars(module).items()
-        if isinstance(obj, Layout)
-    ]
+    found = []
+    for mod_name, module in sorted(sys.modules.items()):
+        if mod_name.startswith(f"{compiled.__name__}."):
+            imported = _imports(ast.parse(Path(module.__file__).read_text()), mod_name)
+            found += [
+                (module, name, obj)
+                for name, obj in vars(module).items()
+                if isinstance(obj, Layout) and name not in imported  # declared here
+            ]
+    return found
 
 
 def test_every_layout_constant_is_its_field_index() -> None:
     """The compiled module's constants (``V_GOAL``) are the layout's indices, name by name."""
     found = _layouts()
-    assert {name for _, name, _ in found} >= {"VEC", "CFG", "CLOCK", "KERN"}
+    assert {name for _, name, _ in found} >= {
+        "VEC",
+        "CFG",
+        "CLOCK",
+        "KERN",
+        "PHASE",
+        "STATE",
+        "ROWS",
+    }
     for module, name, layout in found:
         for constant, index in layout.constants().items():
             assert getattr(module, constant) == index, f"{module.__name__}.{name}: {constant}"

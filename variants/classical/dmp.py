@@ -36,15 +36,7 @@ import math
 
 import numpy as np
 
-from ..compiled.forcing_step import (
-    Z_G,
-    Z_KST,
-    Z_Y,
-    basis_kind,
-    forcing_step,
-    pack_params,
-    pack_state,
-)
+from ..compiled.forcing_step import ROWS, basis_kind, forcing_step, pack_params, pack_state
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
@@ -166,13 +158,13 @@ class ForcingTermDMP(Variant):
         assert self._y0 is not None  # Variant.start() sets it before the hooks run
         Ks = self.spatial_scaling.matrix(self.gd_ - self.yd0_, goal - self._y0)
         self._g, self.Ks_ = goal, Ks
-        self._z[Z_G] = goal
-        self._z[Z_KST : Z_KST + goal.shape[0]] = Ks.T
+        self._z[ROWS.g] = goal
+        self._z[ROWS.kst : ROWS.kst + goal.shape[0]] = Ks.T
 
     # ----------------------------------------------------------------- step
     def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:
         """Phase stopping: the next step's clock runs at ``1 / (1 + a_e ||y_m - y||^2)``."""
-        e2 = float(np.sum((y - self._z[Z_Y]) ** 2))
+        e2 = float(np.sum((y - self._z[ROWS.y]) ** 2))
         self._rate = 1.0 / (1.0 + self._gain * e2)
 
     def _step(self, dt: float, changes: Changes) -> State:

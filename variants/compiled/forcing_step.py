@@ -35,20 +35,26 @@ from .basis import gaussian_rows, mollifier_values
 from .entry_points import ARRAY1, ARRAY2, FLOAT, signature
 from .gating import gate_value
 from .jit import jit
+from .layout import Layout
 from .substeps import MAX_SUBSTEPS
 
-#: Indices into ``p``: gains, time scale, stable Euler step, formulation (1 = bio).
-P_K, P_D, P_TAU, P_H_MAX, P_BIO = 0, 1, 2, 3, 4
-#: Gating kind and parameter (:func:`gate_value`), and ``u`` at the current phase.
-P_GATE_KIND, P_GATE_PARAM, P_U = 5, 6, 7
-#: Basis kind (``BASIS_*``) and parameters (``h, eps, truncate, s_min, s_max``).
-P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX = 8, 9, 10, 11, 12, 13
-#: First of the ``N`` kernel centres.
-P_CENTERS = 14
+#: Entries of ``p``: gains, time scale, stable Euler step, formulation (1 = bio), the
+#: gating's kind and parameter (:func:`gate_value`) and ``u`` at the current phase, the
+#: basis' kind (``BASIS_*``) and parameters (``h, eps, truncate, s_min, s_max``), then the
+#: ``N`` kernel centres.
+PARAMS = Layout(
+    "p",
+    ("k", "d", "tau", "h_max", "bio", "gate_kind", "gate_param", "u")
+    + ("basis_kind", "h", "eps", "trunc", "s_min", "s_max", "centers"),
+    "P_",
+)
+(P_K, P_D, P_TAU, P_H_MAX, P_BIO, P_GATE_KIND, P_GATE_PARAM, P_U) = PARAMS.indices[:8]
+(P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX, P_CENTERS) = PARAMS.indices[8:]
 
-#: Rows of ``z``: position, velocity, goal, start, gated forcing, first row of ``K_s^T``
-#: (the weights ``W`` follow the n rows of ``K_s^T``).
-Z_Y, Z_DY, Z_G, Z_Y0, Z_F, Z_KST = 0, 1, 2, 3, 4, 5
+#: Rows of ``z``: position, velocity, goal, start, gated forcing, then the n rows of
+#: ``K_s^T`` and the N rows of the weights ``W``.
+ROWS = Layout("z", ("y", "dy", "g", "y0", "f", "kst"), "Z_")
+Z_Y, Z_DY, Z_G, Z_Y0, Z_F, Z_KST = ROWS.indices
 
 #: Basis kinds: Gaussians with ``s`` clipped to ``[s_min, s_max]`` (untruncated
 #: :class:`GaussianBasis`), Gaussians unclipped (truncated), mollifiers.

@@ -23,8 +23,10 @@ class Layout:
     ----------
     name : str
         The array's name (in error messages).
-    fields : sequence of str
-        The rows' names, in order (valid identifiers).
+    fields : sequence of str or (str, int)
+        The rows' names, in order (valid identifiers); ``(name, k)`` is a field of ``k``
+        rows (its index is the first).  A variable-length tail (kernel centres, weights)
+        follows the last field.
     prefix : str
         The prefix of the compiled module's constants (``V_`` for ``V_GOAL``).
 
@@ -33,15 +35,25 @@ class Layout:
     fields : tuple of str
         The names.
     indices : tuple of int
-        ``0 .. len - 1``, to unpack into the module constants.
+        The first row of each field, to unpack into the module constants.
+    size : int
+        The number of rows of the fields (``len(layout)``).
     """
 
-    def __init__(self, name: str, fields: Sequence[str], prefix: str) -> None:
-        if len(set(fields)) != len(fields) or not all(f.isidentifier() for f in fields):
-            raise ValueError(f"layout {name}: fields must be distinct identifiers, got {fields}")
+    def __init__(self, name: str, fields: Sequence[str | tuple[str, int]], prefix: str) -> None:
+        named = [(f, 1) if isinstance(f, str) else f for f in fields]
+        names = [f for f, _ in named]
+        if len(set(names)) != len(names) or not all(f.isidentifier() for f in names):
+            raise ValueError(f"layout {name}: fields must be distinct identifiers, got {names}")
+        if any(size < 1 for _, size in named):
+            raise ValueError(f"layout {name}: every field needs at least one row, got {fields}")
         self.name, self.prefix = name, prefix
-        self.fields = tuple(fields)
-        self.indices = tuple(range(len(self.fields)))
+        self.fields = tuple(names)
+        starts = [0]
+        for _, size in named:
+            starts.append(starts[-1] + size)
+        self.indices = tuple(starts[:-1])
+        self.size = starts[-1]
         self._index = dict(zip(self.fields, self.indices, strict=True))
         for field, i in self._index.items():
             object.__setattr__(self, field, i)
@@ -50,7 +62,7 @@ class Layout:
         raise AttributeError(f"layout {self.name} has no field {field!r} (fields: {self.fields})")
 
     def __len__(self) -> int:
-        return len(self.fields)
+        return self.size
 
     def constants(self) -> dict[str, int]:
         """``{prefix + FIELD: index}``: the names the compiled module's constants must have."""
@@ -61,7 +73,7 @@ class Layout:
         return np.zeros((len(self), *trailing))
 
     def pack(self, **values: float) -> NDArray[np.float64]:
-        """A vector of every field's value, given by name.
+        """A vector of every field's value, given by name (fields of one row only).
 
         Raises
         ------
@@ -72,4 +84,6 @@ class Layout:
         unknown = sorted(set(values) - set(self.fields))
         if missing or unknown:
             raise ValueError(f"layout {self.name}: missing {missing}, unknown {unknown}")
+        if self.size != len(self.fields):
+            raise ValueError(f"layout {self.name} has fields of several rows: fill it by index")
         return np.array([float(values[f]) for f in self.fields])

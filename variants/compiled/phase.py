@@ -12,12 +12,13 @@ import math
 from ..interface import FloatArray
 from .entry_points import ARRAY1, FLOAT, signature
 from .jit import jit
+from .layout import Layout
 
-#: Indices into :attr:`CanonicalSystem.x`.
-PHASE_S, PHASE_SDOT, PHASE_SDDOT, PHASE_SDOT_D, PHASE_S_F, PHASE_SIGN = 0, 1, 2, 3, 4, 5
-
-
-PHASE_D1, PHASE_D2, PHASE_K2 = 6, 7, 8
+#: Entries of the phase state (:attr:`~dmpbench.variants.core.canonical.CanonicalSystem.x`):
+#: phase, speed, acceleration, desired speed, final phase, direction and the gains of eq. (5).
+PHASE = Layout("phase", ("s", "sdot", "sddot", "sdot_d", "s_f", "sign", "d1", "d2", "k2"), "PHASE_")
+(PHASE_S, PHASE_SDOT, PHASE_SDDOT, PHASE_SDOT_D, PHASE_S_F, PHASE_SIGN) = PHASE.indices[:6]
+PHASE_D1, PHASE_D2, PHASE_K2 = PHASE.indices[6:]
 
 
 @jit(signatures=(signature(ARRAY1, FLOAT, FLOAT),))

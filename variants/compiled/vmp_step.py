@@ -24,16 +24,24 @@ from ..interface import FloatArray
 from .basis import gaussian_rows
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, signature
 from .jit import jit
-from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
+from .layout import Layout
+from .phase import PHASE, PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 
-#: Indices into ``x`` after the phase state: segment start and length, minimum gap, continuity.
-V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY = 9, 10, 11, 12
-#: Basis parameters ``h, eps, truncate, s_min, s_max``, the number of kernels ``N`` and the
-#: first kernel centre (the list's phases follow the ``N`` centres).
-V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS = 13, 14, 15, 16, 17, 18, 19
-#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the weights ``W`` (the
-#: list's residuals follow the ``N`` rows of ``W``).
-W_B, W_W = 0, 6
+#: Entries of ``x``: the phase state (:data:`~.phase.PHASE`), the segment's start and length,
+#: the minimum gap, continuity, the basis parameters ``h, eps, truncate, s_min, s_max``, the
+#: number of kernels ``N``, then the ``N`` kernel centres (the list's phases follow them).
+STATE = Layout(
+    "x",
+    (("phase", len(PHASE)), "s1", "gap", "min_gap", "continuity")
+    + ("h", "eps", "trunc", "s_min", "s_max", "n", "centers"),
+    "V_",
+)
+(V_PHASE, V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY) = STATE.indices[:5]
+(V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS) = STATE.indices[5:]
+#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the ``N`` rows of the
+#: weights ``W`` (the list's residuals follow them).
+ROWS = Layout("w", (("b", 6), "w"), "W_")
+W_B, W_W = ROWS.indices
 
 
 def pack(

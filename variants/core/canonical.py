@@ -25,17 +25,7 @@ import math
 
 import numpy as np
 
-from ..compiled.phase import (
-    PHASE_K2,
-    PHASE_S,
-    PHASE_S_F,
-    PHASE_SDDOT,
-    PHASE_SDOT,
-    PHASE_SDOT_D,
-    PHASE_SIGN,
-    phase_law,
-    phase_step,
-)
+from ..compiled.phase import PHASE, phase_law, phase_step
 
 #: Largest phase overshoot past ``s_f`` accepted at :meth:`CanonicalSystem.check_duration`.
 MAX_PHASE_OVERSHOOT = 0.05
@@ -89,45 +79,46 @@ class CanonicalSystem:
 
     def __init__(self, d1: float = 30.0, d2: float = 100.0, k2: float = 2000.0) -> None:
         self.d1, self.d2, self.k2 = canonical_gains(d1, d2, k2)
-        #: ``[s, sdot, sddot, sdot_d, s_f, sign, d1, d2, k2]`` (indices ``PHASE_*``).
+        #: ``[s, sdot, sddot, sdot_d, s_f, sign, d1, d2, k2]``: the fields of
+        #: :data:`~dmpbench.variants.compiled.phase.PHASE`.
         self.x = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, self.d1, self.d2, self.k2])
 
     @property
     def s(self) -> float:
         """Current phase."""
-        return float(self.x[PHASE_S])
+        return float(self.x[PHASE.s])
 
     @s.setter
     def s(self, value: float) -> None:
-        self.x[PHASE_S] = value
+        self.x[PHASE.s] = value
 
     @property
     def sdot(self) -> float:
         """Current phase speed."""
-        return float(self.x[PHASE_SDOT])
+        return float(self.x[PHASE.sdot])
 
     @sdot.setter
     def sdot(self, value: float) -> None:
-        self.x[PHASE_SDOT] = value
+        self.x[PHASE.sdot] = value
 
     @property
     def sddot(self) -> float:
         """Current phase acceleration."""
-        return float(self.x[PHASE_SDDOT])
+        return float(self.x[PHASE.sddot])
 
     @sddot.setter
     def sddot(self, value: float) -> None:
-        self.x[PHASE_SDDOT] = value
+        self.x[PHASE.sddot] = value
 
     @property
     def sdot_d(self) -> float:
         """Desired phase speed ``±1/T_f``."""
-        return float(self.x[PHASE_SDOT_D])
+        return float(self.x[PHASE.sdot_d])
 
     @property
     def s_f(self) -> float:
         """Final phase (1 forward, 0 reverse)."""
-        return float(self.x[PHASE_S_F])
+        return float(self.x[PHASE.s_f])
 
     def reset(self, duration: float, s0: float = 0.0, reverse: bool = False) -> None:
         """Start a motion of ``duration`` seconds from phase ``s0``.
@@ -137,12 +128,12 @@ class CanonicalSystem:
         """
         sign = -1.0 if reverse else 1.0
         x = self.x
-        x[PHASE_SIGN] = sign
-        x[PHASE_S_F] = 0.0 if reverse else 1.0
-        x[PHASE_SDOT_D] = sign / duration
-        x[PHASE_S] = float(s0)
-        x[PHASE_SDOT] = x[PHASE_SDOT_D]
-        x[PHASE_SDDOT] = phase_law(x, x[PHASE_S], x[PHASE_SDOT])
+        x[PHASE.sign] = sign
+        x[PHASE.s_f] = 0.0 if reverse else 1.0
+        x[PHASE.sdot_d] = sign / duration
+        x[PHASE.s] = float(s0)
+        x[PHASE.sdot] = x[PHASE.sdot_d]
+        x[PHASE.sddot] = phase_law(x, x[PHASE.s], x[PHASE.sdot])
 
     def check_duration(self, duration: float) -> None:
         """Refuse a duration so short that the tail overshoots ``s_f`` by more than 5 %.
@@ -180,11 +171,11 @@ class LinearPhase:
     """``s = t / T`` with constant ``sdot = 1/T`` and ``sddot = 0`` (no clamping).
 
     Its state vector :attr:`x` has the layout of :attr:`CanonicalSystem.x`
-    (``x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]``), so code reading a phase reads either.
+    (``x[PHASE.s], x[PHASE.sdot], x[PHASE.sddot]``), so code reading a phase reads either.
     """
 
     def __init__(self) -> None:
-        self.x = np.zeros(PHASE_K2 + 1)
+        self.x = np.zeros(PHASE.k2 + 1)
         self._t = 0.0
         self._T = 1.0
         self._s0 = 0.0
@@ -192,12 +183,12 @@ class LinearPhase:
     @property
     def s(self) -> float:
         """Current phase."""
-        return float(self.x[PHASE_S])
+        return float(self.x[PHASE.s])
 
     @property
     def sdot(self) -> float:
         """Phase speed ``±1/T``."""
-        return float(self.x[PHASE_SDOT])
+        return float(self.x[PHASE.sdot])
 
     @property
     def sddot(self) -> float:
@@ -209,10 +200,10 @@ class LinearPhase:
         self._T = duration
         self._t = 0.0
         self._s0 = float(s0)
-        self.x[PHASE_SDOT] = (-1.0 if reverse else 1.0) / duration
-        self.x[PHASE_S] = self._s0
+        self.x[PHASE.sdot] = (-1.0 if reverse else 1.0) / duration
+        self.x[PHASE.s] = self._s0
 
     def step(self, dt: float) -> None:
         """Advance the phase by ``dt`` seconds."""
         self._t += dt
-        self.x[PHASE_S] = self._s0 + self._t * self.x[PHASE_SDOT]
+        self.x[PHASE.s] = self._s0 + self._t * self.x[PHASE.sdot]

@@ -64,27 +64,9 @@ import numpy as np
 
 from ..compiled import phase_search, vmp_step
 from ..compiled.entry_points import warm
-from ..compiled.vmp_step import (
-    V_CENTERS,
-    V_CONTINUITY,
-    V_EPS,
-    V_GAP,
-    V_H,
-    V_MIN_GAP,
-    V_N,
-    V_S1,
-    V_S_MAX,
-    V_S_MIN,
-    V_TRUNC,
-    W_B,
-    W_W,
-    hermite,
-    pack,
-    quintic_table,
-    vmp_cycle,
-    vmp_solve,
-)
-from ..core.canonical import PHASE_S, CanonicalSystem, canonical_gains
+from ..compiled.phase import PHASE
+from ..compiled.vmp_step import ROWS, STATE, hermite, pack, quintic_table, vmp_cycle, vmp_solve
+from ..core.canonical import CanonicalSystem, canonical_gains
 from ..core.gmp import GMP
 from ..core.inputs import integer_at_least
 from ..core.phase_search import GMPPath, search_phases
@@ -181,14 +163,14 @@ class VMP(PhaseReferenceVariant):
         phase.reset(duration)
         centers, h, eps, trunc = self.basis_.params
         N = centers.shape[0]
-        x = np.zeros(V_CENTERS + N)
-        x[:V_S1] = phase.x
-        x[V_MIN_GAP], x[V_CONTINUITY] = self.min_gap, float(self.continuity)
-        x[V_H], x[V_EPS], x[V_TRUNC] = h, eps, trunc
-        x[V_S_MIN], x[V_S_MAX], x[V_N] = self.basis_.s_min, self.basis_.s_max, N
-        x[V_CENTERS:] = centers
-        w = np.zeros((W_W + N, y0.shape[0]))
-        w[W_W:] = self.W_
+        x = np.zeros(STATE.centers + N)
+        x[: STATE.s1] = phase.x
+        x[STATE.min_gap], x[STATE.continuity] = self.min_gap, float(self.continuity)
+        x[STATE.h], x[STATE.eps], x[STATE.trunc] = h, eps, trunc
+        x[STATE.s_min], x[STATE.s_max], x[STATE.n] = self.basis_.s_min, self.basis_.s_max, N
+        x[STATE.centers :] = centers
+        w = np.zeros((ROWS.w + N, y0.shape[0]))
+        w[ROWS.w :] = self.W_
         self._phase, self._x, self._w = phase, x, w
         self._out_shape = (3, y0.shape[0])
         self._t = 0.0
@@ -197,8 +179,8 @@ class VMP(PhaseReferenceVariant):
         self._start_res[0] += y0
         self._set_goal(goal)  # packs the via-point list into x and w
         # init (docs/method.md §6): one segment from (0, y0, 0, 0) to (1, g, 0, 0)
-        hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[W_B : W_B + 6])
-        self._x[V_S1], self._x[V_GAP] = 0.0, 1.0
+        hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[ROWS.b : ROWS.b + 6])
+        self._x[STATE.s1], self._x[STATE.gap] = 0.0, 1.0
         out = np.empty(self._out_shape)
         vmp_cycle(self._x, self._w, out, 0.0)
         return State(0.0, phase.s, out[0], out[1], out[2])
@@ -219,13 +201,13 @@ class VMP(PhaseReferenceVariant):
         ph = np.concatenate(phases)
         order = np.argsort(ph, kind="stable")
         self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
-        self._phase.x = self._x[:V_S1]  # the phase state, advanced in place by the cycle
+        self._phase.x = self._x[: STATE.s1]  # the phase state, advanced in place by the cycle
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """After ``copy.deepcopy`` or unpickling: the phase state is a view of the cycle's again."""
         self.__dict__.update(state)
         if "_x" in state and "_phase" in state:
-            self._phase.x = self._x[:V_S1]
+            self._phase.x = self._x[: STATE.s1]
 
     # ------------------------------------------------------------- helpers
     def _solve(self, s: float) -> None:
@@ -267,22 +249,24 @@ class VMP(PhaseReferenceVariant):
         """
         phi, d1, d2 = self.basis_.derivatives(s)
         s_flat = np.ascontiguousarray(s, dtype=float)
-        b = self._w[W_B : W_B + 6]
+        b = self._w[ROWS.b : ROWS.b + 6]
         q = np.empty((s_flat.shape[0], 3, b.shape[1]))  # (M, 3, n)
-        quintic_table(self._x[V_S1], self._x[V_GAP], b, s_flat, q)
+        quintic_table(self._x[STATE.s1], self._x[STATE.gap], b, s_flat, q)
         return phi @ self.W_ + q[:, 0], d1 @ self.W_ + q[:, 1], d2 @ self.W_ + q[:, 2]
 
     @property
     def A(self) -> FloatArray:
         """The current polynomial coefficients ``A`` (6, n) of eq. (18) (monomial basis)."""
         self._require_started()
-        return monomial(float(self._x[V_S1]), float(self._x[V_GAP]), self._w[W_B : W_B + 6])
+        return monomial(
+            float(self._x[STATE.s1]), float(self._x[STATE.gap]), self._w[ROWS.b : ROWS.b + 6]
+        )
 
     @property
     def segment(self) -> tuple[float, float]:
         """Phases ``(s_1, s_2)`` of the segment the current ``A`` was solved on."""
         self._require_started()
-        s1, gap = float(self._x[V_S1]), float(self._x[V_GAP])
+        s1, gap = float(self._x[STATE.s1]), float(self._x[STATE.gap])
         return s1, s1 + gap
 
     @property
@@ -297,7 +281,7 @@ class VMP(PhaseReferenceVariant):
             # the regular cycle: one compiled call (re-solve, phase, state)
             vmp_cycle(self._x, self._w, out, dt)
             self._t += dt
-            return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])
+            return State(self._t, float(self._x[PHASE.s]), out[0], out[1], out[2])
         # Phases first: they depend on the new goal only (same values as searching
         # after the goal is set).
         added = {}
@@ -318,4 +302,4 @@ class VMP(PhaseReferenceVariant):
             self._rebuild_list()
         vmp_cycle(self._x, self._w, out, dt)  # the last re-solve, the phase and the state
         self._t += dt
-        return State(self._t, float(self._x[PHASE_S]), out[0], out[1], out[2])
+        return State(self._t, float(self._x[PHASE.s]), out[0], out[1], out[2])
