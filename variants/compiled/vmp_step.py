@@ -20,19 +20,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.canonical import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
-from ..core.kernels import gaussian_rows
 from ..interface import FloatArray
+from .basis import gaussian_rows
+from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, signature
 from .jit import jit
+from .layout import Layout
+from .phase import PHASE, PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 
-#: Indices into ``x`` after the phase state: segment start and length, minimum gap, continuity.
-V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY = 9, 10, 11, 12
-#: Basis parameters ``h, eps, truncate, s_min, s_max``, the number of kernels ``N`` and the
-#: first kernel centre (the list's phases follow the ``N`` centres).
-V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS = 13, 14, 15, 16, 17, 18, 19
-#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the weights ``W`` (the
-#: list's residuals follow the ``N`` rows of ``W``).
-W_B, W_W = 0, 6
+#: Entries of ``x``: the phase state (:data:`~.phase.PHASE`), the segment's start and length,
+#: the minimum gap, continuity, the basis parameters ``h, eps, truncate, s_min, s_max``, the
+#: number of kernels ``N``, then the ``N`` kernel centres (the list's phases follow them).
+STATE = Layout(
+    "x",
+    (("phase", len(PHASE)), "s1", "gap", "min_gap", "continuity")
+    + ("h", "eps", "trunc", "s_min", "s_max", "n", "centers"),
+    "V_",
+)
+(V_PHASE, V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY) = STATE.indices[:5]
+(V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS) = STATE.indices[5:]
+#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the ``N`` rows of the
+#: weights ``W`` (the list's residuals follow them).
+ROWS = Layout("w", (("b", 6), "w"), "W_")
+W_B, W_W = ROWS.indices
 
 
 def pack(
@@ -102,14 +111,14 @@ def quintic_eval(s1: float, gap: float, b: FloatArray, s: float, out: FloatArray
         out[2, j] = q2
 
 
-@jit
+@jit(signatures=(signature(FLOAT, FLOAT, ARRAY2, ARRAY1, ARRAY3),))
 def quintic_table(s1: float, gap: float, b: FloatArray, s: FloatArray, out: FloatArray) -> None:
     """:func:`quintic_eval` at every phase of ``s`` (M,): ``out[m]`` is (3, n) at ``s[m]``."""
     for m in range(s.shape[0]):
         quintic_eval(s1, gap, b, s[m], out[m])
 
 
-@jit
+@jit(signatures=(signature(FLOAT, ARRAY2, FLOAT, ARRAY2, ARRAY2),))
 def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatArray) -> None:
     """``b`` of the quintic with ``(q, q', q'')`` equal to ``left`` at ``s1``, ``right`` at ``s2``.
 
@@ -138,7 +147,7 @@ def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatA
             b[3 + i, j] = H_inv[i, 0] * r0 + H_inv[i, 1] * r1 + H_inv[i, 2] * r2
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, ARRAY2, FLOAT),))
 def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     """Re-solve the quintic at phase ``s`` (docs/method.md §6, continuity rule).
 
@@ -171,7 +180,7 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     x[V_GAP] = s2 - s1
 
 
-@jit
+@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),))
 def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
     """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt`` (docs/method.md §6).
 
