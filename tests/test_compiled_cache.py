@@ -95,6 +95,14 @@ QUATERNION_SCRIPT = """
 """
 
 
+#: The compiled maps behind the row loop that :data:`QUATERNION_SCRIPT` runs.
+QUATERNION_MAPS = (
+    "quaternion_maps.q_exp",
+    "quaternion_maps.q_product",
+    "quaternion_maps.q_logdiff",
+)
+
+
 def _quaternion_reference() -> dict[str, list[Any]]:
     from dmpbench.variants.core import quaternion as qt
 
@@ -190,10 +198,10 @@ def test_compile_repairs_truncated_index_files(tmp_path: Path) -> None:
     # (other tests may have cached more maps, which compile need not recompile)
     cut = [
         i
-        for f in ("exp", "product", "logdiff")
-        for i in _files(root, f"quaternion._rows_{f}-*.nbi")
+        for f in ("quaternion_rows._apply_rows", *QUATERNION_MAPS)
+        for i in _files(root, f"{f}-*.nbi")
     ]
-    assert len(cut) >= 3
+    assert len(cut) >= 4
     for index in cut:
         index.write_bytes(index.read_bytes()[:20])
     done = _dmpbench(root, "compile")
@@ -214,7 +222,7 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     raise ``EOFError``)."""
     root = _private_cache(tmp_path)
     emptied = [
-        _files(root, f"quaternion._rows_{f}-*.nbc")[0] for f in ("exp", "product", "logdiff")
+        _files(root, f"{f}-*.nbc")[0] for f in ("quaternion_rows._apply_rows", *QUATERNION_MAPS)
     ]
     for data in emptied:
         data.write_bytes(b"")
@@ -223,7 +231,8 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     assert json.loads(done.stdout) == _quaternion_reference()
     warned = [line for line in done.stderr.splitlines() if "CompiledCacheWarning" in line]
     assert len(warned) == 1, done.stderr
-    assert "dmpbench.variants.core.quaternion._rows_exp" in warned[0] and "is empty" in warned[0]
+    entry = "dmpbench.variants.compiled.quaternion_rows._apply_rows"
+    assert entry in warned[0] and "is empty" in warned[0]
     assert all(d.stat().st_size > 0 for d in emptied)
     assert verify_cache(root).damaged == ()
 
