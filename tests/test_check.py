@@ -315,7 +315,8 @@ def test_synthetic_pose_demo_has_unit_quaternions_and_exact_derivatives() -> Non
 
 
 class PoseAttractor(PointAttractor):
-    """Claims orientation: it must be checked on 7-D poses (it treats them as vectors)."""
+    """Claims orientation: it must be checked on 7-D poses (it treats them as vectors,
+    and reports 6 rates as a pose variant does, dropping the quaternion's first)."""
 
     name = "test_pose_attractor"
     capabilities = frozenset({"online_goal", "orientation"})
@@ -324,11 +325,27 @@ class PoseAttractor(PointAttractor):
         if demo.n_dof != 7:
             raise ValueError(f"pose demo must have 7 columns, got {demo.n_dof}")
 
+    def _state_now(self) -> State:
+        st = super()._state_now()
+        return State(st.t, st.s, st.y, np.delete(st.dy, 3), np.delete(st.ddy, 3))
+
+
+class PoseAttractorWithQuaternionRates(PointAttractor):
+    """Claims orientation but reports 7 rates (the quaternion's derivative, not ω)."""
+
+    name = "test_pose_attractor_q_rates"
+    capabilities = frozenset({"online_goal", "orientation"})
+
 
 def test_orientation_variants_are_checked_on_the_pose_demo() -> None:
     report = check_variant(PoseAttractor)
     assert report.passed, report.format()
     assert "7 DoFs" in report["interface.fit"].message
+
+
+def test_a_pose_variant_reporting_quaternion_rates_fails_the_state_shape_check() -> None:
+    result = check_variant(PoseAttractorWithQuaternionRates)["interface.start"]
+    assert result.status == "fail" and "State.dy" in result.message and "(6,)" in result.message
 
 
 @pytest.mark.parametrize(

@@ -68,9 +68,12 @@ def pose_run(T_f: float = T, dt: float = DT) -> Trajectory:
     q = qt.product(qt.exp(TURN * s[:, None] * AXIS), Q0)
     omega = TURN * ds[:, None] / T_f * AXIS  # fixed axis: ω = θ̇ k, ω̇ = θ̈ k
     domega = TURN * dds[:, None] / T_f**2 * AXIS
-    dq, ddq = qt.quat_derivatives(q, omega, domega)
     return Trajectory(
-        t=t, s=t / T_f, y=np.hstack([p, q]), dy=np.hstack([dp, dq]), ddy=np.hstack([ddp, ddq])
+        t=t,
+        s=t / T_f,
+        y=np.hstack([p, q]),
+        dy=np.hstack([dp, omega]),
+        ddy=np.hstack([ddp, domega]),
     )
 
 

@@ -183,10 +183,10 @@ def test_pose_variants_validate_through_the_base_class_hooks() -> None:
 
 def test_pose_step_is_the_compiled_decoding_of_the_inner_states_and_never_compiles():
     """The pose state is the quaternion maps of the two inner states; no step compiles them."""
-    from numba.core.registry import CPUDispatcher
+    from dmpbench.variants.compiled.jit import COMPILED
 
     def signatures() -> dict[str, int]:
-        return {k: len(f.signatures) for k, f in vars(qt).items() if isinstance(f, CPUDispatcher)}
+        return {f.py_func.__qualname__: len(f.signatures) for f in COMPILED}
 
     demo = packing_demo()
     goal = demo.goal.copy()
@@ -207,12 +207,13 @@ def test_pose_step_is_the_compiled_decoding_of_the_inner_states_and_never_compil
     si = ori.inner.state
     q, w, dw = qt.log_to_quat_state(si.y, si.dy, si.ddy, ori._q0)
     dq, ddq = qt.quat_derivatives(q, w, dw)
-    for got, want in ((st.y, q), (st.dy, dq), (st.ddy, ddq)):
-        np.testing.assert_array_equal(got[3:], want)
+    for got, want in ((st.y, q), (st.dy, w), (st.ddy, dw), (st.dq, dq), (st.ddq, ddq)):
+        np.testing.assert_array_equal(got[-want.size :], want)
     np.testing.assert_array_equal(st.omega, w)
     np.testing.assert_array_equal(st.domega, dw)
     sp = v.position_variant.state
     for got, want in ((st.y, sp.y), (st.dy, sp.dy), (st.ddy, sp.ddy)):
         np.testing.assert_array_equal(got[:3], want)
     np.testing.assert_array_equal(ori.state.y, q)  # the orientation instance's own state
+    np.testing.assert_array_equal(ori.state.dy, w)
     assert ori.state.t == st.t and v.via_point_groups == ("above",)

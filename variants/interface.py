@@ -60,6 +60,7 @@ __all__ = [
     "as_vector",
     "finite_differences",
     "positive_scalar",
+    "rate_count",
 ]
 
 #: Capabilities a variant may declare.
@@ -73,6 +74,16 @@ MAX_STEP_DURATIONS: Final = 10.0
 
 #: The arrays of a :class:`Demo` that :meth:`Variant.fit` hands to the variant as its own copies.
 _DEMO_ARRAYS: Final = ("t", "y", "dy", "ddy")
+
+
+def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
+    """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
+
+    ``n_dof``, except for a variant with the ``"orientation"`` capability: its unit
+    quaternion (4 coordinates) has the 3 rates of the angular velocity ``ω``, so a pose
+    ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
+    """
+    return n_dof - 1 if "orientation" in capabilities else n_dof
 
 
 class UnsupportedFeature(NotImplementedError):
@@ -191,6 +202,11 @@ class Variant(ABC):
     def n_dof(self) -> int:
         """Number of DoFs of the fitted demo."""
         return self._require_fit().n_dof
+
+    @property
+    def n_rates(self) -> int:
+        """Entries of ``State.dy`` and ``State.ddy``: :func:`rate_count` of :attr:`n_dof`."""
+        return rate_count(self.n_dof, self.capabilities)
 
     @property
     def state(self) -> State:
@@ -453,11 +469,10 @@ class Variant(ABC):
         """The measured state of a closed-loop step, checked (finite, shape ``(n,)``)."""
         if y_measured is None:
             raise ValueError(f"{self.name}: dy_measured given without y_measured")
-        n = self.n_dof
-        y = as_vector(y_measured, "y_measured", n)
+        y = as_vector(y_measured, "y_measured", self.n_dof)
         if dy_measured is None:
             return y, None
-        return y, as_vector(dy_measured, "dy_measured", n)
+        return y, as_vector(dy_measured, "dy_measured", self.n_rates)
 
     def reverse(self, duration: float | None = None) -> State:
         """Start executing the adapted path backwards, from the current state to its start.

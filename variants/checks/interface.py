@@ -85,7 +85,7 @@ def _fit(ctx: _Context) -> str:
 def _start(ctx: _Context) -> str:
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
-        st = _check_state(v.start(task.y0, task.goal, DURATION), n, "start()")
+        st = _check_state(v.start(task.y0, task.goal, DURATION), n, "start()", ctx.rates(n))
         if st.t != 0.0:
             raise CheckFailed(f"start() state has t = {st.t!r}, expected 0")
         err = float(np.abs(st.y - task.y0).max())
@@ -101,7 +101,7 @@ def _step(ctx: _Context) -> str:
         st = v.start(task.y0, task.goal, DURATION)
         t = st.t
         for dt in (DT, 0.003, 0.0071):
-            st = _check_state(v.step(dt), n, f"step({dt})")
+            st = _check_state(v.step(dt), n, f"step({dt})", ctx.rates(n))
             if not math.isclose(st.t, t + dt, rel_tol=1e-12, abs_tol=1e-12):
                 raise CheckFailed(f"step({dt}) moved t from {t!r} to {st.t!r}")
             t = st.t
@@ -118,14 +118,13 @@ def _rollout(ctx: _Context) -> str:
         tr = v.rollout(task.y0, task.goal, DURATION, DT)
         if not isinstance(tr, Trajectory):
             raise CheckFailed(f"rollout() returned {type(tr).__name__}, not Trajectory")
-        m = len(tr.t)
+        m, r = len(tr.t), ctx.rates(n)
         if m < 2:
             raise CheckFailed(f"rollout() has {m} sample(s)")
-        for attr, shape in (("t", (m,)), ("s", (m,)), ("y", (m, n)), ("dy", (m, n))):
+        shapes = {"t": (m,), "s": (m,), "y": (m, n), "dy": (m, r), "ddy": (m, r)}
+        for attr, shape in shapes.items():
             if not _shape_ok(getattr(tr, attr), shape):
                 raise CheckFailed(f"Trajectory.{attr} must be finite with shape {shape}")
-        if not _shape_ok(tr.ddy, (m, n)):
-            raise CheckFailed(f"Trajectory.ddy must be finite with shape {(m, n)}")
         if tr.t[0] != 0.0 or np.any(np.diff(tr.t) <= 0):
             raise CheckFailed("Trajectory.t must start at 0 and increase strictly")
         last = State(float(tr.t[-1]), float(tr.s[-1]), tr.y[-1], tr.dy[-1], tr.ddy[-1])
@@ -214,7 +213,7 @@ def _capability_check(
     for what, call in calls:
         try:
             call(v, task)
-            _check_state(v.step(DT), task.n, f"step() after {what}")
+            _check_state(v.step(DT), task.n, f"step() after {what}", ctx.rates(task.n))
         except Exception as exc:
             raise CheckFailed(
                 f"'{feature}' is declared but {what} raised {type(exc).__name__}: {exc}"

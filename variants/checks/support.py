@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.inputs import FloatArray
 from ..data import State, StoppingRule, Trajectory
-from ..interface import Variant
+from ..interface import Variant, rate_count
 from .tasks import _Task
 
 #: Final-position error allowed for converging variants, relative to ``||g - y0||``.
@@ -77,6 +77,10 @@ class _Context:
     def main(self) -> _Task:
         """The task with the most DoFs (used by single-task checks)."""
         return self.tasks[max(self.tasks)]
+
+    def rates(self, n_dof: int) -> int:
+        """Entries of ``dy`` and ``ddy`` for ``n_dof`` coordinates (:func:`rate_count`)."""
+        return rate_count(n_dof, self.capabilities)
 
     def claims(self, feature: str) -> bool:
         return feature in self.cls.capabilities
@@ -163,14 +167,16 @@ def _shape_ok(x: Any, shape: tuple[int, ...]) -> bool:
     return isinstance(x, np.ndarray) and x.shape == shape and bool(np.all(np.isfinite(x)))
 
 
-def _check_state(st: Any, n: int, what: str) -> State:
+def _check_state(st: Any, n: int, what: str, rates: int | None = None) -> State:
+    """``st`` is a finite :class:`State` with ``y`` (n,) and ``dy``, ``ddy`` (rates,)."""
     if not isinstance(st, State):
         raise CheckFailed(f"{what} returned {type(st).__name__}, not State")
     for attr in ("y", "dy", "ddy"):
-        if not _shape_ok(getattr(st, attr), (n,)):
+        width = n if attr == "y" or rates is None else rates
+        if not _shape_ok(getattr(st, attr), (width,)):
             val = getattr(st, attr)
             raise CheckFailed(
-                f"{what}: State.{attr} must be a finite array of shape ({n},), "
+                f"{what}: State.{attr} must be a finite array of shape ({width},), "
                 f"got {getattr(val, 'shape', type(val).__name__)}"
             )
     if not (math.isfinite(st.t) and math.isfinite(st.s)):

@@ -51,7 +51,7 @@ def decode_pose(
 ) -> None:
     """One pose state from the position state ``(p, ṗ, p̈)`` (k,) and the log state ``(η, η̇, η̈)``.
 
-    ``out`` (3 (k + 4) + 6,) receives ``[p, Q | ṗ, Q̇ | p̈, Q̈ | ω | ω̇]`` with
+    ``out`` (3 k + 18,) receives ``[p, Q | ṗ, ω | p̈, ω̇ | Q̇ | Q̈]`` with
     ``Q = exp(η) * Q_0``, ``ω = J_η η̇``, ``ω̇ = J_η η̈ + J̇_η η̇`` (eqs. (20), (21),
     (25)), ``Q̇ = ½ [0, ω] * Q`` and ``Q̈ = ½ [0, ω̇] * Q + ½ [0, ω] * Q̇``
     (docs/method-pose.md §3); ``k = 0`` decodes an orientation alone.
@@ -64,22 +64,21 @@ def decode_pose(
         ``η = log(Q * Q̄_0)`` and its time derivatives.
     q0 : numpy.ndarray, shape (4,)
         The reference orientation ``Q_0``.
-    out : numpy.ndarray, shape (3 (k + 4) + 6,)
+    out : numpy.ndarray, shape (3 k + 18,)
         Receives the pose state (C-contiguous float64; not checked).
     """
     k = p.shape[0]
-    n = k + 4
     q, w, dw = q_log_to_quat_state(r3(e), r3(de), r3(dde), r4(q0))
     dq, ddq = q_derivatives(q, w, dw)
     for i in range(k):
         out[i] = p[i]
-        out[n + i] = dp[i]
-        out[2 * n + i] = ddp[i]
-    put(out[k:n], q)
-    put(out[n + k : 2 * n], dq)
-    put(out[2 * n + k : 3 * n], ddq)
-    put(out[3 * n : 3 * n + 3], w)
-    put(out[3 * n + 3 : 3 * n + 6], dw)
+        out[k + 4 + i] = dp[i]
+        out[2 * k + 7 + i] = ddp[i]
+    put(out[k : k + 4], q)
+    put(out[2 * k + 4 : 2 * k + 7], w)
+    put(out[3 * k + 7 : 3 * k + 10], dw)
+    put(out[3 * k + 10 : 3 * k + 14], dq)
+    put(out[3 * k + 14 : 3 * k + 18], ddq)
 
 
 # ------------------------------------------------------------------ row-wise application

@@ -10,9 +10,10 @@ scaled by the start-goal displacement.
 
 Poses are the suite's 7-vectors ``[x, y, z, q_w, q_x, q_y, q_z]``, the
 library's convention too.  The library's velocity is ``[p', w]`` (6-vector,
-spatial angular velocity); the adapter returns :class:`~dmpbench.variants.pose.primitive.PoseState`
-with ``dy = [p', Q']`` and ``ddy = [p'', Q'']`` (docs/method-pose.md §1),
-the accelerations being the library's transformation systems at the new state.
+spatial angular velocity), which is the suite's too: the adapter returns
+:class:`~dmpbench.variants.pose.primitive.PoseState` with ``dy = [p', w]`` and
+``ddy = [p'', w']``, the accelerations being the library's transformation systems at the
+new state, and the quaternion derivatives ``Q'``, ``Q''`` (docs/method-pose.md §1).
 """
 
 from __future__ import annotations
@@ -102,16 +103,9 @@ class MPCartesianDMP(Variant):
 
     def _make_state(self, t: float) -> PoseState:
         acc = self._accelerations(t)
-        q, w, dw = self._y[3:], self._v[3:], acc[3:]
-        dq, ddq = qt.quat_derivatives(q, w, dw)
+        dq, ddq = qt.quat_derivatives(self._y[3:], self._v[3:], acc[3:])
         return PoseState(
-            t,
-            t / self._dmp.execution_time_,
-            self._y.copy(),
-            np.concatenate([self._v[:3], dq]),
-            np.concatenate([acc[:3], ddq]),
-            omega=w.copy(),
-            domega=dw.copy(),
+            t, t / self._dmp.execution_time_, self._y.copy(), self._v.copy(), acc, dq=dq, ddq=ddq
         )
 
     def _step(self, dt: float, changes: Changes) -> State:

@@ -14,12 +14,12 @@ Array convention (the variant interface and the runner's CSV carry arrays only)
   :meth:`Variant.set_via_points` of the pose variants take poses (via-points
   ``(L, 7)``); quaternions are normalised and sign-aligned, a wrong length or a
   (near) zero quaternion raises ``ValueError``.
-* ``State.y`` is the pose; ``State.dy`` and ``State.ddy`` are its **time
-  derivatives** ``[ṗ, Q̇]`` and ``[p̈, Q̈]`` (7-vectors, so ``dy`` has the shape
-  of ``y`` and finite differences of ``y`` approximate ``dy``).  The angular
-  rates follow losslessly: ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``
-  (:func:`split_pose_rates`); :class:`PoseState` also stores them.
-* :class:`OrientationVariant` alone uses the 4-vector ``Q`` the same way.
+* ``State.y`` is the pose; ``State.dy`` and ``State.ddy`` are the 6-vectors
+  ``[ṗ, ω]`` and ``[p̈, ω̇]`` with the spatial angular velocity ``ω`` [rad/s] and
+  acceleration ``ω̇`` [rad/s²], as movement_primitives' ``CartesianDMP`` reports
+  them.  The quaternion's time derivatives ``Q̇ = ½ [0, ω] * Q`` and ``Q̈`` are the
+  :class:`PoseState` fields ``dq`` and ``ddq``.
+* :class:`OrientationVariant` alone uses ``y = Q`` (4,), ``dy = ω``, ``ddy = ω̇`` (3,).
 
 Variants
 --------
@@ -44,6 +44,8 @@ from ..dmp_pp.primitive import DMPPlusPlus
 from ..interface import Changes, Demo, FloatArray, State, Trajectory, Variant, as_finite_array
 
 POSE_DIM = 7
+#: Entries of a pose's velocity and acceleration ``[ṗ, ω]``, ``[p̈, ω̇]``.
+POSE_RATE_DIM = 6
 _PASSED = frozenset({"online_goal", "via_points"})
 #: The (empty) position part of an orientation-only decoding.
 _NO_POSITION = np.zeros(0)
@@ -73,22 +75,6 @@ def as_poses(value: ArrayLike, name: str, ref: ArrayLike | None = None) -> Float
     if ref is not None:
         q = qt.align(q, ref)
     return np.concatenate([arr[..., :3], q], axis=-1)
-
-
-def split_pose_rates(
-    y: ArrayLike, dy: ArrayLike, ddy: ArrayLike
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``(p, Q, ṗ, ω, p̈, ω̇)`` from pose arrays ``y, dy, ddy`` of shape ``(..., 7)``."""
-    y, dy, ddy = (np.asarray(a, dtype=float) for a in (y, dy, ddy))
-    q = y[..., 3:]
-    return (
-        y[..., :3],
-        q,
-        dy[..., :3],
-        qt.angular_velocity(q, dy[..., 3:]),
-        ddy[..., :3],
-        qt.angular_acceleration(q, ddy[..., 3:]),
-    )
 
 
 # init=False: Demo's __init__ (the same fields; it runs this class's __post_init__), whose
@@ -136,16 +122,19 @@ class PoseDemo(Demo):
 
 @dataclass
 class PoseState(State):
-    """A :class:`State` with the angular rates of its quaternion part.
+    """The :class:`State` of a pose or orientation variant (module docstring).
+
+    ``y = [p, Q]``, ``dy = [ṗ, ω]``, ``ddy = [p̈, ω̇]`` (``p`` empty for an orientation).
 
     Attributes
     ----------
-    omega, domega : numpy.ndarray, shape (3,)
-        Spatial angular velocity and acceleration.
+    dq, ddq : numpy.ndarray, shape (4,)
+        The quaternion's time derivatives ``Q̇ = ½ [0, ω] * Q`` and
+        ``Q̈ = ½ [0, ω̇] * Q + ½ [0, ω] * Q̇`` (docs/method-pose.md §1).
     """
 
-    omega: FloatArray = field(default_factory=lambda: np.zeros(3))
-    domega: FloatArray = field(default_factory=lambda: np.zeros(3))
+    dq: FloatArray = field(default_factory=lambda: np.zeros(4))
+    ddq: FloatArray = field(default_factory=lambda: np.zeros(4))
 
     @property
     def position(self) -> FloatArray:
@@ -156,6 +145,16 @@ class PoseState(State):
     def quaternion(self) -> FloatArray:
         """Unit quaternion ``[w, x, y, z]``."""
         return self.y[-4:]
+
+    @property
+    def omega(self) -> FloatArray:
+        """Spatial angular velocity ``ω`` [rad/s] (the last three entries of ``dy``)."""
+        return self.dy[-3:]
+
+    @property
+    def domega(self) -> FloatArray:
+        """Spatial angular acceleration ``ω̇`` [rad/s²] (the last three entries of ``ddy``)."""
+        return self.ddy[-3:]
 
 
 @dataclass
@@ -173,27 +172,46 @@ class PoseTrajectory:
 
     @classmethod
     def from_trajectory(cls, traj: Trajectory) -> PoseTrajectory:
-        """Split a trajectory whose ``y`` is ``(M, 7)`` poses."""
+        """Split a trajectory whose ``y`` is ``(M, 7)`` poses and ``dy``, ``ddy`` ``(M, 6)``.
+
+        Raises
+        ------
+        ValueError
+            For other column counts.
+        """
         if traj.y.shape[1] != POSE_DIM:
             raise ValueError(f"a pose trajectory has 7 columns in y, got {traj.y.shape[1]}")
-        p, q, dp, w, ddp, dw = split_pose_rates(traj.y, traj.dy, traj.ddy)
-        return cls(traj.t, traj.s, p, q, dp, w, ddp, dw)
+        for name in ("dy", "ddy"):
+            if getattr(traj, name).shape[1] != POSE_RATE_DIM:
+                raise ValueError(
+                    f"a pose trajectory has 6 columns [velocity, angular rate] in {name}, "
+                    f"got {getattr(traj, name).shape[1]}"
+                )
+        y, dy, ddy = traj.y, traj.dy, traj.ddy
+        return cls(traj.t, traj.s, y[:, :3], y[:, 3:], dy[:, :3], dy[:, 3:], ddy[:, :3], ddy[:, 3:])
+
+
+def _decoded_size(k: int) -> int:
+    """Length of a :func:`~.quaternion.decode_pose` result for ``k`` position coordinates."""
+    return 3 * k + 18
 
 
 def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
     """A :class:`PoseState` of views of a :func:`~.quaternion.decode_pose` result ``out``.
 
-    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation).
+    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation);
+    ``out`` is ``[p, Q | ṗ, ω | p̈, ω̇ | Q̇ | Q̈]``.
     """
-    n = k + 4
+    y, dy = k + 4, 2 * k + 7
+    ddy = 3 * k + 10
     return PoseState(
         t,
         s,
-        out[:n],
-        out[n : 2 * n],
-        out[2 * n : 3 * n],
-        omega=out[3 * n : 3 * n + 3],
-        domega=out[3 * n + 3 : 3 * n + 6],
+        out[:y],
+        out[y:dy],
+        out[dy:ddy],
+        dq=out[ddy : ddy + 4],
+        ddq=out[ddy + 4 : ddy + 8],
     )
 
 
@@ -203,7 +221,8 @@ def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
 class OrientationVariant(Variant):
     """Run a 3-DoF position variant on ``η = log(Q * Q̄_0)`` (paper Sec. 2).
 
-    ``y`` is the unit quaternion ``Q`` (4,), ``dy = Q̇``, ``ddy = Q̈``.  The demo
+    ``y`` is the unit quaternion ``Q`` (4,), ``dy = ω`` and ``ddy = ω̇`` (3,), the
+    spatial angular velocity and acceleration (``Q̇``, ``Q̈``: :class:`PoseState`).  The demo
     (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
     sample with :func:`dmpbench.variants.core.quaternion.log_sequence`; an execution from
     ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
@@ -274,7 +293,7 @@ class OrientationVariant(Variant):
 
     def _decode(self, st: State) -> PoseState:
         """The orientation state of the inner state ``st`` (:func:`~.quaternion.decode_pose`)."""
-        out = np.empty(3 * 4 + 6)
+        out = np.empty(_decoded_size(0))
         qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
         return _pose_state(st.t, st.s, out, 0)
 
@@ -392,11 +411,10 @@ class PoseVariant(Variant):
         :attr:`~Variant.state` is set to views of the same result.
         """
         ori = self.orientation_variant
-        out = np.empty(3 * POSE_DIM + 6)
+        out = np.empty(_decoded_size(3))
         qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
         st = _pose_state(sp.t, sp.s, out, 3)
-        w, dw = st.omega, st.domega
-        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], omega=w, domega=dw)
+        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
         return st
 
 
