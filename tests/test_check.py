@@ -366,3 +366,31 @@ def test_a_variant_writing_into_its_demo_fails_naming_the_array(cls: type, array
 def test_a_phase_past_one_before_the_duration_is_named() -> None:
     message = check_variant(PhaseRunsAway)["interface.phase_range"].message
     assert "State.s = " in message and "max(1, t/T_f)" in message
+
+
+# --------------------------------------------------------------------------- #
+# capabilities computed per instance
+# --------------------------------------------------------------------------- #
+def test_a_phase_stopping_dmp_is_checked_with_its_measured_state_capability() -> None:
+    """``dmp(phase_stopping=…)`` declares ``measured_state`` per instance: the check reads
+    it from an instance, so the closed-loop check runs instead of being skipped."""
+    plain = check_variant("dmp")
+    assert "measured_state" not in plain.capabilities
+    assert plain["closed_loop.used"].status == "skip"
+    report = check_variant("dmp", params={"phase_stopping": 5.0})
+    assert "measured_state" in report.capabilities
+    assert report["closed_loop.used"].status == "pass", report.format()
+    assert report.passed, report.format()
+
+
+def test_per_instance_attributes_are_declared_on_the_class_and_computed_on_instances() -> None:
+    cls = variants.get("dmp")
+    assert cls.capabilities == frozenset({"online_goal"})  # what the registry lists
+    assert cls(phase_stopping=2.0).capabilities == frozenset({"online_goal", "measured_state"})
+    assert cls().capabilities == cls.capabilities
+    assert "measured_state" in variants.create("dmp_pp", adapt_to_state=True).capabilities
+    pose = variants.create("dmp_pose")
+    ori = pose.orientation_variant
+    assert ori.label == "DMP (orientation)" and type(ori).label == "orientation"
+    assert ori.capabilities == frozenset({"online_goal", "orientation"})
+    assert ori.stopping == pose.stopping == variants.get("dmp").stopping

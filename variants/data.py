@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -290,3 +291,43 @@ class Changes:
 
     def __bool__(self) -> bool:
         return self.goal is not None or bool(self.removed) or bool(self.added)
+
+
+T = TypeVar("T")
+
+
+class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
+    """A variant attribute that its instances compute from their parameters.
+
+    Read on the class (the registry, ``dmpbench list``, the engine's applicability
+    test) it is the value the class declares; read on an instance it is
+    ``compute(instance)``, e.g. the classical DMP's capabilities with ``measured_state``
+    added when its ``phase_stopping`` gain is positive.  Use it as a decorator::
+
+        @per_instance(frozenset({"online_goal"}))
+        def capabilities(self) -> frozenset[str]:
+            return type(self).capabilities | ...
+
+    Parameters
+    ----------
+    declared : object
+        The class-level value.
+    """
+
+    def __init__(self, declared: T) -> None:
+        self.declared = declared
+        self._compute: Callable[[Any], T] | None = None
+
+    def __call__(self, compute: Callable[[Any], T]) -> per_instance[T]:
+        self._compute = compute
+        self.__doc__ = compute.__doc__
+        return self
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> T: ...
+    @overload
+    def __get__(self, obj: object, owner: type | None = None) -> T: ...
+    def __get__(self, obj: object | None, owner: type | None = None) -> T:
+        if obj is None or self._compute is None:
+            return self.declared
+        return self._compute(obj)

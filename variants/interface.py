@@ -42,6 +42,7 @@ from .data import (
     StoppingRule,
     Trajectory,
     finite_differences,
+    per_instance,
 )
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "as_finite_array",
     "as_vector",
     "finite_differences",
+    "per_instance",
     "positive_scalar",
     "rate_count",
 ]
@@ -114,9 +116,9 @@ class Variant(ABC):
     """
 
     name: ClassVar[str] = ""
-    # label, capabilities and stopping are class attributes that a variant may set per
-    # instance (the orientation and pose variants take them from the variants they run),
-    # hence not ClassVar.
+    # label, capabilities and stopping are declared by the class; a variant whose instances
+    # differ (capabilities that depend on a parameter, an orientation variant taking them from
+    # the variant it runs) computes them per instance with :class:`per_instance`.
     label: str = ""
     capabilities: frozenset[str] = frozenset()
     #: Scenario features this variant needs (e.g. ``"kinematic_limits"`` for a

@@ -174,7 +174,7 @@ def _goal_reached(ctx: _Context) -> str:
                 f"ends {err:.2%} of the motion away from the goal ({n}-D, tol {tol:.0%})"
             )
         worst = max(worst, err)
-    tol = GOAL_TOL_FIXED if ctx.cls.stopping.fixed_duration else GOAL_TOL
+    tol = GOAL_TOL_FIXED if ctx.stopping.fixed_duration else GOAL_TOL
     return f"final error {worst:.2%} of the motion (tol {tol:.0%})"
 
 

@@ -38,20 +38,20 @@ _check = registrar(CHECKS)
 # --------------------------------------------------------------------------- #
 @_check("interface.attributes")
 def _attributes(ctx: _Context) -> str:
-    cls = ctx.cls
+    cls, label = ctx.cls, ctx.label
     if not isinstance(cls.name, str) or not cls.name:
         raise CheckFailed(f"'name' must be a non-empty str, got {cls.name!r}")
-    if not isinstance(cls.label, str) or not cls.label:
-        raise CheckFailed(f"'label' must be a non-empty str, got {cls.label!r}")
-    caps = cls.capabilities
+    if not isinstance(label, str) or not label:
+        raise CheckFailed(f"'label' must be a non-empty str, got {label!r}")
+    caps = ctx.declared.capabilities
     if not isinstance(caps, frozenset) or not all(isinstance(c, str) for c in caps):
         raise CheckFailed(f"'capabilities' must be a frozenset of str, got {caps!r}")
     unknown = set(caps) - CAPABILITIES
     if unknown:
         raise CheckFailed(f"unknown capabilities {sorted(unknown)}; allowed {sorted(CAPABILITIES)}")
-    if not isinstance(cls.stopping, StoppingRule):
-        raise CheckFailed(f"'stopping' must be a StoppingRule, got {cls.stopping!r}")
-    return f"name={cls.name!r}, label={cls.label!r}"
+    if not isinstance(ctx.stopping, StoppingRule):
+        raise CheckFailed(f"'stopping' must be a StoppingRule, got {ctx.stopping!r}")
+    return f"name={cls.name!r}, label={label!r}"
 
 
 @_check("interface.constructor")

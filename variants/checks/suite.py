@@ -322,10 +322,11 @@ def check_variant(
         )
     if check_timeout is not None and not (0 < check_timeout < math.inf):
         raise ValueError(f"check_timeout must be a positive finite number, got {check_timeout!r}")
-    caps = cls.capabilities if isinstance(cls.capabilities, frozenset) else frozenset()
+    probe = _Context.build(cls, dict(params or {}), {})
+    caps = probe.capabilities
     report = CheckReport(cls.name or cls.__name__, caps)
     dofs = (POSE_DOF,) if "orientation" in caps else (1, 2)
-    ctx = _Context(cls, dict(params or {}), {n: _task(n) for n in dofs})
+    ctx = _Context(cls, probe.params, {n: _task(n) for n in dofs}, probe.probe)
     warm_limit = None if check_timeout is None else WARM_UP_LIMITS * check_timeout
     try:  # compiling may take several times a check's limit; a variant that hangs still stops
         call_with_time_limit(partial(_warm_up, ctx), warm_limit)

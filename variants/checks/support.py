@@ -57,9 +57,42 @@ def registrar(registry: Registry) -> Callable[[str], Callable[[CheckFn], CheckFn
 
 @dataclass
 class _Context:
+    """What the checks share: the class, its parameters, the tasks and a probe instance.
+
+    ``probe`` is ``cls(**params)`` (None if that raised: ``interface.constructor`` says
+    why); ``label``, ``capabilities`` and ``stopping`` are read from it, so that a
+    variant whose instances compute them from their parameters (:class:`per_instance`)
+    is checked with the values it runs with, else from the class.
+    """
+
     cls: type[Variant]
     params: Mapping[str, Any]
     tasks: dict[int, _Task]
+    probe: Variant | None = None
+
+    @classmethod
+    def build(
+        cls, variant: type[Variant], params: Mapping[str, Any], tasks: dict[int, _Task]
+    ) -> _Context:
+        """The context of ``variant`` with ``params``, its probe instance built if it can be."""
+        try:
+            probe: Variant | None = variant(**params)
+        except Exception:  # interface.constructor reports it
+            probe = None
+        return cls(variant, params, tasks, probe)
+
+    @property
+    def declared(self) -> Variant | type[Variant]:
+        """The probe instance, or the class when it could not be built."""
+        return self.cls if self.probe is None else self.probe
+
+    @property
+    def label(self) -> Any:
+        return self.declared.label
+
+    @property
+    def stopping(self) -> Any:
+        return self.declared.stopping
 
     def new(self, n_dof: int) -> Variant:
         """A fresh instance fitted on the ``n_dof`` demo."""
@@ -71,7 +104,8 @@ class _Context:
 
     @property
     def capabilities(self) -> frozenset[str]:
-        return frozenset(self.cls.capabilities)
+        caps = self.declared.capabilities
+        return frozenset(caps) if isinstance(caps, frozenset) else frozenset()
 
     @property
     def main(self) -> _Task:
@@ -83,7 +117,7 @@ class _Context:
         return rate_count(n_dof, self.capabilities)
 
     def claims(self, feature: str) -> bool:
-        return feature in self.cls.capabilities
+        return feature in self.capabilities
 
 
 def _max_steps(v: Variant, duration: float, dt: float) -> int:

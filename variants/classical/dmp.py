@@ -49,7 +49,7 @@ from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
 from ..core.scaling import Scaling, make_scaling
-from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
 
 
 class ForcingTermDMP(Variant):
@@ -87,8 +87,13 @@ class ForcingTermDMP(Variant):
 
     name = "dmp"
     label = "DMP"
-    capabilities = frozenset({"online_goal"})
     stopping = FIXED_DURATION
+
+    @per_instance(frozenset({"online_goal"}))
+    def capabilities(self) -> frozenset[str]:
+        """The declared capabilities, with ``measured_state`` when ``phase_stopping > 0``."""
+        declared: frozenset[str] = type(self).capabilities
+        return declared | {"measured_state"} if self._gain > 0.0 else declared
 
     def __init__(
         self,
@@ -109,8 +114,6 @@ class ForcingTermDMP(Variant):
             raise ValueError(f"phase_stopping must be a finite gain >= 0, got {phase_stopping!r}")
         self.phase_stopping = phase_stopping
         self._gain = gain
-        if gain > 0.0:
-            self.capabilities = type(self).capabilities | {"measured_state"}
         self.K, self.D = spring_damper(stiffness, damping)
         self.n_kernels = int(n_kernels)
         self.stiffness, self.damping = stiffness, damping

@@ -79,7 +79,7 @@ from ..core.phase_search import warm_up as warm_up_search
 from ..core.reference import PhaseReferenceVariant
 from ..core.rls import replace_values, rls_update, rls_update_satisfied
 from ..core.scaling import Scaling, make_scaling
-from ..interface import Changes, Demo, FloatArray, State, as_vector
+from ..interface import Changes, Demo, FloatArray, State, as_vector, per_instance
 from .late_goal import FOLLOWS, LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointGroup
@@ -148,7 +148,12 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     name = "dmp_pp"
     label = "DMP++"
-    capabilities = frozenset({"online_goal", "via_points", "reverse"})
+
+    @per_instance(frozenset({"online_goal", "via_points", "reverse"}))
+    def capabilities(self) -> frozenset[str]:
+        """The declared capabilities, with ``measured_state`` when ``adapt_to_state``."""
+        declared: frozenset[str] = type(self).capabilities
+        return declared | {"measured_state"} if self.adapt_to_state else declared
 
     def __init__(
         self,
@@ -193,8 +198,6 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self.spatial_scaling = make_scaling(scaling)
         self.execution = execution
         self.adapt_to_state = bool(adapt_to_state)
-        if self.adapt_to_state:  # a closed-loop step's measurement feeds the state constraints
-            self.capabilities = type(self).capabilities | {"measured_state"}
         self.warm_start = bool(warm_start)
         self.record_constraints = bool(record_constraints)
         if late_goal not in LATE_GOAL_POLICIES:

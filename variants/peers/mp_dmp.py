@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
 from . import library_version
 
 #: The library's default number of weights per dimension (``DMP(n_weights_per_dim=10)``).
@@ -52,9 +52,14 @@ class MPDMP(Variant):
 
     name = "mp_dmp"
     label = f"movement_primitives {library_version('movement-primitives')} DMP"
-    capabilities = frozenset({"online_goal"})
     # The library's open_loop() runs exactly the execution time: no convergence tail.
     stopping = FIXED_DURATION
+
+    @per_instance(frozenset({"online_goal"}))
+    def capabilities(self) -> frozenset[str]:
+        """The declared capabilities, with ``measured_state`` when ``p_gain > 0``."""
+        declared: frozenset[str] = type(self).capabilities
+        return declared | {"measured_state"} if float(self.p_gain) > 0.0 else declared
 
     def __init__(self, n_weights_per_dim: int = LIBRARY_N_WEIGHTS, p_gain: float = 0.0) -> None:
         super().__init__()
@@ -63,8 +68,6 @@ class MPDMP(Variant):
         if not (math.isfinite(gain) and gain >= 0.0):
             raise ValueError(f"p_gain must be a finite gain >= 0, got {p_gain!r}")
         self.p_gain = p_gain
-        if gain > 0.0:
-            self.capabilities = type(self).capabilities | {"measured_state"}
         self._dmp: Any = None
         self._last: tuple[FloatArray, FloatArray] | None = None
 

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
+from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
 from . import library_version
 
 #: Kernels per DoF: pydmps has no default; the classical ``dmp``'s number.
@@ -49,9 +49,14 @@ class PyDMPsDMP(Variant):
 
     name = "pydmps_dmp"
     label = f"pydmps {library_version('pydmps')} DMPs_discrete"
-    capabilities = frozenset({"online_goal"})
     # pydmps' rollout() runs exactly run_time / tau: no convergence tail.
     stopping = FIXED_DURATION
+
+    @per_instance(frozenset({"online_goal"}))
+    def capabilities(self) -> frozenset[str]:
+        """The declared capabilities, with ``measured_state`` when ``phase_stopping > 0``."""
+        declared: frozenset[str] = type(self).capabilities
+        return declared | {"measured_state"} if self._gain > 0.0 else declared
 
     def __init__(self, n_bfs: int = N_BFS, phase_stopping: float = 0.0) -> None:
         super().__init__()
@@ -62,8 +67,6 @@ class PyDMPsDMP(Variant):
         self.phase_stopping = phase_stopping
         self._gain = gain
         self._error = 0.0
-        if gain > 0.0:
-            self.capabilities = type(self).capabilities | {"measured_state"}
         self._dmp: Any = None
 
     def _fit(self, demo: Demo) -> None:

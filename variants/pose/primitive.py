@@ -41,7 +41,18 @@ from numpy.typing import ArrayLike
 from ..classical.dmp import ClassicalDMP
 from ..core import quaternion as qt
 from ..dmp_pp.primitive import DMPPlusPlus
-from ..interface import Changes, Demo, FloatArray, State, Trajectory, Variant, as_finite_array
+from ..interface import (
+    CONVERGE,
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    StoppingRule,
+    Trajectory,
+    Variant,
+    as_finite_array,
+    per_instance,
+)
 
 POSE_DIM = 7
 #: Entries of a pose's velocity and acceleration ``[ṗ, ω]``, ``[p̈, ω̇]``.
@@ -235,17 +246,27 @@ class OrientationVariant(Variant):
     """
 
     name = "orientation"
-    label = "orientation"
-    capabilities = frozenset({"orientation"})
+
+    @per_instance("orientation")
+    def label(self) -> str:
+        """The inner variant's label, marked ``(orientation)``."""
+        return f"{self.inner.label or self.inner.name} (orientation)"
+
+    @per_instance(frozenset({"orientation"}))
+    def capabilities(self) -> frozenset[str]:
+        """``orientation`` and the inner variant's ``online_goal`` and ``via_points``."""
+        return frozenset(self.inner.capabilities & _PASSED) | {"orientation"}
+
+    @per_instance(CONVERGE)
+    def stopping(self) -> StoppingRule:
+        """The inner variant's stopping rule."""
+        return self.inner.stopping
 
     def __init__(self, inner: Variant) -> None:
         super().__init__()
         if not isinstance(inner, Variant):
             raise TypeError(f"inner must be a Variant, got {type(inner).__name__}")
         self.inner = inner
-        self.capabilities = frozenset(inner.capabilities & _PASSED) | {"orientation"}
-        self.stopping = inner.stopping
-        self.label = f"{inner.label or inner.name} (orientation)"
 
     # ------------------------------------------------------------ validation
     def _normalize_point(
@@ -331,6 +352,12 @@ class PoseVariant(Variant):
     """
 
     position_class: ClassVar[type[Variant]]
+
+    @per_instance(CONVERGE)
+    def stopping(self) -> StoppingRule:
+        """The position variant's stopping rule (declared: the position class's)."""
+        return self.position_variant.stopping
+
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
 
@@ -342,7 +369,6 @@ class PoseVariant(Variant):
         self.orientation_variant = OrientationVariant(
             self.position_class(**{**params, **(orientation_params or {})})
         )
-        self.stopping = self.position_variant.stopping
 
     # ------------------------------------------------------------ validation
     def _normalize_point(
