@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from ..scenarios.scenario import CellResult
 from ..variants.core import quaternion as qt
 from ..variants.interface import FloatArray
-from ..variants.pose.primitive import POSE_DIM, PoseTrajectory
+from ..variants.pose.data import POSE_DIM, PoseTrajectory
 from .alignment import dedupe
 from .builtin.reaching import cell_via_point_errors
 from .registry import NotApplicable, metric

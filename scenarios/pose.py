@@ -23,7 +23,7 @@ orientation: 2 every 5 cm (short box, 10 cm) or 5 every 6 cm (tall box,
 two via-points above it (its centre ± 4 cm along the motion, at its top plus
 the carton half-height plus 2 cm; orientation interpolated along the motion).
 
-Poses are 7-vectors ``[x, y, z, qw, qx, qy, qz]`` (see :mod:`dmpbench.variants.pose.primitive`).
+Poses are 7-vectors ``[x, y, z, qw, qx, qy, qz]`` (see :mod:`dmpbench.variants.pose.data`).
 Only variants declaring ``"orientation"`` run these scenarios.
 """
 
@@ -34,7 +34,7 @@ from functools import cache
 import numpy as np
 
 from ..variants.core import quaternion as qt
-from ..variants.pose.primitive import PoseDemo
+from ..variants.pose.data import PoseDemo
 from . import demos
 from .paper import SUITE_TAG, tagged
 from .scenario import Event, Scenario, register, register_suite

@@ -16,7 +16,7 @@ from dmpbench.metrics.registry import evaluate, get
 from dmpbench.scenarios.scenario import CellResult, Event, Scenario
 from dmpbench.variants import Demo, Trajectory
 from dmpbench.variants.core import quaternion as qt
-from dmpbench.variants.pose.primitive import PoseDemo
+from dmpbench.variants.pose.data import PoseDemo
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -13,7 +13,8 @@ from dmpbench.metrics.registry import evaluate
 from dmpbench.scenarios.pose import packing_demo
 from dmpbench.scenarios.scenario import get
 from dmpbench.variants.core import quaternion as qt
-from dmpbench.variants.pose.primitive import OrientationVariant, PoseDemo, PoseTrajectory
+from dmpbench.variants.pose.data import PoseDemo, PoseTrajectory
+from dmpbench.variants.pose.primitive import OrientationVariant
 
 from dmpbench import metrics, variants
 

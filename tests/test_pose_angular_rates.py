@@ -8,7 +8,7 @@ from dmpbench.engine.cell import run_cell
 from dmpbench.scenarios import scenario as sc
 from dmpbench.scenarios.pose import packing_demo
 from dmpbench.variants.core import quaternion as qt
-from dmpbench.variants.pose.primitive import PoseState
+from dmpbench.variants.pose.data import PoseState
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays

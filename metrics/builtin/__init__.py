@@ -29,7 +29,7 @@ Conventions (docs/method-metrics.md §0; shared by every built-in metric)
   DoFs); ``norm`` aggregates with the Euclidean norm over DoFs.
 * Pose cells.  In cells whose scenario requires the ``orientation``
   capability, ``y`` is the pose ``[x, y, z, q_w, q_x, q_y, q_z]``
-  (:mod:`dmpbench.variants.pose.primitive`).  Every built-in metric then uses the **position part**
+  (:mod:`dmpbench.variants.pose.data`).  Every built-in metric then uses the **position part**
   (columns :data:`POSITION`, of the execution, the demo, the goal, the start and
   the via-points), so values are in metres as labelled and per-DoF rows are
   ``x, y, z``.  Orientation counterparts (degrees, rad/s) are in

@@ -12,7 +12,7 @@ from functools import lru_cache
 from ...scenarios import demos
 from ...scenarios.scenario import CellResult
 from ...variants.interface import Demo, FloatArray
-from ...variants.pose.primitive import POSE_DIM
+from ...variants.pose.data import POSE_DIM
 from ..alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
 from ..alignment import resample_normalized as _resample
 from ..kinematics import executed_derivatives

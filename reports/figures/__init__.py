@@ -132,7 +132,7 @@ def figure_pose(
     stack and, in ``pose_packing_obstacle``, the two ``obstacle`` points) and
     the obstacle itself when the scenario's extras define one.
     """
-    from ...variants.pose.primitive import PoseDemo
+    from ...variants.pose.data import PoseDemo
     from .pose import figure_pose as draw
 
     results = []

@@ -2,8 +2,8 @@
 
 Drawn on :class:`matplotlib.figure.Figure` objects (no pyplot).  Reads the
 trajectory CSVs of pose variants: ``y_0..y_6`` is the pose
-``[x, y, z, qw, qx, qy, qz]``, ``dy``/``ddy`` its time derivatives (see
-:mod:`dmpbench.variants.pose.primitive`); ``ω = 2 vec(Q̇ * Q̄)``.
+``[x, y, z, qw, qx, qy, qz]``, ``dy_0..dy_5`` the velocity ``[ṗ, ω]`` and ``ddy``
+the acceleration ``[p̈, ω̇]`` (see :mod:`dmpbench.variants.pose.data`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from ...engine.store import read_trajectory
 from ...variants.core import quaternion as qt
 from ...variants.interface import Trajectory
-from ...variants.pose.primitive import PoseDemo, PoseTrajectory
+from ...variants.pose.data import PoseDemo, PoseTrajectory
 
 
 def rotation_matrices(q: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ scaled by the start-goal displacement.
 Poses are the suite's 7-vectors ``[x, y, z, q_w, q_x, q_y, q_z]``, the
 library's convention too.  The library's velocity is ``[p', w]`` (6-vector,
 spatial angular velocity), which is the suite's too: the adapter returns
-:class:`~dmpbench.variants.pose.primitive.PoseState` with ``dy = [p', w]`` and
+:class:`~dmpbench.variants.pose.data.PoseState` with ``dy = [p', w]`` and
 ``ddy = [p'', w']``, the accelerations being the library's transformation systems at the
 new state, and the quaternion derivatives ``Q'``, ``Q''`` (docs/method-pose.md §1).
 """
@@ -25,7 +25,7 @@ import numpy as np
 from ..core import quaternion as qt
 from ..core.dynamics import substep_limit
 from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant
-from ..pose.primitive import POSE_DIM, PoseState, as_poses
+from ..pose.data import POSE_DIM, PoseState, as_poses
 from . import library_version
 
 #: The library's default number of weights per dimension (``CartesianDMP(n_weights_per_dim=10)``).

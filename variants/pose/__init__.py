@@ -1,5 +1,6 @@
 """Cartesian poses (position + unit quaternion) for the position variants (paper eq. (9))."""
 
-from .primitive import ClassicalDMPPose, DMPPlusPlusPose, PoseDemo, PoseState, PoseTrajectory
+from .data import PoseDemo, PoseState, PoseTrajectory
+from .primitive import ClassicalDMPPose, DMPPlusPlusPose
 
 __all__ = ["ClassicalDMPPose", "DMPPlusPlusPose", "PoseDemo", "PoseState", "PoseTrajectory"]
