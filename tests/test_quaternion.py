@@ -217,3 +217,50 @@ def test_quaternion_derivatives_invert_angular_rates():
     assert abs(q @ dq) < 1e-14  # tangent to S³
     np.testing.assert_allclose(qt.angular_velocity(q, dq), w, atol=1e-14)
     np.testing.assert_allclose(qt.angular_acceleration(q, ddq), dw, atol=1e-14)
+
+
+# ---------------------------------------------------------------- the interpreted reference
+#: Applies every map of the row loop, and the pose decoding, to fixed random rows (JSON).
+_EVERY_MAP = """
+import json
+import dmpbench
+import numpy as np
+from dmpbench.variants.compiled import quaternion_rows as qr
+rng = np.random.default_rng(1)
+out = {}
+for name, spec in qr.MAPS.items():
+    args = [rng.uniform(-1.5, 1.5, size=(6, w)) for w in spec.inputs]
+    if name == "coefficients":  # angles on both sides of the series' switch
+        args = [np.abs(args[0]) * 2]
+    out[name] = [o.tolist() for o in qr.apply(name, *args)]
+buf = np.empty(27)
+qr.decode_pose(*(rng.normal(size=3) for _ in range(6)), np.array([0.5, 0.5, 0.5, 0.5]), buf)
+out["decode_pose"] = [buf.tolist()]
+print(json.dumps(out))
+"""
+
+
+def test_every_map_gives_the_same_bits_interpreted_and_compiled() -> None:
+    """With ``NUMBA_DISABLE_JIT=1`` the maps run as Python: the same numbers, bit for bit,
+    so the compiled code can be debugged and covered as Python."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run(**env: str) -> dict[str, list[list[float]]]:
+        done = subprocess.run(
+            [sys.executable, "-c", _EVERY_MAP],
+            env={**os.environ, **env},
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        result: dict[str, list[list[float]]] = json.loads(done.stdout)
+        return result
+
+    compiled, interpreted = run(), run(NUMBA_DISABLE_JIT="1")
+    assert len(compiled) == 19  # the 18 maps of the row loop and decode_pose
+    for name, outputs in compiled.items():
+        for got, want in zip(interpreted[name], outputs, strict=True):
+            np.testing.assert_array_equal(np.array(got), np.array(want), err_msg=name)
