@@ -5,10 +5,8 @@ machine and cached on disk (a directory named by the compiled sources' hash); ev
 process loads it from there.  :func:`compile_variants` loads every entry point of the
 registry (:data:`dmpbench.variants.compiled.entry_points.ENTRY_POINTS`, each with the
 signatures it is called with), so that this happens once, at installation (``make
-install``), and not inside the first sweep or test (docs/performance.md §2).  The
-quaternion maps (:data:`~dmpbench.variants.compiled.jit.COMPILED_ELSEWHERE`) are not
-registered yet: one short cell per pose variant (:data:`UNREGISTERED_CELLS`) loads them
-until they are.  ``dmpbench compile`` first removes the cache's damaged files
+install``), and not inside the first sweep or test (docs/performance.md §2).
+``dmpbench compile`` first removes the cache's damaged files
 (:func:`dmpbench.variants.compiled.jit.repair_active_cache`, before any compiled code is
 loaded), so that it always leaves a cache that verifies.
 """
@@ -20,33 +18,17 @@ import pkgutil
 import sys
 import time
 
-from ..scenarios.scenario import get
 from ..variants import compiled
 from ..variants.compiled.entry_points import ENTRY_POINTS, warm
-from .cell import run_cell
-
-#: ``(scenario, variants)`` of the compiled functions outside the registry (the quaternion
-#: maps of the pose variants); empty once every compiled function is an entry point or
-#: called from one.
-UNREGISTERED_CELLS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("pose_box_displaced", ("dmp_pose", "dmp_pp_pose")),
-    ("pose_packing_obstacle", ("dmp_pp_pose",)),
-)
 
 
 def compile_variants() -> list[tuple[str, float]]:
-    """Load (or compile) every entry point, module by module, then :data:`UNREGISTERED_CELLS`.
+    """Load (or compile) every entry point of the registry, module by module.
 
     Returns
     -------
     list of (str, float)
-        What was loaded (a module and its number of signatures, or a cell) and the seconds
-        it took.
-
-    Raises
-    ------
-    RuntimeError
-        If a cell does not finish ``ok`` (naming it and its note).
+        What was loaded (a module and its number of signatures) and the seconds it took.
     """
     for info in pkgutil.iter_modules(compiled.__path__):  # every module of the compiled core
         importlib.import_module(f"{compiled.__name__}.{info.name}")
@@ -56,11 +38,4 @@ def compile_variants() -> list[tuple[str, float]]:
         count = warm(sys.modules[module])
         what = f"{module.rsplit('.', 1)[-1]} ({count} signatures)"
         times.append((what, time.perf_counter() - t0))
-    for scenario, names in UNREGISTERED_CELLS:
-        for name in names:
-            t0 = time.perf_counter()
-            cell = run_cell(get(scenario), name)
-            if cell.status != "ok":
-                raise RuntimeError(f"compile: {scenario} x {name} ended {cell.status}: {cell.note}")
-            times.append((f"{scenario} x {name}", time.perf_counter() - t0))
     return times

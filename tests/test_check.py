@@ -315,7 +315,8 @@ def test_synthetic_pose_demo_has_unit_quaternions_and_exact_derivatives() -> Non
 
 
 class PoseAttractor(PointAttractor):
-    """Claims orientation: it must be checked on 7-D poses (it treats them as vectors)."""
+    """Claims orientation: it must be checked on 7-D poses (it treats them as vectors,
+    and reports 6 rates as a pose variant does, dropping the quaternion's first)."""
 
     name = "test_pose_attractor"
     capabilities = frozenset({"online_goal", "orientation"})
@@ -324,11 +325,27 @@ class PoseAttractor(PointAttractor):
         if demo.n_dof != 7:
             raise ValueError(f"pose demo must have 7 columns, got {demo.n_dof}")
 
+    def _state_now(self) -> State:
+        st = super()._state_now()
+        return State(st.t, st.s, st.y, np.delete(st.dy, 3), np.delete(st.ddy, 3))
+
+
+class PoseAttractorWithQuaternionRates(PointAttractor):
+    """Claims orientation but reports 7 rates (the quaternion's derivative, not ω)."""
+
+    name = "test_pose_attractor_q_rates"
+    capabilities = frozenset({"online_goal", "orientation"})
+
 
 def test_orientation_variants_are_checked_on_the_pose_demo() -> None:
     report = check_variant(PoseAttractor)
     assert report.passed, report.format()
     assert "7 DoFs" in report["interface.fit"].message
+
+
+def test_a_pose_variant_reporting_quaternion_rates_fails_the_state_shape_check() -> None:
+    result = check_variant(PoseAttractorWithQuaternionRates)["interface.start"]
+    assert result.status == "fail" and "State.dy" in result.message and "(6,)" in result.message
 
 
 @pytest.mark.parametrize(
@@ -349,3 +366,31 @@ def test_a_variant_writing_into_its_demo_fails_naming_the_array(cls: type, array
 def test_a_phase_past_one_before_the_duration_is_named() -> None:
     message = check_variant(PhaseRunsAway)["interface.phase_range"].message
     assert "State.s = " in message and "max(1, t/T_f)" in message
+
+
+# --------------------------------------------------------------------------- #
+# capabilities computed per instance
+# --------------------------------------------------------------------------- #
+def test_a_phase_stopping_dmp_is_checked_with_its_measured_state_capability() -> None:
+    """``dmp(phase_stopping=…)`` declares ``measured_state`` per instance: the check reads
+    it from an instance, so the closed-loop check runs instead of being skipped."""
+    plain = check_variant("dmp")
+    assert "measured_state" not in plain.capabilities
+    assert plain["closed_loop.used"].status == "skip"
+    report = check_variant("dmp", params={"phase_stopping": 5.0})
+    assert "measured_state" in report.capabilities
+    assert report["closed_loop.used"].status == "pass", report.format()
+    assert report.passed, report.format()
+
+
+def test_per_instance_attributes_are_declared_on_the_class_and_computed_on_instances() -> None:
+    cls = variants.get("dmp")
+    assert cls.capabilities == frozenset({"online_goal"})  # what the registry lists
+    assert cls(phase_stopping=2.0).capabilities == frozenset({"online_goal", "measured_state"})
+    assert cls().capabilities == cls.capabilities
+    assert "measured_state" in variants.create("dmp_pp", adapt_to_state=True).capabilities
+    pose = variants.create("dmp_pose")
+    ori = pose.orientation_variant
+    assert ori.label == "DMP (orientation)" and type(ori).label == "orientation"
+    assert ori.capabilities == frozenset({"online_goal", "orientation"})
+    assert ori.stopping == pose.stopping == variants.get("dmp").stopping

@@ -159,24 +159,14 @@ def test_no_step_compiles(name: str) -> None:
     assert grew == {}, f"{name}: compiled during steps: {grew}"
 
 
-def test_compile_command_loads_every_entry_point_and_names_a_failing_cell(
-    monkeypatch, capsys
-) -> None:
-    """``dmpbench compile`` (make install) loads the registry module by module, then the
-    cells of the unregistered compiled functions; a cell not ``ok`` is named."""
-    from dmpbench.engine import compile as warm
+def test_compile_command_loads_every_entry_point(capsys) -> None:
+    """``dmpbench compile`` (make install) loads the registry module by module."""
     from dmpbench.reports.cli import main
-    from dmpbench.scenarios import scenario as sc
 
-    assert {s for s, _ in warm.UNREGISTERED_CELLS} <= set(sc.available())
-    monkeypatch.setattr(warm, "UNREGISTERED_CELLS", (("close_endpoints", ("dmp",)),))
     assert main(["compile"]) == 0
     out = capsys.readouterr().out
     assert "dmp_pp_cycle (7 signatures)" in out and "similarity (2 signatures)" in out
-    assert "close_endpoints x dmp" in out and "compiled variants" in out
-    monkeypatch.setattr(warm, "UNREGISTERED_CELLS", (("dynamic_via_points", ("dmp",)),))
-    with pytest.raises(RuntimeError, match="dynamic_via_points x dmp ended not_applicable"):
-        warm.compile_variants()
+    assert "quaternion_rows (2 signatures)" in out and "compiled variants" in out
 
 
 @pytest.mark.parametrize(("scenario", "name"), PAIRS)

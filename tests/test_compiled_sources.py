@@ -46,18 +46,11 @@ def test_every_compiled_function_is_defined_in_a_compiled_source() -> None:
     assert len(jit.COMPILED) >= 50
 
 
-def test_every_compiled_source_outside_the_package_still_compiles_something() -> None:
-    """A transitional entry of ``COMPILED_ELSEWHERE`` goes once its code has moved."""
-    files = {_file(f) for f in jit.COMPILED}
-    for name in jit.COMPILED_ELSEWHERE:
-        assert (ROOT / name).resolve() in files, f"{name} defines no compiled function"
-
-
 def test_the_key_holds_no_python_shell() -> None:
-    """Only modules of ``variants/compiled`` (and the transitional list) are hashed."""
+    """Only modules of ``variants/compiled`` are hashed."""
     for path in jit.key_sources():
         rel = path.relative_to(ROOT).as_posix()
-        assert rel.startswith("variants/compiled/") or rel in jit.COMPILED_ELSEWHERE, rel
+        assert rel.startswith("variants/compiled/"), rel
         assert path.name not in jit.INFRASTRUCTURE or path.parent != PACKAGE, rel
 
 
@@ -145,7 +138,7 @@ def test_grep_for_numba_lists_only_the_compiled_package() -> None:
         text=True,
         check=False,
     ).stdout.split()
-    allowed = ("variants/compiled/", *jit.COMPILED_ELSEWHERE, "dmpbench/bench/")
+    allowed = ("variants/compiled/", "dmpbench/bench/")
     others = [p for p in out if not p.startswith(allowed)]
     assert others == []
 
@@ -179,7 +172,6 @@ def test_every_compiled_function_called_from_python_is_an_entry_point() -> None:
     ``dmpbench compile`` and ``warm`` load it); the others are called from compiled code."""
     entries = {id(e.function) for e in entry_points.ENTRY_POINTS}
     compiled = {id(f): f for f in jit.COMPILED}
-    elsewhere = {(ROOT / n).resolve() for n in jit.COMPILED_ELSEWHERE}
     missing = set()
     for name, module in sorted(sys.modules.items()):
         if not name.startswith("dmpbench.") or name.startswith("dmpbench.bench"):
@@ -188,8 +180,7 @@ def test_every_compiled_function_called_from_python_is_an_entry_point() -> None:
             for ref in _names(func.__code__) & set(func.__globals__):
                 target = func.__globals__[ref]
                 if id(target) in compiled and id(target) not in entries:
-                    if _file(target) not in elsewhere:  # the quaternion maps, until they move
-                        missing.add(f"{func.__qualname__} ({name}) calls {ref}")
+                    missing.add(f"{func.__qualname__} ({name}) calls {ref}")
     assert sorted(missing) == []
 
 
@@ -207,11 +198,8 @@ def test_every_compiled_function_is_reached_from_an_entry_point() -> None:
             if any(target is g for g in jit.COMPILED) and id(target) not in reached:
                 reached.add(id(target))
                 todo.append(target)
-    elsewhere = {(ROOT / n).resolve() for n in jit.COMPILED_ELSEWHERE}
     unreached = [
-        f"{f.py_func.__module__}.{f.__name__}"
-        for f in jit.COMPILED
-        if id(f) not in reached and _file(f) not in elsewhere
+        f"{f.py_func.__module__}.{f.__name__}" for f in jit.COMPILED if id(f) not in reached
     ]
     assert unreached == []
 

@@ -16,7 +16,7 @@ from dmpbench.metrics.registry import evaluate, get
 from dmpbench.scenarios.scenario import CellResult, Event, Scenario
 from dmpbench.variants import Demo, Trajectory
 from dmpbench.variants.core import quaternion as qt
-from dmpbench.variants.pose.primitive import PoseDemo
+from dmpbench.variants.pose.data import PoseDemo
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -68,9 +68,12 @@ def pose_run(T_f: float = T, dt: float = DT) -> Trajectory:
     q = qt.product(qt.exp(TURN * s[:, None] * AXIS), Q0)
     omega = TURN * ds[:, None] / T_f * AXIS  # fixed axis: ω = θ̇ k, ω̇ = θ̈ k
     domega = TURN * dds[:, None] / T_f**2 * AXIS
-    dq, ddq = qt.quat_derivatives(q, omega, domega)
     return Trajectory(
-        t=t, s=t / T_f, y=np.hstack([p, q]), dy=np.hstack([dp, dq]), ddy=np.hstack([ddp, ddq])
+        t=t,
+        s=t / T_f,
+        y=np.hstack([p, q]),
+        dy=np.hstack([dp, omega]),
+        ddy=np.hstack([ddp, domega]),
     )
 
 

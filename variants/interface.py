@@ -42,6 +42,7 @@ from .data import (
     StoppingRule,
     Trajectory,
     finite_differences,
+    per_instance,
 )
 
 __all__ = [
@@ -59,7 +60,9 @@ __all__ = [
     "as_finite_array",
     "as_vector",
     "finite_differences",
+    "per_instance",
     "positive_scalar",
+    "rate_count",
 ]
 
 #: Capabilities a variant may declare.
@@ -73,6 +76,16 @@ MAX_STEP_DURATIONS: Final = 10.0
 
 #: The arrays of a :class:`Demo` that :meth:`Variant.fit` hands to the variant as its own copies.
 _DEMO_ARRAYS: Final = ("t", "y", "dy", "ddy")
+
+
+def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
+    """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
+
+    ``n_dof``, except for a variant with the ``"orientation"`` capability: its unit
+    quaternion (4 coordinates) has the 3 rates of the angular velocity ``ω``, so a pose
+    ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
+    """
+    return n_dof - 1 if "orientation" in capabilities else n_dof
 
 
 class UnsupportedFeature(NotImplementedError):
@@ -103,9 +116,9 @@ class Variant(ABC):
     """
 
     name: ClassVar[str] = ""
-    # label, capabilities and stopping are class attributes that a variant may set per
-    # instance (the orientation and pose variants take them from the variants they run),
-    # hence not ClassVar.
+    # label, capabilities and stopping are declared by the class; a variant whose instances
+    # differ (capabilities that depend on a parameter, an orientation variant taking them from
+    # the variant it runs) computes them per instance with :class:`per_instance`.
     label: str = ""
     capabilities: frozenset[str] = frozenset()
     #: Scenario features this variant needs (e.g. ``"kinematic_limits"`` for a
@@ -191,6 +204,11 @@ class Variant(ABC):
     def n_dof(self) -> int:
         """Number of DoFs of the fitted demo."""
         return self._require_fit().n_dof
+
+    @property
+    def n_rates(self) -> int:
+        """Entries of ``State.dy`` and ``State.ddy``: :func:`rate_count` of :attr:`n_dof`."""
+        return rate_count(self.n_dof, self.capabilities)
 
     @property
     def state(self) -> State:
@@ -453,11 +471,10 @@ class Variant(ABC):
         """The measured state of a closed-loop step, checked (finite, shape ``(n,)``)."""
         if y_measured is None:
             raise ValueError(f"{self.name}: dy_measured given without y_measured")
-        n = self.n_dof
-        y = as_vector(y_measured, "y_measured", n)
+        y = as_vector(y_measured, "y_measured", self.n_dof)
         if dy_measured is None:
             return y, None
-        return y, as_vector(dy_measured, "dy_measured", n)
+        return y, as_vector(dy_measured, "dy_measured", self.n_rates)
 
     def reverse(self, duration: float | None = None) -> State:
         """Start executing the adapted path backwards, from the current state to its start.

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.inputs import FloatArray
 from ..data import State, StoppingRule, Trajectory
-from ..interface import Variant
+from ..interface import Variant, rate_count
 from .tasks import _Task
 
 #: Final-position error allowed for converging variants, relative to ``||g - y0||``.
@@ -57,9 +57,42 @@ def registrar(registry: Registry) -> Callable[[str], Callable[[CheckFn], CheckFn
 
 @dataclass
 class _Context:
+    """What the checks share: the class, its parameters, the tasks and a probe instance.
+
+    ``probe`` is ``cls(**params)`` (None if that raised: ``interface.constructor`` says
+    why); ``label``, ``capabilities`` and ``stopping`` are read from it, so that a
+    variant whose instances compute them from their parameters (:class:`per_instance`)
+    is checked with the values it runs with, else from the class.
+    """
+
     cls: type[Variant]
     params: Mapping[str, Any]
     tasks: dict[int, _Task]
+    probe: Variant | None = None
+
+    @classmethod
+    def build(
+        cls, variant: type[Variant], params: Mapping[str, Any], tasks: dict[int, _Task]
+    ) -> _Context:
+        """The context of ``variant`` with ``params``, its probe instance built if it can be."""
+        try:
+            probe: Variant | None = variant(**params)
+        except Exception:  # interface.constructor reports it
+            probe = None
+        return cls(variant, params, tasks, probe)
+
+    @property
+    def declared(self) -> Variant | type[Variant]:
+        """The probe instance, or the class when it could not be built."""
+        return self.cls if self.probe is None else self.probe
+
+    @property
+    def label(self) -> Any:
+        return self.declared.label
+
+    @property
+    def stopping(self) -> Any:
+        return self.declared.stopping
 
     def new(self, n_dof: int) -> Variant:
         """A fresh instance fitted on the ``n_dof`` demo."""
@@ -71,15 +104,20 @@ class _Context:
 
     @property
     def capabilities(self) -> frozenset[str]:
-        return frozenset(self.cls.capabilities)
+        caps = self.declared.capabilities
+        return frozenset(caps) if isinstance(caps, frozenset) else frozenset()
 
     @property
     def main(self) -> _Task:
         """The task with the most DoFs (used by single-task checks)."""
         return self.tasks[max(self.tasks)]
 
+    def rates(self, n_dof: int) -> int:
+        """Entries of ``dy`` and ``ddy`` for ``n_dof`` coordinates (:func:`rate_count`)."""
+        return rate_count(n_dof, self.capabilities)
+
     def claims(self, feature: str) -> bool:
-        return feature in self.cls.capabilities
+        return feature in self.capabilities
 
 
 def _max_steps(v: Variant, duration: float, dt: float) -> int:
@@ -163,14 +201,16 @@ def _shape_ok(x: Any, shape: tuple[int, ...]) -> bool:
     return isinstance(x, np.ndarray) and x.shape == shape and bool(np.all(np.isfinite(x)))
 
 
-def _check_state(st: Any, n: int, what: str) -> State:
+def _check_state(st: Any, n: int, what: str, rates: int | None = None) -> State:
+    """``st`` is a finite :class:`State` with ``y`` (n,) and ``dy``, ``ddy`` (rates,)."""
     if not isinstance(st, State):
         raise CheckFailed(f"{what} returned {type(st).__name__}, not State")
     for attr in ("y", "dy", "ddy"):
-        if not _shape_ok(getattr(st, attr), (n,)):
+        width = n if attr == "y" or rates is None else rates
+        if not _shape_ok(getattr(st, attr), (width,)):
             val = getattr(st, attr)
             raise CheckFailed(
-                f"{what}: State.{attr} must be a finite array of shape ({n},), "
+                f"{what}: State.{attr} must be a finite array of shape ({width},), "
                 f"got {getattr(val, 'shape', type(val).__name__)}"
             )
     if not (math.isfinite(st.t) and math.isfinite(st.s)):

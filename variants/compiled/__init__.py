@@ -7,7 +7,8 @@ compiled modules), :mod:`.cache` verifies the machine code before it is used,
 :mod:`.layout` declares the packed arrays' rows.  The compiled modules are named by what
 they compute: kernel values (:mod:`.basis`), the phase law (:mod:`.phase`), gatings,
 recursive least squares, the phase search, DMP++'s late-goal prediction, the curve
-similarity recursions, and the control cycles compiled whole (:mod:`.dmp_pp_cycle`,
-:mod:`.forcing_step`, :mod:`.vmp_step`, :mod:`.mpc_qp`).  Python code calls them through
-the building blocks' classes (``variants/core``) and the variants.
+similarity recursions, the quaternion maps (:mod:`.quaternion_maps`) and their
+row-wise application (:mod:`.quaternion_rows`), and the control cycles compiled whole
+(:mod:`.dmp_pp_cycle`, :mod:`.forcing_step`, :mod:`.vmp_step`, :mod:`.mpc_qp`).  Python
+code calls them through the building blocks' classes (``variants/core``) and the variants.
 """

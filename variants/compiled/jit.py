@@ -62,14 +62,9 @@ COMPILED: list[Any] = []
 #: package is a compiled source.
 INFRASTRUCTURE: tuple[str, ...] = ("__init__.py", "cache.py", "entry_points.py", "jit.py")
 
-#: Compiled sources outside this package, relative to the ``dmpbench`` package root
-#: (the quaternion maps, until they move here).
-COMPILED_ELSEWHERE: tuple[str, ...] = ("variants/core/quaternion.py",)
-
 
 def key_sources(root: Path | None = None) -> list[Path]:
-    """The compiled sources: every module of ``variants/compiled`` but :data:`INFRASTRUCTURE`,
-    and :data:`COMPILED_ELSEWHERE`.
+    """The compiled sources: every module of ``variants/compiled`` but :data:`INFRASTRUCTURE`.
 
     ``root`` is the ``dmpbench`` package root (default: this installation's).  The Python
     shells that call the compiled code (``variants/core``, the variants, the metrics) are
@@ -80,7 +75,7 @@ def key_sources(root: Path | None = None) -> list[Path]:
     own = [
         p for p in package.rglob("*.py") if p.relative_to(package).as_posix() not in INFRASTRUCTURE
     ]
-    return sorted(own) + [root / name for name in COMPILED_ELSEWHERE]
+    return sorted(own)
 
 
 def sources_hash(root: Path | None = None) -> str:

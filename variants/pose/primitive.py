@@ -7,19 +7,7 @@ is decoded with ``Q = exp(η) * Q_0``, ``ω = J_η η̇`` and ``ω̇ = J_η η̈
 ``ω̇ = ω̇_s - D(ω - ω_s) - K log(Q * Q̄_s)`` on S³, is equivalent for a
 velocity-resolved robot and is not implemented (docs/method-pose.md §3 (b)).
 
-Array convention (the variant interface and the runner's CSV carry arrays only)
-----------------------------------------------------------------------------
-* A **pose** is the 7-vector ``[x, y, z, q_w, q_x, q_y, q_z]`` (scalar-first
-  quaternion).  :meth:`Variant.start`, :meth:`Variant.set_goal` and
-  :meth:`Variant.set_via_points` of the pose variants take poses (via-points
-  ``(L, 7)``); quaternions are normalised and sign-aligned, a wrong length or a
-  (near) zero quaternion raises ``ValueError``.
-* ``State.y`` is the pose; ``State.dy`` and ``State.ddy`` are its **time
-  derivatives** ``[ṗ, Q̇]`` and ``[p̈, Q̈]`` (7-vectors, so ``dy`` has the shape
-  of ``y`` and finite differences of ``y`` approximate ``dy``).  The angular
-  rates follow losslessly: ``ω = 2 vec(Q̇ * Q̄)``, ``ω̇ = 2 vec(Q̈ * Q̄)``
-  (:func:`split_pose_rates`); :class:`PoseState` also stores them.
-* :class:`OrientationVariant` alone uses the 4-vector ``Q`` the same way.
+The arrays, demonstrations and states are those of :mod:`.data`.
 
 Variants
 --------
@@ -32,7 +20,6 @@ default it suggests).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -41,159 +28,44 @@ from numpy.typing import ArrayLike
 from ..classical.dmp import ClassicalDMP
 from ..core import quaternion as qt
 from ..dmp_pp.primitive import DMPPlusPlus
-from ..interface import Changes, Demo, FloatArray, State, Trajectory, Variant, as_finite_array
+from ..interface import (
+    CONVERGE,
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    StoppingRule,
+    Variant,
+    per_instance,
+)
+from .data import POSE_DIM, PoseState, as_poses
 
-POSE_DIM = 7
 _PASSED = frozenset({"online_goal", "via_points"})
 #: The (empty) position part of an orientation-only decoding.
 _NO_POSITION = np.zeros(0)
 
 
-# --------------------------------------------------------------------------- #
-# pose arrays
-# --------------------------------------------------------------------------- #
-def as_poses(value: ArrayLike, name: str, ref: ArrayLike | None = None) -> FloatArray:
-    """Validate pose(s) ``(..., 7)``: finite, unit quaternion (normalised), optionally sign-aligned.
-
-    Parameters
-    ----------
-    value : array_like, shape (7,) or (L, 7)
-        ``[x, y, z, q_w, q_x, q_y, q_z]``.
-    name : str
-        Used in error messages.
-    ref : array_like, shape (4,), optional
-        Quaternions are flipped to the hemisphere of ``ref``.
-    """
-    arr = as_finite_array(value, name)
-    if arr.shape[-1:] != (POSE_DIM,):
-        raise ValueError(
-            f"{name} must be pose 7-vectors [x, y, z, qw, qx, qy, qz], got shape {arr.shape}"
-        )
-    q = qt.normalize(arr[..., 3:], f"quaternion of {name}")
-    if ref is not None:
-        q = qt.align(q, ref)
-    return np.concatenate([arr[..., :3], q], axis=-1)
-
-
-def split_pose_rates(
-    y: ArrayLike, dy: ArrayLike, ddy: ArrayLike
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``(p, Q, ṗ, ω, p̈, ω̇)`` from pose arrays ``y, dy, ddy`` of shape ``(..., 7)``."""
-    y, dy, ddy = (np.asarray(a, dtype=float) for a in (y, dy, ddy))
-    q = y[..., 3:]
-    return (
-        y[..., :3],
-        q,
-        dy[..., :3],
-        qt.angular_velocity(q, dy[..., 3:]),
-        ddy[..., :3],
-        qt.angular_acceleration(q, ddy[..., 3:]),
-    )
-
-
-# init=False: Demo's __init__ (the same fields; it runs this class's __post_init__), whose
-# declared signature takes array_like arguments.
-@dataclass(frozen=True, eq=False, init=False)
-class PoseDemo(Demo):
-    """A demonstration whose ``y`` is the pose ``(m, 7)`` (positions then quaternions).
-
-    The quaternion columns are normalised and made sign-continuous
-    (:func:`dmpbench.variants.core.quaternion.unwrap`) before the derivatives are taken.
-    Build one with :meth:`from_arrays`.
-    """
-
-    def __post_init__(self) -> None:
-        y = as_finite_array(self.y, "PoseDemo.y", ndim=2)
-        if y.shape[1] != POSE_DIM:
-            raise ValueError(f"PoseDemo.y must have shape (m, 7), got {y.shape}")
-        q = qt.unwrap(qt.normalize(y[:, 3:], "PoseDemo quaternions"))
-        object.__setattr__(self, "y", np.column_stack([y[:, :3], q]))
-        super().__post_init__()
-
-    @classmethod
-    def from_arrays(
-        cls, t: ArrayLike, position: ArrayLike, quaternion: ArrayLike, derivative: str = "central"
-    ) -> PoseDemo:
-        """Build from times ``(m,)``, positions ``(m, 3)`` and quaternions ``(m, 4)``."""
-        p = as_finite_array(position, "PoseDemo position", ndim=2)
-        q = as_finite_array(quaternion, "PoseDemo quaternion", ndim=2)
-        if p.shape[1] != 3 or q.shape[1] != 4 or p.shape[0] != q.shape[0]:
-            raise ValueError(
-                f"need positions (m, 3) and quaternions (m, 4), got {p.shape}, {q.shape}"
-            )
-        return cls(t, np.column_stack([p, q]), derivative=derivative)
-
-    @property
-    def position(self) -> FloatArray:
-        """Positions ``(m, 3)``."""
-        return self.y[:, :3]
-
-    @property
-    def quaternion(self) -> FloatArray:
-        """Unit quaternions ``(m, 4)`` (sign-continuous)."""
-        return self.y[:, 3:]
-
-
-@dataclass
-class PoseState(State):
-    """A :class:`State` with the angular rates of its quaternion part.
-
-    Attributes
-    ----------
-    omega, domega : numpy.ndarray, shape (3,)
-        Spatial angular velocity and acceleration.
-    """
-
-    omega: FloatArray = field(default_factory=lambda: np.zeros(3))
-    domega: FloatArray = field(default_factory=lambda: np.zeros(3))
-
-    @property
-    def position(self) -> FloatArray:
-        """Position part (empty for an orientation-only state)."""
-        return self.y[:-4]
-
-    @property
-    def quaternion(self) -> FloatArray:
-        """Unit quaternion ``[w, x, y, z]``."""
-        return self.y[-4:]
-
-
-@dataclass
-class PoseTrajectory:
-    """Named views of a pose :class:`Trajectory` (columns as in the module docstring)."""
-
-    t: FloatArray
-    s: FloatArray
-    position: FloatArray
-    quaternion: FloatArray
-    velocity: FloatArray
-    omega: FloatArray
-    acceleration: FloatArray
-    domega: FloatArray
-
-    @classmethod
-    def from_trajectory(cls, traj: Trajectory) -> PoseTrajectory:
-        """Split a trajectory whose ``y`` is ``(M, 7)`` poses."""
-        if traj.y.shape[1] != POSE_DIM:
-            raise ValueError(f"a pose trajectory has 7 columns in y, got {traj.y.shape[1]}")
-        p, q, dp, w, ddp, dw = split_pose_rates(traj.y, traj.dy, traj.ddy)
-        return cls(traj.t, traj.s, p, q, dp, w, ddp, dw)
+def _decoded_size(k: int) -> int:
+    """Length of a :func:`~.quaternion.decode_pose` result for ``k`` position coordinates."""
+    return 3 * k + 18
 
 
 def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
     """A :class:`PoseState` of views of a :func:`~.quaternion.decode_pose` result ``out``.
 
-    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation).
+    ``k`` is the number of position coordinates (3 for a pose, 0 for an orientation);
+    ``out`` is ``[p, Q | ṗ, ω | p̈, ω̇ | Q̇ | Q̈]``.
     """
-    n = k + 4
+    y, dy = k + 4, 2 * k + 7
+    ddy = 3 * k + 10
     return PoseState(
         t,
         s,
-        out[:n],
-        out[n : 2 * n],
-        out[2 * n : 3 * n],
-        omega=out[3 * n : 3 * n + 3],
-        domega=out[3 * n + 3 : 3 * n + 6],
+        out[:y],
+        out[y:dy],
+        out[dy:ddy],
+        dq=out[ddy : ddy + 4],
+        ddq=out[ddy + 4 : ddy + 8],
     )
 
 
@@ -203,7 +75,8 @@ def _pose_state(t: float, s: float, out: FloatArray, k: int) -> PoseState:
 class OrientationVariant(Variant):
     """Run a 3-DoF position variant on ``η = log(Q * Q̄_0)`` (paper Sec. 2).
 
-    ``y`` is the unit quaternion ``Q`` (4,), ``dy = Q̇``, ``ddy = Q̈``.  The demo
+    ``y`` is the unit quaternion ``Q`` (4,), ``dy = ω`` and ``ddy = ω̇`` (3,), the
+    spatial angular velocity and acceleration (``Q̇``, ``Q̈``: :class:`PoseState`).  The demo
     (``Demo`` with ``y`` of shape ``(m, 4)``) is encoded relative to its first
     sample with :func:`dmpbench.variants.core.quaternion.log_sequence`; an execution from
     ``Q_0`` towards ``Q_g`` runs the inner variant from ``0`` to
@@ -216,17 +89,27 @@ class OrientationVariant(Variant):
     """
 
     name = "orientation"
-    label = "orientation"
-    capabilities = frozenset({"orientation"})
+
+    @per_instance("orientation")
+    def label(self) -> str:
+        """The inner variant's label, marked ``(orientation)``."""
+        return f"{self.inner.label or self.inner.name} (orientation)"
+
+    @per_instance(frozenset({"orientation"}))
+    def capabilities(self) -> frozenset[str]:
+        """``orientation`` and the inner variant's ``online_goal`` and ``via_points``."""
+        return frozenset(self.inner.capabilities & _PASSED) | {"orientation"}
+
+    @per_instance(CONVERGE)
+    def stopping(self) -> StoppingRule:
+        """The inner variant's stopping rule."""
+        return self.inner.stopping
 
     def __init__(self, inner: Variant) -> None:
         super().__init__()
         if not isinstance(inner, Variant):
             raise TypeError(f"inner must be a Variant, got {type(inner).__name__}")
         self.inner = inner
-        self.capabilities = frozenset(inner.capabilities & _PASSED) | {"orientation"}
-        self.stopping = inner.stopping
-        self.label = f"{inner.label or inner.name} (orientation)"
 
     # ------------------------------------------------------------ validation
     def _normalize_point(
@@ -274,7 +157,7 @@ class OrientationVariant(Variant):
 
     def _decode(self, st: State) -> PoseState:
         """The orientation state of the inner state ``st`` (:func:`~.quaternion.decode_pose`)."""
-        out = np.empty(3 * 4 + 6)
+        out = np.empty(_decoded_size(0))
         qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
         return _pose_state(st.t, st.s, out, 0)
 
@@ -312,6 +195,12 @@ class PoseVariant(Variant):
     """
 
     position_class: ClassVar[type[Variant]]
+
+    @per_instance(CONVERGE)
+    def stopping(self) -> StoppingRule:
+        """The position variant's stopping rule (declared: the position class's)."""
+        return self.position_variant.stopping
+
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
 
@@ -323,7 +212,6 @@ class PoseVariant(Variant):
         self.orientation_variant = OrientationVariant(
             self.position_class(**{**params, **(orientation_params or {})})
         )
-        self.stopping = self.position_variant.stopping
 
     # ------------------------------------------------------------ validation
     def _normalize_point(
@@ -392,11 +280,10 @@ class PoseVariant(Variant):
         :attr:`~Variant.state` is set to views of the same result.
         """
         ori = self.orientation_variant
-        out = np.empty(3 * POSE_DIM + 6)
+        out = np.empty(_decoded_size(3))
         qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
         st = _pose_state(sp.t, sp.s, out, 3)
-        w, dw = st.omega, st.domega
-        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], omega=w, domega=dw)
+        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
         return st
 
 
