@@ -8,21 +8,32 @@ plug-ins included, runs on every scenario whose capabilities it declares.
 
 Scenarios register by name in a module-level registry (:func:`register`),
 and suites are named groups of scenarios (:func:`register_suite`).
+
+Every scenario hands :data:`KERNELS_PER_DOF`, the grid's one basis size, to every
+ranked variant that declares a basis (:meth:`Scenario.params_for`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Final, Literal
 
 import numpy as np
 
+from .. import variants
 from ..registry import Registry
 from ..variants import Demo, StoppingRule, Trajectory
+from ..variants.basis import with_basis
 from .plant import Plant
 
 EventKind = Literal["goal", "via_points", "clear_via_points"]
+
+#: Basis functions (kernels) per DoF of every variant with a basis, built-in and peer:
+#: the paper's value for its DMPs (Sec. 4; docs/method-scenarios.md §5).  The
+#: kinematic-limits variants get it for their reference generator; their MPC keeps
+#: the paper's 30 truncated kernels.
+KERNELS_PER_DOF: Final = 25
 
 
 @dataclass(frozen=True)
@@ -171,8 +182,23 @@ class Scenario:
         return np.asarray(g, dtype=float)
 
     def params_for(self, variant: str) -> dict[str, Any]:
-        """Constructor keywords this scenario sets for ``variant``."""
-        return dict(self.variant_params.get(variant, {}))
+        """Constructor keywords this scenario sets for ``variant``.
+
+        Its own :attr:`variant_params`, and :data:`KERNELS_PER_DOF` at the
+        variant's ``basis_parameter`` unless those set it.  A labelled second
+        configuration (``name@configuration``, not ranked:
+        :func:`dmpbench.variants.registry.is_ranked`) and a variant without a basis
+        get only their own settings; so does an unknown name (it fails where the
+        variant is created).
+        """
+        own = dict(self.variant_params.get(variant, {}))
+        if not variants.is_ranked(variant):
+            return own
+        try:
+            cls = variants.get(variant)
+        except ValueError:
+            return own
+        return with_basis(own, cls.basis_parameter, KERNELS_PER_DOF)
 
 
 @dataclass

@@ -268,7 +268,7 @@ def test_report_formatting_and_raising() -> None:
     for name in check_names():
         assert name in text
     assert "FAIL  behaviour.dt_convergence" in text
-    assert text.splitlines()[-1] == "DOES NOT CONFORM: 21 checks passed, 1 failed, 4 not applicable"
+    assert text.splitlines()[-1] == "DOES NOT CONFORM: 21 checks passed, 1 failed, 5 not applicable"
     good.raise_for_failures()
     with pytest.raises(ConformanceError, match="dt_convergence"):
         bad.raise_for_failures()

@@ -25,6 +25,7 @@ from typing import Any, ClassVar, Final, Self
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .basis import basis_path, basis_value
 from .core.inputs import (
     FloatArray,
     as_finite_array,
@@ -114,6 +115,11 @@ class Variant(ABC):
     requires: ClassVar[frozenset[str]] = frozenset()
     #: The rule :meth:`rollout` uses unless told otherwise.
     stopping: StoppingRule = CONVERGE
+    #: The constructor keyword setting the number of basis functions per DoF
+    #: (``"n_kernels"``; ``"keyword.key"`` for a key of a mapping keyword), None
+    #: without a basis.  The scenarios set it to the grid's size; :attr:`basis_size`
+    #: reads it back (docs/plugins.md §2.3, :mod:`dmpbench.variants.basis`).
+    basis_parameter: ClassVar[str | None] = None
 
     def __new__(cls, *args: Any, **kwargs: Any) -> Self:
         """Refuse a non-integer for a constructor parameter annotated ``int``, before ``__init__``.
@@ -186,6 +192,29 @@ class Variant(ABC):
         except TypeError:  # a constructor parameter not stored: get_params() says which
             params = "..."
         return f"{type(self).__name__}({params})"
+
+    @property
+    def basis_size(self) -> int | None:
+        """Basis functions per DoF of this instance, None for a variant without a basis.
+
+        The value of the constructor keyword :attr:`basis_parameter`, or its
+        default when it was not given; a variant whose basis is set deeper (a
+        pose variant's position variant, a reference generator's default)
+        overrides this.
+        """
+        name = type(self).basis_parameter
+        if name is None:
+            return None
+        value = basis_value(self.get_params(), name)
+        if value is None:
+            first = basis_path(name)[0]
+            defaults = {
+                p.name: p.default
+                for p in _constructor_parameters(type(self))
+                if p.default is not inspect.Parameter.empty
+            }
+            value = basis_value({first: defaults.get(first)}, name)
+        return value
 
     @property
     def n_dof(self) -> int:

@@ -91,3 +91,24 @@ def create(name: str, **params: Any) -> Variant:
 def available() -> list[str]:
     """Sorted names of the registered variants (built-ins and plug-ins)."""
     return VARIANTS.available()
+
+
+#: Separates a variant from a named second configuration of it: ``mp_dmp@defaults``.
+CONFIGURATION_SEPARATOR = "@"
+
+
+def is_ranked(name: str) -> bool:
+    """Whether the variant ``name`` takes part in rankings.
+
+    A name ``base@configuration`` (e.g. ``mp_dmp@defaults``, a peer library's own
+    default configuration) is a labelled second configuration of ``base``: it runs
+    in the same grid with its own settings (the scenarios do not hand it the grid's
+    basis size, docs/method-scenarios.md §5) and appears in the full tables, while
+    the verdict rankings, the LASA rankings and the critical-difference diagrams
+    leave it out.  Decided from the name alone, so that reports read committed
+    results without the variant installed.
+
+    >>> is_ranked("mp_dmp"), is_ranked("mp_dmp@defaults")
+    (True, False)
+    """
+    return CONFIGURATION_SEPARATOR not in str(name)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
+from ..basis import basis_path, with_basis
 from ..data import State
 from ..interface import Variant
 from .support import (
@@ -115,6 +117,39 @@ def _params_round_trip(ctx: _Context) -> str:
             )
         worst = max(worst, d)
     return f"{len(params)} parameters rebuild an identical variant (max diff {worst:.1e})"
+
+
+@_check("behaviour.basis_size")
+def _basis_size(ctx: _Context) -> str:
+    """``basis_parameter`` names a keyword that sets :attr:`basis_size` and the model."""
+    name = ctx.cls.basis_parameter
+    if name is None:
+        raise CheckSkipped("declares no basis (basis_parameter = None)")
+    try:
+        first = basis_path(name)[0]
+    except ValueError as exc:
+        raise CheckFailed(str(exc)) from exc
+    accepted = inspect.signature(ctx.cls.__init__).parameters
+    if first not in accepted and not any(p.kind is p.VAR_KEYWORD for p in accepted.values()):
+        raise CheckFailed(f"basis_parameter {name!r} names no keyword of {ctx.cls.__name__}()")
+    v = ctx.cls(**ctx.params)
+    n = v.basis_size
+    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+        raise CheckFailed(f"basis_size must be an int >= 1 for a variant with a basis, got {n!r}")
+    other = n + 3
+    w = ctx.cls(**with_basis(ctx.params, name, other, replace=True))
+    if w.basis_size != other:
+        raise CheckFailed(
+            f"constructed with {name}={other}, basis_size reports {w.basis_size!r}: "
+            "it must read the keyword basis_parameter names"
+        )
+    task = ctx.main
+    a = _execute(v.fit(task.demo), task.y0, task.goal)
+    b = _execute(w.fit(task.demo), task.y0, task.goal)
+    d = _max_diff(a, b)
+    if not d > IDENTICAL_TOL * task.scale:
+        raise CheckFailed(f"{name}={n} and {name}={other} give the same rollout: it is unused")
+    return f"{name} = {n} by default; {other} reported and used (rollouts differ by {d:.2g})"
 
 
 @_check("behaviour.no_state_leak")

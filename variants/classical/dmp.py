@@ -87,6 +87,7 @@ class ForcingTermDMP(Variant):
 
     name = "dmp"
     label = "DMP"
+    basis_parameter = "n_kernels"
     capabilities = frozenset({"online_goal"})
     stopping = FIXED_DURATION
 

@@ -148,6 +148,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     name = "dmp_pp"
     label = "DMP++"
+    basis_parameter = "n_kernels"
     capabilities = frozenset({"online_goal", "via_points", "reverse"})
 
     def __init__(

@@ -71,6 +71,7 @@ class DMPPlusPlusReference:
 
     def __init__(self, **params: Any) -> None:
         self.dmp = DMPPlusPlus(**params)
+        self.n_kernels = self.dmp.n_kernels
 
     def fit(self, demo: Demo) -> None:
         self.dmp.fit(demo)
@@ -184,6 +185,10 @@ class LimitedVariant(Variant):
     capabilities = frozenset({"online_goal", "via_points", "kinematic_limits"})
     requires: ClassVar[frozenset[str]] = frozenset({"kinematic_limits"})
     stopping = StoppingRule(extra_time=0.0)
+    #: The reference generator's kernels: the movement primitive that generalizes.
+    #: The MPC's own plan keeps the paper's 30 truncated kernels (``MPCSettings.n_kernels``,
+    #: docs/method-scenarios.md §5).
+    basis_parameter = "reference_params.n_kernels"
 
     def __init__(
         self,
@@ -224,6 +229,12 @@ class LimitedVariant(Variant):
         override this to put another movement generator under the same limits.
         """
         raise NotImplementedError(f"{type(self).__name__} must implement make_reference")
+
+    @property
+    def basis_size(self) -> int | None:
+        """The reference generator's kernels per DoF (its default unless given)."""
+        given = super().basis_size
+        return given if given is not None else getattr(self.reference_generator, "n_kernels", None)
 
     @property
     def info(self) -> dict[str, Any]:

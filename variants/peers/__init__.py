@@ -13,6 +13,12 @@ variant                   what it runs                                    librar
 ``pydmps_dmp``            ``pydmps.dmp_discrete.DMPs_discrete``           pydmps
 ========================  ==============================================  ===================
 
+Each runs with the grid's basis size (docs/method-scenarios.md §5).  The three
+movement_primitives adapters have a second entry, ``NAME@defaults``, with the
+library's default configuration (10 weights per dimension): shown in the full
+tables, not ranked (:func:`dmpbench.variants.registry.is_ranked`).  pydmps has no
+default number of kernels, hence no such entry.
+
 Importing this package imports none of the libraries.  :func:`register_peers`
 is a lazy source of the variant registry (:meth:`dmpbench.registry.Registry.add_source`):
 it registers an adapter only when every module its library needs can be found
@@ -22,8 +28,10 @@ registered and ``dmpbench list`` prints :data:`INSTALL_HINT`.  docs/peers.md
 describes the adapters and where their numbers differ from ours.
 
 >>> from dmpbench.variants import peers
->>> [p.name for p in peers.PEERS]
+>>> [p.name for p in peers.PEERS if "@" not in p.name]
 ['mp_cartesian_dmp', 'mp_dmp', 'mp_promp', 'pydmps_dmp']
+>>> [p.name for p in peers.PEERS if "@" in p.name]
+['mp_cartesian_dmp@defaults', 'mp_dmp@defaults', 'mp_promp@defaults']
 >>> peers.INSTALL_HINT
 "pip install 'dmpbench[peers]'"
 """
@@ -79,12 +87,22 @@ class Peer:
 
 
 _MP = ("movement_primitives", "pytransform3d")  # movement_primitives.dmp imports pytransform3d
+_MPP = ("movement_primitives",)  # movement_primitives.promp
 
 #: Every adapter, by variant name.
 PEERS: tuple[Peer, ...] = (
     Peer("mp_cartesian_dmp", "mp_cartesian_dmp", "MPCartesianDMP", "movement-primitives", _MP),
+    Peer(
+        "mp_cartesian_dmp@defaults",
+        "mp_cartesian_dmp",
+        "MPCartesianDMPDefaults",
+        "movement-primitives",
+        _MP,
+    ),
     Peer("mp_dmp", "mp_dmp", "MPDMP", "movement-primitives", _MP),
-    Peer("mp_promp", "mp_promp", "MPProMP", "movement-primitives", ("movement_primitives",)),
+    Peer("mp_dmp@defaults", "mp_dmp", "MPDMPDefaults", "movement-primitives", _MP),
+    Peer("mp_promp", "mp_promp", "MPProMP", "movement-primitives", _MPP),
+    Peer("mp_promp@defaults", "mp_promp", "MPProMPDefaults", "movement-primitives", _MPP),
     Peer("pydmps_dmp", "pydmps_dmp", "PyDMPsDMP", "pydmps", ("pydmps",)),
 )
 

@@ -42,6 +42,7 @@ class MPCartesianDMP(Variant):
 
     name = "mp_cartesian_dmp"
     label = f"movement_primitives {library_version('movement-primitives')} CartesianDMP"
+    basis_parameter = "n_weights_per_dim"
     capabilities = frozenset({"online_goal", "orientation"})
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
     stopping = FIXED_DURATION
@@ -122,3 +123,14 @@ class MPCartesianDMP(Variant):
         y, v = dmp.step(self._y, self._v)
         self._y, self._v = np.asarray(y, dtype=float), np.asarray(v, dtype=float)
         return self._make_state(float(dmp.t))
+
+
+class MPCartesianDMPDefaults(MPCartesianDMP):
+    """``mp_cartesian_dmp`` as the library ships it: ``CartesianDMP`` with 10 weights per dimension.
+
+    A labelled, unranked entry (:func:`dmpbench.variants.registry.is_ranked`): the
+    scenarios do not hand it the grid's basis size, so it runs as the library ships.
+    """
+
+    name = "mp_cartesian_dmp@defaults"
+    label = f"{MPCartesianDMP.label} (library defaults)"

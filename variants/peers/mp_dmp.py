@@ -52,6 +52,7 @@ class MPDMP(Variant):
 
     name = "mp_dmp"
     label = f"movement_primitives {library_version('movement-primitives')} DMP"
+    basis_parameter = "n_weights_per_dim"
     capabilities = frozenset({"online_goal"})
     # The library's open_loop() runs exactly the execution time: no convergence tail.
     stopping = FIXED_DURATION
@@ -114,3 +115,14 @@ class MPDMP(Variant):
         t = float(dmp.t)
         return State(t, t / dmp.execution_time_, self._y.copy(), self._dy.copy(),
                      self._acceleration(t))  # fmt: skip
+
+
+class MPDMPDefaults(MPDMP):
+    """``mp_dmp`` as the library ships it: ``DMP`` with 10 weights per dimension.
+
+    A labelled, unranked entry (:func:`dmpbench.variants.registry.is_ranked`): the
+    scenarios do not hand it the grid's basis size, so it runs as the library ships.
+    """
+
+    name = "mp_dmp@defaults"
+    label = f"{MPDMP.label} (library defaults)"

@@ -59,6 +59,7 @@ class MPProMP(Variant):
 
     name = "mp_promp"
     label = f"movement_primitives {library_version('movement-primitives')} ProMP"
+    basis_parameter = "n_weights_per_dim"
     capabilities = frozenset({"online_goal", "via_points"})
     stopping = FIXED_DURATION
 
@@ -152,3 +153,14 @@ def _query(fn: Callable[[FloatArray], Any], phases: Sequence[float] | FloatArray
     """
     ts = np.append(np.asarray(phases, dtype=float), 1.0)
     return np.asarray(fn(ts), dtype=float)[:-1]
+
+
+class MPProMPDefaults(MPProMP):
+    """``mp_promp`` as the library ships it: ``ProMP`` with 10 weights per dimension.
+
+    A labelled, unranked entry (:func:`dmpbench.variants.registry.is_ranked`): the
+    scenarios do not hand it the grid's basis size, so it runs as the library ships.
+    """
+
+    name = "mp_promp@defaults"
+    label = f"{MPProMP.label} (library defaults)"

@@ -49,6 +49,7 @@ class PyDMPsDMP(Variant):
 
     name = "pydmps_dmp"
     label = f"pydmps {library_version('pydmps')} DMPs_discrete"
+    basis_parameter = "n_bfs"
     capabilities = frozenset({"online_goal"})
     # pydmps' rollout() runs exactly run_time / tau: no convergence tail.
     stopping = FIXED_DURATION

@@ -312,6 +312,8 @@ class PoseVariant(Variant):
     """
 
     position_class: ClassVar[type[Variant]]
+    #: The keyword reaches both position-variant instances through ``**params``.
+    basis_parameter = "n_kernels"
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
 
@@ -324,6 +326,11 @@ class PoseVariant(Variant):
             self.position_class(**{**params, **(orientation_params or {})})
         )
         self.stopping = self.position_variant.stopping
+
+    @property
+    def basis_size(self) -> int | None:
+        """The position variant's basis size (the orientation's may be overridden)."""
+        return self.position_variant.basis_size
 
     # ------------------------------------------------------------ validation
     def _normalize_point(

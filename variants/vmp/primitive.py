@@ -139,6 +139,7 @@ class VMP(PhaseReferenceVariant):
 
     name = "vmp"
     label = "VMP"
+    basis_parameter = "n_kernels"
     capabilities = frozenset({"online_goal", "via_points"})
 
     def __init__(
