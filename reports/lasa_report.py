@@ -48,6 +48,7 @@ import pandas as pd
 from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..scenarios.lasa import HELDOUT_CASE, NEW_START_CASES
+from ..variants.registry import is_ranked
 from .compare import direction
 from .figures import FigureResult, FigureVariants
 from .figures.lasa import (
@@ -273,6 +274,7 @@ def build_lasa_report(
     meta = run.meta
     listed = list(meta.get("variants", {})) or list(dict.fromkeys(df["variant"]))
     variants, left_out = variants_that_ran(meta, names, listed)
+    ranked = [v for v in variants if is_ranked(v)]  # mp_dmp@defaults: in box plots, not ranked
     df = df[df["variant"].isin(set(variants))].reset_index(drop=True)
     styles = FigureVariants.parse(figure_variants).bind(variants, variant_labels(meta))
     present = set(df["metric"])
@@ -299,9 +301,9 @@ def build_lasa_report(
     is_heldout = df["scenario"].map(lambda n: cases_of.get(n) == HELDOUT_CASE).astype(bool)
     heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
 
-    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants)
-    sig = significance(df, chosen, shape_of, variants, tables_dir, figures_dir)
-    summary = rank_summary(rankings, variants)
+    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], ranked)
+    sig = significance(df, chosen, shape_of, ranked, tables_dir, figures_dir)
+    summary = rank_summary(rankings, ranked)
     summary.to_csv(tables_dir / "ranks.csv", na_rep="n/a", float_format="%.10g")
     (tables_dir / "ranks.md").write_text(to_markdown(summary), encoding="utf-8")
     (tables_dir / "ranks.tex").write_text(
@@ -317,11 +319,11 @@ def build_lasa_report(
         )
         for m, t in chosen
     ]
-    new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], variants)
+    new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], ranked)
     new_sig = None
     if new_starts is not None:
         new = df[df["scenario"].map(lambda n: cases_of.get(n) in NEW_START_CASES).astype(bool)]
-        new_sig = significance(new, chosen, shape_of, variants, tables_dir, stem="new_starts_")
+        new_sig = significance(new, chosen, shape_of, ranked, tables_dir, stem="new_starts_")
         for stem, table, caption in (
             ("new_starts_ranks", new_starts[0], "Rank per metric over the LASA new-start cells"),
             (
@@ -335,7 +337,7 @@ def build_lasa_report(
             (tables_dir / f"{stem}.tex").write_text(
                 to_latex(table, caption=caption, label=f"tab:lasa_{stem}"), encoding="utf-8"
             )
-    heldout = heldout_tables(heldout_df, shape_of, variants, tables_dir, figures_dir)
+    heldout = heldout_tables(heldout_df, shape_of, ranked, tables_dir, figures_dir)
     shapes = representative_shapes(df, scenarios, n_shapes)
     path = figures_dir / f"shapes_ring{ring:02d}.png"
     multiples = small_multiples(run, df, shapes, styles.pick(variants), ring, path, styles)
@@ -368,7 +370,7 @@ def build_lasa_report(
     parts += _headline_section(sig, summary, columns, out)
     labels = {v: _label(v) for v in variants}
     chosen_rows = [m for m, _ in chosen]
-    parts += families_section(df, cases_of, chosen_rows, variants, columns, tables_dir, labels)
+    parts += families_section(df, cases_of, chosen_rows, ranked, columns, tables_dir, labels)
     if new_starts is not None:
         parts += _new_start_section(new_starts, cases_of, len(shape_names), columns, styles.label)
         if new_sig is not None:

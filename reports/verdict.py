@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics.registry import badness, direction, unit
+from ..variants.registry import is_ranked
 from .cells import state_words
 from .failures import FAILURE_KINDS, FAILURE_WORDS, NA, Value, as_value, failures, is_number
 from .tables import REQUIRED_COLUMNS, format_value, markdown_grid
@@ -251,7 +252,8 @@ def group_table(
     """The verdict table of one group (see the module docstring)."""
     labels = dict(labels or {})
     cells = _cells(results) if cells is None else cells
-    variants = list(dict.fromkeys(results["variant"].astype(str)))
+    # a labelled second configuration (mp_dmp@defaults) is in the full tables, not ranked
+    variants = [v for v in dict.fromkeys(results["variant"].astype(str)) if is_ranked(v)]
     grid: dict[str, list[Value]] = {}
     left_out: dict[str, list[str]] = {}
     for v in variants:
@@ -335,6 +337,12 @@ def verdict_markdown(
         for why, names in t.left_out.items():
             notes.setdefault((why, tuple(names)), []).append(g.title.split(" (")[0])
     text = "\n".join(parts)
+    shown = dict(labels or {})
+    unranked = [shown.get(v, v) for v in dict.fromkeys(results["variant"].astype(str))
+                if not is_ranked(v)]  # fmt: skip
+    if unranked:
+        listed = ", ".join(unranked)
+        text += f"\nNot ranked (second configurations, in the full tables): {listed}.\n"
     if notes:
         said = [
             f"{', '.join(names)} in {', '.join(where)} ({why})"

@@ -15,6 +15,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "results" / "paper" / "results.c
 #: The Fig. 1 scenarios (docs/method-scenarios.md §1).
 FIG1 = {"close_endpoints", "goal_at_start", "mirroring"}
 PEERS = {"mp_dmp", "mp_promp", "pydmps_dmp", "mp_cartesian_dmp"}
+PEERS |= {f"{p}@defaults" for p in ("mp_dmp", "mp_promp", "mp_cartesian_dmp")}
 
 
 def _rows(metric: str) -> pd.DataFrame:

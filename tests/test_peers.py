@@ -75,7 +75,10 @@ def test_without_the_libraries_nothing_is_registered_and_list_says_how_to_get_th
     )
     assert out.startswith("[]\n")
     assert peers.INSTALL_HINT in out
-    assert "mp_cartesian_dmp, mp_dmp, mp_promp, pydmps_dmp" in out
+    assert (
+        "mp_cartesian_dmp, mp_cartesian_dmp@defaults, mp_dmp, mp_dmp@defaults, mp_promp, "
+        "mp_promp@defaults, pydmps_dmp" in out
+    )
 
 
 def test_listing_the_variants_imports_no_library() -> None:

@@ -82,8 +82,8 @@ def test_fig2_targets(k, goal):
     np.testing.assert_allclose(s.goal, goal, atol=2e-4)
     assert s.dt == 0.005 and s.commanded_duration(demo) == pytest.approx(5.055)
     assert s.stopping == FIXED_DURATION
-    assert s.params_for("dmp_pp") == {"execution": "reference"}
-    assert s.params_for("dmp") == {}  # gmp_lib defaults: K = 400, 25 kernels, a_h = 1
+    assert s.params_for("dmp_pp") == {"execution": "reference", "n_kernels": 25}
+    assert s.params_for("dmp") == {"n_kernels": 25}  # gmp_lib defaults: K = 400, a_h = 1
 
 
 def test_dynamic_via_points_timing_and_events():
