@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics.registry import badness as metric_badness
+from ..variants.registry import is_ranked
 from .compare import direction
 from .tables import _describe, _safe_stem, _validated, to_latex, to_markdown
 
@@ -49,7 +50,8 @@ def ranking(
     -------
     pandas.DataFrame
         Index ``variant``; columns ``rank`` (1 = best; NaN for a variant
-        without any value), ``mean``, ``median``, ``worst``, ``mean |r-1|``
+        without any value or not ranked, :func:`~dmpbench.variants.registry.is_ranked`,
+        listed after the ranked ones), ``mean``, ``median``, ``worst``, ``mean |r-1|``
         (only for ratios, the ranking key), ``cells`` (values averaged) and
         ``n/a`` (NaN rows).
 
@@ -89,10 +91,11 @@ def ranking(
         row["cells"] = float(ok.size)
         row["n/a"] = float(n_cells.get(v, 0) - ok.size)
         rows[v] = row
-    order = sorted(keys, key=lambda v: (*keys[v], v))
-    ranked = order + [v for v in names if v not in keys]
+    # a second configuration (mp_dmp@defaults) is listed with its statistics, not ranked
+    order = sorted((v for v in keys if is_ranked(v)), key=lambda v: (*keys[v], v))
+    ranked = order + [v for v in names if v not in order]
     table = pd.DataFrame.from_dict(rows, orient="index").reindex(ranked)
-    table.insert(0, "rank", [float(order.index(v) + 1) if v in keys else math.nan for v in ranked])
+    table.insert(0, "rank", [float(order.index(v) + 1) if v in order else math.nan for v in ranked])
     table.index.name = "variant"
     return table
 

@@ -274,7 +274,7 @@ def build_lasa_report(
     meta = run.meta
     listed = list(meta.get("variants", {})) or list(dict.fromkeys(df["variant"]))
     variants, left_out = variants_that_ran(meta, names, listed)
-    ranked = [v for v in variants if is_ranked(v)]  # mp_dmp@defaults: in box plots, not ranked
+    ranked = [v for v in variants if is_ranked(v)]  # mp_dmp@defaults: in the tables, not ranked
     df = df[df["variant"].isin(set(variants))].reset_index(drop=True)
     styles = FigureVariants.parse(figure_variants).bind(variants, variant_labels(meta))
     present = set(df["metric"])
@@ -301,7 +301,7 @@ def build_lasa_report(
     is_heldout = df["scenario"].map(lambda n: cases_of.get(n) == HELDOUT_CASE).astype(bool)
     heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
 
-    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], ranked)
+    rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants)
     sig = significance(df, chosen, shape_of, ranked, tables_dir, figures_dir)
     summary = rank_summary(rankings, ranked)
     summary.to_csv(tables_dir / "ranks.csv", na_rep="n/a", float_format="%.10g")

@@ -171,3 +171,37 @@ def test_a_malformed_basis_parameter_is_refused_naming_it(bad: str) -> None:
 def test_a_basis_keyword_over_a_non_mapping_is_refused() -> None:
     with pytest.raises(ValueError, match="'model' is 3, not a mapping"):
         with_basis({"model": 3}, "model.n_kernels", 25)
+
+
+# --------------------------------------------------------------------------- #
+# reports: the unranked entries are in the full tables, not in the rankings
+# --------------------------------------------------------------------------- #
+def _tidy(values: dict[str, float], metric: str = "shape_error.norm") -> Any:
+    import pandas as pd
+
+    rows = [
+        {"scenario": f"s{k}", "variant": v, "metric": metric, "value": x * (1 + k), "note": ""}
+        for v, x in values.items()
+        for k in range(3)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_lasa_ranking_lists_a_defaults_entry_with_statistics_but_no_rank() -> None:
+    import math
+
+    from dmpbench.reports.lasa_rankings import ranking
+
+    table = ranking(_tidy({"a": 2.0, "b": 3.0, "a@defaults": 1.0}), "shape_error.norm")
+    assert list(table.index) == ["a", "b", "a@defaults"]  # the best value is not ranked
+    assert table.loc["a", "rank"] == 1 and table.loc["b", "rank"] == 2
+    assert math.isnan(table.loc["a@defaults", "rank"]) and table.loc["a@defaults", "median"] == 2
+
+
+def test_the_verdict_leaves_a_defaults_entry_out_and_names_it() -> None:
+    from dmpbench.reports.verdict import verdict_markdown
+
+    text = verdict_markdown(_tidy({"a": 2.0, "b": 3.0, "a@defaults": 1.0}), {"a@defaults": "A0"})
+    table = text.split("\nNot ranked")[0]
+    assert "| a |" in table and "| b |" in table and "A0" not in table
+    assert "Not ranked (second configurations, in the full tables): A0." in text

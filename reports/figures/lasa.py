@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from ...engine.results import Run
 from ...scenarios.scenario import Scenario
+from ...variants.registry import is_ranked
 from ..compare import direction
 from ..lasa_rankings import BETTER, badness
 from ..tables import _validated, format_value
@@ -94,7 +95,8 @@ def box_plot(
     ax.grid(axis="y", alpha=0.3, which="both")
     fig.tight_layout()
     _save(fig, path)
-    med = {v: float(np.median(badness(data[v], how))) for v in names}
+    ranked = [v for v in names if is_ranked(v)] or names  # best/worst among the ranked
+    med = {v: float(np.median(badness(data[v], how))) for v in ranked}
     best, worst = min(med, key=lambda v: (med[v], v)), max(med, key=lambda v: (med[v], v))
     stat = "median" if how != "one" else "median |r−1|"
     reading = (
