@@ -48,6 +48,7 @@ import pandas as pd
 from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..scenarios.lasa import HELDOUT_CASE, NEW_START_CASES
+from ..variants.registry import is_ranked
 from .compare import direction
 from .figures import FigureResult, FigureVariants
 from .figures.lasa import (
@@ -288,6 +289,7 @@ def build_lasa_report(
     meta = run.meta
     listed = list(meta.get("variants", {})) or list(dict.fromkeys(df["variant"]))
     variants, left_out = variants_that_ran(meta, names, listed)
+    ranked = [v for v in variants if is_ranked(v)]  # mp_dmp@defaults: in the tables, not ranked
     df = df[df["variant"].isin(set(variants))].reset_index(drop=True)
     styles = FigureVariants.parse(figure_variants).bind(variants, variant_labels(meta))
     present = set(df["metric"])
@@ -315,8 +317,8 @@ def build_lasa_report(
     heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
 
     rankings = write_rankings(df, tables_dir, [m for m, _ in chosen], variants, styles.label)
-    sig = significance(df, chosen, shape_of, variants, tables_dir, figures_dir)
-    summary = rank_summary(rankings, variants)
+    sig = significance(df, chosen, shape_of, ranked, tables_dir, figures_dir)
+    summary = rank_summary(rankings, ranked)
     write_labelled(
         summary,
         tables_dir / "ranks",
@@ -333,11 +335,11 @@ def build_lasa_report(
         )
         for m, t in chosen
     ]
-    new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], variants)
+    new_starts = new_start_tables(df, cases_of, [m for m, _ in chosen], ranked)
     new_sig = None
     if new_starts is not None:
         new = df[df["scenario"].map(lambda n: cases_of.get(n) in NEW_START_CASES).astype(bool)]
-        new_sig = significance(new, chosen, shape_of, variants, tables_dir, stem="new_starts_")
+        new_sig = significance(new, chosen, shape_of, ranked, tables_dir, stem="new_starts_")
         write_labelled(
             new_starts[0],
             tables_dir / "new_starts_ranks",
@@ -352,7 +354,7 @@ def build_lasa_report(
             "Median errors at the demo's start and at new starts (LASA)",
             label=styles.label,
         )
-    heldout = heldout_tables(heldout_df, shape_of, variants, tables_dir, figures_dir)
+    heldout = heldout_tables(heldout_df, shape_of, ranked, tables_dir, figures_dir)
     shapes = representative_shapes(df, scenarios, n_shapes)
     path = figures_dir / f"shapes_ring{ring:02d}.png"
     multiples = small_multiples(run, df, shapes, styles.pick(variants), ring, path, styles)
@@ -385,7 +387,7 @@ def build_lasa_report(
     parts += _headline_section(sig, summary, columns, out)
     labels = {v: _label(v) for v in variants}
     chosen_rows = [m for m, _ in chosen]
-    parts += families_section(df, cases_of, chosen_rows, variants, columns, tables_dir, labels)
+    parts += families_section(df, cases_of, chosen_rows, ranked, columns, tables_dir, labels)
     if new_starts is not None:
         parts += _new_start_section(new_starts, cases_of, len(shape_names), columns, styles.label)
         if new_sig is not None:

@@ -36,6 +36,7 @@ from matplotlib.figure import Figure
 from ...engine.results import Run
 from ...scenarios.scenario import Scenario
 from ...variants.interface import Demo, Trajectory, finite_differences
+from ...variants.registry import is_ranked
 from ..verdict import PAPER_GROUPS, Group
 from .kinematic_limits import STYLE as LIMITS_STYLE
 from .paper import bound, via_point_groups_at
@@ -53,12 +54,13 @@ ROW_LABELS = {1: ("y", "ẏ", "ÿ"), 2: ("path", "‖ẏ‖", "‖ÿ‖")}
 
 
 def comparison_variants(run: Run) -> list[str]:
-    """The variants a comparison figure draws: every variant of ``run``, in run order.
+    """The variants a comparison figure draws: every ranked variant of ``run``, in run order.
 
-    The one place that chooses them, so that a notion of ranked variants can
-    replace "every variant" here alone.
+    Built-ins, peers and plug-ins; a library-default configuration such as
+    ``mp_dmp@defaults`` is not ranked (:func:`dmpbench.variants.registry.is_ranked`) and
+    is not drawn.
     """
-    return list(run.variants)
+    return [v for v in run.variants if is_ranked(v)]
 
 
 def file_name(group: Group) -> str:

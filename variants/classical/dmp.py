@@ -79,6 +79,7 @@ class ForcingTermDMP(Variant):
 
     name = "dmp"
     label = "DMP"
+    basis_parameter = "n_kernels"
     stopping = FIXED_DURATION
 
     @per_instance(frozenset({"online_goal"}))

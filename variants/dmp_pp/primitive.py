@@ -136,6 +136,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     name = "dmp_pp"
     label = "DMP++"
+    basis_parameter = "n_kernels"
 
     @per_instance(frozenset({"online_goal", "via_points", "reverse"}))
     def capabilities(self) -> frozenset[str]:

@@ -195,6 +195,8 @@ class PoseVariant(Variant):
     """
 
     position_class: ClassVar[type[Variant]]
+    #: The keyword reaches both position-variant instances through ``**params``.
+    basis_parameter = "n_kernels"
 
     @per_instance(CONVERGE)
     def stopping(self) -> StoppingRule:
@@ -212,6 +214,11 @@ class PoseVariant(Variant):
         self.orientation_variant = OrientationVariant(
             self.position_class(**{**params, **(orientation_params or {})})
         )
+
+    @property
+    def basis_size(self) -> int | None:
+        """The position variant's basis size (the orientation's may be overridden)."""
+        return self.position_variant.basis_size
 
     # ------------------------------------------------------------ validation
     def _normalize_point(
