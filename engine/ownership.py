@@ -45,13 +45,19 @@ def record_files(out: Path, paths: Iterable[Path]) -> None:
     appending keeps a killed sweep's earlier lines intact.
     """
     out = Path(out)
-    have = set(listed_files(out))
+    path = out / MANIFEST_FILE
+    try:
+        data = path.read_bytes()
+    except OSError:
+        data = b""
+    # the manifest's complete lines as written: checking each as listed_files does (for
+    # deleting) would make every cell of a sweep cost in proportion to the cells before it
+    have = set(data.decode(errors="replace").split("\n")[:-1])
     new = [Path(p).relative_to(out).as_posix() for p in paths]
     new = [rel for rel in dict.fromkeys(new) if rel not in have]
     if not new:
         return
-    path = out / MANIFEST_FILE
-    torn = path.is_file() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+    torn = bool(data) and not data.endswith(b"\n")
     with path.open("a") as fh:  # after a line cut by a kill, a new line: the cut one is ignored
         fh.write(("\n" if torn else "") + "".join(f"{rel}\n" for rel in new))
         fh.flush()
