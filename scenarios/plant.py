@@ -2,7 +2,8 @@
 
 A :class:`Plant` is data (docs/method-scenarios.md §9): how the robot follows the
 commanded position (perfect tracking, or a first-order lag), the perturbations
-it suffers (a hold, pushes) and the bound of the noise on its measured position.
+it suffers (a hold, pushes), how a held robot rejoins the command when it is
+released, and the bound of the noise on its measured position.
 The runner (:mod:`dmpbench.engine.plant`) simulates it; a scenario without a
 plant is executed open loop with perfect tracking, as before plants existed.
 """
@@ -35,6 +36,13 @@ class Plant:
         Time [s] from which the robot is blocked (its position frozen).
     hold_duration : float
         How long [s] the hold lasts (needs ``hold_start``).
+    release : float
+        Time constant [s] of the release of a hold by a perfectly tracking robot
+        (``lag = 0``): the tracking error it was left with decays as a critically
+        damped second-order system, the robot starting from rest
+        (docs/method-scenarios.md §9.1).  0: the robot is back on the command at
+        the first sample after the hold.  Needs a hold, and ``lag = 0`` (a lagging
+        robot rejoins with its lag).
     push_times : tuple of float
         Times [s] at which ``push_offset`` is added to the robot's position; the
         robot then returns to the command with its tracking (at once for
@@ -51,6 +59,7 @@ class Plant:
     lag: float = 0.0
     hold_start: float | None = None
     hold_duration: float = 0.0
+    release: float = 0.0
     push_times: tuple[float, ...] = ()
     push_offset: tuple[float, ...] | None = None
     noise: float = 0.0
@@ -66,6 +75,14 @@ class Plant:
                 raise ValueError("plant: a hold needs hold_duration > 0")
         elif self.hold_duration > 0.0:
             raise ValueError("plant: hold_duration given without hold_start")
+        if _non_negative(self.release, "release") > 0.0:
+            if self.hold_start is None:
+                raise ValueError("plant: release given without a hold (hold_start)")
+            if self.lag > 0.0:
+                raise ValueError(
+                    "plant: release applies to a perfectly tracking robot (lag = 0); "
+                    "a lagging robot rejoins the command with its lag"
+                )
         object.__setattr__(self, "push_times", tuple(float(t) for t in self.push_times))
         for t in self.push_times:
             _non_negative(t, "a push time")

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from dmpbench.engine.cell import run_cell
-from dmpbench.engine.plant import PlantRun
+from dmpbench.engine.plant import PlantRun, release_error
 from dmpbench.engine.serial import scenario_from_dict, scenario_to_dict
 from dmpbench.scenarios.plant import Plant
 from dmpbench.scenarios.scenario import Scenario
@@ -39,6 +39,45 @@ def test_a_hold_freezes_the_robot_then_it_tracks_again():
     assert xs[29] == pytest.approx(0.30)  # released onto the command
 
 
+def _released(release: float, command, steps: int = 60) -> np.ndarray:
+    """Positions of a robot held over t in [0.1, 0.3) that follows ``command(t)``."""
+    run = PlantRun(Plant(hold_start=0.1, hold_duration=0.2, release=release), np.zeros(1), DT)
+    for k in range(steps):
+        run.follow(np.array([command((k + 1) * DT)]), (k + 1) * DT, DT)
+    return np.array(run.positions)[:, 0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(release=st.floats(0.01, 0.5), speed=st.floats(-2.0, 2.0), offset=st.floats(-1.0, 1.0))
+def test_a_released_robot_starts_from_rest_and_rejoins_the_command_critically_damped(
+    release, speed, offset
+):
+    command = lambda t: offset + speed * t  # noqa: E731
+    x = _released(release, command, steps=400)
+    t = DT * np.arange(x.size)
+    k = round(0.29 / DT)  # the last held sample: the release starts here
+    assert np.all(x[round(0.1 / DT) : k + 1] == x[k])
+    error = command(t[k:]) - x[k:]
+    e0, rate = command(t[k]) - x[k], speed  # the robot at rest, the command moving
+    omega = 1.0 / release
+    expected = (e0 + (rate + omega * e0) * (t[k:] - t[k])) * np.exp(-omega * (t[k:] - t[k]))
+    assert error == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_release_error_is_continuous_and_starts_at_rest():
+    e = release_error(0.05, np.array([0.2]), np.array([0.3]), 0.0)
+    assert e[0] == pytest.approx(0.2)
+    h = 1e-7  # d/dt of the error at 0 is the command's rate: the robot's velocity is 0
+    rate = (release_error(0.05, np.array([0.2]), np.array([0.3]), h) - e) / h
+    assert rate[0] == pytest.approx(0.3, rel=1e-4)
+    assert abs(release_error(0.05, np.array([0.2]), np.array([0.3]), 2.0)[0]) < 1e-12
+
+
+def test_without_a_release_time_constant_the_robot_snaps_back_to_the_command():
+    x = _released(0.0, lambda t: t)
+    assert x[30] == pytest.approx(0.30)  # at the first sample after the hold
+
+
 def test_a_push_displaces_the_robot_once_and_perfect_tracking_undoes_it():
     run = PlantRun(Plant(push_times=(0.05,), push_offset=(0.2,)), np.zeros(1), DT)
     xs = [run.follow(np.zeros(1), (k + 1) * DT, DT)[0] for k in range(10)]
@@ -63,6 +102,9 @@ def test_measurement_noise_is_bounded_seeded_and_leaves_the_robot_where_it_is():
         ({"push_times": (1.0,)}, "push_offset"),
         ({"noise": math.nan}, "noise"),
         ({"seed": 1.5}, "seed"),
+        ({"release": 0.05}, "release given without a hold"),
+        ({"release": -0.05, "hold_start": 1.0, "hold_duration": 0.5}, "release"),
+        ({"release": 0.05, "hold_start": 1.0, "hold_duration": 0.5, "lag": 0.05}, "lag = 0"),
     ],
 )
 def test_bad_plants_are_refused_naming_the_field(kwargs, match):
@@ -98,6 +140,8 @@ def test_the_cell_records_the_plants_trajectory_and_feeds_its_measurement():
 def test_a_scenario_with_a_plant_survives_the_run_directory_round_trip():
     sc = _scenario(Plant(lag=0.05, push_times=(0.5, 1.0), push_offset=(0.1,), noise=1e-3))
     assert scenario_from_dict(scenario_to_dict(sc)) == sc
+    held = _scenario(Plant(hold_start=0.5, hold_duration=0.2, release=0.05))
+    assert scenario_from_dict(scenario_to_dict(held)) == held
     assert scenario_from_dict(scenario_to_dict(_scenario(None))).plant is None
 
 
