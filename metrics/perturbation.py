@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections import OrderedDict
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 from ..engine.cell import run_cell
 from ..engine.serial import jsonable, scenario_to_dict
 from ..scenarios.plant import Plant
-from ..scenarios.scenario import CellResult
+from ..scenarios.scenario import CellResult, Scenario
 from ..variants import Trajectory
 from .kinematics import executed_derivatives
 from .registry import NotApplicable, NotReached, metric
@@ -31,8 +31,10 @@ from .registry import NotApplicable, NotReached, metric
 PREFIX: Final = "perturbation_"
 #: Band around the unperturbed run that counts as settled, in amplitudes ``||g - y0||``.
 SETTLE_BAND: Final = 0.01
-#: How many unperturbed runs the cache keeps.
-_CACHE_SIZE: Final = 16
+#: How many unperturbed runs the cache keeps (a worker meets about 22 per demo).
+_CACHE_SIZE: Final = 64
+#: Scenario fields that do not change an execution (left out of the cache key).
+_LABELS: Final = ("name", "description", "figure", "extras", "variant_params")
 _REFERENCE: OrderedDict[str, Trajectory] = OrderedDict()
 
 
@@ -43,13 +45,24 @@ def _plant(cell: CellResult) -> Plant:
     return plant
 
 
+def _reference_key(scenario: Scenario, variant: str, params: dict[str, Any]) -> str:
+    """What the unperturbed run depends on: the execution, not the scenario's labels.
+
+    Name, description, figure and extras label a scenario for reports; the other
+    variants' settings do not reach this one (``params`` are the cell's own).  So the
+    plants of one demo, goal and variant setting share their unperturbed run.
+    """
+    data = scenario_to_dict(scenario)
+    for label in _LABELS:
+        data.pop(label, None)
+    return json.dumps([data, variant, jsonable(params)], sort_keys=True)
+
+
 def unperturbed(cell: CellResult) -> Trajectory:
     """The cell's scenario and variant settings executed without the plant (cached)."""
     _plant(cell)
     scenario = dataclasses.replace(cell.scenario, plant=None)
-    key = json.dumps(
-        [scenario_to_dict(scenario), cell.variant, jsonable(cell.params)], sort_keys=True
-    )
+    key = _reference_key(scenario, cell.variant, cell.params)
     if key in _REFERENCE:
         _REFERENCE.move_to_end(key)
         return _REFERENCE[key]
