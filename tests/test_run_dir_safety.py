@@ -307,6 +307,29 @@ def test_a_killed_sweeps_files_are_listed_before_they_are_written(tmp_path: Path
     assert rundir.listed_files(out)[-1] == "cells/s__w.json"
 
 
+def test_listing_a_cell_does_not_recheck_the_cells_listed_before(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """record_files compares with the manifest's lines: a sweep's cells cost the same each."""
+    from dmpbench.engine import ownership as rundir
+
+    out = tmp_path / "run"
+    out.mkdir()
+    for k in range(3):
+        rundir.record_files(out, store.cell_files(out, f"s{k}", "v"))
+    resolved = []
+    real = Path.resolve
+    monkeypatch.setattr(
+        Path, "resolve", lambda p, *a, **kw: resolved.append(p) or real(p, *a, **kw)
+    )
+    rundir.record_files(out, store.cell_files(out, "s3", "v"))
+    rundir.record_files(out, store.cell_files(out, "s0", "v"))  # listed already: not again
+    assert resolved == []
+    monkeypatch.undo()
+    listed = rundir.listed_files(out)
+    assert len(listed) == len(set(listed)) == 4 * len(store.cell_files(out, "s0", "v"))
+
+
 # --------------------------------------------------------------------------- #
 # resume validates every cell file
 # --------------------------------------------------------------------------- #
