@@ -71,7 +71,7 @@ def best_rows(table: pd.DataFrame, columns: Columns) -> dict[str, set[int]]:
             continue
         bad = np.asarray(badness(vals, how), dtype=float)
         top = float(np.min(bad[ok]))
-        out[col] = {i for i in np.flatnonzero(ok) if bad[i] <= top + 1e-12 * abs(top)}
+        out[col] = {int(i) for i in np.flatnonzero(ok) if bad[i] <= top + 1e-12 * abs(top)}
     return out
 
 
