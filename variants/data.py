@@ -301,7 +301,8 @@ class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
 
     Read on the class (the registry, ``dmpbench list``, the engine's applicability
     test) it is the value the class declares; read on an instance it is
-    ``compute(instance)``, e.g. the classical DMP's capabilities with ``measured_state``
+    ``compute(instance)``, computed on the first read and kept (the parameters it reads are
+    set by the constructor), e.g. the classical DMP's capabilities with ``measured_state``
     added when its ``phase_stopping`` gain is positive.  Use it as a decorator::
 
         @per_instance(frozenset({"online_goal"}))
@@ -317,11 +318,15 @@ class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
     def __init__(self, declared: T) -> None:
         self.declared = declared
         self._compute: Callable[[Any], T] | None = None
+        self._name = ""
 
     def __call__(self, compute: Callable[[Any], T]) -> per_instance[T]:
         self._compute = compute
         self.__doc__ = compute.__doc__
         return self
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._name = name
 
     @overload
     def __get__(self, obj: None, owner: type | None = None) -> T: ...
@@ -330,4 +335,9 @@ class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
     def __get__(self, obj: object | None, owner: type | None = None) -> T:
         if obj is None or self._compute is None:
             return self.declared
-        return self._compute(obj)
+        value = self._compute(obj)
+        if self._name and hasattr(obj, "__dict__"):
+            # computed from constructor parameters: once per instance, then the instance's
+            # own attribute answers (a per-step read costs no call; functools.cached_property)
+            obj.__dict__[self._name] = value
+        return value

@@ -16,6 +16,7 @@ call no entry point with other types.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import ModuleType
 from typing import Any
 
@@ -49,8 +50,9 @@ class EntryPoint:
     function: Any
     signatures: tuple[str, ...]
     _parsed: list[tuple[Any, ...]] = field(default_factory=list, repr=False)
+    _loaded: bool = field(default=False, repr=False)
 
-    @property
+    @cached_property
     def module(self) -> str:
         """The module that defines the function."""
         return str(getattr(self.function, "py_func", self.function).__module__)
@@ -68,12 +70,17 @@ class EntryPoint:
         return self._parsed
 
     def load(self) -> None:
-        """Load (or compile) the machine code of every signature; a no-op without the JIT."""
+        """Load (or compile) the machine code of every signature, once per process.
+
+        A no-op without the JIT, and after the first call: a dispatcher keeps what it
+        loaded, so a variant's every ``fit`` need not ask numba again.
+        """
         compile_ = getattr(self.function, "compile", None)
-        if compile_ is None:
+        if compile_ is None or self._loaded:
             return
         for types in self.argument_types():
             compile_(types)  # the tuple of types, as a call would: the cache's index key
+        self._loaded = True
 
 
 #: Every entry point, in definition order.
