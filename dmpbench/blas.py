@@ -12,7 +12,9 @@ decade, AMD included) through ``OPENBLAS_CORETYPE`` before numpy loads OpenBLAS,
 committed reports reproduce on any such machine.  It is called when :mod:`dmpbench` is imported
 and changes nothing when the variable is already set, when numpy was imported first (then the
 kernels are chosen already; :func:`kernels` reports which) or when the CPU lacks those
-instructions.  Worker processes inherit the variable.
+instructions.  Worker processes inherit the variable.  :func:`mismatch` says when the loaded
+kernels are others (``dmpbench run`` and ``reproduce`` print it before a sweep), so that a
+run whose last-bit-sensitive cells may differ from the committed reports is never silent.
 """
 
 from __future__ import annotations
@@ -58,3 +60,24 @@ def kernels() -> str:
         if pool.get("internal_api") == "openblas":
             return str(pool.get("architecture") or "unknown")
     return "unknown"
+
+
+def mismatch() -> str | None:
+    """Why this process's numbers may differ from the committed reports, or None.
+
+    None when the loaded OpenBLAS uses :data:`CORETYPE` or the kernels are unknown
+    (another BLAS); else one sentence naming the kernels and the remedy.
+    """
+    found = kernels()
+    if found == "unknown" or found.lower() == CORETYPE.lower():
+        return None
+    why = (
+        "numpy was imported before dmpbench"
+        if "OPENBLAS_CORETYPE" not in os.environ
+        else f"OPENBLAS_CORETYPE={os.environ['OPENBLAS_CORETYPE']}"
+    )
+    return (
+        f"OpenBLAS uses its {found} kernels, not {CORETYPE} ({why}): cells that amplify "
+        "last-bit differences (docs/performance.md §3) may differ from the committed "
+        f"reports; set OPENBLAS_CORETYPE={CORETYPE} or import dmpbench before numpy"
+    )

@@ -49,3 +49,39 @@ def test_a_choice_made_by_the_caller_is_kept() -> None:
 def test_nothing_changes_once_numpy_is_loaded() -> None:
     code = "import numpy, dmpbench, os; print(os.environ.get('OPENBLAS_CORETYPE', '-'))"
     assert _python(code) == "-"
+
+
+@needs_kernels
+def test_numpy_imported_first_is_said_not_silent() -> None:
+    """A process whose OpenBLAS chose other kernels says so, naming the cause and the remedy."""
+    code = (
+        "import numpy; import dmpbench; from dmpbench import blas; "
+        "print(blas.kernels()); print(blas.mismatch())"
+    )
+    found, note = _python(code).splitlines()
+    if found.lower() == blas.CORETYPE.lower():
+        assert note == "None"  # this CPU's own choice is the pinned one
+    else:
+        assert "numpy was imported before dmpbench" in note and found in note
+        assert f"OPENBLAS_CORETYPE={blas.CORETYPE}" in note
+
+
+def test_the_pinned_kernels_have_no_mismatch(monkeypatch) -> None:
+    monkeypatch.setattr(blas, "kernels", lambda: "Haswell")
+    assert blas.mismatch() is None
+    monkeypatch.setattr(blas, "kernels", lambda: "unknown")
+    assert blas.mismatch() is None
+    monkeypatch.setattr(blas, "kernels", lambda: "SkylakeX")
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")
+    assert "OPENBLAS_CORETYPE=SkylakeX" in (blas.mismatch() or "")
+
+
+def test_a_sweep_with_other_kernels_warns_before_it_runs(monkeypatch, tmp_path, capsys) -> None:
+    from dmpbench.reports.cli import main
+
+    monkeypatch.setattr(blas, "kernels", lambda: "SkylakeX")
+    out = tmp_path / "run"
+    code = main(["run", "--scenario", "close_endpoints", "--variant", "dmp", "--out", str(out)])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "warning: OpenBLAS uses its SkylakeX kernels, not Haswell" in err

@@ -15,6 +15,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from dmpbench import blas
+
 #: Exit code of usage and input errors.
 EXIT_USAGE = 2
 #: Exit code of a sweep in which cells failed or timed out (without ``--allow-failed``).
@@ -175,6 +177,8 @@ def sweep(
 
     # the explicit metric list is stored with every cell: resume refuses another one
     metric_names = list(metric_names) if metric_names is not None else available()
+    if note := blas.mismatch():
+        print(f"warning: {note}", file=sys.stderr)
 
     try:
         pool = make_executor(executor, jobs, scheduler)
