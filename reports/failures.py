@@ -66,9 +66,10 @@ FAILURE_KINDS: tuple[FailureKind, ...] = (
     ),
     FailureKind(
         "does not settle",
-        "goal_error.reached",
-        lambda v: v < 0.5,
-        "the goal is not reached and kept (M10 `goal_error.reached` = 0)",
+        "failure.goal_not_reached",
+        lambda v: v > 0.5,
+        "the goal is not reached and kept by the end of the run (within 1 mm at under "
+        "5 mm/s, the executed velocity: `goal_not_reached`, §1.8)",
     ),
     FailureKind(
         "steps in acceleration",
@@ -91,6 +92,11 @@ FAILURE_KINDS: tuple[FailureKind, ...] = (
 )
 #: Every failure word.
 FAILURE_WORDS: tuple[str, ...] = tuple(dict.fromkeys(k.word for k in FAILURE_KINDS))
+#: The word of each failure verdict reason (``failure.<reason>`` rows, §1.8): one name per
+#: failure in every report.
+REASON_WORDS: dict[str, str] = {
+    k.row.removeprefix("failure."): k.word for k in FAILURE_KINDS if k.row.startswith("failure.")
+}
 
 
 def as_value(raw: Any) -> Value:

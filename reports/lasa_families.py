@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics.builtin import FAILURE_REASONS
+from .failures import REASON_WORDS
 from .lasa_rankings import rank_summary, subset_rankings
 from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
 from .tables import _validated, markdown_grid
@@ -163,7 +164,7 @@ def families_section(
     rows = []
     for i, v in enumerate(variants):
         totals = {r: sum(grid[f"{f}: {r}"][i] for f in fams) for r in FAILURE_REASONS}
-        reasons = [f"{r} {int(n)}" for r, n in totals.items() if n > 0]
+        reasons = [f"{REASON_WORDS.get(r, r)} {int(n)}" for r, n in totals.items() if n > 0]
         rows.append(
             [
                 f"{label.get(v, v)} (`{v}`)",
