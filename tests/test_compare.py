@@ -1,4 +1,4 @@
-"""Results history: ``dmpbench compare`` (issue 7)."""
+"""Results history: ``dmpbench compare``."""
 
 from __future__ import annotations
 

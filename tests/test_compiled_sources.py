@@ -130,7 +130,7 @@ def test_an_edit_of_a_compiled_source_changes_the_key(tmp_path: Path, source: st
 
 
 def test_grep_for_numba_lists_only_the_compiled_package() -> None:
-    """The issue's check, literally: ``grep -rl numba`` over the layers' sources."""
+    """``grep -rl numba`` over the layers' sources lists only the compiled core."""
     out = subprocess.run(
         ["grep", "-rl", "--include=*.py", "numba", *SOURCE_DIRS],
         cwd=ROOT,

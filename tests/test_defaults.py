@@ -1,4 +1,4 @@
-"""Every variant's default gains, kernels and tolerances are the documented ones (issue 14).
+"""Every variant's default gains, kernels and tolerances are the documented ones.
 
 Each value is asserted against the number written in docs/method.md (section in the comment),
 so that a change of a default is a failing test that names the documentation to update, not a

@@ -1,4 +1,4 @@
-"""Where a metric's declared direction decides a verdict (issue 14).
+"""Where a metric's declared direction decides a verdict.
 
 Compare's regression flags, the LASA rankings (mean badness, "worst") and the box-plot
 readings are checked on cases that separate the plausible wrong rules.  For a ratio best at 1

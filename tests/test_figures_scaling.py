@@ -1,4 +1,4 @@
-"""The benchmark scaling figure (``python -m dmpbench.reports.figures.scaling``, issue 12).
+"""The benchmark scaling figure (``python -m dmpbench.reports.figures.scaling``).
 
 Drawn from a tiny synthetic pytest-benchmark JSON: one line per DoF over the
 kernels, a horizontal line per peer step found, none (and no error) without them.

@@ -1,4 +1,4 @@
-"""The LASA demo source and the ``lasa`` suite grid (issue 7)."""
+"""The LASA demo source and the ``lasa`` suite grid."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def test_suite_covers_every_shape_with_the_configured_grid() -> None:
     names = registry.suite("lasa")
     grid = cfg["grid"]
     per_shape = grid["ring"]["count"] + len(grid["line"]["alphas"]) + 2
-    per_shape += grid["start_ring"]["count"] + len(grid["start_goal"])  # new starts (issue 14)
+    per_shape += grid["start_ring"]["count"] + len(grid["start_goal"])  # new starts
     per_shape += len(grid["heldout"]["demonstrations"])  # the held-out human demonstrations
     assert len(lasa.shapes()) == 30
     assert len(names) == 30 * per_shape

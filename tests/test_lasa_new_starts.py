@@ -1,4 +1,4 @@
-"""New start points in the LASA sweep (issue 14).
+"""New start points in the LASA sweep.
 
 The grid of ``scenarios/data/lasa.toml`` has a ring of starts around the demo's start (goal:
 the demo's) and start and goal displaced together, one case being a pure translation of both.

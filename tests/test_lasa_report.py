@@ -1,4 +1,4 @@
-"""The LASA sweep report and ``dmpbench reproduce --suite lasa`` (issue 7).
+"""The LASA sweep report and ``dmpbench reproduce --suite lasa``.
 
 A small real sweep (2 shapes x 8 scenarios x the 5 position variants, run with
 ``run_sweep`` and the suite's metric list) is reported once per module; the
@@ -323,7 +323,7 @@ def test_reproduce_lasa_wires_suite_variants_metrics_and_report(
 
 
 def test_new_start_section_ranks_only_the_new_start_cells(lasa_report) -> None:
-    """Issue 14: the new starts have their own ranks, computed from their cells alone."""
+    """the new starts have their own ranks, computed from their cells alone."""
     run_dir, out = lasa_report
     index = (out / "index.md").read_text()
     assert "## New start points" in index

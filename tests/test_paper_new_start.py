@@ -1,4 +1,4 @@
-"""The paper suite's new-start scenarios (issue 14; docs/method-scenarios.md §8).
+"""The paper suite's new-start scenarios (docs/method-scenarios.md §8).
 
 Fig. 2's 3-D demo started away from its own start: ``new_start`` keeps the demo's goal,
 ``translated_start_goal`` moves start and goal by the same vector, which every variant must

@@ -1,6 +1,6 @@
-"""Issue #11: the run directory is owned, recognised, validated, and errors are messages.
+"""the run directory is owned, recognised, validated, and errors are messages.
 
-Each test reproduces one failure of the issue on real files (and, for the
+Each test reproduces one failure found on real files (and, for the
 lock, with two real processes).
 """
 

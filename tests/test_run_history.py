@@ -1,4 +1,4 @@
-"""Issue #11: ``meta.json`` keeps the history of interrupted, resumed and overwritten runs.
+"""``meta.json`` keeps the history of interrupted, resumed and overwritten runs.
 
 Each sweep appends an entry at its start (status ``running``) and closes it at
 its end; a killed sweep stays on record (``tests/test_resume_kill.py`` kills a

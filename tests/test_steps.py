@@ -1,4 +1,4 @@
-"""Issue #11 ("Steps"): large steps, tiny durations, atomic steps and the smaller step items."""
+"""large steps, tiny durations, atomic steps and the smaller step items."""
 
 from __future__ import annotations
 
