@@ -1,4 +1,4 @@
-"""a sweep killed and corrupted at random points ends equal to an uninterrupted one.
+"""A sweep killed and corrupted at random points ends equal to an uninterrupted one.
 
 Fixed seed.  Each round starts ``dmpbench run`` (two workers) on a few small
 cells, waits until a random number of cells finished, then kills the whole

@@ -1,4 +1,4 @@
-"""the run directory is owned, recognised, validated, and errors are messages.
+"""The run directory is owned, recognised, validated, and errors are messages.
 
 Each test reproduces one failure found on real files (and, for the
 lock, with two real processes).

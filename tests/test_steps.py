@@ -1,4 +1,4 @@
-"""large steps, tiny durations, atomic steps and the smaller step items."""
+"""Large steps, tiny durations, atomic steps and the smaller step items."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""time limits that hold: per conformance check, and for cells that ignore signals.
+"""Time limits that hold: per conformance check, and for cells that ignore signals.
 
 Each test reproduces a hang with a plug-in file (as a user would load one with
 ``--plugin``) and a short limit.
