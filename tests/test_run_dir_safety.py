@@ -610,10 +610,10 @@ def test_full_disk_is_a_message_and_keeps_the_run(tmp_path: Path, capsys, monkey
     (out / "cells" / "mirroring__dmp.csv").unlink()  # one cell to recompute
     before = _files(out)
 
-    def full(path, text):
+    def full(path, text, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(store, "write_text", full)
+    monkeypatch.setattr(Path, "write_text", full)  # every text file the store writes
     code, _, err = _main(capsys, *_run_args(out, "--resume"))
     assert code == 2 and err.startswith("dmpbench: error: ") and "No space left" in err
     after = _files(out)

@@ -1,0 +1,58 @@
+"""Writing a run directory's files atomically, reading JSON back, and file checksums."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
+    """Write ``path`` through ``write(tmp)`` on a temporary name, then :func:`os.replace` it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text(path: Path, text: str) -> None:
+    """Atomically write ``text`` to ``path``."""
+    atomic_write(path, lambda p: p.write_text(text))
+
+
+def save_npy(path: Path, arr: np.ndarray) -> None:
+    """Write ``arr`` to ``path`` in NumPy's ``.npy`` format, the name kept as given."""
+    with path.open("wb") as fh:  # a file object: np.save must not append ".npy"
+        np.save(fh, arr)
+
+
+def write_json(path: Path, data: Mapping[str, Any]) -> None:
+    """Atomically write ``data`` as indented JSON."""
+    write_text(path, json.dumps(dict(data), indent=1))
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """A JSON file as a dict, or None if it is absent or unreadable."""
+    try:
+        return dict(json.loads(Path(path).read_text()))
+    except (OSError, json.JSONDecodeError, TypeError, ValueError):
+        return None
+
+
+def sha256_text(text: str) -> str:
+    """SHA-256 hex digest of ``text`` (UTF-8)."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def sha256_file(path: Path) -> str:
+    """SHA-256 hex digest of the bytes of ``path``."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
