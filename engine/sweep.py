@@ -17,7 +17,8 @@ a killed sweep stays on record.  Local cells run in worker processes that the
 sweep kills at a cell's time limit when the cell ignores its in-process
 watchdog (:mod:`dmpbench.engine.workers`); on other executors (Dask) the
 limit is not enforced, and the sweep says so when it starts.  The cell itself
-is computed by :mod:`dmpbench.engine.compute` (re-exported here).
+is computed by :mod:`dmpbench.engine.compute` (re-exported here); which
+finished cells a resume keeps is :mod:`dmpbench.engine.resume`.
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ from .compute import (
     now,
 )
 from .executors import Executor, LocalExecutor
+from .resume import load_finished_record
 from .workers import run_cells
 
 __all__ = [
@@ -56,100 +58,6 @@ __all__ = [
     "default_cell_timeout",
     "run_sweep",
 ]
-
-
-# --------------------------------------------------------------------------- #
-# resume
-# --------------------------------------------------------------------------- #
-def _load_record(
-    out: Path,
-    spec: CellSpec,
-    old_code: provenance.CodeState | None,
-    code: provenance.CodeState,
-    invalid: dict[str, str],
-) -> dict[str, Any] | None:
-    """The finished record of ``spec`` in ``out``, or None if absent, invalid or stale.
-
-    An invalid cell (:func:`dmpbench.engine.store.read_cell`) is added to
-    ``invalid`` with the problem and recomputed.
-
-    Raises
-    ------
-    ValueError
-        If the record was computed with another metric list, dmpbench version
-        or code state (these apply to the whole run: resuming would mix results).
-    """
-    record, problem = st.read_cell(out, spec.key)
-    if record is None:
-        if problem:
-            invalid[spec.key] = problem
-        return None
-    if record.get("status") in FAILED_STATUSES:
-        return None  # a failed or timed-out cell is retried (perhaps with a longer --cell-timeout)
-    if record.get("fingerprint") == spec.fingerprint:
-        return record
-    clash = _run_settings_clash(record, spec, old_code, code)
-    if clash:
-        raise ValueError(
-            f"cannot resume in {out}: cell {spec.key} was computed {clash}; "
-            "start over without resume ('dmpbench run --overwrite' without --resume) "
-            "or write to another directory"
-        )
-    return None  # the cell's own definition changed: recompute it
-
-
-def _code_clash(
-    had: Any, spec: CellSpec, old: provenance.CodeState | None, new: provenance.CodeState
-) -> str:
-    if had == spec.code:
-        return ""
-    if had is None:
-        return "by a dmpbench that did not record its code state"
-    if old is not None and old.id == had:
-        files = provenance.changed_files(old.files, new.files)
-        where = f" at commit {old.git_commit[:12]}" if old.git_commit else ""
-        moved = new.git_commit is not None and new.git_commit != old.git_commit
-        now = f" (now commit {new.git_commit[:12]})" if moved and new.git_commit else ""
-        listed = ", ".join(files[:8]) + (f" and {len(files) - 8} more" if len(files) > 8 else "")
-        return f"by other code{where}: changed since: {listed or 'unknown'}{now}"
-    return f"by other code (sources {had}, now {spec.code})"
-
-
-def _run_settings_clash(
-    record: Mapping[str, Any],
-    spec: CellSpec,
-    old_code: provenance.CodeState | None,
-    code: provenance.CodeState,
-) -> str:
-    """What differs between the run-wide settings of ``record`` and ``spec`` ("" if nothing)."""
-    parts = []
-    want = None if spec.metrics is None else list(spec.metrics)
-    if "metrics" not in record:
-        parts.append("by a dmpbench that did not record its metric list")
-    elif record["metrics"] != want:
-        had = record["metrics"]
-        if had is None or want is None:
-            parts.append(f"with metrics {_names(had)} but this run evaluates {_names(want)}")
-        elif set(had) == set(want):
-            parts.append(f"with the same metrics in another order {_names(had)}")
-        else:
-            dropped = [m for m in had if m not in want]
-            added = [m for m in want if m not in had]
-            parts.append(
-                f"with another metric list (not evaluated now: {', '.join(dropped) or '-'}; "
-                f"new: {', '.join(added) or '-'})"
-            )
-    have = record.get("package_version")
-    if have != spec.version:
-        parts.append(f"with dmpbench {have or 'of unknown version'} but this is {spec.version}")
-    changed = _code_clash(record.get("code"), spec, old_code, code)
-    if changed:
-        parts.append(changed)
-    return "; and ".join(parts)
-
-
-def _names(metrics: Sequence[str] | None) -> str:
-    return "(not declared)" if metrics is None else "[" + ", ".join(metrics) + "]"
 
 
 # --------------------------------------------------------------------------- #
@@ -373,7 +281,7 @@ class _Sweep:
             stored = st.read_json(out / st.CODE_FILE)
             old_code = provenance.CodeState.from_dict(stored) if stored else None
             for spec in self.specs:
-                rec = _load_record(out, spec, old_code, self.code, self.invalid)
+                rec = load_finished_record(out, spec, old_code, self.code, self.invalid)
                 if rec is not None:
                     self.records[spec.key] = rec
         for key, problem in self.invalid.items():
