@@ -21,7 +21,7 @@ import pandas as pd
 from ..metrics.builtin import FAILURE_REASONS
 from .lasa_rankings import rank_summary, subset_rankings
 from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
-from .tables import _validated, markdown_grid
+from .tables import markdown_grid, validated_results
 
 #: Scenario families of the LASA sweep: (label, the ``extras["case"]`` values it pools).
 FAMILIES: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -59,7 +59,7 @@ def failure_counts(
         every reason of :data:`dmpbench.metrics.builtin.FAILURE_REASONS`; the
         column ``all: failed`` sums the families.
     """
-    df = _validated(results)
+    df = validated_results(results)
     df = df[np.isfinite(df["value"].to_numpy(dtype=float))]
     table: dict[str, list[float]] = {}
     total = np.zeros(len(variants))
@@ -97,7 +97,7 @@ def family_rankings(
         (failed cells / cells with a verdict, as a fraction), ``failed cells``, one rank
         column per metric and ``mean rank``.  Families without cells are left out.
     """
-    df = _validated(results)
+    df = validated_results(results)
     counts = failure_counts(df, cases, variants)
     out: dict[str, pd.DataFrame] = {}
     for family, _ in FAMILIES:
@@ -137,7 +137,7 @@ def families_section(
     ``columns`` maps metric rows to headline column names, ``label`` variants to their
     display labels.  Empty when the results hold no ``failure`` rows.
     """
-    df = _validated(results)
+    df = validated_results(results)
     if FAILED not in set(df["metric"]):
         return []
     counts = failure_counts(df, cases, variants)

@@ -21,7 +21,7 @@ from ..metrics.registry import unit
 from ..variants.registry import is_ranked
 from .compare import direction
 from .lasa_tables import Columns, write_labelled
-from .tables import _describe, _safe_stem, _validated
+from .tables import describe_metric, safe_file_stem, validated_results
 
 #: How each direction reads in captions.
 BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "closest to 1 is best"}
@@ -68,7 +68,7 @@ def ranking(
     value of ``metric``: a cell that did not run has one NaN row for the whole
     metric family (e.g. ``shape_error``), not one per sub-row.
     """
-    df = _validated(results)
+    df = validated_results(results)
     if metric not in set(df["metric"]):
         raise ValueError(f"metric '{metric}' not in results")
     how = direction(metric)
@@ -128,8 +128,8 @@ def write_rankings(
     tables: dict[str, pd.DataFrame] = {}
     for m in metrics:
         table = ranking(results, m, variants)
-        stem = f"ranking_{_safe_stem(m)}"
-        caption = f"Ranking over the LASA sweep ({BETTER[direction(m)]}) -- {_describe(m)}"
+        stem = f"ranking_{safe_file_stem(m)}"
+        caption = f"Ranking over the LASA sweep ({BETTER[direction(m)]}) -- {describe_metric(m)}"
         if label is None:
             write_labelled(table, out / stem, ranking_columns(m), caption)
         else:
@@ -149,7 +149,7 @@ def subset_rankings(
     Metrics without a finite value in those cells (e.g. the via-point distance on cells
     without via-points) are left out.
     """
-    df = _validated(results)
+    df = validated_results(results)
     sub = df[df["scenario"].isin(set(scenarios))].reset_index(drop=True)
     out: dict[str, pd.DataFrame] = {}
     for m in metrics:

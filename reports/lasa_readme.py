@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .figures.lasa import _label
+from .figures.lasa import variant_label
 from .lasa_metrics import LASA_METRICS
 from .lasa_significance import HELDOUT_METRICS, PAIRS_STEM, findings
 from .tables import format_value, markdown_grid
@@ -56,7 +56,7 @@ def readme_table(report_dir: str | Path) -> str:
                 f"{format_value(float(row['sd']), 2)}"
             )
             cells = [str(row[m]) if m in frame.columns else "n/a" for m in metrics]
-            rows.append([f"{_label(str(v))} (`{v}`)", *cells, spread])
+            rows.append([f"{variant_label(str(v))} (`{v}`)", *cells, spread])
     return markdown_grid(header, rows)
 
 
@@ -79,7 +79,7 @@ def readme_heldout_table(report_dir: str | Path) -> str:
         header += [f"median {lb} [mm] (95 % interval)", f"{lb} band"]
     rows = []
     for v, r in medians.iterrows():
-        row = [f"{_label(str(v))} (`{v}`)", format_value(float(r["cells"]))]
+        row = [f"{variant_label(str(v))} (`{v}`)", format_value(float(r["cells"]))]
         for lb, metric in zip(HELDOUT_README, ("dtw_coarse", "frechet_coarse"), strict=True):
             med, lo, hi = (1e3 * float(r[c]) for c in (lb, f"{lb} 95% low", f"{lb} 95% high"))
             row.append(

@@ -53,12 +53,12 @@ from .compare import direction
 from .figures import FigureResult, FigureVariants
 from .figures.lasa import (
     SHAPE_METRIC,
-    _label,
-    _shape_of,
     box_plot,
     representative_shapes,
     ring_scenario,
+    scenario_shapes,
     small_multiples,
+    variant_label,
 )
 from .figures.style import variant_labels
 from .lasa_cells import duration, execution, lasa_scenarios, trimmed_meta, variants_that_ran
@@ -74,7 +74,7 @@ from .lasa_rankings import (
     write_rankings,
 )
 from .lasa_readme import readme_findings, readme_heldout_table, readme_table
-from .lasa_sections import _headline, _headline_section, _heldout_section, _rel
+from .lasa_sections import headline_section, headline_table, heldout_section, relative_path
 from .lasa_significance import (
     bands_markdown,
     findings_markdown,
@@ -84,7 +84,7 @@ from .lasa_significance import (
 )
 from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
 from .report import clear_generated, provenance
-from .tables import _safe_stem, _validated, format_value
+from .tables import format_value, safe_file_stem, validated_results
 
 __all__ = [
     "LASA_METRICS",
@@ -168,7 +168,7 @@ def new_start_tables(
         :data:`dmpbench.scenarios.lasa.NEW_START_CASES` only; ``medians``: per variant, the
         median of each :data:`NEW_START_MEDIANS` row at the demo's start and per start group.
     """
-    df = _validated(results)
+    df = validated_results(results)
     new = [n for n, c in cases.items() if c in NEW_START_CASES]
     if not new or not set(new) & set(df["scenario"]):
         return None
@@ -202,7 +202,7 @@ def _new_start_section(
     cases: dict[str, str],
     n_shapes: int,
     columns: dict[str, str],
-    label: Callable[[str], str] = _label,
+    label: Callable[[str], str] = variant_label,
 ) -> list[str]:
     ranks, medians = tables
     count = {
@@ -223,7 +223,7 @@ def _new_start_section(
         "they are ranked alone "
         f"(1 = best). Best mean rank: {label(lead)} "
         f"({format_value(ranks.loc[lead, 'mean rank'], 3)}).\n",
-        _headline(ranks, columns, label),
+        headline_table(ranks, columns, label),
         f"\nAlso as [CSV]({TABLES_DIR}/new_starts_ranks.csv), "
         f"[Markdown]({TABLES_DIR}/new_starts_ranks.md), "
         f"[LaTeX]({TABLES_DIR}/new_starts_ranks.tex).\n",
@@ -283,7 +283,7 @@ def build_lasa_report(
             "--shapes NAME,... or --scenario 'lasa_*')"
         )
     scenarios = {n: run.scenarios[n] for n in names}
-    df = _validated(run.results())
+    df = validated_results(run.results())
     df = df[df["scenario"].isin(set(names))].reset_index(drop=True)
     out = Path(out_dir)
     meta = run.meta
@@ -311,7 +311,7 @@ def build_lasa_report(
         shutil.copyfile(Path(run_dir) / RESULTS_FILE, out / RESULTS_FILE)
     (out / META_FILE).write_text(json.dumps(trimmed_meta(meta), indent=1))
     cases_of = {n: str(sc.extras.get("case", "other")) for n, sc in scenarios.items()}
-    shape_of = _shape_of(scenarios)
+    shape_of = scenario_shapes(scenarios)
     # the held-out demos are scored against another reference: their own section only
     is_heldout = df["scenario"].map(lambda n: cases_of.get(n) == HELDOUT_CASE).astype(bool)
     heldout_df, df = df[is_heldout].reset_index(drop=True), df[~is_heldout].reset_index(drop=True)
@@ -331,7 +331,7 @@ def build_lasa_report(
             m,
             t,
             rankings[m],
-            box_plot(df, m, t, variants, figures_dir / f"box_{_safe_stem(m)}.png", styles),
+            box_plot(df, m, t, variants, figures_dir / f"box_{safe_file_stem(m)}.png", styles),
         )
         for m, t in chosen
     ]
@@ -365,7 +365,7 @@ def build_lasa_report(
         s: sum(1 for c in cells.values() if c["status"] == s)
         for s in ("ok", "not_applicable", "failed")
     }
-    shape_names = sorted({s for s in _shape_of(scenarios).values() if s})
+    shape_names = sorted({s for s in scenario_shapes(scenarios).values() if s})
     cases: dict[str, int] = {}
     for sc in scenarios.values():
         case = sc.extras.get("case", "other")
@@ -384,8 +384,8 @@ def build_lasa_report(
         "farthest in the bad direction; ranks order the mean badness "
         "(error, −LDLJ, |ratio − 1|).\n",
     ]
-    parts += _headline_section(sig, summary, columns, out)
-    labels = {v: _label(v) for v in variants}
+    parts += headline_section(sig, summary, columns, out)
+    labels = {v: variant_label(v) for v in variants}
     chosen_rows = [m for m, _ in chosen]
     parts += families_section(df, cases_of, chosen_rows, ranked, columns, tables_dir, labels)
     if new_starts is not None:
@@ -402,9 +402,9 @@ def build_lasa_report(
                 findings_markdown(new_sig, columns),
             ]
     if heldout is not None:
-        parts += _heldout_section(heldout, cases_of, len(shape_names), out)
+        parts += heldout_section(heldout, cases_of, len(shape_names), out)
     for sec in sections:
-        stem = f"ranking_{_safe_stem(sec.metric)}"
+        stem = f"ranking_{safe_file_stem(sec.metric)}"
         parts.append(f"## {sec.title}\n")
         parts.append(
             f"`{sec.metric}` ({BETTER[direction(sec.metric)]}). "
@@ -417,11 +417,11 @@ def build_lasa_report(
             f"[LaTeX]({TABLES_DIR}/{stem}.tex).\n"
         )
         if sec.figure is not None:
-            parts.append(f"![{sec.title}]({_rel(sec.figure.path, out)})\n")
+            parts.append(f"![{sec.title}]({relative_path(sec.figure.path, out)})\n")
     if multiples is not None:
         parts.append(f"## {multiples.title}\n")
         parts.append(multiples.reading + "\n")
-        parts.append(f"![{multiples.title}]({_rel(multiples.path, out)})\n")
+        parts.append(f"![{multiples.title}]({relative_path(multiples.path, out)})\n")
     parts.append("## Provenance\n")
     parts.append(provenance(meta) + "\n")
     parts.append(

@@ -12,7 +12,7 @@ from typing import Any
 import pandas as pd
 
 from ..scenarios.lasa import HELDOUT_CASE
-from .figures.lasa import _label
+from .figures.lasa import variant_label
 from .lasa_significance import (
     bands_markdown,
     findings_markdown,
@@ -26,18 +26,19 @@ from .lasa_tables import labelled_markdown, rank_columns
 TABLES_DIR = "tables"
 
 
-def _rel(path: Path, root: Path) -> str:
+def relative_path(path: Path, root: Path) -> str:
+    """``path`` relative to ``root``, as a POSIX string (both resolved first)."""
     return path.resolve().relative_to(root.resolve()).as_posix()
 
 
-def _headline(
-    summary: pd.DataFrame, columns: dict[str, str], label: Callable[[str], str] = _label
+def headline_table(
+    summary: pd.DataFrame, columns: dict[str, str], label: Callable[[str], str] = variant_label
 ) -> str:
     """Ranks per metric and the mean rank, labelled, the best of each column in bold."""
     return labelled_markdown(summary, rank_columns(summary, columns), digits=3, label=label)
 
 
-def _headline_section(
+def headline_section(
     sig: Any, summary: pd.DataFrame, columns: dict[str, str], out: Path
 ) -> list[str]:
     """The headline: rank bands per metric (significance), then the plain mean-badness ranks."""
@@ -54,19 +55,19 @@ def _headline_section(
             f"mean ranks, bands and median intervals in `{TABLES_DIR}/stats_<metric>.csv`.\n",
         ]
         for m, fig in sig.figures.items():
-            parts.append(f"![{fig.title}]({_rel(fig.path, out)})\n")
+            parts.append(f"![{fig.title}]({relative_path(fig.path, out)})\n")
             parts.append(f"`{m}`: {fig.reading}\n")
     parts += [
         "Order by mean badness alone (no test; the mean rank over unlike metrics is shown "
         "for reference only, the bands above are the verdict):\n",
-        _headline(summary, columns),
+        headline_table(summary, columns),
         f"\nAlso as [CSV]({TABLES_DIR}/ranks.csv), [Markdown]({TABLES_DIR}/ranks.md), "
         f"[LaTeX]({TABLES_DIR}/ranks.tex).\n",
     ]
     return parts
 
 
-def _heldout_section(
+def heldout_section(
     heldout: tuple[pd.DataFrame, Any], cases_of: dict[str, str], n_shapes: int, out: Path
 ) -> list[str]:
     """Which primitive generalizes as a person did: scores against the held-out demos."""
@@ -96,5 +97,5 @@ def _heldout_section(
             findings_markdown(sig, columns),
         ]
         for fig in sig.figures.values():
-            parts.append(f"\n![{fig.title}]({_rel(fig.path, out)})\n")
+            parts.append(f"\n![{fig.title}]({relative_path(fig.path, out)})\n")
     return parts

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .figures import FigureResult
-from .figures.lasa import _label
+from .figures.lasa import variant_label
 from .figures.lasa_cd import cd_diagram
 from .lasa_statistics import (
     ALPHA,
@@ -31,7 +31,7 @@ from .lasa_statistics import (
     omnibus_table,
     statistics_table,
 )
-from .tables import _safe_stem, format_value, markdown_grid
+from .tables import format_value, markdown_grid, safe_file_stem
 
 #: The held-out section's metrics: (row, column label).
 HELDOUT_METRICS: tuple[tuple[str, str], ...] = (
@@ -52,7 +52,7 @@ def grid_markdown(table: pd.DataFrame, digits: int = 3, label: bool = False) -> 
     """Markdown of a table mixing text (bands) and numbers; ``label``: variant labels."""
     header = [str(table.index.name or ""), *map(str, table.columns)]
     rows = [
-        [f"{_label(str(i))} (`{i}`)" if label else str(i), *(_cell(v, digits) for v in row)]
+        [f"{variant_label(str(i))} (`{i}`)" if label else str(i), *(_cell(v, digits) for v in row)]
         for i, row in zip(table.index, table.to_numpy(dtype=object), strict=True)
     ]
     return markdown_grid(header, rows)
@@ -135,9 +135,9 @@ def significance(
             continue
         analyses[m] = st
         tables[m] = statistics_table(st, median_intervals(results, m, shape_of, variants))
-        write_table(tables[m], tables_dir / f"{stem}stats_{_safe_stem(m)}")
+        write_table(tables[m], tables_dir / f"{stem}stats_{safe_file_stem(m)}")
         if figures_dir is not None:
-            fig = cd_diagram(st, title, figures_dir / f"{stem}cd_{_safe_stem(m)}.png")
+            fig = cd_diagram(st, title, figures_dir / f"{stem}cd_{safe_file_stem(m)}.png")
             if fig is not None:
                 figures[m] = fig
     if not analyses:
@@ -300,5 +300,5 @@ def interval_markdown(medians: pd.DataFrame, labels: Sequence[str], scale: float
                 if math.isnan(med)
                 else f"{format_value(med, 3)} [{format_value(lo, 3)}, {format_value(hi, 3)}]"
             )
-        rows.append([f"{_label(str(v))} (`{v}`)", *cells])
+        rows.append([f"{variant_label(str(v))} (`{v}`)", *cells])
     return markdown_grid(header, rows)

@@ -42,7 +42,7 @@ from scipy import stats
 from ..engine.store import FAILED, NOT_REACHED, TIMED_OUT
 from .compare import direction
 from .lasa_rankings import badness
-from .tables import _validated
+from .tables import validated_results
 
 #: Significance level of the omnibus and post-hoc tests.
 ALPHA = 0.05
@@ -106,7 +106,7 @@ def failed_cells(results: pd.DataFrame, metric: str) -> pd.DataFrame:
     finish), when its ``metric`` row is ``not reached``, or when its failure verdict
     :data:`FAILURE_ROW` is 1.  Cells with no such row are absent (not False).
     """
-    df = _validated(results)
+    df = validated_results(results)
     hit = (
         df["state"].isin(FAILED_STATES)
         | ((df["metric"] == metric) & (df["state"] == NOT_REACHED))
@@ -135,7 +135,7 @@ def block_scores(
     ValueError
         If a scenario of ``results`` has no shape in ``shape_of``.
     """
-    df = _validated(results)
+    df = validated_results(results)
     df = df[df["variant"].isin(set(variants))]
     sub = df[df["metric"] == metric]
     wide = sub.pivot_table(index="scenario", columns="variant", values="value", aggfunc="first")
@@ -335,7 +335,7 @@ def median_intervals(
     Every finite value of the variant counts (not only the complete blocks of
     :func:`block_scores`), as in the ranking tables' median.
     """
-    df = _validated(results)
+    df = validated_results(results)
     sub = df[(df["metric"] == metric) & np.isfinite(df["value"].to_numpy(dtype=float))]
     rows = {}
     for v in variants:

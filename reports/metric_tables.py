@@ -23,8 +23,8 @@ from pathlib import Path
 import pandas as pd
 
 from ..metrics.registry import badness, direction, unit
-from .tables import _describe, _safe_stem, format_value, latex_escape, markdown_grid
-from .verdict import ARROWS, NA, Value, _reason, as_value, header, is_number
+from .tables import describe_metric, format_value, latex_escape, markdown_grid, safe_file_stem
+from .verdict import ARROWS, NA, Value, as_value, generic_reason, header, is_number
 
 #: A sub-row holding the value at one event (``at_1.8s``): its time in seconds.
 EVENT_ROW = re.compile(r"^at_(?P<t>.+)s$")
@@ -142,7 +142,7 @@ def metric_table(
         if plain and not all(_is_na(v) for v in shown):
             main.rows.append(([sc, labels.get(var, var)], shown))
         elif not any(not _is_na(vals.get(s, math.nan)) for s in events):
-            why = _reason(notes.get((sc, var), ""))
+            why = generic_reason(notes.get((sc, var), ""))
             left[why] = left.get(why, 0) + 1
     # the value at an event is of the kind of the maximum over the events
     ev = _Table(["scenario", "variant", "event t [s]"], [("at the event", f"{family}.max")], (0, 2))
@@ -220,8 +220,8 @@ def write_tables(
         main, events, left = metric_table(df, family, labels)
         if main is None and events is None:
             continue
-        stem = _safe_stem(family)
-        caption = _describe(family)
+        stem = safe_file_stem(family)
+        caption = describe_metric(family)
         md = [f"### {caption}", ""]
         tex = ["\\begin{table}[ht]", "\\centering", f"\\caption{{{latex_escape(caption)}}}"]
         tex.append(f"\\label{{tab:{stem}}}")

@@ -40,7 +40,7 @@ from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
 from .figures import FigureResult, write_comparison_figures, write_figures
-from .verdict import _reason
+from .verdict import generic_reason
 from .volatile import TABLES_DIR as VOLATILE_TABLES
 from .volatile import VOLATILE_DIR, describe_volatile, split_results, write_report_files
 
@@ -116,7 +116,7 @@ def _status_table(meta: dict[str, Any]) -> str:
             status = rec["status"] if rec else "missing"
             row.append(mark.get(status, status))
             if rec and status != "ok":
-                why = (status, _reason(str(rec.get("note", ""))))
+                why = (status, generic_reason(str(rec.get("note", ""))))
                 by_reason.setdefault(why, []).append(f"`{sc}` × `{v}`")
         lines.append(f"| {sc} | " + " | ".join(row) + " |")
     notes = [

@@ -57,7 +57,19 @@ _LATEX_SPECIAL = {
 # --------------------------------------------------------------------------- #
 # validation and pivoting
 # --------------------------------------------------------------------------- #
-def _validated(results: pd.DataFrame) -> pd.DataFrame:
+def validated_results(results: pd.DataFrame) -> pd.DataFrame:
+    """A typed copy of tidy ``results``: the :data:`REQUIRED_COLUMNS` and ``state``.
+
+    Names are text, ``value`` float (NaN where missing), ``note`` text; a missing
+    value without a state gets ``n/a``, a number the state ``""``.
+
+    Raises
+    ------
+    TypeError
+        If ``results`` is not a DataFrame.
+    ValueError
+        If a required column is missing.
+    """
     if not isinstance(results, pd.DataFrame):
         raise TypeError(f"results must be a pandas DataFrame, got {type(results).__name__}")
     missing = [c for c in REQUIRED_COLUMNS if c not in results.columns]
@@ -100,7 +112,7 @@ def metric_table(results: pd.DataFrame, metric: str) -> pd.DataFrame:
         Index ``variant``, columns ``scenario``, in first-appearance order of
         all variants and scenarios in ``results``.
     """
-    df = _validated(results)
+    df = validated_results(results)
     if metric not in set(df["metric"]):
         raise ValueError(f"metric '{metric}' not in results")
     return _pivot(df, metric)
@@ -136,7 +148,7 @@ def state_table(results: pd.DataFrame, metric: str) -> pd.DataFrame:
     metric : str
         A value of the ``metric`` column.
     """
-    df = _validated(results)
+    df = validated_results(results)
     if metric not in set(df["metric"]):
         raise ValueError(f"metric '{metric}' not in results")
     return _state_pivot(df, metric)
@@ -234,7 +246,7 @@ def to_latex(
     return "\n".join(lines) + "\n"
 
 
-def _describe(metric: str) -> str:
+def describe_metric(metric: str) -> str:
     """``metric [units]: description`` from the metric registry, when registered."""
     try:
         from .. import metrics  # noqa: F401  (registers the built-in metrics)
@@ -256,7 +268,8 @@ def _notes(df: pd.DataFrame, metric: str) -> list[str]:
     return [f"- {state} ({', '.join(cells)}): {note}" for (state, note), cells in by_note.items()]
 
 
-def _safe_stem(metric: str) -> str:
+def safe_file_stem(metric: str) -> str:
+    """``metric`` as a file stem: runs of other characters than ``[A-Za-z0-9._-]`` become ``_``."""
     return re.sub(r"[^A-Za-z0-9._-]+", "_", metric).strip("._") or "metric"
 
 
@@ -292,7 +305,7 @@ def write_tables(
         If columns are missing, a (scenario, variant, metric) repeats or a
         requested metric is absent.
     """
-    df = _validated(results)
+    df = validated_results(results)
     present = list(dict.fromkeys(df["metric"]))
     names = present if metrics is None else list(dict.fromkeys(metrics))
     unknown = [m for m in names if m not in set(present)]
@@ -300,7 +313,7 @@ def write_tables(
         raise ValueError(f"metric(s) {unknown} not in results")
     stems: dict[str, str] = {}
     for m in names:
-        stem = _safe_stem(m)
+        stem = safe_file_stem(m)
         if stem in stems:
             raise ValueError(f"metrics '{stems[stem]}' and '{m}' map to one file name '{stem}'")
         stems[stem] = m
@@ -309,7 +322,7 @@ def write_tables(
     written: list[Path] = []
     for stem, m in stems.items():
         table, states = _pivot(df, m), _state_pivot(df, m)
-        caption = _describe(m)
+        caption = describe_metric(m)
         csv_path = out / f"{stem}.csv"
         csv_path.write_text(to_csv_text(table, states), encoding="utf-8")
         md_path = out / f"{stem}.md"

@@ -227,7 +227,7 @@ def _fails(cells: Mapping[tuple[str, str], Mapping[str, Value]], group: Group, v
     return ", ".join(f"{w} ({', '.join(t)})" for w, t in found.items())
 
 
-def _reason(note: str) -> str:
+def generic_reason(note: str) -> str:
     """A cell's note without the variant's own name and capabilities (to count alike ones)."""
     text = re.sub(r"\s*\(variant '[^']*' has:[^)]*\)", "", note)
     return re.sub(r"variant '[^']*' ", "it ", text).strip() or "no value"
@@ -266,7 +266,7 @@ def group_table(
                     (results["scenario"] == s) & (results["variant"] == v), "note"
                 ].head(1)
             ]
-            why = _reason(notes[0]) if notes and notes[0] else "no value in this group"
+            why = generic_reason(notes[0]) if notes and notes[0] else "no value in this group"
             left_out.setdefault(why, []).append(labels.get(v, v))
             continue
         grid[v] = vals

@@ -48,7 +48,7 @@ def plugin_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
 def _drawn(monkeypatch: pytest.MonkeyPatch, module: Any) -> dict[str, dict[str, tuple]]:
     """Per saved figure of ``module``: line label -> (colour, line style), legends included."""
     seen: dict[str, dict[str, tuple]] = {}
-    real = module._save
+    real = module.save_figure
 
     def save(fig: Figure, path: Path) -> Path:
         lines = {
@@ -61,7 +61,7 @@ def _drawn(monkeypatch: pytest.MonkeyPatch, module: Any) -> dict[str, dict[str, 
         seen[path.name] = lines
         return real(fig, path)
 
-    monkeypatch.setattr(module, "_save", save)
+    monkeypatch.setattr(module, "save_figure", save)
     return seen
 
 

@@ -40,14 +40,14 @@ def plugin_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
 def _legends(monkeypatch: pytest.MonkeyPatch) -> dict[str, set[str]]:
     """Capture the legend texts of every figure saved by reports.figures.paper."""
     seen: dict[str, set[str]] = {}
-    real = paper._save
+    real = paper.save_figure
 
     def save(fig: Figure, path: Path) -> Path:
         texts = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts}
         seen[path.name] = texts
         return real(fig, path)
 
-    monkeypatch.setattr(paper, "_save", save)
+    monkeypatch.setattr(paper, "save_figure", save)
     return seen
 
 

@@ -9,7 +9,7 @@ import pytest
 from dmpbench.engine.sweep import run_sweep
 from dmpbench.metrics.registry import is_timing
 from dmpbench.reports.report import build_report, clear_generated, read_results
-from dmpbench.reports.tables import _safe_stem
+from dmpbench.reports.tables import safe_file_stem
 
 from dmpbench import metrics
 
@@ -30,7 +30,7 @@ def _expected_tables(run: Path) -> set[str]:
     rows = df.loc[df["value"].notna(), "metric"]
     # timing metrics' tables go to timings/ (reports.volatile), not tables/
     names = dict.fromkeys(m.partition(".")[0] for m in rows if not is_timing(m))
-    return {f"{_safe_stem(m)}.{ext}" for m in names for ext in ("md", "tex")}
+    return {f"{safe_file_stem(m)}.{ext}" for m in names for ext in ("md", "tex")}
 
 
 def _figures_linked(out: Path) -> set[str]:

@@ -43,7 +43,7 @@ from .paper import (
     figure_4,
     via_point_groups_at,
 )
-from .style import DEMO_STYLE, DPI, STYLES, FigureResult, FigureVariants, _save, _style
+from .style import DEMO_STYLE, DPI, STYLES, FigureResult, FigureVariants, line_style, save_figure
 
 __all__ = [
     "DEMO_STYLE",
@@ -61,8 +61,6 @@ __all__ = [
     "VP_SCENARIO",
     "FigureResult",
     "FigureVariants",
-    "_save",
-    "_style",
     "figure_1",
     "figure_2",
     "figure_3",
@@ -70,6 +68,8 @@ __all__ = [
     "figure_6",
     "figure_pose",
     "final_via_point_groups",
+    "line_style",
+    "save_figure",
     "via_point_groups_at",
     "write_comparison_figures",
     "write_figures",

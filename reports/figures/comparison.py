@@ -40,7 +40,7 @@ from ...variants.registry import is_ranked
 from ..verdict import PAPER_GROUPS, Group
 from .kinematic_limits import STYLE as LIMITS_STYLE
 from .paper import bound, via_point_groups_at
-from .style import DEMO_STYLE, FigureResult, FigureVariants, _save
+from .style import DEMO_STYLE, FigureResult, FigureVariants, save_figure
 
 #: File names of the comparison figures start with this (``compare_fig_1_1_dof.png``).
 PREFIX = "compare_"
@@ -144,7 +144,7 @@ def demo_curves(demo: Demo, duration: float) -> Curves:
     return _curves(t, demo.y, demo.dy * k, demo.ddy * k**2)
 
 
-def _style(sel: FigureVariants, variant: str) -> dict[str, Any]:
+def line_style(sel: FigureVariants, variant: str) -> dict[str, Any]:
     """The variant's line style under its run label (the MPC variants: Fig. 6's styles)."""
     label = sel.labels.get(variant) or sel.label(variant)
     if variant in LIMITS_STYLE:
@@ -301,7 +301,7 @@ def figure_group(
         column = _Column(fig, sc, run.demo(name), col, ncol)
         column.draw(column.demo, DEMO_STYLE, is_demo=True)
         for v, tr in drawn[name].items():
-            column.draw(executed_curves(tr), _style(sel, v))
+            column.draw(executed_curves(tr), line_style(sel, v))
         column.finish(f"{group.tags[name]}: {name}")
         cut = list(dict.fromkeys(x for labels in column.off.values() for x in labels))
         if cut:
@@ -309,8 +309,8 @@ def figure_group(
     fig.suptitle(f"{group.title}: every variant of the run", fontsize=11)
     fig.tight_layout(rect=(0.0, 0.05, 1.0, 1.0))
     _legend(fig)
-    path = _save(fig, out_dir / file_name(group))
-    labels = list(dict.fromkeys(_style(sel, v)["label"] for d in drawn.values() for v in d))
+    path = save_figure(fig, out_dir / file_name(group))
+    labels = list(dict.fromkeys(line_style(sel, v)["label"] for d in drawn.values() for v in d))
     reading = f"{len(labels)} variants drawn ({', '.join(labels)})"
     if off:
         where = "; ".join(f"{tag}: {', '.join(labels)}" for tag, labels in off.items())

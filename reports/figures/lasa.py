@@ -20,8 +20,8 @@ from ...scenarios.scenario import Scenario
 from ...variants.registry import is_ranked
 from ..compare import direction
 from ..lasa_rankings import BETTER, badness
-from ..tables import _validated, format_value
-from .style import DEMO_STYLE, STYLES, FigureResult, FigureVariants, _save
+from ..tables import format_value, validated_results
+from .style import DEMO_STYLE, STYLES, FigureResult, FigureVariants, save_figure
 
 #: Metric row that picks the representative shapes of the small multiples.
 SHAPE_METRIC = "shape_error.norm"
@@ -31,13 +31,15 @@ LOG_SPAN = {"lower": 100.0, "one": 10.0}
 VIEW_FACTOR = 1.0
 
 
-def _label(variant: str, styles: FigureVariants | None = None) -> str:
+def variant_label(variant: str, styles: FigureVariants | None = None) -> str:
+    """Legend label of ``variant``: from ``styles`` if given, else :data:`STYLES` or the name."""
     if styles is not None:
         return styles.label(variant)
     return str(STYLES.get(variant, {}).get("label", variant))
 
 
-def _colour(variant: str, styles: FigureVariants | None) -> Any:
+def variant_colour(variant: str, styles: FigureVariants | None) -> Any:
+    """Line colour of ``variant`` in ``styles`` (default: the built-in styles)."""
     return (styles or FigureVariants()).style(variant)["color"]
 
 
@@ -54,7 +56,7 @@ def box_plot(
     ``styles`` gives the labels and colours of variants without a built-in style.
     """
     lbl = (styles or FigureVariants()).label
-    df = _validated(results)
+    df = validated_results(results)
     sub = df[(df["metric"] == metric) & np.isfinite(df["value"])]
     data = {v: sub.loc[sub["variant"] == v, "value"].to_numpy(dtype=float) for v in variants}
     data = {v: x for v, x in data.items() if x.size}
@@ -72,7 +74,7 @@ def box_plot(
         flierprops={"marker": ".", "markersize": 3, "alpha": 0.4},
     )
     for patch, v in zip(box["boxes"], names, strict=True):
-        patch.set_facecolor(_colour(v, styles))
+        patch.set_facecolor(variant_colour(v, styles))
         patch.set_alpha(0.55)
     ax.set_xticks(range(1, len(names) + 1), [f"{lbl(v)}\n(n={data[v].size})" for v in names])
     allv = np.concatenate(list(data.values()))
@@ -94,7 +96,7 @@ def box_plot(
         ax.set_xlabel(f"not applicable: {', '.join(lbl(v) for v in missing)}", fontsize=8)
     ax.grid(axis="y", alpha=0.3, which="both")
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     ranked = [v for v in names if is_ranked(v)] or names  # best/worst among the ranked
     med = {v: float(np.median(badness(data[v], how))) for v in ranked}
     best, worst = min(med, key=lambda v: (med[v], v)), max(med, key=lambda v: (med[v], v))
@@ -113,7 +115,8 @@ def box_plot(
     return FigureResult(path, title, reading + ".")
 
 
-def _shape_of(scenarios: Mapping[str, Scenario]) -> dict[str, str]:
+def scenario_shapes(scenarios: Mapping[str, Scenario]) -> dict[str, str]:
+    """LASA shape of every scenario, by scenario name (``""`` when it has none)."""
     return {name: str(sc.extras.get("shape", "")) for name, sc in scenarios.items()}
 
 
@@ -125,8 +128,8 @@ def representative_shapes(
     The median runs over every cell of the shape (all scenarios and variants);
     the shapes at evenly spaced positions of that ordering are returned, easiest first.
     """
-    df = _validated(results)
-    shape = _shape_of(scenarios)
+    df = validated_results(results)
+    shape = scenario_shapes(scenarios)
     sub = df[(df["metric"] == SHAPE_METRIC) & np.isfinite(df["value"])].copy()
     sub["shape"] = sub["scenario"].map(shape)
     sub = sub[sub["shape"].astype(bool)]
@@ -165,7 +168,7 @@ def small_multiples(
     cases = [(s, name) for s, name in found if name is not None]
     if not cases:
         return None
-    df = _validated(results)
+    df = validated_results(results)
     err = df[df["metric"] == SHAPE_METRIC].set_index(["scenario", "variant"])["value"]
     ncol = min(3, len(cases))
     nrow = math.ceil(len(cases) / ncol)
@@ -230,7 +233,7 @@ def small_multiples(
     fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9)
     fig.suptitle(f"LASA shapes, easiest to hardest by median E_shape; ring goal #{ring}")
     fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    _save(fig, path)
+    save_figure(fig, path)
     lead = max(wins, key=lambda v: (wins[v], v)) if wins else None
     reading = (
         f"Shapes {', '.join(s for s, _ in cases)} (easiest to hardest by median shape error "

@@ -14,8 +14,8 @@ from matplotlib.figure import Figure
 
 from ..lasa_statistics import ALPHA, MetricStatistics
 from ..tables import format_value
-from .lasa import _colour, _label
-from .style import FigureResult, _save
+from .lasa import variant_colour, variant_label
+from .style import FigureResult, save_figure
 
 
 def cd_diagram(st: MetricStatistics, title: str, path: Path) -> FigureResult | None:
@@ -34,10 +34,10 @@ def cd_diagram(st: MetricStatistics, title: str, path: Path) -> FigureResult | N
         return None
     import scikit_posthocs as sp  # heavy (statsmodels, seaborn): only when drawing
 
-    labels = {v: _label(str(v)) for v in st.mean_ranks.index}
+    labels = {v: variant_label(str(v)) for v in st.mean_ranks.index}
     ranks = st.mean_ranks.rename(index=labels)
     sig = st.p_values.rename(index=labels, columns=labels)
-    colours = {labels[v]: _colour(str(v), None) for v in st.mean_ranks.index}
+    colours = {labels[v]: variant_colour(str(v), None) for v in st.mean_ranks.index}
     fig = Figure(figsize=(8.0, 1.2 + 0.32 * len(ranks)))
     ax = fig.subplots()
     sp.critical_difference_diagram(
@@ -51,13 +51,13 @@ def cd_diagram(st: MetricStatistics, title: str, path: Path) -> FigureResult | N
         pad=22,
     )
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     lead = str(st.mean_ranks.index[0])
     tied = [str(v) for v in st.mean_ranks.index[1:] if not st.significant(lead, str(v))]
     reading = (
-        f"Best mean rank: {_label(lead)} ({format_value(float(st.mean_ranks.iloc[0]), 3)}); "
+        f"Best mean rank: {variant_label(lead)} ({format_value(float(st.mean_ranks.iloc[0]), 3)}); "
         + (
-            "not told apart from it: " + ", ".join(_label(v) for v in tied)
+            "not told apart from it: " + ", ".join(variant_label(v) for v in tied)
             if tied
             else "significantly better than every other variant"
         )

@@ -24,7 +24,7 @@ from ...engine.results import Run
 from ...scenarios.scenario import Scenario
 from ...variants.core.gmp import GMP
 from ...variants.interface import Demo, Trajectory, finite_differences
-from .style import DEMO_STYLE, FigureResult, FigureVariants, _save, variant_labels
+from .style import DEMO_STYLE, FigureResult, FigureVariants, save_figure, variant_labels
 
 FIG1_SCENARIOS = ("close_endpoints", "goal_at_start", "mirroring")
 FIG1_VARIANTS = ("dmp_pp", "dmp")
@@ -85,7 +85,7 @@ def figure_1(
         facts.append(_fig1_fact(run, name, drawn, sel))
     fig.suptitle("Fig. 1: DMP++ versus classical DMP (1 DoF)")
     fig.tight_layout()
-    path = _save(fig, out_dir / "fig1_dmp_pp_vs_dmp.png")
+    path = save_figure(fig, out_dir / "fig1_dmp_pp_vs_dmp.png")
     return FigureResult(path, "Fig. 1: 1-DoF DMP++ vs classical DMP", "; ".join(facts) + ".")
 
 
@@ -152,7 +152,7 @@ def figure_2(
             axv.legend(fontsize=7)
     fig.suptitle("Fig. 2: 3-D generalization to four targets (velocity/acceleration of z)")
     fig.tight_layout()
-    path = _save(fig, out_dir / "fig2_displaced_targets.png")
+    path = save_figure(fig, out_dir / "fig2_displaced_targets.png")
     reading = (
         "max z per target ("
         + ", ".join(c[-1] for c in cases)
@@ -280,7 +280,7 @@ def figure_3(
     axes[0, 0].legend(fontsize=8, loc="upper left")
     fig.suptitle("Fig. 3: DMP++ re-plans at each via-point/target event")
     fig.tight_layout()
-    path = _save(fig, out_dir / "fig3_dmp_pp_predictions.png")
+    path = save_figure(fig, out_dir / "fig3_dmp_pp_predictions.png")
     g = sc.final_goal()
     vp_err = _via_point_path_errors(sc, tr)
     reading = (
@@ -376,6 +376,6 @@ def figure_4(
     axv.legend(fontsize=8)
     fig.suptitle("Fig. 4: DMP++ versus VMP with dynamic via-points")
     fig.tight_layout()
-    path = _save(fig, out_dir / "fig4_dmp_pp_vs_vmp.png")
+    path = save_figure(fig, out_dir / "fig4_dmp_pp_vs_vmp.png")
     reading = "peak ||ẏ||, ||ÿ|| (forward differences): " + "; ".join(peaks) + "."
     return FigureResult(path, "Fig. 4: DMP++ vs VMP, paths and speed/acceleration norms", reading)

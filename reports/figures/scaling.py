@@ -43,7 +43,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullFormatter, ScalarFormatter
 
-from .style import FigureResult, _save, _style
+from .style import FigureResult, line_style, save_figure
 
 #: Test name of the DMP++ cycle benchmark parametrised over ``n_dof`` and ``n_kernels``.
 CYCLE_BENCHMARK = "test_bench_dmp_pp_cycle_scaling"
@@ -135,7 +135,7 @@ def scaling_data(data: Mapping[str, Any]) -> ScalingData:
             variant, what = PEER_BENCHMARKS[test]
             library = (entry.get("extra_info") or {}).get("library") or PEER_LIBRARIES[test]
             label = f"{library} {what}"
-            style = _style(variant, label=label)
+            style = line_style(variant, label=label)
             peers[test] = PeerStep(test, label, _median_us(entry, name), style)
     commit_info = data.get("commit_info") or {}
     commit = str(commit_info.get("id") or "")[:7]
@@ -237,7 +237,7 @@ def figure_scaling(
     else:
         raw = dict(source)
     data = scaling_data(raw)
-    path = _save(draw_scaling(data), Path(out))
+    path = save_figure(draw_scaling(data), Path(out))
     return FigureResult(path, "DMP++ control cycle over kernels and DoF", _reading(data))
 
 

@@ -1,7 +1,7 @@
 """Shared pieces of the report figures: line styles per variant, the written-figure record, saving.
 
 Figures are drawn on :class:`matplotlib.figure.Figure` objects (no pyplot, no
-backend switch) and saved with :func:`_save`.  :class:`FigureVariants` is the
+backend switch) and saved with :func:`save_figure`.  :class:`FigureVariants` is the
 choice of variants a report's figures draw (``--figure-variants``) and how the
 variants without a built-in style (plug-ins) look: each gets its own label and
 a colour and line style of :data:`EXTRA_COLOURS` x :data:`EXTRA_LINESTYLES`
@@ -63,13 +63,15 @@ class FigureResult:
     reading: str
 
 
-def _style(variant: str, **over: Any) -> dict[str, Any]:
+def line_style(variant: str, **over: Any) -> dict[str, Any]:
+    """Matplotlib line keywords of ``variant`` (:data:`STYLES`), updated by ``over``."""
     st = dict(STYLES.get(variant, {"lw": 1.2, "label": variant}))
     st.update(over)
     return st
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Save ``fig`` as ``path`` (folders created) at :data:`DPI`; return ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
     return path
