@@ -19,17 +19,17 @@ from .support import (
     GOAL_TOL_FIXED,
     IDENTICAL_TOL,
     VIA_TOL,
+    CheckContext,
     CheckFailed,
     CheckSkipped,
     Registry,
-    _Context,
-    _execute,
-    _max_diff,
-    _max_steps,
-    _path_distance,
+    execute,
+    max_diff,
+    max_steps,
+    path_distance,
     registrar,
 )
-from .tasks import _Task
+from .tasks import Task
 
 #: The checks of this module, in the order they run.
 CHECKS: Registry = []
@@ -40,19 +40,19 @@ _check = registrar(CHECKS)
 # behaviour
 # --------------------------------------------------------------------------- #
 @_check("behaviour.determinism")
-def _determinism(ctx: _Context) -> str:
+def _determinism(ctx: CheckContext) -> str:
     worst = 0.0
     for n, task in ctx.tasks.items():
-        a = _execute(ctx.new(n), task.y0, task.goal)
-        b = _execute(ctx.new(n), task.y0, task.goal)
-        d = _max_diff(a, b)
+        a = execute(ctx.new(n), task.y0, task.goal)
+        b = execute(ctx.new(n), task.y0, task.goal)
+        d = max_diff(a, b)
         if d > IDENTICAL_TOL * task.scale:
             raise CheckFailed(f"two fresh instances differ by {d:.3g} ({n}-D)")
         worst = max(worst, d)
     return f"fresh instances agree (max diff {worst:.1e})"
 
 
-def _disturb(ctx: _Context, task: _Task) -> Callable[[Variant, State, int], None]:
+def _disturb(ctx: CheckContext, task: Task) -> Callable[[Variant, State, int], None]:
     """Events that exercise every declared capability during an execution."""
 
     def events(v: Variant, state: State, k: int) -> None:
@@ -79,7 +79,7 @@ def _same(a: Any, b: Any) -> bool:
 
 
 @_check("behaviour.params_round_trip")
-def _params_round_trip(ctx: _Context) -> str:
+def _params_round_trip(ctx: CheckContext) -> str:
     v = ctx.cls(**ctx.params)
     try:
         params = v.get_params()
@@ -100,16 +100,16 @@ def _params_round_trip(ctx: _Context) -> str:
         raise CheckFailed(f"the rebuilt variant reports other parameters: {changed}")
     worst = 0.0
     for n, task in ctx.tasks.items():
-        a = _execute(
+        a = execute(
             ctx.cls(**ctx.params).fit(task.demo), task.y0, task.goal, events=_disturb(ctx, task)
         )
-        b = _execute(
+        b = execute(
             ctx.cls(**params).fit(task.demo), task.y0, task.goal, events=_disturb(ctx, task)
         )
-        d = _max_diff(a, b)
+        d = max_diff(a, b)
         if d > IDENTICAL_TOL * task.scale:
-            c = _execute(ctx.new(n), task.y0, task.goal, events=_disturb(ctx, task))
-            if _max_diff(a, c) > IDENTICAL_TOL * task.scale:
+            c = execute(ctx.new(n), task.y0, task.goal, events=_disturb(ctx, task))
+            if max_diff(a, c) > IDENTICAL_TOL * task.scale:
                 raise CheckSkipped("not deterministic (behaviour.determinism): nothing to compare")
             raise CheckFailed(
                 f"the variant rebuilt from get_params() differs by {d:.3g} ({n}-D): "
@@ -120,7 +120,7 @@ def _params_round_trip(ctx: _Context) -> str:
 
 
 @_check("behaviour.basis_size")
-def _basis_size(ctx: _Context) -> str:
+def _basis_size(ctx: CheckContext) -> str:
     """``basis_parameter`` names a keyword that sets :attr:`basis_size` and the model."""
     name = ctx.cls.basis_parameter
     if name is None:
@@ -144,27 +144,27 @@ def _basis_size(ctx: _Context) -> str:
             "it must read the keyword basis_parameter names"
         )
     task = ctx.main
-    a = _execute(v.fit(task.demo), task.y0, task.goal)
-    b = _execute(w.fit(task.demo), task.y0, task.goal)
-    d = _max_diff(a, b)
+    a = execute(v.fit(task.demo), task.y0, task.goal)
+    b = execute(w.fit(task.demo), task.y0, task.goal)
+    d = max_diff(a, b)
     if not d > IDENTICAL_TOL * task.scale:
         raise CheckFailed(f"{name}={n} and {name}={other} give the same rollout: it is unused")
     return f"{name} = {n} by default; {other} reported and used (rollouts differ by {d:.2g})"
 
 
 @_check("behaviour.no_state_leak")
-def _no_leak(ctx: _Context) -> str:
+def _no_leak(ctx: CheckContext) -> str:
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
-        first = _execute(v, task.y0, task.goal)
-        _execute(v, task.goal, task.other_goal, dt=0.007, duration=0.6)
-        _execute(v, task.y0, task.goal, events=_disturb(ctx, task))
+        first = execute(v, task.y0, task.goal)
+        execute(v, task.goal, task.other_goal, dt=0.007, duration=0.6)
+        execute(v, task.y0, task.goal, events=_disturb(ctx, task))
         v.start(task.y0, task.other_goal, DURATION)
         v.step(DT)
         if ctx.claims("online_goal"):
             v.set_goal(task.goal)  # pending, never applied: must not survive start()
-        again = _execute(v, task.y0, task.goal)
-        d = _max_diff(first, again)
+        again = execute(v, task.y0, task.goal)
+        d = max_diff(first, again)
         if d > IDENTICAL_TOL * task.scale:
             raise CheckFailed(
                 f"the same rollout differs by {d:.3g} after other executions ({n}-D): "
@@ -174,11 +174,11 @@ def _no_leak(ctx: _Context) -> str:
 
 
 @_check("behaviour.dt_convergence")
-def _dt_convergence(ctx: _Context) -> str:
+def _dt_convergence(ctx: CheckContext) -> str:
     worst = 0.0
     for n, task in ctx.tasks.items():
-        coarse = _execute(ctx.new(n), task.y0, task.goal, dt=DT)
-        fine = _execute(ctx.new(n), task.y0, task.goal, dt=DT / 2)
+        coarse = execute(ctx.new(n), task.y0, task.goal, dt=DT)
+        fine = execute(ctx.new(n), task.y0, task.goal, dt=DT / 2)
         t_end = min(coarse.t[-1], fine.t[-1], DURATION)
         keep = coarse.t <= t_end + 1e-12
         yf = np.column_stack([np.interp(coarse.t[keep], fine.t, fine.y[:, k]) for k in range(n)])
@@ -197,11 +197,11 @@ def _goal_tol(v: Variant) -> float:
 
 
 @_check("behaviour.goal_reached")
-def _goal_reached(ctx: _Context) -> str:
+def _goal_reached(ctx: CheckContext) -> str:
     worst = 0.0
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
-        tr = _execute(v, task.y0, task.goal)
+        tr = execute(v, task.y0, task.goal)
         err = float(np.linalg.norm(tr.y[-1] - task.goal)) / task.scale
         tol = _goal_tol(v)
         if err > tol:
@@ -214,18 +214,18 @@ def _goal_reached(ctx: _Context) -> str:
 
 
 @_check("behaviour.goal_change_reached")
-def _goal_change(ctx: _Context) -> str:
+def _goal_change(ctx: CheckContext) -> str:
     if not ctx.claims("online_goal"):
         raise CheckSkipped("variant does not claim 'online_goal'")
     worst = 0.0
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
 
-        def events(v: Variant, state: State, k: int, task: _Task = task) -> None:
+        def events(v: Variant, state: State, k: int, task: Task = task) -> None:
             if k == int(0.4 * DURATION / DT):
                 v.set_goal(task.other_goal)
 
-        tr = _execute(v, task.y0, task.goal, events=events)
+        tr = execute(v, task.y0, task.goal, events=events)
         err = float(np.linalg.norm(tr.y[-1] - task.other_goal)) / task.scale
         tol = _goal_tol(v)
         if err > tol:
@@ -238,12 +238,12 @@ def _goal_change(ctx: _Context) -> str:
 
 
 @_check("behaviour.via_points_met")
-def _via_met(ctx: _Context) -> str:
+def _via_met(ctx: CheckContext) -> str:
     if not ctx.claims("via_points"):
         raise CheckSkipped("variant does not claim 'via_points'")
     results = []
     # 2-D / pose: a point off the demo path, phase searched by the variant; 1-D: an
-    # overshoot beyond the goal at an explicit phase (see _task).
+    # overshoot beyond the goal at an explicit phase (see task_for).
     for n, task in ctx.tasks.items():
         pt, phases = task.via, task.via_phases
 
@@ -252,8 +252,8 @@ def _via_met(ctx: _Context) -> str:
                 v.set_via_points("check", pt, phases)
 
         v = ctx.new(n)
-        tr = _execute(v, task.y0, task.goal, events=events)
-        d = _path_distance(tr.y, pt[0]) / task.scale
+        tr = execute(v, task.y0, task.goal, events=events)
+        d = path_distance(tr.y, pt[0]) / task.scale
         if d > VIA_TOL:
             raise CheckFailed(
                 f"path passes {d:.2%} of the motion from the via-point ({n}-D, tol {VIA_TOL:.0%})"
@@ -266,14 +266,14 @@ def _via_met(ctx: _Context) -> str:
 
 
 @_check("behaviour.reverse_returns")
-def _reverse_returns(ctx: _Context) -> str:
+def _reverse_returns(ctx: CheckContext) -> str:
     if not ctx.claims("reverse"):
         raise CheckSkipped("variant does not claim 'reverse'")
     task = ctx.main
     v = ctx.new(task.n)
-    _execute(v, task.y0, task.goal)
+    execute(v, task.y0, task.goal)
     v.reverse()
-    steps = _max_steps(v, DURATION, DT)
+    steps = max_steps(v, DURATION, DT)
     ys = np.array([v.step(DT).y for _ in range(steps)])
     err = float(np.linalg.norm(ys[-1] - task.y0)) / task.scale
     tol = _goal_tol(v)

@@ -18,16 +18,16 @@ from .support import (
     DT,
     DURATION,
     IDENTICAL_TOL,
+    CheckContext,
     CheckFailed,
     CheckSkipped,
     Registry,
-    _Context,
-    _expect_value_error,
-    _max_diff,
-    _max_steps,
+    expect_value_error,
+    max_diff,
+    max_steps,
     registrar,
 )
-from .tasks import _Task
+from .tasks import Task
 
 #: The checks of this module, in the order they run.
 CHECKS: Registry = []
@@ -39,7 +39,7 @@ HELD_STEPS = range(10, 30)
 HELD_OFFSET = 0.05
 
 
-def _measured(v: Variant, task: _Task, k: int) -> tuple[np.ndarray, np.ndarray]:
+def _measured(v: Variant, task: Task, k: int) -> tuple[np.ndarray, np.ndarray]:
     """The synthetic robot's state before step ``k``: the command, off along DoF 0 while held."""
     state = v.state
     y = np.array(state.y, dtype=float)
@@ -50,12 +50,12 @@ def _measured(v: Variant, task: _Task, k: int) -> tuple[np.ndarray, np.ndarray]:
     return y, dy
 
 
-def _closed_loop(v: Variant, task: _Task, measure: bool) -> Trajectory:
+def _closed_loop(v: Variant, task: Task, measure: bool) -> Trajectory:
     """Step ``v`` to its stopping rule, handing it :func:`_measured` when ``measure``."""
     rule = v.stopping
     state = v.start(task.y0, task.goal, DURATION)
     states = [state]
-    for k in range(_max_steps(v, DURATION, DT)):
+    for k in range(max_steps(v, DURATION, DT)):
         if rule.done(state, v.goal, DURATION):
             return Trajectory.from_states(states)
         h = min(DT, DURATION - state.t) if rule.fixed_duration else DT
@@ -69,7 +69,7 @@ def _closed_loop(v: Variant, task: _Task, measure: bool) -> Trajectory:
 
 
 @_check("closed_loop.ignored")
-def _ignored(ctx: _Context) -> str:
+def _ignored(ctx: CheckContext) -> str:
     """A variant that does not declare ``measured_state`` steps as if nothing was measured."""
     worst = 0.0
     for n, task in ctx.tasks.items():
@@ -78,7 +78,7 @@ def _ignored(ctx: _Context) -> str:
             raise CheckSkipped("the variant declares measured_state (it uses the measurement)")
         a = _closed_loop(v, task, measure=False)
         b = _closed_loop(ctx.new(n), task, measure=True)
-        d = _max_diff(a, b)
+        d = max_diff(a, b)
         if d > IDENTICAL_TOL * task.scale:
             raise CheckFailed(
                 f"a measured state changed the output by {d:.3g} ({n}-D) although the "
@@ -89,7 +89,7 @@ def _ignored(ctx: _Context) -> str:
 
 
 @_check("closed_loop.used")
-def _used(ctx: _Context) -> str:
+def _used(ctx: CheckContext) -> str:
     """A variant that declares ``measured_state`` uses the measurements, deterministically."""
     worst, moved = 0.0, 0.0
     for n, task in ctx.tasks.items():
@@ -97,12 +97,12 @@ def _used(ctx: _Context) -> str:
             raise CheckSkipped("the variant does not declare measured_state")
         a = _closed_loop(ctx.new(n), task, measure=True)
         b = _closed_loop(ctx.new(n), task, measure=True)
-        d = _max_diff(a, b)
+        d = max_diff(a, b)
         if d > IDENTICAL_TOL * task.scale:
             raise CheckFailed(f"two fresh instances given the same measurements differ by {d:.3g}")
         worst = max(worst, d)
         open_loop = _closed_loop(ctx.new(n), task, measure=False)
-        moved = max(moved, _max_diff(a, open_loop))
+        moved = max(moved, max_diff(a, open_loop))
     if moved <= IDENTICAL_TOL * max(task.scale for task in ctx.tasks.values()):
         raise CheckFailed(
             "declares measured_state but the measurements change nothing: the closed-loop run "
@@ -113,15 +113,15 @@ def _used(ctx: _Context) -> str:
 
 
 @_check("validation.measured_state")
-def _val_measured(ctx: _Context) -> str:
+def _val_measured(ctx: CheckContext) -> str:
     task = ctx.main
     v = ctx.new(task.n)
     v.start(task.y0, task.goal, DURATION)
     y = np.array(task.y0, dtype=float)
     bad = y.copy()
     bad[0] = math.nan
-    _expect_value_error("step() with a NaN y_measured", lambda: v.step(DT, bad))
-    _expect_value_error("step() with y_measured of n + 1", lambda: v.step(DT, np.append(y, 0.0)))
-    _expect_value_error("step() with dy_measured alone", lambda: v.step(DT, None, y))
-    _expect_value_error("step() with a NaN dy_measured", lambda: v.step(DT, y, bad))
+    expect_value_error("step() with a NaN y_measured", lambda: v.step(DT, bad))
+    expect_value_error("step() with y_measured of n + 1", lambda: v.step(DT, np.append(y, 0.0)))
+    expect_value_error("step() with dy_measured alone", lambda: v.step(DT, None, y))
+    expect_value_error("step() with a NaN dy_measured", lambda: v.step(DT, y, bad))
     return "NaN or wrongly shaped measurements and dy without y raise ValueError"

@@ -15,18 +15,18 @@ from ..interface import CAPABILITIES, UnsupportedFeature, Variant
 from .support import (
     DT,
     DURATION,
+    CheckContext,
     CheckFailed,
     CheckSkipped,
     Registry,
-    _check_state,
-    _Context,
-    _execute,
-    _expect_value_error,
-    _raises,
-    _shape_ok,
+    check_state,
+    exception_of,
+    execute,
+    expect_value_error,
     registrar,
+    shape_ok,
 )
-from .tasks import _Task
+from .tasks import Task
 
 #: The checks of this module, in the order they run.
 CHECKS: Registry = []
@@ -37,7 +37,7 @@ _check = registrar(CHECKS)
 # interface
 # --------------------------------------------------------------------------- #
 @_check("interface.attributes")
-def _attributes(ctx: _Context) -> str:
+def _attributes(ctx: CheckContext) -> str:
     cls, label = ctx.cls, ctx.label
     if not isinstance(cls.name, str) or not cls.name:
         raise CheckFailed(f"'name' must be a non-empty str, got {cls.name!r}")
@@ -55,7 +55,7 @@ def _attributes(ctx: _Context) -> str:
 
 
 @_check("interface.constructor")
-def _constructor(ctx: _Context) -> str:
+def _constructor(ctx: CheckContext) -> str:
     try:
         v = ctx.cls(**ctx.params)
     except Exception as exc:
@@ -70,7 +70,7 @@ def _constructor(ctx: _Context) -> str:
 
 
 @_check("interface.fit")
-def _fit(ctx: _Context) -> str:
+def _fit(ctx: CheckContext) -> str:
     for n in ctx.tasks:
         v = ctx.cls(**ctx.params)
         out = v.fit(ctx.tasks[n].demo)
@@ -82,10 +82,10 @@ def _fit(ctx: _Context) -> str:
 
 
 @_check("interface.start")
-def _start(ctx: _Context) -> str:
+def _start(ctx: CheckContext) -> str:
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
-        st = _check_state(v.start(task.y0, task.goal, DURATION), n, "start()", ctx.rates(n))
+        st = check_state(v.start(task.y0, task.goal, DURATION), n, "start()", ctx.rates(n))
         if st.t != 0.0:
             raise CheckFailed(f"start() state has t = {st.t!r}, expected 0")
         err = float(np.abs(st.y - task.y0).max())
@@ -95,13 +95,13 @@ def _start(ctx: _Context) -> str:
 
 
 @_check("interface.step")
-def _step(ctx: _Context) -> str:
+def _step(ctx: CheckContext) -> str:
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
         st = v.start(task.y0, task.goal, DURATION)
         t = st.t
         for dt in (DT, 0.003, 0.0071):
-            st = _check_state(v.step(dt), n, f"step({dt})", ctx.rates(n))
+            st = check_state(v.step(dt), n, f"step({dt})", ctx.rates(n))
             if not math.isclose(st.t, t + dt, rel_tol=1e-12, abs_tol=1e-12):
                 raise CheckFailed(f"step({dt}) moved t from {t!r} to {st.t!r}")
             t = st.t
@@ -109,7 +109,7 @@ def _step(ctx: _Context) -> str:
 
 
 @_check("interface.rollout")
-def _rollout(ctx: _Context) -> str:
+def _rollout(ctx: CheckContext) -> str:
     for n, task in ctx.tasks.items():
         v = ctx.new(n)
         v.start(task.y0, task.goal, DURATION)
@@ -123,7 +123,7 @@ def _rollout(ctx: _Context) -> str:
             raise CheckFailed(f"rollout() has {m} sample(s)")
         shapes = {"t": (m,), "s": (m,), "y": (m, n), "dy": (m, r), "ddy": (m, r)}
         for attr, shape in shapes.items():
-            if not _shape_ok(getattr(tr, attr), shape):
+            if not shape_ok(getattr(tr, attr), shape):
                 raise CheckFailed(f"Trajectory.{attr} must be finite with shape {shape}")
         if tr.t[0] != 0.0 or np.any(np.diff(tr.t) <= 0):
             raise CheckFailed("Trajectory.t must start at 0 and increase strictly")
@@ -134,7 +134,7 @@ def _rollout(ctx: _Context) -> str:
 
 
 @_check("interface.inputs_read_only")
-def _inputs_read_only(ctx: _Context) -> str:
+def _inputs_read_only(ctx: CheckContext) -> str:
     for task in ctx.tasks.values():
         v = ctx.cls(**ctx.params)
         try:
@@ -166,10 +166,10 @@ def phase_bound(t: float, duration: float) -> float:
 
 
 @_check("interface.phase_range")
-def _phase_range(ctx: _Context) -> str:
+def _phase_range(ctx: CheckContext) -> str:
     worst = 0.0
     for n, task in ctx.tasks.items():
-        tr = _execute(ctx.new(n), task.y0, task.goal)
+        tr = execute(ctx.new(n), task.y0, task.goal)
         for t, s in zip(tr.t.tolist(), tr.s.tolist(), strict=True):
             hi = phase_bound(t, DURATION)
             if not (-PHASE_TOL <= s <= hi * (1 + PHASE_TOL)):
@@ -184,7 +184,7 @@ def _phase_range(ctx: _Context) -> str:
 # --------------------------------------------------------------------------- #
 # capabilities
 # --------------------------------------------------------------------------- #
-def _started(ctx: _Context) -> tuple[Variant, _Task]:
+def _started(ctx: CheckContext) -> tuple[Variant, Task]:
     task = ctx.main
     v = ctx.new(task.n)
     v.start(task.y0, task.goal, DURATION)
@@ -193,13 +193,13 @@ def _started(ctx: _Context) -> tuple[Variant, _Task]:
 
 
 def _capability_check(
-    ctx: _Context, feature: str, calls: list[tuple[str, Callable[[Variant, _Task], Any]]]
+    ctx: CheckContext, feature: str, calls: list[tuple[str, Callable[[Variant, Task], Any]]]
 ) -> str:
     """Unsupported: every call raises UnsupportedFeature.  Supported: none raises."""
     if not ctx.claims(feature):
         for what, call in calls:
             v, task = _started(ctx)
-            exc = _raises(Exception, partial(call, v, task))
+            exc = exception_of(Exception, partial(call, v, task))
             if not isinstance(exc, UnsupportedFeature):
                 got = "nothing" if exc is None else type(exc).__name__
                 raise CheckFailed(
@@ -213,7 +213,7 @@ def _capability_check(
     for what, call in calls:
         try:
             call(v, task)
-            _check_state(v.step(DT), task.n, f"step() after {what}", ctx.rates(task.n))
+            check_state(v.step(DT), task.n, f"step() after {what}", ctx.rates(task.n))
         except Exception as exc:
             raise CheckFailed(
                 f"'{feature}' is declared but {what} raised {type(exc).__name__}: {exc}"
@@ -222,14 +222,14 @@ def _capability_check(
 
 
 @_check("capabilities.online_goal")
-def _cap_goal(ctx: _Context) -> str:
+def _cap_goal(ctx: CheckContext) -> str:
     return _capability_check(
         ctx, "online_goal", [("set_goal()", lambda v, t: v.set_goal(t.other_goal))]
     )
 
 
 @_check("capabilities.via_points")
-def _cap_via(ctx: _Context) -> str:
+def _cap_via(ctx: CheckContext) -> str:
     return _capability_check(
         ctx,
         "via_points",
@@ -241,21 +241,21 @@ def _cap_via(ctx: _Context) -> str:
 
 
 @_check("capabilities.reverse")
-def _cap_reverse(ctx: _Context) -> str:
+def _cap_reverse(ctx: CheckContext) -> str:
     return _capability_check(ctx, "reverse", [("reverse()", lambda v, t: v.reverse())])
 
 
 # --------------------------------------------------------------------------- #
 # input validation
 # --------------------------------------------------------------------------- #
-def _bad(task: _Task, which: str) -> FloatArray:
+def _bad(task: Task, which: str) -> FloatArray:
     nan = task.y0.copy()
     nan[0] = np.nan
     return {"nan": nan, "shape": np.append(task.y0, 0.0)}[which]
 
 
 @_check("validation.start_inputs")
-def _val_start(ctx: _Context) -> str:
+def _val_start(ctx: CheckContext) -> str:
     task = ctx.main
     v = ctx.new(task.n)
     y0, g = task.y0, task.goal
@@ -269,48 +269,48 @@ def _val_start(ctx: _Context) -> str:
         ("start() with duration NaN", lambda: v.start(y0, g, math.nan)),
     ]
     for what, fn in cases:
-        _expect_value_error(what, fn)
+        expect_value_error(what, fn)
     return f"{len(cases)} bad start() calls raise ValueError"
 
 
 @_check("validation.dt")
-def _val_dt(ctx: _Context) -> str:
+def _val_dt(ctx: CheckContext) -> str:
     task = ctx.main
     v = ctx.new(task.n)
     v.start(task.y0, task.goal, DURATION)
-    _expect_value_error("step(0)", lambda: v.step(0.0))
-    _expect_value_error("step(-0.01)", lambda: v.step(-0.01))
-    _expect_value_error("step(NaN)", lambda: v.step(math.nan))
+    expect_value_error("step(0)", lambda: v.step(0.0))
+    expect_value_error("step(-0.01)", lambda: v.step(-0.01))
+    expect_value_error("step(NaN)", lambda: v.step(math.nan))
     too_long = 2 * v.max_step
-    _expect_value_error(f"step({too_long:g}) beyond max_step", lambda: v.step(too_long))
-    _expect_value_error("rollout() with dt 0", lambda: v.rollout(task.y0, task.goal, 1.0, 0.0))
+    expect_value_error(f"step({too_long:g}) beyond max_step", lambda: v.step(too_long))
+    expect_value_error("rollout() with dt 0", lambda: v.rollout(task.y0, task.goal, 1.0, 0.0))
     return "dt <= 0, NaN and dt > max_step raise ValueError"
 
 
 @_check("validation.online_goal")
-def _val_goal(ctx: _Context) -> str:
+def _val_goal(ctx: CheckContext) -> str:
     if not ctx.claims("online_goal"):
         raise CheckSkipped("variant does not claim 'online_goal'")
     v, task = _started(ctx)
-    _expect_value_error("set_goal() with NaN", lambda: v.set_goal(_bad(task, "nan")))
-    _expect_value_error("set_goal() with n + 1 DoFs", lambda: v.set_goal(_bad(task, "shape")))
+    expect_value_error("set_goal() with NaN", lambda: v.set_goal(_bad(task, "nan")))
+    expect_value_error("set_goal() with n + 1 DoFs", lambda: v.set_goal(_bad(task, "shape")))
     return "NaN and wrongly shaped goals raise ValueError"
 
 
 @_check("validation.via_points")
-def _val_via(ctx: _Context) -> str:
+def _val_via(ctx: CheckContext) -> str:
     if not ctx.claims("via_points"):
         raise CheckSkipped("variant does not claim 'via_points'")
     v, task = _started(ctx)
     pt = task.via
-    _expect_value_error(
+    expect_value_error(
         f"set_via_points() with {task.n + 1}-D points for {task.n} DoFs",
         lambda: v.set_via_points("bad", np.hstack([pt, pt[:, :1]])),
     )
     nan = pt.copy()
     nan[0, 0] = np.nan
-    _expect_value_error("set_via_points() with NaN", lambda: v.set_via_points("bad", nan))
-    _expect_value_error(
+    expect_value_error("set_via_points() with NaN", lambda: v.set_via_points("bad", nan))
+    expect_value_error(
         "set_via_points() with phase 1.5", lambda: v.set_via_points("bad", pt, [1.5])
     )
     return "wrong dimension, NaN and out-of-range phases raise ValueError"

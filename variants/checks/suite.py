@@ -73,11 +73,11 @@ from .support import (
     GOAL_TOL_FIXED,
     IDENTICAL_TOL,
     VIA_TOL,
+    CheckContext,
     CheckFailed,
     CheckSkipped,
-    _Context,
 )
-from .tasks import POSE_DOF, _task, synthetic_demo, synthetic_pose_demo
+from .tasks import POSE_DOF, synthetic_demo, synthetic_pose_demo, task_for
 
 __all__ = [
     "CHECK_TIME_LIMIT",
@@ -237,7 +237,7 @@ class CheckReport:
 WARM_UP_LIMITS = 10
 
 
-def _warm_up(ctx: _Context) -> None:
+def _warm_up(ctx: CheckContext) -> None:
     """One untimed ``fit``/``start``/``step`` before the timed checks.
 
     A compiled variant's machine code is compiled (or loaded from the on-disk cache)
@@ -322,11 +322,11 @@ def check_variant(
         )
     if check_timeout is not None and not (0 < check_timeout < math.inf):
         raise ValueError(f"check_timeout must be a positive finite number, got {check_timeout!r}")
-    probe = _Context.build(cls, dict(params or {}), {})
+    probe = CheckContext.build(cls, dict(params or {}), {})
     caps = probe.capabilities
     report = CheckReport(cls.name or cls.__name__, caps)
     dofs = (POSE_DOF,) if "orientation" in caps else (1, 2)
-    ctx = _Context(cls, probe.params, {n: _task(n) for n in dofs}, probe.probe)
+    ctx = CheckContext(cls, probe.params, {n: task_for(n) for n in dofs}, probe.probe)
     warm_limit = None if check_timeout is None else WARM_UP_LIMITS * check_timeout
     try:  # compiling may take several times a check's limit; a variant that hangs still stops
         call_with_time_limit(partial(_warm_up, ctx), warm_limit)

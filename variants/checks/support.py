@@ -12,7 +12,7 @@ import numpy as np
 from ..core.inputs import FloatArray
 from ..data import State, StoppingRule, Trajectory
 from ..interface import Variant, rate_count
-from .tasks import _Task
+from .tasks import Task
 
 #: Final-position error allowed for converging variants, relative to ``||g - y0||``.
 GOAL_TOL = 1e-2
@@ -38,7 +38,7 @@ class CheckSkipped(Exception):
     """A check does not apply to this variant (the message says why)."""
 
 
-CheckFn = Callable[["_Context"], str]
+CheckFn = Callable[["CheckContext"], str]
 Registry = list[tuple[str, CheckFn]]
 
 
@@ -56,7 +56,7 @@ def registrar(registry: Registry) -> Callable[[str], Callable[[CheckFn], CheckFn
 
 
 @dataclass
-class _Context:
+class CheckContext:
     """What the checks share: the class, its parameters, the tasks and a probe instance.
 
     ``probe`` is ``cls(**params)`` (None if that raised: ``interface.constructor`` says
@@ -67,13 +67,13 @@ class _Context:
 
     cls: type[Variant]
     params: Mapping[str, Any]
-    tasks: dict[int, _Task]
+    tasks: dict[int, Task]
     probe: Variant | None = None
 
     @classmethod
     def build(
-        cls, variant: type[Variant], params: Mapping[str, Any], tasks: dict[int, _Task]
-    ) -> _Context:
+        cls, variant: type[Variant], params: Mapping[str, Any], tasks: dict[int, Task]
+    ) -> CheckContext:
         """The context of ``variant`` with ``params``, its probe instance built if it can be."""
         try:
             probe: Variant | None = variant(**params)
@@ -108,7 +108,7 @@ class _Context:
         return frozenset(caps) if isinstance(caps, frozenset) else frozenset()
 
     @property
-    def main(self) -> _Task:
+    def main(self) -> Task:
         """The task with the most DoFs (used by single-task checks)."""
         return self.tasks[max(self.tasks)]
 
@@ -120,13 +120,14 @@ class _Context:
         return feature in self.capabilities
 
 
-def _max_steps(v: Variant, duration: float, dt: float) -> int:
+def max_steps(v: Variant, duration: float, dt: float) -> int:
+    """Step budget of an execution of ``duration`` at ``dt`` under ``v``'s stopping rule."""
     rule = v.stopping
     factor = 1.0 if rule.fixed_duration else rule.max_factor
     return math.ceil(factor * duration / dt) + 10
 
 
-def _execute(
+def execute(
     v: Variant,
     y0: FloatArray,
     goal: FloatArray,
@@ -143,7 +144,7 @@ def _execute(
     rule: StoppingRule = v.stopping
     state = v.start(y0, goal, duration)
     states = [state]
-    for k in range(_max_steps(v, duration, dt)):
+    for k in range(max_steps(v, duration, dt)):
         if rule.done(state, v.goal, duration):
             return Trajectory.from_states(states)
         if events is not None:
@@ -154,12 +155,12 @@ def _execute(
     if rule.done(state, v.goal, duration):
         return Trajectory.from_states(states)
     raise CheckFailed(
-        f"execution did not stop within {_max_steps(v, duration, dt)} steps "
+        f"execution did not stop within {max_steps(v, duration, dt)} steps "
         f"(t = {state.t!r}; expected at most ~{duration * rule.max_factor:g} s)"
     )
 
 
-def _path_distance(y: FloatArray, p: FloatArray) -> float:
+def path_distance(y: FloatArray, p: FloatArray) -> float:
     """Distance from ``p`` to the polyline through the samples ``y (M, n)``.
 
     Segments, not samples: at the check's ``dt`` a sample can be half a step
@@ -172,13 +173,14 @@ def _path_distance(y: FloatArray, p: FloatArray) -> float:
     return float(np.linalg.norm(closest - p, axis=1).min())
 
 
-def _max_diff(a: Trajectory, b: Trajectory) -> float:
+def max_diff(a: Trajectory, b: Trajectory) -> float:
+    """Largest difference of ``t``, ``y`` or ``dy`` of two trajectories (inf: other shapes)."""
     if a.y.shape != b.y.shape:
         return math.inf
     return float(max(np.abs(a.t - b.t).max(), np.abs(a.y - b.y).max(), np.abs(a.dy - b.dy).max()))
 
 
-def _raises(exc_type: type[BaseException], fn: Callable[[], Any]) -> BaseException | None:
+def exception_of(exc_type: type[BaseException], fn: Callable[[], Any]) -> BaseException | None:
     """Call ``fn``; return the exception if it raised ``exc_type``, else None."""
     try:
         fn()
@@ -187,7 +189,8 @@ def _raises(exc_type: type[BaseException], fn: Callable[[], Any]) -> BaseExcepti
     return None
 
 
-def _expect_value_error(what: str, fn: Callable[[], Any]) -> None:
+def expect_value_error(what: str, fn: Callable[[], Any]) -> None:
+    """Call ``fn``; a check failure naming ``what`` unless it raises :class:`ValueError`."""
     try:
         fn()
     except ValueError:
@@ -197,17 +200,18 @@ def _expect_value_error(what: str, fn: Callable[[], Any]) -> None:
     raise CheckFailed(f"{what} was accepted silently (expected ValueError)")
 
 
-def _shape_ok(x: Any, shape: tuple[int, ...]) -> bool:
+def shape_ok(x: Any, shape: tuple[int, ...]) -> bool:
+    """``x`` is a finite array of shape ``shape``."""
     return isinstance(x, np.ndarray) and x.shape == shape and bool(np.all(np.isfinite(x)))
 
 
-def _check_state(st: Any, n: int, what: str, rates: int | None = None) -> State:
+def check_state(st: Any, n: int, what: str, rates: int | None = None) -> State:
     """``st`` is a finite :class:`State` with ``y`` (n,) and ``dy``, ``ddy`` (rates,)."""
     if not isinstance(st, State):
         raise CheckFailed(f"{what} returned {type(st).__name__}, not State")
     for attr in ("y", "dy", "ddy"):
         width = n if attr == "y" or rates is None else rates
-        if not _shape_ok(getattr(st, attr), (width,)):
+        if not shape_ok(getattr(st, attr), (width,)):
             val = getattr(st, attr)
             raise CheckFailed(
                 f"{what}: State.{attr} must be a finite array of shape ({width},), "

@@ -83,7 +83,7 @@ def synthetic_pose_demo(n_samples: int = 201, duration: float = 1.0) -> Demo:
 
 
 @dataclass(frozen=True)
-class _Task:
+class Task:
     """One execution request on a synthetic demo: a new start and a new goal."""
 
     demo: Demo
@@ -107,7 +107,7 @@ def _pose(p: ArrayLike, q: FloatArray) -> FloatArray:
     return np.concatenate([np.asarray(p, dtype=float), q / np.linalg.norm(q)])
 
 
-def _task(n_dof: int) -> _Task:
+def task_for(n_dof: int) -> Task:
     """The execution request on the 1-D, 2-D or pose (7) demo."""
     if n_dof == POSE_DOF:
         demo = synthetic_pose_demo()
@@ -119,7 +119,7 @@ def _task(n_dof: int) -> _Task:
         )
         mid = 0.5 * (y0 + goal)
         scale = float(np.linalg.norm(goal - y0))
-        return _Task(demo, y0, goal, other, _pose(mid[:3] + 0.2 * scale, mid[3:])[None, :], None)
+        return Task(demo, y0, goal, other, _pose(mid[:3] + 0.2 * scale, mid[3:])[None, :], None)
     demo = synthetic_demo(n_dof)
     y0 = demo.y0 + np.array([0.1, 0.1])[:n_dof]
     goal = demo.goal + np.array([0.5, 0.3])[:n_dof]
@@ -127,5 +127,5 @@ def _task(n_dof: int) -> _Task:
     scale = float(np.linalg.norm(goal - y0))
     if n_dof == 1:
         # any in-range 1-D value is passed trivially: overshoot the goal at phase 0.6
-        return _Task(demo, y0, goal, other, (goal + 0.25 * (goal - y0))[None, :], (0.6,))
-    return _Task(demo, y0, goal, other, (0.5 * (y0 + goal) + 0.2 * scale)[None, :], None)
+        return Task(demo, y0, goal, other, (goal + 0.25 * (goal - y0))[None, :], (0.6,))
+    return Task(demo, y0, goal, other, (0.5 * (y0 + goal) + 0.2 * scale)[None, :], None)
