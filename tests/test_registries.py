@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from dmpbench import plugins
-from tests.test_plugins import install_fake_distribution
-from tests.test_plugins import site as site  # the fixture, re-exported
+from tests._plugin_site import install_fake_distribution
+from tests._plugin_site import site as site  # the fixture, re-exported
 
 
 @pytest.fixture
