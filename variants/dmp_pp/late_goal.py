@@ -138,7 +138,8 @@ def plan_remainder(
     ddphi_grid: FloatArray,
     KsT: FloatArray | None,
     timing: tuple[float, float, float, float],
-) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    via_limit: float = math.inf,
+) -> tuple[FloatArray, FloatArray, FloatArray, float, bool]:
     """The re-timed remainder of a DMP++ motion (docs/method.md §5.13).
 
     Parameters
@@ -162,25 +163,34 @@ def plan_remainder(
         ``K_s^T`` (None for ``K_s = I``).
     timing : tuple of float
         ``(t_left, t_max, a_ref, t_min)`` of :func:`retime_duration`.
+    via_limit : float
+        Largest peak acceleration the plan may have with the via-points (time units;
+        docs/method.md §5.10).  A plan above it is made again without them.
 
     Returns
     -------
     tuple
-        ``(W_r, W, P, T)``: the remainder's prior weights, the weights and ``P``
-        after its constraints, and its duration.
+        ``(W_r, W, P, T, via_kept)``: the remainder's prior weights, the weights and ``P``
+        after its constraints, its duration, and whether the via-points are in the plan.
     """
     W_r = remainder_weights(basis, W, min(max(s_now, 0.0), 1.0), grid)
 
-    def plan(T: float) -> tuple[FloatArray, FloatArray]:
+    def plan(T: float, batches: list[Batch]) -> tuple[FloatArray, FloatArray]:
         Wp, Pp = W_r.copy(), P0.copy()
         rls_update(Wp, Pp, *endpoints(1.0 / T))
-        for batch in via:
+        for batch in batches:
             rls_update(Wp, Pp, *batch)
         return Wp, Pp
 
+    def peak(T: float, batches: list[Batch]) -> float:
+        return peak_acceleration(ddphi_grid, plan(T, batches)[0], KsT)
+
     t_left, t_max, a_ref, t_min = timing
-    T = retime_duration(
-        lambda T: peak_acceleration(ddphi_grid, plan(T)[0], KsT), t_left, t_max, a_ref, t_min
-    )
-    W_new, P_new = plan(T)
-    return W_r, W_new, P_new, T
+    T = retime_duration(lambda T: peak(T, via), t_left, t_max, a_ref, t_min)
+    if via and peak(T, via) / (T * T) > via_limit:  # the carried points cannot be met
+        via = []
+        T = retime_duration(lambda T: peak(T, via), t_left, t_max, a_ref, t_min)
+        W_new, P_new = plan(T, via)
+        return W_r, W_new, P_new, T, False
+    W_new, P_new = plan(T, via)
+    return W_r, W_new, P_new, T, True

@@ -40,6 +40,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
@@ -70,7 +71,7 @@ from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, as_vector, per_instance
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
-from .via_groups import ViaPointGroup
+from .via_groups import VIA_ACCELERATION_LIMIT, ViaPointGroup, inside_search
 
 __all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
 
@@ -436,8 +437,18 @@ class DMPPlusPlus(PhaseReferenceVariant):
 
     @property
     def via_point_phases(self) -> dict[str, FloatArray]:
-        """Assigned phases of the active via-point groups."""
+        """Assigned phases of the active via-point groups (of their points in use)."""
         return {k: g.phases.copy() for k, g in self._groups.items()}
+
+    @property
+    def via_point_indices(self) -> dict[str, npt.NDArray[np.intp]]:
+        """Which points of each group are in use, as positions in the group as set.
+
+        Points with searched phases that the remaining path cannot meet are left out
+        (docs/method.md §5.10), and so are points passed before a re-timing (§5.13);
+        :attr:`via_point_phases` lists the phases of these points, in this order.
+        """
+        return {k: g.index.copy() for k, g in self._groups.items()}
 
     @property
     def constraint_prior(self) -> tuple[FloatArray, FloatArray]:
@@ -660,10 +671,35 @@ class DMPPlusPlus(PhaseReferenceVariant):
             # a non-orthogonal K_s such as the classical diagonal one).
             path = GMPPath(self.basis_, self.W, metric=self._scaling_T())
             phases = search_phases(path, zw, self._phase.s, self.n_search, backward=True)
+            index = self._placeable(phases, zw)
+            phases, zw = phases[index], zw[index]
+        else:
+            index = np.arange(points.shape[0])
         H = self.basis_.values(phases).T.copy()
-        r = np.full(points.shape[0], self.tol.via)
-        self._apply(H, zw, r, keys=[("via", name, j) for j in range(points.shape[0])])
-        self._groups[name] = ViaPointGroup(phases.copy(), H, zw, r, np.arange(r.size))
+        r = np.full(index.size, self.tol.via)
+        if r.size:
+            self._apply(H, zw, r, keys=[("via", name, j) for j in index])
+        self._groups[name] = ViaPointGroup(phases.copy(), H, zw, r, index)
+
+    def _placeable(self, phases: FloatArray, zw: FloatArray) -> npt.NDArray[np.intp]:
+        """The searched points that can be met without a jump (docs/method.md §5.10).
+
+        Points whose search ended at its interval's end are left out
+        (:func:`~.via_groups.inside_search`); the group is refused whole if the others
+        would raise the reference's peak acceleration over the rest of the motion above
+        ``VIA_ACCELERATION_LIMIT a_ref`` (predicted on copies of ``W`` and ``P``).
+        """
+        keep = np.flatnonzero(inside_search(phases, self._phase.s))
+        if keep.size == 0:
+            return keep
+        W, P = self.W.copy(), self.P.copy()
+        H = self.basis_.values(phases[keep]).T.copy()
+        rls_update(W, P, H, zw[keep], np.full(keep.size, self.tol.via))
+        ph = self._phase
+        sd = ph.sdot_d if isinstance(ph, CanonicalSystem) else ph.sdot
+        rows = self._ddphi_grid[int(np.searchsorted(self._grid, ph.s)) :]
+        peak = peak_acceleration(rows, W, self._scaling_T()) * sd * sd
+        return keep if peak <= VIA_ACCELERATION_LIMIT * self._a_ref else keep[:0]
 
     def _remove_group(self, name: str) -> None:
         g = self._groups.pop(name)
@@ -694,7 +730,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         # The un-adapted prior's remainder, not the adapted W's: the adapted weights carry
         # the goals and via-points of the past, which would outlive their removal and
         # accumulate over repeated re-timings (docs/method.md §5.13, "Long executions").
-        W_r, W, P, T = plan_remainder(
+        W_r, W, P, T, via_kept = plan_remainder(
             self.basis_,
             self._W_prior,
             self.P0_,
@@ -705,7 +741,10 @@ class DMPPlusPlus(PhaseReferenceVariant):
             self._ddphi_grid,
             self._scaling_T(),
             (T_left, self.duration, self._a_ref, self._phase.shortest_duration()),
+            VIA_ACCELERATION_LIMIT * self._a_ref,
         )
+        if not via_kept:  # the plan cannot meet them (docs/method.md §5.10): left out
+            groups = {name: g.future(s_now, None, self.basis_) for name, g in groups.items()}
         if self._W_whole is None:
             self._W_whole = self.W.copy()
         self.W, self.P = W, P

@@ -270,13 +270,18 @@ class PoseVariant(Variant):
             # Orientation after position, so that searched phases can be shared
             # (docs/method-pose.md §5.6).
             found = getattr(pos, "via_point_phases", None) or {}
+            used = getattr(pos, "via_point_indices", None) or {}
             if changes.goal is not None:
                 ori.set_goal(changes.goal[3:])
             for name in changes.removed:
-                if name not in changes.added:
+                # a group whose points were all refused is not in the orientation instance
+                if name not in changes.added and name in ori.via_point_groups:
                     ori.clear_via_points(name)
             for name, (pts, ph) in changes.added.items():
-                ori.set_via_points(name, pts[:, 3:], found.get(name) if ph is None else ph)
+                if ph is None and name in used:
+                    # only the points the position instance placed (docs/method.md §5.10)
+                    pts, ph = pts[used[name]], found[name]
+                ori.set_via_points(name, pts[:, 3:], ph)
         return self._compose(sp, ori._advance(dt))
 
     def _compose(self, sp: State, si: State) -> PoseState:
