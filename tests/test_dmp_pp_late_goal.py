@@ -325,6 +325,7 @@ def test_compiled_task_norms_equal_numpy(kind: str) -> None:
 CHURN_MARGIN = 0.25
 
 
+@pytest.mark.filterwarnings("ignore::dmpbench.variants.dmp_pp.primitive.ViaPointsLeftOut")
 def test_long_execution_under_goal_and_via_point_churn_stays_near_its_targets() -> None:
     """10^5 cycles of one 400 s execution; goal and via-point groups churned within 1.5 m.
 

@@ -10,11 +10,14 @@ every 50 cycles on average) reached |y| = 4.7e2 to 2.6e33 m within 10^5 cycles.
 
 from __future__ import annotations
 
+import re
+import warnings
+
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.dmp_pp import primitive
-from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus
+from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus, ViaPointsLeftOut
 from dmpbench.variants.dmp_pp.via_groups import inside_search
 from dmpbench.variants.pose import DMPPlusPlusPose
 from hypothesis import given, settings
@@ -68,7 +71,14 @@ def test_points_the_remaining_path_cannot_meet_are_left_out(
     s = v.state.s
     before = v.weights
     v.set_via_points("g", points)
-    v.step(DT)
+    if len(kept) < len(points):  # said, not silent: which points, and why
+        left = sorted(set(range(len(points))) - set(kept))
+        with pytest.warns(ViaPointsLeftOut, match=re.escape(f"'g': points {left} left out")):
+            v.step(DT)
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", ViaPointsLeftOut)
+            v.step(DT)
     assert v.via_point_indices["g"].tolist() == kept
     phases = v.via_point_phases["g"]
     assert phases.size == len(kept) and np.all((phases > s) & (phases < 1.0))
@@ -80,6 +90,7 @@ def test_points_the_remaining_path_cannot_meet_are_left_out(
     assert v.via_point_groups == ()
 
 
+@pytest.mark.filterwarnings("ignore::dmpbench.variants.dmp_pp.primitive.ViaPointsLeftOut")
 def test_a_group_that_would_exceed_the_acceleration_limit_is_refused(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -105,6 +116,7 @@ def test_explicit_phases_are_never_left_out() -> None:
     assert v.via_point_indices["g"].tolist() == [0, 1]
 
 
+@pytest.mark.filterwarnings("ignore::dmpbench.variants.dmp_pp.primitive.ViaPointsLeftOut")
 def test_the_pose_variant_gives_orientation_only_the_placed_points() -> None:
     """Orientation shares the position's phases, so it takes the same points."""
     from dmpbench.scenarios import scenario as scenarios
@@ -166,6 +178,7 @@ def _churn(rate: float, seed: int, cycles: int = 100_000) -> tuple[np.ndarray, f
 SLOW_CHURN_MARGIN, FAST_CHURN_MARGIN, CHURN_SPEED = 1.0, 2.5, 3.0
 
 
+@pytest.mark.filterwarnings("ignore::dmpbench.variants.dmp_pp.primitive.ViaPointsLeftOut")
 @pytest.mark.parametrize(
     ("rate", "seed", "margin"),
     [(0.002, 1, SLOW_CHURN_MARGIN), (0.02, 3, FAST_CHURN_MARGIN)],

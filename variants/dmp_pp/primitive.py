@@ -36,6 +36,7 @@ Position constraint values are mapped to weight space by
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -73,7 +74,17 @@ from .late_goal import LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import VIA_ACCELERATION_LIMIT, ViaPointGroup, inside_search
 
-__all__ = ["PAPER_TOLERANCES", "SIMULATION_TOLERANCES", "DMPPlusPlus", "Tolerances"]
+__all__ = [
+    "PAPER_TOLERANCES",
+    "SIMULATION_TOLERANCES",
+    "DMPPlusPlus",
+    "Tolerances",
+    "ViaPointsLeftOut",
+]
+
+
+class ViaPointsLeftOut(UserWarning):
+    """Via-points a DMP++ execution cannot meet without a jump were left out (§5.10)."""
 
 
 class DMPPlusPlus(PhaseReferenceVariant):
@@ -672,6 +683,15 @@ class DMPPlusPlus(PhaseReferenceVariant):
             path = GMPPath(self.basis_, self.W, metric=self._scaling_T())
             phases = search_phases(path, zw, self._phase.s, self.n_search, backward=True)
             index = self._placeable(phases, zw)
+            if index.size < points.shape[0]:
+                left = sorted(set(range(points.shape[0])) - set(index.tolist()))
+                warnings.warn(
+                    f"dmp_pp: via-point group {name!r}: points {left} left out, the "
+                    "remaining path cannot meet them without a jump (docs/method.md §5.10); "
+                    "via_point_indices lists the points in use",
+                    ViaPointsLeftOut,
+                    stacklevel=4,
+                )
             phases, zw = phases[index], zw[index]
         else:
             index = np.arange(points.shape[0])
@@ -744,6 +764,14 @@ class DMPPlusPlus(PhaseReferenceVariant):
             VIA_ACCELERATION_LIMIT * self._a_ref,
         )
         if not via_kept:  # the plan cannot meet them (docs/method.md §5.10): left out
+            if any(g.index.size for g in groups.values()):
+                warnings.warn(
+                    f"dmp_pp: the re-timed remainder leaves out the via-points of "
+                    f"{sorted(groups)}: meeting them would exceed {VIA_ACCELERATION_LIMIT:g} "
+                    "times the demo's peak acceleration (docs/method.md §5.10)",
+                    ViaPointsLeftOut,
+                    stacklevel=4,
+                )
             groups = {name: g.future(s_now, None, self.basis_) for name, g in groups.items()}
         if self._W_whole is None:
             self._W_whole = self.W.copy()
