@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Generic, TypeVar, overload
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any, Final, Generic, TypeVar, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -167,6 +168,29 @@ class Demo:
         return self.y[-1].copy()
 
 
+#: The arrays of a :class:`Demo` that :func:`private_copy` copies.
+_DEMO_ARRAYS: Final = ("t", "y", "dy", "ddy")
+
+
+def private_copy(demo: Demo) -> tuple[Demo, dict[str, tuple[FloatArray, FloatArray]]]:
+    """A copy of ``demo`` for one fit, and per array ``(buffer, read-only view of it)``.
+
+    The views are what the copy holds; their writeable buffers are the fit's own.
+    Whatever a fit does to them (``setflags(write=True)``, a write through
+    ``.base``) changes the buffer, which ``Variant.fit`` compares with the demo.
+    """
+    own = object.__new__(Demo)
+    views: dict[str, tuple[FloatArray, FloatArray]] = {}
+    for name in _DEMO_ARRAYS:
+        buf = np.array(getattr(demo, name))
+        view = buf.view()
+        view.setflags(write=False)
+        views[name] = (buf, view)
+        object.__setattr__(own, name, view)
+    object.__setattr__(own, "derivative", demo.derivative)
+    return own, views
+
+
 @dataclass(slots=True)
 class State:
     """The state of one execution at one instant.
@@ -275,22 +299,44 @@ FIXED_DURATION = StoppingRule(fixed_duration=True)
 class Changes:
     """Changes given between two steps, applied together by the next step.
 
+    Read-only for the hooks that receive it: a step without pending changes
+    hands every variant the one shared :data:`NO_CHANGES`.
+
     Attributes
     ----------
     goal : numpy.ndarray or None
         New goal, or None if unchanged.
     removed : tuple of str
         Active via-point groups to take out (removed or replaced groups).
-    added : dict
+    added : mapping
         Groups to add: name -> (points (L, n), phases (L,) or None).
     """
 
     goal: FloatArray | None = None
     removed: tuple[str, ...] = ()
-    added: dict[str, tuple[FloatArray, FloatArray | None]] = field(default_factory=dict)
+    added: Mapping[str, tuple[FloatArray, FloatArray | None]] = field(default_factory=dict)
 
     def __bool__(self) -> bool:
         return self.goal is not None or bool(self.removed) or bool(self.added)
+
+
+class _NoChanges(Changes):
+    """The type of :data:`NO_CHANGES`: its attributes cannot be set."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"NO_CHANGES is shared by every variant: cannot set {name}")
+
+
+def _no_changes() -> Changes:
+    none = object.__new__(_NoChanges)
+    for name, value in (("goal", None), ("removed", ()), ("added", MappingProxyType({}))):
+        object.__setattr__(none, name, value)
+    return none
+
+
+#: The changes of a step without pending ones, shared (read-only: neither its attributes
+#: nor its mapping of added groups can be changed).
+NO_CHANGES: Final = _no_changes()
 
 
 T = TypeVar("T")

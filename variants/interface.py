@@ -1,42 +1,34 @@
 """The one interface every DMP variant implements: the :class:`Variant` base class.
 
 It validates every public call once (inputs, capabilities, call order), runs
-the deferred-change protocol (goal and via-point changes given between two
-steps take effect together at the start of the next :meth:`Variant.step`) and
-the stopping rules of :meth:`Variant.rollout`, and reads the hyper-parameters
-back from the constructor signature (:meth:`Variant.get_params`).
+the stopping rules of :meth:`Variant.rollout` and reads the hyper-parameters
+back from the constructor signature (:meth:`Variant.get_params`).  Its parts:
 
-A variant implements the hooks :meth:`Variant._fit`, :meth:`Variant._start`,
-:meth:`Variant._step`, and (when it claims the capability) the reverse hook;
-:meth:`Variant._normalize_point` and :meth:`Variant._normalize_via_points`
-map inputs onto its coordinates (e.g. unit quaternions) before the checks.
-The data types live in :mod:`dmpbench.variants.data` and the validation
-helpers in :mod:`dmpbench.variants.core.inputs`; both are re-exported here.
+* :mod:`dmpbench.variants.hooks`: the hooks a variant implements (``_fit``,
+  ``_start``, ``_step``, optionally ``_reverse``, ``_measure`` and the input
+  mappings, e.g. onto unit quaternions) with their defaults;
+* :mod:`dmpbench.variants.requests`: the deferred-change protocol (goal and
+  via-point changes given between two steps take effect together at the start
+  of the next :meth:`Variant.step`);
+* :mod:`dmpbench.variants.parameters`: the reading of the constructor signature;
+* :mod:`dmpbench.variants.data` and :mod:`dmpbench.variants.core.inputs`: the
+  data types and the validation helpers.
+
+The public names are re-exported here.
 """
 
 from __future__ import annotations
 
-import inspect
-import math
-from abc import ABC, abstractmethod
-from functools import cache
 from typing import Any, ClassVar, Final, Self
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .basis import basis_path, basis_value
-from .core.inputs import (
-    FloatArray,
-    as_finite_array,
-    as_vector,
-    integer,
-    positive_scalar,
-    vector_shape,
-)
+from .core.inputs import FloatArray, as_finite_array, as_vector, positive_scalar
 from .data import (
     CONVERGE,
     FIXED_DURATION,
+    NO_CHANGES,
     Changes,
     Demo,
     State,
@@ -44,12 +36,17 @@ from .data import (
     Trajectory,
     finite_differences,
     per_instance,
+    private_copy,
 )
+from .hooks import UnsupportedFeature
+from .parameters import check_integer_parameters, constructor_params, default_basis_size
+from .requests import ChangeRequests
 
 __all__ = [
     "CAPABILITIES",
     "CONVERGE",
     "FIXED_DURATION",
+    "NO_CHANGES",
     "Changes",
     "Demo",
     "FloatArray",
@@ -75,9 +72,6 @@ CAPABILITIES: frozenset[str] = frozenset(
 #: (docs/plugins.md §2.1); a variant may bound it further (:meth:`Variant._step_limit`).
 MAX_STEP_DURATIONS: Final = 10.0
 
-#: The arrays of a :class:`Demo` that :meth:`Variant.fit` hands to the variant as its own copies.
-_DEMO_ARRAYS: Final = ("t", "y", "dy", "ddy")
-
 
 def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
     """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
@@ -89,34 +83,17 @@ def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
     return n_dof - 1 if "orientation" in capabilities else n_dof
 
 
-class UnsupportedFeature(NotImplementedError):
-    """Raised when a variant is asked for a feature it does not declare."""
-
-    def __init__(self, variant: str, feature: str) -> None:
-        super().__init__(f"variant '{variant}' does not support '{feature}'")
-        self.variant = variant
-        self.feature = feature
-
-
-class Variant(ABC):
+class Variant(ChangeRequests):
     """Base class of every DMP variant.
 
     Subclasses set the class attributes ``name`` (registry id), ``label``
     (display name) and ``capabilities``, take their hyper-parameters as
-    constructor keywords and implement the underscore hooks.
-
-    Notes
-    -----
-    Changes requested between two steps (:meth:`set_goal`,
-    :meth:`set_via_points`, :meth:`clear_via_points`) are collected and handed
-    to the next :meth:`_step` as one :class:`Changes`, so the result does not
-    depend on the order of the calls.  A variant applies them in this order:
-    take out removed or replaced groups, run its per-cycle update with the
-    current goal, add new groups (their phases searched against the updated
-    reference).
+    constructor keywords and implement the underscore hooks
+    (:class:`~dmpbench.variants.hooks.VariantHooks`).
+    The goal and via-point requests and their protocol are
+    :class:`~dmpbench.variants.requests.ChangeRequests`'.
     """
 
-    name: ClassVar[str] = ""
     # label, capabilities and stopping are declared by the class; a variant whose instances
     # differ (capabilities that depend on a parameter, an orientation variant taking them from
     # the variant it runs) computes them per instance with :class:`per_instance`.
@@ -144,7 +121,7 @@ class Variant(ABC):
         arguments: nothing to check.
         """
         if args or kwargs:
-            _check_integer_parameters(cls, args, kwargs)
+            check_integer_parameters(cls, args, kwargs)
         return super().__new__(cls)
 
     def __init__(self) -> None:
@@ -154,9 +131,7 @@ class Variant(ABC):
         self._y0: FloatArray | None = None
         self._duration: float = 0.0
         self._max_dt: float | None = None  # max_step, set by start()
-        self._active_groups: set[str] = set()
-        self._pending_goal: FloatArray | None = None
-        self._pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None] = {}
+        self._forget_changes()
 
     # ----------------------------------------------------------------- info
     def get_params(self) -> dict[str, Any]:
@@ -181,23 +156,7 @@ class Variant(ABC):
             attribute of the same name (the message names the class and the
             parameter).
         """
-        cls = type(self)
-        out: dict[str, Any] = {}
-        for p in _constructor_parameters(cls):
-            if p.kind is inspect.Parameter.VAR_POSITIONAL:
-                raise TypeError(f"{cls.__name__}.__init__ takes *{p.name}: use keyword parameters")
-            try:
-                value = getattr(self, p.name)
-            except AttributeError:
-                raise TypeError(
-                    f"{cls.__name__}.get_params(): constructor parameter '{p.name}' is not "
-                    f"stored as the attribute self.{p.name} (set it in __init__)"
-                ) from None
-            if p.kind is inspect.Parameter.VAR_KEYWORD:
-                out.update(value)
-            else:
-                out[p.name] = value
-        return out
+        return constructor_params(self)
 
     def __repr__(self) -> str:
         try:
@@ -218,16 +177,7 @@ class Variant(ABC):
         name = type(self).basis_parameter
         if name is None:
             return None
-        value = basis_value(self.get_params(), name)
-        if value is None:
-            first = basis_path(name)[0]
-            defaults = {
-                p.name: p.default
-                for p in _constructor_parameters(type(self))
-                if p.default is not inspect.Parameter.empty
-            }
-            value = basis_value({first: defaults.get(first)}, name)
-        return value
+        return default_basis_size(type(self), name, self.get_params())
 
     @property
     def n_dof(self) -> int:
@@ -276,18 +226,10 @@ class Variant(ABC):
         """Return True if this variant declares ``feature``."""
         return feature in self.capabilities
 
-    def _require(self, feature: str) -> None:
-        if feature not in self.capabilities:
-            raise UnsupportedFeature(self.name or type(self).__name__, feature)
-
     def _require_fit(self) -> Demo:
         if self.demo_ is None:
             raise RuntimeError(f"{self.name}: call fit(demo) first")
         return self.demo_
-
-    def _require_started(self) -> None:
-        if self._state is None:
-            raise RuntimeError(f"{self.name}: call start(y0, goal, duration) first")
 
     # ------------------------------------------------------------ public API
     def fit(self, demo: Demo) -> Self:
@@ -316,7 +258,7 @@ class Variant(ABC):
         """
         if not isinstance(demo, Demo):
             raise TypeError(f"fit() expects a Demo, got {type(demo).__name__}")
-        own, views = _private_copy(demo)
+        own, views = private_copy(demo)
         self._fit(own)
         changed = [
             name
@@ -332,12 +274,9 @@ class Variant(ABC):
         self.demo_ = demo
         # The execution of the previous fit is over: its goal, start and
         # via-point groups no longer exist (they may not even have its DoFs).
-        self._state = None
-        self._goal = self._y0 = None
+        self._state = self._max_dt = self._goal = self._y0 = None
         self._duration = 0.0
-        self._active_groups = set()
-        self._pending_goal = None
-        self._pending_groups = {}
+        self._forget_changes()
         return self
 
     def start(self, y0: ArrayLike, goal: ArrayLike, duration: float) -> State:
@@ -354,88 +293,10 @@ class Variant(ABC):
         goal = as_vector(self._normalize_point(goal, "goal", y0), "goal", n)
         duration = positive_scalar(duration, "duration")
         self._y0, self._goal, self._duration = y0, goal, duration
-        self._active_groups = set()
-        self._pending_goal = None
-        self._pending_groups = {}
+        self._forget_changes()
         self._state = self._start(y0.copy(), goal.copy(), duration)
         self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
         return self._state
-
-    def set_goal(self, goal: ArrayLike) -> None:
-        """Change the goal; takes effect at the next :meth:`step`."""
-        self._require("online_goal")
-        self._require_started()
-        self._check_change_allowed("set_goal")
-        assert self._y0 is not None
-        given = as_finite_array(goal, "goal")
-        goal = self._normalize_point(given, "goal", self._y0)
-        if goal is not given:  # a subclass's mapping: check what it made of the goal
-            goal = as_finite_array(goal, "goal")
-        self._pending_goal = vector_shape(goal, "goal", self.n_dof)
-
-    def set_via_points(
-        self, group: str, points: ArrayLike, phases: ArrayLike | None = None
-    ) -> None:
-        """Set (replace) the via-point group ``group``; takes effect at the next step.
-
-        Parameters
-        ----------
-        group : str
-            Group name (e.g. ``"obstacle"``).
-        points : array_like, shape (L, n)
-            Via-points in traversal order.  An empty array removes the group (a
-            no-op for a group that does not exist).
-        phases : array_like, shape (L,), optional
-            Phases of the points; searched against the reference when omitted.
-        """
-        self._require("via_points")
-        self._require_started()
-        self._check_change_allowed("set_via_points")
-        if not isinstance(group, str) or not group:
-            raise ValueError(f"via-point group name must be a non-empty string, got {group!r}")
-        n = self.n_dof
-        pts = as_finite_array(points, f"via-points of group '{group}'")
-        if pts.size == 0:  # removes the group; a no-op for a group that does not exist
-            if group in self._active_groups or group in self._pending_groups:
-                self.clear_via_points(group)
-            return
-        pts = self._normalize_via_points(pts, group)
-        if pts.ndim == 1 and n == 1:
-            pts = pts[:, None]
-        if pts.ndim != 2 or pts.shape[1] != n:
-            raise ValueError(
-                f"via-points of group '{group}' must have shape (L, {n}), got {pts.shape}"
-            )
-        ph = None
-        if phases is not None:
-            ph = as_finite_array(phases, f"phases of group '{group}'", ndim=1)
-            if ph.shape[0] != pts.shape[0]:
-                raise ValueError(
-                    f"group '{group}': {ph.shape[0]} phases for {pts.shape[0]} via-points"
-                )
-            if np.any(ph < 0) or np.any(ph > 1) or np.any(np.diff(ph) < 0):
-                raise ValueError(
-                    f"phases of group '{group}' must be non-decreasing and within [0, 1]"
-                )
-            self._check_via_phases(ph, group)
-        self._pending_groups[group] = (pts, ph)
-
-    def clear_via_points(self, group: str) -> None:
-        """Remove the via-point group ``group`` at the next step."""
-        self._require("via_points")
-        self._require_started()
-        self._check_change_allowed("clear_via_points")
-        if group not in self._active_groups and group not in self._pending_groups:
-            raise KeyError(f"no via-point group named '{group}'")
-        if group in self._active_groups:
-            self._pending_groups[group] = None
-        else:
-            del self._pending_groups[group]
-
-    @property
-    def via_point_groups(self) -> tuple[str, ...]:
-        """Names of the active via-point groups."""
-        return tuple(sorted(self._active_groups))
 
     def step(
         self,
@@ -475,6 +336,29 @@ class Variant(ABC):
         :attr:`goal` and :attr:`via_point_groups` still describe the motion in
         force and the changes stay pending.
         """
+        limit = self._max_dt
+        if (
+            type(dt) is float
+            and limit is not None
+            and 0.0 < dt <= limit  # False for NaN
+            and y_measured is None
+            and dy_measured is None
+            and not self._pending_groups
+        ):  # a valid dt, no measurement, no via-point change pending
+            goal = self._pending_goal
+            if goal is None:  # the regular step
+                self._state = state = self._step(dt, NO_CHANGES)
+                return state
+            self._state = state = self._step(dt, Changes(goal=goal))  # a moved goal
+            self._pending_goal = None
+            self._goal = goal
+            return state
+        return self._checked_step(dt, y_measured, dy_measured)
+
+    def _checked_step(
+        self, dt: float, y_measured: ArrayLike | None, dy_measured: ArrayLike | None
+    ) -> State:
+        """:meth:`step` with every check made and the pending changes applied."""
         self._require_started()
         dt = positive_scalar(dt, "dt")
         limit = self._max_dt if self._max_dt is not None else self.max_step
@@ -490,7 +374,7 @@ class Variant(ABC):
                 self._measure(*measured)
         changes = self._peek_changes()
         self._state = self._step(dt, changes)
-        if changes:
+        if changes is not NO_CHANGES:
             self._commit_changes(changes)
         return self._state
 
@@ -563,173 +447,3 @@ class Variant(ABC):
             state = self.step(h)
             states.append(state)
         return Trajectory.from_states(states)
-
-    # --------------------------------------------------------------- hooks
-    @abstractmethod
-    def _fit(self, demo: Demo) -> None:
-        """Learn from ``demo`` (validated)."""
-
-    @abstractmethod
-    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
-        """Initialise an execution; return the initial state."""
-
-    @abstractmethod
-    def _step(self, dt: float, changes: Changes) -> State:
-        """Apply ``changes``, advance by ``dt`` and return the new state."""
-
-    def _measure(self, y: FloatArray, dy: FloatArray | None) -> None:  # noqa: B027
-        """Take the measured state before the next :meth:`_step` (``measured_state`` only).
-
-        Called by :meth:`step` with the checked measurement, only on a variant
-        that declares ``measured_state``; ``dy`` is None when no velocity was
-        measured.  Default: nothing (docs/plugins.md §2.2).
-        """
-
-    def _reverse(self, duration: float) -> State:  # pragma: no cover - capability-guarded
-        raise UnsupportedFeature(self.name, "reverse")
-
-    def _step_limit(self) -> float:
-        """The variant's own bound on ``dt`` [s] in the execution just started (default: none).
-
-        Called after :meth:`_start`.  A variant that integrates a step in
-        sub-steps of at most ``h`` returns
-        :func:`~dmpbench.variants.core.dynamics.substep_limit` ``(h)``, so that no
-        step takes more than :data:`~dmpbench.variants.core.dynamics.MAX_SUBSTEPS`
-        of them; :attr:`max_step` is the smaller of this and
-        :data:`MAX_STEP_DURATIONS` commanded durations.
-        """
-        return math.inf
-
-    def _normalize_point(
-        self, value: FloatArray, name: str, start: FloatArray | None
-    ) -> FloatArray:
-        """Map a start or goal onto the variant's coordinates before the shape checks.
-
-        Parameters
-        ----------
-        value : numpy.ndarray
-            The finite input as given (``y0`` or a goal, any shape).
-        name : str
-            ``"y0"`` or ``"goal"``, for error messages.
-        start : numpy.ndarray or None
-            The execution's (normalised) start when ``value`` is a goal, None
-            for the start itself.
-
-        Returns
-        -------
-        numpy.ndarray
-            The point; the base class then checks it has shape ``(n,)``.
-            Default: unchanged.
-        """
-        return value
-
-    def _normalize_via_points(self, points: FloatArray, group: str) -> FloatArray:
-        """Map the (finite, non-empty) via-points of ``group`` onto the variant's coordinates.
-
-        Called after :meth:`start` (``self._y0`` is the normalised start); the
-        base class then checks the shape ``(L, n)``.  Default: unchanged.
-        """
-        return points
-
-    def _check_change_allowed(self, request: str) -> None:  # noqa: B027 (optional hook)
-        """Refuse a goal or via-point request at the call (default: every request is accepted).
-
-        A variant that cannot apply a change in its current mode (e.g. while
-        reversing) raises here, so that nothing is left pending that a later
-        :meth:`step` would have to reject.
-        """
-
-    def _check_via_phases(self, phases: FloatArray, group: str) -> None:  # noqa: B027
-        """Refuse given via-point phases the variant cannot meet (default: all of [0, 1])."""
-
-    # ------------------------------------------------------------ internal
-    def _peek_changes(self) -> Changes:
-        """The pending changes as one :class:`Changes`, not yet committed."""
-        goal = self._pending_goal
-        if goal is None and not self._pending_groups:
-            return Changes()
-        removed: list[str] = []
-        added: dict[str, tuple[FloatArray, FloatArray | None]] = {}
-        for name, spec in self._pending_groups.items():
-            if name in self._active_groups:
-                removed.append(name)
-            if spec is not None:
-                added[name] = spec
-        return Changes(goal=goal, removed=tuple(removed), added=added)
-
-    def _commit_changes(self, changes: Changes) -> None:
-        """Record ``changes`` as applied (after the hook succeeded)."""
-        self._active_groups.difference_update(changes.removed)
-        self._active_groups.update(changes.added)
-        self._pending_goal = None
-        self._pending_groups = {}
-        if changes.goal is not None:
-            self._goal = changes.goal
-
-
-def _constructor_parameters(cls: type[Variant]) -> list[inspect.Parameter]:
-    """The parameters of ``cls.__init__`` after ``self``."""
-    init = cls.__init__
-    if init is object.__init__:
-        return []
-    return list(inspect.signature(init).parameters.values())[1:]
-
-
-#: Annotations of an integer parameter (``from __future__ import annotations`` makes them
-#: strings), with whether ``None`` is allowed.
-_INTEGER_ANNOTATIONS: Final = {
-    int: False,
-    "int": False,
-    "int | None": True,
-    "None | int": True,
-    "Optional[int]": True,
-}
-
-
-@cache
-def _integer_parameters(cls: type[Variant]) -> tuple[inspect.Signature, dict[str, bool]]:
-    """``cls.__init__``'s signature and its ``int`` parameters (name -> None allowed)."""
-    init = cls.__init__
-    sig = inspect.signature(init)
-    ints = {}
-    for p in list(sig.parameters.values())[1:]:
-        try:
-            allow_none = _INTEGER_ANNOTATIONS.get(p.annotation)
-        except TypeError:  # an unhashable annotation object: not one of ours
-            allow_none = None
-        if allow_none is not None:
-            ints[p.name] = allow_none
-    return sig, ints
-
-
-def _check_integer_parameters(cls: type[Variant], args: tuple[Any, ...], kwargs: dict) -> None:
-    """Raise ``TypeError`` naming the parameter if an ``int`` one is given a non-integer."""
-    sig, ints = _integer_parameters(cls)
-    if not ints:
-        return
-    try:
-        bound = sig.bind_partial(None, *args, **kwargs).arguments
-    except TypeError:
-        return  # a wrong call: __init__ raises its own TypeError
-    for name, allow_none in ints.items():
-        if name in bound and not (allow_none and bound[name] is None):
-            integer(bound[name], f"{cls.__name__}: parameter '{name}'")
-
-
-def _private_copy(demo: Demo) -> tuple[Demo, dict[str, tuple[FloatArray, FloatArray]]]:
-    """A copy of ``demo`` for one fit, and per array ``(buffer, read-only view of it)``.
-
-    The views are what the copy holds; their writeable buffers are the fit's own.
-    Whatever the hook does to them (``setflags(write=True)``, a write through
-    ``.base``) changes the buffer, which :meth:`Variant.fit` compares with the demo.
-    """
-    own = object.__new__(Demo)
-    views: dict[str, tuple[FloatArray, FloatArray]] = {}
-    for name in _DEMO_ARRAYS:
-        buf = np.array(getattr(demo, name))
-        view = buf.view()
-        view.setflags(write=False)
-        views[name] = (buf, view)
-        object.__setattr__(own, name, view)
-    object.__setattr__(own, "derivative", demo.derivative)
-    return own, views
