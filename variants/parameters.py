@@ -3,7 +3,7 @@
 :func:`constructor_params` is :meth:`dmpbench.variants.interface.Variant.get_params`,
 :func:`default_basis_size` the default behind ``Variant.basis_size``, and
 :func:`check_integer_parameters` the check ``Variant.__new__`` makes of every
-constructor parameter annotated ``int`` (docs/plugins.md §2.3).
+constructor parameter annotated ``int`` (docs/plugins.md §2.1 and §2.3).
 """
 
 from __future__ import annotations

@@ -36,12 +36,18 @@ import math
 
 import numpy as np
 
+from ..compiled.entry_points import NativeCall
 from ..compiled.forcing_step import ROWS, basis_kind, forcing_step, pack_params, pack_state
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
 from ..core.scaling import Scaling, make_scaling
 from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
+from ..state_pool import StatePool
+
+#: The compiled step, called past the dispatcher's type lookup once loaded (its arguments are
+#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+_FORCING_STEP = NativeCall(forcing_step)
 
 
 class ForcingTermDMP(Variant):
@@ -152,6 +158,8 @@ class ForcingTermDMP(Variant):
         # The state at t = 0 through the compiled step itself (compiled here, not in a step).
         out = np.empty(self._out_shape)
         forcing_step(self._p, self._z, out, 0.0, 0.0)
+        _FORCING_STEP.resolve()
+        self._pool = StatePool(y0.shape[0])
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     def _step_limit(self) -> float:
@@ -174,13 +182,15 @@ class ForcingTermDMP(Variant):
     def _step(self, dt: float, changes: Changes) -> State:
         if changes.goal is not None:
             self._set_goal(changes.goal)
-        rate, self._rate = self._rate, 1.0
         # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
+        if self._rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
+            t = self._t + dt
+            state = self._pool.take(t, t / self._tau)
+            _FORCING_STEP.call(self._p, self._z, self._pool.rows, self._t, dt)
+            self._t = t
+            return state
+        rate, self._rate = self._rate, 1.0
         out = np.empty(self._out_shape)
-        if rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
-            forcing_step(self._p, self._z, out, self._t, dt)
-            self._t = t = self._t + dt
-            return State(t, t / self._tau, out[0], out[1], out[2])
         if self._time is None:
             self._time = self._t
         # Phase stopping (docs/method.md §2.1): the system runs dt * rate on its own clock;

@@ -107,3 +107,36 @@ def warm(*modules: ModuleType) -> int:
             entry.load()
             count += len(entry.signatures)
     return count
+
+
+class NativeCall:
+    """An entry point's machine code, called without numba's type dispatch.
+
+    A call of a numba dispatcher finds the machine code for the types of its arguments
+    (about 250 instructions per argument) before the compiled wrapper converts them;
+    :attr:`call` is that wrapper itself once :meth:`resolve` found exactly one compiled
+    signature, else the function (the dispatcher, or the plain function without the JIT).
+    Nothing checks the arguments of :attr:`call`: pass exactly the signature's types
+    (C-contiguous float64 arrays made by the caller itself, Python floats), as the step
+    of a variant does with its own packed arrays.
+
+    Parameters
+    ----------
+    function : numba dispatcher or function
+        The entry point.
+    """
+
+    __slots__ = ("call", "function")
+
+    def __init__(self, function: Any) -> None:
+        self.function = function
+        self.call = function
+
+    def resolve(self) -> None:
+        """Call the machine code directly from now on, if it is loaded and has one signature."""
+        overloads = getattr(self.function, "overloads", None)
+        if overloads is not None and len(overloads) == 1:
+            (compiled,) = overloads.values()
+            self.call = compiled.entry_point
+        else:
+            self.call = self.function

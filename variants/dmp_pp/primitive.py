@@ -68,6 +68,7 @@ from ..core.reference import PhaseReferenceVariant
 from ..core.rls import replace_values, rls_update, rls_update_satisfied
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, as_vector, per_instance
+from ..state_pool import StatePool
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration, plan_remainder
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointGroup
@@ -293,6 +294,7 @@ class DMPPlusPlus(PhaseReferenceVariant):
         self._kern[KERN.phi1] = self._phi1
         self._H = np.empty((N, 3))
         self._clock = CLOCK.zeros()
+        self._pool = StatePool(n)
         basis = self.basis_
         centers, h, eps, trunc = basis.params
         self._centers = centers
@@ -554,9 +556,11 @@ class DMPPlusPlus(PhaseReferenceVariant):
         return self._state_now()
 
     def _state_now(self) -> State:
-        """The state after a step: ``y, y', y''`` are rows of one copy of ``vec[y:acc+1]``."""
-        y, dy, ddy = self._vec[VEC.y : VEC.acc + 1].copy()
-        return State(float(self._clock[CLOCK.t]), float(self._phase.x[0]), y, dy, ddy)
+        """The state after a step: ``y, y', y''`` are the rows of a copy of ``vec[y:acc+1]``."""
+        pool = self._pool
+        state = pool.take(float(self._clock[CLOCK.t]), float(self._phase.x[0]))
+        pool.rows[:] = self._vec[VEC.y : VEC.acc + 1]
+        return state
 
     def _cycle_update(self, goal: FloatArray | None) -> None:
         """docs/method.md §5.9 / eqs. (12)-(15): downdate the old target, add state and new target.

@@ -63,7 +63,7 @@ from typing import Any
 import numpy as np
 
 from ..compiled import phase_search, vmp_step
-from ..compiled.entry_points import warm
+from ..compiled.entry_points import NativeCall, warm
 from ..compiled.phase import PHASE
 from ..compiled.vmp_step import ROWS, STATE, hermite, pack, quintic_table, vmp_cycle, vmp_solve
 from ..core.canonical import CanonicalSystem, canonical_gains
@@ -73,6 +73,11 @@ from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
+from ..state_pool import StatePool
+
+#: The compiled cycle, called past the dispatcher's type lookup once loaded (its arguments are
+#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+_VMP_CYCLE = NativeCall(vmp_cycle)
 
 
 def poly_basis(s: float) -> FloatArray:
@@ -184,6 +189,8 @@ class VMP(PhaseReferenceVariant):
         self._x[STATE.s1], self._x[STATE.gap] = 0.0, 1.0
         out = np.empty(self._out_shape)
         vmp_cycle(self._x, self._w, out, 0.0)
+        _VMP_CYCLE.resolve()
+        self._pool = StatePool(y0.shape[0])
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -277,12 +284,15 @@ class VMP(PhaseReferenceVariant):
 
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
-        out = np.empty(self._out_shape)
         if changes.goal is None and not changes.added and not changes.removed:
             # the regular cycle: one compiled call (re-solve, phase, state)
-            vmp_cycle(self._x, self._w, out, dt)
-            self._t += dt
-            return State(self._t, float(self._x[PHASE.s]), out[0], out[1], out[2])
+            pool = self._pool
+            state = pool.take(self._t + dt, 0.0)
+            _VMP_CYCLE.call(self._x, self._w, pool.rows, dt)
+            self._t = state.t
+            state.s = float(self._x[PHASE.s])
+            return state
+        out = np.empty(self._out_shape)
         # Phases first: they depend on the new goal only (same values as searching
         # after the goal is set).
         added = {}
