@@ -9,6 +9,9 @@ from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: numpy's float64 dtype, one object: an array of floats has this very dtype.
+_FLOAT64 = np.dtype(np.float64)
+
 
 def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> FloatArray:
     """Convert ``value`` to a float array, raising ``ValueError`` naming ``name``.
@@ -37,9 +40,9 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
         arr = np.array(value)  # a copy, of the dtype numpy infers
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be numeric: {exc}") from exc
-    if arr.dtype.kind == "c":  # a cast to float would only warn, and drop the imaginary part
-        raise ValueError(f"{name} must be real, got complex values (dtype {arr.dtype})")
-    if arr.dtype != np.float64:
+    if arr.dtype is not _FLOAT64:  # (the common case costs one identity test)
+        if arr.dtype.kind == "c":  # a cast to float would only warn, and drop the imaginary part
+            raise ValueError(f"{name} must be real, got complex values (dtype {arr.dtype})")
         try:
             arr = arr.astype(np.float64)
         except (TypeError, ValueError) as exc:
@@ -54,7 +57,9 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
 def _all_finite(arr: FloatArray) -> bool:
     """Whether every value of the float array is finite (in plain floats for a few values)."""
     if arr.size <= 16:  # a goal or a state: cheaper than two numpy calls
-        return all(map(math.isfinite, arr.ravel().tolist()))
+        values = arr.tolist() if arr.ndim == 1 else arr.ravel().tolist()
+        # a finite sum has no NaN or infinite term; a sum that overflowed has to look closer
+        return math.isfinite(sum(values)) or all(map(math.isfinite, values))
     return bool(np.isfinite(arr).all())
 
 

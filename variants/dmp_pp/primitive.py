@@ -558,8 +558,8 @@ class DMPPlusPlus(PhaseReferenceVariant):
     def _state_now(self) -> State:
         """The state after a step: ``y, y', y''`` are the rows of a copy of ``vec[y:acc+1]``."""
         pool = self._pool
-        state = pool.take(float(self._clock[CLOCK.t]), float(self._phase.x[0]))
-        pool.rows[:] = self._vec[VEC.y : VEC.acc + 1]
+        state = pool.take(self._clock.item(CLOCK.t), self._phase.x.item(0))
+        pool.rows[...] = self._vec[VEC.y : VEC.acc + 1]
         return state
 
     def _cycle_update(self, goal: FloatArray | None) -> None:
