@@ -15,6 +15,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -167,20 +169,52 @@ def resample_normalized(
     ValueError
         If the samples end before ``t_0 + T`` (more than half a step early).
     """
-    t, x = as_samples(t, x)
-    t, x = dedupe(t, x)
+    return resample_normalized_many(t, [(x, order)], duration, n_points, t0)[0]
+
+
+def resample_normalized_many(
+    t: ArrayLike,
+    signals: Sequence[tuple[ArrayLike, int]],
+    duration: float,
+    n_points: int = DEFAULT_GRID,
+    t0: float | None = None,
+) -> list[FloatArray]:
+    """:func:`resample_normalized` of several signals sampled at the same times ``t``.
+
+    The times are validated, de-duplicated and checked against ``duration`` once;
+    each signal ``(x, order)`` gives exactly what ``resample_normalized(t, x,
+    duration, n_points, order, t0)`` gives.
+
+    Returns
+    -------
+    list of numpy.ndarray, shape (Q, n) each
+        In the order of ``signals``.
+
+    Raises
+    ------
+    ValueError
+        As :func:`resample_normalized`.
+    """
+    xs = [(as_samples(t, x)[1], order) for x, order in signals]
+    times = as_finite_array(t, "t", ndim=1)
+    mask = duplicate_mask(times)
+    tu = times[mask]
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be finite and > 0, got {duration!r}")
-    if order < 0:
-        raise ValueError(f"order must be >= 0, got {order}")
-    t0 = float(t[0]) if t0 is None else float(t0)
-    if not covers(t, duration, t0):
+    if any(order < 0 for _, order in xs):
+        raise ValueError(f"order must be >= 0, got {min(order for _, order in xs)}")
+    t0 = float(tu[0]) if t0 is None else float(t0)
+    if not covers(tu, duration, t0):
         raise ValueError(
-            f"samples end at t={t[-1]:.6g} s, before t0 + T = {t0 + duration:.6g} s; "
+            f"samples end at t={tu[-1]:.6g} s, before t0 + T = {t0 + duration:.6g} s; "
             "cannot time-normalize"
         )
     tq = t0 + normalized_grid(n_points) * duration
-    out = np.empty((tq.size, x.shape[1]))
-    for i in range(x.shape[1]):
-        out[:, i] = np.interp(tq, t, x[:, i])
-    return out * duration**order
+    out = []
+    for x, order in xs:
+        x = x[mask]
+        values = np.empty((tq.size, x.shape[1]))
+        for i in range(x.shape[1]):
+            values[:, i] = np.interp(tq, tu, x[:, i])
+        out.append(values * duration**order)
+    return out

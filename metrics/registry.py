@@ -27,6 +27,7 @@ from typing import Any, Literal
 from ..engine.store import CELL_STATES, FAILED, NOT_APPLICABLE, NOT_REACHED, UNDEFINED
 from ..registry import Registry, qualified_name
 from ..scenarios.scenario import CellResult
+from .memo import evaluating
 
 MetricValue = float | Mapping[str, "float | MissingValue"]
 MetricFn = Callable[[CellResult], MetricValue]
@@ -300,23 +301,26 @@ def evaluate(
     (``n/a``, ``failed``, ``timed out``) with the cell's note; a metric
     raising, or returning for a sub-row, a :class:`MissingValue` (such as
     :class:`NotApplicable` or :class:`NotReached`) gives its state and message.
+    The metrics of one cell share what they have in common, computed once
+    (:func:`dmpbench.metrics.memo.evaluating`).
     """
     rows: list[tuple[str, float | str, str]] = []
-    for name in names or available():
-        m = _METRICS[name] if name in _METRICS else get(name)
-        if cell.status != "ok" or cell.trajectory is None:
-            rows.append((name, CELL_STATES.get(cell.status, FAILED), cell.note or cell.status))
-            continue
-        try:
-            value = m.fn(cell)
-        except MissingValue as exc:
-            rows.append((name, exc.state, str(exc)))
-            continue
-        if isinstance(value, Mapping):
-            for sub, v in value.items():
-                rows.append(_row(f"{name}.{sub}", v))
-        else:
-            rows.append(_row(name, value))
+    with evaluating(cell):  # the views several metrics share are computed once (memo.py)
+        for name in names or available():
+            m = _METRICS[name] if name in _METRICS else get(name)
+            if cell.status != "ok" or cell.trajectory is None:
+                rows.append((name, CELL_STATES.get(cell.status, FAILED), cell.note or cell.status))
+                continue
+            try:
+                value = m.fn(cell)
+            except MissingValue as exc:
+                rows.append((name, exc.state, str(exc)))
+                continue
+            if isinstance(value, Mapping):
+                for sub, v in value.items():
+                    rows.append(_row(f"{name}.{sub}", v))
+            else:
+                rows.append(_row(name, value))
     return rows
 
 

@@ -14,8 +14,9 @@ from ...scenarios.scenario import CellResult
 from ...variants.interface import Demo, FloatArray
 from ...variants.pose.data import POSE_DIM
 from ..alignment import DEFAULT_GRID, central_difference, covers, dedupe, normalized_grid
-from ..alignment import resample_normalized as _resample
+from ..alignment import resample_normalized_many as _resample
 from ..kinematics import executed_derivatives
+from ..memo import memoized
 from ..registry import NotApplicable
 
 #: Grid size for the O(Q²) curve distances and SEA.
@@ -120,6 +121,7 @@ class CellRun:
     cols: slice
 
 
+@memoized
 def cell_run(cell: CellResult) -> CellRun:
     """The compared columns (:func:`compared_columns`) of the run, goal, start and demo."""
     tr = cell.trajectory
@@ -152,6 +154,12 @@ def demo_derivatives(d: Demo) -> tuple[FloatArray, FloatArray]:
     return dy, central_difference(d.t, dy)
 
 
+@memoized
+def reference_derivatives(cell: CellResult) -> tuple[FloatArray, FloatArray]:
+    """:func:`demo_derivatives` of the compared demo of ``cell`` (:attr:`CellRun.demo`)."""
+    return demo_derivatives(cell_run(cell).demo)
+
+
 @dataclass(frozen=True)
 class Aligned:
     """Execution and demo on one normalized-time grid (derivatives per unit u).
@@ -169,29 +177,27 @@ class Aligned:
     ddyd: FloatArray
 
 
+@memoized
 def aligned(cell: CellResult, n_points: int = DEFAULT_GRID) -> Aligned:
     """Execution and demo on ``n_points`` of normalized time (``NotApplicable`` if short)."""
     run = cell_run(cell)
     if not covers(run.t, run.T_f):
         raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
     d = run.demo
-    dyd, ddyd = demo_derivatives(d)
-    T_f, T_d = run.T_f, d.duration
-    return Aligned(
-        u=normalized_grid(n_points),
-        y=_resample(run.t, run.y, T_f, n_points),
-        dy=_resample(run.t, run.v, T_f, n_points, order=1),
-        ddy=_resample(run.t, run.a, T_f, n_points, order=2),
-        yd=_resample(d.t, d.y, T_d, n_points),
-        dyd=_resample(d.t, dyd, T_d, n_points, order=1),
-        ddyd=_resample(d.t, ddyd, T_d, n_points, order=2),
-    )
+    dyd, ddyd = reference_derivatives(cell)
+    y, dy, ddy = _resample(run.t, [(run.y, 0), (run.v, 1), (run.a, 2)], run.T_f, n_points)
+    yd, dyd, ddyd = _resample(d.t, [(d.y, 0), (dyd, 1), (ddyd, 2)], d.duration, n_points)
+    return Aligned(u=normalized_grid(n_points), y=y, dy=dy, ddy=ddy, yd=yd, dyd=dyd, ddyd=ddyd)
 
 
+@memoized
 def aligned_positions(cell: CellResult, n_points: int) -> tuple[FloatArray, FloatArray]:
     """Execution and demo positions only, on the grid of :func:`aligned` (cheaper)."""
     run = cell_run(cell)
     if not covers(run.t, run.T_f):
         raise NotApplicable(f"trajectory ends at t={run.t[-1]:.4g} s, before T_f={run.T_f:.4g} s")
     d = run.demo
-    return _resample(run.t, run.y, run.T_f, n_points), _resample(d.t, d.y, d.duration, n_points)
+    return (
+        _resample(run.t, [(run.y, 0)], run.T_f, n_points)[0],
+        _resample(d.t, [(d.y, 0)], d.duration, n_points)[0],
+    )

@@ -10,7 +10,7 @@ import numpy as np
 from ...scenarios.scenario import CellResult
 from .. import shape
 from ..registry import Direction, NotApplicable, metric
-from .cell_view import aligned, cell_run, demo_derivatives, dof_labels, per_dof
+from .cell_view import aligned, cell_run, dof_labels, per_dof, reference_derivatives
 
 
 @metric("rmse_demo", "L1: RMSE to the demo on normalized time, per DoF and norm", "m")
@@ -103,7 +103,7 @@ def _peak_ratio(cell: CellResult, order: int) -> dict[str, float]:
     paper's figures plot).
     """
     run = cell_run(cell)
-    dyd, ddyd = demo_derivatives(run.demo)
+    dyd, ddyd = reference_derivatives(cell)
     executed = run.v if order == 1 else run.a
     reported = run.dy if order == 1 else run.ddy
     dem = dyd if order == 1 else ddyd

@@ -21,6 +21,7 @@ import numpy as np
 
 from ...scenarios.scenario import CellResult
 from .. import kinematics, reaching
+from ..memo import memoized
 from ..registry import NotApplicable, metric
 from .cell_view import CellRun, cell_run
 
@@ -28,7 +29,9 @@ from .cell_view import CellRun, cell_run
 FAILURE_REASONS: tuple[str, ...] = ("position_jump", "goal_not_reached", "inconsistent_state")
 
 
-def _consistency(cell: CellResult, run: CellRun) -> dict[str, float]:
+@memoized
+def _consistency(cell: CellResult) -> dict[str, float]:
+    run = cell_run(cell)
     if run.t.size < 2 * kinematics.EDGE + 3:
         raise NotApplicable("too few samples to compare reported and executed derivatives")
     try:
@@ -55,7 +58,7 @@ def state_consistency(cell: CellResult) -> dict[str, float]:
     A variant whose reported state does not integrate to its positions is flagged
     (:data:`dmpbench.metrics.kinematics.VELOCITY_CONSISTENCY_TOL`, ``..._ACCELERATION_...``).
     """
-    return _consistency(cell, cell_run(cell))
+    return dict(_consistency(cell))
 
 
 def _event_times(cell: CellResult, run: CellRun) -> list[float]:
@@ -64,7 +67,9 @@ def _event_times(cell: CellResult, run: CellRun) -> list[float]:
     return [te for te in times if te <= run.t[-1]]
 
 
-def _position_jump(cell: CellResult, run: CellRun) -> dict[str, float] | None:
+@memoized
+def _position_jump(cell: CellResult) -> dict[str, float] | None:
+    run = cell_run(cell)
     times = _event_times(cell, run)
     if not times or run.t.size < 4:
         return None
@@ -97,11 +102,10 @@ def position_jump(cell: CellResult) -> dict[str, float]:
 
     ``jumped = 1`` when ``ratio > 1`` (:func:`dmpbench.metrics.kinematics.position_jumps`).
     """
-    run = cell_run(cell)
-    out = _position_jump(cell, run)
+    out = _position_jump(cell)
     if out is None:
         raise NotApplicable("no event after the start of the run")
-    return out
+    return dict(out)
 
 
 @metric(
@@ -113,10 +117,10 @@ def position_jump(cell: CellResult) -> dict[str, float]:
 def failure(cell: CellResult) -> dict[str, float]:
     """``any`` and one 0/1 row per reason of :data:`FAILURE_REASONS`."""
     run = cell_run(cell)
-    jump = _position_jump(cell, run)
+    jump = _position_jump(cell)
     t_reach = reaching.reaching_time(run.t, run.y, run.v, run.goal)
     try:
-        flagged = _consistency(cell, run)["flagged"]
+        flagged = _consistency(cell)["flagged"]
     except NotApplicable:
         flagged = 0.0
     rows = {
