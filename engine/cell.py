@@ -191,7 +191,7 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
                 phases.append(
                     {"t": t_k, "phases": {g: np.asarray(p).tolist() for g, p in vpp.items()}}
                 )
-        if not (np.all(np.isfinite(state.y)) and np.all(np.isfinite(state.dy))):
+        if not _finite(state.y, state.dy):
             cell.trajectory = _executed(states, plant)
             cell.step_times = np.asarray(step_times)
             raise FloatingPointError(f"non-finite state at t = {state.t:.6g} s")
@@ -212,6 +212,12 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
         cell.info["predicted_paths"] = predictions
     if phases:
         cell.info["via_point_phases"] = phases
+
+
+def _finite(y: Any, dy: Any) -> bool:
+    """True when every entry of ``y`` and ``dy`` is finite (the arrays' own ``all``: about
+    half the cost of ``numpy.all`` per step)."""
+    return bool(np.isfinite(y).all() and np.isfinite(dy).all())
 
 
 def _executed(states: list[Any], plant: PlantRun | None) -> Trajectory:

@@ -436,6 +436,9 @@ class _Sweep:
             monitor_interval = 0  # no monitor thread: the workers are forked
 
         todo = [s for s in self.specs if s.key not in self.records]
+        # every file the cells may write, listed (one fsync) before any is: --overwrite's list
+        listed = [st.cell_files(self.out, s.scenario.name, s.variant) for s in todo]
+        rundir.record_files(self.out, [f for files in listed for f in files])
         results = self._results(todo, evaluate)
         bar = _Bar(
             total=len(self.specs),
@@ -448,8 +451,6 @@ class _Sweep:
         try:
             for result in results:
                 rec = {**result.record, "run": run_id}
-                files = st.cell_files(self.out, str(rec["scenario"]), str(rec["variant"]))
-                rundir.record_files(self.out, files)  # listed before written: --overwrite's list
                 st.write_cell(self.out, rec, result.rows, result.trajectory, result.step_times)
                 key = st.cell_key(rec["scenario"], rec["variant"])
                 stored, problem = st.read_cell(self.out, key)  # as stored (with its checks)

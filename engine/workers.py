@@ -256,22 +256,33 @@ def run_cells(
         return _Worker(ctx, evaluate, here, close_in_workers, n > 1)
 
     pool = [start() for _ in range(n)]
+
+    def hand_out() -> None:
+        for i, w in enumerate(pool):
+            if w.task is None and todo:
+                if w.stopped or not w.proc.is_alive():  # killed, or died between cells
+                    w.stop(kill=True)
+                    pool[i] = w = start()
+                w.give(*todo.popleft())
+
     try:
         while todo or any(w.task is not None for w in pool):
-            for i, w in enumerate(pool):
-                if w.task is None and todo:
-                    if w.stopped or not w.proc.is_alive():  # killed, or died between cells
-                        w.stop(kill=True)
-                        pool[i] = w = start()
-                    w.give(*todo.popleft())
+            hand_out()
             busy = [w for w in pool if w.task is not None]
             deadlines = [w.deadline for w in busy if w.deadline is not None]
             timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
             wait([*(w.conn for w in busy), *(w.proc.sentinel for w in busy)], timeout)
-            for w in busy:
-                out = _collect(w, evaluate)
-                if out is not None:
-                    yield out
+            finished: list[CellOutput] = []
+            try:
+                for w in busy:
+                    out = _collect(w, evaluate)
+                    if out is not None:
+                        finished.append(out)
+            except BaseException:
+                yield from finished  # what finished before a worker's error is not lost
+                raise
+            hand_out()  # the next cells first: the workers compute while the caller stores these
+            yield from finished
     finally:
         for w in pool:
             w.stop(kill=w.task is not None)

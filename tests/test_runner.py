@@ -385,3 +385,17 @@ def test_unknown_names_fail_before_running(tmp_path):
     with pytest.raises(ValueError, match="unknown variant"):
         run_sweep(["goal_at_start"], ["nope"], tmp_path, progress=False)
     assert not (tmp_path / "cells").exists()
+
+
+def test_finite_state_check_agrees_with_numpy_on_every_entry() -> None:
+    from dmpbench.engine.cell import _finite
+
+    ok = np.array([1.0, -2.0])
+    assert _finite(ok, ok)
+    assert not _finite(np.array([1.0, np.nan]), ok)
+    assert not _finite(ok, np.array([np.inf, 0.0]))
+    assert not _finite(np.array([np.inf, -np.inf]), ok)  # a sum of NaN
+    big = np.array([1e308, 1e308])
+    assert _finite(big, big)  # huge, but finite
+    assert _finite([1.0, 2.0], [0.0, 0.0])  # a plug-in's lists
+    assert not _finite([1.0, float("nan")], [0.0, 0.0])
