@@ -43,13 +43,17 @@ class _Table:
         self.compare = compare  # label columns whose rows are compared (the variant's is not)
         self.columns = columns  # (header label, metric row) per value column
         self.rows: list[tuple[list[str], list[Value]]] = []
+        self._best: tuple[int, list[set[int]]] | None = None
 
     def best(self) -> list[set[int]]:
         """Per column, the row indices holding the best value among the rows they compare with.
 
         Rows compare when their :attr:`compare` labels agree (the same scenario, and
-        the same event): variants are compared, never a cell with itself.
+        the same event): variants are compared, never a cell with itself.  Computed once
+        per number of rows (the Markdown and the LaTeX table share it).
         """
+        if self._best is not None and self._best[0] == len(self.rows):
+            return self._best[1]
         out: list[set[int]] = []
         for j, (_, row) in enumerate(self.columns):
             how = direction(row)
@@ -66,6 +70,7 @@ class _Table:
                         top = min(b for b, _ in items)
                         chosen |= {i for b, i in items if b <= top + 1e-12 * abs(top)}
             out.append(chosen)
+        self._best = (len(self.rows), out)
         return out
 
     def markdown(self) -> str:
@@ -216,8 +221,10 @@ def write_tables(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
+    # each family's rows once (in their order), not a scan of every row per family
+    by_family = dict(iter(df.groupby(df["metric"].map(lambda m: _family(str(m))[0]), sort=False)))
     for family in names:
-        main, events, left = metric_table(df, family, labels)
+        main, events, left = metric_table(by_family[family], family, labels)
         if main is None and events is None:
             continue
         stem = _safe_stem(family)

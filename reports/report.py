@@ -39,7 +39,8 @@ from ..engine.integrity import CheckedRun, check_run
 from ..engine.results import open_run
 from ..engine.store import META_FILE, RESULTS_FILE
 from ..metrics.registry import is_timing
-from .figures import FigureResult, write_comparison_figures, write_figures
+from .figures import FigureResult, comparison_tasks, figure_tasks, flatten
+from .figures.parallel import draw_all
 from .verdict import _reason
 from .volatile import TABLES_DIR as VOLATILE_TABLES
 from .volatile import VOLATILE_DIR, describe_volatile, split_results, write_report_files
@@ -335,10 +336,14 @@ def build_report(
     clear_generated(out)
     df, timing = split_results(df)
     write_report_files(run, out, meta, timing)
-    figs = write_figures(data, out / FIGURES_DIR, figure_variants)
-    compared = write_comparison_figures(data, out / FIGURES_DIR, figure_variants)
     labels = variant_labels(meta)
-    tables = write_tables(df, out / TABLES_DIR, labels)
+    paper = figure_tasks(data, out / FIGURES_DIR, figure_variants)
+    compare = comparison_tasks(data, out / FIGURES_DIR, figure_variants)
+    # the figures in worker processes (nearly all of the time), the tables here meanwhile
+    drawn, tables = draw_all(
+        [*paper, *compare], meanwhile=lambda: write_tables(df, out / TABLES_DIR, labels)
+    )
+    figs, compared = flatten(drawn[: len(paper)]), flatten(drawn[len(paper) :])
     n_cells = len(meta.get("cells", {}))
     n_ok = sum(1 for c in meta.get("cells", {}).values() if c["status"] == "ok")
     n_rows = len(df)

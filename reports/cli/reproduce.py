@@ -240,9 +240,11 @@ def run_reproduce(args: argparse.Namespace) -> int:
             metric_names=repro.metrics(),
             overwrite=True,  # --keep-run: a run directory of an earlier reproduce is replaced
         )
+        t_report = time.perf_counter()
         index = repro.build_report(run_dir, out, args.figure_variants)
+        t_report = time.perf_counter() - t_report
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
-    print(f"report: {index} ({time.perf_counter() - t0:.1f} s)")
+    print(f"report: {index} ({time.perf_counter() - t0:.1f} s; the report {t_report:.1f} s)")
     return code

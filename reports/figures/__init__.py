@@ -22,6 +22,7 @@ backend switch), so importing this module leaves matplotlib's state alone.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -173,6 +174,60 @@ FIGURES: Sequence[
 )
 
 
+Drawn = FigureResult | list[FigureResult] | None
+
+
+def figure_tasks(
+    run_dir: str | Path | Run,
+    out_dir: str | Path,
+    figure_variants: Sequence[str] | None = None,
+) -> list[Callable[[], Drawn]]:
+    """The figures of :func:`write_figures`, each a call that draws it (see :func:`flatten`).
+
+    Raises
+    ------
+    ValueError
+        If ``figure_variants`` names a variant the run does not hold (here, before
+        anything is drawn).
+    """
+    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
+    out = Path(out_dir)
+    sel = bound(run, FigureVariants.parse(figure_variants))
+    return [functools.partial(fn, run, out, sel) for fn in FIGURES]
+
+
+def comparison_tasks(
+    run_dir: str | Path | Run,
+    out_dir: str | Path,
+    figure_variants: Sequence[str] | None = None,
+) -> list[Callable[[], Drawn]]:
+    """The figures of :func:`write_comparison_figures`, each a call that draws it.
+
+    Raises
+    ------
+    ValueError
+        If ``figure_variants`` names a variant the run does not hold.
+    """
+    from ..verdict import PAPER_GROUPS
+    from .comparison import figure_group
+
+    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
+    sel = FigureVariants.parse(figure_variants)
+    bound(run, sel)  # the names checked here; each figure binds them to the run itself
+    return [functools.partial(figure_group, run, g, Path(out_dir), sel) for g in PAPER_GROUPS]
+
+
+def flatten(drawn: Sequence[Drawn]) -> list[FigureResult]:
+    """The written figures of the tasks' results (one, a list or None each), in order."""
+    results: list[FigureResult] = []
+    for res in drawn:
+        if isinstance(res, FigureResult):
+            results.append(res)
+        elif res:
+            results.extend(res)
+    return results
+
+
 def write_figures(
     run_dir: str | Path | Run,
     out_dir: str | Path,
@@ -196,17 +251,7 @@ def write_figures(
     ValueError
         If ``figure_variants`` names a variant the run does not hold.
     """
-    run = run_dir if isinstance(run_dir, Run) else Run(run_dir)
-    out = Path(out_dir)
-    sel = bound(run, FigureVariants.parse(figure_variants))
-    results = []
-    for fn in FIGURES:
-        res = fn(run, out, sel)
-        if isinstance(res, FigureResult):
-            results.append(res)
-        elif res:
-            results.extend(res)
-    return results
+    return flatten([draw() for draw in figure_tasks(run_dir, out_dir, figure_variants)])
 
 
 def write_comparison_figures(

@@ -1,0 +1,43 @@
+"""Figures drawn in forked worker processes: the same results, in order, errors raised here."""
+
+from __future__ import annotations
+
+import functools
+import os
+
+import pytest
+from dmpbench.reports.figures.parallel import default_jobs, draw_all
+
+
+def _square(k: int) -> tuple[int, int]:
+    return k * k, os.getpid()
+
+
+def _fails() -> None:
+    raise RuntimeError("this figure cannot be drawn")
+
+
+def test_results_come_back_in_task_order_from_the_workers() -> None:
+    tasks = [functools.partial(_square, k) for k in range(7)]
+    results, other = draw_all(tasks, jobs=2, meanwhile=lambda: "tables")
+    assert [r for r, _ in results] == [k * k for k in range(7)]
+    assert other == "tables"
+    assert os.getpid() not in {pid for _, pid in results}  # drawn in the workers
+
+
+def test_one_job_draws_here_in_order() -> None:
+    tasks = [functools.partial(_square, k) for k in range(3)]
+    results, other = draw_all(tasks, jobs=1)
+    assert results == [(0, os.getpid()), (1, os.getpid()), (4, os.getpid())]
+    assert other is None
+
+
+def test_an_error_in_a_worker_is_raised_here() -> None:
+    with pytest.raises(RuntimeError, match="cannot be drawn"):
+        draw_all([functools.partial(_square, 1), _fails], jobs=2)
+
+
+def test_bad_job_count_is_refused() -> None:
+    assert 1 <= default_jobs() <= 2
+    with pytest.raises(ValueError, match="jobs >= 1"):
+        draw_all([], jobs=0)
