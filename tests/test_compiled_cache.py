@@ -244,10 +244,14 @@ def test_a_flipped_bit_in_the_dmp_pp_cycle_is_recompiled_not_run(tmp_path: Path)
 
     clean = run_cell(get("dynamic_via_points"), "dmp_pp")
     root = _private_cache(tmp_path)
-    (cycle,) = _files(root, "dmp_pp_cycle.online_cycle-*.nbc")
-    blob = bytearray(cycle.read_bytes())
-    blob[len(blob) // 2] ^= 0x10
-    cycle.write_bytes(bytes(blob))
+    # one data file per CPU target compiled into this cache (a developer's cache may also
+    # hold the instruction gate's haswell code): flip each, the process loads one of them
+    cycles = _files(root, "dmp_pp_cycle.online_cycle-*.nbc")
+    assert cycles
+    for cycle in cycles:
+        blob = bytearray(cycle.read_bytes())
+        blob[len(blob) // 2] ^= 0x10
+        cycle.write_bytes(bytes(blob))
     done = _run(FIG3_SCRIPT, root)
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout.splitlines()[-1])
@@ -255,7 +259,7 @@ def test_a_flipped_bit_in_the_dmp_pp_cycle_is_recompiled_not_run(tmp_path: Path)
     warned = [line for line in done.stderr.splitlines() if "CompiledCacheWarning" in line]
     assert len(warned) == 1, done.stderr
     assert "dmp_pp_cycle.online_cycle" in warned[0] and "checksum" in warned[0]
-    assert verify_cache(root).damaged == ()
+    assert len(verify_cache(root).damaged) == len(cycles) - 1  # the other targets' copies
 
 
 # --------------------------------------------------------------------------- #

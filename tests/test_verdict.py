@@ -38,9 +38,9 @@ FIG1 = _results(
         ("goal_at_start", "dmp_pp", "amplitude_ratio.overscaling", 0.68, ""),
         ("goal_at_start", "mpc", "amplitude_ratio.overscaling", math.nan, LIMITS),
         ("mirroring", "dmp", "mirroring.corr", -1.0, ""),
-        ("mirroring", "dmp", "goal_error.reached", 1.0, ""),
+        ("mirroring", "dmp", "failure.goal_not_reached", 0.0, ""),
         ("mirroring", "dmp_pp", "mirroring.corr", 0.94, ""),
-        ("mirroring", "dmp_pp", "goal_error.reached", 0.0, ""),
+        ("mirroring", "dmp_pp", "failure.goal_not_reached", 1.0, ""),
         ("mirroring", "mpc", "mirroring.corr", math.nan, LIMITS),
     ]
 )
@@ -50,7 +50,7 @@ def test_failures_name_each_kind_by_its_threshold() -> None:
     assert failures({"amplitude_ratio.overscaling": 1080.0}) == ["overscales"]
     assert failures({"amplitude_ratio.overscaling": 0.0}) == ["freezes"]
     assert failures({"amplitude_ratio.overscaling": 1.0, "mirroring.corr": 0.9}) == []
-    assert failures({"mirroring.corr": -1.0, "goal_error.reached": 0.0}) == [
+    assert failures({"mirroring.corr": -1.0, "failure.goal_not_reached": 1.0}) == [
         "mirrors",
         "does not settle",
     ]
