@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
-from dmpbench.variants.dmp_pp import primitive
+from dmpbench.variants.dmp_pp import via_placement
 from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus, ViaPointsLeftOut
 from dmpbench.variants.dmp_pp.via_groups import inside_search
 from dmpbench.variants.pose import DMPPlusPlusPose
@@ -100,7 +100,7 @@ def test_a_group_that_would_exceed_the_acceleration_limit_is_refused(
     v.set_via_points("g", points)
     v.step(DT)
     assert v.via_point_indices["g"].tolist() == [0, 1]
-    monkeypatch.setattr(primitive, "VIA_ACCELERATION_LIMIT", 0.5)
+    monkeypatch.setattr(via_placement, "VIA_ACCELERATION_LIMIT", 0.5)
     w = _midway()
     w.set_via_points("g", points)
     w.step(DT)

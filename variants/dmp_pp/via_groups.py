@@ -24,6 +24,10 @@ from ..core.kernels import GaussianBasis
 VIA_ACCELERATION_LIMIT = 8.0
 
 
+class ViaPointsLeftOut(UserWarning):
+    """Via-points a DMP++ execution cannot meet without a jump were left out (§5.10)."""
+
+
 def inside_search(phases: FloatArray, s_now: float) -> npt.NDArray[np.bool_]:
     """Which searched phases lie strictly inside their search interval (docs/method.md §5.10).
 

@@ -1,0 +1,186 @@
+"""The state DMP++'s compiled cycle and its events share (docs/method.md §5.9, §5.11).
+
+:class:`CycleArrays` declares the attributes of one execution, packs the arrays the
+compiled cycle (``compiled/dmp_pp_cycle.py``) reads and writes, and maps positions
+between task space and weight space (``z <- K_s^-1 (z - y_0) + yhat_d0``).  The
+other parts of :class:`~dmpbench.variants.dmp_pp.primitive.DMPPlusPlus` build on it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from ..compiled.dmp_pp_cycle import CFG, CLOCK, KERN, VEC, acceleration, kernel_rows, remember_phase
+from ..core.canonical import CanonicalSystem, LinearPhase
+from ..core.gmp import GMP
+from ..core.kernels import GaussianBasis
+from ..core.reference import PhaseReferenceVariant
+from ..interface import FloatArray
+from ..state_pool import StatePool
+from .tolerances import Tolerances
+from .via_groups import ViaPointGroup
+
+__all__ = ["CycleArrays"]
+
+
+class CycleArrays(PhaseReferenceVariant):
+    """The per-execution state of DMP++ and the packed arrays of its compiled cycle."""
+
+    # set by __init__ and fit
+    K: float
+    D: float
+    d2: float
+    tol: Tolerances
+    n_search: int
+    prior_grid: int
+    execution: str
+    adapt_to_state: bool
+    late_goal: str
+    late_goal_tol: float
+    _canonical_gains: tuple[float, float, float]
+    _h_max: float
+    gmp_: GMP
+    basis_: GaussianBasis
+    W0_: FloatArray
+    P0_: FloatArray
+    yd0_: FloatArray
+    _p0_max: float
+    _phi0: FloatArray
+    _dphi0: FloatArray
+    _ddphi0: FloatArray
+    _phi1: FloatArray
+    _dphi1: FloatArray
+    _ddphi1: FloatArray
+    _grid: FloatArray
+    _ddphi_grid: FloatArray
+    # set by start, changed by the events
+    W: FloatArray
+    P: FloatArray
+    _W_prior: FloatArray
+    _W_whole: FloatArray | None
+    _KsT: FloatArray
+    _KsinvT: npt.NDArray[np.floating[Any]]  # from np.linalg.inv
+    _identity_scaling: bool
+    _offset: FloatArray
+    _vec: FloatArray
+    _Ks: FloatArray
+    _kern: FloatArray
+    _H: FloatArray
+    _clock: FloatArray
+    _pool: StatePool
+    _centers: FloatArray
+    _r_state: FloatArray
+    _cfg: FloatArray
+    _acc_valid: bool
+    _groups: dict[str, ViaPointGroup]
+    _ledger: dict[Any, tuple[FloatArray, FloatArray, float]] | None
+    _n_state: int
+    _reversing: bool
+    _measured: tuple[FloatArray, FloatArray] | None
+    _phase: CanonicalSystem | LinearPhase
+    _a_ref: float
+    _retimed: bool
+    _rest_rows: FloatArray
+    _rest_norms: FloatArray
+
+    def _start_arrays(self, y0: FloatArray) -> None:
+        """The packed arrays of the compiled cycle (compiled/dmp_pp_cycle.py) for one execution."""
+        n, N = y0.shape[0], self.basis_.n_kernels
+        self._vec = VEC.zeros(n)
+        self._vec[VEC.y] = y0
+        self._vec[VEC.y0] = y0
+        self._vec[VEC.yd0] = self.yd0_
+        self._vec[VEC.k_offset] = self.K * self._offset
+        self._Ks = np.ascontiguousarray(np.stack([self._KsT, self._KsinvT]))
+        self._kern = KERN.zeros(N)
+        self._kern[KERN.phi1] = self._phi1
+        self._H = np.empty((N, 3))
+        self._clock = CLOCK.zeros()
+        self._pool = StatePool(n)
+        basis = self.basis_
+        centers, h, eps, trunc = basis.params
+        self._centers = centers
+        self._r_state = np.array(self.tol.state)
+        eps_p, eps_v, eps_a = self.tol.state
+        self._cfg = CFG.pack(
+            k=self.K,
+            d=self.D,
+            eps_p=eps_p,
+            eps_v=eps_v,
+            eps_a=eps_a,
+            eps_f=self.tol.final[0],
+            tol=self.late_goal_tol,
+            a_ref=0.0,  # set by start (the reference's own peak acceleration)
+            p0_max=self._p0_max,
+            h_max=self._h_max,
+            identity=self._identity_scaling,
+            retime=self.late_goal == "retime",
+            grid=self.prior_grid,
+            h=h,
+            neps=eps,
+            trunc=trunc,
+            smin=basis.s_min,
+            smax=basis.s_max,
+        )
+        self._acc_valid = False
+
+    # Rows of the packed arrays, as views made on each access (a view kept as an attribute
+    # would be copied apart from its array by copy.deepcopy or pickle).
+    @property
+    def _y(self) -> FloatArray:
+        return self._vec[VEC.y]
+
+    @property
+    def _dy(self) -> FloatArray:
+        return self._vec[VEC.dy]
+
+    @property
+    def _acc_row(self) -> FloatArray:
+        return self._vec[VEC.acc]
+
+    @property
+    def _cur(self) -> FloatArray:
+        """``[phi; phi'; phi'']`` at the current phase (rows of ``_kern``)."""
+        return self._kern[KERN.phi : KERN.ddphi + 1]
+
+    def _restart_phase(self) -> None:
+        """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
+        kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
+        remember_phase(self._kern, self._phase.x, self._clock)
+        self._vec[VEC.undelivered] = 0.0  # goal moves the paper's updates left undone (§5.13)
+        self._acc_valid = False
+
+    def _acceleration(self) -> FloatArray:
+        """Eq. (1) at the current state (:func:`~.dmp_pp_cycle.acceleration`), a copy."""
+        acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
+        self._acc_valid = True
+        return self._acc_row.copy()
+
+    def _to_weight_space(self, z: FloatArray) -> FloatArray:
+        """Map a position (n,) or positions (L, n) to weight space."""
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
+        return (z - self._y0) @ self._KsinvT + self.yd0_
+
+    def _from_weight_space(self, w: FloatArray) -> FloatArray:
+        assert self._y0 is not None  # Variant.start() sets it before the hooks run
+        return (w - self.yd0_) @ self._KsT + self._y0
+
+    def _acceleration_rows(self, sd: float) -> FloatArray:
+        """Rows whose products with ``W`` are the reference's accelerations (docs/method.md §5.13).
+
+        ``phi''(s_j) sdot^2`` on the prior grid's phases, then the phase tail's braking
+        at ``s = 1``, ``phi'(1) d2 sdot`` (``sddot = -d2 sdot`` there, so a reference
+        arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``).
+        """
+        rows = np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
+        # _rest_norms[j] = the largest norm of rows[j:] (a bound for paper_update_effect)
+        norms = np.sqrt((rows * rows).sum(axis=1))
+        self._rest_norms = np.ascontiguousarray(np.maximum.accumulate(norms[::-1])[::-1])
+        return rows
+
+    def _scaling_T(self) -> FloatArray | None:
+        """``K_s^T``, or None when ``K_s = I`` (the fast paths skip the product)."""
+        return None if self._identity_scaling else self._KsT
