@@ -11,11 +11,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 450
-#: Modules allowed over the limit for now, each with its reason.
-OVER_THE_LIMIT = {
-    "variants/interface.py": "split by the interface and step-shell rework in progress",
-    "variants/dmp_pp/primitive.py": "split by the DMP++ rework in progress",
-}
 
 
 def _python_files() -> list[Path]:
@@ -38,10 +33,4 @@ def test_every_module_is_at_most_the_line_limit() -> None:
         for path in files
         if (n := len(path.read_text().splitlines())) > MAX_LINES
     }
-    over = {name: n for name, n in long.items() if name not in OVER_THE_LIMIT}
-    assert over == {}, f"split these modules by responsibility (> {MAX_LINES} lines)"
-
-
-def test_the_allowed_long_modules_still_exist() -> None:
-    missing = [name for name in OVER_THE_LIMIT if not (ROOT / name).is_file()]
-    assert missing == [], "remove these from OVER_THE_LIMIT"
+    assert long == {}, f"split these modules by responsibility (> {MAX_LINES} lines)"
