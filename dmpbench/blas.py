@@ -71,13 +71,15 @@ def mismatch() -> str | None:
     found = kernels()
     if found == "unknown" or found.lower() == CORETYPE.lower():
         return None
-    why = (
-        "numpy was imported before dmpbench"
-        if "OPENBLAS_CORETYPE" not in os.environ
-        else f"OPENBLAS_CORETYPE={os.environ['OPENBLAS_CORETYPE']}"
+    lead = (
+        f"OpenBLAS uses its {found} kernels, not {CORETYPE}: cells that amplify last-bit "
+        "differences (docs/performance.md §3) may differ from the committed reports"
     )
+    if not _NEEDED_FLAGS <= _cpu_flags():
+        return f"{lead}; this CPU lacks {'/'.join(sorted(_NEEDED_FLAGS))}, which they need"
+    if "OPENBLAS_CORETYPE" in os.environ:
+        return f"{lead} (OPENBLAS_CORETYPE={os.environ['OPENBLAS_CORETYPE']} is set)"
     return (
-        f"OpenBLAS uses its {found} kernels, not {CORETYPE} ({why}): cells that amplify "
-        "last-bit differences (docs/performance.md §3) may differ from the committed "
-        f"reports; set OPENBLAS_CORETYPE={CORETYPE} or import dmpbench before numpy"
+        f"{lead} (numpy was imported before dmpbench); set OPENBLAS_CORETYPE={CORETYPE} "
+        "or import dmpbench before numpy"
     )

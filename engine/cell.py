@@ -12,6 +12,7 @@ import dataclasses
 import math
 import time
 import traceback
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -20,6 +21,7 @@ import numpy as np
 from .. import variants
 from ..scenarios.scenario import CellResult, Event, Scenario
 from ..variants import StoppingRule, Trajectory, Variant
+from ..variants.interface import VariantWarning
 from .plant import PlantRun
 
 #: Samples of the predicted path recorded around events (Fig. 3 uses 40).
@@ -92,10 +94,29 @@ def run_cell(
     try:
         variant = variants.create(variant_name, **params)
         cell.params = variant.get_params()
-        _execute(variant, scenario, cell)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", VariantWarning)
+            _execute(variant, scenario, cell)
+        _record_warnings(cell, caught)
     except Exception as exc:
         return _failed_cell(scenario, variant_name, demo, cell.params, exc)
     return cell
+
+
+def _record_warnings(cell: CellResult, caught: list[warnings.WarningMessage]) -> None:
+    """Keep the variant's :class:`VariantWarning` s in the cell's record (and re-issue others).
+
+    ``info["warnings"]`` lists each distinct message once with its count, in order.
+    """
+    counts: dict[str, int] = {}
+    for w in caught:
+        if issubclass(w.category, VariantWarning):
+            text = f"{w.category.__name__}: {w.message}"
+            counts[text] = counts.get(text, 0) + 1
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if counts:
+        cell.info["warnings"] = [{"warning": k, "count": n} for k, n in counts.items()]
 
 
 def _failed_cell(
@@ -188,9 +209,7 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
                 predictions.append(snap)
             vpp = getattr(variant, "via_point_phases", None)
             if isinstance(vpp, Mapping):
-                phases.append(
-                    {"t": t_k, "phases": {g: np.asarray(p).tolist() for g, p in vpp.items()}}
-                )
+                phases.append({"t": t_k, "phases": _phases_by_point(vpp, variant)})
         if not _finite(state.y, state.dy):
             cell.trajectory = _executed(states, plant)
             cell.step_times = np.asarray(step_times)
@@ -212,6 +231,29 @@ def _execute(variant: Variant, scenario: Scenario, cell: CellResult) -> None:
         cell.info["predicted_paths"] = predictions
     if phases:
         cell.info["via_point_phases"] = phases
+
+
+def _phases_by_point(phases: Mapping[str, Any], variant: Any) -> dict[str, list[float | None]]:
+    """Each group's phases listed by the points' positions in the group as set.
+
+    A variant that leaves points out (DMP++'s ``via_point_indices``, docs/method.md §5.10)
+    lists phases of the points in use only; here a left-out point gets ``None``, so that a
+    metric reading point ``k`` never takes another point's phase.
+    """
+    used = getattr(variant, "via_point_indices", None)
+    out: dict[str, list[float | None]] = {}
+    for group, values in phases.items():
+        vals = [float(x) for x in np.asarray(values, dtype=float).ravel()]
+        index = used.get(group) if isinstance(used, Mapping) else None
+        if index is None:
+            out[group] = list(vals)
+            continue
+        positions = [int(i) for i in np.asarray(index).ravel()]
+        full: list[float | None] = [None] * (max(positions) + 1 if positions else 0)
+        for i, x in zip(positions, vals, strict=True):
+            full[i] = x
+        out[group] = full
+    return out
 
 
 def _finite(y: Any, dy: Any) -> bool:

@@ -20,6 +20,7 @@ import multiprocessing
 import os
 import pkgutil
 import sys
+import threading
 import time
 
 from ..variants import compiled
@@ -74,7 +75,9 @@ def compile_variants(jobs: int | None = None) -> list[tuple[str, float]]:
     for info in pkgutil.iter_modules(compiled.__path__):  # every module of the compiled core
         importlib.import_module(f"{compiled.__name__}.{info.name}")
     modules = _modules()
-    if jobs == 1 or "fork" not in multiprocessing.get_all_start_methods():
+    # fork only a single-threaded process (a fork while other threads run can deadlock)
+    forkable = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+    if jobs == 1 or not forkable:
         return [_load(m) for m in modules]
     with multiprocessing.get_context("fork").Pool(min(jobs, len(modules))) as pool:
         return list(pool.imap_unordered(_load, modules))

@@ -61,11 +61,11 @@ def evaluating(cell: object) -> Iterator[None]:
 
 
 def _freeze(value: Any) -> None:
-    """Make the arrays ``value`` owns read-only: itself, its items (a tuple) or its
-    array fields (a dataclass)."""
+    """Make the arrays ``value`` holds read-only: itself, its items (a tuple) or its
+    array fields (a dataclass).  A view is frozen too (its base is left as it is), so
+    that no metric can write through it into what the next metric reads."""
     if isinstance(value, np.ndarray):
-        if value.base is None:
-            value.flags.writeable = False
+        value.flags.writeable = False
     elif isinstance(value, tuple):
         for item in value:
             if isinstance(item, np.ndarray):

@@ -2,8 +2,10 @@
 
 Statistics of a metric for a variant run over the cells where it has a value
 (NaN rows are counted, not averaged).  "Better" follows
-:func:`dmpbench.reports.compare.direction`; variants are ranked by the mean
-*badness* (``value``, ``-value`` or ``|value - 1|``), ties broken by the
+:func:`dmpbench.reports.compare.direction`.  Failures come first: a variant
+failing a larger share of its cells (``failure.any``, docs/method-metrics.md
+§1.8) ranks below one failing fewer, whatever its values; then the mean
+*badness* (``value``, ``-value`` or ``|value - 1|``) decides, ties broken by the
 median badness; "worst" is the cell value of largest badness.
 """
 
@@ -23,6 +25,8 @@ from .compare import direction
 from .lasa_tables import Columns, write_labelled
 from .tables import describe_metric, safe_file_stem, validated_results
 
+#: The result row of a cell's failure verdict (docs/method-metrics.md §1.8).
+FAILURE_ROW = "failure.any"
 #: How each direction reads in captions.
 BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "closest to 1 is best"}
 
@@ -54,8 +58,9 @@ def ranking(
         Index ``variant``; columns ``rank`` (1 = best; NaN for a variant
         without any value or not ranked, :func:`~dmpbench.variants.registry.is_ranked`,
         listed after the ranked ones), ``mean``, ``median``, ``worst``, ``mean |r-1|``
-        (only for ratios, the ranking key), ``cells`` (values averaged) and
-        ``n/a`` (NaN rows).
+        (only for ratios), ``failed`` (share of the variant's cells with a failure
+        verdict that failed; NaN without verdict rows; the first ranking key),
+        ``cells`` (values averaged) and ``n/a`` (NaN rows).
 
     Raises
     ------
@@ -75,8 +80,11 @@ def ranking(
     names = list(variants) if variants is not None else list(dict.fromkeys(df["variant"]))
     n_cells = df.groupby("variant")["scenario"].nunique()
     sub = df[df["metric"] == metric]
+    verdicts = df[df["metric"] == FAILURE_ROW]
+    verdicts = verdicts[np.isfinite(verdicts["value"].to_numpy(dtype=float))]
+    failed_share = verdicts.groupby("variant")["value"].mean()
     rows: dict[str, dict[str, float]] = {}
-    keys: dict[str, tuple[float, float]] = {}
+    keys: dict[str, tuple[float, float, float]] = {}
     for v in names:
         vals = sub.loc[sub["variant"] == v, "value"].to_numpy(dtype=float)
         ok = vals[np.isfinite(vals)]
@@ -89,7 +97,9 @@ def ranking(
             row["worst"] = float(ok[int(np.argmax(bad))])
             if how == "one":
                 row["mean |r-1|"] = float(bad.mean())
-            keys[v] = (float(bad.mean()), float(np.median(bad)))
+            share = float(failed_share.get(v, 0.0))
+            keys[v] = (share, float(bad.mean()), float(np.median(bad)))
+        row["failed"] = float(failed_share.get(v, math.nan))
         row["cells"] = float(ok.size)
         row["n/a"] = float(n_cells.get(v, 0) - ok.size)
         rows[v] = row
@@ -106,7 +116,7 @@ def ranking_columns(metric: str) -> Columns:
     """How a :func:`ranking` table of ``metric`` reads: directions and units of its columns."""
     how = direction(metric)
     values = ("mean", "median", "worst")
-    directions = {"rank": "lower", "mean |r-1|": "lower"}
+    directions = {"rank": "lower", "mean |r-1|": "lower", "failed": "lower"}
     if how != "neutral":  # a value without a better side has no best to mark
         directions |= {c: how for c in values}
     return Columns(directions=directions, units={c: unit(metric) for c in values})

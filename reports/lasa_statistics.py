@@ -3,7 +3,7 @@
 Definitions (docs/method-metrics.md, "Statistics over the shapes"):
 
 * **Blocks.** One block per LASA shape.  For a metric, the compared variants are those
-  with a finite value in at least one cell; the cells are the scenarios in which *every*
+  with a finite value or a failed cell somewhere; the cells are the scenarios in which *every*
   compared variant has a verdict (a complete block design): a finite value, or a failed
   cell.  A cell fails when the variant's run failed or timed out, when the metric says
   ``not reached``, or when the cell's failure verdict (``failure.any``) is 1; a failed
@@ -138,11 +138,17 @@ def block_scores(
     df = validated_results(results)
     df = df[df["variant"].isin(set(variants))]
     sub = df[df["metric"] == metric]
-    wide = sub.pivot_table(index="scenario", columns="variant", values="value", aggfunc="first")
+    wide = sub.pivot_table(
+        index="scenario", columns="variant", values="value", aggfunc="first", dropna=False
+    )  # dropna=False: a variant whose every value is missing keeps its column
     wide = wide.astype(float)
-    compared = [v for v in variants if v in wide.columns and np.isfinite(wide[v]).any()]
+    every_failure = failed_cells(df, metric)
+    failing = set(every_failure.columns)
+    compared = [
+        v for v in variants if v in wide.columns and (np.isfinite(wide[v]).any() or v in failing)
+    ]  # a variant failing every cell is compared (and ranks last), never dropped
     wide = wide[compared]
-    failed = failed_cells(df, metric).reindex(index=wide.index, columns=compared).notna()
+    failed = every_failure.reindex(index=wide.index, columns=compared).notna()
     verdict = np.isfinite(wide.to_numpy()) | failed.to_numpy()
     keep = verdict.all(axis=1) if compared else np.zeros(len(wide), dtype=bool)
     wide, failed = wide[keep], failed[keep]
@@ -365,15 +371,19 @@ def headline_bands(
 
     The position of a variant on a metric is its place (1..k) in the mean-rank order; the
     last two columns are the mean and the standard deviation (``ddof=0``) of its positions
-    over the metrics it has a value for.  Rows: by mean position, ties by name.
+    over the metrics that compare the most variants (a place among 3 and a place among 8
+    are not the same number: the via-point metric, which few variants have, is left out of
+    the mean).  Rows: by mean position, ties by name.
     """
     bands = pd.DataFrame(
         {m: st.bands.reindex(list(variants)) for m, st in analyses.items()}, index=list(variants)
     ).fillna("n/a")
+    widest = max((len(st.mean_ranks) for st in analyses.values()), default=0)
     positions = pd.DataFrame(
         {
             m: pd.Series(np.arange(1, len(st.mean_ranks) + 1, dtype=float), st.mean_ranks.index)
             for m, st in analyses.items()
+            if len(st.mean_ranks) == widest
         }
     ).reindex(list(variants))
     bands["mean position"] = positions.mean(axis=1, skipna=True)

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics.registry import badness
+from ..variants.registry import is_ranked
 from .figures.style import STYLES
 from .metric_tables import LATEX_ARROWS
 from .tables import format_value, latex_escape, markdown_grid
@@ -59,13 +60,18 @@ class Columns:
 
 
 def best_rows(table: pd.DataFrame, columns: Columns) -> dict[str, set[int]]:
-    """Column -> positions of the rows holding its best value (columns with a direction)."""
+    """Column -> positions of the rows holding its best value (columns with a direction).
+
+    Only ranked variants can hold the best value: an unranked entry such as
+    ``mp_dmp@defaults`` (:func:`dmpbench.variants.registry.is_ranked`) is never marked.
+    """
     out: dict[str, set[int]] = {}
+    ranked = np.array([is_ranked(str(v)) for v in table.index], dtype=bool)
     for col, how in columns.directions.items():
         if col not in table.columns:
             continue
         vals = pd.to_numeric(table[col], errors="coerce").to_numpy(dtype=float)
-        ok = np.isfinite(vals)
+        ok = np.isfinite(vals) & ranked
         if not ok.any():
             out[col] = set()
             continue

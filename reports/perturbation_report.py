@@ -136,7 +136,11 @@ README_ROWS: tuple[tuple[str, str, str], ...] = (
     ("hold", "peak_acceleration_ratio", "hold: peak acceleration after release / unperturbed peak"),
     ("hold", "path_deviation", "hold: path deviation from the unperturbed path [m]"),
     ("push", "goal_error", "push: goal error [m]"),
-    ("push", "peak_acceleration_ratio", "push: peak acceleration after it / unperturbed peak"),
+    (
+        "push",
+        "peak_acceleration_ratio",
+        "push: peak acceleration after the last push / unperturbed peak",
+    ),
     ("lag", "goal_error", "lag 50 ms: goal error at T_f + 2 s [m]"),
     ("noise", "path_deviation", "noise 1 mm: path deviation [m]"),
 )

@@ -88,6 +88,11 @@ class Plant:
             _non_negative(t, "a push time")
         if self.push_times and not self.push_offset:
             raise ValueError("plant: push_times need a push_offset")
+        if self.push_times and self.release > 0.0:
+            raise ValueError(
+                "plant: a push cannot be combined with a released hold (release > 0): the "
+                "release law tracks the command and would undo the push one sample later"
+            )
         if self.push_offset is not None:
             offset = tuple(float(v) for v in self.push_offset)
             if not all(math.isfinite(v) for v in offset):

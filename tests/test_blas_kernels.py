@@ -85,3 +85,10 @@ def test_a_sweep_with_other_kernels_warns_before_it_runs(monkeypatch, tmp_path, 
     assert code == 0
     err = capsys.readouterr().err
     assert "warning: OpenBLAS uses its SkylakeX kernels, not Haswell" in err
+
+
+def test_a_cpu_without_the_instructions_is_named_as_the_cause(monkeypatch) -> None:
+    monkeypatch.setattr(blas, "kernels", lambda: "Prescott")
+    monkeypatch.setattr(blas, "_cpu_flags", lambda: frozenset({"sse2"}))
+    note = blas.mismatch() or ""
+    assert "this CPU lacks avx2/fma" in note and "import dmpbench before numpy" not in note

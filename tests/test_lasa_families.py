@@ -44,8 +44,8 @@ def test_failures_are_counted_per_family_and_reason() -> None:
 def test_a_failing_variant_never_ranks_above_one_that_does_not() -> None:
     tables = family_rankings(_results(), CASES, ["shape_error.norm"], ["good", "cheat"])
     moving, static = tables["moving goal"], tables["static goal"]
-    assert list(moving.index) == ["good", "cheat"]  # despite cheat's better metric rank
+    assert list(moving.index) == ["good", "cheat"]  # despite cheat's better values
     assert moving.loc["cheat", "failed"] == pytest.approx(0.5)
-    assert moving.loc["cheat", "shape_error.norm"] == 1.0
+    assert moving.loc["cheat", "shape_error.norm"] == 2.0  # failures first, per metric too
     assert list(static.index) == ["cheat", "good"]  # no failure there: the metric decides
     assert "new start" not in tables

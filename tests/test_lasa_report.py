@@ -112,6 +112,12 @@ def _expected_stats(rows: list[dict[str, str]], metric: str, variant: str, how: 
     }
 
 
+def got_share(table: pd.DataFrame, variant: str) -> float:
+    """The ranking table's ``failed`` share of ``variant`` (0 without verdict rows)."""
+    x = float(table.loc[variant, "failed"])
+    return 0.0 if math.isnan(x) else x
+
+
 def _read_ranking(path: Path) -> pd.DataFrame:
     return pd.read_csv(path, index_col="variant", na_values=["n/a"])
 
@@ -146,8 +152,16 @@ def test_ranking_table_matches_statistics_of_results_csv(lasa_report, metric, ho
         if how == "one":
             assert got["mean |r-1|"] == pytest.approx(exp["key"], rel=1e-9)
     ranked = [v for v in VARIANTS if expected[v]["n"]]
-    order = sorted(ranked, key=lambda v: expected[v]["key"])
-    assert list(table.index[: len(order)]) == order  # best (lowest mean badness) first
+    verdicts = [r for r in rows if r["metric"] == "failure.any" and r["value"] != "NaN"]
+
+    def failed_share(v: str) -> float:
+        mine = [float(r["value"]) for r in verdicts if r["variant"] == v]
+        return sum(mine) / len(mine) if mine else 0.0
+
+    for v in ranked:
+        assert got_share(table, v) == pytest.approx(failed_share(v), rel=1e-9)  # CSV: 10 digits
+    order = sorted(ranked, key=lambda v: (failed_share(v), expected[v]["key"]))
+    assert list(table.index[: len(order)]) == order  # fewest failures, then least bad first
     assert list(table["rank"].iloc[: len(order)]) == list(range(1, len(order) + 1))
 
 

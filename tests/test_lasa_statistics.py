@@ -287,3 +287,13 @@ def test_findings_say_so_when_no_difference_is_significant() -> None:
     assert findings(pairs, ["shape_error.norm"], {}) == [
         "**shape_error.norm**: no difference is significant."
     ]
+
+
+def test_a_variant_that_fails_every_cell_is_compared_and_ranks_last() -> None:
+    vals = _separated(n_shapes=10)
+    vals["bad"][:] = np.nan
+    df, shape_of = _tidy(vals)
+    df["state"] = np.where(df["value"].isna(), "timed out", "")
+    st_ = metric_statistics(df, "shape_error.norm", shape_of, list(vals))
+    assert list(st_.mean_ranks.index) == ["good", "mid", "bad"]
+    assert st_.test == "friedman" and st_.significant("good", "bad")

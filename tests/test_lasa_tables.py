@@ -47,3 +47,9 @@ def test_latex_is_booktabs_with_escaped_labels_and_textbf_best() -> None:
     assert "ratio $\\to 1$ & cells" in tex
     assert "DMP-rot & \\textbf{1} & 3" in tex
     assert "v1 & n/a & 3" in tex
+
+
+def test_an_unranked_entry_is_never_marked_best() -> None:
+    table = _table([0.1, 0.3]).rename(index={"v0": "mp_dmp@defaults", "v1": "mp_dmp"})
+    best = best_rows(table, Columns(directions={"median": "lower"}))
+    assert best["median"] == {1}  # the library-default entry's smaller value is not "best"

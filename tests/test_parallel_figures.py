@@ -41,3 +41,19 @@ def test_bad_job_count_is_refused() -> None:
     assert 1 <= default_jobs() <= 2
     with pytest.raises(ValueError, match="jobs >= 1"):
         draw_all([], jobs=0)
+
+
+def test_a_process_running_other_threads_draws_here_instead_of_forking() -> None:
+    import threading
+
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    try:
+        tasks = [functools.partial(_square, k) for k in range(4)]
+        results, _ = draw_all(tasks, jobs=2)
+    finally:
+        stop.set()
+        other.join()
+    assert [r for r, _ in results] == [0, 1, 4, 9]
+    assert {pid for _, pid in results} == {os.getpid()}  # no fork beside a running thread

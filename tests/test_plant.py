@@ -105,6 +105,16 @@ def test_measurement_noise_is_bounded_seeded_and_leaves_the_robot_where_it_is():
         ({"release": 0.05}, "release given without a hold"),
         ({"release": -0.05, "hold_start": 1.0, "hold_duration": 0.5}, "release"),
         ({"release": 0.05, "hold_start": 1.0, "hold_duration": 0.5, "lag": 0.05}, "lag = 0"),
+        (
+            {
+                "release": 0.05,
+                "hold_start": 1.0,
+                "hold_duration": 0.5,
+                "push_times": (2.0,),
+                "push_offset": (0.1,),
+            },
+            "push cannot be combined with a released hold",
+        ),
     ],
 )
 def test_bad_plants_are_refused_naming_the_field(kwargs, match):

@@ -22,6 +22,8 @@ CELLS = [
     ("dynamic_via_points", "vmp"),
     ("mirroring", "dmp"),
     ("displaced_target_b", "dmp_bio_plus"),
+    ("pose_box_displaced", "dmp_pp_pose"),
+    ("perturbation_push_comp_scalings_moving_closed", "dmp_pp"),
 ]
 
 
@@ -64,6 +66,11 @@ def test_shared_views_are_read_only_and_only_inside_the_evaluation() -> None:
         assert cell_view.aligned(cell, 500) is not a
         with pytest.raises(ValueError, match="read-only"):
             a.yd[:] = 0.0
+        for name, field in vars(run).items():  # views of other arrays included
+            if isinstance(field, np.ndarray) and field.size:
+                with pytest.raises(ValueError, match="read-only"):
+                    field.flat[0] = 0.0
+                assert name
     assert cell_view.cell_run(cell) is not run  # no scope: computed afresh
     other = run_cell(sc.get("mirroring"), "dmp_pp")
     with memo.evaluating(cell):

@@ -137,3 +137,23 @@ def test_the_shared_empty_changes_cannot_be_changed() -> None:
         NO_CHANGES.goal = np.zeros(2)  # type: ignore[misc]
     with pytest.raises(TypeError):
         NO_CHANGES.added["g"] = (np.zeros((1, 2)), None)  # type: ignore[index]
+
+
+def test_without_trusted_reference_counts_every_step_gets_a_new_state(monkeypatch) -> None:
+    from dmpbench.variants import state_pool
+
+    made: list[int] = []
+    real = state_pool._entry
+
+    def counting(n: int):  # type: ignore[no-untyped-def]
+        made.append(n)
+        return real(n)
+
+    monkeypatch.setattr(state_pool, "_entry", counting)
+    for reuse, expected in ((True, 0), (False, 6)):
+        monkeypatch.setattr(state_pool, "REUSE", reuse)
+        pool = state_pool.StatePool(2)
+        made.clear()
+        for _ in range(6):
+            pool.take(0.0, 0.0)  # dropped at once: reusable when counts are trusted
+        assert len(made) == expected

@@ -16,6 +16,14 @@ from .core.inputs import FloatArray
 from .data import Changes, Demo, State
 
 
+class VariantWarning(UserWarning):
+    """A variant met a request only in part and says so (e.g. via-points it left out).
+
+    The run engine records every such warning of a cell in its record
+    (``info["warnings"]``, docs/run-directory.md), so that no sweep loses it.
+    """
+
+
 class UnsupportedFeature(NotImplementedError):
     """Raised when a variant is asked for a feature it does not declare."""
 

@@ -38,7 +38,7 @@ from .data import (
     per_instance,
     private_copy,
 )
-from .hooks import UnsupportedFeature
+from .hooks import UnsupportedFeature, VariantWarning
 from .parameters import check_integer_parameters, constructor_params, default_basis_size
 from .requests import ChangeRequests
 
@@ -55,6 +55,7 @@ __all__ = [
     "Trajectory",
     "UnsupportedFeature",
     "Variant",
+    "VariantWarning",
     "as_finite_array",
     "as_vector",
     "finite_differences",

@@ -23,6 +23,15 @@ from .data import State
 
 _refcount = sys.getrefcount
 
+#: Reuse is decided by reference counts, whose meaning is CPython's: only on CPython with
+#: the GIL, in the versions whose counting the tests cover (3.11-3.13; 3.14 borrows
+#: references on the stack), else every step gets a new state.
+REUSE = (
+    sys.implementation.name == "cpython"
+    and (3, 11) <= sys.version_info[:2] <= (3, 13)
+    and bool(getattr(sys, "_is_gil_enabled", lambda: True)())
+)
+
 #: One state of the pool: the state, its rows (3, n) and the rows' views ``y, dy, ddy``.
 _Entry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray]
 
@@ -98,7 +107,7 @@ class StatePool:
             _refcount(entry[2]),
             _refcount(entry[3]),
             _refcount(entry[4]),
-        ) != self._unshared:
+        ) != self._unshared or not REUSE:
             entry = entries[k] = _entry(self._n)
         state = entry[0]
         state.t = t

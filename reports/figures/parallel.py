@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -77,7 +78,10 @@ def draw_all(
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
         raise ValueError(f"drawing figures needs jobs >= 1, got {jobs}")
-    if jobs == 1 or len(tasks) < 2 or "fork" not in multiprocessing.get_all_start_methods():
+    # fork only a single-threaded process: a fork while other threads run (a dask client's
+    # event loop, a thread pool) can leave a lock held forever in the child
+    forkable = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+    if jobs == 1 or len(tasks) < 2 or not forkable:
         other = meanwhile() if meanwhile is not None else None
         return [task() for task in tasks], other
     with _tasks(tasks), multiprocessing.get_context("fork").Pool(min(jobs, len(tasks))) as pool:

@@ -15,6 +15,7 @@ import numpy.typing as npt
 
 from ..core.inputs import FloatArray
 from ..core.kernels import GaussianBasis
+from ..hooks import VariantWarning
 
 #: Largest peak acceleration of the reference over the rest of the motion that a group with
 #: searched phases may cause, in multiples of the reference's own peak at ``start``
@@ -24,7 +25,7 @@ from ..core.kernels import GaussianBasis
 VIA_ACCELERATION_LIMIT = 8.0
 
 
-class ViaPointsLeftOut(UserWarning):
+class ViaPointsLeftOut(VariantWarning):
     """Via-points a DMP++ execution cannot meet without a jump were left out (§5.10)."""
 
 
