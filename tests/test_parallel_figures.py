@@ -17,12 +17,29 @@ def _fails() -> None:
     raise RuntimeError("this figure cannot be drawn")
 
 
+WORKERS_SCRIPT = """
+import functools, os
+from dmpbench.reports.figures.parallel import draw_all
+
+def square(k):
+    return k * k, os.getpid()
+
+results, other = draw_all([functools.partial(square, k) for k in range(7)], jobs=2,
+                          meanwhile=lambda: "tables")
+print([r for r, _ in results], other, os.getpid() not in {p for _, p in results})
+"""
+
+
 def test_results_come_back_in_task_order_from_the_workers() -> None:
-    tasks = [functools.partial(_square, k) for k in range(7)]
-    results, other = draw_all(tasks, jobs=2, meanwhile=lambda: "tables")
-    assert [r for r, _ in results] == [k * k for k in range(7)]
-    assert other == "tables"
-    assert os.getpid() not in {pid for _, pid in results}  # drawn in the workers
+    """In a fresh single-threaded process (the test process may run other threads)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", WORKERS_SCRIPT], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split("\n")[0] == "[0, 1, 4, 9, 16, 25, 36] tables True"
 
 
 def test_one_job_draws_here_in_order() -> None:
