@@ -20,6 +20,7 @@ import pandas as pd
 
 from ..metrics.builtin import FAILURE_REASONS
 from .failures import REASON_WORDS
+from .lasa_metrics import FAILURE_ROW
 from .lasa_rankings import rank_summary, subset_rankings
 from .lasa_tables import Columns, labelled_markdown, rank_columns, write_labelled
 from .tables import markdown_grid, validated_results
@@ -31,8 +32,6 @@ FAMILIES: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("moving goal", ("dynamic_goal",)),
     ("via-points", ("via_point",)),
 )
-#: The result row that says a cell failed.
-FAILED = "failure.any"
 
 
 def family_of(case: str) -> str | None:
@@ -67,7 +66,7 @@ def failure_counts(
     for family, _ in FAMILIES:
         names = set(_members(cases, family))
         sub = df[df["scenario"].isin(names)]
-        any_rows = sub[sub["metric"] == FAILED]
+        any_rows = sub[sub["metric"] == FAILURE_ROW]
         failed = any_rows.groupby("variant")["value"].sum()
         cells = any_rows.groupby("variant")["value"].count()
         table[f"{family}: failed"] = [float(failed.get(v, 0.0)) for v in variants]
@@ -139,7 +138,7 @@ def families_section(
     display labels.  Empty when the results hold no ``failure`` rows.
     """
     df = validated_results(results)
-    if FAILED not in set(df["metric"]):
+    if FAILURE_ROW not in set(df["metric"]):
         return []
     counts = failure_counts(df, cases, variants)
     per_family = family_rankings(df, cases, metrics, variants)

@@ -15,3 +15,7 @@ LASA_METRICS: tuple[tuple[str, str, str], ...] = (
     ("peak_acceleration_ratio.ratio", "peak acceleration ratio", "a_max"),
     ("jerk.ldlj", "smoothness LDLJ", "LDLJ"),
 )
+#: Headline column label of every metric row of :data:`LASA_METRICS`.
+LASA_COLUMNS: dict[str, str] = {m: c for m, _, c in LASA_METRICS}
+#: The result row of a cell's failure verdict (1 = failed; docs/method-metrics.md §1.8).
+FAILURE_ROW = "failure.any"

@@ -22,11 +22,10 @@ from ..metrics.registry import badness as metric_badness
 from ..metrics.registry import unit
 from ..variants.registry import is_ranked
 from .compare import direction
+from .lasa_metrics import FAILURE_ROW
 from .lasa_tables import Columns, write_labelled
 from .tables import describe_metric, safe_file_stem, validated_results
 
-#: The result row of a cell's failure verdict (docs/method-metrics.md §1.8).
-FAILURE_ROW = "failure.any"
 #: How each direction reads in captions.
 BETTER = {"lower": "lower is better", "higher": "higher is better", "one": "closest to 1 is best"}
 

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from .figures.lasa import variant_label
-from .lasa_metrics import LASA_METRICS
+from .lasa_metrics import LASA_COLUMNS, LASA_METRICS
 from .lasa_significance import HELDOUT_METRICS, PAIRS_STEM, findings
 from .tables import format_value, markdown_grid
 
@@ -40,7 +40,7 @@ def readme_table(report_dir: str | Path) -> str:
     told apart share ranks), and the mean position over the metrics with its spread.
     """
     tables = Path(report_dir) / TABLES_DIR
-    columns = {m: c for m, _, c in LASA_METRICS}
+    columns = LASA_COLUMNS
     groups = [("all scenarios but the held-out demos", tables / "bands.csv")]
     if (tables / "new_starts_bands.csv").is_file():
         groups.append(("new starts only", tables / "new_starts_bands.csv"))
@@ -95,8 +95,6 @@ def readme_heldout_table(report_dir: str | Path) -> str:
     return markdown_grid(header, rows)
 
 
-#: Short column label of every LASA metric row.
-LASA_COLUMNS = {m: c for m, _, c in LASA_METRICS}
 #: The README's findings: (row-group title, file-name prefix of the report's tables).
 FINDINGS_SCOPES = (
     ("all scenarios but the held-out demos", ""),

@@ -63,7 +63,7 @@ from .figures.lasa import (
 from .figures.style import variant_labels
 from .lasa_cells import duration, execution, lasa_scenarios, trimmed_meta, variants_that_ran
 from .lasa_families import families_section
-from .lasa_metrics import LASA_METRICS
+from .lasa_metrics import LASA_COLUMNS, LASA_METRICS
 from .lasa_rankings import (
     BETTER,
     badness,
@@ -298,7 +298,7 @@ def build_lasa_report(
         raise ValueError(
             f"the results hold none of the LASA metrics {[m for m, _, _ in LASA_METRICS]}"
         )
-    columns = {m: c for m, _, c in LASA_METRICS}
+    columns = dict(LASA_COLUMNS)
     # the rows used below: the chosen metric rows and their families' NaN rows of
     # cells that did not run (so every cell of every variant is still counted)
     used = {m for m, _ in chosen} | {m.split(".", 1)[0] for m, _ in chosen}

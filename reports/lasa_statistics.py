@@ -41,6 +41,7 @@ from scipy import stats
 
 from ..engine.store import FAILED, NOT_REACHED, TIMED_OUT
 from .compare import direction
+from .lasa_metrics import FAILURE_ROW
 from .lasa_rankings import badness
 from .tables import validated_results
 
@@ -95,8 +96,6 @@ class MetricStatistics:
 
 #: Result states that make a cell a failure of the variant (store.MISSING_STATES).
 FAILED_STATES = frozenset({FAILED, TIMED_OUT})
-#: The failure verdict row of a cell (docs/method-metrics.md §1.8).
-FAILURE_ROW = "failure.any"
 
 
 def failed_cells(results: pd.DataFrame, metric: str) -> pd.DataFrame:

@@ -20,14 +20,10 @@ import pandas as pd
 
 from ..metrics.registry import badness
 from ..variants.registry import is_ranked
-from .figures.style import STYLES
+from .figures.style import builtin_label
 from .metric_tables import LATEX_ARROWS
 from .tables import format_value, latex_escape, markdown_grid
 from .verdict import ARROWS
-
-
-def _label(variant: str) -> str:
-    return str(STYLES.get(variant, {}).get("label", variant))
 
 
 @dataclass(frozen=True)
@@ -92,7 +88,7 @@ def labelled_markdown(
     table: pd.DataFrame,
     columns: Columns,
     digits: int = 4,
-    label: Callable[[str], str] = _label,
+    label: Callable[[str], str] = builtin_label,
 ) -> str:
     """Markdown of ``table``: labelled variants, headers with arrow and unit, best in bold."""
     best = best_rows(table, columns)
@@ -114,7 +110,7 @@ def labelled_latex(
     caption: str,
     tex_label: str,
     digits: int = 4,
-    label: Callable[[str], str] = _label,
+    label: Callable[[str], str] = builtin_label,
 ) -> str:
     """A booktabs ``table`` as :func:`labelled_markdown` reads it, ready to ``\\input``."""
     best = best_rows(table, columns)
@@ -154,7 +150,7 @@ def write_labelled(
     columns: Columns,
     caption: str,
     digits: int = 4,
-    label: Callable[[str], str] = _label,
+    label: Callable[[str], str] = builtin_label,
 ) -> None:
     """``<stem>.csv`` (ids, 10 significant digits), ``<stem>.md`` and ``<stem>.tex`` (labelled).
 

@@ -21,7 +21,7 @@ from ...variants.registry import is_ranked
 from ..compare import direction
 from ..lasa_rankings import BETTER, badness
 from ..tables import format_value, validated_results
-from .style import DEMO_STYLE, STYLES, FigureResult, FigureVariants, save_figure
+from .style import DEMO_STYLE, FigureResult, FigureVariants, builtin_label, save_figure
 
 #: Metric row that picks the representative shapes of the small multiples.
 SHAPE_METRIC = "shape_error.norm"
@@ -35,7 +35,7 @@ def variant_label(variant: str, styles: FigureVariants | None = None) -> str:
     """Legend label of ``variant``: from ``styles`` if given, else :data:`STYLES` or the name."""
     if styles is not None:
         return styles.label(variant)
-    return str(STYLES.get(variant, {}).get("label", variant))
+    return builtin_label(variant)
 
 
 def variant_colour(variant: str, styles: FigureVariants | None) -> Any:

@@ -50,6 +50,13 @@ EXTRA_COLOURS: tuple[str, ...] = (
 )
 #: Their line styles: the first :data:`EXTRA_COLOURS` round solid, the next dashed, ...
 EXTRA_LINESTYLES: tuple[str, ...] = ("-", "--", "-.", ":")
+
+
+def builtin_label(variant: str) -> str:
+    """The label :data:`STYLES` gives ``variant``, or its name (no run's labels known)."""
+    return str(STYLES.get(variant, {}).get("label", variant))
+
+
 DEMO_STYLE: dict[str, Any] = {"color": "tab:green", "ls": "-.", "lw": 1.4, "label": "demo"}
 DPI = 110
 
