@@ -70,7 +70,7 @@ def shapes() -> tuple[str, ...]:
 def _shape_data(shape: str) -> Any:
     if shape not in shapes():
         raise ValueError(f"unknown LASA shape '{shape}'; available: {', '.join(shapes())}")
-    return _dataset_module()._Data.get_data(shape)
+    return getattr(_dataset_module().DataSet, shape)  # the library's accessor: loads the file
 
 
 def load_demo(spec: str) -> Demo:

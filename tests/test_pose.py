@@ -206,7 +206,7 @@ def test_pose_step_is_the_compiled_decoding_of_the_inner_states_and_never_compil
     assert signatures() == before
     ori = v.orientation_variant
     si = ori.inner.state
-    q, w, dw = qt.log_to_quat_state(si.y, si.dy, si.ddy, ori._q0)
+    q, w, dw = qt.log_to_quat_state(si.y, si.dy, si.ddy, ori.reference)
     dq, ddq = qt.quat_derivatives(q, w, dw)
     for got, want in ((st.y, q), (st.dy, w), (st.ddy, dw), (st.dq, dq), (st.ddq, ddq)):
         np.testing.assert_array_equal(got[-want.size :], want)

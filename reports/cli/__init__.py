@@ -234,7 +234,7 @@ def build_parser(with_arguments: Collection[str] | None = None) -> argparse.Argu
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
         if with_arguments is None or cmd.name in with_arguments:
             cmd.add_arguments(p)
-        p.set_defaults(_run=cmd.run)
+        p.set_defaults(run_command=cmd.run)
     return parser
 
 
@@ -251,9 +251,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(with_arguments=_typed_command(typed))
     args = parser.parse_args(argv)
     # the command as typed, for the run history of `dmpbench run` (meta.json)
-    args._argv = ["dmpbench", *(sys.argv[1:] if argv is None else argv)]
+    args.command_line = ["dmpbench", *(sys.argv[1:] if argv is None else argv)]
     try:
-        return int(args._run(args) or 0)
+        return int(args.run_command(args) or 0)
     except (CLIError, ValueError, KeyError, OSError) as exc:  # OSError: a file, full disk
         if os.environ.get(DEBUG_ENV):  # the traceback, to tell a bug from a user error
             raise

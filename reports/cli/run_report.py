@@ -112,7 +112,7 @@ def run_run(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         cell_timeout=args.cell_timeout,
         allow_failed=args.allow_failed,
-        command=getattr(args, "_argv", None),
+        command=getattr(args, "command_line", None),
     )
     print(f"results: {args.out / 'results.csv'}")
     if args.report is not None:

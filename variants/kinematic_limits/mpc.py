@@ -138,7 +138,9 @@ class KinematicLimitsMPC:
             final_tol=cfg.final_tol,
         )
         b = self.basis
-        self._basis = (float(b.h), b.normalizer_eps, b.params[3], b.s_min, b.s_max)
+        #: The basis's scalars ``(h, normalizer eps, truncation, s_min, s_max)`` as the compiled
+        #: time regressors take them (with :attr:`basis` ``.centers``).
+        self.basis_scalars = (float(b.h), b.normalizer_eps, b.params[3], b.s_min, b.s_max)
         # time regressors of prepare(): horizon points, executed point, current phase, via-points
         self._R = np.zeros((3, H + 2 + V, N))
         self._refs = np.zeros((2, H, n))
@@ -171,7 +173,9 @@ class KinematicLimitsMPC:
         )
         out = np.empty((s.size, 3, self.N))
         for k, (sk, vk, ak) in enumerate(zip(s.ravel(), sdot.ravel(), sddot.ravel(), strict=True)):
-            time_rows(float(sk), float(vk), float(ak), self.basis.centers, self._basis, out[k])
+            time_rows(
+                float(sk), float(vk), float(ak), self.basis.centers, self.basis_scalars, out[k]
+            )
         shape = (*s.shape, self.N)
         return out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape)
 
@@ -189,7 +193,7 @@ class KinematicLimitsMPC:
         if w.shape != (self.N, self.n):
             raise ValueError(f"plan weights must have shape {(self.N, self.n)}, got {w.shape}")
         rows = np.empty((3, self.N))
-        time_rows(float(s), float(sdot), float(sddot), self.basis.centers, self._basis, rows)
+        time_rows(float(s), float(sdot), float(sddot), self.basis.centers, self.basis_scalars, rows)
         out = self.command(w, rows)
         return out[0], out[1], out[2]
 
@@ -345,7 +349,7 @@ class KinematicLimitsMPC:
         R, refs = self._R, self._refs
         qp_regressors(
             hz, ref_pos, ref_vel, self.goal, via, s, sd, sdd, use_exec, self.basis.centers,
-            self._basis, R, refs,
+            self.basis_scalars, R, refs,
         )  # fmt: skip
         Hv = R[1, :H]
         HvHv, HvV = Hv.T @ Hv, Hv.T @ refs[1]

@@ -381,7 +381,7 @@ class LimitedVariant(Variant):
         cmd = (
             self._goal_cmd if s >= 1.0 else mpc.command(self._plan_w(), mpc.current_rows, self._cmd)
         )
-        if plant_euler(x, cmd, phase, dt, self.Kp, self.Kd, mpc.basis.centers, mpc._basis,
+        if plant_euler(x, cmd, phase, dt, self.Kp, self.Kd, mpc.basis.centers, mpc.basis_scalars,
                        self._rows):  # fmt: skip
             cmd = mpc.command(self._plan_w(), self._rows, self._cmd)
         else:

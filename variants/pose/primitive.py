@@ -161,19 +161,38 @@ class OrientationVariant(Variant):
         qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
         return _pose_state(st.t, st.s, out, 0)
 
-    def _advance(self, dt: float) -> State:
+    @property
+    def reference(self) -> FloatArray:
+        """The start orientation ``Q_0`` (4,) of the running execution, the encoding's reference."""
+        self._require_started()
+        return self._q0.copy()
+
+    def advance(self, dt: float) -> State:
         """Advance by ``dt`` without decoding; return the inner variant's new state.
 
         With nothing pending (the usual cycle) only the inner variant steps;
         pending goal or via-point changes take the full :meth:`step`.  The
-        caller decodes (and sets :attr:`state`), as :class:`PoseVariant` does
-        together with its position part.
+        caller decodes it with :meth:`pose_state`, which also sets :attr:`state`
+        (:class:`PoseVariant` decodes its position part in the same call).
         """
         if self._pending_goal is not None or self._pending_groups:
             self.step(dt)
         else:
             self.inner.step(dt)
         return self.inner.state
+
+    def pose_state(self, sp: State, si: State) -> PoseState:
+        """The pose state of a position state ``sp`` and this variant's inner state ``si``.
+
+        One compiled call decodes the orientation and stacks the pose ``[p, Q]``
+        (:func:`~.quaternion.decode_pose`); this variant's :attr:`~Variant.state`
+        is set to views of the orientation part of the same result.
+        """
+        out = np.empty(_decoded_size(3))
+        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, self._q0, out)
+        st = _pose_state(sp.t, sp.s, out, 3)
+        self._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
+        return st
 
 
 # --------------------------------------------------------------------------- #
@@ -247,9 +266,10 @@ class PoseVariant(Variant):
         self.orientation_variant.fit(Demo(demo.t, demo.y[:, 3:], derivative=demo.derivative))
 
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        ori = self.orientation_variant
         sp = self.position_variant.start(y0[:3], goal[:3], duration)
-        self.orientation_variant.start(y0[3:], goal[3:], duration)
-        return self._compose(sp, self.orientation_variant.inner.state)
+        ori.start(y0[3:], goal[3:], duration)
+        return ori.pose_state(sp, ori.inner.state)
 
     def _step_limit(self) -> float:
         """The shorter of the position and orientation variants' longest steps."""
@@ -282,21 +302,7 @@ class PoseVariant(Variant):
                     # only the points the position instance placed (docs/method.md §5.10)
                     pts, ph = pts[used[name]], found[name]
                 ori.set_via_points(name, pts[:, 3:], ph)
-        return self._compose(sp, ori._advance(dt))
-
-    def _compose(self, sp: State, si: State) -> PoseState:
-        """The pose state of the position state ``sp`` and the inner orientation state ``si``.
-
-        One compiled call decodes the orientation and stacks the pose
-        (:func:`~.quaternion.decode_pose`); the orientation instance's
-        :attr:`~Variant.state` is set to views of the same result.
-        """
-        ori = self.orientation_variant
-        out = np.empty(_decoded_size(3))
-        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
-        st = _pose_state(sp.t, sp.s, out, 3)
-        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
-        return st
+        return ori.pose_state(sp, ori.advance(dt))
 
 
 class DMPPlusPlusPose(PoseVariant):
