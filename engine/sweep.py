@@ -56,6 +56,7 @@ __all__ = [
     "Evaluator",
     "compute_cell",
     "default_cell_timeout",
+    "describe_variant",
     "run_sweep",
 ]
 
@@ -94,6 +95,39 @@ def _resolve_variants(names: Iterable[str]) -> list[str]:
     for name in out:
         variants.get(name)  # ValueError listing the available ones
     return out
+
+
+def describe_variant(name: str, specs: Sequence[CellSpec]) -> dict[str, Any]:
+    """``meta.json``'s entry of variant ``name``: label and capabilities as its cells ran it.
+
+    Read from the variant configured with each distinct set of constructor keywords
+    its cells use (:func:`dmpbench.variants.configured`: the scenario's settings and
+    the sweep's extra parameters, as :func:`~dmpbench.engine.cell.run_cell` builds it).
+    ``label`` is the first configuration's, ``capabilities`` the union of all; when the
+    configurations differ in either, ``configurations`` lists each one (its ``params``,
+    ``label`` and ``capabilities``) in grid order (docs/run-directory.md §1.5).
+    """
+    seen: list[tuple[dict[str, Any], str, list[str]]] = []
+    for spec in specs:
+        if spec.variant != name:
+            continue
+        params = {**spec.scenario.params_for(name), **spec.extra_params}
+        if any(params == p for p, _, _ in seen):
+            continue
+        shown = variants.configured(name, **params)
+        seen.append((params, str(shown.label), sorted(shown.capabilities)))
+    if not seen:  # no cell of it: the default configuration
+        shown = variants.configured(name)
+        seen.append(({}, str(shown.label), sorted(shown.capabilities)))
+    entry: dict[str, Any] = {
+        "label": seen[0][1],
+        "capabilities": sorted({c for _, _, caps in seen for c in caps}),
+    }
+    if len({(label, tuple(caps)) for _, label, caps in seen}) > 1:
+        entry["configurations"] = [
+            {"params": p, "label": label, "capabilities": caps} for p, label, caps in seen
+        ]
+    return entry
 
 
 def run_sweep(
@@ -239,13 +273,7 @@ class _Sweep:
             machine=provenance.machine_info(),
             runs=runs,
             scenarios=self.scs,
-            variants={
-                v: {
-                    "label": variants.get(v).label,
-                    "capabilities": sorted(variants.get(v).capabilities),
-                }
-                for v in self.names
-            },
+            variants={v: describe_variant(v, self.specs) for v in self.names},
             records=records,
             started=history.first_start(runs),
         )

@@ -35,7 +35,7 @@ from .interface import (
 )
 from .kinematic_limits.variants import MPCClassical, MPCDMPPlusPlus
 from .pose.primitive import ClassicalDMPPose, DMPPlusPlusPose
-from .registry import available, create, get, is_ranked, register, unregister
+from .registry import available, configured, create, get, is_ranked, register, unregister
 from .vmp.primitive import VMP
 
 for _cls in (ClassicalDMP, DMPPlusPlus, DMPRot, DMPBioPlus, VMP):
@@ -67,6 +67,7 @@ __all__ = [
     "Variant",
     "available",
     "check_variant",
+    "configured",
     "create",
     "get",
     "is_ranked",

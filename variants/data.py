@@ -345,8 +345,8 @@ T = TypeVar("T")
 class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
     """A variant attribute that its instances compute from their parameters.
 
-    Read on the class (the registry, ``dmpbench list``, the engine's applicability
-    test) it is the value the class declares; read on an instance it is
+    Read on the class (the registry's validation) it is the value the class declares,
+    which should be the default instance's; read on an instance it is
     ``compute(instance)``, computed on the first read and kept (the parameters it reads are
     set by the constructor), e.g. the classical DMP's capabilities with ``measured_state``
     added when its ``phase_stopping`` gain is positive.  Use it as a decorator::
@@ -354,6 +354,9 @@ class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
         @per_instance(frozenset({"online_goal"}))
         def capabilities(self) -> frozenset[str]:
             return type(self).capabilities | ...
+
+    Reports and the engine read such an attribute from an instance built with the
+    parameters the variant runs with (:func:`dmpbench.variants.configured`).
 
     Parameters
     ----------

@@ -88,6 +88,28 @@ def create(name: str, **params: Any) -> Variant:
     return get(name)(**params)
 
 
+def configured(name: str, **params: Any) -> Variant | type[Variant]:
+    """The variant ``name`` as configured by ``params``, to read its label, capabilities, stopping.
+
+    An instance, whose :class:`~dmpbench.variants.per_instance` attributes are those it
+    runs with (e.g. ``measured_state`` of ``dmp`` with ``phase_stopping > 0``, the
+    stopping rule a pose variant takes from its position variant).  The class only when
+    the constructor refuses ``params`` (a cell of that configuration fails and says
+    why): its declared values, which for every built-in variant are those of an
+    instance with the default parameters.
+
+    Raises
+    ------
+    ValueError
+        If no variant has that name.
+    """
+    cls = get(name)
+    try:
+        return cls(**params)
+    except Exception:  # the cells of this configuration report the error
+        return cls
+
+
 def available() -> list[str]:
     """Sorted names of the registered variants (built-ins and plug-ins)."""
     return VARIANTS.available()

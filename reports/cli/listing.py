@@ -53,11 +53,11 @@ def run_list(args: argparse.Namespace) -> int:
     if args.what in ("all", "variants"):
         out.append("variants:")
         names = variants.available()
-        width = max([30, *(len(variants.get(n).label) for n in names)])
-        for name in names:
-            cls = variants.get(name)
-            caps = ", ".join(sorted(cls.capabilities)) or "-"
-            out.append(f"  {name:<16} {cls.label:<{width}} capabilities: {caps}")
+        configured = {n: variants.configured(n) for n in names}  # the default parameters
+        width = max([30, *(len(v.label) for v in configured.values())])
+        for name, v in configured.items():
+            caps = ", ".join(sorted(v.capabilities)) or "-"
+            out.append(f"  {name:<16} {v.label:<{width}} capabilities: {caps}")
         missing = peers.missing_peers()
         if missing:
             absent = ", ".join(p.name for p in missing)

@@ -195,6 +195,11 @@ class OrientationVariant(Variant):
         return st
 
 
+def _position_stopping(variant: PoseVariant) -> StoppingRule:
+    """The stopping rule of a pose variant's position variant."""
+    return variant.position_variant.stopping
+
+
 # --------------------------------------------------------------------------- #
 # position + orientation
 # --------------------------------------------------------------------------- #
@@ -217,10 +222,20 @@ class PoseVariant(Variant):
     #: The keyword reaches both position-variant instances through ``**params``.
     basis_parameter = "n_kernels"
 
-    @per_instance(CONVERGE)
-    def stopping(self) -> StoppingRule:
-        """The position variant's stopping rule (declared: the position class's)."""
-        return self.position_variant.stopping
+    #: The position variant's stopping rule, declared (read on the class) as the position
+    #: class's: :meth:`__init_subclass__` declares it for every subclass that sets
+    #: :attr:`position_class`, so a pose variant's class reports what its instances run
+    #: whenever its position class does.
+    stopping = per_instance(CONVERGE)(_position_stopping)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Declare a subclass's :attr:`stopping` as its :attr:`position_class`'s."""
+        super().__init_subclass__(**kwargs)
+        position = cls.__dict__.get("position_class")
+        if position is not None and "stopping" not in cls.__dict__:
+            rule = per_instance(position.stopping)(_position_stopping)
+            rule.__set_name__(cls, "stopping")
+            cls.stopping = rule
 
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})

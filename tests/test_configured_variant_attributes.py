@@ -1,0 +1,116 @@
+"""What reports and the engine say of a variant is what its configured instance runs with.
+
+``label``, ``capabilities``, ``stopping`` and ``requires`` may be computed per instance
+(:class:`~dmpbench.variants.per_instance`): ``dmpbench list``, ``meta.json`` and the cell's
+applicability test read them from an instance built with the cell's parameters, and the
+class-level (declared) values of every built-in equal those of its default instance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from dmpbench.engine.sweep import CellSpec, describe_variant
+from dmpbench.reports.cli import main
+from dmpbench.scenarios import scenario as sc
+from dmpbench.variants.interface import Changes, Demo, FloatArray, State, Variant, per_instance
+from dmpbench.variants.pose.primitive import PoseVariant
+
+from dmpbench import variants
+
+ATTRIBUTES = ("label", "capabilities", "stopping", "requires")
+
+
+class _Configurable(Variant):
+    """A straight line whose label and via-point capability follow its ``via`` parameter."""
+
+    name = "_test_configurable"
+
+    @per_instance("declared label")
+    def label(self) -> str:
+        """Says whether via-points are on."""
+        return f"line ({'via' if self.via else 'plain'})"
+
+    @per_instance(frozenset({"online_goal"}))
+    def capabilities(self) -> frozenset[str]:
+        """``online_goal``, and ``via_points`` when ``via``."""
+        return frozenset({"online_goal", "via_points"} if self.via else {"online_goal"})
+
+    def __init__(self, via: bool = True) -> None:
+        super().__init__()
+        self.via = via
+
+    def _fit(self, demo: Demo) -> None:
+        pass
+
+    def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        self._y0, self._g, self._t = y0, goal, 0.0
+        return self._at(0.0)
+
+    def _at(self, t: float) -> State:
+        s = min(t / self._duration, 1.0)
+        y = self._y0 + s * (self._g - self._y0)
+        return State(t, s, y, np.zeros_like(y), np.zeros_like(y))
+
+    def _step(self, dt: float, changes: Changes) -> State:
+        if changes.goal is not None:
+            self._g = changes.goal
+        self._t += dt
+        return self._at(self._t)
+
+
+@pytest.fixture
+def configurable() -> Iterator[str]:
+    variants.register(_Configurable)
+    yield _Configurable.name
+    variants.unregister(_Configurable.name)
+
+
+@pytest.mark.parametrize("name", variants.available())
+def test_a_builtin_class_declares_what_its_default_instance_runs_with(name: str) -> None:
+    cls, instance = variants.get(name), variants.create(name)
+    for attr in ATTRIBUTES:
+        assert getattr(cls, attr) == getattr(instance, attr), attr
+
+
+def test_a_pose_variant_declares_the_stopping_rule_of_its_position_class() -> None:
+    class FixedPose(PoseVariant):
+        name = "_test_fixed_pose"
+        position_class = variants.ClassicalDMP
+
+    assert variants.ClassicalDMP.stopping.fixed_duration
+    assert FixedPose.stopping == variants.ClassicalDMP.stopping == FixedPose().stopping
+    assert variants.get("dmp_pose").stopping.fixed_duration  # was the converging default
+    assert not variants.get("dmp_pp_pose").stopping.fixed_duration
+
+
+def test_configured_reads_the_instance_and_falls_back_to_the_class(configurable: str) -> None:
+    assert variants.configured(configurable).label == "line (via)"
+    assert variants.configured(configurable, via=False).capabilities == {"online_goal"}
+    assert variants.configured(configurable, speed=2.0) is _Configurable  # refused keyword
+
+
+def test_list_shows_the_default_instance_values(
+    configurable: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["list", "variants"]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if configurable in x]
+    assert "line (via)" in line and "declared label" not in line
+    assert line.endswith("capabilities: online_goal, via_points")
+
+
+def test_meta_lists_each_configuration_whose_capabilities_differ() -> None:
+    open_, closed = (sc.get(f"perturbation_push_vp_{c}") for c in ("open", "closed"))
+    entry = describe_variant("dmp", [CellSpec(open_, "dmp"), CellSpec(closed, "dmp")])
+    assert entry["label"] == "DMP"
+    assert entry["capabilities"] == ["measured_state", "online_goal"]
+    assert [c["capabilities"] for c in entry["configurations"]] == [
+        ["online_goal"],
+        ["measured_state", "online_goal"],
+    ]
+    assert entry["configurations"][1]["params"]["phase_stopping"] > 0
+    # one configuration (or several alike): label and capabilities only, as before
+    same = describe_variant("dmp", [CellSpec(open_, "dmp"), CellSpec(open_, "vmp")])
+    assert same == {"label": "DMP", "capabilities": ["online_goal"]}
