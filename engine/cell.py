@@ -58,10 +58,11 @@ def run_cell(
     Returns
     -------
     CellResult
-        ``status`` is ``"ok"``, ``"not_applicable"`` (the variant lacks a
-        capability the scenario needs; ``note`` names it) or ``"failed"``
-        (an exception inside the cell; ``note`` holds the error and
-        ``info["traceback"]`` the traceback).
+        ``status`` is ``"ok"``, ``"not_applicable"`` (the variant, as configured
+        for the cell, lacks a capability the scenario needs or needs a feature it
+        does not offer: :func:`not_applicable`; ``note`` says which) or ``"failed"``
+        (an exception inside the cell, its constructor's included; ``note`` holds
+        the error and ``info["traceback"]`` the traceback).
 
     Raises
     ------
@@ -76,31 +77,43 @@ def run_cell(
     except Exception as exc:  # a broken demo must not stop a sweep
         return _failed_cell(scenario, variant_name, None, params, exc)
     cell = CellResult(scenario, variant_name, demo, None, np.empty(0), params=params)
-    missing = scenario.capabilities - frozenset(cls.capabilities)
-    unmet = frozenset(cls.requires) - scenario.capabilities
-    if missing:
-        have = ", ".join(sorted(cls.capabilities)) or "none"
-        cell.status = "not_applicable"
-        cell.note = (
-            f"needs capability {', '.join(sorted(missing))} (variant '{variant_name}' has: {have})"
-        )
-        return cell
-    if unmet:
-        cell.status = "not_applicable"
-        cell.note = (
-            f"variant '{variant_name}' runs only on scenarios with {', '.join(sorted(unmet))}"
-        )
-        return cell
     try:
-        variant = variants.create(variant_name, **params)
-        cell.params = variant.get_params()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", VariantWarning)
-            _execute(variant, scenario, cell)
-        _record_warnings(cell, caught)
+            # built before the applicability test: capabilities may depend on the parameters
+            variant = cls(**params)
+            why = not_applicable(scenario, variant_name, variant)
+            if why is None:
+                cell.params = variant.get_params()
+                _execute(variant, scenario, cell)
     except Exception as exc:
         return _failed_cell(scenario, variant_name, demo, cell.params, exc)
+    if why is not None:
+        cell.status, cell.note = "not_applicable", why
+        return cell
+    _record_warnings(cell, caught)
     return cell
+
+
+def not_applicable(scenario: Scenario, variant_name: str, variant: Variant) -> str | None:
+    """Why ``variant`` (an instance, as configured for the cell) cannot run ``scenario``.
+
+    It lacks a capability the scenario needs, or it requires a scenario feature
+    (:attr:`~dmpbench.variants.Variant.requires`) the scenario does not offer; both
+    are read from the instance, so that capabilities computed from the parameters
+    (:class:`~dmpbench.variants.per_instance`) count.  None when it can.
+    """
+    capabilities = frozenset(variant.capabilities)
+    missing = scenario.capabilities - capabilities
+    if missing:
+        have = ", ".join(sorted(capabilities)) or "none"
+        return (
+            f"needs capability {', '.join(sorted(missing))} (variant '{variant_name}' has: {have})"
+        )
+    unmet = frozenset(variant.requires) - scenario.capabilities
+    if unmet:
+        return f"variant '{variant_name}' runs only on scenarios with {', '.join(sorted(unmet))}"
+    return None
 
 
 def _record_warnings(cell: CellResult, caught: list[warnings.WarningMessage]) -> None:

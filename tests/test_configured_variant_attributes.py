@@ -12,6 +12,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from dmpbench.engine.cell import run_cell
 from dmpbench.engine.sweep import CellSpec, describe_variant
 from dmpbench.reports.cli import main
 from dmpbench.scenarios import scenario as sc
@@ -114,3 +115,17 @@ def test_meta_lists_each_configuration_whose_capabilities_differ() -> None:
     # one configuration (or several alike): label and capabilities only, as before
     same = describe_variant("dmp", [CellSpec(open_, "dmp"), CellSpec(open_, "vmp")])
     assert same == {"label": "DMP", "capabilities": ["online_goal"]}
+
+
+def test_applicability_is_decided_on_the_configured_instance(configurable: str) -> None:
+    scenario = sc.get("dynamic_via_points")  # needs online_goal and via_points
+    assert run_cell(scenario, configurable).status == "ok"
+    cell = run_cell(scenario, configurable, extra_params={"via": False})
+    assert cell.status == "not_applicable"
+    assert cell.note == (f"needs capability via_points (variant '{configurable}' has: online_goal)")
+    assert cell.params == {"via": False}
+
+
+def test_a_constructor_that_refuses_the_parameters_fails_the_cell(configurable: str) -> None:
+    cell = run_cell(sc.get("dynamic_via_points"), configurable, extra_params={"speed": 2.0})
+    assert cell.status == "failed" and "speed" in cell.note
