@@ -17,7 +17,7 @@ from dmpbench.engine.sweep import CellSpec, describe_variant
 from dmpbench.reports.cli import main
 from dmpbench.scenarios import scenario as sc
 from dmpbench.variants.interface import Changes, Demo, FloatArray, State, Variant, per_instance
-from dmpbench.variants.pose.primitive import PoseVariant
+from dmpbench.variants.pose.primitive import PoseVariant, position_stopping
 
 from dmpbench import variants
 
@@ -80,11 +80,16 @@ def test_a_pose_variant_declares_the_stopping_rule_of_its_position_class() -> No
     class FixedPose(PoseVariant):
         name = "_test_fixed_pose"
         position_class = variants.ClassicalDMP
+        stopping = position_stopping(variants.ClassicalDMP)
 
     assert variants.ClassicalDMP.stopping.fixed_duration
     assert FixedPose.stopping == variants.ClassicalDMP.stopping == FixedPose().stopping
     assert variants.get("dmp_pose").stopping.fixed_duration  # was the converging default
     assert not variants.get("dmp_pp_pose").stopping.fixed_duration
+    with pytest.raises(TypeError, match=r"declare stopping = position_stopping\(ClassicalDMP\)"):
+
+        class Undeclared(PoseVariant):  # would report CONVERGE but run FIXED_DURATION
+            position_class = variants.ClassicalDMP
 
 
 def test_configured_reads_the_instance_and_falls_back_to_the_class(configurable: str) -> None:

@@ -200,13 +200,22 @@ def _position_stopping(variant: PoseVariant) -> StoppingRule:
     return variant.position_variant.stopping
 
 
+def position_stopping(position_class: type[Variant]) -> per_instance[StoppingRule]:
+    """A pose variant's ``stopping``: its position variant's, declared as ``position_class``'s.
+
+    Set it in the class body beside :attr:`PoseVariant.position_class`.
+    """
+    return per_instance(position_class.stopping)(_position_stopping)
+
+
 # --------------------------------------------------------------------------- #
 # position + orientation
 # --------------------------------------------------------------------------- #
 class PoseVariant(Variant):
     """Position and orientation together: 7-vector poses through one interface.
 
-    Subclasses set :attr:`position_class`; both the position and the
+    Subclasses set :attr:`position_class` and declare its stopping rule,
+    ``stopping = position_stopping(position_class)``; both the position and the
     orientation instance are built from it with the constructor keywords
     (``orientation_params`` overrides them for the orientation).
 
@@ -222,20 +231,21 @@ class PoseVariant(Variant):
     #: The keyword reaches both position-variant instances through ``**params``.
     basis_parameter = "n_kernels"
 
-    #: The position variant's stopping rule, declared (read on the class) as the position
-    #: class's: :meth:`__init_subclass__` declares it for every subclass that sets
-    #: :attr:`position_class`, so a pose variant's class reports what its instances run
-    #: whenever its position class does.
+    #: The position variant's stopping rule; a subclass declares its position class's
+    #: (:func:`position_stopping`), which :meth:`__init_subclass__` checks, so that the
+    #: class reports what its instances run.
     stopping = per_instance(CONVERGE)(_position_stopping)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Declare a subclass's :attr:`stopping` as its :attr:`position_class`'s."""
+        """Refuse a subclass whose declared :attr:`stopping` is not its position class's."""
         super().__init_subclass__(**kwargs)
         position = cls.__dict__.get("position_class")
-        if position is not None and "stopping" not in cls.__dict__:
-            rule = per_instance(position.stopping)(_position_stopping)
-            rule.__set_name__(cls, "stopping")
-            cls.stopping = rule
+        if position is not None and cls.stopping != position.stopping:
+            raise TypeError(
+                f"{cls.__name__} declares the stopping rule {cls.stopping!r}, but its "
+                f"instances run {position.__name__}'s {position.stopping!r}: declare "
+                f"stopping = position_stopping({position.__name__}) in the class"
+            )
 
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
@@ -327,6 +337,7 @@ class DMPPlusPlusPose(PoseVariant):
     label = "DMP++ (pose)"
     capabilities = frozenset({"online_goal", "via_points", "orientation"})
     position_class = DMPPlusPlus
+    stopping = position_stopping(DMPPlusPlus)
 
 
 class ClassicalDMPPose(PoseVariant):
@@ -336,3 +347,4 @@ class ClassicalDMPPose(PoseVariant):
     label = "DMP (pose)"
     capabilities = frozenset({"online_goal", "orientation"})
     position_class = ClassicalDMP
+    stopping = position_stopping(ClassicalDMP)
