@@ -161,19 +161,51 @@ class OrientationVariant(Variant):
         qt.decode_pose(_NO_POSITION, _NO_POSITION, _NO_POSITION, st.y, st.dy, st.ddy, self._q0, out)
         return _pose_state(st.t, st.s, out, 0)
 
-    def _advance(self, dt: float) -> State:
+    @property
+    def reference(self) -> FloatArray:
+        """The start orientation ``Q_0`` (4,) of the running execution, the encoding's reference."""
+        self._require_started()
+        return self._q0.copy()
+
+    def advance(self, dt: float) -> State:
         """Advance by ``dt`` without decoding; return the inner variant's new state.
 
         With nothing pending (the usual cycle) only the inner variant steps;
         pending goal or via-point changes take the full :meth:`step`.  The
-        caller decodes (and sets :attr:`state`), as :class:`PoseVariant` does
-        together with its position part.
+        caller decodes it with :meth:`pose_state`, which also sets :attr:`state`
+        (:class:`PoseVariant` decodes its position part in the same call).
         """
         if self._pending_goal is not None or self._pending_groups:
             self.step(dt)
         else:
             self.inner.step(dt)
         return self.inner.state
+
+    def pose_state(self, sp: State, si: State) -> PoseState:
+        """The pose state of a position state ``sp`` and this variant's inner state ``si``.
+
+        One compiled call decodes the orientation and stacks the pose ``[p, Q]``
+        (:func:`~.quaternion.decode_pose`); this variant's :attr:`~Variant.state`
+        is set to views of the orientation part of the same result.
+        """
+        out = np.empty(_decoded_size(3))
+        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, self._q0, out)
+        st = _pose_state(sp.t, sp.s, out, 3)
+        self._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
+        return st
+
+
+def _position_stopping(variant: PoseVariant) -> StoppingRule:
+    """The stopping rule of a pose variant's position variant."""
+    return variant.position_variant.stopping
+
+
+def position_stopping(position_class: type[Variant]) -> per_instance[StoppingRule]:
+    """A pose variant's ``stopping``: its position variant's, declared as ``position_class``'s.
+
+    Set it in the class body beside :attr:`PoseVariant.position_class`.
+    """
+    return per_instance(position_class.stopping)(_position_stopping)
 
 
 # --------------------------------------------------------------------------- #
@@ -182,7 +214,8 @@ class OrientationVariant(Variant):
 class PoseVariant(Variant):
     """Position and orientation together: 7-vector poses through one interface.
 
-    Subclasses set :attr:`position_class`; both the position and the
+    Subclasses set :attr:`position_class` and declare its stopping rule,
+    ``stopping = position_stopping(position_class)``; both the position and the
     orientation instance are built from it with the constructor keywords
     (``orientation_params`` overrides them for the orientation).
 
@@ -198,10 +231,21 @@ class PoseVariant(Variant):
     #: The keyword reaches both position-variant instances through ``**params``.
     basis_parameter = "n_kernels"
 
-    @per_instance(CONVERGE)
-    def stopping(self) -> StoppingRule:
-        """The position variant's stopping rule (declared: the position class's)."""
-        return self.position_variant.stopping
+    #: The position variant's stopping rule; a subclass declares its position class's
+    #: (:func:`position_stopping`), which :meth:`__init_subclass__` checks, so that the
+    #: class reports what its instances run.
+    stopping = per_instance(CONVERGE)(_position_stopping)
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Refuse a subclass whose declared :attr:`stopping` is not its position class's."""
+        super().__init_subclass__(**kwargs)
+        position = cls.__dict__.get("position_class")
+        if position is not None and cls.stopping != position.stopping:
+            raise TypeError(
+                f"{cls.__name__} declares the stopping rule {cls.stopping!r}, but its "
+                f"instances run {position.__name__}'s {position.stopping!r}: declare "
+                f"stopping = position_stopping({position.__name__}) in the class"
+            )
 
     #: Pose variants run on pose scenarios only (7-vector goals and via-points).
     requires: ClassVar[frozenset[str]] = frozenset({"orientation"})
@@ -247,9 +291,10 @@ class PoseVariant(Variant):
         self.orientation_variant.fit(Demo(demo.t, demo.y[:, 3:], derivative=demo.derivative))
 
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
+        ori = self.orientation_variant
         sp = self.position_variant.start(y0[:3], goal[:3], duration)
-        self.orientation_variant.start(y0[3:], goal[3:], duration)
-        return self._compose(sp, self.orientation_variant.inner.state)
+        ori.start(y0[3:], goal[3:], duration)
+        return ori.pose_state(sp, ori.inner.state)
 
     def _step_limit(self) -> float:
         """The shorter of the position and orientation variants' longest steps."""
@@ -282,21 +327,7 @@ class PoseVariant(Variant):
                     # only the points the position instance placed (docs/method.md §5.10)
                     pts, ph = pts[used[name]], found[name]
                 ori.set_via_points(name, pts[:, 3:], ph)
-        return self._compose(sp, ori._advance(dt))
-
-    def _compose(self, sp: State, si: State) -> PoseState:
-        """The pose state of the position state ``sp`` and the inner orientation state ``si``.
-
-        One compiled call decodes the orientation and stacks the pose
-        (:func:`~.quaternion.decode_pose`); the orientation instance's
-        :attr:`~Variant.state` is set to views of the same result.
-        """
-        ori = self.orientation_variant
-        out = np.empty(_decoded_size(3))
-        qt.decode_pose(sp.y, sp.dy, sp.ddy, si.y, si.dy, si.ddy, ori._q0, out)
-        st = _pose_state(sp.t, sp.s, out, 3)
-        ori._state = PoseState(si.t, si.s, st.y[3:], st.dy[3:], st.ddy[3:], dq=st.dq, ddq=st.ddq)
-        return st
+        return ori.pose_state(sp, ori.advance(dt))
 
 
 class DMPPlusPlusPose(PoseVariant):
@@ -306,6 +337,7 @@ class DMPPlusPlusPose(PoseVariant):
     label = "DMP++ (pose)"
     capabilities = frozenset({"online_goal", "via_points", "orientation"})
     position_class = DMPPlusPlus
+    stopping = position_stopping(DMPPlusPlus)
 
 
 class ClassicalDMPPose(PoseVariant):
@@ -315,3 +347,4 @@ class ClassicalDMPPose(PoseVariant):
     label = "DMP (pose)"
     capabilities = frozenset({"online_goal", "orientation"})
     position_class = ClassicalDMP
+    stopping = position_stopping(ClassicalDMP)
