@@ -22,19 +22,25 @@ The parts, one responsibility each (every name is re-exported here, the import p
 """
 
 from .cells import (
+    CellFiles,
     assemble_results,
     count_csv_rows,
+    encode_cell,
     read_cell,
     read_record,
     record_sha256,
+    store_cell,
     write_cell,
 )
 from .files import (
     atomic_write,
+    npy_bytes,
     read_json,
     save_npy,
+    sha256_bytes,
     sha256_file,
     sha256_text,
+    write_bytes,
     write_json,
     write_text,
 )
@@ -85,6 +91,7 @@ from .results_csv import (
 from .trajectories import (
     read_trajectory,
     trajectory_columns,
+    trajectory_text,
     write_trajectory,
 )
 
@@ -113,6 +120,7 @@ __all__ = [
     "TIMED_OUT",
     "TRAJECTORIES_DIR",
     "UNDEFINED",
+    "CellFiles",
     "ResultRow",
     "assemble_results",
     "atomic_write",
@@ -120,9 +128,11 @@ __all__ = [
     "cell_key",
     "count_csv_rows",
     "csv_field",
+    "encode_cell",
     "fingerprint",
     "format_value",
     "missing_state",
+    "npy_bytes",
     "parse_value",
     "read_cell",
     "read_json",
@@ -133,11 +143,15 @@ __all__ = [
     "record_sha256",
     "rows_to_csv",
     "save_npy",
+    "sha256_bytes",
     "sha256_file",
     "sha256_text",
     "step_times_path",
+    "store_cell",
     "trajectory_columns",
     "trajectory_path",
+    "trajectory_text",
+    "write_bytes",
     "write_cell",
     "write_json",
     "write_meta",

@@ -11,16 +11,17 @@ import csv
 import io
 import json
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ...variants import Trajectory
-from .files import atomic_write, save_npy, sha256_file, sha256_text, write_text
+from .files import npy_bytes, sha256_bytes, sha256_file, sha256_text, write_bytes, write_text
 from .names import CELL_SCHEMA, CELLS_DIR, RESULTS_FILE, cell_key, step_times_path, trajectory_path
 from .results_csv import RESULT_COLUMNS, rows_to_csv
-from .trajectories import write_trajectory
+from .trajectories import trajectory_text
 
 
 def count_csv_rows(text: str) -> int:
@@ -42,6 +43,77 @@ def record_sha256(record: Mapping[str, Any]) -> str:
     return sha256_text(json.dumps(doc, sort_keys=True, separators=(",", ":")))
 
 
+@dataclass(frozen=True)
+class CellFiles:
+    """The files of a finished cell as bytes (:func:`encode_cell`), for :func:`store_cell`.
+
+    Encoding touches no file, so a worker process can do it and leave the
+    process that owns the run directory only the writing.
+    """
+
+    #: The cell's scenario and variant (its key and file paths).
+    scenario: str
+    variant: str
+    #: ``cells/<key>.json``: the record with ``schema`` and ``checks``.
+    record: bytes
+    #: ``cells/<key>.csv``: the metric rows (written last: they mark the cell done).
+    rows: bytes
+    #: The trajectory CSV and step-time ``.npy``, or None (a cell that did not run).
+    trajectory: bytes | None
+    step_times: bytes | None
+
+    def stored_record(self) -> dict[str, Any]:
+        """The record as :func:`read_cell` reads it back from the file written (with its
+        ``checks``), parsed from the bytes instead of the disk."""
+        return dict(json.loads(self.record))
+
+
+def encode_cell(
+    record: Mapping[str, Any],
+    rows: Sequence[tuple[str, float | str, str]],
+    trajectory: Trajectory | None,
+    step_times: np.ndarray,
+) -> CellFiles:
+    """The files :func:`write_cell` writes for a cell, as bytes; touches no file.
+
+    The record gets ``schema`` (:data:`CELL_SCHEMA`) and ``checks``: the row
+    count and SHA-256 of the ``.csv``, the SHA-256 of the trajectory and
+    step-time files and of the record itself (:func:`record_sha256`).
+    Parameters as for :func:`write_cell`.
+    """
+    sc, v = str(record["scenario"]), str(record["variant"])
+    csv_text = rows_to_csv((sc, v, *r) for r in rows)
+    checks: dict[str, Any] = {"rows": len(rows), "rows_sha256": sha256_text(csv_text)}
+    traj = times = None
+    if trajectory is not None:
+        traj, times = trajectory_text(trajectory).encode(), npy_bytes(step_times)
+        checks["trajectory_sha256"] = sha256_bytes(traj)
+        checks["step_times_sha256"] = sha256_bytes(times)
+    full = {**dict(record), "schema": CELL_SCHEMA, "checks": checks}
+    checks["record_sha256"] = record_sha256(full)
+    return CellFiles(sc, v, json.dumps(full, indent=1).encode(), csv_text.encode(), traj, times)
+
+
+def store_cell(out: Path, files: CellFiles) -> None:
+    """Write the files of :func:`encode_cell` into run directory ``out``, each atomically.
+
+    The trajectory and step times first, then the record, the metric rows
+    ``cells/<key>.csv`` last (they mark the cell done); a cell without a
+    trajectory removes stale trajectory/step-time files.
+    """
+    sc, v = files.scenario, files.variant
+    traj_path, times_path = trajectory_path(out, sc, v), step_times_path(out, sc, v)
+    if files.trajectory is not None and files.step_times is not None:
+        write_bytes(traj_path, files.trajectory)
+        write_bytes(times_path, files.step_times)
+    else:
+        for stale in (traj_path, times_path):
+            stale.unlink(missing_ok=True)
+    key = cell_key(sc, v)
+    write_bytes(Path(out) / CELLS_DIR / f"{key}.json", files.record)
+    write_bytes(Path(out) / CELLS_DIR / f"{key}.csv", files.rows)
+
+
 def write_cell(
     out: Path,
     record: Mapping[str, Any],
@@ -55,7 +127,8 @@ def write_cell(
     the row count and SHA-256 of the ``.csv``, the SHA-256 of the trajectory
     and step-time files and of the record itself (:func:`record_sha256`), so
     that :func:`read_cell` can validate every file of the cell, every field
-    of the record included.
+    of the record included.  The same as :func:`store_cell` of
+    :func:`encode_cell`.
 
     Parameters
     ----------
@@ -69,23 +142,7 @@ def write_cell(
         Written with ``step_times``; None removes stale trajectory/step-time files.
     step_times : numpy.ndarray
     """
-    sc, v = str(record["scenario"]), str(record["variant"])
-    traj_path, times_path = trajectory_path(out, sc, v), step_times_path(out, sc, v)
-    csv_text = rows_to_csv((sc, v, *r) for r in rows)
-    checks: dict[str, Any] = {"rows": len(rows), "rows_sha256": sha256_text(csv_text)}
-    if trajectory is not None:
-        write_trajectory(traj_path, trajectory)
-        atomic_write(times_path, lambda p: save_npy(p, step_times))
-        checks["trajectory_sha256"] = sha256_file(traj_path)
-        checks["step_times_sha256"] = sha256_file(times_path)
-    else:
-        for stale in (traj_path, times_path):
-            stale.unlink(missing_ok=True)
-    key = cell_key(sc, v)
-    full = {**dict(record), "schema": CELL_SCHEMA, "checks": checks}
-    checks["record_sha256"] = record_sha256(full)
-    write_text(Path(out) / CELLS_DIR / f"{key}.json", json.dumps(full, indent=1))
-    write_text(Path(out) / CELLS_DIR / f"{key}.csv", csv_text)
+    store_cell(out, encode_cell(record, rows, trajectory, step_times))
 
 
 def read_record(out: str | Path, key: str) -> dict[str, Any] | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from collections.abc import Callable, Mapping
@@ -29,6 +30,18 @@ def write_text(path: Path, text: str) -> None:
     atomic_write(path, lambda p: p.write_text(text))
 
 
+def write_bytes(path: Path, data: bytes) -> None:
+    """Atomically write ``data`` to ``path``."""
+    atomic_write(path, lambda p: p.write_bytes(data))
+
+
+def npy_bytes(arr: np.ndarray) -> bytes:
+    """``arr`` in NumPy's ``.npy`` format: the bytes :func:`save_npy` writes."""
+    buf = io.BytesIO()
+    np.save(buf, arr)
+    return buf.getvalue()
+
+
 def save_npy(path: Path, arr: np.ndarray) -> None:
     """Write ``arr`` to ``path`` in NumPy's ``.npy`` format, the name kept as given."""
     with path.open("wb") as fh:  # a file object: np.save must not append ".npy"
@@ -51,6 +64,11 @@ def read_json(path: Path) -> dict[str, Any] | None:
 def sha256_text(text: str) -> str:
     """SHA-256 hex digest of ``text`` (UTF-8)."""
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def sha256_bytes(data: bytes) -> str:
+    """SHA-256 hex digest of ``data``."""
+    return hashlib.sha256(data).hexdigest()
 
 
 def sha256_file(path: Path) -> str:

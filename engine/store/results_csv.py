@@ -20,11 +20,12 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from .names import RESULTS_FILE
+
+if TYPE_CHECKING:  # imported where a file is read: writing a run does not need pandas
+    import pandas as pd
 
 #: Columns of ``results.csv``: ``state`` names why a value is missing (``""`` for a number).
 RESULT_COLUMNS = ("scenario", "variant", "metric", "value", "note", "state")
@@ -113,7 +114,7 @@ def csv_field(value: Any) -> str:
     """``value`` as one ``results.csv`` field: quoted (RFC 4180) when it holds ``,"`` or a line
     break."""
     s = str(value)
-    if any(c in s for c in ',"\n\r'):
+    if "," in s or '"' in s or "\n" in s or "\r" in s:
         s = '"' + s.replace('"', '""') + '"'
     return s
 
@@ -124,10 +125,13 @@ def rows_to_csv(rows: Iterable[Sequence[Any]]) -> str:
     ``value`` is a number or the state of a missing value (:func:`format_value`).
     """
     lines = [",".join(RESULT_COLUMNS)]
+    field = csv_field
     for scenario, variant, metric, value, note in rows:
         text, state = format_value(value)
-        fields = (scenario, variant, metric, text, note, state)
-        lines.append(",".join(csv_field(x) for x in fields))
+        lines.append(
+            f"{field(scenario)},{field(variant)},{field(metric)},"
+            f"{field(text)},{field(note)},{field(state)}"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -145,6 +149,8 @@ def read_results_file(path: str | Path) -> pd.DataFrame:
     ValueError
         If a key column is missing or a value is not a number.
     """
+    import pandas as pd
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} not found: not a dmpbench results directory")

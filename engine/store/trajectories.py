@@ -23,13 +23,23 @@ def trajectory_columns(n_dof: int, n_rates: int | None = None) -> list[str]:
     return [*cols, "s"]
 
 
-def write_trajectory(path: Path, traj: Trajectory) -> None:
-    """Write ``traj`` as a trajectory CSV (full double precision)."""
+def trajectory_text(traj: Trajectory) -> str:
+    """The trajectory CSV of ``traj``: its header line, then one line per state.
+
+    Each value is written ``%.17g`` (enough digits to read back the same double), the
+    text ``numpy.savetxt(..., delimiter=",", fmt="%.17g")`` writes, formatted in one pass
+    over all values instead of one per row.
+    """
     data = np.column_stack([traj.t, traj.y, traj.dy, traj.ddy, traj.s])
     header = ",".join(trajectory_columns(traj.n_dof, traj.dy.shape[1]))
-    atomic_write(
-        path, lambda p: np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.17g")
-    )
+    row = ",".join(["%.17g"] * data.shape[1]) + "\n"
+    return header + "\n" + (row * data.shape[0]) % tuple(data.ravel().tolist())
+
+
+def write_trajectory(path: Path, traj: Trajectory) -> None:
+    """Write ``traj`` as a trajectory CSV (full double precision, :func:`trajectory_text`)."""
+    text = trajectory_text(traj)
+    atomic_write(path, lambda p: p.write_bytes(text.encode()))
 
 
 def read_trajectory(path: str | Path) -> Trajectory:
