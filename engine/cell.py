@@ -257,9 +257,16 @@ def _phases_by_point(phases: Mapping[str, Any], variant: Any) -> dict[str, list[
 
 
 def _finite(y: Any, dy: Any) -> bool:
-    """True when every entry of ``y`` and ``dy`` is finite (the arrays' own ``all``: about
-    half the cost of ``numpy.all`` per step)."""
-    return bool(np.isfinite(y).all() and np.isfinite(dy).all())
+    """True when every entry of ``y`` and ``dy`` is finite.
+
+    A state's few entries are tested as Python floats (``math.isfinite`` over
+    ``tolist()``: 0.4 µs for a 2-D state, against 2.9 µs for ``numpy.isfinite``
+    and ``all``, which decides for anything that is not a 1-D real array).
+    """
+    try:
+        return all(map(math.isfinite, y.tolist())) and all(map(math.isfinite, dy.tolist()))
+    except (AttributeError, TypeError):  # a list, a 2-D or complex array: numpy decides
+        return bool(np.isfinite(y).all() and np.isfinite(dy).all())
 
 
 def _executed(states: list[Any], plant: PlantRun | None) -> Trajectory:
