@@ -76,6 +76,19 @@ class CellOutput:
     rows: list[tuple[str, float | str, str]]
     trajectory: Trajectory | None
     step_times: np.ndarray
+    #: The cell's files as bytes (:func:`encode_output`), when the worker encoded them.
+    files: st.CellFiles | None = None
+
+
+def encode_output(out: CellOutput, run: str) -> st.CellFiles:
+    """The files of ``out`` as the sweep with run-history id ``run`` stores them.
+
+    The record gets ``run`` (docs/run-directory.md §1.2); see
+    :func:`dmpbench.engine.store.encode_cell`.  Pure, so a worker can encode
+    the cell it computed and leave the process driving the sweep only the writing.
+    """
+    record = {**out.record, "run": run}
+    return st.encode_cell(record, out.rows, out.trajectory, out.step_times)
 
 
 def now() -> str:

@@ -43,6 +43,7 @@ from .compute import (
     Evaluator,
     compute_cell,
     default_cell_timeout,
+    encode_output,
     now,
 )
 from .executors import Executor, LocalExecutor
@@ -347,7 +348,7 @@ class _Sweep:
         # every file the cells may write, listed (one fsync) before any is: --overwrite's list
         listed = [st.cell_files(self.out, s.scenario.name, s.variant) for s in todo]
         rundir.record_files(self.out, [f for files in listed for f in files])
-        results = self._results(todo, evaluate)
+        results = self._results(todo, evaluate, run_id)
         bar = _Bar(
             total=len(self.specs),
             initial=len(self.records),
@@ -358,12 +359,11 @@ class _Sweep:
         )
         try:
             for result in results:
-                rec = {**result.record, "run": run_id}
-                st.write_cell(self.out, rec, result.rows, result.trajectory, result.step_times)
-                key = st.cell_key(rec["scenario"], rec["variant"])
-                stored, problem = st.read_cell(self.out, key)  # as stored (with its checks)
-                if stored is None:
-                    raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
+                # encoded by the worker that computed it, or here (Dask, killed or dead workers)
+                files = result.files if result.files is not None else encode_output(result, run_id)
+                st.store_cell(self.out, files)
+                key = st.cell_key(files.scenario, files.variant)
+                stored = files.stored_record()  # as read_cell reads it back (with its checks)
                 self.records[key] = stored
                 self.computed.append(stored)
                 bar.set_postfix_str(key, refresh=False)
@@ -374,7 +374,9 @@ class _Sweep:
             if close is not None:
                 close()  # stop the workers now, not when the generator is collected
 
-    def _results(self, todo: list[CellSpec], evaluate: Evaluator | None) -> Iterator[CellOutput]:
+    def _results(
+        self, todo: list[CellSpec], evaluate: Evaluator | None, run_id: str
+    ) -> Iterator[CellOutput]:
         ex = self.executor
         if not isinstance(ex, LocalExecutor):
             limits = sorted({s.timeout for s in todo if s.timeout is not None})
@@ -398,4 +400,5 @@ class _Sweep:
         if not todo:
             return iter(())
         close = () if self.lock_fd is None else (self.lock_fd,)
-        return run_cells(todo, evaluate, workers, close_in_workers=close)
+        encode = partial(encode_output, run=run_id)
+        return run_cells(todo, evaluate, workers, close_in_workers=close, encode=encode)

@@ -39,7 +39,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
@@ -47,6 +47,10 @@ from threadpoolctl import threadpool_limits
 
 from ..plugins import load_plugin_file
 from .compute import CellOutput, CellSpec, Evaluator, output_of, run_limited, timed_out_result
+from .store import CellFiles
+
+#: ``encode(output) -> files``: a cell's files as bytes, made in the worker that computed it.
+Encoder = Callable[[CellOutput], CellFiles]
 
 #: Seconds a worker gets past its cell's limit (plus :data:`GRACE_FACTOR` of it) before it
 #: is killed: the in-worker watchdog comes first whenever the cell lets it.
@@ -87,11 +91,13 @@ def _serve(
     parent: int,
     close: Sequence[int],
     one_blas_thread: bool,
+    encode: Encoder | None = None,
 ) -> None:
     """A worker's loop: receive ``(index, spec)``, send ``ran``, then ``done`` or ``error``.
 
-    ``here``: evaluate the cell in the worker (``done`` holds the output),
-    else send the executed cell for the driving process to evaluate.
+    ``here``: evaluate the cell in the worker (``done`` holds the output, with
+    its files encoded by ``encode`` when given), else send the executed cell
+    for the driving process to evaluate.
     ``one_blas_thread``: limit the maths libraries' thread pools to one thread
     (several workers would otherwise oversubscribe the cores, as joblib's
     workers never did: measured up to 26 % slower cells with ``--jobs 2``).
@@ -120,7 +126,10 @@ def _serve(
             cell, wall = run_limited(spec)
             conn.send(("ran", index, None))
             if here:
-                conn.send(("done", index, output_of(spec, cell, wall, evaluate)))
+                out = output_of(spec, cell, wall, evaluate)
+                if encode is not None:
+                    out.files = encode(out)
+                conn.send(("done", index, out))
             else:
                 conn.send(("cell", index, (cell, wall)))
         except BaseException as exc:  # everything goes back to the driver
@@ -140,11 +149,12 @@ class _Worker:
         here: bool,
         close: Sequence[int],
         one_blas_thread: bool,
+        encode: Encoder | None = None,
     ) -> None:
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(
             target=_serve,
-            args=(child, evaluate, here, os.getpid(), tuple(close), one_blas_thread),
+            args=(child, evaluate, here, os.getpid(), tuple(close), one_blas_thread, encode),
             daemon=True,
         )
         self.proc.start()
@@ -216,6 +226,7 @@ def run_cells(
     workers: int,
     close_in_workers: Sequence[int] = (),
     evaluate_in_workers: bool | None = None,
+    encode: Encoder | None = None,
 ) -> Iterator[CellOutput]:
     """Compute ``specs`` in ``workers`` killable processes; yield outputs as cells finish.
 
@@ -234,6 +245,11 @@ def run_cells(
         one) or here, in the calling process (one worker: as in-process
         evaluation always did, ``evaluate`` runs where it was called, and
         overlaps with the worker executing the next cell).
+    encode : callable, optional
+        ``encode(output) -> CellFiles``: the workers that evaluate a cell also
+        encode its files (:func:`dmpbench.engine.compute.encode_output`), so
+        that the calling process only writes them; such an output's ``files``
+        is set.
 
     Yields
     ------
@@ -253,7 +269,7 @@ def run_cells(
     here = n > 1 if evaluate_in_workers is None else evaluate_in_workers
 
     def start() -> _Worker:
-        return _Worker(ctx, evaluate, here, close_in_workers, n > 1)
+        return _Worker(ctx, evaluate, here, close_in_workers, n > 1, encode)
 
     pool = [start() for _ in range(n)]
 
