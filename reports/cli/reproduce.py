@@ -16,6 +16,7 @@ from ...source import committed_results_dir
 from .check import add_plugin_argument, load_plugins
 from .common import CLIError, keep_shapes, load_registries, parse_shapes, positive_int, sweep
 from .run_report import add_figure_variants_argument
+from .suite_metrics import SUITE_METRICS
 
 
 def paper_variants() -> list[str]:
@@ -102,59 +103,39 @@ class Reproduction:
         return Path(build(run_dir, out_dir))
 
 
-def _general_metrics() -> list[str]:
-    """Every metric but the perturbation ones (they need a scenario with a plant)."""
-    from ...metrics.perturbation import PREFIX
-    from ...metrics.registry import available
-
-    return [m for m in available() if not m.startswith(PREFIX)]
-
-
-def _perturbation_metrics() -> list[str]:
-    """The perturbation metrics (docs/method-metrics.md §7)."""
-    from ...metrics.perturbation import PREFIX
-    from ...metrics.registry import available
-
-    return [m for m in available() if m.startswith(PREFIX)]
-
-
-def _lasa_metrics() -> list[str]:
-    from ...scenarios.lasa import grid_config
-
-    return [str(m) for m in grid_config()["metrics"]]
-
-
-#: The suites ``reproduce`` knows.  ``paper``: every position variant, every
-#: metric but the perturbation ones; ``lasa``: the variants that apply, the
-#: metrics of ``lasa.toml``; ``perturbation``: the variants that apply, the
-#: perturbation metrics (docs/method-metrics.md §7).
+#: The suites ``reproduce`` knows, each with the metrics its suite declares
+#: (:data:`~dmpbench.reports.cli.suite_metrics.SUITE_METRICS`, which ``run --suite``
+#: evaluates too).  ``paper``: every position variant, every metric but the
+#: perturbation ones; ``lasa``: the variants that apply, the metrics of ``lasa.toml``;
+#: ``perturbation``: the variants that apply, the perturbation metrics
+#: (docs/method-metrics.md §7).
 REPRODUCTIONS: dict[str, Reproduction] = {
     "paper": Reproduction(
         "paper",
         "paper",
         lambda _names: paper_variants(),
-        _general_metrics,
+        SUITE_METRICS["paper"],
         "dmpbench.reports.report:build_report",
     ),
     "pose": Reproduction(
         "pose",
         "pose",
         pose_variants,
-        _general_metrics,
+        SUITE_METRICS["pose"],
         "dmpbench.reports.report:build_report",
     ),
     "lasa": Reproduction(
         "lasa",
         "lasa",
         suite_variants,
-        _lasa_metrics,
+        SUITE_METRICS["lasa"],
         "dmpbench.reports.lasa_report:build_lasa_report",
     ),
     "perturbation": Reproduction(
         "perturbation",
         "perturbation",
         suite_variants,
-        _perturbation_metrics,
+        SUITE_METRICS["perturbation"],
         "dmpbench.reports.perturbation_report:build_perturbation_report",
         figures=False,
     ),

@@ -20,6 +20,7 @@ from .common import (
     select_variants,
     sweep,
 )
+from .suite_metrics import add_metric_argument, select_metrics
 
 
 def run_arguments(p: argparse.ArgumentParser) -> None:
@@ -38,6 +39,7 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
         help="only the LASA scenarios of these shapes (alone: of the lasa suite), e.g. Angle,Sine",
     )
     p.add_argument("--variant", nargs="+", metavar="NAME", help="variants (default: all)")
+    add_metric_argument(p)
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="results directory")
     p.add_argument(
         "--jobs",
@@ -91,13 +93,19 @@ def run_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_run(args: argparse.Namespace) -> int:
-    """``dmpbench run``: the chosen scenarios x variants into ``--out`` (and ``--report``)."""
+    """``dmpbench run``: the chosen scenarios x variants into ``--out`` (and ``--report``).
+
+    Each cell gets the metrics of :func:`~dmpbench.reports.cli.suite_metrics.select_metrics`:
+    ``--metric``, else those the ``--suite`` declares (as ``reproduce`` evaluates them),
+    else every registered metric.
+    """
     if args.figure_variants and args.report is None:
         raise CLIError("--figure-variants chooses what a report's figures draw: add --report OUT")
     load_registries()
     load_plugins(args)
     names = select_scenarios(args)
     var = select_variants(args)
+    metrics = select_metrics(args)
     if args.executor == "dask" and not args.scheduler:
         raise CLIError("--executor dask needs --scheduler ADDRESS")
     code = sweep(
@@ -107,6 +115,7 @@ def run_run(args: argparse.Namespace) -> int:
         args.jobs,
         args.resume,
         progress=not args.quiet,
+        metric_names=metrics,
         executor=args.executor,
         scheduler=args.scheduler,
         overwrite=args.overwrite,
