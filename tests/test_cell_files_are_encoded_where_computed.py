@@ -137,3 +137,14 @@ def test_workers_encode_the_files_the_driving_process_would() -> None:
         assert out.files is not None and out.files == encode_output(out, "r1")
         record = json.loads(out.files.record)
         assert record["run"] == "r1" and record["checks"]["rows"] == len(out.rows)
+
+
+def test_writing_bytes_makes_the_directory_and_leaves_no_temporary_file(tmp_path: Path) -> None:
+    path = tmp_path / "a" / "b" / "x.csv"
+    store.write_bytes(path, b"one")
+    store.write_bytes(path, b"two")
+    assert path.read_bytes() == b"two"
+    with pytest.raises(TypeError):
+        store.write_bytes(path, "not bytes")  # type: ignore[arg-type]
+    assert path.read_bytes() == b"two"
+    assert sorted(p.name for p in path.parent.iterdir()) == ["x.csv"]

@@ -31,8 +31,25 @@ def write_text(path: Path, text: str) -> None:
 
 
 def write_bytes(path: Path, data: bytes) -> None:
-    """Atomically write ``data`` to ``path``."""
-    atomic_write(path, lambda p: p.write_bytes(data))
+    """Atomically write ``data`` to ``path``, as :func:`atomic_write` does.
+
+    The directory is made when the temporary file cannot be created without
+    it, and the temporary file removed only after a failure: three system
+    calls fewer per file than :func:`atomic_write` (a sweep writes four per cell).
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        try:
+            fh = tmp.open("wb")
+        except FileNotFoundError:  # the first file of its directory
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fh = tmp.open("wb")
+        with fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def npy_bytes(arr: np.ndarray) -> bytes:
