@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from collections.abc import Callable, Mapping
@@ -29,6 +30,35 @@ def write_text(path: Path, text: str) -> None:
     atomic_write(path, lambda p: p.write_text(text))
 
 
+def write_bytes(path: Path, data: bytes) -> None:
+    """Atomically write ``data`` to ``path``, as :func:`atomic_write` does.
+
+    The directory is made when the temporary file cannot be created without
+    it, and the temporary file removed only after a failure: three system
+    calls fewer per file than :func:`atomic_write` (a sweep writes four per cell).
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        try:
+            fh = tmp.open("wb")
+        except FileNotFoundError:  # the first file of its directory
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fh = tmp.open("wb")
+        with fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def npy_bytes(arr: np.ndarray) -> bytes:
+    """``arr`` in NumPy's ``.npy`` format: the bytes :func:`save_npy` writes."""
+    buf = io.BytesIO()
+    np.save(buf, arr)
+    return buf.getvalue()
+
+
 def save_npy(path: Path, arr: np.ndarray) -> None:
     """Write ``arr`` to ``path`` in NumPy's ``.npy`` format, the name kept as given."""
     with path.open("wb") as fh:  # a file object: np.save must not append ".npy"
@@ -51,6 +81,11 @@ def read_json(path: Path) -> dict[str, Any] | None:
 def sha256_text(text: str) -> str:
     """SHA-256 hex digest of ``text`` (UTF-8)."""
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def sha256_bytes(data: bytes) -> str:
+    """SHA-256 hex digest of ``data``."""
+    return hashlib.sha256(data).hexdigest()
 
 
 def sha256_file(path: Path) -> str:
