@@ -134,3 +134,25 @@ def test_applicability_is_decided_on_the_configured_instance(configurable: str) 
 def test_a_constructor_that_refuses_the_parameters_fails_the_cell(configurable: str) -> None:
     cell = run_cell(sc.get("dynamic_via_points"), configurable, extra_params={"speed": 2.0})
     assert cell.status == "failed" and "speed" in cell.note
+
+
+class _DeclaredPose(_Configurable):
+    """Declares ``orientation`` on the class, but its default instance steps positions."""
+
+    name = "_test_declared_pose"
+
+    @per_instance(frozenset({"orientation"}))
+    def capabilities(self) -> frozenset[str]:
+        """``online_goal`` only: the default instance is a position variant."""
+        return frozenset({"online_goal"})
+
+
+def test_reproduce_sorts_variants_by_what_their_default_instance_declares() -> None:
+    from dmpbench.reports.cli.reproduce import paper_variants, pose_variants
+
+    variants.register(_DeclaredPose)
+    try:
+        assert _DeclaredPose.name in paper_variants()
+        assert _DeclaredPose.name not in pose_variants([])
+    finally:
+        variants.unregister(_DeclaredPose.name)

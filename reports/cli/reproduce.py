@@ -23,11 +23,15 @@ def paper_variants() -> list[str]:
     """The variants ``reproduce`` runs: every registered position-space variant.
 
     The paper's figures are position trajectories; variants declaring the
-    ``orientation`` capability work on poses and are left out.
+    ``orientation`` capability work on poses and are left out.  Capabilities and
+    ``requires`` are read from an instance with the default parameters
+    (:func:`~dmpbench.variants.configured`), as ``dmpbench list`` reads them.
     """
     from ... import variants
 
-    return [v for v in variants.available() if "orientation" not in variants.get(v).capabilities]
+    return [
+        v for v in variants.available() if "orientation" not in variants.configured(v).capabilities
+    ]
 
 
 def suite_variants(scenario_names: Sequence[str]) -> list[str]:
@@ -42,7 +46,9 @@ def suite_variants(scenario_names: Sequence[str]) -> list[str]:
 
     offered = [sc.get(name).capabilities for name in scenario_names]
     return [
-        v for v in paper_variants() if any(variants.get(v).requires <= caps for caps in offered)
+        v
+        for v in paper_variants()
+        if any(variants.configured(v).requires <= caps for caps in offered)
     ]
 
 
@@ -50,7 +56,7 @@ def pose_variants(_scenario_names: Sequence[str]) -> list[str]:
     """The variants that work on poses (declare ``orientation``)."""
     from ... import variants
 
-    return [v for v in variants.available() if "orientation" in variants.get(v).capabilities]
+    return [v for v in variants.available() if "orientation" in variants.configured(v).capabilities]
 
 
 @dataclass(frozen=True)
