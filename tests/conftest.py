@@ -35,6 +35,24 @@ if os.environ.get("PYTEST_XDIST_WORKER") and not any(v in os.environ for v in _B
     os.environ.update(dict.fromkeys(_BLAS_THREADS, "1"))
     threadpool_limits(limits=1)
 
+
+@pytest.fixture(autouse=True)
+def _forget_plugin_variants():
+    """Unregister, after each test, the variants it registered and left (a plug-in file).
+
+    ``dmpbench --plugin FILE`` run in-process registers the file's variants for the rest of
+    the process; without this, a later test on the same worker that runs "every registered
+    variant" (the committed reports' cell sets) would see them.  Variants registered at
+    import or by a wider-scoped fixture are registered before the test and are kept.
+    """
+    from dmpbench import variants
+
+    before = set(variants.available())
+    yield
+    for name in set(variants.available()) - before:
+        variants.unregister(name)
+
+
 #: Session fixtures too expensive to compute on more than one pytest-xdist worker.
 SHARED_SESSION_FIXTURES = ("paper_run",)
 
