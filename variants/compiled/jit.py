@@ -20,7 +20,10 @@ starts (docs/performance.md):
   are written as row updates, which vectorise without reassociation);
 * ``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as numpy
   does, instead of raising (the callers validate their inputs first);
-* ``nogil=True``: a compiled cycle releases the GIL (threaded sweeps).
+* ``nogil=True``: a compiled cycle releases the GIL (threaded sweeps), except the
+  per-step entry points of the classical family and VMP, compiled with
+  ``jit(nogil=False)``: their machine code runs about 2,500 instructions, and releasing
+  and retaking the GIL around it costs a large share of that (docs/performance.md §4).
 
 Functions are compiled lazily, at their first call; every variant makes that
 first call in ``fit``/``start``, so no measured step compiles.
@@ -129,24 +132,30 @@ def active_cache_dir() -> str | None:
 
 
 @overload
-def jit(func: F, *, signatures: tuple[str, ...] = ()) -> F: ...
+def jit(func: F, *, signatures: tuple[str, ...] = (), nogil: bool = True) -> F: ...
 @overload
-def jit(*, signatures: tuple[str, ...] = ()) -> Callable[[F], F]: ...
-def jit(func: F | None = None, *, signatures: tuple[str, ...] = ()) -> F | Callable[[F], F]:
+def jit(*, signatures: tuple[str, ...] = (), nogil: bool = True) -> Callable[[F], F]: ...
+def jit(
+    func: F | None = None, *, signatures: tuple[str, ...] = (), nogil: bool = True
+) -> F | Callable[[F], F]:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`.
 
     The cache is sealed (:func:`dmpbench.variants.compiled.cache.sealed_njit`): machine code
     is loaded only after its file verifies, else recompiled.  ``@jit(signatures=...)``
     makes the function an entry point (:mod:`.entry_points`): called from Python with
     arguments of those types; a plain ``@jit`` function is called from compiled code only.
+    ``nogil=False`` keeps the GIL during the call: for an entry point called once per
+    control step whose machine code is shorter than releasing and retaking the GIL
+    (docs/performance.md §4).  It changes numba's wrapper only, never the arithmetic.
     """
+    options = JIT_OPTIONS if nogil else {**JIT_OPTIONS, "nogil": False}
 
     def compile_(f: F) -> F:
         compiled: F
         if _CACHE_DIR is None:
-            compiled = numba.njit(**{**JIT_OPTIONS, "cache": False})(f)
+            compiled = numba.njit(**{**options, "cache": False})(f)
         else:
-            compiled = sealed_njit(f, _CACHE_DIR, JIT_OPTIONS)
+            compiled = sealed_njit(f, _CACHE_DIR, options)
         COMPILED.append(compiled)
         if signatures:
             register(compiled, tuple(signatures))
