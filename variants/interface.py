@@ -41,6 +41,7 @@ from .data import (
 from .hooks import UnsupportedFeature, VariantWarning
 from .parameters import check_integer_parameters, constructor_params, default_basis_size
 from .requests import ChangeRequests
+from .state_pool import PooledStep
 
 __all__ = [
     "CAPABILITIES",
@@ -132,6 +133,7 @@ class Variant(ChangeRequests):
         self._y0: FloatArray | None = None
         self._duration: float = 0.0
         self._max_dt: float | None = None  # max_step, set by start()
+        self._regular: PooledStep | None = None  # the regular step, if _start makes one
         self._forget_changes()
 
     # ----------------------------------------------------------------- info
@@ -273,9 +275,8 @@ class Variant(ChangeRequests):
                 "inputs (docs/plugins.md §2.1)"
             )
         self.demo_ = demo
-        # The execution of the previous fit is over: its goal, start and
-        # via-point groups no longer exist (they may not even have its DoFs).
-        self._state = self._max_dt = self._goal = self._y0 = None
+        # The previous fit's execution is over: its goal, start, groups (maybe other DoFs).
+        self._state = self._max_dt = self._goal = self._y0 = self._regular = None
         self._duration = 0.0
         self._forget_changes()
         return self
@@ -295,9 +296,16 @@ class Variant(ChangeRequests):
         duration = positive_scalar(duration, "duration")
         self._y0, self._goal, self._duration = y0, goal, duration
         self._forget_changes()
+        self._regular = None
         self._state = self._start(y0.copy(), goal.copy(), duration)
-        self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
+        self._limit_steps(duration)
         return self._state
+
+    def _limit_steps(self, duration: float) -> None:
+        """Set :attr:`max_step` for an execution of ``duration``, for the regular step too."""
+        self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
+        if self._regular is not None:
+            self._regular.limit = self._max_dt
 
     def step(
         self,
@@ -337,23 +345,24 @@ class Variant(ChangeRequests):
         :attr:`goal` and :attr:`via_point_groups` still describe the motion in
         force and the changes stay pending.
         """
-        limit = self._max_dt
         if (
             type(dt) is float
-            and limit is not None
-            and 0.0 < dt <= limit  # False for NaN
             and y_measured is None
             and dy_measured is None
             and not self._pending_groups
-        ):  # a valid dt, no measurement, no via-point change pending
-            goal = self._pending_goal
-            if goal is None:  # the regular step
-                self._state = state = self._step(dt, NO_CHANGES)
+        ):  # no measurement, no via-point change pending
+            run, goal = self._regular, self._pending_goal  # goal: a moved goal, or None
+            if run is not None and goal is None and 0.0 < dt <= run.limit:  # False for NaN
+                self._state = state = run.step(dt)  # the variant's compiled regular step
                 return state
-            self._state = state = self._step(dt, Changes(goal=goal))  # a moved goal
-            self._pending_goal = None
-            self._goal = goal
-            return state
+            limit = self._max_dt
+            if limit is not None and 0.0 < dt <= limit:
+                self._state = state = self._step(
+                    dt, NO_CHANGES if goal is None else Changes(goal=goal)
+                )
+                if goal is not None:
+                    self._pending_goal, self._goal = None, goal
+                return state
         return self._checked_step(dt, y_measured, dy_measured)
 
     def _checked_step(
@@ -369,26 +378,20 @@ class Variant(ChangeRequests):
                 f"this execution (at most {MAX_STEP_DURATIONS:g} commanded durations, "
                 f"T_f = {self._duration:g} s, and the variant's own bound; docs/plugins.md §2.1)"
             )
-        if y_measured is not None or dy_measured is not None:
-            measured = self._measured_input(y_measured, dy_measured)
+        if y_measured is not None or dy_measured is not None:  # checked: finite, shape (n,)
+            if y_measured is None:
+                raise ValueError(f"{self.name}: dy_measured given without y_measured")
+            y = as_vector(y_measured, "y_measured", self.n_dof)
+            dy = (
+                None if dy_measured is None else as_vector(dy_measured, "dy_measured", self.n_rates)
+            )
             if "measured_state" in self.capabilities:
-                self._measure(*measured)
+                self._measure(y, dy)
         changes = self._peek_changes()
         self._state = self._step(dt, changes)
         if changes is not NO_CHANGES:
             self._commit_changes(changes)
         return self._state
-
-    def _measured_input(
-        self, y_measured: ArrayLike | None, dy_measured: ArrayLike | None
-    ) -> tuple[FloatArray, FloatArray | None]:
-        """The measured state of a closed-loop step, checked (finite, shape ``(n,)``)."""
-        if y_measured is None:
-            raise ValueError(f"{self.name}: dy_measured given without y_measured")
-        y = as_vector(y_measured, "y_measured", self.n_dof)
-        if dy_measured is None:
-            return y, None
-        return y, as_vector(dy_measured, "dy_measured", self.n_rates)
 
     def reverse(self, duration: float | None = None) -> State:
         """Start executing the adapted path backwards, from the current state to its start.
@@ -407,8 +410,7 @@ class Variant(ChangeRequests):
             )
         duration = self._duration if duration is None else positive_scalar(duration, "duration")
         self._state = self._reverse(duration)
-        # the longest step follows the reverse motion's own duration, as after start()
-        self._max_dt = min(MAX_STEP_DURATIONS * duration, self._step_limit())
+        self._limit_steps(duration)  # the reverse motion's own duration, as after start()
         return self._state
 
     def rollout(
@@ -442,9 +444,7 @@ class Variant(ChangeRequests):
         states = [state]
         g = self.goal
         while not rule.done(state, g, duration):
-            h = dt
-            if rule.fixed_duration:
-                h = min(dt, duration - state.t)
+            h = min(dt, duration - state.t) if rule.fixed_duration else dt
             state = self.step(h)
             states.append(state)
         return Trajectory.from_states(states)

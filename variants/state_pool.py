@@ -10,11 +10,15 @@ A state anyone still holds, a ``state.y`` kept on its own, or a slice of it, is 
 written again: the pool then makes a new one.  The two states in turn cover a loop
 that keeps the last state in a variable (``state = v.step(dt)``) as well as one that
 drops it.  Weak references to the arrays do not count as holding them.
+
+:class:`PooledStep` is a pool that also makes the regular step of a compiled variant:
+one call of its machine code writing the rows of the pooled state, in one Python frame.
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +46,7 @@ def _counts(entry: _Entry) -> tuple[int, ...]:
     The expression is :meth:`StatePool.take`'s own, so that the interpreter's references
     are the same in both: :class:`StatePool` compares what ``take`` counts with the counts
     of an entry it has just made, and equal counts mean that nothing outside the pool
-    refers to them.
+    refers to them.  (Five calls in one expression cost less than ``tuple(map(...))``.)
     """
     return (
         _refcount(entry[0]),
@@ -85,7 +89,8 @@ class StatePool:
         self._n = n
         self._entries = [_entry(n), _entry(n)]
         self._k = 0
-        self._unshared = _counts(self._entries[0])
+        # without trusted counts no tuple of counts equals (): every take makes a new state
+        self._unshared = _counts(self._entries[0]) if REUSE else ()
         self.rows: FloatArray = self._entries[0][1]
 
     def __reduce__(self) -> tuple[type[StatePool], tuple[int]]:
@@ -107,10 +112,77 @@ class StatePool:
             _refcount(entry[2]),
             _refcount(entry[3]),
             _refcount(entry[4]),
-        ) != self._unshared or not REUSE:
+        ) != self._unshared:
             entry = entries[k] = _entry(self._n)
         state = entry[0]
         state.t = t
         state.s = s
         self.rows = entry[1]
+        return state
+
+
+class PooledStep(StatePool):
+    """A variant's regular step: one compiled call writes the rows of a pooled state.
+
+    :meth:`step` is :meth:`StatePool.take` and the call in one frame, touching only
+    this object's attributes, so that its cost does not depend on the variant
+    (docs/performance.md §4).  The compiled function is called as
+    ``s = native.call(a, b, rows, dt)``: it advances the execution held by the arrays
+    ``a`` and ``b`` by ``dt``, writes ``y, dy, ddy`` into ``rows`` (3, n) and returns the
+    phase at the end of the step.
+
+    Parameters
+    ----------
+    n : int
+        Entries of ``y, dy, ddy``.
+    native : NativeCall
+        The compiled step (:class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+    a, b : numpy.ndarray
+        Its first two arguments: the execution's own C-contiguous float64 arrays.  A
+        variant that replaces them (a re-packed via-point list) assigns the new ones.
+    t : float
+        The time of the execution's current state [s].
+
+    Attributes
+    ----------
+    t : float
+        The time of the last state :meth:`step` returned (advanced by ``dt`` per step).
+    limit : float
+        The longest ``dt`` of a step: :attr:`Variant.max_step
+        <dmpbench.variants.interface.Variant.max_step>`, set by the variant (0 before).
+    """
+
+    __slots__ = ("_call", "a", "b", "limit", "native", "t")
+
+    def __init__(
+        self, n: int, native: Any, a: FloatArray, b: FloatArray, t: float = 0.0, limit: float = 0.0
+    ) -> None:
+        super().__init__(n)
+        self.native, self.a, self.b, self.t, self.limit = native, a, b, t, limit
+        self._call = native.call  # resolved by the variant before it makes its PooledStep
+
+    def __reduce__(self) -> tuple[type[PooledStep], tuple[Any, ...]]:  # type: ignore[override]
+        return (PooledStep, (self._n, self.native, self.a, self.b, self.t, self.limit))
+
+    def step(self, dt: float) -> State:
+        """The state ``dt`` after the last one: a reused or new state, written by the call.
+
+        The reuse rule is :meth:`StatePool.take`'s (the same expression, inline);
+        :attr:`rows` is left as :meth:`take` set it (the call writes the state's own).
+        """
+        k = self._k = 1 - self._k
+        entries = self._entries
+        entry = entries[k]
+        if (
+            _refcount(entry[0]),
+            _refcount(entry[1]),
+            _refcount(entry[2]),
+            _refcount(entry[3]),
+            _refcount(entry[4]),
+        ) != self._unshared:
+            entry = entries[k] = _entry(self._n)
+        state = entry[0]
+        call = self._call  # an attribute, not a method: load it, then call it
+        state.s = call(self.a, self.b, entry[1], dt)
+        state.t = self.t = self.t + dt
         return state

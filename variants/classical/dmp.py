@@ -43,10 +43,11 @@ from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
 from ..core.scaling import Scaling, make_scaling
 from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
-from ..state_pool import StatePool
+from ..state_pool import PooledStep
 
 #: The compiled step, called past the dispatcher's type lookup once loaded (its arguments are
-#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
+#: by the regular step, :class:`~dmpbench.variants.state_pool.PooledStep`.
 _FORCING_STEP = NativeCall(forcing_step)
 
 
@@ -147,19 +148,19 @@ class ForcingTermDMP(Variant):
     def _start(self, y0: FloatArray, goal: FloatArray, duration: float) -> State:
         self._tau = duration
         self._h_max = euler_step_bound(self.K, self.D, duration)
-        self._t = 0.0  # the phase clock: s = _t / tau
-        self._time: float | None = None  # the execution's time once phase stopping slowed _t
+        self._time: float | None = None  # the execution's time once phase stopping slowed it
         self._rate = 1.0  # phase-clock rate of the next step (phase stopping)
         bio = self.formulation == "bio"
+        # the phase clock t (s = t / tau) is p's entry PARAMS.t, advanced by the compiled step
         self._p = pack_params(self.K, self.D, duration, self._h_max, bio, self.gate, self.basis)
         self._z = pack_state(y0, self.W_)
         self._out_shape = (3, y0.shape[0])
         self._set_goal(goal)
         # The state at t = 0 through the compiled step itself (compiled here, not in a step).
         out = np.empty(self._out_shape)
-        forcing_step(self._p, self._z, out, 0.0, 0.0)
+        forcing_step(self._p, self._z, out, 0.0)
         _FORCING_STEP.resolve()
-        self._pool = StatePool(y0.shape[0])
+        self._steps = self._regular = PooledStep(y0.shape[0], _FORCING_STEP, self._p, self._z)
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     def _step_limit(self) -> float:
@@ -178,27 +179,23 @@ class ForcingTermDMP(Variant):
         """Phase stopping: the next step's clock runs at ``1 / (1 + a_e ||y_m - y||^2)``."""
         e2 = float(np.sum((y - self._z[ROWS.y]) ** 2))
         self._rate = 1.0 / (1.0 + self._gain * e2)
+        if self._rate != 1.0:  # the clocks part: no more regular steps in this execution
+            self._regular = None
 
     def _step(self, dt: float, changes: Changes) -> State:
         if changes.goal is not None:
             self._set_goal(changes.goal)
         # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
         if self._rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
-            t = self._t + dt
-            state = self._pool.take(t, t / self._tau)
-            _FORCING_STEP.call(self._p, self._z, self._pool.rows, self._t, dt)
-            self._t = t
-            return state
+            return self._steps.step(dt)
         rate, self._rate = self._rate, 1.0
         out = np.empty(self._out_shape)
         if self._time is None:
-            self._time = self._t
+            self._time = self._steps.t
         # Phase stopping (docs/method.md §2.1): the system runs dt * rate on its own clock;
         # in the execution's time its velocity is rate * dy (and acceleration rate^2 * ddy).
-        forcing_step(self._p, self._z, out, self._t, dt * rate)
-        self._t += dt * rate
+        s = forcing_step(self._p, self._z, out, dt * rate)
         self._time += dt
-        s = self._t / self._tau
         return State(self._time, s, out[0], rate * out[1], rate * rate * out[2])
 
 

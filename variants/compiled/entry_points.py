@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from importlib import import_module
 from types import ModuleType
 from typing import Any
 
@@ -132,6 +133,14 @@ class NativeCall:
         self.function = function
         self.call = function
 
+    def __reduce__(self) -> tuple[Any, tuple[str, str]]:
+        """Pickled by the function's module and name (its machine code is not picklable)."""
+        py_func = getattr(self.function, "py_func", self.function)
+        return (_native_call, (py_func.__module__, py_func.__qualname__))
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> NativeCall:
+        return self  # nothing to copy: the same machine code
+
     def resolve(self) -> None:
         """Call the machine code directly from now on, if it is loaded and has one signature."""
         overloads = getattr(self.function, "overloads", None)
@@ -140,3 +149,10 @@ class NativeCall:
             self.call = compiled.entry_point
         else:
             self.call = self.function
+
+
+def _native_call(module: str, name: str) -> NativeCall:
+    """The :class:`NativeCall` of the entry point ``module.name`` (unpickling), resolved."""
+    call = NativeCall(getattr(import_module(module), name))
+    call.resolve()
+    return call

@@ -12,7 +12,9 @@ The execution lives in two arrays (index constants below):
 
 * ``p``: the scalars -- gains ``K, D``, ``tau``, the stable Euler step, the
   formulation, the gating's kind and parameter, the current gate value ``u``,
-  the basis' kind and parameters -- followed by the ``N`` kernel centres;
+  the phase clock ``t`` (``s = t/tau``), the basis' kind and parameters --
+  followed by the ``N`` kernel centres and ``N`` entries of scratch (the
+  kernel values, so that a step allocates nothing);
 * ``z`` (5 + n + N, n): the rows ``y, dy, g, y0``, the gated forcing
   ``f = W^T phi u`` (demo space) at the current phase, then ``K_s^T`` (n rows)
   and the weights ``W`` (N rows).
@@ -40,16 +42,16 @@ from .substeps import MAX_SUBSTEPS
 
 #: Entries of ``p``: gains, time scale, stable Euler step, formulation (1 = bio), the
 #: gating's kind and parameter (:func:`gate_value`) and ``u`` at the current phase, the
-#: basis' kind (``BASIS_*``) and parameters (``h, eps, truncate, s_min, s_max``), then the
-#: ``N`` kernel centres.
+#: phase clock ``t``, the basis' kind (``BASIS_*``) and parameters (``h, eps, truncate,
+#: s_min, s_max``), then the ``N`` kernel centres and ``N`` entries of scratch.
 PARAMS = Layout(
     "p",
-    ("k", "d", "tau", "h_max", "bio", "gate_kind", "gate_param", "u")
+    ("k", "d", "tau", "h_max", "bio", "gate_kind", "gate_param", "u", "t")
     + ("basis_kind", "h", "eps", "trunc", "s_min", "s_max", "centers"),
     "P_",
 )
-(P_K, P_D, P_TAU, P_H_MAX, P_BIO, P_GATE_KIND, P_GATE_PARAM, P_U) = PARAMS.indices[:8]
-(P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX, P_CENTERS) = PARAMS.indices[8:]
+(P_K, P_D, P_TAU, P_H_MAX, P_BIO, P_GATE_KIND, P_GATE_PARAM, P_U, P_T) = PARAMS.indices[:9]
+(P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX, P_CENTERS) = PARAMS.indices[9:]
 
 #: Rows of ``z``: position, velocity, goal, start, gated forcing, then the n rows of
 #: ``K_s^T`` and the N rows of the weights ``W``.
@@ -89,9 +91,9 @@ def basis_kind(basis: Basis) -> int:
 def pack_params(
     K: float, D: float, tau: float, h_max: float, bio: bool, gate: Gating, basis: Basis
 ) -> FloatArray:
-    """The scalar vector ``p`` of one execution (index constants ``P_*``)."""
+    """The scalar vector ``p`` of one execution at ``t = 0`` (index constants ``P_*``)."""
     kind = basis_kind(basis)
-    p = np.zeros(P_CENTERS + basis.n_kernels)
+    p = np.zeros(P_CENTERS + 2 * basis.n_kernels)
     p[P_K], p[P_D], p[P_TAU], p[P_H_MAX], p[P_BIO] = K, D, tau, h_max, float(bio)
     p[P_GATE_KIND], p[P_GATE_PARAM] = gate.kind, gate.param
     p[P_BASIS_KIND] = kind
@@ -103,7 +105,7 @@ def pack_params(
         assert isinstance(basis, MollifierBasis)  # basis_kind() refused any other basis
         centers, h, eps = basis.params
         p[P_H], p[P_EPS] = h, eps
-    p[P_CENTERS:] = centers
+    p[P_CENTERS : P_CENTERS + basis.n_kernels] = centers
     return p
 
 
@@ -122,10 +124,10 @@ def _forcing(p: FloatArray, z: FloatArray, s: float, rows: FloatArray) -> None:
     """``z[Z_F] = W^T phi(s) u(s)`` and ``p[P_U] = u(s)`` (docs/method.md §2, §4).
 
     ``phi`` as :meth:`GaussianBasis.values` (``s`` clipped to ``[s_min, s_max]``
-    for the untruncated basis) or :meth:`MollifierBasis.values`; ``rows`` (3, N)
+    for the untruncated basis) or :meth:`MollifierBasis.values`; ``rows`` (1, N)
     is scratch.
     """
-    centers = p[P_CENTERS:]
+    centers = p[P_CENTERS : P_CENTERS + rows.shape[1]]
     kind = p[P_BASIS_KIND]
     if kind == BASIS_MOLLIFIER:
         mollifier_values(s, centers, p[P_H], p[P_EPS], rows[0])
@@ -173,9 +175,13 @@ def _acceleration(p: FloatArray, z: FloatArray, out: FloatArray) -> None:
         out[j] = a / tau2
 
 
-@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT, FLOAT),))
-def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: float) -> None:
-    """Advance the execution ``(p, z)`` from ``t`` by ``dt``; ``out = (y, y', y'')`` (3, n).
+@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),), nogil=False)
+def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, dt: float) -> float:
+    """Advance the execution ``(p, z)`` by ``dt``; ``out = (y, y', y'')`` (3, n); the phase.
+
+    The clock ``t = p[P_T]`` advances to ``t + dt``; the return value is the phase
+    ``s = (t + dt)/tau`` there.  Called once per control step, it keeps the GIL
+    (``jit(nogil=False)``, docs/performance.md §4).
 
     Explicit Euler with the old values (docs/method.md §2)::
 
@@ -188,8 +194,10 @@ def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: fl
     evaluates the state at ``t`` (the start of an execution).
     """
     n = z.shape[1]
-    rows = np.empty((3, p.shape[0] - P_CENTERS))
+    N = (p.shape[0] - P_CENTERS) // 2
+    rows = p[P_CENTERS + N :][None, :]  # scratch: p's last N entries, as the row (1, N)
     tau = p[P_TAU]
+    t = p[P_T]
     if dt == 0.0:
         _forcing(p, z, t / tau, rows)
     else:
@@ -213,3 +221,5 @@ def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, t: float, dt: fl
     for j in range(n):
         out[0, j] = z[Z_Y, j]
         out[1, j] = z[Z_DY, j]
+    p[P_T] = t
+    return t / tau

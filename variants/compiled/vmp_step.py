@@ -8,9 +8,9 @@ via-point list changes (:func:`pack`):
   :func:`~dmpbench.variants.core.canonical.phase_step`), the segment ``s_1`` and its
   length, ``min_gap``, the continuity flag, the basis parameters and ``N``, then
   the ``N`` kernel centres and the ``m`` phases of the sorted via-point list;
-* ``w`` (6 + N + 3m, n): the quintic's local coefficients ``b`` (6 rows), ``W``
-  (N rows), then the list's residuals ``(y_v - f_p, 0, 0)`` in the phase
-  domain (3 rows per entry).
+* ``w`` (9 + N + 3m, n): the quintic's local coefficients ``b`` (6 rows), 3 rows of
+  scratch (the left end of a re-solve), ``W`` (N rows), then the list's residuals
+  ``(y_v - f_p, 0, 0)`` in the phase domain (3 rows per entry).
 
 The quintic ``A^T phi_2(s)`` of eq. (18) is kept as ``q(s) = sum_k b_k sigma^k``,
 ``sigma = (s - s_1)/gap`` (docs/method.md §6, "Numerics").
@@ -38,10 +38,10 @@ STATE = Layout(
 )
 (V_PHASE, V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY) = STATE.indices[:5]
 (V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS) = STATE.indices[5:]
-#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), then the ``N`` rows of the
-#: weights ``W`` (the list's residuals follow them).
-ROWS = Layout("w", (("b", 6), "w"), "W_")
-W_B, W_W = ROWS.indices
+#: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), 3 rows of scratch, then the ``N``
+#: rows of the weights ``W`` (the list's residuals follow them).
+ROWS = Layout("w", (("b", 6), ("left", 3), "w"), "W_")
+W_B, W_LEFT, W_W = ROWS.indices
 
 
 def pack(
@@ -170,7 +170,7 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     if x[V_CONTINUITY] != 0.0:
         min_gap = x[V_MIN_GAP]
         s1 = s2 - min_gap if abs(s - s2) < min_gap else s
-        left = np.empty((3, w.shape[1]))
+        left = w[W_LEFT : W_LEFT + 3]
         quintic_eval(x[V_S1], x[V_GAP], b, s1, left)
     else:
         s1 = phases[i2 - 1]
@@ -180,9 +180,9 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     x[V_GAP] = s2 - s1
 
 
-@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),))
-def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
-    """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt`` (docs/method.md §6).
+@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),), nogil=False)
+def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> float:
+    """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt``; the phase there.
 
     Re-solves at the current phase (:func:`vmp_solve`), advances the canonical
     system by ``dt`` (eq. (5)) and sets the state to the reference there,
@@ -191,6 +191,9 @@ def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
         y   = f_p + q,               f_p = W^T phi(s),  q = A^T phi_2(s) (eq. (18))
         y'  = (f_p' + q') sdot
         y'' = (f_p'' + q'') sdot^2 + (f_p' + q') sddot
+
+    Called once per control step (docs/method.md §6), it keeps the GIL
+    (``jit(nogil=False)``, docs/performance.md §4).
     """
     if dt > 0.0:
         vmp_solve(x, w, x[PHASE_S])
@@ -225,3 +228,4 @@ def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> None:
         out[0, j] = f0 + out[0, j]
         out[2, j] = (f2 + out[2, j]) * sdot2 + ds * sddot
         out[1, j] = ds * sdot
+    return s

@@ -64,7 +64,6 @@ import numpy as np
 
 from ..compiled import phase_search, vmp_step
 from ..compiled.entry_points import NativeCall, warm
-from ..compiled.phase import PHASE
 from ..compiled.vmp_step import ROWS, STATE, hermite, pack, quintic_table, vmp_cycle, vmp_solve
 from ..core.canonical import CanonicalSystem, canonical_gains
 from ..core.gmp import GMP
@@ -73,10 +72,11 @@ from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
-from ..state_pool import StatePool
+from ..state_pool import PooledStep
 
 #: The compiled cycle, called past the dispatcher's type lookup once loaded (its arguments are
-#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+#: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
+#: by the regular step, :class:`~dmpbench.variants.state_pool.PooledStep`.
 _VMP_CYCLE = NativeCall(vmp_cycle)
 
 
@@ -179,7 +179,7 @@ class VMP(PhaseReferenceVariant):
         w[ROWS.w :] = self.W_
         self._phase, self._x, self._w = phase, x, w
         self._out_shape = (3, y0.shape[0])
-        self._t = 0.0
+        self._steps: PooledStep | None = None  # the regular step, made below
         self._groups: dict[str, _ViaGroup] = {}
         self._start_res = -self._fp_rows0
         self._start_res[0] += y0
@@ -190,7 +190,7 @@ class VMP(PhaseReferenceVariant):
         out = np.empty(self._out_shape)
         vmp_cycle(self._x, self._w, out, 0.0)
         _VMP_CYCLE.resolve()
-        self._pool = StatePool(y0.shape[0])
+        self._steps = self._regular = PooledStep(y0.shape[0], _VMP_CYCLE, self._x, self._w)
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -210,6 +210,8 @@ class VMP(PhaseReferenceVariant):
         order = np.argsort(ph, kind="stable")
         self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
         self._phase.x = self._x[: STATE.s1]  # the phase state, advanced in place by the cycle
+        if self._steps is not None:  # the regular step calls the cycle on the new arrays
+            self._steps.a, self._steps.b = self._x, self._w
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """After ``copy.deepcopy`` or unpickling: the phase state is a view of the cycle's again."""
@@ -284,14 +286,10 @@ class VMP(PhaseReferenceVariant):
 
     # ----------------------------------------------------------------- step
     def _step(self, dt: float, changes: Changes) -> State:
+        steps = self._steps
+        assert steps is not None  # made by _start
         if changes.goal is None and not changes.added and not changes.removed:
-            # the regular cycle: one compiled call (re-solve, phase, state)
-            pool = self._pool
-            state = pool.take(self._t + dt, 0.0)
-            _VMP_CYCLE.call(self._x, self._w, pool.rows, dt)
-            self._t = state.t
-            state.s = float(self._x[PHASE.s])
-            return state
+            return steps.step(dt)  # the regular cycle: one compiled call (re-solve, phase, state)
         out = np.empty(self._out_shape)
         # Phases first: they depend on the new goal only (same values as searching
         # after the goal is set).
@@ -311,6 +309,6 @@ class VMP(PhaseReferenceVariant):
             self._solve(s)  # after the removals and goal change, or the previous addition
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
-        vmp_cycle(self._x, self._w, out, dt)  # the last re-solve, the phase and the state
-        self._t += dt
-        return State(self._t, float(self._x[PHASE.s]), out[0], out[1], out[2])
+        s = vmp_cycle(self._x, self._w, out, dt)  # the last re-solve, the phase and the state
+        steps.t += dt
+        return State(steps.t, s, out[0], out[1], out[2])

@@ -1,0 +1,110 @@
+"""The compiled variants' regular step: one pooled call, the same numbers, every check kept."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+from dmpbench.scenarios import demos
+from dmpbench.variants.classical.dmp import ForcingTermDMP
+from dmpbench.variants.compiled.entry_points import NativeCall
+from dmpbench.variants.compiled.forcing_step import forcing_step
+from dmpbench.variants.compiled.vmp_step import vmp_cycle, vmp_solve
+from dmpbench.variants.state_pool import PooledStep
+
+from dmpbench import variants
+
+DT = 0.002
+NAMES = ["dmp", "dmp_rot", "dmp_bio_plus", "vmp"]
+
+
+def _running(name: str, **kw: float) -> variants.Variant:
+    demo = demos.load("comp_scalings")
+    v = variants.create(name, n_kernels=30, **kw).fit(demo)
+    v.start(demo.y0, demo.goal + np.array([-0.2, 0.3, 0.0]), 2.0)
+    if v.supports("via_points"):
+        v.set_via_points("obstacle", demo.y[[300, 400]])
+    return v
+
+
+def _values(state: variants.State) -> tuple[float, float, list, list, list]:
+    return state.t, state.s, state.y.tolist(), state.dy.tolist(), state.ddy.tolist()
+
+
+def _through_hooks(v: variants.Variant) -> None:
+    """Every step of ``v`` through ``_step`` (the path of a variant without a regular step)."""
+    v._regular = None
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_regular_step_is_one_pooled_call_that_bypasses_the_hook(name: str) -> None:
+    v = _running(name)
+    v.step(DT)  # applies the pending via-points (vmp) through the checked path
+    assert isinstance(v._regular, PooledStep) and v._regular.limit == v.max_step
+
+    def refused(*args: object) -> None:
+        raise AssertionError("the regular step called _step")
+
+    v._step = refused  # type: ignore[method-assign]
+    state = v.step(DT)
+    assert v.state is state and state.t == pytest.approx(2 * DT, rel=1e-15)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_regular_steps_give_the_numbers_of_the_hook_bit_for_bit(name: str) -> None:
+    fast, hooked = _running(name), _running(name)
+    _through_hooks(hooked)
+    for k in range(400):
+        dt = 0.013 if k % 37 == 0 else DT  # sub-stepped steps too
+        if k == 150:
+            for v in (fast, hooked):
+                v.set_goal(v.goal + 0.05)
+        assert _values(fast.step(dt)) == _values(hooked.step(dt))
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("dt", [float("nan"), -DT, 0.0, 1e9, 0, np.array([DT, DT])])
+def test_a_bad_dt_takes_the_checked_path(name: str, dt: object) -> None:
+    v = _running(name)
+    v.step(DT)
+    before = _values(v.state)
+    with pytest.raises((ValueError, TypeError), match="dt"):
+        v.step(dt)  # type: ignore[arg-type]
+    assert _values(v.state) == before
+
+
+def test_phase_stopping_leaves_the_regular_step_for_the_rest_of_the_execution() -> None:
+    v, hooked = _running("dmp", phase_stopping=50.0), _running("dmp", phase_stopping=50.0)
+    _through_hooks(hooked)
+    assert isinstance(v, ForcingTermDMP) and v._regular is not None
+    for k in range(60):
+        if 10 <= k < 20:  # a robot held back: the clock slows
+            states = [w.step(DT, y_measured=w.state.y + 0.01) for w in (v, hooked)]
+        else:
+            states = [w.step(DT) for w in (v, hooked)]
+        assert _values(states[0]) == _values(states[1])
+    assert v._regular is None
+    assert v.step(DT).t == pytest.approx(61 * DT, rel=1e-14)  # the execution's own time
+
+
+def test_a_measurement_equal_to_the_command_keeps_the_regular_step() -> None:
+    v = _running("dmp", phase_stopping=50.0)
+    v.step(DT, y_measured=v.state.y)
+    assert v._regular is not None
+
+
+def test_a_native_call_pickles_by_name_and_copies_as_itself() -> None:
+    _running("dmp")  # loads and resolves the machine code
+    native = NativeCall(forcing_step)
+    native.resolve()
+    assert copy.deepcopy(native) is native
+    again = pickle.loads(pickle.dumps(native))
+    assert again.function is forcing_step and again.call is native.call
+
+
+def test_the_per_step_entry_points_keep_the_gil_and_the_others_release_it() -> None:
+    assert forcing_step.targetoptions["nogil"] is False
+    assert vmp_cycle.targetoptions["nogil"] is False
+    assert vmp_solve.targetoptions["nogil"] is True
