@@ -352,7 +352,7 @@ class Variant(ChangeRequests):
             and not self._pending_groups
         ):  # no measurement, no via-point change pending
             run, goal = self._regular, self._pending_goal  # goal: a moved goal, or None
-            if run is not None and goal is None and 0.0 < dt <= run.limit:  # False for NaN
+            if run is not None and goal is None and dt > 0.0 and dt <= run.limit:  # not NaN
                 self._state = state = run.step(dt)  # the variant's compiled regular step
                 return state
             limit = self._max_dt

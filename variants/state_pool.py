@@ -48,13 +48,8 @@ def _counts(entry: _Entry) -> tuple[int, ...]:
     of an entry it has just made, and equal counts mean that nothing outside the pool
     refers to them.  (Five calls in one expression cost less than ``tuple(map(...))``.)
     """
-    return (
-        _refcount(entry[0]),
-        _refcount(entry[1]),
-        _refcount(entry[2]),
-        _refcount(entry[3]),
-        _refcount(entry[4]),
-    )
+    state, rows, y, dy, ddy = entry  # the locals of take(): one reference more each
+    return (_refcount(state), _refcount(rows), _refcount(y), _refcount(dy), _refcount(ddy))
 
 
 def _entry(n: int) -> _Entry:
@@ -83,15 +78,15 @@ class StatePool:
     view of the copied rows.
     """
 
-    __slots__ = ("_entries", "_k", "_n", "_unshared", "rows")
+    __slots__ = ("_n", "_newer", "_older", "_unshared", "rows")
 
     def __init__(self, n: int) -> None:
         self._n = n
-        self._entries = [_entry(n), _entry(n)]
-        self._k = 0
+        # the entries of the state handed out two takes ago and of the last one
+        self._older, self._newer = _entry(n), _entry(n)
         # without trusted counts no tuple of counts equals (): every take makes a new state
-        self._unshared = _counts(self._entries[0]) if REUSE else ()
-        self.rows: FloatArray = self._entries[0][1]
+        self._unshared = _counts(self._older) if REUSE else ()
+        self.rows: FloatArray = self._newer[1]
 
     def __reduce__(self) -> tuple[type[StatePool], tuple[int]]:
         return (StatePool, (self._n,))
@@ -102,22 +97,19 @@ class StatePool:
         The state of two calls ago when nothing else refers to it (its arrays keep
         their old values until the caller writes :attr:`rows`), else a new one.
         """
-        k = self._k = 1 - self._k
-        entries = self._entries
-        entry = entries[k]
+        entry = self._older
+        self._older = self._newer
         # _counts(entry), inline: a replaced array of the state, too, changes a count
-        if (
-            _refcount(entry[0]),
-            _refcount(entry[1]),
-            _refcount(entry[2]),
-            _refcount(entry[3]),
-            _refcount(entry[4]),
-        ) != self._unshared:
-            entry = entries[k] = _entry(self._n)
-        state = entry[0]
+        state, rows, y, dy, ddy = entry
+        if (_refcount(state), _refcount(rows), _refcount(y), _refcount(dy), _refcount(ddy)) != (
+            self._unshared
+        ):
+            entry = _entry(self._n)
+            state, rows = entry[0], entry[1]
+        self._newer = entry
         state.t = t
         state.s = s
-        self.rows = entry[1]
+        self.rows = rows
         return state
 
 
@@ -170,19 +162,16 @@ class PooledStep(StatePool):
         The reuse rule is :meth:`StatePool.take`'s (the same expression, inline);
         :attr:`rows` is left as :meth:`take` set it (the call writes the state's own).
         """
-        k = self._k = 1 - self._k
-        entries = self._entries
-        entry = entries[k]
-        if (
-            _refcount(entry[0]),
-            _refcount(entry[1]),
-            _refcount(entry[2]),
-            _refcount(entry[3]),
-            _refcount(entry[4]),
-        ) != self._unshared:
-            entry = entries[k] = _entry(self._n)
-        state = entry[0]
+        entry = self._older
+        self._older = self._newer
+        state, rows, y, dy, ddy = entry
+        if (_refcount(state), _refcount(rows), _refcount(y), _refcount(dy), _refcount(ddy)) != (
+            self._unshared
+        ):
+            entry = _entry(self._n)
+            state, rows = entry[0], entry[1]
+        self._newer = entry
         call = self._call  # an attribute, not a method: load it, then call it
-        state.s = call(self.a, self.b, entry[1], dt)
+        state.s = call(self.a, self.b, rows, dt)
         state.t = self.t = self.t + dt
         return state
