@@ -165,7 +165,7 @@ def test_compile_command_loads_every_entry_point(capsys) -> None:
 
     assert main(["compile"]) == 0
     out = capsys.readouterr().out
-    assert "dmp_pp_cycle (7 signatures)" in out and "similarity (2 signatures)" in out
+    assert "dmp_pp_cycle (8 signatures)" in out and "similarity (2 signatures)" in out
     assert "quaternion_rows (2 signatures)" in out and "compiled variants" in out
 
 

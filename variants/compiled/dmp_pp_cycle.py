@@ -18,70 +18,89 @@ robot state) call the same pieces one by one.
 
 The execution's data live in a few packed arrays owned by
 :class:`~dmpbench.variants.dmp_pp.primitive.DMPPlusPlus` (numba's call costs ~0.1 µs per array
-argument): ``vec`` holds the ``n``-vectors (:data:`VEC`), ``cfg`` the constants of
-the execution (:data:`CFG`), ``clock`` the time and the previous phase (:data:`CLOCK`),
-``kern`` the kernel rows (:data:`KERN`) and ``Ks`` the pair ``[K_s^T, K_s^-T]``.  The
-layouts are declared once (:class:`~.layout.Layout`); the Python side indexes them by name
-(``VEC.goal``), never by these constants.
+argument): ``vec`` holds the ``n``-vectors (:data:`VEC`) and then ``K_s^T`` and ``K_s^-T``
+(``n`` rows each), ``cfg`` the constants of the execution (:data:`CFG`) and then the
+``3 x 3`` innovation matrix's scratch, ``clock`` the time and the previous phase
+(:data:`CLOCK`), ``kern`` the ``N``-rows (:data:`KERN`: kernel rows, centres and the
+state update's scratch) and ``rest`` the rows of the reference's accelerations ahead,
+transposed, with their suffix norms as its last row (:func:`rest_rows`).  Nothing is
+allocated per cycle.  The layouts are declared once (:class:`~.layout.Layout`); the Python
+side indexes them by name (``VEC.goal``), never by these constants.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..interface import FloatArray
 from .basis import gaussian_rows
-from .entry_points import ARRAY1, ARRAY2, ARRAY3, BOOL, FLOAT, signature
+from .entry_points import ARRAY1, ARRAY2, BOOL, FLOAT, signature
 from .jit import jit
 from .late_goal import FOLLOWS, paper_update_effect
 from .layout import Layout
 from .phase import PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
-from .rls import replace_value, rls_apply_satisfied, symmetric_product
+from .rls import replace_value, satisfied_symmetric, symmetric_product
 from .substeps import MAX_SUBSTEPS
 
 #: Rows of ``vec``: position, velocity, acceleration (eq. (1) at the current state), goal in
 #: weight space, undelivered goal moves (§5.13), start, demo start, ``K (y0 - K_s yhat_d0)``,
-#: the requested goal (task space) and its weight-space image.
+#: the requested goal (task space) and its weight-space image, then scratch: the goal's
+#: move ``dz``, the undelivered moves after it and ``f = W^T row``.  ``K_s^T`` and
+#: ``K_s^-T`` follow as the array's last ``2 n`` rows.
 VEC = Layout(
     "vec",
-    ("y", "dy", "acc", "gw", "undelivered", "y0", "yd0", "k_offset", "goal", "gw_new"),
+    ("y", "dy", "acc", "gw", "undelivered", "y0", "yd0", "k_offset", "goal", "gw_new")
+    + ("dz", "left", "f"),
     "V_",
 )
-V_Y, V_DY, V_ACC, V_GW, V_UNDELIVERED, V_Y0, V_YD0, V_K_OFFSET, V_GOAL, V_GW_NEW = VEC.indices
+V_Y, V_DY, V_ACC, V_GW, V_UNDELIVERED, V_Y0, V_YD0, V_K_OFFSET, V_GOAL, V_GW_NEW = VEC.indices[:10]
+V_DZ, V_LEFT, V_F = VEC.indices[10:]
+#: First row of ``K_s^T`` in ``vec`` (``K_s^-T`` starts ``n`` rows later).
+V_KS = len(VEC)
 
 #: Entries of ``cfg``: gains, the state constraints' ε (p, v, a), the final position's ε,
-#: ``late_goal_tol``, ``a_ref``, ``lambda_max(P_0)``, the stable Euler step, flags, the
-#: prior grid's size and the Gaussian kernels' ``h, eps, truncate, s_min, s_max``
-#: (``eps_f .. p0_max`` are the ``limits`` of :func:`~.late_goal.paper_update_effect`).
+#: ``late_goal_tol``, ``a_ref``, the stable Euler step, flags, the prior grid's size and the
+#: Gaussian kernels' ``h, eps, truncate, s_min, s_max`` (``eps_f .. a_ref`` are the
+#: ``limits`` of :func:`~.late_goal.paper_update_effect`); the ``3 x 3`` scratch of the
+#: state update follows (:data:`CFG_SIZE` entries in all).
 CFG = Layout(
     "cfg",
-    ("k", "d", "eps_p", "eps_v", "eps_a", "eps_f", "tol", "a_ref", "p0_max", "h_max")
+    ("k", "d", "eps_p", "eps_v", "eps_a", "eps_f", "tol", "a_ref", "h_max")
     + ("identity", "retime", "grid", "h", "neps", "trunc", "smin", "smax"),
     "C_",
 )
-(C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_P0_MAX, C_H_MAX) = CFG.indices[:10]
-(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = CFG.indices[10:]
+(C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_H_MAX) = CFG.indices[:9]
+(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = CFG.indices[9:]
+#: First entry of the innovation matrix's scratch, and the size of ``cfg``.
+C_S = len(CFG)
+CFG_SIZE = C_S + 9
 
 #: Entries of ``clock``: time, previous phase and phase speed.
 CLOCK = Layout("clock", ("t", "s_prev", "sdot_prev"), "T_")
 T_T, T_S_PREV, T_SDOT_PREV = CLOCK.indices
 
-#: Rows of ``kern``: ``[phi; phi'; phi''; phi''_prev; phi(1)]``.
-KERN = Layout("kern", ("phi", "dphi", "ddphi", "ddphi_prev", "phi1"), "R_")
-R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1 = KERN.indices
+#: Rows of ``kern``: ``[phi; phi'; phi''; phi''_prev; phi(1)]``, the kernel centres, then
+#: scratch: the state constraints' rows ``H^T``, ``(P H)^T``, ``G^T`` (3 each),
+#: ``P phi(1)`` and eq. (1)'s row ``c^T [phi; phi'; phi'']``.
+KERN = Layout(
+    "kern",
+    ("phi", "dphi", "ddphi", "ddphi_prev", "phi1", "centers")
+    + (("ht", 3), ("pht", 3), ("gt", 3), "ph", "row"),
+    "R_",
+)
+R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1, R_CENTERS = KERN.indices[:6]
+R_HT, R_PHT, R_GT, R_PH, R_ROW = KERN.indices[6:]
 
 #: :func:`online_cycle` results besides 0 (the cycle is done).
 NEEDS_RETIME = 1
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, FLOAT),))
-def kernel_rows(kern: FloatArray, centers: FloatArray, cfg: FloatArray, s: float) -> None:
+@jit(signatures=(signature(ARRAY2, ARRAY1, FLOAT),))
+def kernel_rows(kern: FloatArray, cfg: FloatArray, s: float) -> None:
     """``kern[R_PHI:R_DDPHI+1] = [phi; phi'; phi''](s)`` (docs/method.md §1)."""
     gaussian_rows(
         s,
-        centers,
+        kern[R_CENTERS],
         cfg[C_H],
         cfg[C_NEPS],
         cfg[C_TRUNC],
@@ -92,9 +111,9 @@ def kernel_rows(kern: FloatArray, centers: FloatArray, cfg: FloatArray, s: float
     )
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, ARRAY2),))
-def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray, H: FloatArray) -> None:
-    """Columns of the current-state constraints (11e) into ``H`` (N, 3).
+@jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1),))
+def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> None:
+    """Rows ``H^T`` of the current-state constraints (11e) into ``kern[R_HT:R_HT+3]``.
 
     ``phi(s)``, ``phi'(s) sdot`` and ``phi''(s_prev) sdot_prev^2`` (the acceleration
     at the previous phase, with ``sddot = 0``: docs/method.md §5.9).
@@ -102,9 +121,31 @@ def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray, H: FloatA
     sd = phase[PHASE_SDOT]
     sp2 = clock[T_SDOT_PREV] * clock[T_SDOT_PREV]
     for j in range(kern.shape[1]):
-        H[j, 0] = kern[R_PHI, j]
-        H[j, 1] = kern[R_DPHI, j] * sd
-        H[j, 2] = kern[R_DDPHI_PREV, j] * sp2
+        kern[R_HT, j] = kern[R_PHI, j]
+        kern[R_HT + 1, j] = kern[R_DPHI, j] * sd
+        kern[R_HT + 2, j] = kern[R_DDPHI_PREV, j] * sp2
+
+
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY1),))
+def state_update(
+    P: FloatArray, kern: FloatArray, cfg: FloatArray, phase: FloatArray, clock: FloatArray
+) -> int:
+    """The current-state constraints (11e), valued with the current weights: only ``P`` changes.
+
+    Their rows (:func:`state_rows`) stay in ``kern[R_HT:R_HT+3]``; eq. (14b) with
+    the state constraints' ε (:func:`~.rls.satisfied_symmetric`).  Returns the
+    solve's ``info``.
+    """
+    state_rows(kern, phase, clock)
+    S = cfg[C_S : C_S + 9].reshape((3, 3))
+    return satisfied_symmetric(
+        P,
+        kern[R_HT : R_HT + 3],
+        cfg[C_EPS_P : C_EPS_A + 1],
+        kern[R_PHT : R_PHT + 3],
+        kern[R_GT : R_GT + 3],
+        S,
+    )
 
 
 @jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1),))
@@ -117,29 +158,25 @@ def remember_phase(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> No
 
 
 @jit
-def _to_weight_space(z: FloatArray, vec: FloatArray, Ks: FloatArray, out: FloatArray) -> None:
+def _to_weight_space(z: FloatArray, vec: FloatArray, out: FloatArray) -> None:
     """``out = K_s^-1 (z - y0) + yhat_d0`` (positions to weight space)."""
     n = z.shape[0]
     for j in range(n):
         acc = vec[V_YD0, j]
         for i in range(n):
-            acc += (z[i] - vec[V_Y0, i]) * Ks[1, i, j]
+            acc += (z[i] - vec[V_Y0, i]) * vec[V_KS + n + i, j]
         out[j] = acc
 
 
-@jit(
-    signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY3, ARRAY1, ARRAY1, ARRAY2, ARRAY1),)
-)
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY2),))
 def change_goal(
     W: FloatArray,
     P: FloatArray,
     kern: FloatArray,
     vec: FloatArray,
-    Ks: FloatArray,
     cfg: FloatArray,
     phase: FloatArray,
-    rows: FloatArray,
-    row_norms: FloatArray,
+    rest: FloatArray,
 ) -> int:
     """The goal ``vec[V_GOAL]``: the paper's final-position replacement, or a re-timing verdict.
 
@@ -148,19 +185,19 @@ def change_goal(
     changing anything but ``vec[V_GW_NEW]`` (the goal in weight space).
     """
     gw = vec[V_GW_NEW]
-    _to_weight_space(vec[V_GOAL], vec, Ks, gw)
+    _to_weight_space(vec[V_GOAL], vec, gw)
     n = gw.shape[0]
-    dz = np.empty(n)  # ~0 for the same goal sent again (rounding): nothing undelivered, no jump
+    dz = vec[V_DZ]  # ~0 for the same goal sent again (rounding): nothing undelivered, no jump
     for d in range(n):
         dz[d] = gw[d] - vec[V_GW, d]
-    N = kern.shape[1]
-    Ph = np.empty(N)
+    Ph = kern[R_PH]
     if cfg[C_RETIME] == 0.0:
         symmetric_product(P, kern[R_PHI1], Ph)
     else:
         sd = phase[PHASE_SDOT]
         first = math.ceil(min(phase[PHASE_S], 1.0) * (cfg[C_GRID] - 1.0))  # grid phases >= s
-        left = np.empty(n)
+        N = kern.shape[1]
+        left = vec[V_LEFT]
         verdict = paper_update_effect(
             W,
             P,
@@ -169,11 +206,11 @@ def change_goal(
             vec[V_UNDELIVERED],
             kern[R_PHI : R_DDPHI + 1],
             (cfg[C_K], cfg[C_D] * sd + phase[PHASE_SDDOT], sd * sd),
-            rows[first:],
-            row_norms[first],
-            Ks[0],
+            rest[:N, first:],
+            rest[N, first],
+            vec[V_KS : V_KS + n],
             cfg[C_IDENTITY] != 0.0,
-            cfg[C_EPS_F : C_P0_MAX + 1],
+            cfg[C_EPS_F : C_A_REF + 1],
             Ph,
             left,
         )
@@ -187,12 +224,11 @@ def change_goal(
     return FOLLOWS
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY3, ARRAY1, ARRAY1),))
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1),))
 def acceleration(
     W: FloatArray,
     kern: FloatArray,
     vec: FloatArray,
-    Ks: FloatArray,
     cfg: FloatArray,
     phase: FloatArray,
 ) -> None:
@@ -206,10 +242,10 @@ def acceleration(
     sd = phase[PHASE_SDOT]
     c0, c1, c2 = K, D * sd + phase[PHASE_SDDOT], sd * sd
     N, n = W.shape
-    row = np.empty(N)
+    row = kern[R_ROW]
     for j in range(N):
         row[j] = c0 * kern[R_PHI, j] + c1 * kern[R_DPHI, j] + c2 * kern[R_DDPHI, j]
-    f = np.empty(n)
+    f = vec[V_F]
     for d in range(n):
         acc = 0.0
         for j in range(N):
@@ -221,7 +257,7 @@ def acceleration(
         if not identity:
             fd = 0.0
             for i in range(n):
-                fd += f[i] * Ks[0, i, d]
+                fd += f[i] * vec[V_KS + i, d]
         vec[V_ACC, d] = fd + vec[V_K_OFFSET, d] - D * vec[V_DY, d] - K * vec[V_Y, d]
 
 
@@ -233,20 +269,15 @@ def _euler(vec: FloatArray, h: float) -> None:
         vec[V_DY, d] += h * vec[V_ACC, d]
 
 
-@jit(
-    signatures=(
-        signature(ARRAY2, ARRAY2, ARRAY1, ARRAY2, ARRAY3, ARRAY1, ARRAY1, ARRAY1, BOOL, FLOAT),
-    )
-)
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY1, ARRAY2, BOOL, FLOAT),))
 def advance(
     W: FloatArray,
     kern: FloatArray,
-    centers: FloatArray,
     vec: FloatArray,
-    Ks: FloatArray,
     cfg: FloatArray,
     phase: FloatArray,
     clock: FloatArray,
+    out: FloatArray,
     acc_valid: bool,
     dt: float,
 ) -> None:
@@ -256,10 +287,10 @@ def advance(
     False (the weights changed).  A ``dt`` beyond the stable Euler step ``cfg[C_H_MAX]``
     is integrated in equal sub-steps with the weights of this cycle.  Afterwards
     ``vec[V_ACC]`` is the acceleration at the new state (applied at the next step
-    unless the weights change).
+    unless the weights change), and ``out`` (3, n) holds ``y, y', y''``.
     """
     if not acc_valid:
-        acceleration(W, kern, vec, Ks, cfg, phase)
+        acceleration(W, kern, vec, cfg, phase)
     h_max = cfg[C_H_MAX]
     if dt > MAX_SUBSTEPS * h_max:  # Variant.step refuses it first (Variant.max_step)
         raise ValueError("dt needs more than MAX_SUBSTEPS Euler sub-steps")
@@ -270,14 +301,17 @@ def advance(
             _euler(vec, h)
             phase_step(phase, h)
             clock[T_T] += h
-            kernel_rows(kern, centers, cfg, phase[PHASE_S])
-            acceleration(W, kern, vec, Ks, cfg, phase)
+            kernel_rows(kern, cfg, phase[PHASE_S])
+            acceleration(W, kern, vec, cfg, phase)
         dt, clock[T_T] = h, t_end - h
     _euler(vec, dt)
     phase_step(phase, dt)
     clock[T_T] += dt
-    kernel_rows(kern, centers, cfg, phase[PHASE_S])
-    acceleration(W, kern, vec, Ks, cfg, phase)
+    kernel_rows(kern, cfg, phase[PHASE_S])
+    acceleration(W, kern, vec, cfg, phase)
+    for k in range(3):
+        for d in range(vec.shape[1]):
+            out[k, d] = vec[V_Y + k, d]
 
 
 @jit(
@@ -286,15 +320,13 @@ def advance(
             ARRAY2,
             ARRAY2,
             ARRAY2,
-            ARRAY1,
             ARRAY2,
-            ARRAY3,
             ARRAY1,
             ARRAY1,
             ARRAY1,
             ARRAY2,
             ARRAY1,
-            BOOL,
+            ARRAY2,
             BOOL,
             FLOAT,
         ),
@@ -304,33 +336,32 @@ def online_cycle(
     W: FloatArray,
     P: FloatArray,
     kern: FloatArray,
-    centers: FloatArray,
     vec: FloatArray,
-    Ks: FloatArray,
     cfg: FloatArray,
     clock: FloatArray,
     phase: FloatArray,
-    rows: FloatArray,
-    row_norms: FloatArray,
-    moved: bool,
+    rest: FloatArray,
+    goal: FloatArray,
+    out: FloatArray,
     acc_valid: bool,
     dt: float,
 ) -> int:
     """One control cycle (module docstring): state constraints, goal, then :func:`advance`.
 
-    Returns 0 when done, :data:`NEEDS_RETIME` (state constraints applied, goal
-    not applied, not advanced) or ``-info`` of a singular innovation matrix.
+    ``goal`` (n,) is the moved goal, or empty when the goal did not move.  ``out``
+    (3, n) receives ``y, y', y''`` of the new state.  Returns 0 when done,
+    :data:`NEEDS_RETIME` (state constraints applied, goal not applied, not advanced)
+    or ``-info`` of a singular innovation matrix.
     """
-    N = kern.shape[1]
-    H = np.empty((N, 3))
-    state_rows(kern, phase, clock, H)
-    info = rls_apply_satisfied(P, H, cfg[C_EPS_P : C_EPS_A + 1])
+    info = state_update(P, kern, cfg, phase, clock)
     if info != 0:
         return -info
     remember_phase(kern, phase, clock)
-    if moved:
-        if change_goal(W, P, kern, vec, Ks, cfg, phase, rows, row_norms) != FOLLOWS:
+    if goal.shape[0] != 0:
+        for d in range(goal.shape[0]):
+            vec[V_GOAL, d] = goal[d]
+        if change_goal(W, P, kern, vec, cfg, phase, rest) != FOLLOWS:
             return NEEDS_RETIME
         acc_valid = False
-    advance(W, kern, centers, vec, Ks, cfg, phase, clock, acc_valid, dt)
+    advance(W, kern, vec, cfg, phase, clock, out, acc_valid, dt)
     return 0

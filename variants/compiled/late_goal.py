@@ -27,7 +27,7 @@ FOLLOWS, MISS, JUMP, PEAK = 0, 1, 2, 3
 
 
 #: Indices of ``limits`` in :func:`paper_update_effect`.
-LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF, LIMIT_P0_MAX = 0, 1, 2, 3
+LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF = 0, 1, 2
 
 
 @jit
@@ -63,7 +63,7 @@ def paper_update_effect(
     undelivered: FloatArray,
     cur: FloatArray,
     coeffs: tuple[float, float, float],
-    rows: FloatArray,
+    rows_t: FloatArray,
     row_norm: float,
     KsT: FloatArray,
     identity: bool,
@@ -86,11 +86,10 @@ def paper_update_effect(
       ``(ACCELERATION_MARGIN - 1) * a_ref``;
     * ``PEAK``: the reference's peak acceleration over the rest of the motion
       rises by more than that above ``max(peak before, a_ref)``.  Its rise is at most
-      ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), and
-      ``||P phi(1)||^2 <= lambda_max(P_0) phi(1)^T P phi(1)`` because ``P <= P_0``
-      (constraints only shrink ``P``; a removal restores an earlier ``P``).  Only
-      when that bound exceeds the margin are ``||rows P phi(1)||_2`` (at least
-      ``max_j |row_j P phi(1)|``) and then the peaks themselves evaluated.
+      ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), ``O(N)``
+      once ``P phi(1)`` is known.  Only when that bound exceeds the margin are
+      ``||rows P phi(1)||_2`` (at least ``max_j |row_j P phi(1)|``) and then the
+      peaks themselves evaluated.
 
     Parameters
     ----------
@@ -107,17 +106,17 @@ def paper_update_effect(
     coeffs : tuple of float
         ``c = (K, D sdot + sddot, sdot^2)`` of eq. (1): the commanded acceleration is
         ``c^T cur W`` (before ``K_s``) plus terms that do not depend on ``W``.
-    rows, row_norm : numpy.ndarray (M, N), float
-        Rows whose products with ``W`` are the reference's accelerations over the
-        rest of the motion (``phi'' sdot^2`` on its phases, and the phase tail's
-        braking at ``s = 1``), and the largest row norm.
+    rows_t, row_norm : numpy.ndarray (N, M), float
+        The transposed rows whose products with ``W`` are the reference's
+        accelerations over the rest of the motion (``phi'' sdot^2`` on its phases,
+        and the phase tail's braking at ``s = 1``; column ``j`` is row ``j``), and
+        the largest row norm.
     KsT : numpy.ndarray, shape (n, n)
         ``K_s^T``; ``identity`` says ``K_s = I`` (the products are skipped).
-    limits : numpy.ndarray, shape (4,)
-        ``(eps_f, tol, a_ref, lambda_max(P_0))`` (indices ``LIMIT_*``): ε of the
-        final-position constraint, the largest undelivered goal move accepted, the
-        reference's own peak acceleration (at start) and the largest eigenvalue of
-        the prior.
+    limits : numpy.ndarray, shape (3,)
+        ``(eps_f, tol, a_ref)`` (indices ``LIMIT_*``): ε of the final-position
+        constraint, the largest undelivered goal move accepted and the reference's
+        own peak acceleration (at start).
     Ph, left : numpy.ndarray, shapes (N,), (n,)
         Outputs: ``P phi(1)`` (reused by the replacement) and the undelivered moves
         after this one, ``undelivered + (1 - f) dz``.
@@ -150,29 +149,33 @@ def paper_update_effect(
         jump += coeffs[k] * pk
     if abs(jump) * step_norm > margin:
         return JUMP
-    M = rows.shape[0]
-    bound = row_norm * math.sqrt(limits[LIMIT_P0_MAX] * max(hPh, 0.0)) * step_norm
-    if M == 0 or bound <= margin:
+    M = rows_t.shape[1]
+    ph2 = 0.0
+    for i in range(N):
+        ph2 += Ph[i] * Ph[i]
+    if M == 0 or row_norm * math.sqrt(ph2) * step_norm <= margin:
         return FOLLOWS
-    d_rows = np.empty(M)
+    # column sums in the order of i: the rows' products, vectorised over the rows
+    d_rows = np.zeros(M)
+    for i in range(N):
+        p = Ph[i]
+        for j in range(M):
+            d_rows[j] += rows_t[i, j] * p
     dd = 0.0
     for j in range(M):
-        acc = 0.0
-        for i in range(N):
-            acc += rows[j, i] * Ph[i]
-        d_rows[j] = acc
-        dd += acc * acc
+        dd += d_rows[j] * d_rows[j]
     if math.sqrt(dd) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
         return FOLLOWS
-    before = np.empty((M, n))
+    before = np.zeros((M, n))
+    for i in range(N):
+        for d in range(n):
+            w = W[i, d]
+            for j in range(M):
+                before[j, d] += rows_t[i, j] * w
     after = np.empty((M, n))
     for j in range(M):
         for d in range(n):
-            acc = 0.0
-            for i in range(N):
-                acc += rows[j, i] * W[i, d]
-            before[j, d] = acc
-            after[j, d] = acc + d_rows[j] * (dz[d] / eps_f)
+            after[j, d] = before[j, d] + d_rows[j] * (dz[d] / eps_f)
     if peak_rows(after, KsT, identity) > max(peak_rows(before, KsT, identity), a_ref) + margin:
         return PEAK
     return FOLLOWS

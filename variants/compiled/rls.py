@@ -160,6 +160,107 @@ def rls_apply_satisfied(P: FloatArray, H: FloatArray, r: FloatArray) -> int:
     return info
 
 
+@jit
+def satisfied_symmetric(
+    P: FloatArray, Ht: FloatArray, r: FloatArray, PHt: FloatArray, Gt: FloatArray, S: FloatArray
+) -> int:
+    """:func:`rls_apply_satisfied` of three constraints for an exactly symmetric ``P``.
+
+    On the caller's scratch, with the same sums in the same order, so the same bits as
+    :func:`rls_apply_satisfied` with ``H = Ht^T`` whenever ``P == P^T`` exactly (every
+    update keeps it so, and ``P_0`` is symmetrized when made), but no temporaries and the
+    downdate in one pass over contiguous rows: ``Q = P - G H^T P`` and
+    ``P <- (Q + Q^T) / 2`` need, for row ``i``, ``Q[i, j] = P[i, j] - sum_k G[k, i] PH[k, j]`` and
+    ``Q[j, i] = P[i, j] - sum_k G[k, j] PH[k, i]`` (``P[j, i] = P[i, j]``), each sum in
+    the order of ``k``; ``(a + b) / 2`` is the same on both sides of the diagonal, and
+    ``(Q[i, i] + Q[i, i]) / 2`` is ``Q[i, i]``.
+
+    Parameters
+    ----------
+    P : numpy.ndarray, shape (N, N)
+        Inverse information matrix, exactly symmetric, updated in place.
+    Ht : numpy.ndarray, shape (3, N)
+        Regressor rows ``H^T`` of the constraints.
+    r : numpy.ndarray, shape (3,)
+        Their variances.
+    PHt, Gt, S : numpy.ndarray, shapes (3, N), (3, N), (3, 3)
+        Scratch: ``(P H)^T``, ``G^T`` and the innovation matrix (overwritten).
+
+    Returns
+    -------
+    int
+        The solve's ``info`` (0 unless the innovation matrix is singular; ``P`` is
+        then unchanged).
+    """
+    m, N = Ht.shape
+    if m != 3:
+        raise ValueError("satisfied_symmetric takes three constraints")
+    _products3(P, Ht, PHt)
+    # S = H^T P H + diag(r): nine sums in the order of j, side by side
+    s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
+    for j in range(N):
+        a0, a1, a2 = Ht[0, j], Ht[1, j], Ht[2, j]
+        b0, b1, b2 = PHt[0, j], PHt[1, j], PHt[2, j]
+        s00 += a0 * b0
+        s01 += a0 * b1
+        s02 += a0 * b2
+        s10 += a1 * b0
+        s11 += a1 * b1
+        s12 += a1 * b2
+        s20 += a2 * b0
+        s21 += a2 * b1
+        s22 += a2 * b2
+    S[0, 0], S[0, 1], S[0, 2] = s00 + r[0], s01, s02
+    S[1, 0], S[1, 1], S[1, 2] = s10, s11 + r[1], s12
+    S[2, 0], S[2, 1], S[2, 2] = s20, s21, s22 + r[2]
+    for k in range(3):
+        for i in range(N):
+            Gt[k, i] = PHt[k, i]
+    info = _solve_small(S, Gt)
+    if info == 0:
+        _downdate3(P, Gt, PHt)
+    return info
+
+
+@jit
+def _products3(P: FloatArray, Ht: FloatArray, PHt: FloatArray) -> None:
+    """``PHt = (P H)^T`` for three rows ``Ht``: one pass over ``P``, the sums in the order of j."""
+    N = P.shape[0]
+    p0, p1, p2 = PHt[0], PHt[1], PHt[2]
+    for i in range(N):
+        p0[i] = 0.0
+        p1[i] = 0.0
+        p2[i] = 0.0
+    for j in range(N):
+        x0, x1, x2 = Ht[0, j], Ht[1, j], Ht[2, j]
+        row = P[j]
+        for i in range(N):
+            pji = row[i]
+            p0[i] += x0 * pji
+            p1[i] += x1 * pji
+            p2[i] += x2 * pji
+
+
+@jit
+def _downdate3(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
+    """:func:`satisfied_symmetric`'s downdate for three constraints, row by row.
+
+    Row ``i`` reads only itself (``P[j, i] = P[i, j]``), so it is rewritten in place.
+    """
+    N = P.shape[0]
+    g0, g1, g2 = Gt[0], Gt[1], Gt[2]
+    h0, h1, h2 = PHt[0], PHt[1], PHt[2]
+    for i in range(N):
+        gi0, gi1, gi2 = g0[i], g1[i], g2[i]
+        hi0, hi1, hi2 = h0[i], h1[i], h2[i]
+        row = P[i]
+        for j in range(N):
+            a = row[j]
+            q_ij = ((a - gi0 * h0[j]) - gi1 * h1[j]) - gi2 * h2[j]
+            q_ji = ((a - g0[j] * hi0) - g1[j] * hi1) - g2[j] * hi2
+            row[j] = (q_ij + q_ji) * 0.5
+
+
 @jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, FLOAT),))
 def replace_value(W: FloatArray, Ph: FloatArray, dz: FloatArray, r: float) -> None:
     """``W += P h dz^T / r``: the value of one active constraint moved by ``dz``."""

@@ -13,7 +13,16 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from ..compiled.dmp_pp_cycle import CFG, CLOCK, KERN, VEC, acceleration, kernel_rows, remember_phase
+from ..compiled.dmp_pp_cycle import (
+    CFG,
+    CFG_SIZE,
+    CLOCK,
+    KERN,
+    VEC,
+    acceleration,
+    kernel_rows,
+    remember_phase,
+)
 from ..core.canonical import CanonicalSystem, LinearPhase
 from ..core.gmp import GMP
 from ..core.kernels import GaussianBasis
@@ -47,7 +56,6 @@ class CycleArrays(PhaseReferenceVariant):
     W0_: FloatArray
     P0_: FloatArray
     yd0_: FloatArray
-    _p0_max: float
     _phi0: FloatArray
     _dphi0: FloatArray
     _ddphi0: FloatArray
@@ -66,12 +74,10 @@ class CycleArrays(PhaseReferenceVariant):
     _identity_scaling: bool
     _offset: FloatArray
     _vec: FloatArray
-    _Ks: FloatArray
     _kern: FloatArray
     _H: FloatArray
     _clock: FloatArray
     _pool: StatePool
-    _centers: FloatArray
     _r_state: FloatArray
     _cfg: FloatArray
     _acc_valid: bool
@@ -83,29 +89,31 @@ class CycleArrays(PhaseReferenceVariant):
     _phase: CanonicalSystem | LinearPhase
     _a_ref: float
     _retimed: bool
-    _rest_rows: FloatArray
-    _rest_norms: FloatArray
+    _rest: FloatArray
 
     def _start_arrays(self, y0: FloatArray) -> None:
         """The packed arrays of the compiled cycle (compiled/dmp_pp_cycle.py) for one execution."""
         n, N = y0.shape[0], self.basis_.n_kernels
-        self._vec = VEC.zeros(n)
+        ks = len(VEC)  # K_s^T, then K_s^-T: the last 2 n rows of vec
+        self._vec = np.zeros((ks + 2 * n, n))
         self._vec[VEC.y] = y0
         self._vec[VEC.y0] = y0
         self._vec[VEC.yd0] = self.yd0_
         self._vec[VEC.k_offset] = self.K * self._offset
-        self._Ks = np.ascontiguousarray(np.stack([self._KsT, self._KsinvT]))
+        self._vec[ks : ks + n] = self._KsT
+        self._vec[ks + n :] = self._KsinvT
+        basis = self.basis_
+        centers, h, eps, trunc = basis.params
         self._kern = KERN.zeros(N)
         self._kern[KERN.phi1] = self._phi1
+        self._kern[KERN.centers] = centers
         self._H = np.empty((N, 3))
         self._clock = CLOCK.zeros()
         self._pool = StatePool(n)
-        basis = self.basis_
-        centers, h, eps, trunc = basis.params
-        self._centers = centers
         self._r_state = np.array(self.tol.state)
         eps_p, eps_v, eps_a = self.tol.state
-        self._cfg = CFG.pack(
+        self._cfg = np.zeros(CFG_SIZE)  # the fields, then the state update's 3 x 3 scratch
+        self._cfg[: len(CFG)] = CFG.pack(
             k=self.K,
             d=self.D,
             eps_p=eps_p,
@@ -114,7 +122,6 @@ class CycleArrays(PhaseReferenceVariant):
             eps_f=self.tol.final[0],
             tol=self.late_goal_tol,
             a_ref=0.0,  # set by start (the reference's own peak acceleration)
-            p0_max=self._p0_max,
             h_max=self._h_max,
             identity=self._identity_scaling,
             retime=self.late_goal == "retime",
@@ -148,14 +155,14 @@ class CycleArrays(PhaseReferenceVariant):
 
     def _restart_phase(self) -> None:
         """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
-        kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
+        kernel_rows(self._kern, self._cfg, self._phase.s)
         remember_phase(self._kern, self._phase.x, self._clock)
         self._vec[VEC.undelivered] = 0.0  # goal moves the paper's updates left undone (§5.13)
         self._acc_valid = False
 
     def _acceleration(self) -> FloatArray:
         """Eq. (1) at the current state (:func:`~.dmp_pp_cycle.acceleration`), a copy."""
-        acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
+        acceleration(self.W, self._kern, self._vec, self._cfg, self._phase.x)
         self._acc_valid = True
         return self._acc_row.copy()
 
@@ -169,17 +176,24 @@ class CycleArrays(PhaseReferenceVariant):
         return (w - self.yd0_) @ self._KsT + self._y0
 
     def _acceleration_rows(self, sd: float) -> FloatArray:
-        """Rows whose products with ``W`` are the reference's accelerations (docs/method.md §5.13).
+        """The rows whose products with ``W`` are the reference's accelerations, transposed.
 
         ``phi''(s_j) sdot^2`` on the prior grid's phases, then the phase tail's braking
         at ``s = 1``, ``phi'(1) d2 sdot`` (``sddot = -d2 sdot`` there, so a reference
-        arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``).
+        arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``;
+        docs/method.md §5.13).  Returned as ``(N + 1, M)``: the rows as columns, then
+        the largest norm of the rows from each one on (a bound for
+        :func:`~dmpbench.variants.compiled.late_goal.paper_update_effect`).
         """
         rows = np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
-        # _rest_norms[j] = the largest norm of rows[j:] (a bound for paper_update_effect)
         norms = np.sqrt((rows * rows).sum(axis=1))
-        self._rest_norms = np.ascontiguousarray(np.maximum.accumulate(norms[::-1])[::-1])
-        return rows
+        return np.ascontiguousarray(np.vstack([rows.T, np.maximum.accumulate(norms[::-1])[::-1]]))
+
+    def _state_H(self) -> FloatArray:
+        """The current-state constraints' columns ``H`` (N, 3) of the last :func:`state_rows`."""
+        H = self._H
+        H[...] = self._kern[KERN.ht : KERN.ht + 3].T
+        return H
 
     def _scaling_T(self) -> FloatArray | None:
         """``K_s^T``, or None when ``K_s = I`` (the fast paths skip the product)."""

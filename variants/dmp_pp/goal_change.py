@@ -40,11 +40,9 @@ class GoalChange(ConstraintSet):
             self.P,
             self._kern,
             self._vec,
-            self._Ks,
             self._cfg,
             self._phase.x,
-            self._rest_rows,
-            self._rest_norms,
+            self._rest,
         )
         self._after_goal_change(verdict)
 
@@ -132,7 +130,7 @@ class GoalChange(ConstraintSet):
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(T)
         sd = self._phase.sdot
-        self._rest_rows = self._acceleration_rows(sd)
+        self._rest = self._acceleration_rows(sd)
         self._restart_phase()
         if self._ledger is not None:
             self._ledger.clear()

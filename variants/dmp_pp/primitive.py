@@ -58,7 +58,7 @@ from ..compiled.dmp_pp_cycle import (
     kernel_rows,
     online_cycle,
 )
-from ..compiled.entry_points import warm
+from ..compiled.entry_points import NativeCall, warm
 from ..core.canonical import CanonicalSystem, LinearPhase, canonical_gains
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gmp import GMP, acceleration_prior
@@ -70,6 +70,13 @@ from .state_constraints import StateConstraints
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointsLeftOut
 from .via_placement import ViaPointPlacement
+
+#: The whole regular cycle, called as machine code without the dispatcher's type lookup (its
+#: arguments are the execution's own arrays:
+#: :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
+_ONLINE_CYCLE = NativeCall(online_cycle)
+#: ``goal`` of :func:`~dmpbench.variants.compiled.dmp_pp_cycle.online_cycle` when it did not move.
+_NO_GOAL = np.zeros(0)
 
 __all__ = [
     "PAPER_TOLERANCES",
@@ -209,11 +216,11 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         # the machine code of the cycle, the phase search, the RLS and the re-timing's
         # prediction: loaded (or compiled) here, not in a step
         warm(dmp_pp_cycle, phase_search, rls, late_goal)
+        _ONLINE_CYCLE.resolve()
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
         self.P0_ = acceleration_prior(self.basis_, self.metric, self.prior_grid, self.prior_reg)
-        self._p0_max = float(np.linalg.eigvalsh(self.P0_)[-1])  # P <= P_0 bounds (§5.13)
         self.yd0_ = self.gmp_.y0
         self.gd_ = self.gmp_.goal
         phi1, dphi1, ddphi1 = self.basis_.derivatives(1.0)
@@ -271,11 +278,11 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         )
         self._retimed = False
         self._W_whole = None
-        self._rest_rows = self._acceleration_rows(sd)
+        self._rest = self._acceleration_rows(sd)
         self._vec[VEC.gw] = gw
         self._restart_phase()
         if self.execution == "online":  # the first call of the compiled cycle: here, not in step
-            acceleration(self.W, self._kern, self._vec, self._Ks, self._cfg, self._phase.x)
+            acceleration(self.W, self._kern, self._vec, self._cfg, self._phase.x)
             self._acc_valid = True
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
@@ -333,42 +340,40 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         return self._advance(dt)
 
     def _online_cycle(self, dt: float, goal: FloatArray | None) -> State:
-        """:func:`~.dmp_pp_cycle.online_cycle`: state constraints, goal, eq. (1), Euler, phase."""
-        moved = goal is not None
-        if moved:
-            self._vec[VEC.goal] = goal
+        """:func:`~.dmp_pp_cycle.online_cycle`: state constraints, goal, eq. (1), Euler, phase.
+
+        One call of the machine code, which writes the new state's ``y, y', y''``
+        into the rows of the pool's state; ``goal`` is a float64 ``(n,)`` array of
+        :meth:`Variant.set_goal` (or None), as the compiled signature needs.
+        """
         self._n_state += 1
-        status = online_cycle(
+        pool = self._pool
+        state = pool.take(0.0, 0.0)
+        x = self._phase.x
+        status = _ONLINE_CYCLE.call(
             self.W,
             self.P,
             self._kern,
-            self._centers,
             self._vec,
-            self._Ks,
             self._cfg,
             self._clock,
-            self._phase.x,
-            self._rest_rows,
-            self._rest_norms,
-            moved,
+            x,
+            self._rest,
+            _NO_GOAL if goal is None else goal,
+            pool.rows,
             self._acc_valid,
             dt,
         )
-        if status == NEEDS_RETIME:
-            self._after_goal_change(status)
-            return self._advance(dt)
-        if status < 0:
+        if status:
+            if status == NEEDS_RETIME:
+                self._after_goal_change(status)
+                return self._advance(dt)
             raise np.linalg.LinAlgError(
                 f"singular innovation matrix S in the RLS update (info={-status})"
             )
         self._acc_valid = True
-        return self._state_now()
-
-    def _state_now(self) -> State:
-        """The state after a step: ``y, y', y''`` are the rows of a copy of ``vec[y:acc+1]``."""
-        pool = self._pool
-        state = pool.take(self._clock.item(CLOCK.t), self._phase.x.item(0))
-        pool.rows[...] = self._vec[VEC.y : VEC.acc + 1]
+        state.t = self._clock.item(0)  # CLOCK.t
+        state.s = x.item(0)  # the phase
         return state
 
     def _reference_now(self) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -395,24 +400,27 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         if self.execution == "reference" and not self._reversing:
             ph.step(dt)
             clock[CLOCK.t] += dt
-            kernel_rows(self._kern, self._centers, self._cfg, ph.s)
+            kernel_rows(self._kern, self._cfg, ph.s)
             ys, dys, ddys = self._reference_now()
             self._y[:], self._dy[:] = ys, dys
             return State(float(clock[CLOCK.t]), ph.s, ys.copy(), dys.copy(), ddys)
+        pool = self._pool
+        state = pool.take(0.0, 0.0)
         advance(
             self.W,
             self._kern,
-            self._centers,
             self._vec,
-            self._Ks,
             self._cfg,
             ph.x,
             clock,
+            pool.rows,
             self._acc_valid,
             dt,
         )
         self._acc_valid = True  # applied at the next step unless W changes
-        return self._state_now()
+        state.t = clock.item(CLOCK.t)
+        state.s = ph.x.item(0)
+        return state
 
     # -------------------------------------------------------------- reverse
     def _reverse(self, duration: float) -> State:
@@ -431,7 +439,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
-        kernel_rows(self._kern, self._centers, self._cfg, self._phase.s)
+        kernel_rows(self._kern, self._cfg, self._phase.s)
         self._acc_valid = False
         self._goal = self._from_weight_space(self._phi0 @ self.W)
         st = self.state

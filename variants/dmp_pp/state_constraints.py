@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..compiled.dmp_pp_cycle import remember_phase, state_rows
-from ..core.rls import rls_update_satisfied
+from ..compiled.dmp_pp_cycle import remember_phase, state_rows, state_update
 from ..interface import FloatArray, as_vector
 from .goal_change import GoalChange
 
@@ -31,23 +30,28 @@ class StateConstraints(GoalChange):
         The pieces of :func:`~.dmp_pp_cycle.online_cycle`, for the modes that need
         Python between them (the ledger, the measured state, groups added).
         """
-        H = self._H
         x = self._phase.x
-        state_rows(self._kern, x, self._clock, H)
         keys = None
         if self._ledger is not None:
             k = self._n_state
             keys = [("state_p", k), ("state_v", k), ("state_a", k)]
         self._n_state += 1
         if self._measured is not None:
+            state_rows(self._kern, x, self._clock)
+            H = self._state_H()
             Z = H.T @ self.W
             self._use_measured_state(Z)
             self._apply(H, Z, self._r_state, keys)
         else:
             # Valued with the current weights W_{i-1}, the constraints have zero
             # residual: eq. (14a) leaves W unchanged and only P shrinks (eq. (14b)).
-            rls_update_satisfied(self.P, H, self._r_state)
+            info = state_update(self.P, self._kern, self._cfg, x, self._clock)
+            if info != 0:
+                raise np.linalg.LinAlgError(
+                    f"singular innovation matrix S in the RLS update (info={info})"
+                )
             if keys is not None:
+                H = self._state_H()
                 self._record(H, H.T @ self.W, self._r_state, keys)
         remember_phase(self._kern, x, self._clock)
         if goal is not None:
