@@ -255,7 +255,6 @@ def test_every_layout_constant_is_its_field_index() -> None:
     assert {name for _, name, _ in found} >= {
         "VEC",
         "CFG",
-        "CLOCK",
         "KERN",
         "PHASE",
         "STATE",

@@ -9,7 +9,7 @@ a verdict of the rule they bound (docs/method.md §5.9, §5.13).
 from __future__ import annotations
 
 import numpy as np
-from dmpbench.variants.compiled.dmp_pp_cycle import CFG, CFG_SIZE, CLOCK, KERN, state_update
+from dmpbench.variants.compiled.dmp_pp_cycle import CFG, CFG_SIZE, KERN, state_update
 from dmpbench.variants.compiled.late_goal import (
     ACCELERATION_MARGIN,
     FOLLOWS,
@@ -34,19 +34,19 @@ def _state_arrays(rng: np.random.Generator, N: int, r: np.ndarray):
     kern = KERN.zeros(N)
     for row in (KERN.phi, KERN.dphi, KERN.ddphi_prev):
         kern[row] = rng.normal(size=N)
-    phase, clock = PHASE.zeros(), CLOCK.zeros()
+    phase = PHASE.zeros()
     phase[PHASE.sdot] = rng.uniform(0.05, 2.0)
-    clock[CLOCK.sdot_prev] = rng.uniform(0.05, 2.0)
     cfg = np.zeros(CFG_SIZE)
     cfg[[CFG.eps_p, CFG.eps_v, CFG.eps_a]] = r
+    cfg[CFG.sdot_prev] = rng.uniform(0.05, 2.0)
     H = np.column_stack(
         [
             kern[KERN.phi],
             kern[KERN.dphi] * phase[PHASE.sdot],
-            kern[KERN.ddphi_prev] * clock[CLOCK.sdot_prev] ** 2,
+            kern[KERN.ddphi_prev] * cfg[CFG.sdot_prev] ** 2,
         ]
     )
-    return kern, cfg, phase, clock, H
+    return kern, cfg, phase, H
 
 
 @settings(max_examples=40, deadline=None)
@@ -58,8 +58,8 @@ def test_state_update_gives_the_bits_of_the_general_update(N: int, seed: int, cy
     want = P.copy()
     for _ in range(cycles):
         r = rng.uniform(1e-6, 1.0, 3)
-        kern, cfg, phase, clock, H = _state_arrays(rng, N, r)
-        assert state_update(P, kern, cfg, phase, clock) == 0
+        kern, cfg, phase, H = _state_arrays(rng, N, r)
+        assert state_update(P, kern, cfg, phase) == 0
         rls_update_satisfied(want, H, r)
         np.testing.assert_array_equal(P, want)
         np.testing.assert_array_equal(kern[KERN.ht : KERN.ht + 3], H.T)  # the rows it used
@@ -68,9 +68,9 @@ def test_state_update_gives_the_bits_of_the_general_update(N: int, seed: int, cy
 
 def test_a_singular_state_update_reports_it_and_leaves_p() -> None:
     rng = np.random.default_rng(1)
-    kern, cfg, phase, clock, _ = _state_arrays(rng, 6, np.zeros(3))
+    kern, cfg, phase, _ = _state_arrays(rng, 6, np.zeros(3))
     P = np.zeros((6, 6))
-    assert state_update(P, kern, cfg, phase, clock) != 0
+    assert state_update(P, kern, cfg, phase) != 0
     assert not P.any()
 
 
@@ -135,7 +135,7 @@ def test_the_late_goal_bounds_never_change_a_verdict(
         und,
         cur,
         (c[0], c[1], c[2]),
-        np.ascontiguousarray(rows.T),
+        rows,
         float(norms.max()),
         np.ascontiguousarray(KsT),
         identity,

@@ -19,13 +19,13 @@ robot state) call the same pieces one by one.
 The execution's data live in a few packed arrays owned by
 :class:`~dmpbench.variants.dmp_pp.primitive.DMPPlusPlus` (numba's call costs ~0.1 µs per array
 argument): ``vec`` holds the ``n``-vectors (:data:`VEC`) and then ``K_s^T`` and ``K_s^-T``
-(``n`` rows each), ``cfg`` the constants of the execution (:data:`CFG`) and then the
-``3 x 3`` innovation matrix's scratch, ``clock`` the time and the previous phase
-(:data:`CLOCK`), ``kern`` the ``N``-rows (:data:`KERN`: kernel rows, centres and the
-state update's scratch) and ``rest`` the rows of the reference's accelerations ahead,
-transposed, with their suffix norms as its last row (:func:`rest_rows`).  Nothing is
-allocated per cycle.  The layouts are declared once (:class:`~.layout.Layout`); the Python
-side indexes them by name (``VEC.goal``), never by these constants.
+(``n`` rows each), ``cfg`` the scalars of the execution (:data:`CFG`: constants, the time
+and the previous phase), then the ``3 x 3`` innovation matrix's scratch and the norms of
+the acceleration rows ahead, and ``kern`` the ``N``-rows (:data:`KERN`: kernel rows,
+centres and the state update's scratch), then the rows whose products with ``W`` are the
+reference's accelerations ahead (docs/method.md §5.13).  Nothing is allocated per cycle.
+The layouts are declared once (:class:`~.layout.Layout`); the Python side indexes them by
+name (``VEC.goal``), never by these constants.
 """
 
 from __future__ import annotations
@@ -59,29 +59,30 @@ V_DZ, V_LEFT, V_F = VEC.indices[10:]
 V_KS = len(VEC)
 
 #: Entries of ``cfg``: gains, the state constraints' ε (p, v, a), the final position's ε,
-#: ``late_goal_tol``, ``a_ref``, the stable Euler step, flags, the prior grid's size and the
+#: ``late_goal_tol``, ``a_ref``, the stable Euler step, flags, the prior grid's size, the
 #: Gaussian kernels' ``h, eps, truncate, s_min, s_max`` (``eps_f .. a_ref`` are the
-#: ``limits`` of :func:`~.late_goal.paper_update_effect`); the ``3 x 3`` scratch of the
-#: state update follows (:data:`CFG_SIZE` entries in all).
+#: ``limits`` of :func:`~.late_goal.paper_update_effect`), then the time and the previous
+#: phase and phase speed.  The ``3 x 3`` scratch of the state update follows, then the
+#: acceleration rows' norms (:data:`CFG_SIZE` entries before them).
 CFG = Layout(
     "cfg",
     ("k", "d", "eps_p", "eps_v", "eps_a", "eps_f", "tol", "a_ref", "h_max")
-    + ("identity", "retime", "grid", "h", "neps", "trunc", "smin", "smax"),
+    + ("identity", "retime", "grid", "h", "neps", "trunc", "smin", "smax")
+    + ("t", "s_prev", "sdot_prev"),
     "C_",
 )
 (C_K, C_D, C_EPS_P, C_EPS_V, C_EPS_A, C_EPS_F, C_TOL, C_A_REF, C_H_MAX) = CFG.indices[:9]
-(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = CFG.indices[9:]
-#: First entry of the innovation matrix's scratch, and the size of ``cfg``.
+(C_IDENTITY, C_RETIME, C_GRID, C_H, C_NEPS, C_TRUNC, C_SMIN, C_SMAX) = CFG.indices[9:17]
+C_T, C_S_PREV, C_SDOT_PREV = CFG.indices[17:]
+#: First entry of the innovation matrix's scratch, and of the acceleration rows' norms
+#: (``cfg[CFG_SIZE + j]`` is the largest norm of the rows from ``j`` on).
 C_S = len(CFG)
 CFG_SIZE = C_S + 9
 
-#: Entries of ``clock``: time, previous phase and phase speed.
-CLOCK = Layout("clock", ("t", "s_prev", "sdot_prev"), "T_")
-T_T, T_S_PREV, T_SDOT_PREV = CLOCK.indices
-
 #: Rows of ``kern``: ``[phi; phi'; phi''; phi''_prev; phi(1)]``, the kernel centres, then
 #: scratch: the state constraints' rows ``H^T``, ``(P H)^T``, ``G^T`` (3 each),
-#: ``P phi(1)`` and eq. (1)'s row ``c^T [phi; phi'; phi'']``.
+#: ``P phi(1)`` and eq. (1)'s row ``c^T [phi; phi'; phi'']``.  The acceleration rows
+#: (``phi'' sdot^2`` on the prior grid, the phase tail's braking at ``s = 1``) follow.
 KERN = Layout(
     "kern",
     ("phi", "dphi", "ddphi", "ddphi_prev", "phi1", "centers")
@@ -90,6 +91,8 @@ KERN = Layout(
 )
 R_PHI, R_DPHI, R_DDPHI, R_DDPHI_PREV, R_PHI1, R_CENTERS = KERN.indices[:6]
 R_HT, R_PHT, R_GT, R_PH, R_ROW = KERN.indices[6:]
+#: First acceleration row in ``kern``.
+R_REST = len(KERN)
 
 #: :func:`online_cycle` results besides 0 (the cycle is done).
 NEEDS_RETIME = 1
@@ -112,31 +115,29 @@ def kernel_rows(kern: FloatArray, cfg: FloatArray, s: float) -> None:
 
 
 @jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1),))
-def state_rows(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> None:
+def state_rows(kern: FloatArray, phase: FloatArray, cfg: FloatArray) -> None:
     """Rows ``H^T`` of the current-state constraints (11e) into ``kern[R_HT:R_HT+3]``.
 
     ``phi(s)``, ``phi'(s) sdot`` and ``phi''(s_prev) sdot_prev^2`` (the acceleration
     at the previous phase, with ``sddot = 0``: docs/method.md §5.9).
     """
     sd = phase[PHASE_SDOT]
-    sp2 = clock[T_SDOT_PREV] * clock[T_SDOT_PREV]
+    sp2 = cfg[C_SDOT_PREV] * cfg[C_SDOT_PREV]
     for j in range(kern.shape[1]):
         kern[R_HT, j] = kern[R_PHI, j]
         kern[R_HT + 1, j] = kern[R_DPHI, j] * sd
         kern[R_HT + 2, j] = kern[R_DDPHI_PREV, j] * sp2
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY1),))
-def state_update(
-    P: FloatArray, kern: FloatArray, cfg: FloatArray, phase: FloatArray, clock: FloatArray
-) -> int:
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY1, ARRAY1),))
+def state_update(P: FloatArray, kern: FloatArray, cfg: FloatArray, phase: FloatArray) -> int:
     """The current-state constraints (11e), valued with the current weights: only ``P`` changes.
 
     Their rows (:func:`state_rows`) stay in ``kern[R_HT:R_HT+3]``; eq. (14b) with
     the state constraints' ε (:func:`~.rls.satisfied_symmetric`).  Returns the
     solve's ``info``.
     """
-    state_rows(kern, phase, clock)
+    state_rows(kern, phase, cfg)
     S = cfg[C_S : C_S + 9].reshape((3, 3))
     return satisfied_symmetric(
         P,
@@ -149,10 +150,10 @@ def state_update(
 
 
 @jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1),))
-def remember_phase(kern: FloatArray, phase: FloatArray, clock: FloatArray) -> None:
+def remember_phase(kern: FloatArray, phase: FloatArray, cfg: FloatArray) -> None:
     """The current phase becomes the previous one of the next cycle."""
-    clock[T_S_PREV] = phase[PHASE_S]
-    clock[T_SDOT_PREV] = phase[PHASE_SDOT]
+    cfg[C_S_PREV] = phase[PHASE_S]
+    cfg[C_SDOT_PREV] = phase[PHASE_SDOT]
     for j in range(kern.shape[1]):
         kern[R_DDPHI_PREV, j] = kern[R_DDPHI, j]
 
@@ -168,7 +169,7 @@ def _to_weight_space(z: FloatArray, vec: FloatArray, out: FloatArray) -> None:
         out[j] = acc
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY2),))
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1),))
 def change_goal(
     W: FloatArray,
     P: FloatArray,
@@ -176,7 +177,6 @@ def change_goal(
     vec: FloatArray,
     cfg: FloatArray,
     phase: FloatArray,
-    rest: FloatArray,
 ) -> int:
     """The goal ``vec[V_GOAL]``: the paper's final-position replacement, or a re-timing verdict.
 
@@ -196,7 +196,6 @@ def change_goal(
     else:
         sd = phase[PHASE_SDOT]
         first = math.ceil(min(phase[PHASE_S], 1.0) * (cfg[C_GRID] - 1.0))  # grid phases >= s
-        N = kern.shape[1]
         left = vec[V_LEFT]
         verdict = paper_update_effect(
             W,
@@ -206,8 +205,8 @@ def change_goal(
             vec[V_UNDELIVERED],
             kern[R_PHI : R_DDPHI + 1],
             (cfg[C_K], cfg[C_D] * sd + phase[PHASE_SDDOT], sd * sd),
-            rest[:N, first:],
-            rest[N, first],
+            kern[R_REST + first :],
+            cfg[CFG_SIZE + first],
             vec[V_KS : V_KS + n],
             cfg[C_IDENTITY] != 0.0,
             cfg[C_EPS_F : C_A_REF + 1],
@@ -269,14 +268,13 @@ def _euler(vec: FloatArray, h: float) -> None:
         vec[V_DY, d] += h * vec[V_ACC, d]
 
 
-@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY1, ARRAY2, BOOL, FLOAT),))
+@jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY1, ARRAY1, ARRAY2, BOOL, FLOAT),))
 def advance(
     W: FloatArray,
     kern: FloatArray,
     vec: FloatArray,
     cfg: FloatArray,
     phase: FloatArray,
-    clock: FloatArray,
     out: FloatArray,
     acc_valid: bool,
     dt: float,
@@ -296,17 +294,17 @@ def advance(
         raise ValueError("dt needs more than MAX_SUBSTEPS Euler sub-steps")
     n_sub = 1 if dt <= h_max else math.ceil(dt / h_max)
     if n_sub > 1:
-        t_end, h = clock[T_T] + dt, dt / n_sub
+        t_end, h = cfg[C_T] + dt, dt / n_sub
         for _ in range(n_sub - 1):
             _euler(vec, h)
             phase_step(phase, h)
-            clock[T_T] += h
+            cfg[C_T] += h
             kernel_rows(kern, cfg, phase[PHASE_S])
             acceleration(W, kern, vec, cfg, phase)
-        dt, clock[T_T] = h, t_end - h
+        dt, cfg[C_T] = h, t_end - h
     _euler(vec, dt)
     phase_step(phase, dt)
-    clock[T_T] += dt
+    cfg[C_T] += dt
     kernel_rows(kern, cfg, phase[PHASE_S])
     acceleration(W, kern, vec, cfg, phase)
     for k in range(3):
@@ -325,8 +323,6 @@ def advance(
             ARRAY1,
             ARRAY1,
             ARRAY2,
-            ARRAY1,
-            ARRAY2,
             BOOL,
             FLOAT,
         ),
@@ -338,9 +334,7 @@ def online_cycle(
     kern: FloatArray,
     vec: FloatArray,
     cfg: FloatArray,
-    clock: FloatArray,
     phase: FloatArray,
-    rest: FloatArray,
     goal: FloatArray,
     out: FloatArray,
     acc_valid: bool,
@@ -353,15 +347,15 @@ def online_cycle(
     :data:`NEEDS_RETIME` (state constraints applied, goal not applied, not advanced)
     or ``-info`` of a singular innovation matrix.
     """
-    info = state_update(P, kern, cfg, phase, clock)
+    info = state_update(P, kern, cfg, phase)
     if info != 0:
         return -info
-    remember_phase(kern, phase, clock)
+    remember_phase(kern, phase, cfg)
     if goal.shape[0] != 0:
         for d in range(goal.shape[0]):
             vec[V_GOAL, d] = goal[d]
-        if change_goal(W, P, kern, vec, cfg, phase, rest) != FOLLOWS:
+        if change_goal(W, P, kern, vec, cfg, phase) != FOLLOWS:
             return NEEDS_RETIME
         acc_valid = False
-    advance(W, kern, vec, cfg, phase, clock, out, acc_valid, dt)
+    advance(W, kern, vec, cfg, phase, out, acc_valid, dt)
     return 0

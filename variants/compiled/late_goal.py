@@ -63,7 +63,7 @@ def paper_update_effect(
     undelivered: FloatArray,
     cur: FloatArray,
     coeffs: tuple[float, float, float],
-    rows_t: FloatArray,
+    rows: FloatArray,
     row_norm: float,
     KsT: FloatArray,
     identity: bool,
@@ -106,11 +106,10 @@ def paper_update_effect(
     coeffs : tuple of float
         ``c = (K, D sdot + sddot, sdot^2)`` of eq. (1): the commanded acceleration is
         ``c^T cur W`` (before ``K_s``) plus terms that do not depend on ``W``.
-    rows_t, row_norm : numpy.ndarray (N, M), float
-        The transposed rows whose products with ``W`` are the reference's
-        accelerations over the rest of the motion (``phi'' sdot^2`` on its phases,
-        and the phase tail's braking at ``s = 1``; column ``j`` is row ``j``), and
-        the largest row norm.
+    rows, row_norm : numpy.ndarray (M, N), float
+        Rows whose products with ``W`` are the reference's accelerations over the
+        rest of the motion (``phi'' sdot^2`` on its phases, and the phase tail's
+        braking at ``s = 1``), and the largest row norm.
     KsT : numpy.ndarray, shape (n, n)
         ``K_s^T``; ``identity`` says ``K_s = I`` (the products are skipped).
     limits : numpy.ndarray, shape (3,)
@@ -149,33 +148,31 @@ def paper_update_effect(
         jump += coeffs[k] * pk
     if abs(jump) * step_norm > margin:
         return JUMP
-    M = rows_t.shape[1]
+    M = rows.shape[0]
     ph2 = 0.0
     for i in range(N):
         ph2 += Ph[i] * Ph[i]
     if M == 0 or row_norm * math.sqrt(ph2) * step_norm <= margin:
         return FOLLOWS
-    # column sums in the order of i: the rows' products, vectorised over the rows
-    d_rows = np.zeros(M)
-    for i in range(N):
-        p = Ph[i]
-        for j in range(M):
-            d_rows[j] += rows_t[i, j] * p
+    d_rows = np.empty(M)
     dd = 0.0
     for j in range(M):
-        dd += d_rows[j] * d_rows[j]
+        acc = 0.0
+        for i in range(N):
+            acc += rows[j, i] * Ph[i]
+        d_rows[j] = acc
+        dd += acc * acc
     if math.sqrt(dd) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
         return FOLLOWS
-    before = np.zeros((M, n))
-    for i in range(N):
-        for d in range(n):
-            w = W[i, d]
-            for j in range(M):
-                before[j, d] += rows_t[i, j] * w
+    before = np.empty((M, n))
     after = np.empty((M, n))
     for j in range(M):
         for d in range(n):
-            after[j, d] = before[j, d] + d_rows[j] * (dz[d] / eps_f)
+            acc = 0.0
+            for i in range(N):
+                acc += rows[j, i] * W[i, d]
+            before[j, d] = acc
+            after[j, d] = acc + d_rows[j] * (dz[d] / eps_f)
     if peak_rows(after, KsT, identity) > max(peak_rows(before, KsT, identity), a_ref) + margin:
         return PEAK
     return FOLLOWS

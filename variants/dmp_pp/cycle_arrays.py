@@ -16,7 +16,6 @@ import numpy.typing as npt
 from ..compiled.dmp_pp_cycle import (
     CFG,
     CFG_SIZE,
-    CLOCK,
     KERN,
     VEC,
     acceleration,
@@ -76,7 +75,6 @@ class CycleArrays(PhaseReferenceVariant):
     _vec: FloatArray
     _kern: FloatArray
     _H: FloatArray
-    _clock: FloatArray
     _pool: StatePool
     _r_state: FloatArray
     _cfg: FloatArray
@@ -89,7 +87,6 @@ class CycleArrays(PhaseReferenceVariant):
     _phase: CanonicalSystem | LinearPhase
     _a_ref: float
     _retimed: bool
-    _rest: FloatArray
 
     def _start_arrays(self, y0: FloatArray) -> None:
         """The packed arrays of the compiled cycle (compiled/dmp_pp_cycle.py) for one execution."""
@@ -104,15 +101,16 @@ class CycleArrays(PhaseReferenceVariant):
         self._vec[ks + n :] = self._KsinvT
         basis = self.basis_
         centers, h, eps, trunc = basis.params
-        self._kern = KERN.zeros(N)
+        # the fields, then the acceleration rows (set by _set_acceleration_rows)
+        self._kern = np.zeros((len(KERN) + self.prior_grid + 1, N))
         self._kern[KERN.phi1] = self._phi1
         self._kern[KERN.centers] = centers
         self._H = np.empty((N, 3))
-        self._clock = CLOCK.zeros()
         self._pool = StatePool(n)
         self._r_state = np.array(self.tol.state)
         eps_p, eps_v, eps_a = self.tol.state
-        self._cfg = np.zeros(CFG_SIZE)  # the fields, then the state update's 3 x 3 scratch
+        # the fields, the state update's 3 x 3 scratch, then the acceleration rows' norms
+        self._cfg = np.zeros(CFG_SIZE + self.prior_grid + 1)
         self._cfg[: len(CFG)] = CFG.pack(
             k=self.K,
             d=self.D,
@@ -131,6 +129,9 @@ class CycleArrays(PhaseReferenceVariant):
             trunc=trunc,
             smin=basis.s_min,
             smax=basis.s_max,
+            t=0.0,
+            s_prev=0.0,
+            sdot_prev=0.0,
         )
         self._acc_valid = False
 
@@ -156,7 +157,7 @@ class CycleArrays(PhaseReferenceVariant):
     def _restart_phase(self) -> None:
         """Kernel rows at the phase's start, which is also the previous phase of the first cycle."""
         kernel_rows(self._kern, self._cfg, self._phase.s)
-        remember_phase(self._kern, self._phase.x, self._clock)
+        remember_phase(self._kern, self._phase.x, self._cfg)
         self._vec[VEC.undelivered] = 0.0  # goal moves the paper's updates left undone (§5.13)
         self._acc_valid = False
 
@@ -175,19 +176,20 @@ class CycleArrays(PhaseReferenceVariant):
         assert self._y0 is not None  # Variant.start() sets it before the hooks run
         return (w - self.yd0_) @ self._KsT + self._y0
 
-    def _acceleration_rows(self, sd: float) -> FloatArray:
-        """The rows whose products with ``W`` are the reference's accelerations, transposed.
+    def _set_acceleration_rows(self, sd: float) -> None:
+        """The rows whose products with ``W`` are the reference's accelerations, into ``kern``.
 
         ``phi''(s_j) sdot^2`` on the prior grid's phases, then the phase tail's braking
         at ``s = 1``, ``phi'(1) d2 sdot`` (``sddot = -d2 sdot`` there, so a reference
         arriving with speed ``y_s'(1)`` accelerates by ``y_s'(1) d2 sdot``;
-        docs/method.md §5.13).  Returned as ``(N + 1, M)``: the rows as columns, then
-        the largest norm of the rows from each one on (a bound for
-        :func:`~dmpbench.variants.compiled.late_goal.paper_update_effect`).
+        docs/method.md §5.13): the last rows of ``kern``; the largest norm of the rows
+        from each one on (a bound for
+        :func:`~dmpbench.variants.compiled.late_goal.paper_update_effect`) ends ``cfg``.
         """
         rows = np.vstack([self._ddphi_grid * (sd * sd), self._dphi1 * (self.d2 * sd)])
         norms = np.sqrt((rows * rows).sum(axis=1))
-        return np.ascontiguousarray(np.vstack([rows.T, np.maximum.accumulate(norms[::-1])[::-1]]))
+        self._kern[len(KERN) :] = rows
+        self._cfg[CFG_SIZE:] = np.maximum.accumulate(norms[::-1])[::-1]
 
     def _state_H(self) -> FloatArray:
         """The current-state constraints' columns ``H`` (N, 3) of the last :func:`state_rows`."""

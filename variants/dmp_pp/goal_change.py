@@ -42,7 +42,6 @@ class GoalChange(ConstraintSet):
             self._vec,
             self._cfg,
             self._phase.x,
-            self._rest,
         )
         self._after_goal_change(verdict)
 
@@ -130,7 +129,7 @@ class GoalChange(ConstraintSet):
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(T)
         sd = self._phase.sdot
-        self._rest = self._acceleration_rows(sd)
+        self._set_acceleration_rows(sd)
         self._restart_phase()
         if self._ledger is not None:
             self._ledger.clear()

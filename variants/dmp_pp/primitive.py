@@ -50,7 +50,6 @@ import numpy as np
 from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
 from ..compiled.dmp_pp_cycle import (
     CFG,
-    CLOCK,
     NEEDS_RETIME,
     VEC,
     acceleration,
@@ -77,6 +76,8 @@ from .via_placement import ViaPointPlacement
 _ONLINE_CYCLE = NativeCall(online_cycle)
 #: ``goal`` of :func:`~dmpbench.variants.compiled.dmp_pp_cycle.online_cycle` when it did not move.
 _NO_GOAL = np.zeros(0)
+#: The time's entry of ``cfg``.
+_T = CFG.t
 
 __all__ = [
     "PAPER_TOLERANCES",
@@ -278,7 +279,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         )
         self._retimed = False
         self._W_whole = None
-        self._rest = self._acceleration_rows(sd)
+        self._set_acceleration_rows(sd)
         self._vec[VEC.gw] = gw
         self._restart_phase()
         if self.execution == "online":  # the first call of the compiled cycle: here, not in step
@@ -356,9 +357,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
             self._kern,
             self._vec,
             self._cfg,
-            self._clock,
             x,
-            self._rest,
             _NO_GOAL if goal is None else goal,
             pool.rows,
             self._acc_valid,
@@ -372,7 +371,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
                 f"singular innovation matrix S in the RLS update (info={-status})"
             )
         self._acc_valid = True
-        state.t = self._clock.item(0)  # CLOCK.t
+        state.t = self._cfg.item(_T)
         state.s = x.item(0)  # the phase
         return state
 
@@ -396,29 +395,28 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         execution outputs the reference at ``s = t/T_f``.
         """
         ph = self._phase
-        clock = self._clock
+        cfg = self._cfg
         if self.execution == "reference" and not self._reversing:
             ph.step(dt)
-            clock[CLOCK.t] += dt
-            kernel_rows(self._kern, self._cfg, ph.s)
+            cfg[_T] += dt
+            kernel_rows(self._kern, cfg, ph.s)
             ys, dys, ddys = self._reference_now()
             self._y[:], self._dy[:] = ys, dys
-            return State(float(clock[CLOCK.t]), ph.s, ys.copy(), dys.copy(), ddys)
+            return State(float(cfg[_T]), ph.s, ys.copy(), dys.copy(), ddys)
         pool = self._pool
         state = pool.take(0.0, 0.0)
         advance(
             self.W,
             self._kern,
             self._vec,
-            self._cfg,
+            cfg,
             ph.x,
-            clock,
             pool.rows,
             self._acc_valid,
             dt,
         )
         self._acc_valid = True  # applied at the next step unless W changes
-        state.t = clock.item(CLOCK.t)
+        state.t = cfg.item(_T)
         state.s = ph.x.item(0)
         return state
 

@@ -37,7 +37,7 @@ class StateConstraints(GoalChange):
             keys = [("state_p", k), ("state_v", k), ("state_a", k)]
         self._n_state += 1
         if self._measured is not None:
-            state_rows(self._kern, x, self._clock)
+            state_rows(self._kern, x, self._cfg)
             H = self._state_H()
             Z = H.T @ self.W
             self._use_measured_state(Z)
@@ -45,7 +45,7 @@ class StateConstraints(GoalChange):
         else:
             # Valued with the current weights W_{i-1}, the constraints have zero
             # residual: eq. (14a) leaves W unchanged and only P shrinks (eq. (14b)).
-            info = state_update(self.P, self._kern, self._cfg, x, self._clock)
+            info = state_update(self.P, self._kern, self._cfg, x)
             if info != 0:
                 raise np.linalg.LinAlgError(
                     f"singular innovation matrix S in the RLS update (info={info})"
@@ -53,7 +53,7 @@ class StateConstraints(GoalChange):
             if keys is not None:
                 H = self._state_H()
                 self._record(H, H.T @ self.W, self._r_state, keys)
-        remember_phase(self._kern, x, self._clock)
+        remember_phase(self._kern, x, self._cfg)
         if goal is not None:
             # After the state constraints (batches commute: Theorems 2, 5), so the
             # rank-1 replacement uses the final P_i.
