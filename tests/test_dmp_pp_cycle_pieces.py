@@ -9,6 +9,9 @@ a verdict of the rule they bound (docs/method.md §5.9, §5.13).
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from dmpbench.scenarios import demos
+from dmpbench.variants import Changes
 from dmpbench.variants.compiled.dmp_pp_cycle import CFG, CFG_SIZE, KERN, state_update
 from dmpbench.variants.compiled.late_goal import (
     ACCELERATION_MARGIN,
@@ -22,6 +25,8 @@ from dmpbench.variants.compiled.phase import PHASE
 from dmpbench.variants.core.rls import rls_update_satisfied
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from dmpbench import variants
 
 
 def _symmetric_prior(rng: np.random.Generator, N: int) -> np.ndarray:
@@ -145,3 +150,12 @@ def test_the_late_goal_bounds_never_change_a_verdict(
     )
     assert got == _exact_verdict(*case)
     np.testing.assert_allclose(Ph, P @ phi1, rtol=1e-12, atol=1e-14)
+
+
+def test_the_cycle_refuses_a_goal_of_another_length() -> None:
+    """The compiled cycle checks the length of the goal it copies (it takes no Python checks)."""
+    demo = demos.load("comp_scalings")
+    v = variants.create("dmp_pp", n_kernels=12).fit(demo)
+    v.start(demo.y0, demo.goal, 5.0)
+    with pytest.raises(ValueError, match="another length"):
+        v._step(0.002, Changes(goal=np.zeros(4)))

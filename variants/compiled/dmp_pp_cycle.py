@@ -352,6 +352,8 @@ def online_cycle(
         return -info
     remember_phase(kern, phase, cfg)
     if goal.shape[0] != 0:
+        if goal.shape[0] != vec.shape[1]:
+            raise ValueError("online_cycle: the goal has another length than the state")
         for d in range(goal.shape[0]):
             vec[V_GOAL, d] = goal[d]
         if change_goal(W, P, kern, vec, cfg, phase) != FOLLOWS:
