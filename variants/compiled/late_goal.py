@@ -27,7 +27,7 @@ FOLLOWS, MISS, JUMP, PEAK = 0, 1, 2, 3
 
 
 #: Indices of ``limits`` in :func:`paper_update_effect`.
-LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF, LIMIT_P0_MAX = 0, 1, 2, 3
+LIMIT_EPS_FINAL, LIMIT_TOL, LIMIT_A_REF = 0, 1, 2
 
 
 @jit
@@ -86,11 +86,10 @@ def paper_update_effect(
       ``(ACCELERATION_MARGIN - 1) * a_ref``;
     * ``PEAK``: the reference's peak acceleration over the rest of the motion
       rises by more than that above ``max(peak before, a_ref)``.  Its rise is at most
-      ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), and
-      ``||P phi(1)||^2 <= lambda_max(P_0) phi(1)^T P phi(1)`` because ``P <= P_0``
-      (constraints only shrink ``P``; a removal restores an earlier ``P``).  Only
-      when that bound exceeds the margin are ``||rows P phi(1)||_2`` (at least
-      ``max_j |row_j P phi(1)|``) and then the peaks themselves evaluated.
+      ``max_j ||row_j|| ||P phi(1)|| |K_s dz| / eps_f`` (Cauchy-Schwarz), ``O(N)``
+      once ``P phi(1)`` is known.  Only when that bound exceeds the margin are
+      ``||rows P phi(1)||_2`` (at least ``max_j |row_j P phi(1)|``) and then the
+      peaks themselves evaluated.
 
     Parameters
     ----------
@@ -113,11 +112,10 @@ def paper_update_effect(
         braking at ``s = 1``), and the largest row norm.
     KsT : numpy.ndarray, shape (n, n)
         ``K_s^T``; ``identity`` says ``K_s = I`` (the products are skipped).
-    limits : numpy.ndarray, shape (4,)
-        ``(eps_f, tol, a_ref, lambda_max(P_0))`` (indices ``LIMIT_*``): ε of the
-        final-position constraint, the largest undelivered goal move accepted, the
-        reference's own peak acceleration (at start) and the largest eigenvalue of
-        the prior.
+    limits : numpy.ndarray, shape (3,)
+        ``(eps_f, tol, a_ref)`` (indices ``LIMIT_*``): ε of the final-position
+        constraint, the largest undelivered goal move accepted and the reference's
+        own peak acceleration (at start).
     Ph, left : numpy.ndarray, shapes (N,), (n,)
         Outputs: ``P phi(1)`` (reused by the replacement) and the undelivered moves
         after this one, ``undelivered + (1 - f) dz``.
@@ -151,8 +149,10 @@ def paper_update_effect(
     if abs(jump) * step_norm > margin:
         return JUMP
     M = rows.shape[0]
-    bound = row_norm * math.sqrt(limits[LIMIT_P0_MAX] * max(hPh, 0.0)) * step_norm
-    if M == 0 or bound <= margin:
+    ph2 = 0.0
+    for i in range(N):
+        ph2 += Ph[i] * Ph[i]
+    if M == 0 or row_norm * math.sqrt(ph2) * step_norm <= margin:
         return FOLLOWS
     d_rows = np.empty(M)
     dd = 0.0
