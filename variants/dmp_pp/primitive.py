@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
+from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls, via_event
 from ..compiled.dmp_pp_cycle import (
     CFG,
     CLOCK,
@@ -206,9 +206,9 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
-        # the machine code of the cycle, the phase search, the RLS and the re-timing's
-        # prediction: loaded (or compiled) here, not in a step
-        warm(dmp_pp_cycle, phase_search, rls, late_goal)
+        # the machine code of the cycle, the phase search, the RLS, the re-timing's
+        # prediction and the via-point events: loaded (or compiled) here, not in a step
+        warm(dmp_pp_cycle, phase_search, rls, late_goal, via_event)
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
@@ -326,6 +326,8 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
                 self._move_final_position(self._to_weight_space(changes.goal))
         elif self._ledger is None and self._measured is None and not changes.added:
             return self._online_cycle(dt, changes.goal)  # the whole cycle in one compiled call
+        elif self._ledger is None and self._measured is None and changes.goal is None:
+            self._state_update()  # a via-point event (compiled pieces, .via_placement)
         else:
             self._cycle_update(changes.goal)
         for name, (points, phases) in changes.added.items():

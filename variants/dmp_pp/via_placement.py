@@ -3,7 +3,8 @@
 A group given without phases gets them by the backward phase search against the
 current reference; the points the remaining path cannot meet without a jump are left
 out (:class:`~.via_groups.ViaPointsLeftOut`).  A group is added as one constraint batch
-and removed by its downdate.  Called only on via-point events.
+and removed by its downdate.  Called only on via-point events, which run as a few compiled
+calls (:mod:`dmpbench.variants.compiled.via_event`, docs/performance.md §4.1).
 """
 
 from __future__ import annotations
@@ -13,8 +14,14 @@ import warnings
 import numpy as np
 import numpy.typing as npt
 
+from ..compiled.via_event import (
+    REFUSED,
+    UNDECIDED,
+    add_searched_group,
+    remove_group,
+    state_update,
+)
 from ..core.canonical import CanonicalSystem
-from ..core.phase_search import GMPPath, search_phases
 from ..core.rls import rls_update
 from ..interface import FloatArray
 from .constraints import ConstraintSet
@@ -22,6 +29,11 @@ from .late_goal import peak_acceleration
 from .via_groups import VIA_ACCELERATION_LIMIT, ViaPointGroup, ViaPointsLeftOut, inside_search
 
 __all__ = ["ViaPointPlacement"]
+
+
+def _raise_singular(info: int) -> None:
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular innovation matrix S in the RLS update (info={info})")
 
 
 class ViaPointPlacement(ConstraintSet):
@@ -34,9 +46,7 @@ class ViaPointPlacement(ConstraintSet):
             # y_s = y0 + K_s (W^T phi - yhat_d0) and zw = K_s^-1 (y_v - y0) + yhat_d0 the
             # distance is ||K_s (W^T phi(s_k) - zw)|| (a weight-space one would differ for
             # a non-orthogonal K_s such as the classical diagonal one).
-            path = GMPPath(self.basis_, self.W, metric=self._scaling_T())
-            phases = search_phases(path, zw, self._phase.s, self.n_search, backward=True)
-            index = self._placeable(phases, zw)
+            phases, index, H = self._search_and_place(zw)
             if index.size < points.shape[0]:
                 left = sorted(set(range(points.shape[0])) - set(index.tolist()))
                 warnings.warn(
@@ -46,14 +56,80 @@ class ViaPointPlacement(ConstraintSet):
                     ViaPointsLeftOut,
                     stacklevel=4,
                 )
-            phases, zw = phases[index], zw[index]
+                phases, zw = phases[index], zw[index]
+            r = np.full(index.size, self.tol.via)
+            if r.size:  # already applied to W and P
+                self._acc_valid = False
+                if self._ledger is not None:
+                    self._record(H, zw, r, [("via", name, j) for j in index])
         else:
             index = np.arange(points.shape[0])
-        H = self.basis_.values(phases).T.copy()
-        r = np.full(index.size, self.tol.via)
-        if r.size:
-            self._apply(H, zw, r, keys=[("via", name, j) for j in index])
-        self._groups[name] = ViaPointGroup(phases.copy(), H, zw, r, index)
+            H = self.basis_.values(phases).T.copy()
+            r = np.full(index.size, self.tol.via)
+            if r.size:
+                self._apply(H, zw, r, keys=[("via", name, j) for j in index])
+            phases = phases.copy()
+        self._groups[name] = ViaPointGroup(phases, H, zw, r, index)
+
+    def _search_and_place(
+        self, zw: FloatArray
+    ) -> tuple[FloatArray, npt.NDArray[np.intp], FloatArray]:
+        """Phases, the placed points and their regressors (N, k) of a group without phases.
+
+        The backward search, the placement rule and the group's batch in one compiled call
+        (:func:`~dmpbench.variants.compiled.via_event.add_searched_group`): ``W`` and ``P``
+        are updated when the group is placed.  A peak acceleration too near the limit for
+        the compiled sum to decide is decided by :meth:`_placeable`, as before.
+        """
+        L = zw.shape[0]
+        N = self.basis_.n_kernels
+        ph = self._phase
+        table, scratch = self._event_arrays(zw.shape[1])
+        phases, inside, H = np.empty(L), np.empty(L), np.empty(N * L)
+        status = add_searched_group(
+            self.W,
+            self.P,
+            self._centers,
+            self._cfg,
+            self._Ks,
+            zw,
+            table,
+            scratch,
+            phases,
+            inside,
+            H,
+            ph.s,
+            int(self.basis_.truncate is None),
+            self.tol.via,
+            ph.sdot_d if isinstance(ph, CanonicalSystem) else ph.sdot,
+            VIA_ACCELERATION_LIMIT * self._a_ref,
+        )
+        if status > 0:
+            index = np.arange(L) if status == L else np.flatnonzero(inside)
+            return phases, index, H[: N * status].reshape(N, status)
+        if status == UNDECIDED:
+            index = self._placeable(phases, zw)
+            H = self.basis_.values(phases[index]).T.copy()
+            if index.size:
+                self._apply(H, zw[index], np.full(index.size, self.tol.via))
+            return phases, index, H
+        if status < REFUSED:  # a singular innovation matrix
+            _raise_singular(-status - 2)
+        return phases, np.zeros(0, dtype=np.intp), np.empty((N, 0))
+
+    def _event_arrays(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """``phi''`` on the prior grid with the grid's phases (N + 1, G), and search scratch.
+
+        Made on the first event after a fit (the grid) or a change of ``n`` (the scratch).
+        """
+        grid = self._ddphi_grid
+        rows = grid.shape[1] + 2 * n + 1  # phi (N), the search's differences (2 n + 1)
+        arrays = getattr(self, "_event_scratch", None)
+        if arrays is None or arrays[0] is not grid or arrays[2].shape[0] != rows:
+            table = np.ascontiguousarray(np.vstack([grid.T, self._grid[None, :]]))
+            scratch = np.empty((rows, self.n_search))
+            arrays = self._event_scratch = (grid, table, scratch)
+        return arrays[1], arrays[2]
 
     def _placeable(self, phases: FloatArray, zw: FloatArray) -> npt.NDArray[np.intp]:
         """The searched points that can be met without a jump (docs/method.md §5.10).
@@ -78,7 +154,20 @@ class ViaPointPlacement(ConstraintSet):
     def _remove_group(self, name: str) -> None:
         g = self._groups.pop(name)
         if g.r.size:  # a group whose points were all passed before a re-timing has none
-            self._apply(g.H, g.Z, -g.r, keys=[("via", name, j) for j in g.index])
+            _raise_singular(remove_group(self.W, self.P, g.H, g.Z, g.r))
+            self._acc_valid = False
+            if self._ledger is not None:
+                self._record(g.H, g.Z, -g.r, [("via", name, j) for j in g.index])
+
+    def _state_update(self) -> None:
+        """The current-state constraints of an event cycle in one compiled call (§5.9).
+
+        :meth:`~.state_constraints.StateConstraints._cycle_update` without a ledger, a
+        measured state or a goal change
+        (:func:`~dmpbench.variants.compiled.via_event.state_update`).
+        """
+        self._n_state += 1
+        _raise_singular(state_update(self.P, self._kern, self._phase.x, self._clock, self._cfg))
 
     @property
     def via_point_phases(self) -> dict[str, FloatArray]:
