@@ -92,16 +92,22 @@ def _kernel_table(
         d = s - centers[k]
         p0 = math.exp(-h * d * d)
         T[k, m] = p0
+        # unsigned indices: no negative-index fix-up in the recurrences' stores
+        col, u, end = np.uint64(m), np.uint64(k), np.uint64(N)
         p, r = p0, math.exp(h * dc * (2.0 * d - dc))
-        for i in range(k + 1, N):
+        u += np.uint64(1)
+        while u < end:
             p *= r
             r *= q
-            T[i, m] = p
+            T[u, col] = p
+            u += np.uint64(1)
         p, r = p0, math.exp(-h * dc * (2.0 * d + dc))
-        for i in range(k - 1, -1, -1):
+        u = np.uint64(k)
+        while u > np.uint64(0):
+            u -= np.uint64(1)
             p *= r
             r *= q
-            T[i, m] = p
+            T[u, col] = p
     if trunc > 0.0:  # psi >= 0 is never below a truncation of 0
         for i in range(N):
             row = T[i]
