@@ -1,5 +1,5 @@
 """DMP++'s via-point events, compiled: a group removed, the state constraints, a group searched
-and placed (docs/method.md §5.10; docs/performance.md §4.1).
+and placed (docs/method.md §5.10; docs/performance.md §4.2).
 
 :class:`~dmpbench.variants.dmp_pp.via_placement.ViaPointPlacement` calls these on the event
 cycles (a via-point group set or moved).  They compute what the Python path of the same

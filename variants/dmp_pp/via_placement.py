@@ -4,7 +4,7 @@ A group given without phases gets them by the backward phase search against the
 current reference; the points the remaining path cannot meet without a jump are left
 out (:class:`~.via_groups.ViaPointsLeftOut`).  A group is added as one constraint batch
 and removed by its downdate.  Called only on via-point events, which run as a few compiled
-calls (:mod:`dmpbench.variants.compiled.via_event`, docs/performance.md §4.1).
+calls (:mod:`dmpbench.variants.compiled.via_event`, docs/performance.md §4.2).
 """
 
 from __future__ import annotations
