@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls
+from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls, via_event
 from ..compiled.dmp_pp_cycle import (
     CFG,
     NEEDS_RETIME,
@@ -214,9 +214,9 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
-        # the machine code of the cycle, the phase search, the RLS and the re-timing's
-        # prediction: loaded (or compiled) here, not in a step
-        warm(dmp_pp_cycle, phase_search, rls, late_goal)
+        # the machine code of the cycle, the phase search, the RLS, the re-timing's
+        # prediction and the via-point events: loaded (or compiled) here, not in a step
+        warm(dmp_pp_cycle, phase_search, rls, late_goal, via_event)
         _ONLINE_CYCLE.resolve()
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
