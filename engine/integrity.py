@@ -225,12 +225,12 @@ def check_run(run_dir: str | Path) -> CheckedRun:
         elif differs:
             raise DamagedRunError(run / st.META_FILE, differs)
         records[key] = record
-        cell_rows[key] = _csv_rows((run / st.CELLS_DIR / f"{key}.csv").read_text())[1:]
+        cell_rows[key] = _csv_rows(st.read_text(run / st.CELLS_DIR / f"{key}.csv"))[1:]
     try:
-        text = path.read_text()
+        text = st.read_text(path)
     except (OSError, UnicodeDecodeError) as exc:
         raise DamagedRunError(path, f"not readable ({exc})") from None
-    texts = [(run / st.CELLS_DIR / f"{k}.csv").read_text().split("\n", 1) for k in records]
+    texts = [st.read_text(run / st.CELLS_DIR / f"{k}.csv").split("\n", 1) for k in records]
     header = texts[0][0] if texts else ",".join(st.RESULT_COLUMNS)
     expected = "".join([header + "\n"] + [t[1] for t in texts])
     if text != expected:

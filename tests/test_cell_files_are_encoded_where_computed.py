@@ -97,6 +97,26 @@ def test_stored_files_are_the_encoded_bytes_and_validate(
     assert list(rows_read["note"]) == notes  # quoted where needed, read back as written
 
 
+def test_a_note_with_carriage_returns_keeps_its_cell_valid(tmp_path: Path) -> None:
+    """A ``\r`` in a quoted field is read back as written (no newline translation)."""
+    traj = Trajectory(
+        np.array([0.0, 0.1]),
+        np.array([0.0, 1.0]),
+        np.zeros((2, 1)),
+        np.zeros((2, 1)),
+        np.zeros((2, 1)),
+    )
+    notes = ["\r", "a\r\nb", "plain"]
+    rows = [(f"m{i}", 1.0, note) for i, note in enumerate(notes)]
+    files = store.encode_cell(_record(2), rows, traj, np.zeros(2))
+    store.store_cell(tmp_path, files)
+    key = store.cell_key('sc, "quoted"', "v")
+    record, problem = store.read_cell(tmp_path, key)
+    assert problem == "" and record == files.stored_record()
+    store.assemble_results(tmp_path, [key])
+    assert store.read_text(tmp_path / store.RESULTS_FILE).count("\r") == 2
+
+
 def test_a_cell_without_a_trajectory_removes_stale_trajectory_files(tmp_path: Path) -> None:
     traj = Trajectory(
         t=np.zeros(2), s=np.zeros(2), y=np.zeros((2, 1)), dy=np.zeros((2, 1)), ddy=np.zeros((2, 1))

@@ -18,7 +18,15 @@ from typing import Any
 import numpy as np
 
 from ...variants import Trajectory
-from .files import npy_bytes, sha256_bytes, sha256_file, sha256_text, write_bytes, write_text
+from .files import (
+    npy_bytes,
+    read_text,
+    sha256_bytes,
+    sha256_file,
+    sha256_text,
+    write_bytes,
+    write_text,
+)
 from .names import CELL_SCHEMA, CELLS_DIR, RESULTS_FILE, cell_key, step_times_path, trajectory_path
 from .results_csv import RESULT_COLUMNS, rows_to_csv
 from .trajectories import trajectory_text
@@ -194,7 +202,7 @@ def read_cell(out: str | Path, key: str) -> tuple[dict[str, Any] | None, str]:
     if checks.get("record_sha256") != record_sha256(record):
         return None, f"{rec_name} does not match its checksum (a field of the record was edited)"
     try:
-        text = csv_path.read_text()
+        text = read_text(csv_path)
     except (OSError, UnicodeDecodeError) as exc:
         return None, f"{csv_name} is not readable ({exc})"
     if sha256_text(text) != checks.get("rows_sha256"):
@@ -226,7 +234,7 @@ def assemble_results(out: Path, keys: Sequence[str]) -> None:
     parts = []
     header = ",".join(RESULT_COLUMNS) + "\n"
     for i, key in enumerate(keys):
-        text = (Path(out) / CELLS_DIR / f"{key}.csv").read_text()
+        text = read_text(Path(out) / CELLS_DIR / f"{key}.csv")
         first, rest = text.split("\n", 1)
         header = first + "\n" if i == 0 else header
         parts.append(rest)

@@ -26,8 +26,24 @@ def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
 
 
 def write_text(path: Path, text: str) -> None:
-    """Atomically write ``text`` to ``path``."""
-    atomic_write(path, lambda p: p.write_text(text))
+    """Atomically write ``text`` to ``path`` (UTF-8, newlines as given)."""
+    atomic_write(path, lambda p: p.write_bytes(text.encode()))
+
+
+def read_text(path: str | Path) -> str:
+    """The text of ``path`` exactly as written (UTF-8, no newline translation).
+
+    :meth:`pathlib.Path.read_text` turns a ``\r`` (in a quoted CSV field, e.g. a
+    note) into ``\n``, so the text would no longer match its checksum.
+
+    Raises
+    ------
+    OSError
+        If the file cannot be read.
+    UnicodeDecodeError
+        If it is not UTF-8.
+    """
+    return Path(path).read_bytes().decode()
 
 
 def write_bytes(path: Path, data: bytes) -> None:
