@@ -180,17 +180,19 @@ def test_no_step_of_a_scenario_cell_compiles(monkeypatch, scenario: str, name: s
     """
     from dmpbench.engine.cell import run_cell
     from dmpbench.scenarios.scenario import get
-    from dmpbench.variants.interface import Variant
+
+    from dmpbench import variants
 
     before: dict[str, int] = {}
-    step = Variant.step
+    cls = variants.get(name)  # each class calls its own copy of Variant.step
+    step = cls.step
 
     def first_step_snapshot(self, dt):
         if not before:
             before.update(_signatures())
         return step(self, dt)
 
-    monkeypatch.setattr(Variant, "step", first_step_snapshot)
+    monkeypatch.setattr(cls, "step", first_step_snapshot)
     cell = run_cell(get(scenario), name)
     assert cell.status == "ok", cell.note
     grew = {f: (before.get(f, 0), n) for f, n in _signatures().items() if n != before.get(f, 0)}

@@ -108,3 +108,54 @@ def test_the_per_step_entry_points_keep_the_gil_and_the_others_release_it() -> N
     assert forcing_step.targetoptions["nogil"] is False
     assert vmp_cycle.targetoptions["nogil"] is False
     assert vmp_solve.targetoptions["nogil"] is True
+
+
+def test_every_variant_class_steps_through_its_own_copy_of_the_shared_step() -> None:
+    import inspect
+
+    from dmpbench.variants.interface import Variant
+
+    shared = Variant.__dict__["step"]
+    classes = [type(_running(name)) for name in NAMES]
+    codes = {id(cls.step.__code__) for cls in classes}
+    assert len(codes) == len(classes) and id(shared.__code__) not in codes
+    for cls in classes:
+        own = cls.__dict__["step"]
+        assert own is not shared and own.__wrapped__ is shared
+        assert own.__code__ == shared.__code__  # equal code, its own object
+        assert (own.__doc__, own.__name__, own.__qualname__, own.__module__) == (
+            shared.__doc__,
+            shared.__name__,
+            shared.__qualname__,
+            shared.__module__,
+        )
+        assert inspect.signature(own) == inspect.signature(shared)
+        assert own.__defaults__ == shared.__defaults__ and own.__globals__ is shared.__globals__
+
+
+def test_a_class_that_defines_step_keeps_it_and_its_subclasses_inherit_it() -> None:
+    from dmpbench.variants.interface import State, Variant
+
+    class Own(Variant):
+        def step(self, dt, y_measured=None, dy_measured=None) -> State:  # type: ignore[override]
+            return super().step(dt, y_measured, dy_measured)
+
+    class Child(Own):
+        pass
+
+    assert Child.step is Own.__dict__["step"] and "step" not in Child.__dict__
+
+
+def test_the_copied_step_raises_the_shared_steps_errors() -> None:
+    v = _running("dmp")
+    with pytest.raises(RuntimeError, match="start"):
+        type(v)().step(DT)  # not started
+    with pytest.raises(ValueError, match="exceeds the longest step"):
+        v.step(1e9)
+
+
+def test_a_copy_of_a_non_function_is_refused() -> None:
+    from dmpbench.variants.state_pool import per_class_copy
+
+    with pytest.raises(TypeError, match="Python function"):
+        per_class_copy(len)

@@ -1,18 +1,15 @@
 """The one interface every DMP variant implements: the :class:`Variant` base class.
 
-It validates every public call once (inputs, capabilities, call order), runs
-the stopping rules of :meth:`Variant.rollout` and reads the hyper-parameters
-back from the constructor signature (:meth:`Variant.get_params`).  Its parts:
-
-* :mod:`dmpbench.variants.hooks`: the hooks a variant implements (``_fit``,
-  ``_start``, ``_step``, optionally ``_reverse``, ``_measure`` and the input
-  mappings, e.g. onto unit quaternions) with their defaults;
-* :mod:`dmpbench.variants.requests`: the deferred-change protocol (goal and
-  via-point changes given between two steps take effect together at the start
-  of the next :meth:`Variant.step`);
-* :mod:`dmpbench.variants.parameters`: the reading of the constructor signature;
-* :mod:`dmpbench.variants.data` and :mod:`dmpbench.variants.core.inputs`: the
-  data types and the validation helpers.
+It validates every public call once (inputs, capabilities, call order), runs the stopping
+rules of :meth:`Variant.rollout` and reads the hyper-parameters back from the constructor
+signature (:meth:`Variant.get_params`).  Its parts: :mod:`dmpbench.variants.hooks` (the
+hooks a variant implements: ``_fit``, ``_start``, ``_step``, optionally ``_reverse``,
+``_measure`` and the input mappings, with their defaults), :mod:`dmpbench.variants.requests`
+(the deferred-change protocol: goal and via-point changes given between two steps take
+effect together at the start of the next :meth:`Variant.step`),
+:mod:`dmpbench.variants.parameters` (the reading of the constructor signature),
+:mod:`dmpbench.variants.data` and :mod:`dmpbench.variants.core.inputs` (data types,
+validation helpers).
 
 The public names are re-exported here.
 """
@@ -41,7 +38,7 @@ from .data import (
 from .hooks import UnsupportedFeature, VariantWarning
 from .parameters import check_integer_parameters, constructor_params, default_basis_size
 from .requests import ChangeRequests
-from .state_pool import PooledStep
+from .state_pool import PooledStep, per_class_copy
 
 __all__ = [
     "CAPABILITIES",
@@ -88,30 +85,33 @@ def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
 class Variant(ChangeRequests):
     """Base class of every DMP variant.
 
-    Subclasses set the class attributes ``name`` (registry id), ``label``
-    (display name) and ``capabilities``, take their hyper-parameters as
-    constructor keywords and implement the underscore hooks
-    (:class:`~dmpbench.variants.hooks.VariantHooks`).
-    The goal and via-point requests and their protocol are
-    :class:`~dmpbench.variants.requests.ChangeRequests`'.
+    Subclasses set the class attributes ``name`` (registry id), ``label`` (display name)
+    and ``capabilities``, take their hyper-parameters as constructor keywords and implement
+    the underscore hooks (:class:`~dmpbench.variants.hooks.VariantHooks`).  The goal and
+    via-point requests and their protocol are :class:`~dmpbench.variants.requests.ChangeRequests`'.
     """
 
-    # label, capabilities and stopping are declared by the class; a variant whose instances
-    # differ (capabilities that depend on a parameter, an orientation variant taking them from
-    # the variant it runs) computes them per instance with :class:`per_instance`.
+    # label, capabilities and stopping are declared by the class; a variant whose instances differ
+    # (capabilities depending on a parameter) computes them per instance with :class:`per_instance`.
     label: str = ""
     capabilities: frozenset[str] = frozenset()
-    #: Scenario features this variant needs (e.g. ``"kinematic_limits"`` for a
-    #: limits controller, ``"orientation"`` for a pose variant): it is not
-    #: applicable to scenarios that do not ask for them.
+    #: Scenario features this variant needs (``"kinematic_limits"`` for a limits controller,
+    #: ``"orientation"`` for a pose variant): not applicable to scenarios that do not ask for them.
     requires: ClassVar[frozenset[str]] = frozenset()
     #: The rule :meth:`rollout` uses unless told otherwise.
     stopping: StoppingRule = CONVERGE
-    #: The constructor keyword setting the number of basis functions per DoF
-    #: (``"n_kernels"``; ``"keyword.key"`` for a key of a mapping keyword), None
-    #: without a basis.  The scenarios set it to the grid's size; :attr:`basis_size`
-    #: reads it back (docs/plugins.md §2.3, :mod:`dmpbench.variants.basis`).
+    #: The constructor keyword setting the number of basis functions per DoF (``"n_kernels"``;
+    #: ``"keyword.key"`` for a key of a mapping keyword), None without a basis.  The scenarios
+    #: set it to the grid's size; :attr:`basis_size` reads it back (docs/plugins.md §2.3).
     basis_parameter: ClassVar[str | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass inheriting :meth:`step` gets its own copy (``state_pool.per_class_copy``):
+        a code object's attribute loads specialize for one class (docs/performance.md §4)."""
+        super().__init_subclass__(**kwargs)
+        shared = Variant.__dict__["step"]
+        if "step" not in cls.__dict__ and getattr(cls.step, "__wrapped__", cls.step) is shared:
+            cls.step = per_class_copy(shared)  # type: ignore[method-assign]
 
     def __new__(cls, *args: Any, **kwargs: Any) -> Self:
         """Refuse a non-integer for a constructor parameter annotated ``int``, before ``__init__``.
@@ -381,10 +381,8 @@ class Variant(ChangeRequests):
         if y_measured is not None or dy_measured is not None:  # checked: finite, shape (n,)
             if y_measured is None:
                 raise ValueError(f"{self.name}: dy_measured given without y_measured")
-            y = as_vector(y_measured, "y_measured", self.n_dof)
-            dy = (
-                None if dy_measured is None else as_vector(dy_measured, "dy_measured", self.n_rates)
-            )
+            y, n = as_vector(y_measured, "y_measured", self.n_dof), self.n_rates
+            dy = dy_measured if dy_measured is None else as_vector(dy_measured, "dy_measured", n)
             if "measured_state" in self.capabilities:
                 self._measure(y, dy)
         changes = self._peek_changes()

@@ -13,11 +13,17 @@ drops it.  Weak references to the arrays do not count as holding them.
 
 :class:`PooledStep` is a pool that also makes the regular step of a compiled variant:
 one call of its machine code writing the rows of the pooled state, in one Python frame.
+:func:`per_class_copy` gives each variant class its own copy of :meth:`Variant.step
+<dmpbench.variants.interface.Variant.step>`, so that the interpreter specializes its
+attribute loads for that class alone.
 """
 
 from __future__ import annotations
 
+import functools
 import sys
+import types
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -38,6 +44,38 @@ REUSE = (
 
 #: One state of the pool: the state, its rows (3, n) and the rows' views ``y, dy, ddy``.
 _Entry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+def per_class_copy(function: Callable[..., Any]) -> Callable[..., Any]:
+    """A new function with a copy of ``function``'s code: the same behaviour, its own caches.
+
+    CPython 3.11+ specializes an attribute load for the one type it saw, in the inline
+    caches of the *code object* (shared by every function object made from it), and falls
+    back to the generic lookup (about 240 instructions per load) for 53 calls after
+    another type used it.  A step shared by every variant class therefore costs more in a
+    loop that follows another class's (docs/performance.md §4); a class that calls its own
+    copy keeps its specializations.  The copy's name, docstring, signature, defaults and
+    globals are ``function``'s (:func:`functools.update_wrapper`; ``__wrapped__`` is
+    ``function``).
+
+    Parameters
+    ----------
+    function : function
+        A plain Python function (no closure of its own: its ``__closure__`` is shared).
+
+    Returns
+    -------
+    function
+        The copy, whose ``__code__`` is a new code object equal to ``function.__code__``.
+    """
+    if not isinstance(function, types.FunctionType):
+        raise TypeError(f"per_class_copy needs a Python function, got {type(function).__name__}")
+    code = function.__code__.replace()  # a new code object: its own inline caches
+    copy = types.FunctionType(
+        code, function.__globals__, function.__name__, function.__defaults__, function.__closure__
+    )
+    copy.__kwdefaults__ = function.__kwdefaults__
+    return functools.update_wrapper(copy, function)
 
 
 def _counts(entry: _Entry) -> tuple[int, ...]:
