@@ -22,6 +22,9 @@ ALLOWED: dict[tuple[str, str], str] = {
     ("variants/compiled/cache.py", "dispatcher._cache"): (
         "numba offers no public way to give a dispatcher its on-disk cache"
     ),
+    ("variants/compiled/layout.py", "view._getvalue"): (
+        "numba's struct proxies (cgutils.Structure) return their value only by _getvalue()"
+    ),
 }
 _OWN = ("self", "cls")
 

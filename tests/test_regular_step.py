@@ -5,19 +5,28 @@ from __future__ import annotations
 import copy
 import pickle
 
+import numba
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.classical.dmp import ForcingTermDMP
 from dmpbench.variants.compiled.entry_points import NativeCall
 from dmpbench.variants.compiled.forcing_step import forcing_step
+from dmpbench.variants.compiled.layout import rows_view
 from dmpbench.variants.compiled.vmp_step import vmp_cycle, vmp_solve
 from dmpbench.variants.state_pool import PooledStep
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dmpbench import variants
 
 DT = 0.002
 NAMES = ["dmp", "dmp_rot", "dmp_bio_plus", "vmp"]
+
+
+@numba.njit(cache=False)
+def _compiled_view(buffer: np.ndarray, start: int, rows: int, cols: int) -> np.ndarray:
+    return rows_view(buffer, start, rows, cols)
 
 
 def _running(name: str, **kw: float) -> variants.Variant:
@@ -159,3 +168,35 @@ def test_a_copy_of_a_non_function_is_refused() -> None:
 
     with pytest.raises(TypeError, match="Python function"):
         per_class_copy(len)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("duplicate", [copy.deepcopy, lambda v: pickle.loads(pickle.dumps(v))])
+def test_a_copied_execution_steps_on_its_own_packed_vector(name: str, duplicate) -> None:
+    v = _running(name)
+    v.step(DT)
+    twin = duplicate(v)
+    assert twin._e is not v._e and not np.shares_memory(twin._e, v._e)
+    assert np.shares_memory(twin._z if hasattr(twin, "_z") else twin._w, twin._e)
+    for k in range(60):
+        if k == 20:
+            for w in (v, twin):
+                w.set_goal(w.goal + 0.05)
+        assert _values(twin.step(DT)) == _values(v.step(DT))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    size=st.integers(1, 40),
+    start=st.integers(0, 10),
+    rows=st.integers(1, 5),
+    cols=st.integers(1, 5),
+)
+def test_a_compiled_rows_view_is_the_reshaped_slice(size: int, start: int, rows: int, cols: int):
+    buffer = np.arange(float(start + rows * cols + size))
+    expected = rows_view(buffer, start, rows, cols)
+    view = _compiled_view(buffer, start, rows, cols)
+    assert view.flags.c_contiguous and np.shares_memory(view, buffer)
+    assert view.tolist() == expected.tolist()
+    view[rows - 1, cols - 1] = -1.0  # writes reach the buffer
+    assert buffer[start + rows * cols - 1] == -1.0

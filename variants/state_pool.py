@@ -157,9 +157,10 @@ class PooledStep(StatePool):
     :meth:`step` is :meth:`StatePool.take` and the call in one frame, touching only
     this object's attributes, so that its cost does not depend on the variant
     (docs/performance.md §4).  The compiled function is called as
-    ``s = native.call(a, b, rows, dt)``: it advances the execution held by the arrays
-    ``a`` and ``b`` by ``dt``, writes ``y, dy, ddy`` into ``rows`` (3, n) and returns the
-    phase at the end of the step.
+    ``s = native.call(a, rows, dt)``: it advances the execution held by the packed
+    vector ``a`` by ``dt``, writes ``y, dy, ddy`` into ``rows`` (3, n) and returns the
+    phase at the end of the step.  ``rows`` is an array of its own (it owns its data),
+    not a view: its reference count is what tells the pool that no view of it is held.
 
     Parameters
     ----------
@@ -167,9 +168,9 @@ class PooledStep(StatePool):
         Entries of ``y, dy, ddy``.
     native : NativeCall
         The compiled step (:class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
-    a, b : numpy.ndarray
-        Its first two arguments: the execution's own C-contiguous float64 arrays.  A
-        variant that replaces them (a re-packed via-point list) assigns the new ones.
+    a : numpy.ndarray
+        Its first argument: the execution's own packed C-contiguous float64 vector.  A
+        variant that replaces it (a re-packed via-point list) assigns the new one.
     t : float
         The time of the execution's current state [s].
 
@@ -182,17 +183,17 @@ class PooledStep(StatePool):
         <dmpbench.variants.interface.Variant.max_step>`, set by the variant (0 before).
     """
 
-    __slots__ = ("_call", "a", "b", "limit", "native", "t")
+    __slots__ = ("_call", "a", "limit", "native", "t")
 
     def __init__(
-        self, n: int, native: Any, a: FloatArray, b: FloatArray, t: float = 0.0, limit: float = 0.0
+        self, n: int, native: Any, a: FloatArray, t: float = 0.0, limit: float = 0.0
     ) -> None:
         super().__init__(n)
-        self.native, self.a, self.b, self.t, self.limit = native, a, b, t, limit
+        self.native, self.a, self.t, self.limit = native, a, t, limit
         self._call = native.call  # resolved by the variant before it makes its PooledStep
 
     def __reduce__(self) -> tuple[type[PooledStep], tuple[Any, ...]]:  # type: ignore[override]
-        return (PooledStep, (self._n, self.native, self.a, self.b, self.t, self.limit))
+        return (PooledStep, (self._n, self.native, self.a, self.t, self.limit))
 
     def step(self, dt: float) -> State:
         """The state ``dt`` after the last one: a reused or new state, written by the call.
@@ -210,6 +211,6 @@ class PooledStep(StatePool):
             state, rows = entry[0], entry[1]
         self._newer = entry
         call = self._call  # an attribute, not a method: load it, then call it
-        state.s = call(self.a, self.b, rows, dt)
+        state.s = call(self.a, rows, dt)
         state.t = self.t = self.t + dt
         return state

@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from ..compiled.entry_points import NativeCall
-from ..compiled.forcing_step import ROWS, basis_kind, forcing_step, pack_params, pack_state
+from ..compiled.forcing_step import ROWS, basis_kind, forcing_step, pack_execution, state_rows
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
@@ -151,17 +151,24 @@ class ForcingTermDMP(Variant):
         self._time: float | None = None  # the execution's time once phase stopping slowed it
         self._rate = 1.0  # phase-clock rate of the next step (phase stopping)
         bio = self.formulation == "bio"
-        # the phase clock t (s = t / tau) is p's entry PARAMS.t, advanced by the compiled step
-        self._p = pack_params(self.K, self.D, duration, self._h_max, bio, self.gate, self.basis)
-        self._z = pack_state(y0, self.W_)
+        # the phase clock t (s = t / tau) is an entry of the packed vector e the compiled step
+        # takes; its rows z (a view, :attr:`_z`) hold y, dy, the goal, K_s^T and W
+        self._e = pack_execution(
+            self.K, self.D, duration, self._h_max, bio, self.gate, self.basis, y0, self.W_
+        )[0]
         self._out_shape = (3, y0.shape[0])
         self._set_goal(goal)
         # The state at t = 0 through the compiled step itself (compiled here, not in a step).
         out = np.empty(self._out_shape)
-        forcing_step(self._p, self._z, out, 0.0)
+        forcing_step(self._e, out, 0.0)
         _FORCING_STEP.resolve()
-        self._steps = self._regular = PooledStep(y0.shape[0], _FORCING_STEP, self._p, self._z)
+        self._steps = self._regular = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
         return State(0.0, 0.0, out[0], out[1], out[2])
+
+    @property
+    def _z(self) -> FloatArray:
+        """The rows of the execution's packed vector (a view, made again after a copy)."""
+        return state_rows(self._e, self._out_shape[1])
 
     def _step_limit(self) -> float:
         """At most ``MAX_SUBSTEPS`` Euler sub-steps of ``h_max`` (docs/method.md §2)."""
@@ -194,7 +201,7 @@ class ForcingTermDMP(Variant):
             self._time = self._steps.t
         # Phase stopping (docs/method.md §2.1): the system runs dt * rate on its own clock;
         # in the execution's time its velocity is rate * dy (and acceleration rate^2 * ddy).
-        s = forcing_step(self._p, self._z, out, dt * rate)
+        s = forcing_step(self._e, out, dt * rate)
         self._time += dt
         return State(self._time, s, out[0], rate * out[1], rate * rate * out[2])
 

@@ -8,18 +8,19 @@ values ``phi(s)`` (:func:`dmpbench.variants.core.kernels.gaussian_rows` or
 ``W^T phi u``, the acceleration of the transformation system and the explicit
 Euler update (in equal sub-steps beyond the stable step).
 
-The execution lives in two arrays (index constants below):
+The execution lives in one packed vector (:func:`pack_execution`; index constants below),
+``e = [p, z]``, so that the step takes one array argument besides its output:
 
 * ``p``: the scalars -- gains ``K, D``, ``tau``, the stable Euler step, the
   formulation, the gating's kind and parameter, the current gate value ``u``,
-  the phase clock ``t`` (``s = t/tau``), the basis' kind and parameters --
+  the phase clock ``t`` (``s = t/tau``), the basis' kind and parameters, ``N`` --
   followed by the ``N`` kernel centres and ``N`` entries of scratch (the
   kernel values, so that a step allocates nothing);
-* ``z`` (5 + n + N, n): the rows ``y, dy, g, y0``, the gated forcing
+* ``z`` (5 + n + N, n), row-major: the rows ``y, dy, g, y0``, the gated forcing
   ``f = W^T phi u`` (demo space) at the current phase, then ``K_s^T`` (n rows)
   and the weights ``W`` (N rows).
 
-Goal changes (``g`` and ``K_s^T``) are written into ``z`` from Python.  The
+Goal changes (``g`` and ``K_s^T``) are written into the view ``z`` from Python.  The
 caller passes the output array (numba's boxing of a returned array costs more
 than the allocation).
 """
@@ -37,21 +38,22 @@ from .basis import gaussian_rows, mollifier_values
 from .entry_points import ARRAY1, ARRAY2, FLOAT, signature
 from .gating import gate_value
 from .jit import jit
-from .layout import Layout
+from .layout import Layout, rows_view
 from .substeps import MAX_SUBSTEPS
 
 #: Entries of ``p``: gains, time scale, stable Euler step, formulation (1 = bio), the
 #: gating's kind and parameter (:func:`gate_value`) and ``u`` at the current phase, the
 #: phase clock ``t``, the basis' kind (``BASIS_*``) and parameters (``h, eps, truncate,
-#: s_min, s_max``), then the ``N`` kernel centres and ``N`` entries of scratch.
+#: s_min, s_max``), the number ``N`` of kernels, then the ``N`` kernel centres and ``N``
+#: entries of scratch; ``z`` follows them in the packed vector.
 PARAMS = Layout(
     "p",
     ("k", "d", "tau", "h_max", "bio", "gate_kind", "gate_param", "u", "t")
-    + ("basis_kind", "h", "eps", "trunc", "s_min", "s_max", "centers"),
+    + ("basis_kind", "h", "eps", "trunc", "s_min", "s_max", "n_kernels", "centers"),
     "P_",
 )
 (P_K, P_D, P_TAU, P_H_MAX, P_BIO, P_GATE_KIND, P_GATE_PARAM, P_U, P_T) = PARAMS.indices[:9]
-(P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX, P_CENTERS) = PARAMS.indices[9:]
+(P_BASIS_KIND, P_H, P_EPS, P_TRUNC, P_S_MIN, P_S_MAX, P_N_KERNELS, P_CENTERS) = PARAMS.indices[9:]
 
 #: Rows of ``z``: position, velocity, goal, start, gated forcing, then the n rows of
 #: ``K_s^T`` and the N rows of the weights ``W``.
@@ -88,13 +90,54 @@ def basis_kind(basis: Basis) -> int:
     )
 
 
-def pack_params(
-    K: float, D: float, tau: float, h_max: float, bio: bool, gate: Gating, basis: Basis
-) -> FloatArray:
-    """The scalar vector ``p`` of one execution at ``t = 0`` (index constants ``P_*``)."""
+def pack_execution(
+    K: float,
+    D: float,
+    tau: float,
+    h_max: float,
+    bio: bool,
+    gate: Gating,
+    basis: Basis,
+    y0: FloatArray,
+    W: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The packed vector ``e`` of one execution at ``t = 0`` and its views ``p`` and ``z``.
+
+    ``p`` holds the scalars (index constants ``P_*``), ``z`` (5 + n + N, n) the rows
+    (``Z_*``): ``y = y0``, ``y0``, ``W``; the goal rows are left zero.  Both are views
+    of ``e``, made once: :func:`forcing_step` takes ``e``.
+    """
+    N, n = basis.n_kernels, y0.shape[0]
+    size = P_CENTERS + 2 * N
+    e = np.zeros(size + (Z_KST + n + N) * n)
+    p, z = e[:size], e[size:].reshape(Z_KST + n + N, n)
+    _fill_params(p, K, D, tau, h_max, bio, gate, basis)
+    z[Z_Y] = y0
+    z[Z_Y0] = y0
+    z[Z_KST + n :] = W
+    return e, p, z
+
+
+def state_rows(e: FloatArray, n: int) -> FloatArray:
+    """The view ``z`` (5 + n + N, n) of the packed vector ``e`` of an execution with ``n`` DoF."""
+    size = P_CENTERS + 2 * int(e[P_N_KERNELS])
+    return e[size:].reshape(-1, n)
+
+
+def _fill_params(
+    p: FloatArray,
+    K: float,
+    D: float,
+    tau: float,
+    h_max: float,
+    bio: bool,
+    gate: Gating,
+    basis: Basis,
+) -> None:
+    """Write the scalars, centres and ``N`` of one execution at ``t = 0`` into ``p``."""
     kind = basis_kind(basis)
-    p = np.zeros(P_CENTERS + 2 * basis.n_kernels)
     p[P_K], p[P_D], p[P_TAU], p[P_H_MAX], p[P_BIO] = K, D, tau, h_max, float(bio)
+    p[P_N_KERNELS] = basis.n_kernels
     p[P_GATE_KIND], p[P_GATE_PARAM] = gate.kind, gate.param
     p[P_BASIS_KIND] = kind
     if isinstance(basis, GaussianBasis):
@@ -106,17 +149,6 @@ def pack_params(
         centers, h, eps = basis.params
         p[P_H], p[P_EPS] = h, eps
     p[P_CENTERS : P_CENTERS + basis.n_kernels] = centers
-    return p
-
-
-def pack_state(y0: FloatArray, W: FloatArray) -> FloatArray:
-    """The state array ``z`` of one execution starting at ``y0`` (goal rows left zero)."""
-    n = y0.shape[0]
-    z = np.zeros((Z_KST + n + W.shape[0], n))
-    z[Z_Y] = y0
-    z[Z_Y0] = y0
-    z[Z_KST + n :] = W
-    return z
 
 
 @jit
@@ -175,9 +207,9 @@ def _acceleration(p: FloatArray, z: FloatArray, out: FloatArray) -> None:
         out[j] = a / tau2
 
 
-@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),), nogil=False)
-def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, dt: float) -> float:
-    """Advance the execution ``(p, z)`` by ``dt``; ``out = (y, y', y'')`` (3, n); the phase.
+@jit(signatures=(signature(ARRAY1, ARRAY2, FLOAT),), nogil=False)
+def forcing_step(e: FloatArray, out: FloatArray, dt: float) -> float:
+    """Advance the execution ``e = [p, z]`` by ``dt``; ``out = (y, y', y'')`` (3, n); the phase.
 
     The clock ``t = p[P_T]`` advances to ``t + dt``; the return value is the phase
     ``s = (t + dt)/tau`` there.  Called once per control step, it keeps the GIL
@@ -193,8 +225,11 @@ def forcing_step(p: FloatArray, z: FloatArray, out: FloatArray, dt: float) -> fl
     ``s = t/tau`` after each (sub-)step (:func:`_forcing`).  ``dt = 0`` only
     evaluates the state at ``t`` (the start of an execution).
     """
-    n = z.shape[1]
-    N = (p.shape[0] - P_CENTERS) // 2
+    n = out.shape[1]
+    N = int(e[P_N_KERNELS])
+    size = P_CENTERS + 2 * N
+    p = e[:size]
+    z = rows_view(e, size, Z_KST + n + N, n)
     rows = p[P_CENTERS + N :][None, :]  # scratch: p's last N entries, as the row (1, N)
     tau = p[P_TAU]
     t = p[P_T]

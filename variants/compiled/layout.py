@@ -6,13 +6,20 @@ module unpacks :attr:`Layout.indices` into its module constants (frozen into the
 code, checked against the names by tests/test_compiled_sources.py), and the Python side
 reads indices by name (``VEC.goal``), makes arrays (:meth:`Layout.zeros`) and packs
 vectors by keyword (:meth:`Layout.pack`), so that no index constant leaves its module.
+A compiled step that takes several layouts packed into one vector takes their 2-D parts
+out of it with :func:`rows_view`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numba.core import types
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import intrinsic, overload
+from numba.np.arrayobj import make_array, populate_array
 from numpy.typing import NDArray
 
 
@@ -87,3 +94,58 @@ class Layout:
         if self.size != len(self.fields):
             raise ValueError(f"layout {self.name} has fields of several rows: fill it by index")
         return np.array([float(values[f]) for f in self.fields])
+
+
+def rows_view(buffer: NDArray[np.float64], start: int, rows: int, cols: int) -> NDArray[np.float64]:
+    """The C-contiguous ``(rows, cols)`` view of ``buffer[start : start + rows * cols]``.
+
+    An execution's arrays travel to its compiled step as one packed vector (one argument);
+    the step takes its 2-D parts out of it with this view.  In compiled code it is built
+    directly (:func:`_rows_view`), without the helper numba's ``reshape`` calls (about 150
+    instructions, docs/performance.md §4); nothing checks the bounds there, so the caller
+    passes a range within ``buffer`` (a 1-D C-contiguous float64 array).
+    """
+    return buffer[start : start + rows * cols].reshape(rows, cols)
+
+
+@intrinsic
+def _rows_view(
+    typingctx: Any, buffer: Any, start: Any, rows: Any, cols: Any
+) -> tuple[Any, Any]:  # pragma: no cover - compiled
+    """:func:`rows_view` in compiled code: an array struct on ``buffer``'s data and owner."""
+    result = types.Array(types.float64, 2, "C")
+
+    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+        source = make_array(sig.args[0])(context, builder, args[0])
+        view = make_array(result)(context, builder)
+        intp = context.get_value_type(types.intp)
+        offset, n_rows, n_cols = (builder.sext(a, intp) for a in args[1:])
+        itemsize = context.get_constant(types.intp, 8)
+        populate_array(
+            view,
+            data=builder.gep(source.data, [offset]),
+            shape=[n_rows, n_cols],
+            strides=[builder.mul(n_cols, itemsize), itemsize],
+            itemsize=itemsize,
+            meminfo=source.meminfo,
+            parent=source.parent,
+        )
+        return impl_ret_borrowed(context, builder, result, view._getvalue())
+
+    return result(buffer, start, rows, cols), codegen
+
+
+@overload(rows_view)
+def _rows_view_overload(buffer: Any, start: Any, rows: Any, cols: Any) -> Any:
+    if not (
+        isinstance(buffer, types.Array)
+        and buffer.ndim == 1
+        and buffer.layout == "C"
+        and buffer.dtype == types.float64
+    ):
+        return None
+
+    def impl(buffer: Any, start: Any, rows: Any, cols: Any) -> Any:
+        return _rows_view(buffer, start, rows, cols)  # type: ignore[call-arg]
+
+    return impl

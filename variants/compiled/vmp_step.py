@@ -1,16 +1,18 @@
 """The compiled control cycle of VMP (docs/method.md §6): polynomial re-solve, phase, state.
 
-VMP's execution lives in two arrays (index constants below), re-packed when the
-via-point list changes (:func:`pack`):
+VMP's execution lives in one packed vector ``e = [x, k, w]`` (index constants below),
+re-packed when the via-point list changes (:func:`pack`), so that the cycle takes one
+array argument besides its output:
 
 * ``x``: the canonical system's state (indices ``PHASE_*`` of
   :mod:`dmpbench.variants.core.canonical`, advanced in place by
   :func:`~dmpbench.variants.core.canonical.phase_step`), the segment ``s_1`` and its
-  length, ``min_gap``, the continuity flag, the basis parameters and ``N``, then
-  the ``N`` kernel centres and the ``m`` phases of the sorted via-point list;
-* ``w`` (9 + N + 3m, n): the quintic's local coefficients ``b`` (6 rows), 3 rows of
-  scratch (the left end of a re-solve), ``W`` (N rows), then the list's residuals
-  ``(y_v - f_p, 0, 0)`` in the phase domain (3 rows per entry).
+  length, ``min_gap``, the continuity flag, the basis parameters, ``N`` and ``m``,
+  then the ``N`` kernel centres and the ``m`` phases of the sorted via-point list;
+* ``k`` (3, N): scratch, the kernel values and their two phase derivatives of a cycle;
+* ``w`` (9 + N + 3m, n), row-major: the quintic's local coefficients ``b`` (6 rows),
+  3 rows of scratch (the left end of a re-solve), ``W`` (N rows), then the list's
+  residuals ``(y_v - f_p, 0, 0)`` in the phase domain (3 rows per entry).
 
 The quintic ``A^T phi_2(s)`` of eq. (18) is kept as ``q(s) = sum_k b_k sigma^k``,
 ``sigma = (s - s_1)/gap`` (docs/method.md §6, "Numerics").
@@ -24,20 +26,21 @@ from ..interface import FloatArray
 from .basis import gaussian_rows
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, signature
 from .jit import jit
-from .layout import Layout
+from .layout import Layout, rows_view
 from .phase import PHASE, PHASE_S, PHASE_SDDOT, PHASE_SDOT, phase_step
 
 #: Entries of ``x``: the phase state (:data:`~.phase.PHASE`), the segment's start and length,
 #: the minimum gap, continuity, the basis parameters ``h, eps, truncate, s_min, s_max``, the
-#: number of kernels ``N``, then the ``N`` kernel centres (the list's phases follow them).
+#: number of kernels ``N`` and of via-point list entries ``m``, then the ``N`` kernel centres
+#: (the list's phases follow them).
 STATE = Layout(
     "x",
     (("phase", len(PHASE)), "s1", "gap", "min_gap", "continuity")
-    + ("h", "eps", "trunc", "s_min", "s_max", "n", "centers"),
+    + ("h", "eps", "trunc", "s_min", "s_max", "n", "m", "centers"),
     "V_",
 )
 (V_PHASE, V_S1, V_GAP, V_MIN_GAP, V_CONTINUITY) = STATE.indices[:5]
-(V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_CENTERS) = STATE.indices[5:]
+(V_H, V_EPS, V_TRUNC, V_S_MIN, V_S_MAX, V_N, V_M, V_CENTERS) = STATE.indices[5:]
 #: Rows of ``w``: the quintic's coefficients ``b`` (6 rows), 3 rows of scratch, then the ``N``
 #: rows of the weights ``W`` (the list's residuals follow them).
 ROWS = Layout("w", (("b", 6), ("left", 3), "w"), "W_")
@@ -46,20 +49,31 @@ W_B, W_LEFT, W_W = ROWS.indices
 
 def pack(
     x: FloatArray, w: FloatArray, phases: FloatArray, res: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """``(x, w)`` with the via-point list ``phases`` (m,), ``res`` (m, 3, n) in place of theirs.
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A new packed vector ``e`` with the via-point list ``phases`` (m,), ``res`` (m, 3, n).
 
-    The state, parameters, kernels and ``W`` are copied from ``x`` and ``w``.
+    The state, parameters, kernels and ``W`` are copied from ``x`` and ``w`` (views of
+    the previous vector, or arrays of the same layout); returns ``e`` and its views
+    ``x`` and ``w`` (:func:`views`).
     """
-    N = int(x[V_N])
+    N, m, n = int(x[V_N]), phases.shape[0], w.shape[1]
     head, rows = V_CENTERS + N, W_W + N
-    x_new = np.empty(head + phases.shape[0])
-    x_new[:head] = x[:head]
+    e = np.zeros(head + m + 3 * N + (rows + 3 * m) * n)
+    e[V_N], e[V_M] = N, m
+    x_new, w_new = views(e, n)
+    x_new[:V_N] = x[:V_N]
+    x_new[V_CENTERS:head] = x[V_CENTERS:head]
     x_new[head:] = phases
-    w_new = np.empty((rows + 3 * res.shape[0], w.shape[1]))
     w_new[:rows] = w[:rows]
-    w_new[rows:] = res.reshape(-1, w.shape[1])
-    return x_new, w_new
+    w_new[rows:] = res.reshape(-1, n)
+    return e, x_new, w_new
+
+
+def views(e: FloatArray, n: int) -> tuple[FloatArray, FloatArray]:
+    """The views ``x`` and ``w`` of the packed vector ``e`` of an execution with ``n`` DoF."""
+    N, m = int(e[V_N]), int(e[V_M])
+    size = V_CENTERS + N + m
+    return e[:size], e[size + 3 * N :].reshape(W_W + N + 3 * m, n)
 
 
 #: d^j/dsigma^j sigma^k at sigma = 1 for k = 3, 4, 5 and j = 0, 1, 2.
@@ -180,9 +194,9 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     x[V_GAP] = s2 - s1
 
 
-@jit(signatures=(signature(ARRAY1, ARRAY2, ARRAY2, FLOAT),), nogil=False)
-def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> float:
-    """One VMP control cycle: ``out = (y, y', y'')`` (3, n) after ``dt``; the phase there.
+@jit(signatures=(signature(ARRAY1, ARRAY2, FLOAT),), nogil=False)
+def vmp_cycle(e: FloatArray, out: FloatArray, dt: float) -> float:
+    """One VMP control cycle of ``e = [x, k, w]``: ``out = (y, y', y'')`` (3, n) after ``dt``.
 
     Re-solves at the current phase (:func:`vmp_solve`), advances the canonical
     system by ``dt`` (eq. (5)) and sets the state to the reference there,
@@ -193,15 +207,18 @@ def vmp_cycle(x: FloatArray, w: FloatArray, out: FloatArray, dt: float) -> float
         y'' = (f_p'' + q'') sdot^2 + (f_p' + q') sddot
 
     Called once per control step (docs/method.md §6), it keeps the GIL
-    (``jit(nogil=False)``, docs/performance.md §4).
+    (``jit(nogil=False)``, docs/performance.md §4).  Returns the phase there.
     """
+    n = out.shape[1]
+    N, m = int(e[V_N]), int(e[V_M])
+    size = V_CENTERS + N + m
+    x = e[:size]
+    rows = rows_view(e, size, 3, N)  # scratch: the kernel values, allocated once
+    w = rows_view(e, size + 3 * N, W_W + N + 3 * m, n)
     if dt > 0.0:
         vmp_solve(x, w, x[PHASE_S])
         phase_step(x, dt)
-    n = w.shape[1]
-    N = int(x[V_N])
     s, sdot, sddot = x[PHASE_S], x[PHASE_SDOT], x[PHASE_SDDOT]
-    rows = np.empty((3, N))
     gaussian_rows(
         s,
         x[V_CENTERS : V_CENTERS + N],

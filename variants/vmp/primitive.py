@@ -64,7 +64,16 @@ import numpy as np
 
 from ..compiled import phase_search, vmp_step
 from ..compiled.entry_points import NativeCall, warm
-from ..compiled.vmp_step import ROWS, STATE, hermite, pack, quintic_table, vmp_cycle, vmp_solve
+from ..compiled.vmp_step import (
+    ROWS,
+    STATE,
+    hermite,
+    pack,
+    quintic_table,
+    views,
+    vmp_cycle,
+    vmp_solve,
+)
 from ..core.canonical import CanonicalSystem, canonical_gains
 from ..core.gmp import GMP
 from ..core.inputs import integer_at_least
@@ -188,9 +197,9 @@ class VMP(PhaseReferenceVariant):
         hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[ROWS.b : ROWS.b + 6])
         self._x[STATE.s1], self._x[STATE.gap] = 0.0, 1.0
         out = np.empty(self._out_shape)
-        vmp_cycle(self._x, self._w, out, 0.0)
+        vmp_cycle(self._e, out, 0.0)
         _VMP_CYCLE.resolve()
-        self._steps = self._regular = PooledStep(y0.shape[0], _VMP_CYCLE, self._x, self._w)
+        self._steps = self._regular = PooledStep(y0.shape[0], _VMP_CYCLE, self._e)
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -208,15 +217,18 @@ class VMP(PhaseReferenceVariant):
             res.append(g.residuals)
         ph = np.concatenate(phases)
         order = np.argsort(ph, kind="stable")
-        self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
+        # x and w are views of the one packed vector e the cycle takes
+        self._e, self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
         self._phase.x = self._x[: STATE.s1]  # the phase state, advanced in place by the cycle
-        if self._steps is not None:  # the regular step calls the cycle on the new arrays
-            self._steps.a, self._steps.b = self._x, self._w
+        if self._steps is not None:  # the regular step calls the cycle on the new vector
+            self._steps.a = self._e
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        """After ``copy.deepcopy`` or unpickling: the phase state is a view of the cycle's again."""
+        """After ``copy.deepcopy`` or unpickling: ``x``, ``w`` and the phase state are views of
+        the packed vector again (a copied view is no view of the copied vector)."""
         self.__dict__.update(state)
-        if "_x" in state and "_phase" in state:
+        if "_e" in state and "_phase" in state:
+            self._x, self._w = views(self._e, self._out_shape[1])
             self._phase.x = self._x[: STATE.s1]
 
     # ------------------------------------------------------------- helpers
@@ -309,6 +321,6 @@ class VMP(PhaseReferenceVariant):
             self._solve(s)  # after the removals and goal change, or the previous addition
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
-        s = vmp_cycle(self._x, self._w, out, dt)  # the last re-solve, the phase and the state
+        s = vmp_cycle(self._e, out, dt)  # the last re-solve, the phase and the state
         steps.t += dt
         return State(steps.t, s, out[0], out[1], out[2])
