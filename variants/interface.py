@@ -70,14 +70,16 @@ CAPABILITIES: frozenset[str] = frozenset(
 #: The longest step :meth:`Variant.step` takes, in commanded durations of the execution
 #: (docs/plugins.md §2.1); a variant may bound it further (:meth:`Variant._step_limit`).
 MAX_STEP_DURATIONS: Final = 10.0
+#: The warnings registry, made now: the first warning raised from here would add it, and a new
+#: global un-specializes every global load of the steps for 53 calls (docs/performance.md §4).
+__warningregistry__: dict[Any, Any] = {}
 
 
 def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
     """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
 
-    ``n_dof``, except for a variant with the ``"orientation"`` capability: its unit
-    quaternion (4 coordinates) has the 3 rates of the angular velocity ``ω``, so a pose
-    ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
+    ``n_dof``, but a unit quaternion (4 coordinates, ``"orientation"`` capability) has the 3
+    rates of ``ω``: a pose ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
     """
     return n_dof - 1 if "orientation" in capabilities else n_dof
 
