@@ -5,19 +5,28 @@ from __future__ import annotations
 import copy
 import pickle
 
+import numba
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.classical.dmp import ForcingTermDMP
 from dmpbench.variants.compiled.entry_points import NativeCall
 from dmpbench.variants.compiled.forcing_step import forcing_step
+from dmpbench.variants.compiled.layout import rows_view
 from dmpbench.variants.compiled.vmp_step import vmp_cycle, vmp_solve
 from dmpbench.variants.state_pool import PooledStep
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dmpbench import variants
 
 DT = 0.002
 NAMES = ["dmp", "dmp_rot", "dmp_bio_plus", "vmp"]
+
+
+@numba.njit(cache=False)
+def _compiled_view(buffer: np.ndarray, start: int, rows: int, cols: int) -> np.ndarray:
+    return rows_view(buffer, start, rows, cols)
 
 
 def _running(name: str, **kw: float) -> variants.Variant:
@@ -108,3 +117,86 @@ def test_the_per_step_entry_points_keep_the_gil_and_the_others_release_it() -> N
     assert forcing_step.targetoptions["nogil"] is False
     assert vmp_cycle.targetoptions["nogil"] is False
     assert vmp_solve.targetoptions["nogil"] is True
+
+
+def test_every_variant_class_steps_through_its_own_copy_of_the_shared_step() -> None:
+    import inspect
+
+    from dmpbench.variants.interface import Variant
+
+    shared = Variant.__dict__["step"]
+    classes = [type(_running(name)) for name in NAMES]
+    codes = {id(cls.step.__code__) for cls in classes}
+    assert len(codes) == len(classes) and id(shared.__code__) not in codes
+    for cls in classes:
+        own = cls.__dict__["step"]
+        assert own is not shared and own.__wrapped__ is shared
+        assert own.__code__ == shared.__code__  # equal code, its own object
+        assert (own.__doc__, own.__name__, own.__qualname__, own.__module__) == (
+            shared.__doc__,
+            shared.__name__,
+            shared.__qualname__,
+            shared.__module__,
+        )
+        assert inspect.signature(own) == inspect.signature(shared)
+        assert own.__defaults__ == shared.__defaults__ and own.__globals__ is shared.__globals__
+
+
+def test_a_class_that_defines_step_keeps_it_and_its_subclasses_inherit_it() -> None:
+    from dmpbench.variants.interface import State, Variant
+
+    class Own(Variant):
+        def step(self, dt, y_measured=None, dy_measured=None) -> State:  # type: ignore[override]
+            return super().step(dt, y_measured, dy_measured)
+
+    class Child(Own):
+        pass
+
+    assert Child.step is Own.__dict__["step"] and "step" not in Child.__dict__
+
+
+def test_the_copied_step_raises_the_shared_steps_errors() -> None:
+    v = _running("dmp")
+    with pytest.raises(RuntimeError, match="start"):
+        type(v)().step(DT)  # not started
+    with pytest.raises(ValueError, match="exceeds the longest step"):
+        v.step(1e9)
+
+
+def test_a_copy_of_a_non_function_is_refused() -> None:
+    from dmpbench.variants.state_pool import per_class_copy
+
+    with pytest.raises(TypeError, match="Python function"):
+        per_class_copy(len)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("duplicate", [copy.deepcopy, lambda v: pickle.loads(pickle.dumps(v))])
+def test_a_copied_execution_steps_on_its_own_packed_vector(name: str, duplicate) -> None:
+    v = _running(name)
+    v.step(DT)
+    twin = duplicate(v)
+    assert twin._e is not v._e and not np.shares_memory(twin._e, v._e)
+    assert np.shares_memory(twin._z if hasattr(twin, "_z") else twin._w, twin._e)
+    for k in range(60):
+        if k == 20:
+            for w in (v, twin):
+                w.set_goal(w.goal + 0.05)
+        assert _values(twin.step(DT)) == _values(v.step(DT))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    size=st.integers(1, 40),
+    start=st.integers(0, 10),
+    rows=st.integers(1, 5),
+    cols=st.integers(1, 5),
+)
+def test_a_compiled_rows_view_is_the_reshaped_slice(size: int, start: int, rows: int, cols: int):
+    buffer = np.arange(float(start + rows * cols + size))
+    expected = rows_view(buffer, start, rows, cols)
+    view = _compiled_view(buffer, start, rows, cols)
+    assert view.flags.c_contiguous and np.shares_memory(view, buffer)
+    assert view.tolist() == expected.tolist()
+    view[rows - 1, cols - 1] = -1.0  # writes reach the buffer
+    assert buffer[start + rows * cols - 1] == -1.0
