@@ -50,10 +50,14 @@ def test_full_disk_is_a_message_and_keeps_the_run(tmp_path: Path, capsys, monkey
     (out / "cells" / "mirroring__dmp.csv").unlink()  # one cell to recompute
     before = files_of(out)
 
-    def full(path, text, *args, **kwargs):
-        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+    real_open = Path.open
 
-    monkeypatch.setattr(Path, "write_text", full)  # every text file the store writes
+    def full(path, mode="r", *args, **kwargs):
+        if set(mode) & set("wax+"):
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return real_open(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "open", full)  # every file the store writes (write_text/_bytes too)
     code, _, err = run_main(capsys, *run_args(out, "--resume"))
     assert code == 2 and err.startswith("dmpbench: error: ") and "No space left" in err
     after = files_of(out)

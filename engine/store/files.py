@@ -33,8 +33,8 @@ def write_text(path: Path, text: str) -> None:
 def read_text(path: str | Path) -> str:
     """The text of ``path`` exactly as written (UTF-8, no newline translation).
 
-    :meth:`pathlib.Path.read_text` turns a ``\r`` (in a quoted CSV field, e.g. a
-    note) into ``\n``, so the text would no longer match its checksum.
+    :meth:`pathlib.Path.read_text` turns a carriage return (in a quoted CSV field, e.g.
+    a note) into a newline, so the text would no longer match its checksum.
 
     Raises
     ------
