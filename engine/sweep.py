@@ -391,7 +391,11 @@ class _Sweep:
                 files = result.files if result.files is not None else encode_output(result, run_id)
                 st.store_cell(self.out, files)
                 key = st.cell_key(files.scenario, files.variant)
-                stored = files.stored_record()  # as read_cell reads it back (with its checks)
+                # read back as --resume and check_run will: a cell that does not validate
+                # stops the sweep here, not at the next resume
+                stored, problem = st.read_cell(self.out, key)
+                if stored is None:
+                    raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
                 self.records[key] = stored
                 self.computed.append(stored)
                 bar.set_postfix_str(key, refresh=False)

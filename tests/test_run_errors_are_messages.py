@@ -136,3 +136,21 @@ def test_a_report_only_directory_is_named_as_such(tmp_path: Path) -> None:
     shutil.copytree(root / "results" / "paper", copy, ignore=shutil.ignore_patterns("figures"))
     with pytest.raises(DamagedRunError, match="no cell records, like the committed copies"):
         check_run(copy)
+
+
+def test_a_cell_that_does_not_read_back_after_writing_stops_the_sweep(
+    tmp_path: Path, capsys, monkeypatch
+) -> None:
+    """The driver reads every stored cell back as --resume will (a cut metric-row file here)."""
+    import dataclasses
+
+    from dmpbench.engine import sweep
+
+    real = sweep.st.store_cell
+
+    def cut(out, files):
+        real(out, dataclasses.replace(files, rows=files.rows[:-2]))
+
+    monkeypatch.setattr(sweep.st, "store_cell", cut)
+    with pytest.raises(RuntimeError, match="did not read back after writing: .* checksum"):
+        run_main(capsys, *run_args(tmp_path / "run"))
