@@ -76,7 +76,8 @@ class CellOutput:
     rows: list[tuple[str, float | str, str]]
     trajectory: Trajectory | None
     step_times: np.ndarray
-    #: The cell's files as bytes (:func:`encode_output`), when the worker encoded them.
+    #: The cell's files as bytes (:func:`encode_output`), when the worker encoded them; a
+    #: worker then sends only ``record`` and these (``rows`` empty, no trajectory).
     files: st.CellFiles | None = None
 
 

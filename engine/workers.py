@@ -43,6 +43,7 @@ from collections.abc import Callable, Iterator, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..plugins import load_plugin_file
@@ -51,6 +52,9 @@ from .store import CellFiles
 
 #: ``encode(output) -> files``: a cell's files as bytes, made in the worker that computed it.
 Encoder = Callable[[CellOutput], CellFiles]
+
+#: The step times of an encoded output sent to the driver (they are in its files).
+_NO_TIMES = np.empty(0)
 
 #: Seconds a worker gets past its cell's limit (plus :data:`GRACE_FACTOR` of it) before it
 #: is killed: the in-worker watchdog comes first whenever the cell lets it.
@@ -127,8 +131,8 @@ def _serve(
             conn.send(("ran", index, None))
             if here:
                 out = output_of(spec, cell, wall, evaluate)
-                if encode is not None:
-                    out.files = encode(out)
+                if encode is not None:  # the driver stores the bytes: send only those
+                    out = CellOutput(out.record, [], None, _NO_TIMES, encode(out))
                 conn.send(("done", index, out))
             else:
                 conn.send(("cell", index, (cell, wall)))

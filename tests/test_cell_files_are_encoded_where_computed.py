@@ -154,9 +154,13 @@ def test_workers_encode_the_files_the_driving_process_would() -> None:
     outs = list(run_cells(specs, ev, workers=2, encode=encode))
     assert sorted(o.record["variant"] for o in outs) == ["dmp", "dmp_pp", "vmp"]
     for out in outs:
-        assert out.files is not None and out.files == encode_output(out, "r1")
+        assert out.files is not None  # sent alone: the driver stores these bytes
+        assert out.rows == [] and out.trajectory is None and out.step_times.size == 0
         record = json.loads(out.files.record)
-        assert record["run"] == "r1" and record["checks"]["rows"] == len(out.rows)
+        assert record["run"] == "r1"
+        assert {k: record[k] for k in out.record} == json.loads(json.dumps(out.record))
+        assert record["checks"]["rows"] == store.count_csv_rows(out.files.rows.decode()) > 0
+        assert out.files.trajectory is not None and out.files.step_times is not None
 
 
 def test_writing_bytes_makes_the_directory_and_leaves_no_temporary_file(tmp_path: Path) -> None:
