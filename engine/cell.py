@@ -90,8 +90,7 @@ def run_cell(
         return _failed_cell(scenario, variant_name, demo, cell.params, exc)
     if why is not None:
         cell.status, cell.note = "not_applicable", why
-        return cell
-    _record_warnings(cell, caught)
+    _record_warnings(cell, caught)  # the constructor's, too (re-issued unless VariantWarning)
     return cell
 
 

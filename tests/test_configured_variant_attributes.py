@@ -8,6 +8,7 @@ class-level (declared) values of every built-in equal those of its default insta
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator
 
 import numpy as np
@@ -16,7 +17,15 @@ from dmpbench.engine.cell import run_cell
 from dmpbench.engine.sweep import CellSpec, describe_variant
 from dmpbench.reports.cli import main
 from dmpbench.scenarios import scenario as sc
-from dmpbench.variants.interface import Changes, Demo, FloatArray, State, Variant, per_instance
+from dmpbench.variants.interface import (
+    Changes,
+    Demo,
+    FloatArray,
+    State,
+    Variant,
+    VariantWarning,
+    per_instance,
+)
 from dmpbench.variants.pose.primitive import PoseVariant, position_stopping
 
 from dmpbench import variants
@@ -156,3 +165,25 @@ def test_reproduce_sorts_variants_by_what_their_default_instance_declares() -> N
         assert _DeclaredPose.name not in pose_variants([])
     finally:
         variants.unregister(_DeclaredPose.name)
+
+
+class _WarnsAtConstruction(_Configurable):
+    """Warns (a VariantWarning) in its constructor."""
+
+    name = "_test_warns_at_construction"
+
+    def __init__(self, via: bool = True) -> None:
+        super().__init__(via)
+        warnings.warn("built with a caveat", VariantWarning, stacklevel=2)
+
+
+def test_a_not_applicable_cell_keeps_its_constructor_warnings() -> None:
+    variants.register(_WarnsAtConstruction)
+    try:
+        cell = run_cell(
+            sc.get("dynamic_via_points"), _WarnsAtConstruction.name, extra_params={"via": False}
+        )
+    finally:
+        variants.unregister(_WarnsAtConstruction.name)
+    assert cell.status == "not_applicable"
+    assert cell.info["warnings"] == [{"warning": "VariantWarning: built with a caveat", "count": 1}]
