@@ -134,7 +134,7 @@ def write_report_files(
     """
     from .tables import write_tables
 
-    stable_text, timing_text = split_results_text((run_dir / store.RESULTS_FILE).read_text())
+    stable_text, timing_text = split_results_text(store.read_text(run_dir / store.RESULTS_FILE))
     stable_meta, run_meta = split_meta(meta)
     vol = out / VOLATILE_DIR
     vol.mkdir(parents=True, exist_ok=True)
