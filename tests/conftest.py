@@ -37,20 +37,24 @@ if os.environ.get("PYTEST_XDIST_WORKER") and not any(v in os.environ for v in _B
 
 
 @pytest.fixture(autouse=True)
-def _forget_plugin_variants():
-    """Unregister, after each test, the variants it registered and left (a plug-in file).
+def _forget_plugin_registrations():
+    """Undo, after each test, the variants and metrics it registered, replaced and left.
 
-    ``dmpbench --plugin FILE`` run in-process registers the file's variants for the rest of
-    the process; without this, a later test on the same worker that runs "every registered
-    variant" (the committed reports' cell sets) would see them.  Variants registered at
-    import or by a wider-scoped fixture are registered before the test and are kept.
+    ``dmpbench --plugin FILE`` run in-process registers the file's variants and metrics for
+    the rest of the process; without this, a later test on the same worker that uses "every
+    registered variant" or metric would see them.  What was registered at import or by a
+    wider-scoped fixture is registered before the test and kept.  Scenarios are left: their
+    registry also fills lazily from the LASA grid, which must not be undone.
     """
-    from dmpbench import variants
+    from dmpbench.metrics.registry import METRICS
+    from dmpbench.variants.registry import VARIANTS
 
-    before = set(variants.available())
+    before = [(reg.entries, dict(reg.entries)) for reg in (VARIANTS, METRICS)]
     yield
-    for name in set(variants.available()) - before:
-        variants.unregister(name)
+    for live, kept in before:
+        if list(live.items()) != list(kept.items()):  # the same objects in the same order
+            live.clear()
+            live.update(kept)
 
 
 #: Session fixtures too expensive to compute on more than one pytest-xdist worker.
