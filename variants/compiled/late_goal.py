@@ -19,6 +19,10 @@ from .rls import symmetric_product
 #: acceleration, exceeds ``(ACCELERATION_MARGIN - 1) * a_ref`` above ``a_ref`` is re-timed.
 ACCELERATION_MARGIN = 1.5
 
+#: Factor on the sufficient bounds of :func:`paper_update_effect` (64 units in the last
+#: place): computed in floating point, an exact bound could round below the rise it bounds.
+BOUND_SLACK = 1.0 + 64.0 * 2.0**-52
+
 
 #: Verdicts of :func:`paper_update_effect`: the update is applied (``FOLLOWS``) or the
 #: remainder is re-timed because it would leave goal moves undelivered, or make the
@@ -152,7 +156,9 @@ def paper_update_effect(
     ph2 = 0.0
     for i in range(N):
         ph2 += Ph[i] * Ph[i]
-    if M == 0 or row_norm * math.sqrt(ph2) * step_norm <= margin:
+    # the two bounds below are exact (Cauchy-Schwarz, ||d||_2 >= max |d_j|), so they get
+    # BOUND_SLACK against their own rounding: a tie with the margin goes to the full check
+    if M == 0 or row_norm * math.sqrt(ph2) * step_norm * BOUND_SLACK <= margin:
         return FOLLOWS
     d_rows = np.empty(M)
     dd = 0.0
@@ -162,7 +168,7 @@ def paper_update_effect(
             acc += rows[j, i] * Ph[i]
         d_rows[j] = acc
         dd += acc * acc
-    if math.sqrt(dd) * step_norm <= margin:  # ||d||_2 >= max_j |d_j|
+    if math.sqrt(dd) * step_norm * BOUND_SLACK <= margin:  # ||d||_2 >= max_j |d_j|
         return FOLLOWS
     before = np.empty((M, n))
     after = np.empty((M, n))

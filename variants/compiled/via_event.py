@@ -48,8 +48,9 @@ from .rls import rls_apply
 REFUSED, UNDECIDED = -1, -2
 
 #: Relative distance of a peak acceleration from the limit below which
-#: :func:`add_searched_group` leaves the verdict to the caller (rounding differences
-#: between summation orders are ~1e-15 relative).
+#: :func:`add_searched_group` leaves the verdict to the caller.  Two summation orders
+#: differ by up to about ``N eps sum|terms|``, usually ~1e-15 of the peak; only a sum with
+#: heavy cancellation could differ by more (docs/method.md §5.10).
 NEAR_LIMIT = 1e-9
 
 
