@@ -162,7 +162,10 @@ class ForcingTermDMP(Variant):
         out = np.empty(self._out_shape)
         forcing_step(self._e, out, 0.0)
         _FORCING_STEP.resolve()
-        self._steps = self._regular = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
+        self._steps = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
+        # Variant.step takes the pooled call directly only for this class's own _step: a
+        # subclass overriding _step (docs/plugins.md §2.2) is stepped through it
+        self._regular = self._steps if type(self)._step is ForcingTermDMP._step else None
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     @property

@@ -199,7 +199,9 @@ class VMP(PhaseReferenceVariant):
         out = np.empty(self._out_shape)
         vmp_cycle(self._e, out, 0.0)
         _VMP_CYCLE.resolve()
-        self._steps = self._regular = PooledStep(y0.shape[0], _VMP_CYCLE, self._e)
+        self._steps = PooledStep(y0.shape[0], _VMP_CYCLE, self._e)
+        # the pooled call directly only for this class's own _step (an override runs)
+        self._regular = self._steps if type(self)._step is VMP._step else None
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
