@@ -36,3 +36,22 @@ def test_an_overridden_step_hook_runs_on_every_step(name: str) -> None:
         np.testing.assert_array_equal(a.y, b.y)
         np.testing.assert_array_equal(a.ddy, b.ddy)
     assert Counting.calls == 5
+
+
+@pytest.mark.parametrize("name", ["dmp", "dmp_rot", "dmp_bio_plus"])
+def test_the_compiled_clock_is_the_python_clock(name: str) -> None:
+    """The phase clock moved into compiled code: ``t += dt; s = t / tau``, the same bits.
+
+    The rule the Python step used before (and the phase-stopping path still uses); the
+    step sizes vary so that the sums round differently at every step.
+    """
+    demo = demos.load("comp_scalings")
+    v = variants.create(name).fit(demo)
+    tau = 1.7
+    v.start(demo.y0, demo.goal, tau)
+    rng = np.random.default_rng(1)
+    t = 0.0
+    for dt in rng.uniform(1e-4, 3e-3, 400).tolist():
+        state = v.step(dt)
+        t += dt
+        assert state.t == t and state.s == t / tau
