@@ -208,9 +208,10 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     the first entry point, computes the same numbers, and rewrites them (it used to
     raise ``EOFError``)."""
     root = _private_cache(tmp_path)
-    emptied = [
-        _files(root, f"{f}-*.nbc")[0] for f in ("quaternion_rows._apply_rows", *QUATERNION_MAPS)
-    ]
+    # every data file of each function: a cache may hold code for two CPUs (this machine's and
+    # the benchmarks' haswell), and only the process's own are loaded, hence rewritten
+    groups = [_files(root, f"{f}-*.nbc") for f in ("quaternion_rows._apply_rows", *QUATERNION_MAPS)]
+    emptied = [data for group in groups for data in group]
     for data in emptied:
         data.write_bytes(b"")
     done = _run(QUATERNION_SCRIPT, root)
@@ -220,8 +221,11 @@ def test_empty_data_files_are_recompiled_with_one_warning(tmp_path: Path) -> Non
     assert len(warned) == 1, done.stderr
     entry = "dmpbench.variants.compiled.quaternion_rows._apply_rows"
     assert entry in warned[0] and "is empty" in warned[0]
-    assert all(d.stat().st_size > 0 for d in emptied)
-    assert verify_cache(root).damaged == ()
+    assert all(any(d.stat().st_size > 0 for d in group) for group in groups)
+    still_empty = {d for d in emptied if d.stat().st_size == 0}
+    assert {Path(d.path) for d in verify_cache(root).damaged} == still_empty
+    if all(len(group) == 1 for group in groups):  # one CPU's code (CI): all rewritten
+        assert not still_empty
 
 
 #: Runs the place-in-box cell (Figs. 3-4) with DMP++ and prints its final position.
