@@ -295,7 +295,7 @@ CONVERGE = StoppingRule()
 FIXED_DURATION = StoppingRule(fixed_duration=True)
 
 
-@dataclass
+@dataclass(slots=True)
 class Changes:
     """Changes given between two steps, applied together by the next step.
 

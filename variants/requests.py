@@ -11,13 +11,19 @@ of the calls.
 from __future__ import annotations
 
 from abc import abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .core.inputs import FloatArray, as_finite_array, vector_shape
+from .core.inputs import FloatArray, all_finite_vector, as_finite_array, vector_shape
 from .data import NO_CHANGES, Changes, State
 from .hooks import UnsupportedFeature, VariantHooks
+
+#: numpy's float64 dtype, one object: an array of floats has this very dtype.
+_FLOAT64 = np.dtype(np.float64)
+#: The default hook that keeps a start or goal as given (a class without its own mapping).
+_KEEP_POINT = VariantHooks.__dict__["_normalize_point"]
 
 
 class ChangeRequests(VariantHooks):
@@ -35,6 +41,8 @@ class ChangeRequests(VariantHooks):
     """
 
     capabilities: frozenset[str] = frozenset()
+    #: Whether the class keeps a goal as given (no :meth:`_normalize_point` of its own).
+    _goal_as_given: bool = True
     _state: State | None
     _goal: FloatArray | None
     _y0: FloatArray | None
@@ -61,11 +69,31 @@ class ChangeRequests(VariantHooks):
         if self._state is None:
             raise RuntimeError(f"{self.name}: call start(y0, goal, duration) first")
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Record whether the class maps goals (:attr:`_goal_as_given` for :meth:`set_goal`)."""
+        super().__init_subclass__(**kwargs)
+        cls._goal_as_given = cls._normalize_point is _KEEP_POINT
+
     def set_goal(self, goal: ArrayLike) -> None:
         """Change the goal; takes effect at the next :meth:`step`."""
+        y0 = self._y0
+        if (
+            type(goal) is np.ndarray
+            and goal.dtype is _FLOAT64
+            and y0 is not None
+            and goal.shape == y0.shape  # y0: (n_dof,)
+            and self._goal_as_given
+            and "online_goal" in self.capabilities
+            and self._state is not None
+        ):  # a float64 vector of the right shape, kept as given: the checks below, fewer steps
+            self._check_change_allowed("set_goal")
+            copy = goal.copy()  # private, as np.array(goal) of the generic path
+            if not all_finite_vector(copy):
+                raise ValueError("goal contains NaN or infinite values")
+            self._pending_goal = copy
+            return
         if "online_goal" not in self.capabilities:
             self._require("online_goal")
-        y0 = self._y0
         if self._state is None or y0 is None:
             self._require_started()
             assert y0 is not None  # Variant.start sets both

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 #: numpy's float64 dtype, one object: an array of floats has this very dtype.
-_FLOAT64 = np.dtype(np.float64)
+_FLOAT64: np.dtype[np.float64] = np.dtype(np.float64)
 
 
 def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> FloatArray:
@@ -61,6 +61,16 @@ def _all_finite(arr: FloatArray) -> bool:
         # a finite sum has no NaN or infinite term; a sum that overflowed has to look closer
         return math.isfinite(sum(values)) or all(map(math.isfinite, values))
     return bool(np.isfinite(arr).all())
+
+
+def all_finite_vector(vector: FloatArray) -> bool:
+    """Whether every entry of the 1-D float64 array ``vector`` is finite (plain floats).
+
+    The test of :func:`as_finite_array` for a vector of any length: a finite sum of
+    the entries has no NaN or infinite term; a sum that overflowed looks at each.
+    """
+    values = vector.tolist()
+    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
 
 
 def vector_shape(arr: FloatArray, name: str, n: int) -> FloatArray:
