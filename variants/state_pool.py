@@ -96,6 +96,15 @@ def _entry(n: int) -> _Entry:
     return State(0.0, 0.0, y, dy, ddy), rows, y, dy, ddy
 
 
+def new_entry(n: int) -> _Entry:
+    """A new entry of a pool: a state of ``n`` entries, its rows ``(3, n)`` and their views.
+
+    For a pool that inlines :meth:`StatePool.take` in a step of its own (as
+    :meth:`PooledStep.step` does).
+    """
+    return _entry(n)
+
+
 class StatePool:
     """The states of a variant's steps, each reused once nothing else refers to it.
 

@@ -27,7 +27,7 @@ from ..core.gmp import GMP
 from ..core.kernels import GaussianBasis
 from ..core.reference import PhaseReferenceVariant
 from ..interface import FloatArray
-from ..state_pool import StatePool
+from .cycle_pool import CyclePool
 from .tolerances import Tolerances
 from .via_groups import ViaPointGroup
 
@@ -75,7 +75,7 @@ class CycleArrays(PhaseReferenceVariant):
     _vec: FloatArray
     _kern: FloatArray
     _H: FloatArray
-    _pool: StatePool
+    _pool: CyclePool
     _r_state: FloatArray
     _cfg: FloatArray
     _acc_valid: bool
@@ -106,7 +106,7 @@ class CycleArrays(PhaseReferenceVariant):
         self._kern[KERN.phi1] = self._phi1
         self._kern[KERN.centers] = centers
         self._H = np.empty((N, 3))
-        self._pool = StatePool(n)
+        self._pool = CyclePool(n)
         self._r_state = np.array(self.tol.state)
         eps_p, eps_v, eps_a = self.tol.state
         # the fields, the state update's 3 x 3 scratch, then the acceleration rows' norms

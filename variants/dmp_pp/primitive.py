@@ -55,27 +55,21 @@ from ..compiled.dmp_pp_cycle import (
     acceleration,
     advance,
     kernel_rows,
-    online_cycle,
 )
-from ..compiled.entry_points import NativeCall, warm
+from ..compiled.entry_points import warm
 from ..core.canonical import CanonicalSystem, LinearPhase, canonical_gains
 from ..core.dynamics import euler_step_bound, spring_damper, substep_limit
 from ..core.gmp import GMP, acceleration_prior
 from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
+from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
 from .state_constraints import StateConstraints
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointsLeftOut
 from .via_placement import ViaPointPlacement
 
-#: The whole regular cycle, called as machine code without the dispatcher's type lookup (its
-#: arguments are the execution's own arrays:
-#: :class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
-_ONLINE_CYCLE = NativeCall(online_cycle)
-#: ``goal`` of :func:`~dmpbench.variants.compiled.dmp_pp_cycle.online_cycle` when it did not move.
-_NO_GOAL = np.zeros(0)
 #: The time's entry of ``cfg``.
 _T = CFG.t
 
@@ -217,7 +211,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         # the machine code of the cycle, the phase search, the RLS, the re-timing's
         # prediction and the via-point events: loaded (or compiled) here, not in a step
         warm(dmp_pp_cycle, phase_search, rls, late_goal, via_event)
-        _ONLINE_CYCLE.resolve()
+        ONLINE_CYCLE.resolve()
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
@@ -333,47 +327,28 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
             if changes.goal is not None:
                 self._move_final_position(self._to_weight_space(changes.goal))
         elif self._ledger is None and self._measured is None and not changes.added:
-            return self._online_cycle(dt, changes.goal)  # the whole cycle in one compiled call
+            self._n_state += 1  # the whole cycle in one compiled call, in the pool's frame
+            state = self._pool.cycle(
+                self.W,
+                self.P,
+                self._kern,
+                self._vec,
+                self._cfg,
+                self._phase.x,
+                changes.goal,
+                self._acc_valid,
+                dt,
+            )
+            if state is None:  # the goal change needs a retime: then the step
+                self._after_goal_change(NEEDS_RETIME)
+                return self._advance(dt)
+            self._acc_valid = True
+            return state
         else:
             self._cycle_update(changes.goal)
         for name, (points, phases) in changes.added.items():
             self._add_group(name, points, phases)
         return self._advance(dt)
-
-    def _online_cycle(self, dt: float, goal: FloatArray | None) -> State:
-        """:func:`~.dmp_pp_cycle.online_cycle`: state constraints, goal, eq. (1), Euler, phase.
-
-        One call of the machine code, which writes the new state's ``y, y', y''``
-        into the rows of the pool's state; ``goal`` is a float64 ``(n,)`` array of
-        :meth:`Variant.set_goal` (or None), as the compiled signature needs.
-        """
-        self._n_state += 1
-        pool = self._pool
-        state = pool.take(0.0, 0.0)
-        x = self._phase.x
-        status = _ONLINE_CYCLE.call(
-            self.W,
-            self.P,
-            self._kern,
-            self._vec,
-            self._cfg,
-            x,
-            _NO_GOAL if goal is None else goal,
-            pool.rows,
-            self._acc_valid,
-            dt,
-        )
-        if status:
-            if status == NEEDS_RETIME:
-                self._after_goal_change(status)
-                return self._advance(dt)
-            raise np.linalg.LinAlgError(
-                f"singular innovation matrix S in the RLS update (info={-status})"
-            )
-        self._acc_valid = True
-        state.t = self._cfg.item(_T)
-        state.s = x.item(0)  # the phase
-        return state
 
     def _reference_now(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(y_s, y_s', y_s'')`` at the current phase with the current weights."""
