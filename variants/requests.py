@@ -49,6 +49,7 @@ class ChangeRequests(VariantHooks):
     _active_groups: set[str]
     _pending_goal: FloatArray | None
     _pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None]
+    _plain_goal: bool
 
     @property
     @abstractmethod
@@ -57,6 +58,10 @@ class ChangeRequests(VariantHooks):
 
     def _forget_changes(self) -> None:
         """No active via-point group and nothing pending (a new fit or execution)."""
+        # (instance attributes load faster than the class's on CPython 3.11)
+        self._plain_goal = (
+            self._y0 is not None and self._goal_as_given and "online_goal" in self.capabilities
+        )
         self._active_groups = set()
         self._pending_goal = None
         self._pending_groups = {}
@@ -78,12 +83,10 @@ class ChangeRequests(VariantHooks):
         """Change the goal; takes effect at the next :meth:`step`."""
         y0 = self._y0
         if (
-            type(goal) is np.ndarray
+            self._plain_goal  # set with y0: the class keeps goals as given, and moves them
+            and type(goal) is np.ndarray
             and goal.dtype is _FLOAT64
-            and y0 is not None
-            and goal.shape == y0.shape  # y0: (n_dof,)
-            and self._goal_as_given
-            and "online_goal" in self.capabilities
+            and goal.shape == y0.shape  # type: ignore[union-attr]  # y0: (n_dof,)
             and self._state is not None
         ):  # a float64 vector of the right shape, kept as given: the checks below, fewer steps
             self._check_change_allowed("set_goal")
