@@ -152,5 +152,5 @@ def test_a_cell_that_does_not_read_back_after_writing_stops_the_sweep(
         real(out, dataclasses.replace(files, rows=files.rows[:-2]))
 
     monkeypatch.setattr(sweep.st, "store_cell", cut)
-    with pytest.raises(RuntimeError, match="did not read back after writing: .* checksum"):
+    with pytest.raises(RuntimeError, match=r"did not read back after writing: .* checksum"):
         run_main(capsys, *run_args(tmp_path / "run"))

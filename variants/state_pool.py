@@ -46,6 +46,16 @@ REUSE = (
 _Entry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
+def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
+    """Whether a class from ``cls`` up to ``base`` (excluded) defines the hook ``name`` itself.
+
+    A variant whose regular step skips its ``_step`` for one pooled call (:class:`PooledStep`)
+    takes that shortcut only when no subclass overrides the hook (docs/plugins.md §2.2).
+    """
+    mro = cls.__mro__
+    return any(name in vars(c) for c in mro[: mro.index(base)])
+
+
 def per_class_copy(function: Callable[..., Any]) -> Callable[..., Any]:
     """A new function with a copy of ``function``'s code: the same behaviour, its own caches.
 

@@ -43,7 +43,7 @@ from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
 from ..core.scaling import Scaling, make_scaling
 from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
-from ..state_pool import PooledStep
+from ..state_pool import PooledStep, hook_overridden
 
 #: The compiled step, called past the dispatcher's type lookup once loaded (its arguments are
 #: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
@@ -165,7 +165,7 @@ class ForcingTermDMP(Variant):
         self._steps = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
         # Variant.step takes the pooled call directly only for this class's own _step: a
         # subclass overriding _step (docs/plugins.md §2.2) is stepped through it
-        self._regular = self._steps if type(self)._step is ForcingTermDMP._step else None
+        self._regular = None if hook_overridden(type(self), ForcingTermDMP) else self._steps
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     @property

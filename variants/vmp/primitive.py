@@ -81,7 +81,7 @@ from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
-from ..state_pool import PooledStep
+from ..state_pool import PooledStep, hook_overridden
 
 #: The compiled cycle, called past the dispatcher's type lookup once loaded (its arguments are
 #: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
@@ -201,7 +201,7 @@ class VMP(PhaseReferenceVariant):
         _VMP_CYCLE.resolve()
         self._steps = PooledStep(y0.shape[0], _VMP_CYCLE, self._e)
         # the pooled call directly only for this class's own _step (an override runs)
-        self._regular = self._steps if type(self)._step is VMP._step else None
+        self._regular = None if hook_overridden(type(self), VMP) else self._steps
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
