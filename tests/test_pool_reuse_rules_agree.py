@@ -1,15 +1,19 @@
-"""``StatePool.take`` and ``PooledStep.step`` decide reuse by the same rule.
+"""``StatePool.take``, ``PooledStep.step`` and ``CyclePool.cycle`` decide reuse alike.
 
-The rule is written inline in both (one frame per step, docs/performance.md §4); this
+The rule is written inline in each (one frame per step, docs/performance.md §4); this
 drives both through the same patterns of what the caller keeps and requires the same
 decisions: a state is reused only when nothing outside the pool refers to it or its arrays.
 """
 
 from __future__ import annotations
 
+import contextlib
 import weakref
 
 import numpy as np
+from dmpbench.variants.compiled.dmp_pp_cycle import CFG
+from dmpbench.variants.dmp_pp import cycle_pool
+from dmpbench.variants.dmp_pp.cycle_pool import CyclePool
 from dmpbench.variants.state_pool import REUSE, PooledStep, StatePool
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -22,8 +26,19 @@ class _Native:
     """A stand-in for the compiled step: writes nothing, returns the phase 0."""
 
     @staticmethod
-    def call(a: np.ndarray, rows: np.ndarray, dt: float) -> float:
+    def call(*args: object) -> float:
         return 0.0
+
+
+@contextlib.contextmanager
+def _stub_cycle():
+    """``CyclePool.cycle`` with the compiled cycle replaced by :class:`_Native` (status 0)."""
+    real = cycle_pool.ONLINE_CYCLE
+    cycle_pool.ONLINE_CYCLE = _Native()
+    try:
+        yield
+    finally:
+        cycle_pool.ONLINE_CYCLE = real
 
 
 def _keep(state, how: str, held: list) -> None:
@@ -55,12 +70,16 @@ def _decisions(get, pattern: list[str]) -> list[bool]:
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.sampled_from(KEEPS), min_size=3, max_size=30))
-def test_take_and_step_reuse_the_same_states(pattern: list[str]) -> None:
+def test_take_step_and_cycle_reuse_the_same_states(pattern: list[str]) -> None:
     pool = StatePool(3)
     step = PooledStep(3, _Native(), np.zeros(4))
     by_take = _decisions(lambda: pool.take(0.0, 0.0), pattern)
     by_step = _decisions(lambda: step.step(0.001), pattern)
     assert by_take == by_step
+    with _stub_cycle():
+        cp, a, cfg, x = CyclePool(3), np.zeros((1, 1)), np.zeros(len(CFG) + 1), np.zeros(3)
+        by_cycle = _decisions(lambda: cp.cycle(a, a, a, a, cfg, x, None, True, 0.001), pattern)
+    assert by_cycle == by_take
     if not REUSE:
         assert not any(by_take)
 

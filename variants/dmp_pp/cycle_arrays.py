@@ -63,6 +63,9 @@ class CycleArrays(PhaseReferenceVariant):
     _ddphi1: FloatArray
     _grid: FloatArray
     _ddphi_grid: FloatArray
+    #: The via-point events' kernel table and search scratch (made on the first event after
+    #: a fit: ``(the grid they were made for, table, scratch)``).
+    _event_scratch: tuple[FloatArray, FloatArray, FloatArray] | None
     # set by start, changed by the events
     W: FloatArray
     P: FloatArray

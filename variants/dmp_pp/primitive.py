@@ -224,6 +224,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         self._phi1, self._dphi1, self._ddphi1 = phi1, dphi1, ddphi1
         self._grid = np.linspace(0.0, 1.0, self.prior_grid)
         self._ddphi_grid = self.basis_.derivatives(self._grid)[2]
+        self._event_scratch = None
         if hasattr(self, "W"):
             del self.W
         self._W_whole = None

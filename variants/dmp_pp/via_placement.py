@@ -124,7 +124,7 @@ class ViaPointPlacement(ConstraintSet):
         """
         grid = self._ddphi_grid
         rows = grid.shape[1] + 2 * n + 1  # phi (N), the search's differences (2 n + 1)
-        arrays = getattr(self, "_event_scratch", None)
+        arrays = self._event_scratch
         if arrays is None or arrays[0] is not grid or arrays[2].shape[0] != rows:
             table = np.ascontiguousarray(np.vstack([grid.T, self._grid[None, :]]))
             scratch = np.empty((rows, self.n_search))
