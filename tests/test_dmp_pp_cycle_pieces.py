@@ -48,7 +48,7 @@ def _state_arrays(rng: np.random.Generator, N: int, r: np.ndarray):
         [
             kern[KERN.phi],
             kern[KERN.dphi] * phase[PHASE.sdot],
-            kern[KERN.ddphi_prev] * cfg[CFG.sdot_prev] ** 2,
+            kern[KERN.ddphi_prev] * (cfg[CFG.sdot_prev] * cfg[CFG.sdot_prev]),  # x * x, not pow
         ]
     )
     return kern, cfg, phase, H
