@@ -58,6 +58,8 @@ class Columns:
 def best_rows(table: pd.DataFrame, columns: Columns) -> dict[str, set[int]]:
     """Column -> positions of the rows holding its best value (columns with a direction).
 
+    Values within 1e-12 (relative) of the best one tie with it: they differ by rounding.
+
     Only ranked variants can hold the best value: an unranked entry such as
     ``mp_dmp@defaults`` (:func:`dmpbench.variants.registry.is_ranked`) is never marked.
     """

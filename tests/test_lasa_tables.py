@@ -28,7 +28,9 @@ def test_the_bold_rows_are_those_with_the_best_value(values: list[float], how: s
         assert best == set()
         return
     bad = {"lower": x, "higher": -x, "one": np.abs(x - 1.0)}[how]
-    assert best == {i for i in np.flatnonzero(ok) if bad[i] == bad[ok].min()}
+    top = bad[ok].min()  # ties within 1e-12 relative: values equal but for rounding
+    assert best == {i for i in np.flatnonzero(ok) if bad[i] <= top + 1e-12 * abs(top)}
+    assert any(bad[i] == top for i in best)
 
 
 def test_markdown_has_labels_arrows_units_and_bold_best_only_where_a_direction_is() -> None:
