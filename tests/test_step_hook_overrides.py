@@ -55,3 +55,34 @@ def test_the_compiled_clock_is_the_python_clock(name: str) -> None:
         state = v.step(dt)
         t += dt
         assert state.t == t and state.s == t / tau
+
+
+def test_a_decorated_step_of_a_subclass_is_inherited_by_its_subclasses() -> None:
+    """Only the per-class copies of ``Variant.step`` are replaced, never a wrapper of it."""
+    import functools
+
+    from dmpbench.variants import Variant
+
+    calls = []
+
+    def counted(step):
+        @functools.wraps(step)
+        def wrapper(self, *args, **kwargs):
+            calls.append(type(self).__name__)
+            return step(self, *args, **kwargs)
+
+        return wrapper
+
+    base = variants.get("dmp")
+
+    class Decorated(base):  # type: ignore[misc, valid-type]
+        step = counted(Variant.step)
+
+    class Child(Decorated):
+        pass
+
+    demo = demos.load("comp_scalings")
+    v = Child().fit(demo)
+    v.start(demo.y0, demo.goal, 2.0)
+    v.step(DT)
+    assert calls == ["Child"]

@@ -38,7 +38,7 @@ from .data import (
 from .hooks import UnsupportedFeature, VariantWarning
 from .parameters import check_integer_parameters, constructor_params, default_basis_size
 from .requests import ChangeRequests
-from .state_pool import PooledStep, per_class_copy
+from .state_pool import PooledStep, copied_from, per_class_copy
 
 __all__ = [
     "CAPABILITIES",
@@ -112,7 +112,7 @@ class Variant(ChangeRequests):
         a code object's attribute loads specialize for one class (docs/performance.md §4)."""
         super().__init_subclass__(**kwargs)
         shared = Variant.__dict__["step"]
-        if "step" not in cls.__dict__ and getattr(cls.step, "__wrapped__", cls.step) is shared:
+        if "step" not in cls.__dict__ and copied_from(cls.step) is shared:
             cls.step = per_class_copy(shared)  # type: ignore[method-assign]
 
     def __new__(cls, *args: Any, **kwargs: Any) -> Self:

@@ -50,7 +50,7 @@ def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
     """Whether a class from ``cls`` up to ``base`` (excluded) defines the hook ``name`` itself.
 
     A variant whose regular step skips its ``_step`` for one pooled call (:class:`PooledStep`)
-    takes that shortcut only when no subclass overrides the hook (docs/plugins.md §2.2).
+    takes that shortcut only when no subclass overrides the hook (docs/plugins.md §2).
     """
     mro = cls.__mro__
     return any(name in vars(c) for c in mro[: mro.index(base)])
@@ -85,7 +85,16 @@ def per_class_copy(function: Callable[..., Any]) -> Callable[..., Any]:
         code, function.__globals__, function.__name__, function.__defaults__, function.__closure__
     )
     copy.__kwdefaults__ = function.__kwdefaults__
+    copy.__per_class_copy_of__ = function  # type: ignore[attr-defined]
     return functools.update_wrapper(copy, function)
+
+
+def copied_from(function: Callable[..., Any]) -> Callable[..., Any]:
+    """The function ``function`` is a :func:`per_class_copy` of, else ``function`` itself.
+
+    Only the copies count: a decorator's wrapper (``functools.wraps``) is not a copy.
+    """
+    return getattr(function, "__per_class_copy_of__", function)
 
 
 def _counts(entry: _Entry) -> tuple[int, ...]:

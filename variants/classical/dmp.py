@@ -164,7 +164,7 @@ class ForcingTermDMP(Variant):
         _FORCING_STEP.resolve()
         self._steps = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
         # Variant.step takes the pooled call directly only for this class's own _step: a
-        # subclass overriding _step (docs/plugins.md §2.2) is stepped through it
+        # subclass overriding _step (docs/plugins.md §2) is stepped through it
         self._regular = None if hook_overridden(type(self), ForcingTermDMP) else self._steps
         return State(0.0, 0.0, out[0], out[1], out[2])
 
