@@ -83,8 +83,28 @@ def test_a_float_vector_before_start_raises_as_before(demo_vp: Demo) -> None:
         v.set_goal(np.array([0.5, 0.1]))
 
 
-def test_a_mapped_goal_takes_the_generic_path() -> None:
+def test_a_mapped_goal_takes_the_generic_path(demo_vp: Demo) -> None:
     """A class with its own ``_normalize_point`` (the pose variants) maps every goal."""
-    assert variants.create("dmp")._goal_as_given
+    from dmpbench.variants.hooks import VariantHooks
+
+    assert _started(demo_vp)._plain_goal
     pose = [name for name in variants.available() if "pose" in name]
-    assert pose and not any(variants.get(name)._goal_as_given for name in pose)
+    keep = VariantHooks._normalize_point
+    assert pose and all(variants.get(name)._normalize_point is not keep for name in pose)
+
+
+def test_a_goal_mapping_added_later_is_applied_to_arrays_too(demo_vp: Demo) -> None:
+    """A ``_normalize_point`` set on an instance before ``start``: arrays are mapped like lists."""
+    v = variants.create("dmp").fit(demo_vp)
+    v._normalize_point = lambda value, name, start: value + 1.0  # type: ignore[method-assign]
+    v.start(demo_vp.y0, demo_vp.goal, 1.0)
+    goal = demo_vp.goal + 0.1
+    v.set_goal(goal.tolist())
+    from_list = v.step(0.002)
+    w = variants.create("dmp").fit(demo_vp)
+    w._normalize_point = lambda value, name, start: value + 1.0  # type: ignore[method-assign]
+    w.start(demo_vp.y0, demo_vp.goal, 1.0)
+    w.set_goal(goal.copy())
+    np.testing.assert_array_equal(w.step(0.002).y, from_list.y)
+    assert w.goal is not None
+    np.testing.assert_array_equal(w.goal, goal + 1.0)

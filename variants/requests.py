@@ -11,17 +11,15 @@ of the calls.
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .core.inputs import FloatArray, all_finite_vector, as_finite_array, vector_shape
+from .core.inputs import FLOAT64, FloatArray, all_finite_vector, as_finite_array, vector_shape
 from .data import NO_CHANGES, Changes, State
 from .hooks import UnsupportedFeature, VariantHooks
 
 #: numpy's float64 dtype, one object: an array of floats has this very dtype.
-_FLOAT64 = np.dtype(np.float64)
 #: The default hook that keeps a start or goal as given (a class without its own mapping).
 _KEEP_POINT = VariantHooks.__dict__["_normalize_point"]
 
@@ -41,8 +39,6 @@ class ChangeRequests(VariantHooks):
     """
 
     capabilities: frozenset[str] = frozenset()
-    #: Whether the class keeps a goal as given (no :meth:`_normalize_point` of its own).
-    _goal_as_given: bool = True
     _state: State | None
     _goal: FloatArray | None
     _y0: FloatArray | None
@@ -58,9 +54,12 @@ class ChangeRequests(VariantHooks):
 
     def _forget_changes(self) -> None:
         """No active via-point group and nothing pending (a new fit or execution)."""
-        # (instance attributes load faster than the class's on CPython 3.11)
+        # set_goal's shortcut: a goal is kept as given (no _normalize_point of the class's or
+        # the instance's own, read at each start); an instance attribute loads fastest
         self._plain_goal = (
-            self._y0 is not None and self._goal_as_given and "online_goal" in self.capabilities
+            self._y0 is not None
+            and getattr(self._normalize_point, "__func__", None) is _KEEP_POINT
+            and "online_goal" in self.capabilities
         )
         self._active_groups = set()
         self._pending_goal = None
@@ -74,18 +73,13 @@ class ChangeRequests(VariantHooks):
         if self._state is None:
             raise RuntimeError(f"{self.name}: call start(y0, goal, duration) first")
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Record whether the class maps goals (:attr:`_goal_as_given` for :meth:`set_goal`)."""
-        super().__init_subclass__(**kwargs)
-        cls._goal_as_given = cls._normalize_point is _KEEP_POINT
-
     def set_goal(self, goal: ArrayLike) -> None:
         """Change the goal; takes effect at the next :meth:`step`."""
         y0 = self._y0
         if (
             self._plain_goal  # set with y0: the class keeps goals as given, and moves them
             and type(goal) is np.ndarray
-            and goal.dtype is _FLOAT64
+            and goal.dtype is FLOAT64
             and goal.shape == y0.shape  # type: ignore[union-attr]  # y0: (n_dof,)
             and self._state is not None
         ):  # a float64 vector of the right shape, kept as given: the checks below, fewer steps

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 
 #: numpy's float64 dtype, one object: an array of floats has this very dtype.
-_FLOAT64: np.dtype[np.float64] = np.dtype(np.float64)
+FLOAT64: np.dtype[np.float64] = np.dtype(np.float64)
 
 
 def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> FloatArray:
@@ -40,7 +40,7 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
         arr = np.array(value)  # a copy, of the dtype numpy infers
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be numeric: {exc}") from exc
-    if arr.dtype is not _FLOAT64:  # (the common case costs one identity test)
+    if arr.dtype is not FLOAT64:  # (the common case costs one identity test)
         if arr.dtype.kind == "c":  # a cast to float would only warn, and drop the imaginary part
             raise ValueError(f"{name} must be real, got complex values (dtype {arr.dtype})")
         try:
