@@ -157,3 +157,12 @@ def test_without_trusted_reference_counts_every_step_gets_a_new_state(monkeypatc
         for _ in range(6):
             pool.take(0.0, 0.0)  # dropped at once: reusable when counts are trusted
         assert len(made) == expected
+
+
+def test_no_changes_copies_and_pickles_as_itself() -> None:
+    import copy
+    import pickle
+
+    assert copy.copy(NO_CHANGES) is NO_CHANGES and copy.deepcopy(NO_CHANGES) is NO_CHANGES
+    assert pickle.loads(pickle.dumps(NO_CHANGES)) is NO_CHANGES
+    assert not hasattr(NO_CHANGES, "__dict__")  # slotted: no attribute can be added either

@@ -321,10 +321,21 @@ class Changes:
 
 
 class _NoChanges(Changes):
-    """The type of :data:`NO_CHANGES`: its attributes cannot be set."""
+    """The type of :data:`NO_CHANGES`: its attributes cannot be set; copies are itself."""
+
+    __slots__ = ()
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"NO_CHANGES is shared by every variant: cannot set {name}")
+
+    def __copy__(self) -> Changes:
+        return NO_CHANGES
+
+    def __deepcopy__(self, memo: dict[int, object]) -> Changes:
+        return NO_CHANGES
+
+    def __reduce__(self) -> str:
+        return "NO_CHANGES"  # pickled by reference: the module's one instance
 
 
 def _no_changes() -> Changes:
