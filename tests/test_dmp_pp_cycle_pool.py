@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import copy
 import pickle
+import weakref
 
 import numpy as np
 from dmpbench.scenarios import demos
 from dmpbench.variants.dmp_pp.cycle_pool import CyclePool
+from dmpbench.variants.state_pool import REUSE
 
 from dmpbench import variants
 
@@ -49,7 +51,10 @@ def test_a_cycle_reuses_the_state_of_two_steps_ago_only_when_dropped() -> None:
     third = v.step(0.002)
     assert third is not first  # ``first`` is still held here: never written again
     np.testing.assert_array_equal(first.y, kept)
-    ids = set()
-    for _ in range(6):
-        ids.add(id(v.step(0.002)))  # dropped at once: the pool's two states in turn
-    assert len(ids) <= 3
+    if REUSE:  # dropped at once: the pool's two states in turn (ids could be recycled)
+        older, newer = weakref.ref(v.step(0.002).y), weakref.ref(v.step(0.002).y)
+        for _ in range(4):
+            y = v.step(0.002).y
+            assert y is older()  # a weak reference holds nothing: the state is reused
+            older, newer = newer, weakref.ref(y)
+            del y
