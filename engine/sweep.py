@@ -395,7 +395,8 @@ class _Sweep:
                 # stops the sweep here, not at the next resume
                 stored, problem = st.read_cell(self.out, key)
                 if stored is None:
-                    raise RuntimeError(f"cell {key} did not read back after writing: {problem}")
+                    why = problem or "its .json or .csv is missing"
+                    raise RuntimeError(f"cell {key} did not read back after writing: {why}")
                 self.records[key] = stored
                 self.computed.append(stored)
                 bar.set_postfix_str(key, refresh=False)

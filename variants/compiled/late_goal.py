@@ -19,9 +19,11 @@ from .rls import symmetric_product
 #: acceleration, exceeds ``(ACCELERATION_MARGIN - 1) * a_ref`` above ``a_ref`` is re-timed.
 ACCELERATION_MARGIN = 1.5
 
-#: Factor on the sufficient bounds of :func:`paper_update_effect` (64 units in the last
-#: place): computed in floating point, an exact bound could round below the rise it bounds.
-BOUND_SLACK = 1.0 + 64.0 * 2.0**-52
+#: Unit roundoff of float64: :func:`paper_update_effect`'s sufficient bounds carry
+#: ``(4 N + 16) u`` of slack, above the rounding error of their sums of ``N`` products and
+#: the few products after them, so that a bound computed in floating point never rounds
+#: below the rise it bounds.
+UNIT_ROUNDOFF = 2.0**-53
 
 
 #: Verdicts of :func:`paper_update_effect`: the update is applied (``FOLLOWS``) or the
@@ -156,9 +158,10 @@ def paper_update_effect(
     ph2 = 0.0
     for i in range(N):
         ph2 += Ph[i] * Ph[i]
-    # the two bounds below are exact (Cauchy-Schwarz, ||d||_2 >= max |d_j|), so they get
-    # BOUND_SLACK against their own rounding: a tie with the margin goes to the full check
-    if M == 0 or row_norm * math.sqrt(ph2) * step_norm * BOUND_SLACK <= margin:
+    # the two bounds below are tight (Cauchy-Schwarz, ||d||_2 >= max |d_j|), so they get
+    # slack against their own rounding: a tie with the margin goes to the full check
+    slack = 1.0 + (4.0 * N + 16.0) * UNIT_ROUNDOFF
+    if M == 0 or row_norm * math.sqrt(ph2) * step_norm * slack <= margin:
         return FOLLOWS
     d_rows = np.empty(M)
     dd = 0.0
@@ -168,7 +171,7 @@ def paper_update_effect(
             acc += rows[j, i] * Ph[i]
         d_rows[j] = acc
         dd += acc * acc
-    if math.sqrt(dd) * step_norm * BOUND_SLACK <= margin:  # ||d||_2 >= max_j |d_j|
+    if math.sqrt(dd) * step_norm * slack <= margin:  # ||d||_2 >= max_j |d_j|
         return FOLLOWS
     before = np.empty((M, n))
     after = np.empty((M, n))
