@@ -47,7 +47,7 @@ def _gaussians_reference(b: GaussianBasis, s: np.ndarray) -> tuple[np.ndarray, .
     seed=st.integers(0, 2**31 - 1),
 )
 def test_gaussian_kernels_equal_the_direct_exponentials(n_kernels, width, seed) -> None:
-    """The two-exp recurrence of kernels._gaussians against exp(-h (s - c)^2) per kernel.
+    """The two-exp recurrence of basis.gaussian_values against exp(-h (s - c)^2) per kernel.
 
     Measured against extended precision, float64's direct form errs by up to 3e-16
     (phi), 3e-14 (phi') and 2e-12 (phi'', cancellation in its formula) relative to the

@@ -10,21 +10,37 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..interface import FloatArray
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, INT, signature
 from .jit import jit
 
 
 @jit
-def _gaussians(s: float, centers: FloatArray, h: float, psi: FloatArray) -> None:
+def gaussian_values(s: float, centers: FloatArray, h: float, psi: FloatArray) -> None:
     """``psi_i = exp(-h (s - c_i)^2)`` on the equally spaced centres, with two ``exp`` calls.
 
     From the centre ``c_k`` nearest to ``s`` (``d = s - c_k``), the neighbours follow by
     the ratios ``psi_{i+1} / psi_i = exp(h Δc (2 d_i - Δc))`` and
     ``psi_{i-1} / psi_i = exp(-h Δc (2 d_i + Δc))``, each the previous one times
-    ``exp(-2 h Δc^2)``.  Within ~1e-14 relative of the direct evaluation where the
-    kernels matter (a few ulps per step, against 3e-16 for the direct form; ``psi`` falls
-    as ``exp(-(i-k)^2 / a_h^2)``), and it underflows to 0 as the direct form does.
+    ``q = exp(-2 h Δc^2)`` (:func:`gaussian_recurrence`).  Within ~1e-14 relative of the direct
+    evaluation where the kernels matter (a few ulps per step, against 3e-16 for the direct
+    form; ``psi`` falls as ``exp(-(i-k)^2 / a_h^2)``), and it underflows to 0 as the direct
+    form does.
+    """
+    N = centers.shape[0]
+    dc = (centers[N - 1] - centers[0]) / (N - 1)
+    gaussian_recurrence(s, centers, h, math.exp(-2.0 * h * dc * dc), psi)
+
+
+@jit
+def gaussian_recurrence(s: float, centers: FloatArray, h: float, q: float, psi: FloatArray) -> None:
+    """``psi_i(s)`` by :func:`gaussian_values`' recurrence, ``q = exp(-2 h Δc^2)`` given.
+
+    ``q`` is the same for every phase: a table of many phases
+    (:func:`~.via_event.add_searched_group`'s search) computes it once.  ``psi`` may be
+    a strided view (a column of such a table).
     """
     N = centers.shape[0]
     dc = (centers[N - 1] - centers[0]) / (N - 1)
@@ -32,17 +48,21 @@ def _gaussians(s: float, centers: FloatArray, h: float, psi: FloatArray) -> None
     d = s - centers[k]
     p0 = math.exp(-h * d * d)
     psi[k] = p0
-    q = math.exp(-2.0 * h * dc * dc)
+    # unsigned indices: numba adds no negative-index fix-up to the stores
+    u, end = np.uint64(k + 1), np.uint64(N)
     p, r = p0, math.exp(h * dc * (2.0 * d - dc))
-    for i in range(k + 1, N):
+    while u < end:
         p *= r
         r *= q
-        psi[i] = p
+        psi[u] = p
+        u += np.uint64(1)
+    u = np.uint64(k)
     p, r = p0, math.exp(-h * dc * (2.0 * d + dc))
-    for i in range(k - 1, -1, -1):
+    while u > np.uint64(0):
+        u -= np.uint64(1)
         p *= r
         r *= q
-        psi[i] = p
+        psi[u] = p
 
 
 @jit(signatures=(signature(FLOAT, ARRAY1, FLOAT, FLOAT, FLOAT, FLOAT, FLOAT, INT, ARRAY2),))
@@ -59,7 +79,7 @@ def gaussian_rows(
 ) -> None:
     """``out[k] = phi^(k)(s)`` for ``k <= order`` of the normalized Gaussians (docs/method.md §1).
 
-    ``psi_i = exp(-h (s - c_i)^2)`` (:func:`_gaussians`; 0 below ``truncate``),
+    ``psi_i = exp(-h (s - c_i)^2)`` (:func:`gaussian_values`; 0 below ``truncate``),
     ``S = sum psi + eps``,
     ``phi = psi / S``; with ``psi' = -2h (s - c) psi``, ``psi'' = -2h (psi + (s - c) psi')``::
 
@@ -76,7 +96,7 @@ def gaussian_rows(
                 out[k, j] = 0.0
         out[0, 0 if s < s_min else N - 1] = 1.0
         return
-    _gaussians(s, centers, h, out[0])
+    gaussian_values(s, centers, h, out[0])
     S = eps
     for j in range(N):
         psi = out[0, j]

@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..interface import FloatArray
-from .basis import gaussian_rows
+from .basis import gaussian_recurrence, gaussian_rows
 from .dmp_pp_cycle import (
     C_H,
     C_IDENTITY,
@@ -60,10 +60,10 @@ def _kernel_table(
 ) -> None:
     """``T[:, k] = phi(grid[k])`` (N, M): :func:`~.basis.gaussian_rows` of order 0, column-wise.
 
-    The same operations per value (``psi`` by the two-exp recurrence of
-    :func:`~.basis._gaussians`, truncation, ``S = eps + sum psi``, ``phi = psi / S``), with
-    the sums over the kernels of all phases in one loop over rows, which vectorises over the
-    phases.  ``clip``: the phase is clipped to ``[s_min, s_max]`` first (an untruncated basis).
+    The same operations per value (``psi`` by :func:`~.basis.gaussian_recurrence`, then
+    truncation, ``S = eps + sum psi``, ``phi = psi / S``), with the sums over the kernels of
+    all phases in one loop over rows, which vectorises over the phases.  ``clip``: the
+    phase is clipped to ``[s_min, s_max]`` first (an untruncated basis).
     """
     N, M = T.shape
     h, eps, trunc = cfg[C_H], cfg[C_NEPS], cfg[C_TRUNC]
@@ -83,26 +83,7 @@ def _kernel_table(
             for i in range(N):
                 T[i, m] = 0.0
             continue
-        k = min(max(math.floor((s - centers[0]) / dc + 0.5), 0), N - 1)
-        d = s - centers[k]
-        p0 = math.exp(-h * d * d)
-        T[k, m] = p0
-        # unsigned indices: no negative-index fix-up in the recurrences' stores
-        col, u, end = np.uint64(m), np.uint64(k), np.uint64(N)
-        p, r = p0, math.exp(h * dc * (2.0 * d - dc))
-        u += np.uint64(1)
-        while u < end:
-            p *= r
-            r *= q
-            T[u, col] = p
-            u += np.uint64(1)
-        p, r = p0, math.exp(-h * dc * (2.0 * d + dc))
-        u = np.uint64(k)
-        while u > np.uint64(0):
-            u -= np.uint64(1)
-            p *= r
-            r *= q
-            T[u, col] = p
+        gaussian_recurrence(s, centers, h, q, T[:, m])  # psi of this phase, its column
     if trunc > 0.0:  # psi >= 0 is never below a truncation of 0
         for i in range(N):
             row = T[i]
