@@ -199,14 +199,17 @@ class ForcingTermDMP(Variant):
         if self._rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
             return self._steps.step(dt)
         rate, self._rate = self._rate, 1.0
-        out = np.empty(self._out_shape)
         if self._time is None:
             self._time = self._steps.t
+        self._time += dt
         # Phase stopping (docs/method.md §2.1): the system runs dt * rate on its own clock;
         # in the execution's time its velocity is rate * dy (and acceleration rate^2 * ddy).
-        s = forcing_step(self._e, out, dt * rate)
-        self._time += dt
-        return State(self._time, s, out[0], rate * out[1], rate * rate * out[2])
+        state = self._steps.take(self._time, 0.0)  # a pooled state, as the regular step's
+        out = self._steps.rows
+        state.s = forcing_step(self._e, out, dt * rate)
+        out[1] *= rate
+        out[2] *= rate * rate
+        return state
 
 
 class ClassicalDMP(ForcingTermDMP):
