@@ -57,9 +57,7 @@ def as_finite_array(value: ArrayLike, name: str, ndim: int | None = None) -> Flo
 def _all_finite(arr: FloatArray) -> bool:
     """Whether every value of the float array is finite (in plain floats for a few values)."""
     if arr.size <= 16:  # a goal or a state: cheaper than two numpy calls
-        values = arr.tolist() if arr.ndim == 1 else arr.ravel().tolist()
-        # a finite sum has no NaN or infinite term; a sum that overflowed has to look closer
-        return math.isfinite(sum(values)) or all(map(math.isfinite, values))
+        return all_finite_vector(arr if arr.ndim == 1 else arr.ravel())
     return bool(np.isfinite(arr).all())
 
 
