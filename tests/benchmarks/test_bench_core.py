@@ -12,6 +12,7 @@ import pytest
 from dmpbench.scenarios import demos
 
 from dmpbench import variants
+from tests.benchmarks._moving import moved
 
 DT = 0.002
 
@@ -31,13 +32,11 @@ def _dmp_pp_running(scaling: str = "none"):
 
 def _cycle_benchmark(benchmark, scaling: str) -> None:
     v, goal = _dmp_pp_running(scaling)
-    offsets = np.linspace(0.0, 0.05, 997)[:, None] * np.array([1.0, -1.0, 0.5])
-    k = [0]
+    goals = moved(goal, 0.05)
 
     def cycle() -> None:
-        v.set_goal(goal + offsets[k[0] % 997])
+        v.set_goal(next(goals))
         v.step(DT)
-        k[0] += 1
 
     benchmark(cycle)
     assert v.via_point_groups == ("obstacle", "target")
@@ -60,14 +59,11 @@ def test_bench_dmp_pp_event_cycle(benchmark) -> None:
     one batch, then runs the control cycle (state constraints, eq. (1), Euler, phase).
     """
     v, _ = _dmp_pp_running("none")
-    points = demos.load("comp_scalings").y[[300, 400, 500]]
-    offsets = np.linspace(0.0, 0.02, 997)[:, None] * np.array([1.0, -1.0, 0.5])
-    k = [0]
+    groups = moved(demos.load("comp_scalings").y[[300, 400, 500]], 0.02)
 
     def cycle() -> None:
-        v.set_via_points("obstacle", points + offsets[k[0] % 997])
+        v.set_via_points("obstacle", next(groups))
         v.step(DT)
-        k[0] += 1
 
     benchmark(cycle)
     assert v.via_point_groups == ("obstacle", "target")

@@ -26,6 +26,7 @@ from dmpbench.scenarios import demos
 from dmpbench.variants import Demo
 
 from dmpbench import variants
+from tests.benchmarks._moving import moved
 
 DT = 0.002  # as test_bench_core.py
 KERNELS = (10, 30, 100, 300)
@@ -80,14 +81,11 @@ def test_bench_dmp_pp_cycle_scaling(benchmark, n_dof: int, n_kernels: int) -> No
     v.set_via_points("obstacle", demo.y[OBSTACLE])
     v.set_via_points("target", demo.y[TARGET])
     v.step(DT)
-    goal = demo.goal
-    offsets = np.linspace(0.0, 0.05, 997)[:, None] * np.resize([1.0, -1.0, 0.5], n_dof)
-    k = [0]
+    goals = moved(demo.goal, 0.05)
 
     def cycle() -> None:
-        v.set_goal(goal + offsets[k[0] % 997])
+        v.set_goal(next(goals))
         v.step(DT)
-        k[0] += 1
 
     cycle()  # warm-up outside the timing: the first goal change loads the compiled code
     benchmark.extra_info.update(n_dof=n_dof, n_kernels=n_kernels)
