@@ -7,9 +7,9 @@ cost (cost lines of ``fn=`` blocks, not the inclusive cost lines that follow a
 ``calls=`` line).  Counted events: ``Ir`` (instructions executed) only, callgrind's
 default without cache simulation.
 
-Functions without a symbol (numba's machine code is loaded from its cache without an
-ELF symbol table) have names like ``0x000000000c2f6a40``; their addresses change from
-run to run, so they are summed under :data:`UNSYMBOLIZED`.
+Functions without a symbol (JIT-compiled code, loaded from a cache without an ELF symbol
+table, or a stripped library's) have names like ``0x000000000c2f6a40``; their addresses
+change from run to run, so they are summed under :data:`UNSYMBOLIZED`.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 #: The name under which the costs of functions without a symbol are summed.
-UNSYMBOLIZED = "[code without symbols: JIT-compiled (numba) or stripped]"
+UNSYMBOLIZED = "[code without symbols: JIT-compiled or stripped]"
 _TRIGGER = "desc: Trigger: Client Request: "
 _NAME = re.compile(r"^\((\d+)\)(?: (.*))?$")
 _HEX = re.compile(r"^0x[0-9a-fA-F]+$")

@@ -24,7 +24,7 @@ from . import environment
 from .config import BenchConfig
 from .config import load as load_config
 from .gate import compare, verdict
-from .runner import FORMAT, BenchError, count
+from .runner import FORMAT, BenchError, count, describe
 from .worktree import head_commit, measure_commit
 
 EXIT_OK, EXIT_REGRESSION, EXIT_USAGE, EXIT_CANNOT_COMPARE = 0, 1, 2, 3
@@ -70,7 +70,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         q.add_argument(
             "--no-warm",
             action="store_true",
-            help="skip the native pass that fills numba's cache first (when it is warm)",
+            help="skip the native pass that fills the JIT compiler's cache first (when it is warm)",
         )
         q.add_argument("pytest_args", nargs="*", help="more pytest arguments (after --)")
 
@@ -169,7 +169,7 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
         now = read_counts(args.counts)
         env_now = now["environment"]
     else:  # known before counting: a refusal costs nothing
-        env_now = environment.describe(cfg.packages, cfg.numba_cpu)
+        env_now = describe(cfg)
     diffs = environment.differences(baseline["environment"], env_now)
     commit = baseline.get("commit")
     why = ""
@@ -179,9 +179,7 @@ def _gate(cfg: BenchConfig, args: argparse.Namespace, extra: list[str]) -> int:
             if not diffs
             else "the environment differs:\n  " + ("\n  ".join(diffs))
         )
-        elsewhere = args.counts and environment.differences(
-            env_now, environment.describe(cfg.packages, cfg.numba_cpu)
-        )
+        elsewhere = args.counts and environment.differences(env_now, describe(cfg))
         if args.on_mismatch == "refuse" or not commit or elsewhere:
             print(f"dmpbench bench: cannot compare with {base_path}: {why}")
             if not commit:

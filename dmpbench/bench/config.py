@@ -9,8 +9,9 @@ Every key is optional::
     calls = 10                            # counted calls of benchmark(fn)
     fail = 0.05                           # fail at +5 % instructions per call
     report = 0.01                         # list every change of 1 % or more
-    packages = ["numpy", "numba"]         # their versions are part of the environment
-    numba-cpu = "haswell"                 # numba's target CPU in counted runs
+    packages = ["numpy"]                  # their versions are part of the environment
+    run-env = {JIT_CPU = "haswell"}       # environment variables set in counted runs
+    unset-env = ["JIT_DISABLE"]           # environment variables removed from them
     worktree-setup = []                   # command run in a worktree of the baseline commit
                                           # ("{python}": the interpreter counting)
     worktree-pythonpath = ["src"]         # prepended to PYTHONPATH for that worktree
@@ -18,21 +19,25 @@ Every key is optional::
 
     [tool.dmpbench.bench.fail-per-benchmark]
     "test_bench_x.py::test_bench_y" = 0.08
+
+``run-env`` and ``unset-env`` are where a project names its JIT compiler's settings (the
+CPU it compiles for, the switch that would disable it): both are part of the environment
+that :func:`dmpbench.bench.environment.describe` records, so a baseline counted with other
+values is never compared with this run.
 """
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: Packages whose versions are recorded unless a project names its own.
-DEFAULT_PACKAGES = ("numpy", "scipy", "numba", "llvmlite")
-#: numba's target CPU in counted runs.  valgrind reports a CPU without AVX-512, so code
-#: compiled for the host would not load from the cache under it (and would differ from
-#: machine to machine): every counted run compiles for this one instead.
-DEFAULT_NUMBA_CPU = "haswell"
+from .environment import RUN_SETTINGS
+
+#: What an environment variable's name may be (POSIX: letters, digits, underscores).
+_ENV_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 @dataclass(frozen=True)
@@ -46,8 +51,9 @@ class BenchConfig:
     calls: int = 10
     fail: float = 0.05
     report: float = 0.01
-    packages: tuple[str, ...] = DEFAULT_PACKAGES
-    numba_cpu: str = DEFAULT_NUMBA_CPU
+    packages: tuple[str, ...] = ()
+    run_env: dict[str, str] = field(default_factory=dict)
+    unset_env: tuple[str, ...] = ()
     worktree_setup: tuple[str, ...] = ()
     worktree_pythonpath: tuple[str, ...] = ()
     worktree_check: tuple[str, ...] = ()
@@ -70,7 +76,8 @@ _KEYS = {
     "fail": "fail",
     "report": "report",
     "packages": "packages",
-    "numba-cpu": "numba_cpu",
+    "run-env": "run_env",
+    "unset-env": "unset_env",
     "worktree-setup": "worktree_setup",
     "worktree-pythonpath": "worktree_pythonpath",
     "worktree-check": "worktree_check",
@@ -78,13 +85,21 @@ _KEYS = {
 }
 
 
-def load(root: str | Path = ".") -> BenchConfig:
+def load(root: str | Path = ".", *, strict: bool = True) -> BenchConfig:
     """The settings of the project at ``root`` (defaults without a pyproject.toml).
+
+    Parameters
+    ----------
+    root : str or pathlib.Path
+        The project's directory.
+    strict : bool
+        Refuse unknown keys (default); without it they are ignored (a recorded commit's
+        file, which may spell settings as an older version did).
 
     Raises
     ------
     ValueError
-        On an unknown key or a value of the wrong type.
+        On an unknown key (when ``strict``) or a value of the wrong type.
     """
     root = Path(root).resolve()
     pyproject = root / "pyproject.toml"
@@ -93,12 +108,14 @@ def load(root: str | Path = ".") -> BenchConfig:
         data = tomllib.loads(pyproject.read_text())
         table = data.get("tool", {}).get("dmpbench", {}).get("bench", {})
     unknown = sorted(set(table) - set(_KEYS))
-    if unknown:
+    if unknown and strict:
         raise ValueError(
             f"{pyproject}: unknown [tool.dmpbench.bench] keys {unknown} (known: {sorted(_KEYS)})"
         )
     kwargs: dict[str, Any] = {}
     for key, value in table.items():
+        if key not in _KEYS:
+            continue
         name = _KEYS[key]
         default = getattr(BenchConfig, name, None)
         if name == "fail_per_benchmark":
@@ -107,6 +124,10 @@ def load(root: str | Path = ".") -> BenchConfig:
             ):
                 raise ValueError(f"{pyproject}: {key} must map benchmark names to numbers")
             kwargs[name] = {str(k): float(v) for k, v in value.items()}
+        elif name == "run_env":
+            if not isinstance(value, dict) or not all(isinstance(v, str) for v in value.values()):
+                raise ValueError(f"{pyproject}: {key} must map variable names to strings")
+            kwargs[name] = dict(value)
         elif isinstance(default, tuple):
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
                 raise ValueError(f"{pyproject}: {key} must be a list of strings")
@@ -128,4 +149,18 @@ def load(root: str | Path = ".") -> BenchConfig:
         raise ValueError(f"{pyproject}: calls must be >= 1")
     if not 0 < cfg.report <= cfg.fail:
         raise ValueError(f"{pyproject}: need 0 < report <= fail, got {cfg.report}, {cfg.fail}")
+    _check_env(cfg, pyproject)
     return cfg
+
+
+def _check_env(cfg: BenchConfig, pyproject: Path) -> None:
+    """``run-env`` and ``unset-env`` name valid variables, and no variable is in both."""
+    for name in (*cfg.run_env, *cfg.unset_env):
+        if not _ENV_NAME.fullmatch(name):
+            raise ValueError(f"{pyproject}: {name!r} is not an environment variable's name")
+    both = sorted(set(cfg.run_env) & set(cfg.unset_env))
+    if both:
+        raise ValueError(f"{pyproject}: {both} both set (run-env) and removed (unset-env)")
+    tool = sorted(set(cfg.unset_env) & set(RUN_SETTINGS))
+    if tool:
+        raise ValueError(f"{pyproject}: unset-env {tool}: every counted run sets them")

@@ -1,10 +1,15 @@
 """What instruction counts depend on besides the code: the environment of a counted run.
 
 The same code counts the same instructions only with the same interpreter, the same
-compiled libraries, the same valgrind and the same host CPU (glibc and numpy pick their
-kernels by CPU, numba compiles for :data:`~dmpbench.bench.config.DEFAULT_NUMBA_CPU`).
-:func:`describe` records those; :func:`differences` says which of them differ between
-a baseline and now, so that the gate never compares counts across them.
+compiled libraries, the same valgrind, the same host CPU (glibc and numpy pick their
+kernels by CPU) and the same environment variables of the counted run: the tool's own
+(:data:`RUN_SETTINGS`) and the project's (``run-env``, ``unset-env``: for instance the CPU
+a JIT compiler compiles for).  :func:`describe` records those; :func:`differences` says
+which of them differ between a baseline and now, so that the gate never compares counts
+across them.
+
+This module imports only the standard library: :mod:`dmpbench.bench.runner` loads it by
+its path into the interpreter of a worktree it measures, whatever that tree holds.
 """
 
 from __future__ import annotations
@@ -13,10 +18,11 @@ import platform
 import shutil
 import subprocess
 import sys
+from collections.abc import Iterable, Mapping
 from importlib import metadata
 from pathlib import Path
 
-#: Environment variables of every counted run (and of the run that warms numba's cache).
+#: Environment variables of every counted run (and of the native run before it).
 RUN_SETTINGS = {
     "PYTHONHASHSEED": "0",  # str/bytes hashes, hence dict and set layouts, fixed
     "OPENBLAS_NUM_THREADS": "1",  # no BLAS threads: one deterministic instruction stream
@@ -56,16 +62,34 @@ def package_versions(packages: tuple[str, ...]) -> dict[str, str | None]:
     return out
 
 
-def describe(packages: tuple[str, ...], numba_cpu: str) -> dict[str, object]:
-    """The environment of a counted run made with this interpreter."""
+def settings(run_env: Mapping[str, str]) -> dict[str, str]:
+    """The variables a counted run sets: :data:`RUN_SETTINGS`, then the project's ``run-env``."""
+    return {**RUN_SETTINGS, **run_env}
+
+
+def describe(
+    packages: Iterable[str], run_env: Mapping[str, str], unset_env: Iterable[str]
+) -> dict[str, object]:
+    """The environment of a counted run made with this interpreter.
+
+    Parameters
+    ----------
+    packages : iterable of str
+        Distributions whose installed versions are recorded.
+    run_env : mapping of str to str
+        The project's variables of the counted run (``run-env``), recorded in
+        ``settings`` with the tool's own.
+    unset_env : iterable of str
+        The variables removed from it (``unset-env``), recorded sorted under ``unset``.
+    """
     return {
         "python": f"{sys.implementation.name} {platform.python_version()}",
         "machine": platform.machine(),
         "cpu": cpu_model(),
         "valgrind": valgrind_version(),
-        "numba_cpu": numba_cpu,
-        "settings": dict(RUN_SETTINGS),
-        "packages": package_versions(packages),
+        "settings": settings(run_env),
+        "unset": sorted(unset_env),
+        "packages": package_versions(tuple(packages)),
     }
 
 

@@ -5,15 +5,15 @@ Loaded with ``-p dmpbench.bench.pytest_plugin`` and switched on by
 pytest-benchmark's ``benchmark`` fixture with :class:`InstructionBenchmark`, which
 takes the same calls (``benchmark(fn, *args, **kwargs)``, ``benchmark.pedantic(...)``,
 ``benchmark.extra_info``).  Each benchmark calls its target a few times uncounted (the
-warm-up: first-call work such as numba's cache loads and lazy imports), then switches
+warm-up: first-call work such as loading JIT-compiled code and lazy imports), then switches
 callgrind's instrumentation on, counts a fixed number of calls, dumps the counts under a
 label naming the benchmark and switches instrumentation off again, so that imports,
 set-up and compilation are never counted.  The labels and call counts go to
 ``FILE`` (JSON) at the end of the session; :mod:`dmpbench.bench.callgrind` matches them
 with callgrind's dump files.
 
-Without valgrind the requests are no-ops: the same run natively warms numba's cache for
-the counted run (``--instructions-native``), which is how :mod:`dmpbench.bench.runner`
+Without valgrind the requests are no-ops: the same run natively fills the JIT compiler's
+cache for the counted run (``--instructions-native``), which is how :mod:`dmpbench.bench.runner`
 starts.
 """
 

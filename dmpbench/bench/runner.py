@@ -3,9 +3,9 @@
 :func:`count` runs the project's benchmarks twice with the counting plug-in
 (:mod:`dmpbench.bench.pytest_plugin`):
 
-1. natively, which compiles whatever numba compiles into its on-disk cache (for
-   :attr:`~dmpbench.bench.config.BenchConfig.numba_cpu`) and checks that the
-   benchmarks pass;
+1. natively, which leaves in its on-disk cache whatever the project's JIT compiler
+   compiles (for the CPU the project's ``run-env`` names) and checks that the benchmarks
+   pass;
 2. under ``valgrind --tool=callgrind --instr-atstart=no``, where only the counted calls
    run instrumented: imports, set-up and the warm-up calls run at valgrind's
    uninstrumented speed and count nothing.
@@ -29,9 +29,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from . import environment
 from .callgrind import read_dumps
 from .config import BenchConfig
-from .environment import RUN_SETTINGS, describe
 
 #: Format tag of a counts file (a counted run or a baseline).
 FORMAT = "dmpbench-instructions/1"
@@ -66,12 +66,13 @@ class Target:
 
 
 def run_env(cfg: BenchConfig, target: Target) -> dict[str, str]:
-    """The environment of both runs: :data:`RUN_SETTINGS`, numba's CPU, the path."""
+    """The environment of both runs: this process's, with the tool's
+    :data:`~dmpbench.bench.environment.RUN_SETTINGS` and the project's ``run-env`` set,
+    the project's ``unset-env`` removed, and the target's path."""
     env = dict(os.environ)
-    env.update(RUN_SETTINGS)
-    env["NUMBA_CPU_NAME"] = cfg.numba_cpu
-    env["NUMBA_CPU_FEATURES"] = ""  # the CPU name's own features, not the host's
-    env.pop("NUMBA_DISABLE_JIT", None)
+    env.update(environment.settings(cfg.run_env))
+    for name in cfg.unset_env:
+        env.pop(name, None)
     if target.safe:
         env["PYTHONSAFEPATH"] = "1"
     if target.pythonpath:
@@ -122,8 +123,8 @@ def count(
     keep : pathlib.Path, optional
         A directory to keep callgrind's dump files in (default: a temporary one, removed).
     warm : bool
-        Run the native pass first (default).  Without it, whatever numba has not cached
-        yet compiles under valgrind: slow, though never counted.
+        Run the native pass first (default).  Without it, whatever the JIT compiler has
+        not cached yet compiles under valgrind: slow, though never counted.
 
     Raises
     ------
@@ -191,16 +192,34 @@ def _per_call(key: str, rec: dict[str, Any], dumps: dict[str, Any]) -> dict[str,
     }
 
 
+#: Prints :func:`~dmpbench.bench.environment.describe` of the interpreter it runs in, for
+#: the arguments in ``argv[2]`` (JSON), from the environment module at ``argv[1]``: this
+#: tool's, not the one of a measured worktree (which may be of another version).
+_DESCRIBE = """\
+import importlib.util, json, sys
+spec = importlib.util.spec_from_file_location("_counted_environment", sys.argv[1])
+module = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(module)
+print(json.dumps(module.describe(*json.loads(sys.argv[2]))))
+"""
+
+
+def describe(cfg: BenchConfig) -> dict[str, Any]:
+    """The environment of a counted run of ``cfg`` made with this interpreter."""
+    return environment.describe(cfg.packages, cfg.run_env, cfg.unset_env)
+
+
 def _environment(cfg: BenchConfig, target: Target, env: dict[str, str]) -> dict[str, Any]:
     """The environment as the benchmarks' interpreter sees it."""
     if Path(target.python).resolve() == Path(sys.executable).resolve() and not target.pythonpath:
-        return describe(cfg.packages, cfg.numba_cpu)
-    code = (
-        "import json, sys; from dmpbench.bench.environment import describe; "
-        f"print(json.dumps(describe({tuple(cfg.packages)!r}, {cfg.numba_cpu!r})))"
-    )
+        return describe(cfg)
+    args = json.dumps([list(cfg.packages), cfg.run_env, list(cfg.unset_env)])
     out = subprocess.run(
-        [target.python, "-c", code], cwd=target.cwd, env=env, capture_output=True, text=True
+        [target.python, "-c", _DESCRIBE, environment.__file__, args],
+        cwd=target.cwd,
+        env=env,
+        capture_output=True,
+        text=True,
     )
     if out.returncode != 0:
         raise BenchError(f"could not describe the environment of {target.python}: {out.stderr}")

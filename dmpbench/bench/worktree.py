@@ -8,7 +8,8 @@ with this interpreter, its ``worktree-pythonpath`` entries first on ``PYTHONPATH
 the current directory off ``sys.path`` (``PYTHONSAFEPATH``), so that a folder of the
 worktree named like the package cannot shadow the path.  The modules named in
 ``worktree-check`` must then import from the worktree: otherwise (an editable install
-of the current checkout found first, say) the run would count the current code.
+of the current checkout found first, say) the run would count the current code.  The
+environment of that count is this run's (:func:`commit_settings`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import shutil
 import subprocess
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -62,8 +64,8 @@ def measure_commit(
     """Count ``commit``'s benchmarks in a worktree of it, with this interpreter.
 
     The worktree is kept under :func:`worktrees` for the next measurement of the same
-    commit (numba's cache is keyed by the source files' paths and time stamps, so a kept
-    tree compiles nothing the second time); a lock file keeps two gates measuring the same
+    commit (a JIT compiler's on-disk cache, keyed by the source files' paths or contents,
+    then compiles nothing the second time); a lock file keeps two gates measuring the same
     commit at once from sharing it.  The project may sit in a sub-folder of its repository.
 
     Raises
@@ -90,7 +92,7 @@ def measure_commit(
             git(cfg.root, "worktree", "prune")
             git(cfg.root, "worktree", "add", "--detach", str(tree), commit)
         project = tree / prefix
-        old = load_config(project)  # the commit's own settings (paths, calls, packages)
+        old = commit_settings(cfg, project)
         target = Target(project, tuple(project / p for p in old.worktree_pythonpath), safe=True)
         if old.worktree_setup:
             setup = [a.replace("{python}", target.python) for a in old.worktree_setup]
@@ -103,6 +105,20 @@ def measure_commit(
     counts["commit"] = commit
     counts["dirty"] = False
     return counts
+
+
+def commit_settings(cfg: BenchConfig, project: Path) -> BenchConfig:
+    """The settings to count a worktree of a recorded commit with, in this run's environment.
+
+    What runs is the commit's own (``paths``, ``pytest-args``, ``calls``, the
+    ``worktree-*`` keys of its pyproject.toml); the environment is this run's
+    (``packages``, ``run-env``, ``unset-env`` of ``cfg``), so that both sides of the
+    comparison are counted alike even when the commit configured them otherwise or
+    not at all.  Keys the commit's file has that this version does not know are ignored
+    (an older spelling of a setting this run takes from ``cfg``).
+    """
+    old = load_config(project, strict=False)
+    return replace(old, packages=cfg.packages, run_env=cfg.run_env, unset_env=cfg.unset_env)
 
 
 def _is_checkout(tree: Path, commit: str) -> bool:
