@@ -130,16 +130,18 @@ def test_an_edit_of_a_compiled_source_changes_the_key(tmp_path: Path, source: st
 
 
 def test_grep_for_numba_lists_only_the_compiled_package() -> None:
-    """``grep -rl numba`` over the layers' sources lists only the compiled core."""
+    """``grep -rl numba`` over the layers' files (every kind, not only Python) lists only
+    the compiled core: the instruction-count tool (``dmpbench/bench``) names no JIT, the
+    project's pyproject.toml does (docs/benchmarks.md §1)."""
     out = subprocess.run(
-        ["grep", "-rl", "--include=*.py", "numba", *SOURCE_DIRS],
+        ["grep", "-rl", "--exclude-dir=__pycache__", "numba", *SOURCE_DIRS],
         cwd=ROOT,
         capture_output=True,
         text=True,
         check=False,
     ).stdout.split()
-    allowed = ("variants/compiled/", "dmpbench/bench/")
-    others = [p for p in out if not p.startswith(allowed)]
+    assert out, "grep found no compiled source"
+    others = [p for p in out if not p.startswith("variants/compiled/")]
     assert others == []
 
 
@@ -266,16 +268,24 @@ def test_every_layout_constant_is_its_field_index() -> None:
 
 
 def test_no_layout_constant_is_imported_outside_the_compiled_package() -> None:
-    """Python code indexes a packed array by field name (``VEC.goal``), never by a constant."""
+    """Python code indexes a packed array by field name (``VEC.goal``), never by a constant:
+    not imported (from the compiled module or a re-export), not read as a module's attribute
+    (``cycle.V_GOAL``), and no star import of a compiled module brings them in."""
     constants = {c for _, _, layout in _layouts() for c in layout.constants()}
+    assert constants
     wrong = []
     for folder in SOURCE_DIRS:
         for path in sorted((ROOT / folder).rglob("*.py")):
             if path.is_relative_to(PACKAGE):
                 continue
+            where = path.relative_to(ROOT).as_posix()
             for node in ast.walk(ast.parse(path.read_text())):
-                if isinstance(node, ast.ImportFrom) and "compiled" in (node.module or ""):
-                    wrong += [f"{path.name}: {a.name}" for a in node.names if a.name in constants]
+                if isinstance(node, ast.ImportFrom):
+                    if "compiled" in (node.module or "") and node.names[0].name == "*":
+                        wrong.append(f"{where}: import *")
+                    wrong += [f"{where}: {a.name}" for a in node.names if a.name in constants]
+                elif isinstance(node, ast.Attribute) and node.attr in constants:
+                    wrong.append(f"{where}: .{node.attr}")
     assert wrong == []
 
 
