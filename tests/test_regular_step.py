@@ -170,6 +170,12 @@ def test_a_copy_of_a_non_function_is_refused() -> None:
         per_class_copy(len)
 
 
+def _kept_views(v: variants.Variant) -> list[np.ndarray]:
+    """The views of the packed vector a running variant keeps between steps: VMP's state,
+    rows and phase state (the classical rows, ``_z``, are made from ``_e`` on each use)."""
+    return [v._x, v._w, v._phase.x] if v.name == "vmp" else []
+
+
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("duplicate", [copy.deepcopy, lambda v: pickle.loads(pickle.dumps(v))])
 def test_a_copied_execution_steps_on_its_own_packed_vector(name: str, duplicate) -> None:
@@ -177,7 +183,11 @@ def test_a_copied_execution_steps_on_its_own_packed_vector(name: str, duplicate)
     v.step(DT)
     twin = duplicate(v)
     assert twin._e is not v._e and not np.shares_memory(twin._e, v._e)
-    assert np.shares_memory(twin._z if hasattr(twin, "_z") else twin._w, twin._e)
+    # the copy's regular step is its own and advances the copy's vector
+    assert twin._steps is not v._steps and twin._regular is twin._steps
+    assert twin._steps.a is twin._e
+    for view in _kept_views(twin):  # and what the shell writes through is a view of it
+        assert np.shares_memory(view, twin._e) and not np.shares_memory(view, v._e)
     for k in range(60):
         if k == 20:
             for w in (v, twin):
