@@ -35,7 +35,9 @@ def test_large_steps_stay_finite_and_reach_the_goal(demo_vp: Demo, name: str, dt
 def test_tiny_duration_stays_finite(demo_vp: Demo, name: str) -> None:
     v = variants.create(name).fit(demo_vp)
     v.start([0.0, 0.0], [0.9, 0.0], 0.01)
-    _run(v, 0.004, 1000)  # the classical family was NaN from step 329 on
+    assert _run(v, 0.004, 1000) < 1.0  # the classical family was NaN from step 329 on
+    np.testing.assert_allclose(v.state.y, [0.9, 0.0], atol=1e-3)  # at rest on the goal
+    np.testing.assert_allclose(v.state.dy, 0.0, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ("vmp", "dmp_pp"))
