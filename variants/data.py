@@ -401,3 +401,12 @@ class per_instance(Generic[T]):  # noqa: N801 - used like ``property``
             # own attribute answers (a per-step read costs no call; functools.cached_property)
             obj.__dict__[self._name] = value
         return value
+
+
+def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
+    """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
+
+    ``n_dof``, but a unit quaternion (4 coordinates, ``"orientation"`` capability) has the 3
+    rates of ``ω``: a pose ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
+    """
+    return n_dof - 1 if "orientation" in capabilities else n_dof

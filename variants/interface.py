@@ -34,11 +34,12 @@ from .data import (
     finite_differences,
     per_instance,
     private_copy,
+    rate_count,
 )
 from .hooks import UnsupportedFeature, VariantWarning
 from .parameters import check_integer_parameters, constructor_params, default_basis_size
 from .requests import ChangeRequests
-from .state_pool import PooledStep, copied_from, per_class_copy
+from .state_pool import RegularStep, copied_from, per_class_copy
 
 __all__ = [
     "CAPABILITIES",
@@ -73,15 +74,6 @@ MAX_STEP_DURATIONS: Final = 10.0
 #: The warnings registry, made now: the first warning raised from here would add it, and a new
 #: global un-specializes every global load of the steps for 53 calls (docs/performance.md §4).
 __warningregistry__: dict[Any, Any] = {}
-
-
-def rate_count(n_dof: int, capabilities: frozenset[str]) -> int:
-    """Entries of a state's ``dy`` and ``ddy`` for ``n_dof`` coordinates of ``y``.
-
-    ``n_dof``, but a unit quaternion (4 coordinates, ``"orientation"`` capability) has the 3
-    rates of ``ω``: a pose ``[p, Q]`` (7) has the rates ``[ṗ, ω]`` (6) (docs/method-pose.md §3).
-    """
-    return n_dof - 1 if "orientation" in capabilities else n_dof
 
 
 class Variant(ChangeRequests):
@@ -135,7 +127,7 @@ class Variant(ChangeRequests):
         self._y0: FloatArray | None = None
         self._duration: float = 0.0
         self._max_dt: float | None = None  # max_step, set by start()
-        self._regular: PooledStep | None = None  # the regular step, if _start makes one
+        self._regular: RegularStep | None = None  # the regular step, if _start makes one
         self._forget_changes()
 
     # ----------------------------------------------------------------- info
@@ -354,9 +346,14 @@ class Variant(ChangeRequests):
             and not self._pending_groups
         ):  # no measurement, no via-point change pending
             run, goal = self._regular, self._pending_goal  # goal: a moved goal, or None
-            if run is not None and goal is None and dt > 0.0 and dt <= run.limit:  # not NaN
-                self._state = state = run.step(dt)  # the variant's compiled regular step
-                return state
+            if run is not None and dt > 0.0 and dt <= run.limit:  # not NaN
+                if goal is None:
+                    self._state = state = run.step(dt)  # the variant's compiled regular step
+                    return state
+                moved = run.moved(dt, goal)  # None: the variant's moved goals take _step
+                if moved is not None:
+                    self._state, self._pending_goal, self._goal = moved, None, goal
+                    return moved
             limit = self._max_dt
             if limit is not None and 0.0 < dt <= limit:
                 self._state = state = self._step(

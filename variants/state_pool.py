@@ -13,6 +13,8 @@ drops it.  Weak references to the arrays do not count as holding them.
 
 :class:`PooledStep` is a pool that also makes the regular step of a compiled variant:
 one call of its machine code writing the rows of the pooled state, in one Python frame.
+:class:`RegularStep` is what :meth:`Variant.step
+<dmpbench.variants.interface.Variant.step>` calls for such a step.
 :func:`per_class_copy` gives each variant class its own copy of :meth:`Variant.step
 <dmpbench.variants.interface.Variant.step>`, so that the interpreter specializes its
 attribute loads for that class alone.
@@ -24,7 +26,7 @@ import functools
 import sys
 import types
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -44,6 +46,25 @@ REUSE = (
 
 #: One state of the pool: the state, its rows (3, n) and the rows' views ``y, dy, ddy``.
 _Entry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+class RegularStep(Protocol):
+    """A variant's regular step: what :meth:`Variant.step
+    <dmpbench.variants.interface.Variant.step>` calls instead of the ``_step`` hook when no
+    measurement and no via-point change is given.
+
+    ``limit`` is the longest ``dt`` it takes (:attr:`Variant.max_step
+    <dmpbench.variants.interface.Variant.max_step>`); ``step(dt)`` advances by ``dt``;
+    ``moved(dt, goal)`` does so after moving the goal to ``goal`` (a private float64
+    ``(n,)`` array), or returns None without changing anything when moved goals take
+    the hook (:class:`PooledStep`).
+    """
+
+    limit: float
+
+    def step(self, dt: float) -> State: ...  # pragma: no cover - protocol
+
+    def moved(self, dt: float, goal: FloatArray) -> State | None: ...  # pragma: no cover
 
 
 def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
@@ -242,3 +263,7 @@ class PooledStep(StatePool):
         state.s = call(self.a, rows, dt)
         state.t = self.t = self.t + dt
         return state
+
+    def moved(self, dt: float, goal: FloatArray) -> None:
+        """None: a moved goal takes the variant's ``_step`` (:class:`RegularStep`)."""
+        return None

@@ -63,6 +63,7 @@ from ..core.gmp import GMP, acceleration_prior
 from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
+from ..state_pool import hook_overridden
 from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
 from .state_constraints import StateConstraints
@@ -280,6 +281,10 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         if self.execution == "online":  # the first call of the compiled cycle: here, not in step
             acceleration(self.W, self._kern, self._vec, self._cfg, self._phase.x)
             self._acc_valid = True
+            # Variant.step calls the online cycle (CyclePool.moved) without _step, unless the
+            # ledger or a subclass's own _step needs the hook (docs/performance.md §4.1)
+            if self._ledger is None and not hook_overridden(type(self), DMPPlusPlus):
+                self._regular = self._pool
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     def _step_limit(self) -> float:
@@ -328,7 +333,8 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
             if changes.goal is not None:
                 self._move_final_position(self._to_weight_space(changes.goal))
         elif self._ledger is None and self._measured is None and not changes.added:
-            self._n_state += 1  # the whole cycle in one compiled call, in the pool's frame
+            # the whole cycle in one compiled call, in the pool's frame (_n_state numbers the
+            # ledger's keys only: without a ledger, as in CyclePool.moved, nothing counts)
             state = self._pool.cycle(
                 self.W,
                 self.P,
@@ -410,6 +416,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
                 "construct DMPPlusPlus(late_goal='paper') to reverse such a motion"
             )
         self._reversing = True
+        self._regular = None  # the reverse motion steps through _step (_advance)
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
