@@ -11,6 +11,8 @@ of the calls.
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -19,9 +21,27 @@ from .core.inputs import FLOAT64, FloatArray, all_finite_vector, as_finite_array
 from .data import NO_CHANGES, Changes, State
 from .hooks import UnsupportedFeature, VariantHooks
 
-#: numpy's float64 dtype, one object: an array of floats has this very dtype.
 #: The default hook that keeps a start or goal as given (a class without its own mapping).
 _KEEP_POINT = VariantHooks.__dict__["_normalize_point"]
+#: The default hook that accepts every request.
+_ACCEPT_ALL = VariantHooks.__dict__["_check_change_allowed"]
+#: The attribute :func:`refuses_goals_only_without_plain_goal` sets on a hook.
+_MARK = "refuses_goals_only_without_plain_goal"
+
+_Check = TypeVar("_Check", bound=Callable[..., Any])
+
+
+def refuses_goals_only_without_plain_goal(check: _Check) -> _Check:
+    """Mark a ``_check_change_allowed`` that refuses no goal while ``_plain_goal`` is True.
+
+    A class whose hook refuses requests in some mode (DMP++ while reversing) and clears
+    the instance's ``_plain_goal`` on entering it marks its hook so:
+    :meth:`ChangeRequests.set_goal`'s shortcut, taken only while ``_plain_goal`` is True,
+    then needs no call of the hook (the generic path calls it and raises its error).  The
+    mark is the function's own: an override in a subclass, or on an instance, is called.
+    """
+    setattr(check, _MARK, True)
+    return check
 
 
 class ChangeRequests(VariantHooks):
@@ -46,6 +66,7 @@ class ChangeRequests(VariantHooks):
     _pending_goal: FloatArray | None
     _pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None]
     _plain_goal: bool
+    _asks_goal_check: bool
 
     @property
     @abstractmethod
@@ -61,6 +82,9 @@ class ChangeRequests(VariantHooks):
             and getattr(self._normalize_point, "__func__", None) is _KEEP_POINT
             and "online_goal" in self.capabilities
         )
+        # ... and calls _check_change_allowed unless it is the default or marked as needing none
+        check = getattr(self._check_change_allowed, "__func__", None)
+        self._asks_goal_check = check is not _ACCEPT_ALL and not getattr(check, _MARK, False)
         self._active_groups = set()
         self._pending_goal = None
         self._pending_groups = {}
@@ -80,10 +104,12 @@ class ChangeRequests(VariantHooks):
             self._plain_goal  # set with y0: the class keeps goals as given, and moves them
             and type(goal) is np.ndarray
             and goal.dtype is FLOAT64
-            and goal.shape == y0.shape  # type: ignore[union-attr]  # y0: (n_dof,)
+            and goal.ndim == 1  # shape (n_dof,), y0's: two ints, not two new tuples compared
+            and goal.size == y0.size  # type: ignore[union-attr]
             and self._state is not None
         ):  # a float64 vector of the right shape, kept as given: the checks below, fewer steps
-            self._check_change_allowed("set_goal")
+            if self._asks_goal_check:  # a hook that may refuse while _plain_goal is True
+                self._check_change_allowed("set_goal")
             copy = goal.copy()  # private, as np.array(goal) of the generic path
             if not all_finite_vector(copy):
                 raise ValueError("goal contains NaN or infinite values")

@@ -63,6 +63,7 @@ from ..core.gmp import GMP, acceleration_prior
 from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
+from ..requests import refuses_goals_only_without_plain_goal
 from ..state_pool import hook_overridden
 from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
@@ -206,6 +207,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         self.d1, self.d2, self.k2 = self._canonical_gains = canonical_gains(d1, d2, k2)
         self._h_max = euler_step_bound(self.K, self.D)
         self._W_whole: FloatArray | None = None  # weights before a re-timing (§5.13)
+        self._reversing = False  # set by start and reverse
 
     # ------------------------------------------------------------------ fit
     def _fit(self, demo: Demo) -> None:
@@ -311,9 +313,10 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         """Current weights ``W`` (N, n) (a copy)."""
         return self.W.copy()
 
+    @refuses_goals_only_without_plain_goal  # _reverse clears _plain_goal
     def _check_change_allowed(self, request: str) -> None:
         """Refuse goal and via-point requests while reversing (the weights are frozen)."""
-        if getattr(self, "_reversing", False):
+        if self._reversing:  # set from the constructor on
             raise RuntimeError(
                 f"dmp_pp: {request}() is not accepted while reversing (the reverse motion "
                 "retraces the adapted path with frozen weights); start() a new execution"
@@ -417,6 +420,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
             )
         self._reversing = True
         self._regular = None  # the reverse motion steps through _step (_advance)
+        self._plain_goal = False  # set_goal's generic path: _check_change_allowed refuses
         s0 = self._phase.s
         self._phase = CanonicalSystem(*self._canonical_gains)
         self._phase.reset(duration, s0=min(s0, 1.0), reverse=True)
