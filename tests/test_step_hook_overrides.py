@@ -16,7 +16,7 @@ from dmpbench import variants
 DT = 0.002
 
 
-@pytest.mark.parametrize("name", ["dmp", "dmp_rot", "dmp_bio_plus", "vmp"])
+@pytest.mark.parametrize("name", ["dmp", "dmp_rot", "dmp_bio_plus", "vmp", "dmp_pp"])
 def test_an_overridden_step_hook_runs_on_every_step(name: str) -> None:
     base = variants.get(name)
 

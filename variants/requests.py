@@ -83,6 +83,7 @@ class ChangeRequests(VariantHooks):
             and "online_goal" in self.capabilities
         )
         # ... and calls _check_change_allowed unless it is the default or marked as needing none
+        # (the class's or the instance's own hook, read at each start too)
         check = getattr(self._check_change_allowed, "__func__", None)
         self._asks_goal_check = check is not _ACCEPT_ALL and not getattr(check, _MARK, False)
         self._active_groups = set()

@@ -64,7 +64,8 @@ class CyclePool(StatePool):
 
     Notes
     -----
-    A copy or a pickle of the pool has no states of its own, and the copied owner.
+    A copy or a pickle of the pool is a new pool (no state handed out yet) of the copied
+    owner, with the same limit.
     """
 
     __slots__ = ("limit", "owner")
