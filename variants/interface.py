@@ -346,14 +346,15 @@ class Variant(ChangeRequests):
             and not self._pending_groups
         ):  # no measurement, no via-point change pending
             run, goal = self._regular, self._pending_goal  # goal: a moved goal, or None
+            state: State | None  # one local for both paths (a second one costs every step)
             if run is not None and dt > 0.0 and dt <= run.limit:  # not NaN
                 if goal is None:
                     self._state = state = run.step(dt)  # the variant's compiled regular step
                     return state
-                moved = run.moved(dt, goal)  # None: the variant's moved goals take _step
-                if moved is not None:
-                    self._state, self._pending_goal, self._goal = moved, None, goal
-                    return moved
+                state = run.moved(dt, goal)  # None: the variant's moved goals take _step
+                if state is not None:
+                    self._state, self._pending_goal, self._goal = state, None, goal
+                    return state
             limit = self._max_dt
             if limit is not None and 0.0 < dt <= limit:
                 self._state = state = self._step(
