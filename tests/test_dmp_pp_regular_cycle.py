@@ -1,11 +1,12 @@
 """DMP++'s regular cycle: ``Variant.step`` calls the online cycle directly, with the same numbers.
 
 With no measurement and no via-point change, ``step`` hands a moved goal (or none) to
-the variant's ``CyclePool`` instead of ``_step`` and ``Changes``; everything else takes
-the hook.  A variant whose steps all go through the hook (``_regular`` cleared) must
-give the same states bit for bit, keep the same pending changes and raise the same
-errors, whatever the sequence of goal moves (late ones re-time the remainder),
-via-point groups, measured states and step lengths.
+the variant's regular cycle (``OnlineStep._regular_moved``, ``_regular_step``, bound in a
+``BoundStep``) instead of ``_step`` and ``Changes``; everything else takes the hook.  A
+variant whose steps all go through the hook (``_regular`` cleared) must give the same
+states bit for bit, keep the same pending changes and raise the same errors, whatever the
+sequence of goal moves (late ones re-time the remainder), via-point groups, measured
+states and step lengths.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ import numpy as np
 import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.dmp_pp import cycle_pool
-from dmpbench.variants.dmp_pp.cycle_pool import CyclePool
 from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus, ViaPointsLeftOut
+from dmpbench.variants.state_pool import BoundStep
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,7 +51,7 @@ def _pair(scaling: str, adapt: bool, duration: float) -> tuple[DMPPlusPlus, DMPP
     for v in pair:
         v.start(demo.y0, demo.goal + 0.1 * (scaling != "none"), duration)
         v.set_via_points("target", demo.y[[800, 900]])
-    assert isinstance(pair[0]._regular, CyclePool)
+    assert isinstance(pair[0]._regular, BoundStep)
     pair[1]._regular = None  # every step through the hook
     return pair
 
@@ -186,8 +187,9 @@ def test_copies_of_a_running_dmp_pp_keep_their_own_regular_cycle() -> None:
     v, _ = _pair("rot", False, 2.0)
     v.step(DT)
     for c in (copy.deepcopy(v), pickle.loads(pickle.dumps(v))):
-        assert isinstance(c._regular, CyclePool) and c._regular is c._pool
-        assert c._pool.owner is c and c._pool.limit == v._pool.limit == v.max_step
+        run = c._regular
+        assert isinstance(run, BoundStep) and run.step.__self__ is run.moved.__self__ is c
+        assert run.limit == v._regular.limit == v.max_step
         twin = copy.deepcopy(v)
         for w in (twin, c):
             w.set_goal(w.goal + 0.01)

@@ -67,6 +67,38 @@ class RegularStep(Protocol):
     def moved(self, dt: float, goal: FloatArray) -> State | None: ...  # pragma: no cover
 
 
+class BoundStep:
+    """A :class:`RegularStep` made of two methods of a variant, bound once.
+
+    A method loaded from an instance with more attributes than CPython shares dictionary
+    keys for takes the generic lookup (about 450 instructions); a bound method kept in a
+    slot is called without it, and its frame reads the instance's own attributes.
+
+    Parameters
+    ----------
+    step : callable
+        ``step(dt) -> State``.
+    moved : callable
+        ``moved(dt, goal) -> State | None`` (:class:`RegularStep`).
+    limit : float
+        The longest ``dt`` (set by the variant, 0 before).
+    """
+
+    __slots__ = ("limit", "moved", "step")
+
+    def __init__(
+        self,
+        step: Callable[[float], State],
+        moved: Callable[[float, FloatArray], State | None],
+        limit: float = 0.0,
+    ) -> None:
+        self.step, self.moved, self.limit = step, moved, limit
+
+    def __reduce__(self) -> tuple[type[BoundStep], tuple[Any, ...]]:
+        """A copy binds the copied variant's methods (pickle and deepcopy copy bound methods so)."""
+        return (BoundStep, (self.step, self.moved, self.limit))
+
+
 def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
     """Whether a class from ``cls`` up to ``base`` (excluded) defines the hook ``name`` itself.
 

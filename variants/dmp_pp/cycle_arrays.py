@@ -109,7 +109,7 @@ class CycleArrays(PhaseReferenceVariant):
         self._kern[KERN.phi1] = self._phi1
         self._kern[KERN.centers] = centers
         self._H = np.empty((N, 3))
-        self._pool = CyclePool(n, self)  # the regular step, if _start sets it as _regular
+        self._pool = CyclePool(n)
         self._r_state = np.array(self.tol.state)
         eps_p, eps_v, eps_a = self.tol.state
         # the fields, the state update's 3 x 3 scratch, then the acceleration rows' norms

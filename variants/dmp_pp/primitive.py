@@ -33,11 +33,12 @@ end) re-times the remainder instead (``late_goal="retime"``, docs/method.md §5.
 Position constraint values are mapped to weight space by
 ``z <- K_s^-1 (z - y_0) + yhat_d0``; velocities and accelerations by ``K_s^-1``.
 
-This module holds the class, its fit, start, step path and reverse motion; the rest is
+This module holds the class, its fit, start, step hook and reverse motion; the rest is
 split by responsibility: the shared state and packed arrays (:mod:`.cycle_arrays`), the
 constraint batches and ledger (:mod:`.constraints`), goal changes and re-timing
 (:mod:`.goal_change`), the interpreted cycle and the measured state
-(:mod:`.state_constraints`) and the via-point groups (:mod:`.via_placement`).
+(:mod:`.state_constraints`), the integration and the regular cycle (:mod:`.online_step`)
+and the via-point groups (:mod:`.via_placement`).
 """
 
 from __future__ import annotations
@@ -53,7 +54,6 @@ from ..compiled.dmp_pp_cycle import (
     NEEDS_RETIME,
     VEC,
     acceleration,
-    advance,
     kernel_rows,
 )
 from ..compiled.entry_points import warm
@@ -64,16 +64,13 @@ from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
 from ..requests import refuses_goals_only_without_plain_goal
-from ..state_pool import hook_overridden
+from ..state_pool import BoundStep, hook_overridden
 from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
-from .state_constraints import StateConstraints
+from .online_step import OnlineStep
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
 from .via_groups import ViaPointsLeftOut
 from .via_placement import ViaPointPlacement
-
-#: The time's entry of ``cfg``.
-_T = CFG.t
 
 __all__ = [
     "PAPER_TOLERANCES",
@@ -84,7 +81,7 @@ __all__ = [
 ]
 
 
-class DMPPlusPlus(StateConstraints, ViaPointPlacement):
+class DMPPlusPlus(OnlineStep, ViaPointPlacement):
     """DMP++: a DMP whose weights are adapted online to goal, via-point and state constraints.
 
     Parameters
@@ -283,10 +280,10 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         if self.execution == "online":  # the first call of the compiled cycle: here, not in step
             acceleration(self.W, self._kern, self._vec, self._cfg, self._phase.x)
             self._acc_valid = True
-            # Variant.step calls the online cycle (CyclePool.moved) without _step, unless the
+            # Variant.step calls the online cycle (OnlineStep) without _step, unless the
             # ledger or a subclass's own _step needs the hook (docs/performance.md §4.1)
             if self._ledger is None and not hook_overridden(type(self), DMPPlusPlus):
-                self._regular = self._pool
+                self._regular = BoundStep(self._regular_step, self._regular_moved)
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     def _step_limit(self) -> float:
@@ -337,7 +334,7 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
                 self._move_final_position(self._to_weight_space(changes.goal))
         elif self._ledger is None and self._measured is None and not changes.added:
             # the whole cycle in one compiled call, in the pool's frame (_n_state numbers the
-            # ledger's keys only: without a ledger, as in CyclePool.moved, nothing counts)
+            # ledger's keys only: without a ledger, as in the regular cycle, nothing counts)
             state = self._pool.cycle(
                 self.W,
                 self.P,
@@ -359,51 +356,6 @@ class DMPPlusPlus(StateConstraints, ViaPointPlacement):
         for name, (points, phases) in changes.added.items():
             self._add_group(name, points, phases)
         return self._advance(dt)
-
-    def _reference_now(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(y_s, y_s', y_s'')`` at the current phase with the current weights."""
-        ph = self._phase
-        R = self._cur @ self.W  # f, f', f'' in weight space
-        if self._identity_scaling:
-            ys = R[0] + self._offset
-            dR, ddR = R[1], R[2]
-        else:
-            R = R @ self._KsT
-            ys = R[0] + self._offset
-            dR, ddR = R[1], R[2]
-        return ys, dR * ph.sdot, ddR * (ph.sdot * ph.sdot) + dR * ph.sddot
-
-    def _advance(self, dt: float) -> State:
-        """Eq. (1) with the updated weights, then Euler and phase steps (docs/method.md §5.11).
-
-        Online (and reversing): :func:`~.dmp_pp_cycle.advance`.  The reference
-        execution outputs the reference at ``s = t/T_f``.
-        """
-        ph = self._phase
-        cfg = self._cfg
-        if self.execution == "reference" and not self._reversing:
-            ph.step(dt)
-            cfg[_T] += dt
-            kernel_rows(self._kern, cfg, ph.s)
-            ys, dys, ddys = self._reference_now()
-            self._y[:], self._dy[:] = ys, dys
-            return State(float(cfg[_T]), ph.s, ys.copy(), dys.copy(), ddys)
-        pool = self._pool
-        state = pool.take(0.0, 0.0)
-        advance(
-            self.W,
-            self._kern,
-            self._vec,
-            cfg,
-            ph.x,
-            pool.rows,
-            self._acc_valid,
-            dt,
-        )
-        self._acc_valid = True  # applied at the next step unless W changes
-        state.t = cfg.item(_T)
-        state.s = ph.x.item(0)
-        return state
 
     # -------------------------------------------------------------- reverse
     def _reverse(self, duration: float) -> State:
