@@ -6,7 +6,8 @@ call; a slotted pool does not.  :meth:`CyclePool.cycle` is :meth:`StatePool.take
 <dmpbench.variants.state_pool.StatePool.take>` and the call of
 :func:`~dmpbench.variants.compiled.dmp_pp_cycle.online_cycle` in one frame, reading
 the execution's arrays as arguments (they are replaced on a retime or a new
-execution, so the pool keeps no reference of its own to them).
+execution, so the pool keeps no reference of its own to them).  The variant's regular
+cycle (:class:`~dmpbench.variants.dmp_pp.online_step.OnlineStep`) calls it.
 """
 
 from __future__ import annotations
