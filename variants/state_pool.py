@@ -12,7 +12,8 @@ that keeps the last state in a variable (``state = v.step(dt)``) as well as one 
 drops it.  Weak references to the arrays do not count as holding them.
 
 :class:`PooledStep` is a pool that also makes the regular step of a compiled variant:
-one call of its machine code writing the rows of the pooled state, in one Python frame.
+one call of its machine code writing the rows of the pooled state, in one Python frame;
+:class:`AddressedPooledStep` passes the compiled step the rows' address instead (VMP).
 :func:`per_class_copy` gives each variant class its own copy of :meth:`Variant.step
 <dmpbench.variants.interface.Variant.step>`, so that the interpreter specializes its
 attribute loads for that class alone.
@@ -196,8 +197,9 @@ class PooledStep(StatePool):
         Entries of ``y, dy, ddy``.
     native : NativeCall
         The compiled step (:class:`~dmpbench.variants.compiled.entry_points.NativeCall`).
-    a : numpy.ndarray
-        Its first argument: the execution's own packed C-contiguous float64 vector.  A
+    a : numpy.ndarray or int
+        Its first argument: the execution's own packed C-contiguous float64 vector (or
+        its address, for a step that takes addresses: :class:`AddressedPooledStep`).  A
         variant that replaces it (a re-packed via-point list) assigns the new one.
     t : float
         The time of the execution's current state [s].
@@ -214,7 +216,7 @@ class PooledStep(StatePool):
     __slots__ = ("_call", "a", "limit", "native", "t")
 
     def __init__(
-        self, n: int, native: Any, a: FloatArray, t: float = 0.0, limit: float = 0.0
+        self, n: int, native: Any, a: FloatArray | int, t: float = 0.0, limit: float = 0.0
     ) -> None:
         super().__init__(n)
         self.native, self.a, self.t, self.limit = native, a, t, limit
@@ -240,5 +242,74 @@ class PooledStep(StatePool):
         self._newer = entry
         call = self._call  # an attribute, not a method: load it, then call it
         state.s = call(self.a, rows, dt)
+        state.t = self.t = self.t + dt
+        return state
+
+
+#: An entry of :class:`AddressedPooledStep`: :data:`_Entry` and the address of its rows.
+_AddressedEntry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray, int]
+
+
+class AddressedPooledStep(PooledStep):
+    """A :class:`PooledStep` whose compiled step takes the address of the rows, not the rows.
+
+    The call is ``s = native.call(a, address, dt)``, ``address`` being that of the pooled
+    state's ``rows`` (3, n), which the pool keeps with each entry: the compiled wrapper
+    converts an integer argument for about 340 instructions less than an array
+    (docs/performance.md §4).  The compiled step writes ``y, dy, ddy`` through the
+    address; the pool holds the rows while the call runs, and a state whose rows it
+    writes is one nobody else refers to (the rule of :class:`StatePool`).
+
+    Parameters
+    ----------
+    n, native, a, t, limit
+        As :class:`PooledStep`'s (``a``: what the compiled step takes first).
+    address_of : callable
+        ``address_of(rows)``: the address of the data of a C-contiguous ``(3, n)``
+        float64 array, as an ``int`` (called once per entry made).
+    """
+
+    __slots__ = ("_address_of",)
+
+    def __init__(
+        self,
+        n: int,
+        native: Any,
+        a: FloatArray | int,
+        address_of: Callable[[FloatArray], int],
+        t: float = 0.0,
+        limit: float = 0.0,
+    ) -> None:
+        super().__init__(n, native, a, t, limit)
+        self._address_of = address_of
+        # the base's slots hold the longer entries of this pool (Any: mypy sees _Entry there)
+        older: Any = self._new_entry()
+        newer: Any = self._new_entry()
+        self._older, self._newer = older, newer
+        self.rows = newer[1]
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:  # type: ignore[override]
+        return (
+            AddressedPooledStep,
+            (self._n, self.native, self.a, self._address_of, self.t, self.limit),
+        )
+
+    def _new_entry(self) -> _AddressedEntry:
+        state, rows, y, dy, ddy = _entry(self._n)
+        return state, rows, y, dy, ddy, self._address_of(rows)
+
+    def step(self, dt: float) -> State:
+        """The state ``dt`` after the last one, as :meth:`PooledStep.step` (the same rule)."""
+        entry: Any = self._older
+        self._older = self._newer
+        state, rows, y, dy, ddy, at = entry  # the same five references as _counts' locals
+        if (_refcount(state), _refcount(rows), _refcount(y), _refcount(dy), _refcount(ddy)) != (
+            self._unshared
+        ):
+            entry = self._new_entry()
+            state, at = entry[0], entry[5]
+        self._newer = entry
+        call = self._call  # an attribute, not a method: load it, then call it
+        state.s = call(self.a, at, dt)
         state.t = self.t = self.t + dt
         return state

@@ -67,9 +67,12 @@ from ..compiled.entry_points import NativeCall, warm
 from ..compiled.vmp_step import (
     ROWS,
     STATE,
+    address,
     hermite,
     pack,
     quintic_table,
+    recurrence_ratio,
+    rows_address,
     views,
     vmp_cycle,
     vmp_solve,
@@ -81,12 +84,20 @@ from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
-from ..state_pool import PooledStep, hook_overridden
+from ..state_pool import AddressedPooledStep, hook_overridden
 
 #: The compiled cycle, called past the dispatcher's type lookup once loaded (its arguments are
 #: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
-#: by the regular step, :class:`~dmpbench.variants.state_pool.PooledStep`.
+#: by the regular step, :class:`~dmpbench.variants.state_pool.AddressedPooledStep`.
 _VMP_CYCLE = NativeCall(vmp_cycle)
+#: The address of a pooled state's rows
+#: (:class:`~dmpbench.variants.state_pool.AddressedPooledStep`).
+_ROWS_ADDRESS = NativeCall(rows_address)
+
+
+def _rows_address(rows: FloatArray) -> int:
+    """The address of a pooled state's rows (a module function: the pool pickles it)."""
+    return int(_ROWS_ADDRESS.call(rows))
 
 
 def poly_basis(s: float) -> FloatArray:
@@ -182,13 +193,15 @@ class VMP(PhaseReferenceVariant):
         x[: STATE.s1] = phase.x
         x[STATE.min_gap], x[STATE.continuity] = self.min_gap, float(self.continuity)
         x[STATE.h], x[STATE.eps], x[STATE.trunc] = h, eps, trunc
+        x[STATE.ratio] = recurrence_ratio(centers, float(h))
         x[STATE.s_min], x[STATE.s_max], x[STATE.n] = self.basis_.s_min, self.basis_.s_max, N
+        x[STATE.dof] = y0.shape[0]
         x[STATE.centers :] = centers
         w = np.zeros((ROWS.w + N, y0.shape[0]))
         w[ROWS.w :] = self.W_
         self._phase, self._x, self._w = phase, x, w
         self._out_shape = (3, y0.shape[0])
-        self._steps: PooledStep | None = None  # the regular step, made below
+        self._steps: AddressedPooledStep | None = None  # the regular step, made below
         self._groups: dict[str, _ViaGroup] = {}
         self._start_res = -self._fp_rows0
         self._start_res[0] += y0
@@ -197,9 +210,10 @@ class VMP(PhaseReferenceVariant):
         hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[ROWS.b : ROWS.b + 6])
         self._x[STATE.s1], self._x[STATE.gap] = 0.0, 1.0
         out = np.empty(self._out_shape)
-        vmp_cycle(self._e, out, 0.0)
+        vmp_cycle(address(self._e), rows_address(out), 0.0)
         _VMP_CYCLE.resolve()
-        self._steps = PooledStep(y0.shape[0], _VMP_CYCLE, self._e)
+        _ROWS_ADDRESS.resolve()
+        self._steps = AddressedPooledStep(y0.shape[0], _VMP_CYCLE, address(self._e), _rows_address)
         # the pooled call directly only for this class's own _step (an override runs)
         self._regular = None if hook_overridden(type(self), VMP) else self._steps
         return State(0.0, phase.s, out[0], out[1], out[2])
@@ -223,7 +237,7 @@ class VMP(PhaseReferenceVariant):
         self._e, self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
         self._phase.x = self._x[: STATE.s1]  # the phase state, advanced in place by the cycle
         if self._steps is not None:  # the regular step calls the cycle on the new vector
-            self._steps.a = self._e
+            self._steps.a = address(self._e)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """After ``copy.deepcopy`` or unpickling: ``x``, ``w`` and the phase state are views of
@@ -232,6 +246,9 @@ class VMP(PhaseReferenceVariant):
         if "_e" in state and "_phase" in state:
             self._x, self._w = views(self._e, self._out_shape[1])
             self._phase.x = self._x[: STATE.s1]
+            steps = getattr(self, "_steps", None)
+            if steps is not None:  # the copy's own vector's address, never the original's
+                steps.a = address(self._e)
 
     # ------------------------------------------------------------- helpers
     def _solve(self, s: float) -> None:
@@ -323,6 +340,6 @@ class VMP(PhaseReferenceVariant):
             self._solve(s)  # after the removals and goal change, or the previous addition
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
-        s = vmp_cycle(self._e, out, dt)  # the last re-solve, the phase and the state
+        s = vmp_cycle(address(self._e), rows_address(out), dt)  # the solve, phase and state
         steps.t += dt
         return State(steps.t, s, out[0], out[1], out[2])
