@@ -14,7 +14,7 @@ from dmpbench.variants.compiled.entry_points import NativeCall
 from dmpbench.variants.compiled.forcing_step import forcing_step
 from dmpbench.variants.compiled.layout import rows_view
 from dmpbench.variants.compiled.vmp_step import vmp_cycle, vmp_solve
-from dmpbench.variants.state_pool import PooledStep
+from dmpbench.variants.state_pool import AddressedPooledStep, PooledStep
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -185,7 +185,11 @@ def test_a_copied_execution_steps_on_its_own_packed_vector(name: str, duplicate)
     assert twin._e is not v._e and not np.shares_memory(twin._e, v._e)
     # the copy's regular step is its own and advances the copy's vector
     assert twin._steps is not v._steps and twin._regular is twin._steps
-    assert twin._steps.a is twin._e
+    steps = twin._steps
+    if isinstance(steps, AddressedPooledStep):  # VMP's step takes the vector's address
+        assert steps.vector is twin._e and steps.a == twin._e.ctypes.data
+    else:
+        assert steps.a is twin._e
     for view in _kept_views(twin):  # and what the shell writes through is a view of it
         assert np.shares_memory(view, twin._e) and not np.shares_memory(view, v._e)
     for k in range(60):

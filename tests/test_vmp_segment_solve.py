@@ -153,6 +153,26 @@ def test_a_copy_steps_its_own_packed_vector(duplicate: Callable[[VMP], VMP]) -> 
     np.testing.assert_array_equal(ys, [v.step(DT).y.copy() for _ in range(300)])
 
 
+@pytest.mark.parametrize(
+    "duplicate", [copy.deepcopy, lambda v: pickle.loads(pickle.dumps(v))], ids=["copy", "pickle"]
+)
+def test_the_regular_step_s_address_is_always_its_own_vector_s(
+    duplicate: Callable[[object], object],
+) -> None:
+    """The address the compiled step takes is the data of the vector the pool holds:
+    after a re-pack, and for a copy of the pool alone (never the original's memory)."""
+    v = variants.create("vmp").fit(VP)
+    v.start(VP.y0, VP.goal, 6.0)
+    steps = v._steps
+    assert steps is not None and steps.vector is v._e and steps.a == v._e.ctypes.data
+    v.set_via_points("p", VP.y[[70]])
+    v.step(DT)  # the list is re-packed into a new vector
+    assert steps.vector is v._e and steps.a == v._e.ctypes.data
+    twin = duplicate(steps)
+    assert not np.shares_memory(twin.vector, steps.vector)
+    assert twin.a == twin.vector.ctypes.data
+
+
 def test_states_held_by_the_caller_are_never_written_again() -> None:
     """A loop that keeps every state gets a new one per step, written through its address."""
     v = variants.create("vmp").fit(VP)

@@ -308,37 +308,51 @@ _AddressedEntry = tuple[State, FloatArray, FloatArray, FloatArray, FloatArray, i
 
 
 class AddressedPooledStep(PooledStep):
-    """A :class:`PooledStep` whose compiled step takes the address of the rows, not the rows.
+    """A :class:`PooledStep` whose compiled step takes addresses, not arrays.
 
-    The call is ``s = native.call(a, address, dt)``, ``address`` being that of the pooled
-    state's ``rows`` (3, n), which the pool keeps with each entry: the compiled wrapper
+    The call is ``s = native.call(a, address, dt)``: ``a`` is the address of
+    :attr:`vector`, the execution's packed vector, and ``address`` that of the pooled
+    state's ``rows`` (3, n), which the pool keeps with each entry.  The compiled wrapper
     converts an integer argument for about 340 instructions less than an array
-    (docs/performance.md §4).  The compiled step writes ``y, dy, ddy`` through the
-    address; the pool holds the rows while the call runs, and a state whose rows it
-    writes is one nobody else refers to (the rule of :class:`StatePool`).
+    (docs/performance.md §4).  Each address is held with its array, so that it cannot
+    outlive it: the pool holds the rows of its entries and :attr:`vector`, a new vector
+    is given by :meth:`hold` (which takes its address), and a copy or an unpickled pool
+    takes the addresses of its own arrays.  A state whose rows the call writes is one
+    nobody else refers to (the rule of :class:`StatePool`).
 
     Parameters
     ----------
-    n, native, a, t, limit
-        As :class:`PooledStep`'s (``a``: what the compiled step takes first).
+    n, native, t, limit
+        As :class:`PooledStep`'s.
+    vector : numpy.ndarray
+        The execution's packed C-contiguous float64 vector.
     address_of : callable
         ``address_of(rows)``: the address of the data of a C-contiguous ``(3, n)``
         float64 array, as an ``int`` (called once per entry made).
+    vector_address : callable
+        ``vector_address(vector)``: the address of :attr:`vector`'s data (checked there).
+
+    Attributes
+    ----------
+    vector : numpy.ndarray
+        The vector whose address the compiled step takes (set by :meth:`hold`).
     """
 
-    __slots__ = ("_address_of",)
+    __slots__ = ("_address_of", "_vector_address", "vector")
 
     def __init__(
         self,
         n: int,
         native: Any,
-        a: FloatArray | int,
+        vector: FloatArray,
         address_of: Callable[[FloatArray], int],
+        vector_address: Callable[[FloatArray], int],
         t: float = 0.0,
         limit: float = 0.0,
     ) -> None:
-        super().__init__(n, native, a, t, limit)
-        self._address_of = address_of
+        super().__init__(n, native, vector_address(vector), t, limit)
+        self._address_of, self._vector_address = address_of, vector_address
+        self.vector = vector
         # the base's slots hold the longer entries of this pool (Any: mypy sees _Entry there)
         older: Any = self._new_entry()
         newer: Any = self._new_entry()
@@ -346,10 +360,24 @@ class AddressedPooledStep(PooledStep):
         self.rows = newer[1]
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:  # type: ignore[override]
+        """A copy steps the copied vector (copied or unpickled with its owner's, one object)."""
         return (
             AddressedPooledStep,
-            (self._n, self.native, self.a, self._address_of, self.t, self.limit),
+            (
+                self._n,
+                self.native,
+                self.vector,
+                self._address_of,
+                self._vector_address,
+                self.t,
+                self.limit,
+            ),
         )
+
+    def hold(self, vector: FloatArray) -> None:
+        """Step the execution of ``vector`` from now on (a re-packed vector; its address)."""
+        self.a = self._vector_address(vector)
+        self.vector = vector
 
     def _new_entry(self) -> _AddressedEntry:
         state, rows, y, dy, ddy = _entry(self._n)

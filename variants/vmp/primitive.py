@@ -213,7 +213,7 @@ class VMP(PhaseReferenceVariant):
         vmp_cycle(address(self._e), rows_address(out), 0.0)
         _VMP_CYCLE.resolve()
         _ROWS_ADDRESS.resolve()
-        self._steps = AddressedPooledStep(y0.shape[0], _VMP_CYCLE, address(self._e), _rows_address)
+        self._steps = AddressedPooledStep(y0.shape[0], _VMP_CYCLE, self._e, _rows_address, address)
         # the pooled call directly only for this class's own _step (an override runs)
         self._regular = None if hook_overridden(type(self), VMP) else self._steps
         return State(0.0, phase.s, out[0], out[1], out[2])
@@ -237,7 +237,7 @@ class VMP(PhaseReferenceVariant):
         self._e, self._x, self._w = pack(self._x, self._w, ph[order], np.concatenate(res)[order])
         self._phase.x = self._x[: STATE.s1]  # the phase state, advanced in place by the cycle
         if self._steps is not None:  # the regular step calls the cycle on the new vector
-            self._steps.a = address(self._e)
+            self._steps.hold(self._e)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         """After ``copy.deepcopy`` or unpickling: ``x``, ``w`` and the phase state are views of
@@ -247,8 +247,8 @@ class VMP(PhaseReferenceVariant):
             self._x, self._w = views(self._e, self._out_shape[1])
             self._phase.x = self._x[: STATE.s1]
             steps = getattr(self, "_steps", None)
-            if steps is not None:  # the copy's own vector's address, never the original's
-                steps.a = address(self._e)
+            if steps is not None:  # the copied pool holds the copied vector: make sure of it
+                steps.hold(self._e)
 
     # ------------------------------------------------------------- helpers
     def _solve(self, s: float) -> None:
