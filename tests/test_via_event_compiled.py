@@ -13,8 +13,14 @@ import warnings
 import numpy as np
 import pytest
 from dmpbench.scenarios import demos
-from dmpbench.variants.compiled.dmp_pp_cycle import KERN
-from dmpbench.variants.compiled.via_event import UNDECIDED, add_searched_group, search_backward
+from dmpbench.variants.compiled.dmp_pp_cycle import CFG, KERN
+from dmpbench.variants.compiled.late_goal import task_norm
+from dmpbench.variants.compiled.via_event import (
+    UNDECIDED,
+    _peak_after,
+    add_searched_group,
+    search_backward,
+)
 from dmpbench.variants.core.phase_search import GMPPath, search_phases
 from dmpbench.variants.core.rls import rls_update
 from dmpbench.variants.dmp_pp.via_groups import ViaPointGroup, ViaPointsLeftOut
@@ -168,3 +174,52 @@ def test_the_covariance_stays_exactly_symmetric_through_events() -> None:
         v.set_via_points("obstacle", demo.y[[300, 400, 500]] + 0.002 * k)
         v.step(DT)
     np.testing.assert_array_equal(v.P, v.P.T)
+
+
+@pytest.mark.parametrize("n", [1, 2, 4])
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_the_search_of_other_dof_counts_finds_the_python_search_phases(n: int, seed: int) -> None:
+    """The search sums each coordinate on its own for n != 3 (three side by side for n = 3)."""
+    v, _ = _SETUPS["none"]
+    rng = np.random.default_rng(seed)
+    N = v.W.shape[0]
+    W = rng.normal(0.0, 1.0, (N, n))
+    points = rng.normal(0.0, 1.0, (3, n))
+    KsT = np.eye(n) if seed % 2 else rng.normal(0.0, 1.0, (n, n))
+    cfg = v._cfg.copy()
+    cfg[CFG.identity] = float(seed % 2)
+    metric = None if seed % 2 else KsT
+    s = v._phase.s
+    want = search_phases(GMPPath(v.basis_, W, metric=metric), points, s, 60, backward=True)
+    got = np.empty(3)
+    T, Y = np.empty((N, 60)), np.empty((2 * n + 1, 60))
+    search_backward(W, v._kern[KERN.centers], cfg, KsT, points, s, True, T, Y, got)
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("scaling", ["none", "rot"])
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), first=st.integers(0, 101))
+def test_the_peak_is_the_largest_task_norm_of_the_columns_in_order(
+    scaling: str, seed: int, first: int
+) -> None:
+    """The norms of all columns at once give task_norm's numbers, and their maximum."""
+    v, _ = _SETUPS[scaling]
+    rng = np.random.default_rng(seed)
+    W = v.W + rng.normal(0.0, 0.1, v.W.shape)
+    table, _ = v._event_arrays(3)
+    N = W.shape[0]
+    identity = v._identity_scaling
+    want = 0.0
+    for m in range(first, table.shape[1]):
+        want = max(want, task_norm(_column(W, table[:N, m]), v._KsT, identity))
+    assert _peak_after(W, table[:N], first, v._KsT, identity) == want
+
+
+def _column(W: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``W^T phi`` summed over the kernels in order (the compiled products' order)."""
+    out = np.zeros(W.shape[1])
+    for i in range(W.shape[0]):
+        out += phi[i] * W[i]
+    return out

@@ -38,9 +38,8 @@ from .dmp_pp_cycle import (
 )
 from .entry_points import ARRAY1, ARRAY2, FLOAT, INT, signature
 from .jit import jit
-from .late_goal import task_norm
 from .phase_search import linspace_into
-from .rls import rls_apply
+from .rls import rls_apply, rls_downdate, rls_gain
 
 #: :func:`add_searched_group` results besides the number of points placed (>= 0): the group
 #: is refused (its peak acceleration is above the limit), or the peak is too near the limit
@@ -118,15 +117,32 @@ def _nearest(
     """
     N, M = T.shape
     n = W.shape[1]
-    for j in range(n):
-        y = Y[j]
+    if n == 3:  # the three coordinates' sums side by side: one pass over the rows of T
+        y0, y1, y2 = Y[0], Y[1], Y[2]
         for m in range(M):
-            y[m] = 0.0
+            y0[m] = 0.0
+            y1[m] = 0.0
+            y2[m] = 0.0
         for i in range(N):
-            w = W[i, j]
+            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
             row = T[i]
             for m in range(M):
-                y[m] += row[m] * w
+                t = row[m]
+                y0[m] += t * w0
+                y1[m] += t * w1
+                y2[m] += t * w2
+    else:
+        for j in range(n):
+            y = Y[j]
+            for m in range(M):
+                y[m] = 0.0
+            for i in range(N):
+                w = W[i, j]
+                row = T[i]
+                for m in range(M):
+                    y[m] += row[m] * w
+    for j in range(n):
+        y = Y[j]
         pj = point[j]
         for m in range(M):
             y[m] = y[m] - pj
@@ -194,13 +210,17 @@ def search_backward(
 def _peak_after(
     W: FloatArray, table: FloatArray, first: int, KsT: FloatArray, identity: bool
 ) -> float:
-    """``max_j ||K_s W^T phi''(s_j)||`` over the columns ``j >= first`` of ``table`` (N, G)."""
+    """``max_j ||K_s W^T phi''(s_j)||`` over the columns ``j >= first`` of ``table`` (N, G).
+
+    The sums of :func:`~.late_goal.task_norm` (over the coordinates, in order) for all
+    columns at once, then the maximum in the order of the columns.
+    """
     N, G = table.shape
     n = W.shape[1]
     M = G - first
     if M <= 0:
         return 0.0
-    A = np.zeros((n, M))
+    A = np.zeros((2 * n + 1, M))  # W^T phi'', its K_s image, the squared norms
     for j in range(n):
         a = A[j]
         for i in range(N):
@@ -208,13 +228,43 @@ def _peak_after(
             row = table[i, first:]
             for m in range(M):
                 a[m] += row[m] * w
-    v = np.empty(n)
+    if not identity:  # x_j = sum_i a_i KsT[i, j], from 0.0 as task_norm sums it
+        for j in range(n):
+            x = A[n + j]
+            for i in range(n):
+                a = A[i]
+                c = KsT[i, j]
+                for m in range(M):
+                    x[m] += a[m] * c
+    dist = A[2 * n]
+    for j in range(n):
+        x = A[j] if identity else A[n + j]
+        for m in range(M):
+            dist[m] += x[m] * x[m]
     peak = 0.0
     for m in range(M):
-        for j in range(n):
-            v[j] = A[j, m]
-        peak = max(peak, task_norm(v, KsT, identity))
+        peak = max(peak, math.sqrt(dist[m]))
     return peak
+
+
+@jit
+def _weights_update(W: FloatArray, H: FloatArray, Z: FloatArray, Gt: FloatArray) -> None:
+    """``W += G (Z - H^T W)`` (eq. (14a)), summed as :func:`~.rls.rls_apply` sums it."""
+    N, m = H.shape
+    n = W.shape[1]
+    E = np.empty((m, n))
+    for k in range(m):
+        for d in range(n):
+            acc = Z[k, d]
+            for j in range(N):
+                acc -= H[j, k] * W[j, d]
+            E[k, d] = acc
+    for i in range(N):
+        for d in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += Gt[k, i] * E[k, d]
+            W[i, d] += acc
 
 
 @jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1),))
@@ -318,11 +368,15 @@ def add_searched_group(
             for j in range(n):
                 Zk[c, j] = zw[ell, j]
             c += 1
-    W2 = W.copy()
-    P2 = P.copy()
-    info = rls_apply(W2, P2, Hk, Zk, rk)
+    # rls_apply's batch in its pieces: the gain, the weights on a copy (the prediction), the
+    # downdate of P once the group is placed (the numbers of rls_apply on copies, adopted)
+    Gt = np.empty((k, N))
+    PHt = np.empty((k, N))
+    info = rls_gain(P, Hk, rk, Gt, PHt)
     if info != 0:
         return -(info + 2)
+    W2 = W.copy()
+    _weights_update(W2, Hk, Zk, Gt)
     G = table.shape[1]
     first = 0  # numpy.searchsorted(grid, s): the first grid phase >= s
     while first < G and table[N, first] < s:
@@ -335,5 +389,5 @@ def add_searched_group(
     if not peak <= limit:  # NaN refused, as by the Python path
         return REFUSED
     W[:, :] = W2
-    P[:, :] = P2
+    rls_downdate(P, Gt, PHt)
     return k
