@@ -25,6 +25,8 @@ from .hooks import UnsupportedFeature, VariantHooks
 _KEEP_POINT = VariantHooks.__dict__["_normalize_point"]
 #: The default hook that accepts every request.
 _ACCEPT_ALL = VariantHooks.__dict__["_check_change_allowed"]
+#: The default hook that keeps via-points as given.
+_KEEP_VIA_POINTS = VariantHooks.__dict__["_normalize_via_points"]
 #: The attribute :func:`refuses_goals_only_without_plain_goal` sets on a hook.
 _MARK = "refuses_goals_only_without_plain_goal"
 
@@ -146,6 +148,22 @@ class ChangeRequests(VariantHooks):
         self._require("via_points")
         self._require_started()
         self._check_change_allowed("set_via_points")
+        if (
+            phases is None
+            and type(points) is np.ndarray
+            and points.dtype is FLOAT64
+            and points.ndim == 2
+            and points.size
+            and points.shape[1] == self.n_dof
+            and type(group) is str
+            and group
+            and getattr(self._normalize_via_points, "__func__", None) is _KEEP_VIA_POINTS
+        ):  # a float64 (L, n) array kept as given, without phases: the checks below, fewer steps
+            pts = points.copy()  # private, as np.array(points) of the generic path
+            if not all_finite_vector(pts.ravel()):
+                raise ValueError(f"via-points of group '{group}' contains NaN or infinite values")
+            self._pending_groups[group] = (pts, None)
+            return
         if not isinstance(group, str) or not group:
             raise ValueError(f"via-point group name must be a non-empty string, got {group!r}")
         n = self.n_dof
