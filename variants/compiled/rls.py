@@ -261,6 +261,50 @@ def _downdate3(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
             row[j] = (q_ij + q_ji) * 0.5
 
 
+@jit
+def weights_update(W: FloatArray, H: FloatArray, Z: FloatArray, Gt: FloatArray) -> None:
+    """``W += G (Z - H^T W)`` (eqs. (12a), (14a)), summed as :func:`rls_apply` sums it."""
+    N, m = H.shape
+    n = W.shape[1]
+    E = np.empty((m, n))
+    for k in range(m):
+        for d in range(n):
+            acc = Z[k, d]
+            for j in range(N):
+                acc -= H[j, k] * W[j, d]
+            E[k, d] = acc
+    for i in range(N):
+        for d in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += Gt[k, i] * E[k, d]
+            W[i, d] += acc
+
+
+@jit
+def rls_apply3(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> int:
+    """:func:`rls_apply` of three constraints ``H`` (N, 3) for an exactly symmetric ``P``.
+
+    Its numbers (every update keeps ``P`` exactly symmetric): ``P`` by
+    :func:`satisfied_symmetric` (the products in one pass over ``P``, the downdate and its
+    symmetrisation in another), then ``W`` by :func:`weights_update` with the gain it
+    left in its scratch (eq. (14a) reads the old ``W`` and ``G`` only, not ``P``).
+    Returns the solve's ``info`` (``W`` and ``P`` unchanged unless 0).
+    """
+    N = P.shape[0]
+    if H.shape[1] != 3:
+        raise ValueError("rls_apply3 takes three constraints")
+    work = np.empty((9, N))  # H^T, (P H)^T, G^T
+    Ht = work[0:3]
+    for j in range(N):
+        for k in range(3):
+            Ht[k, j] = H[j, k]
+    info = satisfied_symmetric(P, Ht, r, work[3:6], work[6:9], np.empty((3, 3)))
+    if info == 0:
+        weights_update(W, H, Z, work[6:9])
+    return info
+
+
 @jit(signatures=(signature(ARRAY2, ARRAY1, ARRAY1, FLOAT),))
 def replace_value(W: FloatArray, Ph: FloatArray, dz: FloatArray, r: float) -> None:
     """``W += P h dz^T / r``: the value of one active constraint moved by ``dz``."""

@@ -39,7 +39,7 @@ from .dmp_pp_cycle import (
 from .entry_points import ARRAY1, ARRAY2, FLOAT, INT, signature
 from .jit import jit
 from .phase_search import linspace_into
-from .rls import rls_apply, rls_downdate, rls_gain
+from .rls import rls_apply, rls_apply3
 
 #: :func:`add_searched_group` results besides the number of points placed (>= 0): the group
 #: is refused (its peak acceleration is above the limit), or the peak is too near the limit
@@ -247,26 +247,6 @@ def _peak_after(
     return peak
 
 
-@jit
-def _weights_update(W: FloatArray, H: FloatArray, Z: FloatArray, Gt: FloatArray) -> None:
-    """``W += G (Z - H^T W)`` (eq. (14a)), summed as :func:`~.rls.rls_apply` sums it."""
-    N, m = H.shape
-    n = W.shape[1]
-    E = np.empty((m, n))
-    for k in range(m):
-        for d in range(n):
-            acc = Z[k, d]
-            for j in range(N):
-                acc -= H[j, k] * W[j, d]
-            E[k, d] = acc
-    for i in range(N):
-        for d in range(n):
-            acc = 0.0
-            for k in range(m):
-                acc += Gt[k, i] * E[k, d]
-            W[i, d] += acc
-
-
 @jit(signatures=(signature(ARRAY2, ARRAY2, ARRAY2, ARRAY2, ARRAY1),))
 def remove_group(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> int:
     """Remove the constraints ``(H, Z, r)`` added earlier: eq. (14) with ``-r``.
@@ -277,6 +257,8 @@ def remove_group(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: 
     minus = np.empty(m)
     for k in range(m):
         minus[k] = -r[k]
+    if m == 3:  # the usual group: the symmetric three-constraint batch, the same bits
+        return rls_apply3(W, P, H, Z, minus)
     return rls_apply(W, P, H, Z, minus)
 
 
@@ -368,15 +350,14 @@ def add_searched_group(
             for j in range(n):
                 Zk[c, j] = zw[ell, j]
             c += 1
-    # rls_apply's batch in its pieces: the gain, the weights on a copy (the prediction), the
-    # downdate of P once the group is placed (the numbers of rls_apply on copies, adopted)
-    Gt = np.empty((k, N))
-    PHt = np.empty((k, N))
-    info = rls_gain(P, Hk, rk, Gt, PHt)
-    if info != 0:
+    W2 = W.copy()  # the prediction, adopted when the group is placed
+    P0 = P.copy()  # P is downdated in place, and restored if the group is not placed
+    if k == 3:  # the usual group: the symmetric three-constraint batch, the same bits
+        info = rls_apply3(W2, P, Hk, Zk, rk)
+    else:
+        info = rls_apply(W2, P, Hk, Zk, rk)
+    if info != 0:  # (P unchanged)
         return -(info + 2)
-    W2 = W.copy()
-    _weights_update(W2, Hk, Zk, Gt)
     G = table.shape[1]
     first = 0  # numpy.searchsorted(grid, s): the first grid phase >= s
     while first < G and table[N, first] < s:
@@ -384,10 +365,13 @@ def add_searched_group(
     if s != s:
         first = G
     peak = _peak_after(W2, table[:N], first, KsT, identity) * sd * sd
+    verdict = k
     if abs(peak - limit) <= NEAR_LIMIT * limit:
-        return UNDECIDED
-    if not peak <= limit:  # NaN refused, as by the Python path
-        return REFUSED
-    W[:, :] = W2
-    rls_downdate(P, Gt, PHt)
-    return k
+        verdict = UNDECIDED
+    elif not peak <= limit:  # NaN refused, as by the Python path
+        verdict = REFUSED
+    if verdict < 0:
+        P[:, :] = P0
+    else:
+        W[:, :] = W2
+    return verdict
