@@ -73,10 +73,12 @@ def test_the_search_finds_the_python_search_phases(scaling: str, seed: int, spre
     N, n = v.W.shape
     got = np.empty(4)
     T, Y = np.empty((N, 60)), np.empty((2 * n + 1, 60))
+    rows = np.empty((4, N))
     search_backward(
-        v.W, v._kern[KERN.centers], v._cfg, v._KsT, zw, min(max(s, 0.0), 1.0), True, T, Y, got
+        v.W, v._kern[KERN.centers], v._cfg, v._KsT, zw, min(max(s, 0.0), 1.0), True, T, Y, got, rows
     )
     np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(rows, v.basis_.values(got))  # the regressors of the phases
 
 
 @pytest.mark.parametrize("scaling", ["none", "rot"])
@@ -194,7 +196,8 @@ def test_the_search_of_other_dof_counts_finds_the_python_search_phases(n: int, s
     want = search_phases(GMPPath(v.basis_, W, metric=metric), points, s, 60, backward=True)
     got = np.empty(3)
     T, Y = np.empty((N, 60)), np.empty((2 * n + 1, 60))
-    search_backward(W, v._kern[KERN.centers], cfg, KsT, points, s, True, T, Y, got)
+    rows = np.empty((3, N))
+    search_backward(W, v._kern[KERN.centers], cfg, KsT, points, s, True, T, Y, got, rows)
     np.testing.assert_array_equal(got, want)
 
 

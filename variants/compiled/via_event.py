@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..interface import FloatArray
-from .basis import gaussian_recurrence, gaussian_rows
+from .basis import gaussian_recurrence
 from .dmp_pp_cycle import (
     C_H,
     C_IDENTITY,
@@ -187,23 +187,29 @@ def search_backward(
     T: FloatArray,
     Y: FloatArray,
     phases: FloatArray,
+    regressors: FloatArray,
 ) -> None:
     """DMP++'s backward phase search (docs/method.md §5.10) into ``phases`` (L,).
 
     For ``l = L..1`` the first nearest of ``M = T.shape[1]`` phases from ``s_hi`` down to
     ``s_now`` (``s_hi = 1``, then the phase found), distances in task space (``K_s``):
     the phases :func:`~.phase_search.gmp_search` finds on the same path, bit for bit.
-    ``T`` (N, M) and ``Y`` (2 n + 1, M) are scratch.
+    ``regressors`` (L, N) receives the kernel values of the phases found, ``phi(s_l)``
+    (the table's column: :func:`~.basis.gaussian_rows`' numbers).  ``T`` (N, M) and
+    ``Y`` (2 n + 1, M) are scratch.
     """
-    M = T.shape[1]
+    N, M = T.shape
     grid = np.empty(M)
     identity = cfg[C_IDENTITY] != 0.0
     hi = 1.0
     for ell in range(points.shape[0] - 1, -1, -1):
         linspace_into(hi, s_now, grid)
         _kernel_table(grid, centers, cfg, clip, T)
-        hi = grid[_nearest(T, W, KsT, identity, points[ell], Y)]
+        k = _nearest(T, W, KsT, identity, points[ell], Y)
+        hi = grid[k]
         phases[ell] = hi
+        for i in range(N):
+            regressors[ell, i] = T[i, k]
 
 
 @jit
@@ -324,7 +330,8 @@ def add_searched_group(
     N = W.shape[0]
     identity = cfg[C_IDENTITY] != 0.0
     s_now = min(max(s, 0.0), 1.0)
-    search_backward(W, centers, cfg, KsT, zw, s_now, clip != 0, T[:N], T[N:], phases)
+    regressors = np.empty((L, N))
+    search_backward(W, centers, cfg, KsT, zw, s_now, clip != 0, T[:N], T[N:], phases, regressors)
     k = 0
     for ell in range(L):
         upper = phases[ell + 1] if ell + 1 < L else 1.0
@@ -335,18 +342,11 @@ def add_searched_group(
     Hk = H[: N * k].reshape((N, k))
     Zk = np.empty((k, n))
     rk = np.full(k, eps_via)
-    rows = np.empty((3, N))
     c = 0
     for ell in range(L):
         if inside[ell] != 0.0:
-            s_l = phases[ell]
-            if clip != 0:
-                s_l = min(max(s_l, cfg[C_SMIN]), cfg[C_SMAX])
-            gaussian_rows(
-                s_l, centers, cfg[C_H], cfg[C_NEPS], cfg[C_TRUNC], cfg[C_SMIN], cfg[C_SMAX], 0, rows
-            )
             for i in range(N):
-                Hk[i, c] = rows[0, i]
+                Hk[i, c] = regressors[ell, i]
             for j in range(n):
                 Zk[c, j] = zw[ell, j]
             c += 1
