@@ -41,12 +41,18 @@ def test_an_array_and_a_list_of_the_same_points_leave_the_same_pending_group(poi
     assert fast[0] is not points and not np.shares_memory(fast[0], points)
 
 
-def test_a_strided_array_is_copied_into_its_own_contiguous_array() -> None:
-    points = np.asfortranarray(_DEMO.y[[300, 400, 500]])[:, :]
-    _V.set_via_points("fast", points[::1, :])
+@pytest.mark.parametrize("layout", ["C", "F", "strided"])
+def test_an_array_is_copied_in_the_memory_order_of_the_checked_path(layout: str) -> None:
+    """The same layout as the checked path's ``np.array`` (later products may depend on it)."""
+    base = _DEMO.y[[300, 400, 500, 600]]
+    points = {"C": base, "F": np.asfortranarray(base), "strided": base[::2]}[layout]
+    _V.set_via_points("fast", points)
     got = _V._pending_groups.pop("fast")[0]
-    np.testing.assert_array_equal(got, points)
-    assert got.flags.c_contiguous and not np.shares_memory(got, points)
+    want = np.array(points)
+    np.testing.assert_array_equal(got, want)
+    assert got.flags.c_contiguous == want.flags.c_contiguous
+    assert got.flags.f_contiguous == want.flags.f_contiguous
+    assert not np.shares_memory(got, points)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])

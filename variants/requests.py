@@ -159,7 +159,7 @@ class ChangeRequests(VariantHooks):
             and group
             and getattr(self._normalize_via_points, "__func__", None) is _KEEP_VIA_POINTS
         ):  # a float64 (L, n) array kept as given, without phases: the checks below, fewer steps
-            pts = points.copy()  # private, as np.array(points) of the generic path
+            pts = np.array(points)  # a private copy in the given memory order, as below
             if not all_finite_vector(pts.ravel()):
                 raise ValueError(f"via-points of group '{group}' contains NaN or infinite values")
             self._pending_groups[group] = (pts, None)
