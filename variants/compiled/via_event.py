@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from ..interface import FloatArray
-from .basis import gaussian_recurrence, gaussian_rows
+from .basis import gaussian_recurrence
 from .dmp_pp_cycle import (
     C_H,
     C_IDENTITY,
@@ -38,9 +38,8 @@ from .dmp_pp_cycle import (
 )
 from .entry_points import ARRAY1, ARRAY2, FLOAT, INT, signature
 from .jit import jit
-from .late_goal import task_norm
 from .phase_search import linspace_into
-from .rls import rls_apply
+from .rls import rls_apply, rls_apply3
 
 #: :func:`add_searched_group` results besides the number of points placed (>= 0): the group
 #: is refused (its peak acceleration is above the limit), or the peak is too near the limit
@@ -118,15 +117,32 @@ def _nearest(
     """
     N, M = T.shape
     n = W.shape[1]
-    for j in range(n):
-        y = Y[j]
+    if n == 3:  # the three coordinates' sums side by side: one pass over the rows of T
+        y0, y1, y2 = Y[0], Y[1], Y[2]
         for m in range(M):
-            y[m] = 0.0
+            y0[m] = 0.0
+            y1[m] = 0.0
+            y2[m] = 0.0
         for i in range(N):
-            w = W[i, j]
+            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
             row = T[i]
             for m in range(M):
-                y[m] += row[m] * w
+                t = row[m]
+                y0[m] += t * w0
+                y1[m] += t * w1
+                y2[m] += t * w2
+    else:
+        for j in range(n):
+            y = Y[j]
+            for m in range(M):
+                y[m] = 0.0
+            for i in range(N):
+                w = W[i, j]
+                row = T[i]
+                for m in range(M):
+                    y[m] += row[m] * w
+    for j in range(n):
+        y = Y[j]
         pj = point[j]
         for m in range(M):
             y[m] = y[m] - pj
@@ -171,36 +187,46 @@ def search_backward(
     T: FloatArray,
     Y: FloatArray,
     phases: FloatArray,
+    regressors: FloatArray,
 ) -> None:
     """DMP++'s backward phase search (docs/method.md §5.10) into ``phases`` (L,).
 
     For ``l = L..1`` the first nearest of ``M = T.shape[1]`` phases from ``s_hi`` down to
     ``s_now`` (``s_hi = 1``, then the phase found), distances in task space (``K_s``):
     the phases :func:`~.phase_search.gmp_search` finds on the same path, bit for bit.
-    ``T`` (N, M) and ``Y`` (2 n + 1, M) are scratch.
+    ``regressors`` (L, N) receives the kernel values of the phases found, ``phi(s_l)``
+    (the table's column: :func:`~.basis.gaussian_rows`' numbers).  ``T`` (N, M) and
+    ``Y`` (2 n + 1, M) are scratch.
     """
-    M = T.shape[1]
+    N, M = T.shape
     grid = np.empty(M)
     identity = cfg[C_IDENTITY] != 0.0
     hi = 1.0
     for ell in range(points.shape[0] - 1, -1, -1):
         linspace_into(hi, s_now, grid)
         _kernel_table(grid, centers, cfg, clip, T)
-        hi = grid[_nearest(T, W, KsT, identity, points[ell], Y)]
+        k = _nearest(T, W, KsT, identity, points[ell], Y)
+        hi = grid[k]
         phases[ell] = hi
+        for i in range(N):
+            regressors[ell, i] = T[i, k]
 
 
 @jit
 def _peak_after(
     W: FloatArray, table: FloatArray, first: int, KsT: FloatArray, identity: bool
 ) -> float:
-    """``max_j ||K_s W^T phi''(s_j)||`` over the columns ``j >= first`` of ``table`` (N, G)."""
+    """``max_j ||K_s W^T phi''(s_j)||`` over the columns ``j >= first`` of ``table`` (N, G).
+
+    The sums of :func:`~.late_goal.task_norm` (over the coordinates, in order) for all
+    columns at once, then the maximum in the order of the columns.
+    """
     N, G = table.shape
     n = W.shape[1]
     M = G - first
     if M <= 0:
         return 0.0
-    A = np.zeros((n, M))
+    A = np.zeros((2 * n + 1, M))  # W^T phi'', its K_s image, the squared norms
     for j in range(n):
         a = A[j]
         for i in range(N):
@@ -208,12 +234,22 @@ def _peak_after(
             row = table[i, first:]
             for m in range(M):
                 a[m] += row[m] * w
-    v = np.empty(n)
+    if not identity:  # x_j = sum_i a_i KsT[i, j], from 0.0 as task_norm sums it
+        for j in range(n):
+            x = A[n + j]
+            for i in range(n):
+                a = A[i]
+                c = KsT[i, j]
+                for m in range(M):
+                    x[m] += a[m] * c
+    dist = A[2 * n]
+    for j in range(n):
+        x = A[j] if identity else A[n + j]
+        for m in range(M):
+            dist[m] += x[m] * x[m]
     peak = 0.0
     for m in range(M):
-        for j in range(n):
-            v[j] = A[j, m]
-        peak = max(peak, task_norm(v, KsT, identity))
+        peak = max(peak, math.sqrt(dist[m]))
     return peak
 
 
@@ -227,6 +263,8 @@ def remove_group(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: 
     minus = np.empty(m)
     for k in range(m):
         minus[k] = -r[k]
+    if m == 3:  # the usual group: the symmetric three-constraint batch, the same bits
+        return rls_apply3(W, P, H, Z, minus)
     return rls_apply(W, P, H, Z, minus)
 
 
@@ -292,7 +330,8 @@ def add_searched_group(
     N = W.shape[0]
     identity = cfg[C_IDENTITY] != 0.0
     s_now = min(max(s, 0.0), 1.0)
-    search_backward(W, centers, cfg, KsT, zw, s_now, clip != 0, T[:N], T[N:], phases)
+    regressors = np.empty((L, N))
+    search_backward(W, centers, cfg, KsT, zw, s_now, clip != 0, T[:N], T[N:], phases, regressors)
     k = 0
     for ell in range(L):
         upper = phases[ell + 1] if ell + 1 < L else 1.0
@@ -303,25 +342,21 @@ def add_searched_group(
     Hk = H[: N * k].reshape((N, k))
     Zk = np.empty((k, n))
     rk = np.full(k, eps_via)
-    rows = np.empty((3, N))
     c = 0
     for ell in range(L):
         if inside[ell] != 0.0:
-            s_l = phases[ell]
-            if clip != 0:
-                s_l = min(max(s_l, cfg[C_SMIN]), cfg[C_SMAX])
-            gaussian_rows(
-                s_l, centers, cfg[C_H], cfg[C_NEPS], cfg[C_TRUNC], cfg[C_SMIN], cfg[C_SMAX], 0, rows
-            )
             for i in range(N):
-                Hk[i, c] = rows[0, i]
+                Hk[i, c] = regressors[ell, i]
             for j in range(n):
                 Zk[c, j] = zw[ell, j]
             c += 1
-    W2 = W.copy()
-    P2 = P.copy()
-    info = rls_apply(W2, P2, Hk, Zk, rk)
-    if info != 0:
+    W2 = W.copy()  # the prediction, adopted when the group is placed
+    P0 = P.copy()  # P is downdated in place, and restored if the group is not placed
+    if k == 3:  # the usual group: the symmetric three-constraint batch, the same bits
+        info = rls_apply3(W2, P, Hk, Zk, rk)
+    else:
+        info = rls_apply(W2, P, Hk, Zk, rk)
+    if info != 0:  # (P unchanged)
         return -(info + 2)
     G = table.shape[1]
     first = 0  # numpy.searchsorted(grid, s): the first grid phase >= s
@@ -330,10 +365,13 @@ def add_searched_group(
     if s != s:
         first = G
     peak = _peak_after(W2, table[:N], first, KsT, identity) * sd * sd
+    verdict = k
     if abs(peak - limit) <= NEAR_LIMIT * limit:
-        return UNDECIDED
-    if not peak <= limit:  # NaN refused, as by the Python path
-        return REFUSED
-    W[:, :] = W2
-    P[:, :] = P2
-    return k
+        verdict = UNDECIDED
+    elif not peak <= limit:  # NaN refused, as by the Python path
+        verdict = REFUSED
+    if verdict < 0:
+        P[:, :] = P0
+    else:
+        W[:, :] = W2
+    return verdict
