@@ -23,17 +23,12 @@ The quintic ``A^T phi_2(s)`` of eq. (18) is kept as ``q(s) = sum_k b_k sigma^k``
 
 from __future__ import annotations
 
-import ctypes
 import math
-from typing import Any
 
 import numpy as np
-from numba.core import types
-from numba.core.imputils import impl_ret_untracked
-from numba.extending import intrinsic, overload
-from numba.np.arrayobj import make_array, populate_array
 
 from ..interface import FloatArray
+from .addresses import address_view
 from .basis import gaussian_recurrence, gaussian_rows
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, INT, signature
 from .jit import jit
@@ -85,95 +80,6 @@ def pack(
     w_new[:rows] = w[:rows]
     w_new[rows:] = res.reshape(-1, n)
     return e, x_new, w_new
-
-
-def address(e: FloatArray) -> int:
-    """The address of the packed vector ``e``'s data: :func:`vmp_cycle`'s first argument.
-
-    Valid as long as ``e`` lives: the variant holds ``e`` with it, and takes the address
-    again for a new vector (:func:`pack`, a copy, unpickling).
-    """
-    if e.dtype != np.float64 or not e.flags.c_contiguous or e.ndim != 1:
-        raise ValueError("vmp: the packed vector must be a C-contiguous float64 vector")
-    return int(e.ctypes.data)
-
-
-def address_view(address: int, size: int) -> FloatArray:
-    """The float64 vector of ``size`` entries at ``address`` (see :func:`address`).
-
-    In compiled code it is built directly on the memory (:func:`_address_view`): no
-    reference is taken, the caller keeps the vector alive.
-    """
-    return np.ctypeslib.as_array((ctypes.c_double * size).from_address(address))
-
-
-@intrinsic
-def _address_view(
-    typingctx: Any, address: Any, size: Any
-) -> tuple[Any, Any]:  # pragma: no cover - compiled
-    """:func:`address_view` in compiled code: an array struct on the memory, no owner."""
-    result = types.Array(types.float64, 1, "C")
-
-    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-        view = make_array(result)(context, builder)
-        at = context.cast(builder, args[0], sig.args[0], types.intp)
-        n = context.cast(builder, args[1], sig.args[1], types.intp)
-        data = builder.inttoptr(at, context.get_value_type(types.float64).as_pointer())
-        itemsize = context.get_constant(types.intp, 8)
-        populate_array(
-            view, data=data, shape=[n], strides=[itemsize], itemsize=itemsize, meminfo=None
-        )
-        return impl_ret_untracked(context, builder, result, view._getvalue())
-
-    return result(address, size), codegen
-
-
-def data_address(array: FloatArray) -> int:
-    """The address of ``array``'s data (``array.ctypes.data``; compiled: :func:`_data_address`)."""
-    return int(array.ctypes.data)
-
-
-@intrinsic
-def _data_address(typingctx: Any, array: Any) -> tuple[Any, Any]:  # pragma: no cover - compiled
-    """:func:`data_address` in compiled code: the array struct's data pointer as an integer."""
-
-    def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
-        data = make_array(sig.args[0])(context, builder, args[0]).data
-        return builder.ptrtoint(data, context.get_value_type(types.intp))
-
-    return types.intp(array), codegen
-
-
-@overload(data_address)
-def _data_address_overload(array: Any) -> Any:
-    if not isinstance(array, types.Array):
-        return None
-
-    def impl(array: Any) -> Any:
-        return _data_address(array)  # type: ignore[call-arg]
-
-    return impl
-
-
-@jit(signatures=(signature(ARRAY2),))
-def rows_address(rows: FloatArray) -> int:
-    """The address of the data of the (3, n) rows of a state, for :func:`vmp_cycle`.
-
-    Compiled, a call costs about a third of ``rows.ctypes.data`` (the pool of the
-    regular step calls it once per state it makes).
-    """
-    return data_address(rows)
-
-
-@overload(address_view)
-def _address_view_overload(address: Any, size: Any) -> Any:
-    if not (isinstance(address, types.Integer) and isinstance(size, types.Integer)):
-        return None
-
-    def impl(address: Any, size: Any) -> Any:
-        return _address_view(address, size)  # type: ignore[call-arg]
-
-    return impl
 
 
 def views(e: FloatArray, n: int) -> tuple[FloatArray, FloatArray]:

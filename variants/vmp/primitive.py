@@ -63,16 +63,15 @@ from typing import Any
 import numpy as np
 
 from ..compiled import phase_search, vmp_step
+from ..compiled.addresses import address, rows_address
 from ..compiled.entry_points import NativeCall, warm
 from ..compiled.vmp_step import (
     ROWS,
     STATE,
-    address,
     hermite,
     pack,
     quintic_table,
     recurrence_ratio,
-    rows_address,
     views,
     vmp_cycle,
     vmp_solve,
