@@ -2,7 +2,7 @@
 
 With no measurement and no via-point change, ``step`` hands a moved goal (or none) to
 the variant's regular cycle (``OnlineStep._regular_moved``, ``_regular_step``, bound in a
-``BoundStep``) instead of ``_step`` and ``Changes``; everything else takes the hook.  A
+``MethodStep``) instead of ``_step`` and ``Changes``; everything else takes the hook.  A
 variant whose steps all go through the hook (``_regular`` cleared) must give the same
 states bit for bit, keep the same pending changes and raise the same errors, whatever the
 sequence of goal moves (late ones re-time the remainder), via-point groups, measured
@@ -12,8 +12,10 @@ states and step lengths.
 from __future__ import annotations
 
 import copy
+import gc
 import pickle
 import warnings
+import weakref
 from functools import cache
 
 import numpy as np
@@ -21,7 +23,7 @@ import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.dmp_pp import cycle_pool
 from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus, ViaPointsLeftOut
-from dmpbench.variants.state_pool import BoundStep
+from dmpbench.variants.state_pool import MethodStep
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -51,7 +53,7 @@ def _pair(scaling: str, adapt: bool, duration: float) -> tuple[DMPPlusPlus, DMPP
     for v in pair:
         v.start(demo.y0, demo.goal + 0.1 * (scaling != "none"), duration)
         v.set_via_points("target", demo.y[[800, 900]])
-    assert isinstance(pair[0]._regular, BoundStep)
+    assert isinstance(pair[0]._regular, MethodStep)
     pair[1]._regular = None  # every step through the hook
     return pair
 
@@ -146,7 +148,7 @@ def test_the_hook_takes_what_the_regular_cycle_does_not() -> None:
     v.step(DT)
     v.set_measured_state(v.state.y + 0.01, v.state.dy)
     v.set_goal(v.goal + 0.01)
-    assert v._regular.moved(DT, v._pending_goal) is None  # a measured state waits: no change
+    assert v._regular.moved(v, DT, v._pending_goal) is None  # a measured state waits: no change
     calls = []
     hook = v._step
     v._step = lambda dt, changes: calls.append(changes) or hook(dt, changes)  # type: ignore
@@ -188,9 +190,46 @@ def test_copies_of_a_running_dmp_pp_keep_their_own_regular_cycle() -> None:
     v.step(DT)
     for c in (copy.deepcopy(v), pickle.loads(pickle.dumps(v))):
         run = c._regular
-        assert isinstance(run, BoundStep) and run.step.__self__ is run.moved.__self__ is c
+        assert isinstance(run, MethodStep) and run.step is DMPPlusPlus._regular_step
         assert run.limit == v._regular.limit == v.max_step
         twin = copy.deepcopy(v)
         for w in (twin, c):
             w.set_goal(w.goal + 0.01)
         assert _values(c.step(DT)) == _values(twin.step(DT))
+
+
+@pytest.mark.parametrize("name", ["dmp", "vmp", "dmp_pp"])
+def test_a_started_variant_is_freed_with_its_last_reference(name: str) -> None:
+    """The regular step holds no reference back to its variant: no cycle to collect."""
+    demo = demos.load("comp_scalings")
+    v = variants.create(name, n_kernels=15).fit(demo)
+    v.start(demo.y0, demo.goal, 2.0)
+    v.set_goal(demo.goal + 0.01)
+    v.step(DT)
+    assert v._regular is not None
+    ref = weakref.ref(v)
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        del v
+        assert ref() is None
+    finally:
+        if enabled:
+            gc.enable()
+
+
+@pytest.mark.parametrize("name", ["dmp", "vmp", "dmp_pp"])
+def test_a_step_hook_set_on_the_instance_before_start_runs_every_step(name: str) -> None:
+    """An instance's own ``_step`` (set before ``start``) is not bypassed by the regular step."""
+    demo = demos.load("comp_scalings")
+    v = variants.create(name, n_kernels=15).fit(demo)
+    calls: list[float] = []
+    hook = v._step
+    v._step = lambda dt, changes: calls.append(dt) or hook(dt, changes)  # type: ignore
+    v.start(demo.y0, demo.goal, 2.0)
+    assert v._regular is None
+    for k in range(4):
+        if k == 2:
+            v.set_goal(demo.goal + 0.01)
+        v.step(DT)
+    assert calls == [DT] * 4

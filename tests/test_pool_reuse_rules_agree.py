@@ -74,7 +74,7 @@ def test_take_step_and_cycle_reuse_the_same_states(pattern: list[str]) -> None:
     pool = StatePool(3)
     step = PooledStep(3, _Native(), np.zeros(4))
     by_take = _decisions(lambda: pool.take(0.0, 0.0), pattern)
-    by_step = _decisions(lambda: step.step(0.001), pattern)
+    by_step = _decisions(lambda: step.step(None, 0.001), pattern)
     assert by_take == by_step
     with _stub_cycle():
         cp, a, cfg, x = CyclePool(3), np.zeros((1, 1)), np.zeros(len(CFG) + 1), np.zeros(3)
@@ -86,9 +86,9 @@ def test_take_step_and_cycle_reuse_the_same_states(pattern: list[str]) -> None:
 
 def test_a_state_nothing_keeps_is_reused_and_a_kept_one_is_not() -> None:
     pattern = ["nothing"] * 4 + ["y", "nothing", "nothing"]
-    got = _decisions(lambda: PooledStep(3, _Native(), np.zeros(4)).step(0.001), ["nothing"])
+    got = _decisions(lambda: PooledStep(3, _Native(), np.zeros(4)).step(None, 0.001), ["nothing"])
     assert got == [False]
     step = PooledStep(3, _Native(), np.zeros(4))
-    decisions = _decisions(lambda: step.step(0.001), pattern)
+    decisions = _decisions(lambda: step.step(None, 0.001), pattern)
     if REUSE:  # the 5th state's y is kept: the 7th call must not reuse it
         assert decisions == [False, False, True, True, True, True, False]

@@ -349,9 +349,9 @@ class Variant(ChangeRequests):
             state: State | None  # one local for both paths (a second one costs every step)
             if run is not None and dt > 0.0 and dt <= run.limit:  # not NaN
                 if goal is None:
-                    self._state = state = run.step(dt)  # the variant's compiled regular step
+                    self._state = state = run.step(self, dt)  # the variant's compiled regular step
                     return state
-                state = run.moved(dt, goal)  # None: the variant's moved goals take _step
+                state = run.moved(self, dt, goal)  # None: the variant's moved goals take _step
                 if state is not None:
                     self._state, self._pending_goal, self._goal = state, None, goal
                     return state

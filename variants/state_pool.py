@@ -55,32 +55,37 @@ class RegularStep(Protocol):
     measurement and no via-point change is given.
 
     ``limit`` is the longest ``dt`` it takes (:attr:`Variant.max_step
-    <dmpbench.variants.interface.Variant.max_step>`); ``step(dt)`` advances by ``dt``;
-    ``moved(dt, goal)`` does so after moving the goal to ``goal`` (a private float64
-    ``(n,)`` array), or returns None without changing anything when moved goals take
-    the hook (:class:`PooledStep`).
+    <dmpbench.variants.interface.Variant.max_step>`); ``step(variant, dt)`` advances
+    ``variant`` by ``dt``; ``moved(variant, dt, goal)`` does so after moving the goal to
+    ``goal`` (a private float64 ``(n,)`` array), or returns None without changing anything
+    when moved goals take the hook (:class:`PooledStep`).  The variant is an argument, not
+    an attribute: the variant holds its regular step, which then holds no reference back
+    (the variant is freed with its last reference, not by the cyclic collector).
     """
 
     limit: float
 
-    def step(self, dt: float) -> State: ...  # pragma: no cover - protocol
+    def step(self, variant: Any, dt: float) -> State: ...  # pragma: no cover - protocol
 
-    def moved(self, dt: float, goal: FloatArray) -> State | None: ...  # pragma: no cover
+    def moved(
+        self, variant: Any, dt: float, goal: FloatArray
+    ) -> State | None: ...  # pragma: no cover
 
 
-class BoundStep:
-    """A :class:`RegularStep` made of two methods of a variant, bound once.
+class MethodStep:
+    """A :class:`RegularStep` made of two methods of a variant's class, called with it.
 
     A method loaded from an instance with more attributes than CPython shares dictionary
-    keys for takes the generic lookup (about 450 instructions); a bound method kept in a
-    slot is called without it, and its frame reads the instance's own attributes.
+    keys for takes the generic lookup (about 450 instructions); a function kept in a slot
+    is called without it (``run.step(variant, dt)``), and its frame reads the instance's
+    own attributes.
 
     Parameters
     ----------
     step : callable
-        ``step(dt) -> State``.
+        ``step(variant, dt) -> State``.
     moved : callable
-        ``moved(dt, goal) -> State | None`` (:class:`RegularStep`).
+        ``moved(variant, dt, goal) -> State | None`` (:class:`RegularStep`).
     limit : float
         The longest ``dt`` (set by the variant, 0 before).
     """
@@ -89,15 +94,14 @@ class BoundStep:
 
     def __init__(
         self,
-        step: Callable[[float], State],
-        moved: Callable[[float, FloatArray], State | None],
+        step: Callable[[Any, float], State],
+        moved: Callable[[Any, float, FloatArray], State | None],
         limit: float = 0.0,
     ) -> None:
         self.step, self.moved, self.limit = step, moved, limit
 
-    def __reduce__(self) -> tuple[type[BoundStep], tuple[Any, ...]]:
-        """A copy binds the copied variant's methods (pickle and deepcopy copy bound methods so)."""
-        return (BoundStep, (self.step, self.moved, self.limit))
+    def __reduce__(self) -> tuple[type[MethodStep], tuple[Any, ...]]:
+        return (MethodStep, (self.step, self.moved, self.limit))
 
 
 def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
@@ -108,6 +112,16 @@ def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
     """
     mro = cls.__mro__
     return any(name in vars(c) for c in mro[: mro.index(base)])
+
+
+def hook_replaced(variant: object, base: type, name: str = "_step") -> bool:
+    """Whether ``variant`` has its own hook ``name``: set on the instance, or by a class
+    from its type up to ``base`` (excluded; :func:`hook_overridden`).
+
+    Read when an execution starts: a hook set on the instance later takes effect at the
+    next ``start``.
+    """
+    return name in vars(variant) or hook_overridden(type(variant), base, name)
 
 
 def per_class_copy(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -278,8 +292,11 @@ class PooledStep(StatePool):
     def __reduce__(self) -> tuple[type[PooledStep], tuple[Any, ...]]:  # type: ignore[override]
         return (PooledStep, (self._n, self.native, self.a, self.t, self.limit))
 
-    def step(self, dt: float) -> State:
+    def step(self, variant: object, dt: float) -> State:
         """The state ``dt`` after the last one: a reused or new state, written by the call.
+
+        ``variant`` (:class:`RegularStep`'s argument) is not used: the call advances the
+        execution of :attr:`a`.
 
         The reuse rule is :meth:`StatePool.take`'s (the same expression, inline);
         :attr:`rows` is left as :meth:`take` set it (the call writes the state's own).
@@ -298,7 +315,7 @@ class PooledStep(StatePool):
         state.t = self.t = self.t + dt
         return state
 
-    def moved(self, dt: float, goal: FloatArray) -> None:
+    def moved(self, variant: object, dt: float, goal: FloatArray) -> None:
         """None: a moved goal takes the variant's ``_step`` (:class:`RegularStep`)."""
         return None
 
@@ -383,7 +400,20 @@ class AddressedPooledStep(PooledStep):
         state, rows, y, dy, ddy = _entry(self._n)
         return state, rows, y, dy, ddy, self._address_of(rows)
 
-    def step(self, dt: float) -> State:
+    def take(self, t: float, s: float) -> State:
+        """Not available: this pool's states are written by its compiled step alone.
+
+        Raises
+        ------
+        NotImplementedError
+            Always (its entries carry the rows' addresses; use :meth:`step`).
+        """
+        raise NotImplementedError(
+            "AddressedPooledStep: its states are written by its compiled step (step()), "
+            "not taken and written by the caller"
+        )
+
+    def step(self, variant: object, dt: float) -> State:
         """The state ``dt`` after the last one, as :meth:`PooledStep.step` (the same rule)."""
         entry: Any = self._older
         self._older = self._newer

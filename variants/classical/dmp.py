@@ -43,7 +43,7 @@ from ..core.gating import Gating, make_gating
 from ..core.kernels import Basis, GaussianBasis, least_squares_weights
 from ..core.scaling import Scaling, make_scaling
 from ..interface import FIXED_DURATION, Changes, Demo, FloatArray, State, Variant, per_instance
-from ..state_pool import PooledStep, hook_overridden
+from ..state_pool import PooledStep, hook_replaced
 
 #: The compiled step, called past the dispatcher's type lookup once loaded (its arguments are
 #: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
@@ -165,7 +165,7 @@ class ForcingTermDMP(Variant):
         self._steps = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
         # Variant.step takes the pooled call directly only for this class's own _step: a
         # subclass overriding _step (docs/plugins.md §2) is stepped through it
-        self._regular = None if hook_overridden(type(self), ForcingTermDMP) else self._steps
+        self._regular = None if hook_replaced(self, ForcingTermDMP) else self._steps
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     @property
@@ -197,7 +197,7 @@ class ForcingTermDMP(Variant):
             self._set_goal(changes.goal)
         # One compiled call (docs/method.md §2): Euler (sub-)steps, phase, gating, kernels, forcing.
         if self._rate == 1.0 and self._time is None:  # never slowed: the two clocks agree
-            return self._steps.step(dt)
+            return self._steps.step(self, dt)
         rate, self._rate = self._rate, 1.0
         if self._time is None:
             self._time = self._steps.t

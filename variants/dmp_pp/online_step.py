@@ -6,7 +6,7 @@ in the reference execution.  :meth:`OnlineStep._regular_moved` and
 :meth:`OnlineStep._regular_step` are the online execution's common cycle (a moved goal or
 none; no measurement, no via-point change, no ledger) as the variant's regular step:
 :meth:`Variant.step <dmpbench.variants.interface.Variant.step>` calls them through a
-:class:`~dmpbench.variants.state_pool.BoundStep`, without ``_step``, ``Changes`` or a
+:class:`~dmpbench.variants.state_pool.MethodStep`, without ``_step``, ``Changes`` or a
 method lookup on the instance (docs/performance.md §4.1).  They read the execution's
 arrays from the instance at every call, so a replaced array (a retime, a via-point event,
 a new execution) is the one the next cycle uses.

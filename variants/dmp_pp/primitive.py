@@ -64,7 +64,7 @@ from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
 from ..requests import refuses_goals_only_without_plain_goal
-from ..state_pool import BoundStep, hook_overridden
+from ..state_pool import MethodStep, hook_replaced
 from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
 from .online_step import OnlineStep
@@ -282,8 +282,9 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
             self._acc_valid = True
             # Variant.step calls the online cycle (OnlineStep) without _step, unless the
             # ledger or a subclass's own _step needs the hook (docs/performance.md §4.1)
-            if self._ledger is None and not hook_overridden(type(self), DMPPlusPlus):
-                self._regular = BoundStep(self._regular_step, self._regular_moved)
+            if self._ledger is None and not hook_replaced(self, DMPPlusPlus):
+                cls = type(self)
+                self._regular = MethodStep(cls._regular_step, cls._regular_moved)
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     def _step_limit(self) -> float:

@@ -83,7 +83,7 @@ from ..core.phase_search import GMPPath, search_phases
 from ..core.reference import PhaseReferenceVariant
 from ..core.scaling import DiagonalScaling
 from ..interface import Changes, Demo, FloatArray, State
-from ..state_pool import AddressedPooledStep, hook_overridden
+from ..state_pool import AddressedPooledStep, hook_replaced
 
 #: The compiled cycle, called past the dispatcher's type lookup once loaded (its arguments are
 #: the execution's own arrays, :class:`~dmpbench.variants.compiled.entry_points.NativeCall`)
@@ -214,7 +214,7 @@ class VMP(PhaseReferenceVariant):
         _ROWS_ADDRESS.resolve()
         self._steps = AddressedPooledStep(y0.shape[0], _VMP_CYCLE, self._e, _rows_address, address)
         # the pooled call directly only for this class's own _step (an override runs)
-        self._regular = None if hook_overridden(type(self), VMP) else self._steps
+        self._regular = None if hook_replaced(self, VMP) else self._steps
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -319,7 +319,7 @@ class VMP(PhaseReferenceVariant):
         steps = self._steps
         assert steps is not None  # made by _start
         if changes.goal is None and not changes.added and not changes.removed:
-            return steps.step(dt)  # the regular cycle: one compiled call (re-solve, phase, state)
+            return steps.step(self, dt)  # the regular cycle: one compiled call
         out = np.empty(self._out_shape)
         # Phases first: they depend on the new goal only (same values as searching
         # after the goal is set).
