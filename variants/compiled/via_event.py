@@ -226,30 +226,53 @@ def _peak_after(
     M = G - first
     if M <= 0:
         return 0.0
-    A = np.zeros((2 * n + 1, M))  # W^T phi'', its K_s image, the squared norms
-    for j in range(n):
-        a = A[j]
+    A = np.empty((2 * n + 1, M))  # W^T phi'', its K_s image, the norms (zeroed by rows)
+    if n == 3:  # the three coordinates' sums side by side: one pass over the rows
+        a0, a1, a2 = A[0], A[1], A[2]
+        for m in range(M):
+            a0[m] = 0.0
+            a1[m] = 0.0
+            a2[m] = 0.0
         for i in range(N):
-            w = W[i, j]
+            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
             row = table[i, first:]
             for m in range(M):
-                a[m] += row[m] * w
+                t = row[m]
+                a0[m] += t * w0
+                a1[m] += t * w1
+                a2[m] += t * w2
+    else:
+        for j in range(n):
+            a = A[j]
+            for m in range(M):
+                a[m] = 0.0
+            for i in range(N):
+                w = W[i, j]
+                row = table[i, first:]
+                for m in range(M):
+                    a[m] += row[m] * w
     if not identity:  # x_j = sum_i a_i KsT[i, j], from 0.0 as task_norm sums it
         for j in range(n):
             x = A[n + j]
+            for m in range(M):
+                x[m] = 0.0
             for i in range(n):
                 a = A[i]
                 c = KsT[i, j]
                 for m in range(M):
                     x[m] += a[m] * c
     dist = A[2 * n]
+    for m in range(M):
+        dist[m] = 0.0
     for j in range(n):
         x = A[j] if identity else A[n + j]
         for m in range(M):
             dist[m] += x[m] * x[m]
+    for m in range(M):  # vectorised apart from the maximum (sqrt is correctly rounded)
+        dist[m] = math.sqrt(dist[m])
     peak = 0.0
     for m in range(M):
-        peak = max(peak, math.sqrt(dist[m]))
+        peak = max(peak, dist[m])
     return peak
 
 
