@@ -220,6 +220,28 @@ def test_the_peak_is_the_largest_task_norm_of_the_columns_in_order(
     assert _peak_after(W, table[:N], first, v._KsT, identity) == want
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.sampled_from([1, 2, 3, 4, 7]),
+    first=st.integers(0, 12),
+    identity=st.booleans(),
+)
+def test_the_peak_of_any_dof_count_is_the_largest_task_norm_in_order(
+    seed: int, n: int, first: int, identity: bool
+) -> None:
+    """Every DoF count (the three-coordinate pass and the general one) gives task_norm's max."""
+    rng = np.random.default_rng(seed)
+    N, G = 30, 10
+    W = rng.normal(0.0, 1.0, (N, n)) * np.exp(rng.uniform(-20.0, 5.0, (N, n)))
+    table = rng.normal(0.0, 1.0, (N, G)) * np.exp(rng.uniform(-20.0, 5.0, (N, G)))
+    KsT = rng.normal(0.0, 1.0, (n, n))
+    want = 0.0
+    for m in range(first, G):
+        want = max(want, task_norm(_column(W, table[:, m]), KsT, identity))
+    assert _peak_after(W, table, first, KsT, identity) == want
+
+
 def _column(W: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """``W^T phi`` summed over the kernels in order (the compiled products' order)."""
     out = np.zeros(W.shape[1])
