@@ -34,7 +34,7 @@ def gaussian_values(s: float, centers: FloatArray, h: float, psi: FloatArray) ->
     gaussian_recurrence(s, centers, h, math.exp(-2.0 * h * dc * dc), psi)
 
 
-@jit
+@jit(inline=True)  # called once per phase of a table: inlined there
 def gaussian_recurrence(s: float, centers: FloatArray, h: float, q: float, psi: FloatArray) -> None:
     """``psi_i(s)`` by :func:`gaussian_values`' recurrence, ``q = exp(-2 h Δc^2)`` given.
 

@@ -132,11 +132,19 @@ def active_cache_dir() -> str | None:
 
 
 @overload
-def jit(func: F, *, signatures: tuple[str, ...] = (), nogil: bool = True) -> F: ...
-@overload
-def jit(*, signatures: tuple[str, ...] = (), nogil: bool = True) -> Callable[[F], F]: ...
 def jit(
-    func: F | None = None, *, signatures: tuple[str, ...] = (), nogil: bool = True
+    func: F, *, signatures: tuple[str, ...] = (), nogil: bool = True, inline: bool = False
+) -> F: ...
+@overload
+def jit(
+    *, signatures: tuple[str, ...] = (), nogil: bool = True, inline: bool = False
+) -> Callable[[F], F]: ...
+def jit(
+    func: F | None = None,
+    *,
+    signatures: tuple[str, ...] = (),
+    nogil: bool = True,
+    inline: bool = False,
 ) -> F | Callable[[F], F]:
     """Compile ``func`` with :data:`JIT_OPTIONS` (nopython mode), cached in :func:`cache_dir`.
 
@@ -147,8 +155,13 @@ def jit(
     ``nogil=False`` keeps the GIL during the call: for an entry point called once per
     control step whose machine code is shorter than releasing and retaking the GIL
     (docs/performance.md §4).  It changes numba's wrapper only, never the arithmetic.
+    ``inline=True`` inlines the function's body into its compiled callers (numba's
+    ``inline="always"``): for a small building block called once per row of a table,
+    where the call itself costs more than the body.  The same operations, the same bits.
     """
     options = JIT_OPTIONS if nogil else {**JIT_OPTIONS, "nogil": False}
+    if inline:
+        options = {**options, "inline": "always"}
 
     def compile_(f: F) -> F:
         compiled: F
