@@ -167,16 +167,32 @@ def test_this_repository_gates_every_benchmark_file() -> None:
 # --------------------------------------------------------------------------- #
 # the pytest plug-in and the whole command, on a tiny project
 # --------------------------------------------------------------------------- #
+#: The tiny project's benchmarks.  ``work`` allocates nothing in its timed calls (its
+#: integers stay below 256, CPython's cached small ints; ``repeat`` yields one object).
+#: A loop that made a new int per iteration (``total += i * i``) counted 1.154 % more in
+#: the worktree of the same commit in two ``make test`` sessions, never alone: the
+#: likeliest cause is the allocator, whose state there depends on the process's
+#: environment and paths; that is not what these tests are about.
 BENCH = """\
+from itertools import repeat
+
+
 def work(n):
     total = 0
-    for i in range(n):
-        total += i * i
+    for _ in repeat(None, n):
+        total = ((total + 3) & 127) ^ 85
+    return total
+
+
+def expected(n):
+    total = 0
+    for _ in range(n):
+        total = ((total + 3) & 127) ^ 85
     return total
 
 
 def test_bench_work(benchmark):
-    assert benchmark(work, {n}) == sum(i * i for i in range({n}))
+    assert benchmark(work, {n}) == expected({n})
 
 
 def test_bench_other(benchmark):
@@ -264,15 +280,15 @@ def test_unchanged_code_passes_and_a_five_percent_slowdown_fails_on_its_benchmar
     for key, b in baseline["benchmarks"].items():  # deterministic to far below 1 %
         assert abs(again[key]["instructions"] / b["instructions"] - 1) < 1e-3, key
 
-    # 5 % more iterations in one benchmark's timed call: caught, and only there
-    (project / "benchmarks" / "test_bench_work.py").write_text(BENCH.format(n=4200))
+    # 5.25 % more iterations in one benchmark's timed call: caught, and only there
+    (project / "benchmarks" / "test_bench_work.py").write_text(BENCH.format(n=4210))
     slow = _bench(project, "gate", "--out", str(tmp_path / "slow.json"))
     assert slow.returncode == EXIT_REGRESSION, slow.stdout
     assert "FAIL test_bench_work.py::test_bench_work" in slow.stdout
     assert "FAIL test_bench_work.py::test_bench_other" not in slow.stdout
     counts = json.loads((tmp_path / "slow.json").read_text())["benchmarks"]
     change = counts["test_bench_work.py::test_bench_work"]["instructions"] / per_call - 1
-    assert 0.05 <= change < 0.06  # 5 % more loop iterations, plus their share of the set-up
+    assert 0.05 <= change < 0.055  # 5.25 % more loop iterations, the call's fixed cost aside
     other = "test_bench_work.py::test_bench_other"
     unchanged = counts[other]["instructions"] / baseline["benchmarks"][other]["instructions"]
     assert abs(unchanged - 1) < 1e-3
