@@ -17,6 +17,7 @@ import pickle
 import warnings
 import weakref
 from functools import cache
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -233,3 +234,26 @@ def test_a_step_hook_set_on_the_instance_before_start_runs_every_step(name: str)
             v.set_goal(demo.goal + 0.01)
         v.step(DT)
     assert calls == [DT] * 4
+
+
+@pytest.mark.parametrize("name", ["dmp", "vmp", "dmp_pp"])
+def test_a_step_hook_patched_on_the_class_runs_every_step(name: str) -> None:
+    """``mock.patch.object`` of the variant's class's ``_step`` is honoured (started after it)."""
+    demo = demos.load("comp_scalings")
+    v = variants.create(name, n_kernels=15).fit(demo)
+    cls = type(v)
+    calls: list[float] = []
+    hook = cls._step
+
+    def spy(self: variants.Variant, dt: float, changes: object) -> variants.State:
+        calls.append(dt)
+        return hook(self, dt, changes)
+
+    with mock.patch.object(cls, "_step", spy):
+        v.start(demo.y0, demo.goal, 2.0)
+        assert v._regular is None
+        for _ in range(3):
+            v.step(DT)
+    assert calls == [DT] * 3
+    v.start(demo.y0, demo.goal, 2.0)  # the patch is gone: the regular step again
+    assert v._regular is not None

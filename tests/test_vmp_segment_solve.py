@@ -183,3 +183,18 @@ def test_states_held_by_the_caller_are_never_written_again() -> None:
         v.step(DT)
     np.testing.assert_array_equal([s.y for s in kept], copies)
     assert len({id(s.y) for s in kept}) == len(kept)
+
+
+def test_a_vector_the_step_cannot_write_or_size_is_refused() -> None:
+    """The address is taken only of a writeable vector whose length its header describes."""
+    v = variants.create("vmp").fit(VP)
+    v.start(VP.y0, VP.goal, 6.0)
+    steps = v._steps
+    assert steps is not None
+    frozen = v._e.copy()
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="writeable"):
+        steps.hold(frozen)
+    with pytest.raises(ValueError, match="entries, its header"):
+        steps.hold(np.concatenate([v._e, [0.0]]))
+    assert steps.vector is v._e and steps.a == v._e.ctypes.data  # unchanged by the refusals

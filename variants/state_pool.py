@@ -104,24 +104,17 @@ class MethodStep:
         return (MethodStep, (self.step, self.moved, self.limit))
 
 
-def hook_overridden(cls: type, base: type, name: str = "_step") -> bool:
-    """Whether a class from ``cls`` up to ``base`` (excluded) defines the hook ``name`` itself.
+def hook_replaced(variant: object, own: Callable[..., Any], name: str = "_step") -> bool:
+    """Whether the hook ``name`` that runs for ``variant`` is another than ``own``.
 
-    A variant whose regular step skips its ``_step`` for one pooled call (:class:`PooledStep`)
-    takes that shortcut only when no subclass overrides the hook (docs/plugins.md §2).
+    ``own`` is the function the variant's family defines (recorded when its module is
+    imported): the hook is replaced by one set on the instance, by a subclass's override,
+    or by a patch of a class (``unittest.mock.patch.object``).  A variant whose regular
+    step skips its ``_step`` (:class:`PooledStep`, :class:`MethodStep`) takes that
+    shortcut only when the hook is its own (docs/plugins.md §2).  Read when an execution
+    starts: the regular steps of an execution under way keep the decision.
     """
-    mro = cls.__mro__
-    return any(name in vars(c) for c in mro[: mro.index(base)])
-
-
-def hook_replaced(variant: object, base: type, name: str = "_step") -> bool:
-    """Whether ``variant`` has its own hook ``name``: set on the instance, or by a class
-    from its type up to ``base`` (excluded; :func:`hook_overridden`).
-
-    Read when an execution starts: a hook set on the instance later takes effect at the
-    next ``start``.
-    """
-    return name in vars(variant) or hook_overridden(type(variant), base, name)
+    return name in vars(variant) or getattr(type(variant), name) is not own
 
 
 def per_class_copy(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -334,8 +327,9 @@ class AddressedPooledStep(PooledStep):
     (docs/performance.md §4).  Each address is held with its array, so that it cannot
     outlive it: the pool holds the rows of its entries and :attr:`vector`, a new vector
     is given by :meth:`hold` (which takes its address), and a copy or an unpickled pool
-    takes the addresses of its own arrays.  A state whose rows the call writes is one
-    nobody else refers to (the rule of :class:`StatePool`).
+    takes the addresses of its own arrays (never assign :attr:`a` of this pool: a vector
+    is given with :meth:`hold`).  A state whose rows the call writes is one nobody else
+    refers to (the rule of :class:`StatePool`).
 
     Parameters
     ----------

@@ -165,7 +165,7 @@ class ForcingTermDMP(Variant):
         self._steps = PooledStep(y0.shape[0], _FORCING_STEP, self._e)
         # Variant.step takes the pooled call directly only for this class's own _step: a
         # subclass overriding _step (docs/plugins.md §2) is stepped through it
-        self._regular = None if hook_replaced(self, ForcingTermDMP) else self._steps
+        self._regular = None if hook_replaced(self, _OWN_STEP) else self._steps
         return State(0.0, 0.0, out[0], out[1], out[2])
 
     @property
@@ -217,3 +217,8 @@ class ClassicalDMP(ForcingTermDMP):
 
     name = "dmp"
     label = "DMP"
+
+
+#: The family's own ``_step``, recorded at import: a regular step runs instead of it only
+#: while it is the hook in force (:func:`~dmpbench.variants.state_pool.hook_replaced`).
+_OWN_STEP = ForcingTermDMP.__dict__["_step"]

@@ -40,10 +40,12 @@ def address(e: FloatArray) -> int:
     Raises
     ------
     ValueError
-        If ``e`` is not a C-contiguous float64 vector.
+        If ``e`` is not a writeable C-contiguous float64 vector (compiled code writes it).
     """
     if e.dtype != np.float64 or not e.flags.c_contiguous or e.ndim != 1:
         raise ValueError("the packed vector must be a C-contiguous float64 vector")
+    if not e.flags.writeable:
+        raise ValueError("the packed vector must be writeable (the compiled step writes it)")
     return int(e.ctypes.data)
 
 

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from ..interface import FloatArray
-from .addresses import address_view
+from .addresses import address, address_view
 from .basis import gaussian_recurrence, gaussian_rows
 from .entry_points import ARRAY1, ARRAY2, ARRAY3, FLOAT, INT, signature
 from .jit import jit
@@ -80,6 +80,24 @@ def pack(
     w_new[:rows] = w[:rows]
     w_new[rows:] = res.reshape(-1, n)
     return e, x_new, w_new
+
+
+def packed_address(e: FloatArray) -> int:
+    """The address of the packed vector ``e`` (:func:`~.addresses.address`), checked against
+    its own header: :func:`vmp_cycle` sizes its views of the memory from ``n, N, m`` there.
+
+    Raises
+    ------
+    ValueError
+        If ``e`` is not a writeable C-contiguous float64 vector, or its length is not the
+        one its header describes.
+    """
+    at = address(e)
+    n, N, m = int(e[V_DOF]), int(e[V_N]), int(e[V_M])
+    size = V_CENTERS + N + m + 3 * N + (W_W + N + 3 * m) * n
+    if e.shape[0] != size:
+        raise ValueError(f"vmp: the packed vector has {e.shape[0]} entries, its header {size}")
+    return at
 
 
 def views(e: FloatArray, n: int) -> tuple[FloatArray, FloatArray]:

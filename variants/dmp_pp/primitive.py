@@ -282,7 +282,7 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
             self._acc_valid = True
             # Variant.step calls the online cycle (OnlineStep) without _step, unless the
             # ledger or a subclass's own _step needs the hook (docs/performance.md §4.1)
-            if self._ledger is None and not hook_replaced(self, DMPPlusPlus):
+            if self._ledger is None and not hook_replaced(self, _OWN_STEP):
                 cls = type(self)
                 self._regular = MethodStep(cls._regular_step, cls._regular_moved)
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
@@ -382,3 +382,8 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
         self._goal = self._from_weight_space(self._phi0 @ self.W)
         st = self.state
         return State(st.t, self._phase.s, st.y.copy(), st.dy.copy(), st.ddy.copy())
+
+
+#: The family's own ``_step``, recorded at import: a regular step runs instead of it only
+#: while it is the hook in force (:func:`~dmpbench.variants.state_pool.hook_replaced`).
+_OWN_STEP = DMPPlusPlus.__dict__["_step"]

@@ -63,13 +63,14 @@ from typing import Any
 import numpy as np
 
 from ..compiled import phase_search, vmp_step
-from ..compiled.addresses import address, rows_address
+from ..compiled.addresses import rows_address
 from ..compiled.entry_points import NativeCall, warm
 from ..compiled.vmp_step import (
     ROWS,
     STATE,
     hermite,
     pack,
+    packed_address,
     quintic_table,
     recurrence_ratio,
     views,
@@ -209,12 +210,14 @@ class VMP(PhaseReferenceVariant):
         hermite(0.0, self._start_res, 1.0, self._goal_res, self._w[ROWS.b : ROWS.b + 6])
         self._x[STATE.s1], self._x[STATE.gap] = 0.0, 1.0
         out = np.empty(self._out_shape)
-        vmp_cycle(address(self._e), rows_address(out), 0.0)
+        vmp_cycle(packed_address(self._e), rows_address(out), 0.0)
         _VMP_CYCLE.resolve()
         _ROWS_ADDRESS.resolve()
-        self._steps = AddressedPooledStep(y0.shape[0], _VMP_CYCLE, self._e, _rows_address, address)
+        self._steps = AddressedPooledStep(
+            y0.shape[0], _VMP_CYCLE, self._e, _rows_address, packed_address
+        )
         # the pooled call directly only for this class's own _step (an override runs)
-        self._regular = None if hook_replaced(self, VMP) else self._steps
+        self._regular = None if hook_replaced(self, _OWN_STEP) else self._steps
         return State(0.0, phase.s, out[0], out[1], out[2])
 
     def _set_goal(self, goal: FloatArray) -> None:
@@ -339,6 +342,11 @@ class VMP(PhaseReferenceVariant):
             self._solve(s)  # after the removals and goal change, or the previous addition
             self._add_group(name, points, phases)  # each addition re-solves at once ([M])
             self._rebuild_list()
-        s = vmp_cycle(address(self._e), rows_address(out), dt)  # the solve, phase and state
+        s = vmp_cycle(packed_address(self._e), rows_address(out), dt)  # the solve, phase and state
         steps.t += dt
         return State(steps.t, s, out[0], out[1], out[2])
+
+
+#: The family's own ``_step``, recorded at import: a regular step runs instead of it only
+#: while it is the hook in force (:func:`~dmpbench.variants.state_pool.hook_replaced`).
+_OWN_STEP = VMP.__dict__["_step"]
