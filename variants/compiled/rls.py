@@ -125,25 +125,12 @@ def rls_downdate(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
 def rls_apply(W: FloatArray, P: FloatArray, H: FloatArray, Z: FloatArray, r: FloatArray) -> int:
     """One batch of eqs. (12)/(14) on ``W`` and ``P`` in place; returns the solve's ``info``."""
     N, m = H.shape
-    n = W.shape[1]
     Gt = np.empty((m, N))
     PHt = np.empty((m, N))
     info = rls_gain(P, H, r, Gt, PHt)
     if info != 0:
         return info
-    E = np.empty((m, n))  # residual Z - H^T W
-    for k in range(m):
-        for d in range(n):
-            acc = Z[k, d]
-            for j in range(N):
-                acc -= H[j, k] * W[j, d]
-            E[k, d] = acc
-    for i in range(N):
-        for d in range(n):
-            acc = 0.0
-            for k in range(m):
-                acc += Gt[k, i] * E[k, d]
-            W[i, d] += acc
+    weights_update(W, H, Z, Gt)
     rls_downdate(P, Gt, PHt)
     return 0
 
@@ -263,7 +250,7 @@ def _downdate3(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
 
 @jit
 def weights_update(W: FloatArray, H: FloatArray, Z: FloatArray, Gt: FloatArray) -> None:
-    """``W += G (Z - H^T W)`` (eqs. (12a), (14a)), summed as :func:`rls_apply` sums it."""
+    """``W += G (Z - H^T W)`` (eqs. (12a), (14a)): the residual ``E = Z - H^T W``, then ``G E``."""
     N, m = H.shape
     n = W.shape[1]
     E = np.empty((m, n))

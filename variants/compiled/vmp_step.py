@@ -173,23 +173,41 @@ def hermite(s1: float, left: FloatArray, s2: float, right: FloatArray, b: FloatA
     constant 3x3 system ``H b_{3..5} = (r_0, r_1 gap, r_2 gap^2) - L b_{0..2}``
     (``H``: :data:`HERMITE_RIGHT`, ``L``: :data:`HERMITE_LEFT_AT_1`).
     """
+    hermite_rows(s1, left, 0, s2, right, 0, b, 0)
+
+
+@jit(inline=True)  # the cycle's solve calls it on the rows of one array, every step
+def hermite_rows(
+    s1: float,
+    left: FloatArray,
+    i: int,
+    s2: float,
+    right: FloatArray,
+    j: int,
+    b: FloatArray,
+    k: int,
+) -> None:
+    """:func:`hermite` on rows, without views: ``left[i:i+3]``, ``right[j:j+3]`` -> ``b[k:k+6]``.
+
+    The rows of ``b`` may be of the array holding the others (not overlapping them).
+    """
     gap = s2 - s1
     half_gap2 = 0.5 * gap * gap
     scale = (1.0, gap, gap * gap)
     L = HERMITE_LEFT_AT_1
     H_inv = HERMITE_RIGHT_INV
-    for j in range(b.shape[1]):
-        b0 = left[0, j]
-        b1 = left[1, j] * gap
-        b2 = left[2, j] * half_gap2
-        b[0, j] = b0
-        b[1, j] = b1
-        b[2, j] = b2
-        r0 = right[0, j] * scale[0] - (L[0, 0] * b0 + L[0, 1] * b1 + L[0, 2] * b2)
-        r1 = right[1, j] * scale[1] - (L[1, 0] * b0 + L[1, 1] * b1 + L[1, 2] * b2)
-        r2 = right[2, j] * scale[2] - (L[2, 0] * b0 + L[2, 1] * b1 + L[2, 2] * b2)
-        for i in range(3):
-            b[3 + i, j] = H_inv[i, 0] * r0 + H_inv[i, 1] * r1 + H_inv[i, 2] * r2
+    for d in range(b.shape[1]):
+        b0 = left[i, d]
+        b1 = left[i + 1, d] * gap
+        b2 = left[i + 2, d] * half_gap2
+        b[k, d] = b0
+        b[k + 1, d] = b1
+        b[k + 2, d] = b2
+        q0 = right[j, d] * scale[0] - (L[0, 0] * b0 + L[0, 1] * b1 + L[0, 2] * b2)
+        q1 = right[j + 1, d] * scale[1] - (L[1, 0] * b0 + L[1, 1] * b1 + L[1, 2] * b2)
+        q2 = right[j + 2, d] * scale[2] - (L[2, 0] * b0 + L[2, 1] * b1 + L[2, 2] * b2)
+        for r in range(3):
+            b[k + 3 + r, d] = H_inv[r, 0] * q0 + H_inv[r, 1] * q1 + H_inv[r, 2] * q2
 
 
 @jit(signatures=(signature(ARRAY1, FLOAT),))
@@ -227,8 +245,8 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
     ``(q, q', q'')`` there: the scratch rows ``left`` of ``w`` when ``x[V_LEFT_AT]`` is
     ``s_1`` (:func:`vmp_cycle` wrote them there with the same operations as
     :func:`quintic_eval`), else evaluated; without continuity it is entry ``i_2 - 1``.
-    The new ``b`` is :func:`hermite`'s, by the same operations on the rows of ``w``
-    (no views: the cycle calls this every step).
+    The new ``b`` is :func:`hermite`'s, on the rows of ``w`` (:func:`hermite_rows`: no
+    views, the cycle calls this every step).
     """
     N = int(x[V_N])
     base = V_CENTERS + N  # the list's phases
@@ -245,24 +263,7 @@ def vmp_solve(x: FloatArray, w: FloatArray, s: float) -> None:
         s1 = x[base + i2 - 1]
         left = r0 + 3 * (i2 - 1)
     right = r0 + 3 * i2
-    # hermite(s1, w[left : left + 3], s2, w[right : right + 3], w[W_B : W_B + 6]), inline
-    gap = s2 - s1
-    half_gap2 = 0.5 * gap * gap
-    scale = (1.0, gap, gap * gap)
-    L = HERMITE_LEFT_AT_1
-    H_inv = HERMITE_RIGHT_INV
-    for j in range(w.shape[1]):
-        b0 = w[left, j]
-        b1 = w[left + 1, j] * gap
-        b2 = w[left + 2, j] * half_gap2
-        w[W_B, j] = b0
-        w[W_B + 1, j] = b1
-        w[W_B + 2, j] = b2
-        q0 = w[right, j] * scale[0] - (L[0, 0] * b0 + L[0, 1] * b1 + L[0, 2] * b2)
-        q1 = w[right + 1, j] * scale[1] - (L[1, 0] * b0 + L[1, 1] * b1 + L[1, 2] * b2)
-        q2 = w[right + 2, j] * scale[2] - (L[2, 0] * b0 + L[2, 1] * b1 + L[2, 2] * b2)
-        for i in range(3):
-            w[W_B + 3 + i, j] = H_inv[i, 0] * q0 + H_inv[i, 1] * q1 + H_inv[i, 2] * q2
+    hermite_rows(s1, w, left, s2, w, right, w, W_B)  # hermite's, on the rows of w
     x[V_S1] = s1
     x[V_GAP] = s2 - s1
     x[V_LEFT_AT] = NOWHERE  # a new quintic
