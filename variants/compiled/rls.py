@@ -248,7 +248,7 @@ def _downdate3(P: FloatArray, Gt: FloatArray, PHt: FloatArray) -> None:
             row[j] = (q_ij + q_ji) * 0.5
 
 
-@jit
+@jit(inline=True)  # in rls_apply and rls_apply3: the loops where they were written
 def weights_update(W: FloatArray, H: FloatArray, Z: FloatArray, Gt: FloatArray) -> None:
     """``W += G (Z - H^T W)`` (eqs. (12a), (14a)): the residual ``E = Z - H^T W``, then ``G E``."""
     N, m = H.shape
