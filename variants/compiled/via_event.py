@@ -105,27 +105,25 @@ def _kernel_table(
                 T[0 if grid[m] < s_min else N - 1, m] = 1.0
 
 
-@jit
-def _nearest(
-    T: FloatArray, W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray, Y: FloatArray
-) -> int:
-    """The first ``k`` minimising ``||(W^T T[:, k] - point) K_s^T||`` (``nearest_row``'s rule).
+@jit(inline=True)
+def weighted_rows(W: FloatArray, T: FloatArray, first: int, out: FloatArray) -> None:
+    """``out[j, m] = sum_i T[i, first + m] W[i, j]`` for the ``n`` columns of ``W``.
 
-    ``Y`` (2 n + 1, M) is scratch.  Each product is summed over the kernels in order, each
-    norm over the coordinates, as :func:`~.phase_search.gmp_nearest` does, for all phases
-    at once (vectorised over them).
+    Each sum over the kernels ``i`` in order, for all phases ``m`` at once (vectorised over
+    them); at 3 DoF the three coordinates side by side, in one pass over the rows of ``T``.
     """
-    N, M = T.shape
+    N = T.shape[0]
     n = W.shape[1]
-    if n == 3:  # the three coordinates' sums side by side: one pass over the rows of T
-        y0, y1, y2 = Y[0], Y[1], Y[2]
+    M = T.shape[1] - first
+    if n == 3:
+        y0, y1, y2 = out[0], out[1], out[2]
         for m in range(M):
             y0[m] = 0.0
             y1[m] = 0.0
             y2[m] = 0.0
         for i in range(N):
             w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
-            row = T[i]
+            row = T[i, first:]
             for m in range(M):
                 t = row[m]
                 y0[m] += t * w0
@@ -133,20 +131,25 @@ def _nearest(
                 y2[m] += t * w2
     else:
         for j in range(n):
-            y = Y[j]
+            y = out[j]
             for m in range(M):
                 y[m] = 0.0
             for i in range(N):
                 w = W[i, j]
-                row = T[i]
+                row = T[i, first:]
                 for m in range(M):
                     y[m] += row[m] * w
-    for j in range(n):
-        y = Y[j]
-        pj = point[j]
-        for m in range(M):
-            y[m] = y[m] - pj
-    if not identity:  # the differences in task space: x_j = sum_i y_i KsT[i, j]
+
+
+@jit(inline=True)
+def task_norms(Y: FloatArray, n: int, KsT: FloatArray, identity: bool) -> None:
+    """``Y[2 n, m] = ||K_s y_m||`` of the columns ``y_m`` of ``Y[:n]`` (``Y[n:2n]``: scratch).
+
+    ``x_j = sum_i y_i KsT[i, j]`` from 0.0 (as :func:`~.late_goal.task_norm` sums it),
+    then the squares summed over the coordinates in order and the square roots.
+    """
+    M = Y.shape[1]
+    if not identity:
         for j in range(n):
             x = Y[n + j]
             for m in range(M):
@@ -163,8 +166,30 @@ def _nearest(
         x = Y[j] if identity else Y[n + j]
         for m in range(M):
             dist[m] += x[m] * x[m]
-    for m in range(M):
+    for m in range(M):  # vectorised (sqrt is correctly rounded)
         dist[m] = math.sqrt(dist[m])
+
+
+@jit
+def _nearest(
+    T: FloatArray, W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray, Y: FloatArray
+) -> int:
+    """The first ``k`` minimising ``||(W^T T[:, k] - point) K_s^T||`` (``nearest_row``'s rule).
+
+    ``Y`` (2 n + 1, M) is scratch.  Each product is summed over the kernels in order, each
+    norm over the coordinates, as :func:`~.phase_search.gmp_nearest` does, for all phases
+    at once (vectorised over them).
+    """
+    M = T.shape[1]
+    n = W.shape[1]
+    weighted_rows(W, T, 0, Y)
+    for j in range(n):
+        y = Y[j]
+        pj = point[j]
+        for m in range(M):
+            y[m] = y[m] - pj
+    task_norms(Y, n, KsT, identity)
+    dist = Y[2 * n]
     best, k_best = math.inf, 0
     for m in range(M):
         d = dist[m]
@@ -221,55 +246,14 @@ def _peak_after(
     The sums of :func:`~.late_goal.task_norm` (over the coordinates, in order) for all
     columns at once, then the maximum in the order of the columns.
     """
-    N, G = table.shape
     n = W.shape[1]
-    M = G - first
+    M = table.shape[1] - first
     if M <= 0:
         return 0.0
     A = np.empty((2 * n + 1, M))  # W^T phi'', its K_s image, the norms (zeroed by rows)
-    if n == 3:  # the three coordinates' sums side by side: one pass over the rows
-        a0, a1, a2 = A[0], A[1], A[2]
-        for m in range(M):
-            a0[m] = 0.0
-            a1[m] = 0.0
-            a2[m] = 0.0
-        for i in range(N):
-            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
-            row = table[i, first:]
-            for m in range(M):
-                t = row[m]
-                a0[m] += t * w0
-                a1[m] += t * w1
-                a2[m] += t * w2
-    else:
-        for j in range(n):
-            a = A[j]
-            for m in range(M):
-                a[m] = 0.0
-            for i in range(N):
-                w = W[i, j]
-                row = table[i, first:]
-                for m in range(M):
-                    a[m] += row[m] * w
-    if not identity:  # x_j = sum_i a_i KsT[i, j], from 0.0 as task_norm sums it
-        for j in range(n):
-            x = A[n + j]
-            for m in range(M):
-                x[m] = 0.0
-            for i in range(n):
-                a = A[i]
-                c = KsT[i, j]
-                for m in range(M):
-                    x[m] += a[m] * c
+    weighted_rows(W, table, first, A)
+    task_norms(A, n, KsT, identity)
     dist = A[2 * n]
-    for m in range(M):
-        dist[m] = 0.0
-    for j in range(n):
-        x = A[j] if identity else A[n + j]
-        for m in range(M):
-            dist[m] += x[m] * x[m]
-    for m in range(M):  # vectorised apart from the maximum (sqrt is correctly rounded)
-        dist[m] = math.sqrt(dist[m])
     peak = 0.0
     for m in range(M):
         peak = max(peak, dist[m])
