@@ -182,7 +182,7 @@ def satisfied_symmetric(
     m, N = Ht.shape
     if m != 3:
         raise ValueError("satisfied_symmetric takes three constraints")
-    _products3(P, Ht, PHt)
+    weighted_rows(Ht.T, P, 0, PHt)  # PHt = H^T P, each sum over j in order
     # S = H^T P H + diag(r): nine sums in the order of j, side by side
     s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
     for j in range(N):
@@ -209,23 +209,40 @@ def satisfied_symmetric(
     return info
 
 
-@jit
-def _products3(P: FloatArray, Ht: FloatArray, PHt: FloatArray) -> None:
-    """``PHt = (P H)^T`` for three rows ``Ht``: one pass over ``P``, the sums in the order of j."""
-    N = P.shape[0]
-    p0, p1, p2 = PHt[0], PHt[1], PHt[2]
-    for i in range(N):
-        p0[i] = 0.0
-        p1[i] = 0.0
-        p2[i] = 0.0
-    for j in range(N):
-        x0, x1, x2 = Ht[0, j], Ht[1, j], Ht[2, j]
-        row = P[j]
+@jit(inline=True)
+def weighted_rows(W: FloatArray, T: FloatArray, first: int, out: FloatArray) -> None:
+    """``out[j, m] = sum_i T[i, first + m] W[i, j]`` for the ``n`` columns of ``W``.
+
+    Each sum over the kernels ``i`` in order, for all phases ``m`` at once (vectorised over
+    them); at 3 DoF the three coordinates side by side, in one pass over the rows of ``T``.
+    """
+    N = T.shape[0]
+    n = W.shape[1]
+    M = T.shape[1] - first
+    if n == 3:
+        y0, y1, y2 = out[0], out[1], out[2]
+        for m in range(M):
+            y0[m] = 0.0
+            y1[m] = 0.0
+            y2[m] = 0.0
         for i in range(N):
-            pji = row[i]
-            p0[i] += x0 * pji
-            p1[i] += x1 * pji
-            p2[i] += x2 * pji
+            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
+            row = T[i, first:]
+            for m in range(M):
+                t = row[m]
+                y0[m] += t * w0
+                y1[m] += t * w1
+                y2[m] += t * w2
+    else:
+        for j in range(n):
+            y = out[j]
+            for m in range(M):
+                y[m] = 0.0
+            for i in range(N):
+                w = W[i, j]
+                row = T[i, first:]
+                for m in range(M):
+                    y[m] += row[m] * w
 
 
 @jit

@@ -39,7 +39,7 @@ from .dmp_pp_cycle import (
 from .entry_points import ARRAY1, ARRAY2, FLOAT, INT, signature
 from .jit import jit
 from .phase_search import linspace_into
-from .rls import rls_apply, rls_apply3
+from .rls import rls_apply, rls_apply3, weighted_rows
 
 #: :func:`add_searched_group` results besides the number of points placed (>= 0): the group
 #: is refused (its peak acceleration is above the limit), or the peak is too near the limit
@@ -103,42 +103,6 @@ def _kernel_table(
                 for i in range(N):
                     T[i, m] = 0.0
                 T[0 if grid[m] < s_min else N - 1, m] = 1.0
-
-
-@jit(inline=True)
-def weighted_rows(W: FloatArray, T: FloatArray, first: int, out: FloatArray) -> None:
-    """``out[j, m] = sum_i T[i, first + m] W[i, j]`` for the ``n`` columns of ``W``.
-
-    Each sum over the kernels ``i`` in order, for all phases ``m`` at once (vectorised over
-    them); at 3 DoF the three coordinates side by side, in one pass over the rows of ``T``.
-    """
-    N = T.shape[0]
-    n = W.shape[1]
-    M = T.shape[1] - first
-    if n == 3:
-        y0, y1, y2 = out[0], out[1], out[2]
-        for m in range(M):
-            y0[m] = 0.0
-            y1[m] = 0.0
-            y2[m] = 0.0
-        for i in range(N):
-            w0, w1, w2 = W[i, 0], W[i, 1], W[i, 2]
-            row = T[i, first:]
-            for m in range(M):
-                t = row[m]
-                y0[m] += t * w0
-                y1[m] += t * w1
-                y2[m] += t * w2
-    else:
-        for j in range(n):
-            y = out[j]
-            for m in range(M):
-                y[m] = 0.0
-            for i in range(N):
-                w = W[i, j]
-                row = T[i, first:]
-                for m in range(M):
-                    y[m] += row[m] * w
 
 
 @jit(inline=True)
