@@ -15,12 +15,8 @@ import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.compiled.dmp_pp_cycle import CFG, KERN
 from dmpbench.variants.compiled.late_goal import task_norm
-from dmpbench.variants.compiled.via_event import (
-    UNDECIDED,
-    _peak_after,
-    add_searched_group,
-    search_backward,
-)
+from dmpbench.variants.compiled.via_event import UNDECIDED, _peak_after, add_searched_group
+from dmpbench.variants.compiled.via_search import search_backward
 from dmpbench.variants.core.phase_search import GMPPath, search_phases
 from dmpbench.variants.core.rls import rls_update
 from dmpbench.variants.dmp_pp.via_groups import ViaPointGroup, ViaPointsLeftOut

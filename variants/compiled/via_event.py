@@ -6,9 +6,8 @@ cycles (a via-point group set or moved).  They compute what the Python path of t
 equations computed, bit for bit, in one call each:
 
 * :func:`remove_group`: the downdate of a group's constraints with ``-eps`` (eq. (14));
-* :func:`add_searched_group`: the backward phase search (:func:`search_backward`, the
-  numbers of :func:`~.phase_search.gmp_search`, with the kernel values of every searched
-  phase tabulated so that the products vectorise), the placement rule (points at an end
+* :func:`add_searched_group`: the backward phase search (:func:`~.via_search.search_backward`,
+  the numbers of :func:`~.phase_search.gmp_search`), the placement rule (points at an end
   of their interval left out, the group refused when it would raise the reference's peak
   acceleration over the rest of the motion above the limit) and, when placed, the group's
   one constraint batch, applied by adopting the update the placement rule predicted.
@@ -22,24 +21,15 @@ last bits, and a peak within :data:`NEAR_LIMIT` of the limit is left to the call
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..interface import FloatArray
-from .basis import gaussian_recurrence
-from .dmp_pp_cycle import (
-    C_H,
-    C_IDENTITY,
-    C_NEPS,
-    C_SMAX,
-    C_SMIN,
-    C_TRUNC,
-)
+from .dmp_pp_cycle import C_IDENTITY
 from .entry_points import ARRAY1, ARRAY2, FLOAT, INT, signature
 from .jit import jit
-from .phase_search import linspace_into
+from .phase_distances import task_norms
 from .rls import rls_apply, rls_apply3, weighted_rows
+from .via_search import search_backward
 
 #: :func:`add_searched_group` results besides the number of points placed (>= 0): the group
 #: is refused (its peak acceleration is above the limit), or the peak is too near the limit
@@ -51,154 +41,6 @@ REFUSED, UNDECIDED = -1, -2
 #: differ by up to about ``N eps sum|terms|``, usually ~1e-15 of the peak; only a sum with
 #: heavy cancellation could differ by more (docs/method.md §5.10).
 NEAR_LIMIT = 1e-9
-
-
-@jit
-def _kernel_table(
-    grid: FloatArray, centers: FloatArray, cfg: FloatArray, clip: bool, T: FloatArray
-) -> None:
-    """``T[:, k] = phi(grid[k])`` (N, M): :func:`~.basis.gaussian_rows` of order 0, column-wise.
-
-    The same operations per value (``psi`` by :func:`~.basis.gaussian_recurrence`, then
-    truncation, ``S = eps + sum psi``, ``phi = psi / S``), with the sums over the kernels of
-    all phases in one loop over rows, which vectorises over the phases.  ``clip``: the
-    phase is clipped to ``[s_min, s_max]`` first (an untruncated basis).
-    """
-    N, M = T.shape
-    h, eps, trunc = cfg[C_H], cfg[C_NEPS], cfg[C_TRUNC]
-    s_min, s_max = cfg[C_SMIN], cfg[C_SMAX]
-    dc = (centers[N - 1] - centers[0]) / (N - 1)
-    q = math.exp(-2.0 * h * dc * dc)
-    S = np.empty(M)
-    outside = False
-    for m in range(M):
-        s = grid[m]
-        if clip:
-            s = min(max(s, s_min), s_max)
-        S[m] = eps
-        if s < s_min or s > s_max:
-            outside = True
-            S[m] = -1.0  # marks a unit-vector column
-            for i in range(N):
-                T[i, m] = 0.0
-            continue
-        gaussian_recurrence(s, centers, h, q, T[:, m])  # psi of this phase, its column
-    if trunc > 0.0:  # psi >= 0 is never below a truncation of 0
-        for i in range(N):
-            row = T[i]
-            for m in range(M):
-                if row[m] < trunc:
-                    row[m] = 0.0
-    for i in range(N):
-        row = T[i]
-        for m in range(M):
-            S[m] += row[m]
-    for i in range(N):
-        row = T[i]
-        for m in range(M):
-            row[m] = row[m] / S[m]
-    if outside:
-        for m in range(M):
-            if S[m] < 0.0:
-                for i in range(N):
-                    T[i, m] = 0.0
-                T[0 if grid[m] < s_min else N - 1, m] = 1.0
-
-
-@jit(inline=True)
-def task_norms(Y: FloatArray, n: int, KsT: FloatArray, identity: bool) -> None:
-    """``Y[2 n, m] = ||K_s y_m||`` of the columns ``y_m`` of ``Y[:n]`` (``Y[n:2n]``: scratch).
-
-    ``x_j = sum_i y_i KsT[i, j]`` from 0.0 (as :func:`~.late_goal.task_norm` sums it),
-    then the squares summed over the coordinates in order and the square roots.
-    """
-    M = Y.shape[1]
-    if not identity:
-        for j in range(n):
-            x = Y[n + j]
-            for m in range(M):
-                x[m] = 0.0
-            for i in range(n):
-                y = Y[i]
-                c = KsT[i, j]
-                for m in range(M):
-                    x[m] += y[m] * c
-    dist = Y[2 * n]
-    for m in range(M):
-        dist[m] = 0.0
-    for j in range(n):
-        x = Y[j] if identity else Y[n + j]
-        for m in range(M):
-            dist[m] += x[m] * x[m]
-    for m in range(M):  # vectorised (sqrt is correctly rounded)
-        dist[m] = math.sqrt(dist[m])
-
-
-@jit
-def _nearest(
-    T: FloatArray, W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray, Y: FloatArray
-) -> int:
-    """The first ``k`` minimising ``||(W^T T[:, k] - point) K_s^T||`` (``nearest_row``'s rule).
-
-    ``Y`` (2 n + 1, M) is scratch.  Each product is summed over the kernels in order, each
-    norm over the coordinates, as :func:`~.phase_search.gmp_nearest` does, for all phases
-    at once (vectorised over them).
-    """
-    M = T.shape[1]
-    n = W.shape[1]
-    weighted_rows(W, T, 0, Y)
-    for j in range(n):
-        y = Y[j]
-        pj = point[j]
-        for m in range(M):
-            y[m] = y[m] - pj
-    task_norms(Y, n, KsT, identity)
-    dist = Y[2 * n]
-    best, k_best = math.inf, 0
-    for m in range(M):
-        d = dist[m]
-        if d != d:
-            return m
-        if d < best:
-            best, k_best = d, m
-    return k_best
-
-
-@jit
-def search_backward(
-    W: FloatArray,
-    centers: FloatArray,
-    cfg: FloatArray,
-    KsT: FloatArray,
-    points: FloatArray,
-    s_now: float,
-    clip: bool,
-    T: FloatArray,
-    Y: FloatArray,
-    phases: FloatArray,
-    regressors: FloatArray,
-) -> None:
-    """DMP++'s backward phase search (docs/method.md §5.10) into ``phases`` (L,).
-
-    For ``l = L..1`` the first nearest of ``M = T.shape[1]`` phases from ``s_hi`` down to
-    ``s_now`` (``s_hi = 1``, then the phase found), distances in task space (``K_s``):
-    the phases :func:`~.phase_search.gmp_search` finds on the same path, bit for bit.
-    ``regressors`` (L, N) receives the kernel values of the phases found, ``phi(s_l)``
-    (the table's column: :func:`~.basis.gaussian_rows`' numbers).  ``T`` (N, M) and
-    ``Y`` (2 n + 1, M) are scratch.
-    """
-    N, M = T.shape
-    grid = np.empty(M)
-    identity = cfg[C_IDENTITY] != 0.0
-    hi = 1.0
-    for ell in range(points.shape[0] - 1, -1, -1):
-        linspace_into(hi, s_now, grid)
-        _kernel_table(grid, centers, cfg, clip, T)
-        k = _nearest(T, W, KsT, identity, points[ell], Y)
-        hi = grid[k]
-        phases[ell] = hi
-        for i in range(N):
-            regressors[ell, i] = T[i, k]
 
 
 @jit
