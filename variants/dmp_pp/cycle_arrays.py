@@ -29,7 +29,7 @@ from ..core.reference import PhaseReferenceVariant
 from ..interface import FloatArray
 from .cycle_pool import CyclePool
 from .tolerances import Tolerances
-from .via_groups import ViaPointGroup
+from .via_groups import PackedGroup, ViaPointGroup
 
 __all__ = ["CycleArrays"]
 
@@ -82,7 +82,7 @@ class CycleArrays(PhaseReferenceVariant):
     _r_state: FloatArray
     _cfg: FloatArray
     _acc_valid: bool
-    _groups: dict[str, ViaPointGroup]
+    _groups: dict[str, ViaPointGroup | PackedGroup]
     _ledger: dict[Any, tuple[FloatArray, FloatArray, float]] | None
     _n_state: int
     _reversing: bool

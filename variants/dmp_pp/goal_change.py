@@ -18,7 +18,7 @@ from ..core.rls import replace_values
 from ..interface import FloatArray
 from .constraints import ConstraintSet
 from .late_goal import plan_remainder
-from .via_groups import VIA_ACCELERATION_LIMIT, ViaPointsLeftOut
+from .via_groups import VIA_ACCELERATION_LIMIT, PackedGroup, ViaPointGroup, ViaPointsLeftOut
 
 __all__ = ["GoalChange"]
 
@@ -92,7 +92,9 @@ class GoalChange(ConstraintSet):
         acc = self._acc_row.copy() if self._acc_valid else self._acceleration()
         vw, aw = self._dy @ self._KsinvT, acc @ self._KsinvT
         stretch = 1.0 / (1.0 - s_now) if s_now < 1.0 else None
-        groups = {name: g.future(s_now, stretch, self.basis_) for name, g in self._groups.items()}
+        groups: dict[str, ViaPointGroup | PackedGroup] = {
+            name: g.future(s_now, stretch, self.basis_) for name, g in self._groups.items()
+        }
         # The un-adapted prior's remainder, not the adapted W's: the adapted weights carry
         # the goals and via-points of the past, which would outlive their removal and
         # accumulate over repeated re-timings (docs/method.md §5.13, "Long executions").

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls, via_event
+from ..compiled import dmp_pp_cycle, late_goal, phase_search, rls, via_cycle, via_event
 from ..compiled.dmp_pp_cycle import (
     CFG,
     NEEDS_RETIME,
@@ -64,13 +64,12 @@ from ..core.inputs import integer_at_least
 from ..core.scaling import Scaling, make_scaling
 from ..interface import Changes, Demo, FloatArray, State, per_instance
 from ..requests import refuses_goals_only_without_plain_goal
-from ..state_pool import MethodStep, hook_replaced
+from ..state_pool import hook_replaced
 from .cycle_pool import ONLINE_CYCLE
 from .late_goal import LATE_GOAL_POLICIES, peak_acceleration
-from .online_step import OnlineStep
 from .tolerances import PAPER_TOLERANCES, SIMULATION_TOLERANCES, Tolerances, resolve_tolerances
+from .via_event_step import VIA_EVENT_CYCLE, EventMethodStep, ViaEventStep
 from .via_groups import ViaPointsLeftOut
-from .via_placement import ViaPointPlacement
 
 __all__ = [
     "PAPER_TOLERANCES",
@@ -81,7 +80,7 @@ __all__ = [
 ]
 
 
-class DMPPlusPlus(OnlineStep, ViaPointPlacement):
+class DMPPlusPlus(ViaEventStep):
     """DMP++: a DMP whose weights are adapted online to goal, via-point and state constraints.
 
     Parameters
@@ -210,8 +209,9 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
     def _fit(self, demo: Demo) -> None:
         # the machine code of the cycle, the phase search, the RLS, the re-timing's
         # prediction and the via-point events: loaded (or compiled) here, not in a step
-        warm(dmp_pp_cycle, phase_search, rls, late_goal, via_event)
+        warm(dmp_pp_cycle, phase_search, rls, late_goal, via_event, via_cycle)
         ONLINE_CYCLE.resolve()
+        VIA_EVENT_CYCLE.resolve()
         self.gmp_ = GMP.fit(demo, self.n_kernels, self.kernel_width)
         self.basis_ = self.gmp_.basis
         self.W0_ = self.gmp_.W.copy()
@@ -284,7 +284,11 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
             # ledger or a subclass's own _step needs the hook (docs/performance.md §4.1)
             if self._ledger is None and not hook_replaced(self, _OWN_STEP):
                 cls = type(self)
-                self._regular = MethodStep(cls._regular_step, cls._regular_moved)
+                # ... and the via-point events in one compiled call, unless a hook of their
+                # interpreted path is replaced (ViaEventStep)
+                own = not any(hook_replaced(self, f, name) for name, f in _EVENT_HOOKS.items())
+                event = cls._regular_event if own else None
+                self._regular = EventMethodStep(cls._regular_step, cls._regular_moved, event)
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 
     def _step_limit(self) -> float:
@@ -387,3 +391,16 @@ class DMPPlusPlus(OnlineStep, ViaPointPlacement):
 #: The family's own ``_step``, recorded at import: a regular step runs instead of it only
 #: while it is the hook in force (:func:`~dmpbench.variants.state_pool.hook_replaced`).
 _OWN_STEP = DMPPlusPlus.__dict__["_step"]
+#: The hooks of the interpreted via-point event, recorded at import: the event cycle runs
+#: instead of them only while each is the family's own.
+_EVENT_HOOKS = {
+    name: getattr(DMPPlusPlus, name)
+    for name in (
+        "_add_group",
+        "_remove_group",
+        "_cycle_update",
+        "_to_weight_space",
+        "_search_and_place",
+        "_advance",
+    )
+}

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..compiled.via_cycle import GROUP
 from ..core.inputs import FloatArray
 from ..core.kernels import GaussianBasis
 from ..hooks import VariantWarning
@@ -100,3 +101,91 @@ class ViaPointGroup:
         return ViaPointGroup(
             sigma, basis.values(sigma).T.copy(), self.Z[keep], self.r[keep], self.index[keep]
         )
+
+
+class PackedGroup:
+    """A via-point group placed by the compiled event cycle, kept in its packed vector.
+
+    :func:`~dmpbench.variants.compiled.via_cycle.via_event_cycle` writes the group's
+    phases, regressors, values and ε into one vector and removes the group from it when it
+    is replaced; this class gives them as :class:`ViaPointGroup`'s attributes (views of the
+    vector, made on access).
+
+    Parameters
+    ----------
+    packed : numpy.ndarray
+        The packed vector (:func:`~dmpbench.variants.compiled.via_cycle.packed_group_size`
+        entries, its header written by the compiled cycle).
+    """
+
+    __slots__ = ("packed",)
+
+    def __init__(self, packed: FloatArray) -> None:
+        self.packed = packed
+
+    def _header(self) -> tuple[int, int, list[int]]:
+        """``L``, ``k`` and the sections' first entries (header order)."""
+        h = [int(x) for x in self.packed[: len(GROUP)].tolist()]
+        return h[GROUP.points], h[GROUP.placed], h
+
+    def _dims(self) -> tuple[int, int, int, list[int]]:
+        """``k``, ``n``, ``N`` and the sections' first entries."""
+        L, k, h = self._header()
+        n = (h[GROUP.z] - h[GROUP.zw]) // L
+        N = (self.packed.shape[0] - h[GROUP.h]) // L
+        return k, n, N, h
+
+    @property
+    def searched_phases(self) -> FloatArray:
+        """The phases the search found for every point (L,)."""
+        L, _, h = self._header()
+        return self.packed[h[GROUP.phases] : h[GROUP.phases] + L]
+
+    @property
+    def searched_points(self) -> FloatArray:
+        """Every point in weight space (L, n)."""
+        L, _, h = self._header()
+        n = (h[GROUP.z] - h[GROUP.zw]) // L
+        return self.packed[h[GROUP.zw] : h[GROUP.z]].reshape(L, n)
+
+    @property
+    def phases(self) -> FloatArray:
+        """Assigned phases of the points in use (k,)."""
+        _, k, h = self._header()
+        return self.packed[h[GROUP.placed_phases] : h[GROUP.placed_phases] + k]
+
+    @property
+    def H(self) -> FloatArray:
+        """Position regressors ``phi(s_l)`` (N, k)."""
+        k, _, N, h = self._dims()
+        return self.packed[h[GROUP.h] : h[GROUP.h] + N * k].reshape(N, k)
+
+    @property
+    def Z(self) -> FloatArray:
+        """Values in weight space (k, n)."""
+        k, n, _, h = self._dims()
+        return self.packed[h[GROUP.z] : h[GROUP.z] + k * n].reshape(k, n)
+
+    @property
+    def r(self) -> FloatArray:
+        """ε of each point in use (k,)."""
+        _, k, h = self._header()
+        return self.packed[h[GROUP.r] : h[GROUP.r] + k]
+
+    @property
+    def index(self) -> npt.NDArray[np.intp]:
+        """The points' positions in the group as it was set (k,)."""
+        L, k, h = self._header()
+        if k == 0:  # none inside, or the group refused whole
+            return np.zeros(0, dtype=np.intp)
+        return np.flatnonzero(self.packed[h[GROUP.inside] : h[GROUP.inside] + L])
+
+    def unpacked(self) -> ViaPointGroup:
+        """The same group as a :class:`ViaPointGroup` (copies of its arrays)."""
+        return ViaPointGroup(
+            self.phases.copy(), self.H.copy(), self.Z.copy(), self.r.copy(), self.index
+        )
+
+    def future(self, s_now: float, stretch: float | None, basis: GaussianBasis) -> ViaPointGroup:
+        """:meth:`ViaPointGroup.future` of the same group."""
+        return self.unpacked().future(s_now, stretch, basis)

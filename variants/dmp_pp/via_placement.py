@@ -31,9 +31,30 @@ from .via_groups import VIA_ACCELERATION_LIMIT, ViaPointGroup, ViaPointsLeftOut,
 __all__ = ["ViaPointPlacement"]
 
 
+def singular_error(info: int) -> np.linalg.LinAlgError:
+    """The error of a singular innovation matrix (``info`` of the solve, > 0)."""
+    return np.linalg.LinAlgError(f"singular innovation matrix S in the RLS update (info={info})")
+
+
 def _raise_singular(info: int) -> None:
     if info != 0:
-        raise np.linalg.LinAlgError(f"singular innovation matrix S in the RLS update (info={info})")
+        raise singular_error(info)
+
+
+def warn_left_out(name: str, n_points: int, index: npt.NDArray[np.intp], stacklevel: int) -> None:
+    """Warn that the points of group ``name`` not in ``index`` were left out (§5.10).
+
+    The warning names the frame ``stacklevel`` frames up from this function (1: its
+    caller).
+    """
+    left = sorted(set(range(n_points)) - set(index.tolist()))
+    warnings.warn(
+        f"dmp_pp: via-point group {name!r}: points {left} left out, the "
+        "remaining path cannot meet them without a jump (docs/method.md §5.10); "
+        "via_point_indices lists the points in use",
+        ViaPointsLeftOut,
+        stacklevel=stacklevel + 1,
+    )
 
 
 class ViaPointPlacement(ConstraintSet):
@@ -46,30 +67,41 @@ class ViaPointPlacement(ConstraintSet):
             # y_s = y0 + K_s (W^T phi - yhat_d0) and zw = K_s^-1 (y_v - y0) + yhat_d0 the
             # distance is ||K_s (W^T phi(s_k) - zw)|| (a weight-space one would differ for
             # a non-orthogonal K_s such as the classical diagonal one).
-            phases, index, H = self._search_and_place(zw)
-            if index.size < points.shape[0]:
-                left = sorted(set(range(points.shape[0])) - set(index.tolist()))
-                warnings.warn(
-                    f"dmp_pp: via-point group {name!r}: points {left} left out, the "
-                    "remaining path cannot meet them without a jump (docs/method.md §5.10); "
-                    "via_point_indices lists the points in use",
-                    ViaPointsLeftOut,
-                    stacklevel=4,
-                )
-                phases, zw = phases[index], zw[index]
-            r = np.full(index.size, self.tol.via)
-            if r.size:  # already applied to W and P
-                self._acc_valid = False
-                if self._ledger is not None:
-                    self._record(H, zw, r, [("via", name, j) for j in index])
-        else:
-            index = np.arange(points.shape[0])
-            H = self.basis_.values(phases).T.copy()
-            r = np.full(index.size, self.tol.via)
-            if r.size:
-                self._apply(H, zw, r, keys=[("via", name, j) for j in index])
-            phases = phases.copy()
-        self._groups[name] = ViaPointGroup(phases, H, zw, r, index)
+            searched, index, H = self._search_and_place(zw)
+            # warnings name Variant.step, 3 frames up from here: _step, _checked_step, step
+            self._groups[name] = self._searched_group(name, searched, index, H, zw, 4)
+            return
+        index = np.arange(points.shape[0])
+        H = self.basis_.values(phases).T.copy()
+        r = np.full(index.size, self.tol.via)
+        if r.size:
+            self._apply(H, zw, r, keys=[("via", name, j) for j in index])
+        self._groups[name] = ViaPointGroup(phases.copy(), H, zw, r, index)
+
+    def _searched_group(
+        self,
+        name: str,
+        phases: FloatArray,
+        index: npt.NDArray[np.intp],
+        H: FloatArray,
+        zw: FloatArray,
+        stacklevel: int,
+    ) -> ViaPointGroup:
+        """The group of the placed points ``index`` (already applied to ``W`` and ``P``).
+
+        Warns of the points left out, naming the frame ``stacklevel`` frames up from this
+        method (1: its caller), the line of :meth:`Variant.step` that ran the event.
+        """
+        L = zw.shape[0]
+        if index.size < L:
+            warn_left_out(name, L, index, stacklevel + 1)
+            phases, zw = phases[index], zw[index]
+        r = np.full(index.size, self.tol.via)
+        if r.size:
+            self._acc_valid = False
+            if self._ledger is not None:
+                self._record(H, zw, r, [("via", name, j) for j in index])
+        return ViaPointGroup(phases, H, zw, r, index)
 
     def _search_and_place(
         self, zw: FloatArray
@@ -108,14 +140,23 @@ class ViaPointPlacement(ConstraintSet):
             index = np.arange(L) if status == L else np.flatnonzero(inside)
             return phases, index, H[: N * status].reshape(N, status)
         if status == UNDECIDED:
-            index = self._placeable(phases, zw)
-            H = self.basis_.values(phases[index]).T.copy()
-            if index.size:
-                self._apply(H, zw[index], np.full(index.size, self.tol.via))
-            return phases, index, H
+            return (phases, *self._place_near_limit(phases, zw))
         if status < REFUSED:  # a singular innovation matrix
             _raise_singular(-status - 2)
         return phases, np.zeros(0, dtype=np.intp), np.empty((N, 0))
+
+    def _place_near_limit(
+        self, phases: FloatArray, zw: FloatArray
+    ) -> tuple[npt.NDArray[np.intp], FloatArray]:
+        """The placed points and their regressors when the compiled verdict was left open.
+
+        :meth:`_placeable` decides; the points it keeps are added as one batch.
+        """
+        index = self._placeable(phases, zw)
+        H = self.basis_.values(phases[index]).T.copy()
+        if index.size:
+            self._apply(H, zw[index], np.full(index.size, self.tol.via))
+        return index, H
 
     def _event_arrays(self, n: int) -> tuple[FloatArray, FloatArray]:
         """``phi''`` on the prior grid with the grid's phases (N + 1, G), and search scratch.

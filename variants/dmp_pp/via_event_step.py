@@ -1,0 +1,161 @@
+"""DMP++'s via-point event cycle as a regular step (docs/method.md §5.10; docs/performance.md §4.2).
+
+The common event (one via-point group without phases set or moved, no goal move, no
+measured state, online execution without a ledger) is :meth:`ViaEventStep._regular_event`:
+one compiled call (:func:`~dmpbench.variants.compiled.via_cycle.via_event_cycle`) removes
+the group it replaces, applies the cycle's state constraints, maps, searches, places and
+adds the new points and integrates, where ``_step`` made five calls with numpy between
+them; the group is kept in its packed vector (:class:`~.via_groups.PackedGroup`).
+:meth:`Variant.step <dmpbench.variants.interface.Variant.step>` calls it through the
+regular step's ``event`` (:class:`EventMethodStep`); it answers None, with nothing
+changed, for every other change, which then takes ``_step``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..compiled.dmp_pp_cycle import CFG
+from ..compiled.entry_points import NativeCall
+from ..compiled.via_cycle import GROUP, packed_group_size, via_event_cycle
+from ..compiled.via_event import REFUSED, UNDECIDED
+from ..core.inputs import FLOAT64
+from ..interface import FloatArray, State
+from ..state_pool import MethodStep
+from . import via_placement
+from .online_step import OnlineStep
+from .via_groups import PackedGroup, ViaPointGroup
+from .via_placement import ViaPointPlacement, singular_error, warn_left_out
+
+__all__ = ["VIA_EVENT_CYCLE", "EventMethodStep", "ViaEventStep"]
+
+#: The event cycle's machine code, called without the dispatcher's type lookup (its arguments
+#: are the execution's own arrays and the caller's checked points).
+VIA_EVENT_CYCLE = NativeCall(via_event_cycle)
+#: ``old`` of :func:`~dmpbench.variants.compiled.via_cycle.via_event_cycle` for a new group.
+_NO_GROUP = np.zeros(0)
+#: The time's entry of ``cfg``, and the number of placed points' of a packed group.
+_T, _PLACED = CFG.t, GROUP.placed
+
+
+class EventMethodStep(MethodStep):
+    """A :class:`~dmpbench.variants.state_pool.MethodStep` with a via-point event cycle.
+
+    Parameters
+    ----------
+    step, moved : callable
+        As :class:`~dmpbench.variants.state_pool.MethodStep`'s.
+    event : callable or None
+        ``event(variant, dt) -> State | None``: the step with the pending via-point
+        change applied, or None (nothing changed) when the change needs the hook; None
+        when every change needs it.
+    limit : float
+        The longest ``dt``.
+    """
+
+    __slots__ = ("event",)
+
+    def __init__(
+        self,
+        step: Callable[[Any, float], State],
+        moved: Callable[[Any, float, FloatArray], State | None],
+        event: Callable[[Any, float], State | None] | None,
+        limit: float = 0.0,
+    ) -> None:
+        super().__init__(step, moved, limit)
+        self.event = event
+
+    def __reduce__(self) -> tuple[type[EventMethodStep], tuple[Any, ...]]:  # type: ignore[override]
+        return (EventMethodStep, (self.step, self.moved, self.event, self.limit))
+
+
+class ViaEventStep(OnlineStep, ViaPointPlacement):
+    """DMP++'s regular step for a via-point event."""
+
+    def _regular_event(self, dt: float) -> State | None:
+        """The step after one group without phases was set or moved, or None (then ``_step``).
+
+        ``_step``'s path for that change alone, in one compiled call: the replaced group's
+        removal, the state constraints, the new group's search, placement and batch, then
+        eq. (1), Euler and phase.  Points left out are warned of (naming the user's call
+        of ``step``) before the integration, as from ``_step``; a verdict the compiled sum
+        leaves open is decided as there.  The change is committed when it succeeded.
+        """
+        pending = self._pending_groups
+        if len(pending) != 1 or self._pending_goal is not None or self._measured is not None:
+            return None
+        ((name, spec),) = pending.items()
+        if spec is None or spec[1] is not None:  # a removal, or phases given
+            return None
+        points = spec[0]
+        if type(points) is not np.ndarray or points.dtype is not FLOAT64:
+            return None
+        if not points.flags.c_contiguous:
+            return None
+        groups = self._groups
+        old = _NO_GROUP
+        if name in self._active_groups:
+            replaced = groups[name]
+            if type(replaced) is PackedGroup:
+                del groups[name]
+                old = replaced.packed
+                if old[_PLACED] != 0.0:  # its points were applied: the removal changes W
+                    self._acc_valid = False
+            else:
+                self._remove_group(name)
+        n = points.shape[1]
+        L = points.shape[0]
+        table, scratch = self._event_arrays(n)
+        packed = np.empty(packed_group_size(L, n, self.basis_.n_kernels))
+        mapped = not self._identity_scaling  # numpy's product for K_s != I (its bits)
+        ph = self._phase
+        pool = self._pool
+        state = pool.take(0.0, 0.0)
+        status = VIA_EVENT_CYCLE.call(
+            self.W,
+            self.P,
+            self._kern,
+            self._vec,
+            self._cfg,
+            ph.x,
+            old,
+            self._to_weight_space(points) if mapped else points,
+            packed,
+            table,
+            scratch,
+            pool.rows,
+            mapped,
+            int(self.basis_.truncate is None),
+            self.tol.via,
+            via_placement.VIA_ACCELERATION_LIMIT * self._a_ref,  # the placement's own limit
+            self._acc_valid,
+            dt,
+        )
+        if status == L:  # every point placed, and advanced
+            groups[name] = PackedGroup(packed)
+            self._active_groups.add(name)
+            self._pending_groups = {}
+            self._acc_valid = True
+            state.t = self._cfg.item(_T)
+            state.s = ph.x.item(0)
+            return state
+        group: PackedGroup | ViaPointGroup
+        if status >= REFUSED:  # placed in part or not at all: warned, then advanced
+            group = PackedGroup(packed)
+            if status > 0:
+                self._acc_valid = False
+            warn_left_out(name, L, group.index, 3)  # _checked_step, Variant.step
+        elif status == UNDECIDED:
+            view = PackedGroup(packed)
+            phases, zw = view.searched_phases, view.searched_points
+            index, H = self._place_near_limit(phases, zw)
+            group = self._searched_group(name, phases, index, H, zw, 3)
+        else:
+            raise singular_error(-status - 2)
+        groups[name] = group
+        self._active_groups.add(name)
+        self._pending_groups = {}
+        return self._advance(dt)
