@@ -69,6 +69,8 @@ class ChangeRequests(VariantHooks):
     _pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None]
     _plain_goal: bool
     _asks_goal_check: bool
+    _plain_via: bool
+    _via_width: int
 
     @property
     @abstractmethod
@@ -88,6 +90,14 @@ class ChangeRequests(VariantHooks):
         # (the class's or the instance's own hook, read at each start too)
         check = getattr(self._check_change_allowed, "__func__", None)
         self._asks_goal_check = check is not _ACCEPT_ALL and not getattr(check, _MARK, False)
+        # set_via_points' shortcut: the class takes via-points and keeps them as given (read at
+        # each start too); the points' width, n_dof, kept with it
+        self._plain_via = (
+            self._y0 is not None
+            and getattr(self._normalize_via_points, "__func__", None) is _KEEP_VIA_POINTS
+            and "via_points" in self.capabilities
+        )
+        self._via_width = self.n_dof if self._plain_via else -1
         self._active_groups = set()
         self._pending_goal = None
         self._pending_groups = {}
@@ -145,6 +155,24 @@ class ChangeRequests(VariantHooks):
         phases : array_like, shape (L,), optional
             Phases of the points; searched against the reference when omitted.
         """
+        if (
+            self._plain_via  # set with the start: the class takes via-points, keeps them as given
+            and phases is None
+            and type(points) is np.ndarray
+            and points.dtype is FLOAT64
+            and points.ndim == 2
+            and points.size
+            and points.shape[1] == self._via_width
+            and type(group) is str
+            and group
+            and self._state is not None
+        ):  # a float64 (L, n) array without phases: the checks below, in their order, fewer steps
+            self._check_change_allowed("set_via_points")
+            pts = np.array(points)  # a private copy in the given memory order, as below
+            if not all_finite_vector(pts.ravel()):
+                raise ValueError(f"via-points of group '{group}' contains NaN or infinite values")
+            self._pending_groups[group] = (pts, None)
+            return
         self._require("via_points")
         self._require_started()
         self._check_change_allowed("set_via_points")
