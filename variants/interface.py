@@ -9,9 +9,7 @@ hooks a variant implements: ``_fit``, ``_start``, ``_step``, optionally ``_rever
 effect together at the start of the next :meth:`Variant.step`),
 :mod:`dmpbench.variants.parameters` (the reading of the constructor signature),
 :mod:`dmpbench.variants.data` and :mod:`dmpbench.variants.core.inputs` (data types,
-validation helpers).
-
-The public names are re-exported here.
+validation helpers).  The public names are re-exported here.
 """
 
 from __future__ import annotations
@@ -368,20 +366,10 @@ class Variant(ChangeRequests):
     def _checked_step(
         self, dt: float, y_measured: ArrayLike | None, dy_measured: ArrayLike | None
     ) -> State:
-        """:meth:`step` with every check made and the pending changes applied.
-
-        A via-point change pending for a regular step with an ``event(variant, dt)``
-        (DMP++'s event cycle, docs/performance.md §4.2) is made by it when it can, as
-        ``_step`` would (it answers None, changing nothing, when it cannot).
-        """
-        run = self._regular
-        if run is not None and y_measured is None and dy_measured is None:
-            event = getattr(run, "event", None)
-            if event is not None and type(dt) is float and 0.0 < dt <= run.limit:
-                state = event(self, dt)  # commits the change it made
-                if state is not None:
-                    self._state = state
-                    return state
+        """:meth:`step` with every check made and the pending changes applied."""
+        state = self._event_step(dt) if y_measured is None and dy_measured is None else None
+        if state is not None:  # a via-point change made by the regular step's event
+            return state
         self._require_started()
         dt = positive_scalar(dt, "dt")
         limit = self._max_dt if self._max_dt is not None else self.max_step

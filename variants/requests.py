@@ -71,6 +71,7 @@ class ChangeRequests(VariantHooks):
     _asks_goal_check: bool
     _plain_via: bool
     _via_width: int
+    _regular: Any  # the variant's regular step (a state_pool.RegularStep), or None
 
     @property
     @abstractmethod
@@ -237,6 +238,25 @@ class ChangeRequests(VariantHooks):
     def via_point_groups(self) -> tuple[str, ...]:
         """Names of the active via-point groups."""
         return tuple(sorted(self._active_groups))
+
+    def _event_step(self, dt: float) -> State | None:
+        """The step with the pending via-point change made by the regular step's ``event``.
+
+        A regular step may have ``event(variant, dt)`` (DMP++'s via-point event cycle,
+        docs/performance.md §4.2): it makes the change as ``_step`` would, commits it and
+        returns the new state, or returns None with nothing changed when it cannot.  None
+        too without such an event or for a ``dt`` that is not a float in ``(0, max_step]``:
+        then :meth:`Variant.step <dmpbench.variants.interface.Variant.step>` goes on as
+        without it.
+        """
+        run = self._regular
+        event = None if run is None else getattr(run, "event", None)
+        if event is None or type(dt) is not float or not 0.0 < dt <= run.limit:
+            return None
+        state: State | None = event(self, dt)
+        if state is not None:
+            self._state = state
+        return state
 
     def _peek_changes(self) -> Changes:
         """The pending changes as one :class:`Changes`, not yet committed."""

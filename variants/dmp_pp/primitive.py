@@ -288,6 +288,8 @@ class DMPPlusPlus(ViaEventStep):
                 # interpreted path is replaced (ViaEventStep)
                 own = not any(hook_replaced(self, f, name) for name, f in _EVENT_HOOKS.items())
                 event = cls._regular_event if own else None
+                if own:
+                    self._prepare_events(n)
                 self._regular = EventMethodStep(cls._regular_step, cls._regular_moved, event)
         return State(0.0, self._phase.s, self._y.copy(), self._dy.copy(), np.zeros(n))
 

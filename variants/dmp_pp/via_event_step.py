@@ -75,6 +75,21 @@ class EventMethodStep(MethodStep):
 class ViaEventStep(OnlineStep, ViaPointPlacement):
     """DMP++'s regular step for a via-point event."""
 
+    #: :meth:`_regular_event`'s constant arguments (:meth:`_prepare_events`).
+    _event_setup: tuple[FloatArray, FloatArray, int, int, int]
+
+    def _prepare_events(self, n: int) -> None:
+        """The event cycle's constant arguments for ``n`` DoFs, made with the start.
+
+        The kernel table and search scratch (:meth:`_event_arrays`), the packed group's
+        size as ``head + L per_point`` and whether the search clips its phases.
+        """
+        N = self.basis_.n_kernels
+        head = packed_group_size(0, n, N)
+        table, scratch = self._event_arrays(n)
+        clip = int(self.basis_.truncate is None)
+        self._event_setup = (table, scratch, head, packed_group_size(1, n, N) - head, clip)
+
     def _regular_event(self, dt: float) -> State | None:
         """The step after one group without phases was set or moved, or None (then ``_step``).
 
@@ -102,14 +117,11 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             if type(replaced) is PackedGroup:
                 del groups[name]
                 old = replaced.packed
-                if old[_PLACED] != 0.0:  # its points were applied: the removal changes W
-                    self._acc_valid = False
             else:
                 self._remove_group(name)
-        n = points.shape[1]
         L = points.shape[0]
-        table, scratch = self._event_arrays(n)
-        packed = np.empty(packed_group_size(L, n, self.basis_.n_kernels))
+        table, scratch, head, per_point, clip = self._event_setup
+        packed = np.empty(head + L * per_point)
         mapped = not self._identity_scaling  # numpy's product for K_s != I (its bits)
         ph = self._phase
         pool = self._pool
@@ -128,7 +140,7 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             scratch,
             pool.rows,
             mapped,
-            int(self.basis_.truncate is None),
+            clip,
             self.tol.via,
             via_placement.VIA_ACCELERATION_LIMIT * self._a_ref,  # the placement's own limit
             self._acc_valid,
@@ -142,17 +154,17 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             state.t = self._cfg.item(_T)
             state.s = ph.x.item(0)
             return state
+        if status > 0 or (old.size and old.item(_PLACED) != 0.0):
+            self._acc_valid = False  # the placement or the removal changed W
         group: PackedGroup | ViaPointGroup
         if status >= REFUSED:  # placed in part or not at all: warned, then advanced
             group = PackedGroup(packed)
-            if status > 0:
-                self._acc_valid = False
-            warn_left_out(name, L, group.index, 3)  # _checked_step, Variant.step
+            warn_left_out(name, L, group.index, 4)  # _event_step, _checked_step, Variant.step
         elif status == UNDECIDED:
             view = PackedGroup(packed)
             phases, zw = view.searched_phases, view.searched_points
             index, H = self._place_near_limit(phases, zw)
-            group = self._searched_group(name, phases, index, H, zw, 3)
+            group = self._searched_group(name, phases, index, H, zw, 4)  # as above
         else:
             raise singular_error(-status - 2)
         groups[name] = group
