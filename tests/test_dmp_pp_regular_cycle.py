@@ -24,7 +24,7 @@ import pytest
 from dmpbench.scenarios import demos
 from dmpbench.variants.dmp_pp import cycle_pool
 from dmpbench.variants.dmp_pp.primitive import DMPPlusPlus, ViaPointsLeftOut
-from dmpbench.variants.state_pool import MethodStep
+from dmpbench.variants.dmp_pp.via_event_step import EventMethodStep
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -54,7 +54,7 @@ def _pair(scaling: str, adapt: bool, duration: float) -> tuple[DMPPlusPlus, DMPP
     for v in pair:
         v.start(demo.y0, demo.goal + 0.1 * (scaling != "none"), duration)
         v.set_via_points("target", demo.y[[800, 900]])
-    assert isinstance(pair[0]._regular, MethodStep)
+    assert isinstance(pair[0]._regular, EventMethodStep)
     pair[1]._regular = None  # every step through the hook
     return pair
 
@@ -191,7 +191,8 @@ def test_copies_of_a_running_dmp_pp_keep_their_own_regular_cycle() -> None:
     v.step(DT)
     for c in (copy.deepcopy(v), pickle.loads(pickle.dumps(v))):
         run = c._regular
-        assert isinstance(run, MethodStep) and run.step is DMPPlusPlus._regular_step
+        assert isinstance(run, EventMethodStep) and run.step is DMPPlusPlus._regular_step
+        assert run.event is DMPPlusPlus._regular_event
         assert run.limit == v._regular.limit == v.max_step
         twin = copy.deepcopy(v)
         for w in (twin, c):

@@ -24,7 +24,6 @@ from ..compiled.via_cycle import GROUP, packed_group_size, via_event_cycle
 from ..compiled.via_event import REFUSED, UNDECIDED
 from ..core.inputs import FLOAT64
 from ..interface import FloatArray, State
-from ..state_pool import MethodStep
 from . import via_placement
 from .online_step import OnlineStep
 from .via_groups import PackedGroup, ViaPointGroup
@@ -41,8 +40,11 @@ _NO_GROUP = np.zeros(0)
 _T, _PLACED = CFG.t, GROUP.placed
 
 
-class EventMethodStep(MethodStep):
-    """A :class:`~dmpbench.variants.state_pool.MethodStep` with a via-point event cycle.
+class EventMethodStep:
+    """:class:`~dmpbench.variants.state_pool.MethodStep` with a via-point event cycle.
+
+    A :class:`~dmpbench.variants.state_pool.RegularStep` of its own, not a subclass: an
+    attribute of a subclass's slot counted about 24 instructions more per regular cycle.
 
     Parameters
     ----------
@@ -53,10 +55,10 @@ class EventMethodStep(MethodStep):
         change applied, or None (nothing changed) when the change needs the hook; None
         when every change needs it.
     limit : float
-        The longest ``dt``.
+        The longest ``dt`` (set by the variant, 0 before).
     """
 
-    __slots__ = ("event",)
+    __slots__ = ("event", "limit", "moved", "step")
 
     def __init__(
         self,
@@ -65,10 +67,9 @@ class EventMethodStep(MethodStep):
         event: Callable[[Any, float], State | None] | None,
         limit: float = 0.0,
     ) -> None:
-        super().__init__(step, moved, limit)
-        self.event = event
+        self.step, self.moved, self.event, self.limit = step, moved, event, limit
 
-    def __reduce__(self) -> tuple[type[EventMethodStep], tuple[Any, ...]]:  # type: ignore[override]
+    def __reduce__(self) -> tuple[type[EventMethodStep], tuple[Any, ...]]:
         return (EventMethodStep, (self.step, self.moved, self.event, self.limit))
 
 
