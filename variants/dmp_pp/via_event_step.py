@@ -31,11 +31,11 @@ from .via_placement import ViaPointPlacement, singular_error, warn_left_out
 
 __all__ = ["VIA_EVENT_CYCLE", "EventMethodStep", "ViaEventStep"]
 
+#: ``old`` of :func:`~dmpbench.variants.compiled.via_cycle.via_event_cycle` for a new group.
+_NO_GROUP = np.zeros(0)
 #: The event cycle's machine code, called without the dispatcher's type lookup (its arguments
 #: are the execution's own arrays and the caller's checked points).
 VIA_EVENT_CYCLE = NativeCall(via_event_cycle)
-#: ``old`` of :func:`~dmpbench.variants.compiled.via_cycle.via_event_cycle` for a new group.
-_NO_GROUP = np.zeros(0)
 #: The time's entry of ``cfg``, and the number of placed points' of a packed group.
 _T, _PLACED = CFG.t, GROUP.placed
 
@@ -103,7 +103,8 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
         pending = self._pending_groups
         if len(pending) != 1 or self._pending_goal is not None or self._measured is not None:
             return None
-        ((name, spec),) = pending.items()
+        name = next(iter(pending))  # the one group
+        spec = pending[name]
         if spec is None or spec[1] is not None:  # a removal, or phases given
             return None
         points = spec[0]
@@ -113,20 +114,21 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             return None
         groups = self._groups
         old = _NO_GROUP
+        kept = None  # a packed group replaced: its object holds the new group when placed
         if name in self._active_groups:
             replaced = groups[name]
             if type(replaced) is PackedGroup:
                 del groups[name]
-                old = replaced.packed
+                old, kept = replaced.packed, replaced
             else:
                 self._remove_group(name)
         L = points.shape[0]
         table, scratch, head, per_point, clip = self._event_setup
         packed = np.empty(head + L * per_point)
         mapped = not self._identity_scaling  # numpy's product for K_s != I (its bits)
-        ph = self._phase
         pool = self._pool
         state = pool.take(0.0, 0.0)
+        ph = self._phase
         status = VIA_EVENT_CYCLE.call(
             self.W,
             self.P,
@@ -148,7 +150,11 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             dt,
         )
         if status == L:  # every point placed, and advanced
-            groups[name] = PackedGroup(packed)
+            if kept is None:
+                kept = PackedGroup(packed)
+            else:  # only the variant's groups refer to it
+                kept.packed = packed
+            groups[name] = kept
             self._active_groups.add(name)
             self._pending_groups = {}
             self._acc_valid = True
