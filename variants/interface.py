@@ -9,9 +9,7 @@ hooks a variant implements: ``_fit``, ``_start``, ``_step``, optionally ``_rever
 effect together at the start of the next :meth:`Variant.step`),
 :mod:`dmpbench.variants.parameters` (the reading of the constructor signature),
 :mod:`dmpbench.variants.data` and :mod:`dmpbench.variants.core.inputs` (data types,
-validation helpers).
-
-The public names are re-exported here.
+validation helpers).  The public names are re-exported here.
 """
 
 from __future__ import annotations
@@ -369,6 +367,9 @@ class Variant(ChangeRequests):
         self, dt: float, y_measured: ArrayLike | None, dy_measured: ArrayLike | None
     ) -> State:
         """:meth:`step` with every check made and the pending changes applied."""
+        state = self._event_step(dt) if y_measured is None and dy_measured is None else None
+        if state is not None:  # a via-point change made by the regular step's event
+            return state
         self._require_started()
         dt = positive_scalar(dt, "dt")
         limit = self._max_dt if self._max_dt is not None else self.max_step

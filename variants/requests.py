@@ -69,6 +69,9 @@ class ChangeRequests(VariantHooks):
     _pending_groups: dict[str, tuple[FloatArray, FloatArray | None] | None]
     _plain_goal: bool
     _asks_goal_check: bool
+    _plain_via: bool
+    _via_width: int
+    _regular: Any  # the variant's regular step (a state_pool.RegularStep), or None
 
     @property
     @abstractmethod
@@ -88,6 +91,14 @@ class ChangeRequests(VariantHooks):
         # (the class's or the instance's own hook, read at each start too)
         check = getattr(self._check_change_allowed, "__func__", None)
         self._asks_goal_check = check is not _ACCEPT_ALL and not getattr(check, _MARK, False)
+        # set_via_points' shortcut: the class takes via-points and keeps them as given (read at
+        # each start too); the points' width, n_dof, kept with it
+        self._plain_via = (
+            self._y0 is not None
+            and getattr(self._normalize_via_points, "__func__", None) is _KEEP_VIA_POINTS
+            and "via_points" in self.capabilities
+        )
+        self._via_width = self.n_dof if self._plain_via else -1
         self._active_groups = set()
         self._pending_goal = None
         self._pending_groups = {}
@@ -145,6 +156,24 @@ class ChangeRequests(VariantHooks):
         phases : array_like, shape (L,), optional
             Phases of the points; searched against the reference when omitted.
         """
+        if (
+            self._plain_via  # set with the start: the class takes via-points, keeps them as given
+            and phases is None
+            and type(points) is np.ndarray
+            and points.dtype is FLOAT64
+            and points.ndim == 2
+            and points.size
+            and points.shape[1] == self._via_width
+            and type(group) is str
+            and group
+            and self._state is not None
+        ):  # a float64 (L, n) array without phases: the checks below, in their order, fewer steps
+            self._check_change_allowed("set_via_points")
+            pts = np.array(points)  # a private copy in the given memory order, as below
+            if not all_finite_vector(pts.ravel()):
+                raise ValueError(f"via-points of group '{group}' contains NaN or infinite values")
+            self._pending_groups[group] = (pts, None)
+            return
         self._require("via_points")
         self._require_started()
         self._check_change_allowed("set_via_points")
@@ -209,6 +238,25 @@ class ChangeRequests(VariantHooks):
     def via_point_groups(self) -> tuple[str, ...]:
         """Names of the active via-point groups."""
         return tuple(sorted(self._active_groups))
+
+    def _event_step(self, dt: float) -> State | None:
+        """The step with the pending via-point change made by the regular step's ``event``.
+
+        A regular step may have ``event(variant, dt)`` (DMP++'s via-point event cycle,
+        docs/performance.md §4.2): it makes the change as ``_step`` would, commits it and
+        returns the new state, or returns None with nothing changed when it cannot.  None
+        too without such an event or for a ``dt`` that is not a float in ``(0, max_step]``:
+        then :meth:`Variant.step <dmpbench.variants.interface.Variant.step>` goes on as
+        without it.
+        """
+        run = self._regular
+        event = None if run is None else getattr(run, "event", None)
+        if event is None or type(dt) is not float or not 0.0 < dt <= run.limit:
+            return None
+        state: State | None = event(self, dt)
+        if state is not None:
+            self._state = state
+        return state
 
     def _peek_changes(self) -> Changes:
         """The pending changes as one :class:`Changes`, not yet committed."""
