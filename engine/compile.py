@@ -7,7 +7,9 @@ registry (:data:`dmpbench.variants.compiled.entry_points.ENTRY_POINTS`, each wit
 signatures it is called with), so that this happens once, at installation (``make
 install``), and not inside the first sweep or test (docs/performance.md §2).  The modules
 are shared out among worker processes (one per core, at most two by default), which write
-into the one cache under its lock.
+into the one cache under its lock; a module whose entry points call another module's
+entry points starts once that module is compiled, so no function is compiled twice at
+the same time.
 ``dmpbench compile`` first removes the cache's damaged files
 (:func:`dmpbench.variants.compiled.jit.repair_active_cache`, before any compiled code is
 loaded), so that it always leaves a cache that verifies.
@@ -19,24 +21,64 @@ import importlib
 import multiprocessing
 import os
 import pkgutil
+import queue
 import sys
 import threading
 import time
+from typing import Any
 
 from ..variants import compiled
 from ..variants.compiled.entry_points import ENTRY_POINTS, warm
+from ..variants.compiled.jit import COMPILED
 
 #: Worker processes of :func:`compile_variants` by default: the cores, at most this many.
 DEFAULT_JOBS = 2
 
 
-def _modules() -> list[str]:
-    """The modules holding entry points, those with the most signatures first (compiled
-    first, so that the small ones fill in at the end)."""
-    counts: dict[str, int] = {}
+def _reached(function: Any) -> set[Any]:
+    """The compiled functions ``function`` calls, directly or through others (by name)."""
+    compiled_functions = {id(f): f for f in COMPILED}
+    seen: dict[int, Any] = {}
+    todo = [function]
+    while todo:
+        f = todo.pop()
+        py = getattr(f, "py_func", f)
+        for name in py.__code__.co_names:
+            g = py.__globals__.get(name)
+            if id(g) in compiled_functions and id(g) not in seen:
+                seen[id(g)] = g
+                todo.append(g)
+    return set(seen.values())
+
+
+def _plan() -> tuple[list[str], dict[str, set[str]]]:
+    """The modules holding entry points, largest first, and the modules each one needs.
+
+    A module's size is the number of compiled functions its entry points reach; it needs
+    the modules whose entry points those include (their machine code is linked into its
+    own).
+    """
+    entries: dict[str, list[Any]] = {}
     for entry in ENTRY_POINTS:
-        counts[entry.module] = counts.get(entry.module, 0) + len(entry.signatures)
-    return sorted(counts, key=lambda m: -counts[m])
+        entries.setdefault(entry.module, []).append(entry.function)
+    owner = {id(f): m for m, functions in entries.items() for f in functions}
+    reached = {m: set().union(*(_reached(f) for f in fs)) for m, fs in entries.items()}
+    needs = {m: {owner[id(f)] for f in reached[m] if id(f) in owner} - {m} for m in entries}
+    return sorted(entries, key=lambda m: -len(reached[m])), needs
+
+
+def _modules() -> list[str]:
+    """The modules holding entry points in an order that compiles each after those it needs
+    (the largest ready one first; a cycle of needs is broken at its largest module)."""
+    order: list[str] = []
+    done: set[str] = set()
+    modules, needs = _plan()
+    while len(order) < len(modules):
+        ready = [m for m in modules if m not in done and needs[m] <= done]
+        m = ready[0] if ready else next(m for m in modules if m not in done)
+        order.append(m)
+        done.add(m)
+    return order
 
 
 def _load(module: str) -> tuple[str, float]:
@@ -74,10 +116,49 @@ def compile_variants(jobs: int | None = None) -> list[tuple[str, float]]:
         raise ValueError(f"compile_variants needs jobs >= 1, got {jobs}")
     for info in pkgutil.iter_modules(compiled.__path__):  # every module of the compiled core
         importlib.import_module(f"{compiled.__name__}.{info.name}")
-    modules = _modules()
     # fork only a single-threaded process (a fork while other threads run can deadlock)
     forkable = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
     if jobs == 1 or not forkable:
-        return [_load(m) for m in modules]
+        return [_load(m) for m in _modules()]
+    modules, needs = _plan()
     with multiprocessing.get_context("fork").Pool(min(jobs, len(modules))) as pool:
-        return list(pool.imap_unordered(_load, modules))
+        return _share_out(pool, modules, needs, min(jobs, len(modules)))
+
+
+def _share_out(
+    pool: Any, modules: list[str], needs: dict[str, set[str]], jobs: int
+) -> list[tuple[str, float]]:
+    """Run :func:`_load` of every module in ``pool``, each once the modules it needs are done.
+
+    A module started while one it needs is still compiling in another process would
+    compile that module's functions a second time, at the same time.  The largest ready
+    module goes first; when none is ready (a cycle of needs), the largest waiting one.
+    """
+    Outcome = tuple[str, "tuple[str, float] | None", "BaseException | None"]
+    finished: queue.SimpleQueue[Outcome] = queue.SimpleQueue()
+    waiting = list(modules)
+    done: set[str] = set()
+    results: list[tuple[str, float]] = []
+    running = 0
+    while waiting or running:
+        while waiting and running < jobs:
+            ready = [m for m in waiting if needs[m] <= done]
+            if not ready and running:
+                break  # wait for a module it needs
+            m = (ready or waiting)[0]
+            waiting.remove(m)
+            pool.apply_async(
+                _load,
+                (m,),
+                callback=lambda r, m=m: finished.put((m, r, None)),
+                error_callback=lambda e, m=m: finished.put((m, None, e)),
+            )
+            running += 1
+        m, result, error = finished.get()
+        running -= 1
+        if error is not None:
+            raise error
+        assert result is not None
+        done.add(m)
+        results.append(result)
+    return results
