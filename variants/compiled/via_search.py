@@ -32,9 +32,14 @@ UNIT_ROUNDOFF = 2.0**-53
 #: normal numbers (``exp(-700) ~ 1e-304``), so every relative error bound holds.
 EXP_RANGE = 700.0
 
-#: Largest magnitude of a weight, point or ``K_s`` entry for the pruned search: no product
-#: or square of the distances can overflow.
-MAGNITUDE = 1e100
+#: Largest magnitude of a weight, point or ``K_s`` entry for the pruned search: a
+#: coordinate of a distance stays below ``2 n 1e120``, its square and the bound's product
+#: far below the overflow threshold.
+MAGNITUDE = 1e60
+
+#: Smallest ``||K_s||_F ||A||`` (the scale of the distances) for the pruned search: below
+#: it, values near the subnormal range would round by more than the bound's relative terms.
+SMALLEST_SCALE = 1e-140
 
 
 @jit
@@ -164,20 +169,13 @@ def kernel_error(N: int, M: int, h: float) -> float:
 
 
 @jit
-def distance_error_bound(
-    W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray, M: int, h: float
-) -> float:
-    """A bound on ``|d~_m - d_m|``: approximate against exact distance (docs/method.md §5.10.1).
+def distance_scale(W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray) -> float:
+    """``||K_s||_F ||A||`` with ``A_j = max_i |W_ij| + |p_j|``: a bound on every distance.
 
-    Both the exact table and :func:`approximate_sums` give each ``psi_i`` within a
-    relative ``e_psi`` of ``exp(-h (s - c_i)^2)``; the normalised values, the products,
-    the differences, the ``K_s`` product and the norm add their rounding.  The bound is
-    twice the sum of these terms, plus ``1e-280`` for the rounding of subnormal numbers.
+    ``A_j`` bounds ``|y_j - p_j|`` (``y = W^T phi`` with ``sum phi <= 1``).
     """
     N, n = W.shape
-    u = UNIT_ROUNDOFF
-    eta = 2.02 * (2.0 * kernel_error(N, M, h) + (2 * N + 3) * u)
-    a2 = 0.0  # ||A||^2, A_j = max_i |W_ij| + |p_j|: a bound on |y_j - p_j|
+    a2 = 0.0
     for j in range(n):
         w_abs = 0.0
         for i in range(N):
@@ -191,7 +189,25 @@ def distance_error_bound(
         for i in range(n):
             for j in range(n):
                 k2 += KsT[i, j] * KsT[i, j]
-    return 2.0 * 1.01 * math.sqrt(k2 * a2) * (eta + (4 * n + 7) * u + 1e-300) + 1e-280
+    return math.sqrt(k2 * a2)
+
+
+@jit
+def distance_error_bound(scale: float, N: int, n: int, M: int, h: float) -> float:
+    """A bound on ``|d~_m - d_m|``: approximate against exact distance (docs/method.md §5.10.1).
+
+    Both the exact table and :func:`approximate_sums` give each ``psi_i`` within a
+    relative ``e_psi`` (:func:`kernel_error`) of ``exp(-h (s - c_i)^2)``; the normalised
+    values, the products, the differences, the ``K_s`` product and the norm add their
+    rounding, each relative to ``scale`` (:func:`distance_scale`).  The bound is twice the
+    sum of these terms, plus ``4 sqrt(n 2^-1074)`` for a sum of squares rounded below the
+    normal range.
+    """
+    u = UNIT_ROUNDOFF
+    eta = 2.02 * (2.0 * kernel_error(N, M, h) + (2 * N + 3) * u)
+    # a sum of squares below the normal range is off by up to n 2^-1075 absolute, its
+    # square root by sqrt(n 2^-1075): twice that for each of the two distances
+    return 2.0 * 1.01 * scale * (eta + (4 * n + 7) * u) + 4.0 * math.sqrt(n * 2.0**-1074)
 
 
 @jit
@@ -228,30 +244,37 @@ def approximate_distances(
 
 @jit
 def nearest_phase(
-    grid: FloatArray,
+    start: float,
+    stop: float,
     W: FloatArray,
     centers: FloatArray,
     cfg: FloatArray,
     KsT: FloatArray,
     clip: bool,
     point: FloatArray,
+    grid: FloatArray,
     T: FloatArray,
     Y: FloatArray,
     regressor: FloatArray,
 ) -> tuple[int, int]:
-    """The first phase of ``grid`` (M,) nearest to ``point``, and how many were computed exactly.
+    """The first of ``M`` equally spaced phases from ``start`` to ``stop`` nearest to ``point``.
 
-    Returns ``(k, c)``: ``grid[k]`` is the phase the full search (every phase's distance
-    exact) picks, ``regressor`` (N,) receives its ``phi``, and ``c`` phases were evaluated
-    exactly (``M`` for a full search).  ``T`` (N, M) and ``Y`` (2 n + 1, M) are scratch.
+    ``grid`` (M,) receives the phases (:func:`~.phase_search.linspace_into`: the bound
+    assumes them equally spaced, as it assumes the basis's centres).  Returns ``(k, c)``:
+    ``grid[k]`` is the phase the full search (every phase's distance exact) picks,
+    ``regressor`` (N,) receives its ``phi``, and ``c`` phases were evaluated exactly (``M``
+    for a full search).  ``T`` (N, M) and ``Y`` (2 n + 1, M) are scratch.
     """
     N, M = T.shape
+    linspace_into(start, stop, grid)
     n = W.shape[1]
     identity = cfg[C_IDENTITY] != 0.0
     h, eps = cfg[C_H], cfg[C_NEPS]
     lo, hi = min(grid[0], grid[M - 1]), max(grid[0], grid[M - 1])
+    scale = distance_scale(W, KsT, identity, point)  # NaN for NaN inputs
     pruned = (
         M > 2
+        and scale >= SMALLEST_SCALE
         and cfg[C_TRUNC] <= 0.0
         and eps >= 0.0
         and centers[0] <= lo
@@ -268,8 +291,9 @@ def nearest_phase(
     least = math.inf
     for m in range(M):
         least = min(least, approx[m])
+    bound = distance_error_bound(scale, N, n, M, h)
     # candidates: approx <= least + 2 bound (2.2: the sum's own rounding, §5.10.1)
-    limit = least + 2.2 * distance_error_bound(W, KsT, identity, point, M, h)
+    limit = least + 2.2 * bound
     rows = np.empty((1, N + n))
     best, k_best, c = math.inf, 0, 0
     for m in range(M):
@@ -312,7 +336,8 @@ def search_backward(
     grid = np.empty(M)
     hi = 1.0
     for ell in range(points.shape[0] - 1, -1, -1):
-        linspace_into(hi, s_now, grid)
-        k, _ = nearest_phase(grid, W, centers, cfg, KsT, clip, points[ell], T, Y, regressors[ell])
+        k, _ = nearest_phase(
+            hi, s_now, W, centers, cfg, KsT, clip, points[ell], grid, T, Y, regressors[ell]
+        )
         hi = grid[k]
         phases[ell] = hi
