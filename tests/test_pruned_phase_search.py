@@ -98,6 +98,15 @@ def test_a_constant_path_makes_every_phase_a_candidate() -> None:
     assert (k, c) == (want, 60)
 
 
+def test_an_interval_of_length_zero_computes_one_phase() -> None:
+    """At the end of the motion (s = 1) every phase is the same: the first one is the answer."""
+    basis = GaussianBasis(30)
+    W = np.random.default_rng(2).normal(0.0, 1.0, (30, 3)).cumsum(axis=0)
+    (k, c, regressor), (want, phi) = _search(basis, W, np.eye(3), True, W[4], 1.0, 1.0, 60)
+    assert (k, c) == (want, 1) == (0, 1)
+    np.testing.assert_array_equal(regressor, phi)
+
+
 def test_near_ties_the_approximation_breaks_otherwise_are_decided_exactly() -> None:
     """A path symmetric about s = 0.5 and a point between two mirrored samples: their
     distances differ by rounding only, and the approximate distances often order them the

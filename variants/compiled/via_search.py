@@ -37,6 +37,10 @@ EXP_RANGE = 700.0
 #: far below the overflow threshold.
 MAGNITUDE = 1e60
 
+#: Largest share of the phases evaluated one by one: with more candidates (many near-equal
+#: distances) the full search's table, vectorised over the phases, costs less.
+MOST_CANDIDATES = 0.25
+
 #: Smallest ``||K_s||_F ||A||`` (the scale of the distances) for the pruned search: below
 #: it, values near the subnormal range would round by more than the bound's relative terms.
 SMALLEST_SCALE = 1e-140
@@ -267,6 +271,10 @@ def nearest_phase(
     """
     N, M = T.shape
     linspace_into(start, stop, grid)
+    if start == stop:  # M equal phases, equal distances: the full search picks the first
+        return full_nearest(
+            grid[:1], W, centers, cfg, KsT, clip, point, T[:, :1], Y[:, :1], regressor
+        ), 1
     n = W.shape[1]
     identity = cfg[C_IDENTITY] != 0.0
     h, eps = cfg[C_H], cfg[C_NEPS]
@@ -294,11 +302,15 @@ def nearest_phase(
     bound = distance_error_bound(scale, N, n, M, h)
     # candidates: approx <= least + 2 bound (2.2: the sum's own rounding, §5.10.1)
     limit = least + 2.2 * bound
-    rows = np.empty((1, N + n))
-    best, k_best, c = math.inf, 0, 0
+    c = 0
     for m in range(M):
-        if approx[m] <= limit:  # False for every m if limit is NaN: then none is chosen
-            c += 1
+        c += approx[m] <= limit  # False for every m if limit is NaN
+    if not 0 < c <= MOST_CANDIDATES * M:  # many near-equal distances: the table is cheaper
+        return full_nearest(grid, W, centers, cfg, KsT, clip, point, T, Y, regressor), M
+    rows = np.empty((1, N + n))
+    best, k_best = math.inf, 0
+    for m in range(M):
+        if approx[m] <= limit:
             d = exact_distance(grid[m], W, centers, cfg, KsT, identity, point, rows)
             if d < best:
                 best, k_best = d, m
