@@ -177,22 +177,6 @@ class ChangeRequests(VariantHooks):
         self._require("via_points")
         self._require_started()
         self._check_change_allowed("set_via_points")
-        if (
-            phases is None
-            and type(points) is np.ndarray
-            and points.dtype is FLOAT64
-            and points.ndim == 2
-            and points.size
-            and points.shape[1] == self.n_dof
-            and type(group) is str
-            and group
-            and getattr(self._normalize_via_points, "__func__", None) is _KEEP_VIA_POINTS
-        ):  # a float64 (L, n) array kept as given, without phases: the checks below, fewer steps
-            pts = np.array(points)  # a private copy in the given memory order, as below
-            if not all_finite_vector(pts.ravel()):
-                raise ValueError(f"via-points of group '{group}' contains NaN or infinite values")
-            self._pending_groups[group] = (pts, None)
-            return
         if not isinstance(group, str) or not group:
             raise ValueError(f"via-point group name must be a non-empty string, got {group!r}")
         n = self.n_dof
