@@ -196,21 +196,37 @@ def test_a_left_out_point_is_warned_of_at_the_same_line_as_by_the_interpreted_ev
     assert lines[0] == lines[1] and lines[0][0].endswith("interface.py")
 
 
-def test_a_subclass_that_replaces_an_event_hook_takes_it() -> None:
+#: Methods of the interpreted event a subclass may replace, and whether an event calls them.
+_HOOKS = ["_peek_changes", "_commit_changes", "_remove_group", "_cycle_update"]
+_HOOKS += ["_to_weight_space", "_add_group", "_searched_group", "_search_and_place"]
+_HOOKS += ["_event_arrays", "_advance"]
+
+
+@pytest.mark.parametrize("hook", _HOOKS)
+def test_a_subclass_that_replaces_an_event_hook_takes_it(hook: str) -> None:
+    """A replaced method of the interpreted event is called on every event (which then
+    takes the interpreted path), with the interpreted numbers."""
     calls = []
 
-    class Counting(DMPPlusPlus):
-        def _remove_group(self, name):  # type: ignore[no-untyped-def]
-            calls.append(name)
-            super()._remove_group(name)
+    def counting(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(hook)
+        return getattr(DMPPlusPlus, hook)(self, *args, **kwargs)
 
-    v = Counting(n_kernels=30).fit(_DEMO)
-    v.start(_DEMO.y0, _DEMO.goal, 10.0)
-    v.set_via_points("g", _DEMO.y[[300, 400]])
-    v.step(0.002)
-    v.set_via_points("g", _DEMO.y[[310, 410]])
-    v.step(0.002)
-    assert calls == ["g"]
+    Counting = type("Counting", (DMPPlusPlus,), {hook: counting})
+    runs = []
+    for cls in (Counting, DMPPlusPlus):
+        v = cls(n_kernels=30).fit(_DEMO)
+        v.start(_DEMO.y0, _DEMO.goal, 10.0)
+        v.set_via_points("g", _DEMO.y[[300, 400]])
+        v.step(0.002)
+        before = len(calls)
+        v.set_via_points("g", _DEMO.y[[310, 410]])
+        v.step(0.002)
+        if cls is Counting:
+            assert len(calls) > before, f"{hook} was not called on the event"
+        runs.append((v.W.copy(), v.P.copy(), v.via_point_phases["g"]))
+    for a, b in zip(*runs, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_a_created_variant_runs_the_compiled_event() -> None:

@@ -394,15 +394,23 @@ class DMPPlusPlus(ViaEventStep):
 #: while it is the hook in force (:func:`~dmpbench.variants.state_pool.hook_replaced`).
 _OWN_STEP = DMPPlusPlus.__dict__["_step"]
 #: The hooks of the interpreted via-point event, recorded at import: the event cycle runs
-#: instead of them only while each is the family's own.
+#: instead of them only while each is the family's own (every method the interpreted event
+#: calls that a subclass could replace).
 _EVENT_HOOKS = {
     name: getattr(DMPPlusPlus, name)
     for name in (
+        "_peek_changes",
+        "_commit_changes",
         "_add_group",
         "_remove_group",
         "_cycle_update",
         "_to_weight_space",
+        "_searched_group",
         "_search_and_place",
+        "_event_arrays",
+        "_place_near_limit",
+        "_placeable",
+        "_apply",
         "_advance",
     )
 }
