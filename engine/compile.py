@@ -21,10 +21,10 @@ import importlib
 import multiprocessing
 import os
 import pkgutil
-import queue
 import sys
 import threading
 import time
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from typing import Any
 
 from ..variants import compiled
@@ -69,7 +69,7 @@ def _plan() -> tuple[list[str], dict[str, set[str]]]:
 
 def _modules() -> list[str]:
     """The modules holding entry points in an order that compiles each after those it needs
-    (the largest ready one first; a cycle of needs is broken at its largest module)."""
+    (the largest ready one first; in a cycle of needs, the largest module not yet taken)."""
     order: list[str] = []
     done: set[str] = set()
     modules, needs = _plan()
@@ -121,44 +121,38 @@ def compile_variants(jobs: int | None = None) -> list[tuple[str, float]]:
     if jobs == 1 or not forkable:
         return [_load(m) for m in _modules()]
     modules, needs = _plan()
-    with multiprocessing.get_context("fork").Pool(min(jobs, len(modules))) as pool:
-        return _share_out(pool, modules, needs, min(jobs, len(modules)))
+    workers = min(jobs, len(modules))
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as executor:
+        return _share_out(executor, modules, needs, workers)
 
 
 def _share_out(
-    pool: Any, modules: list[str], needs: dict[str, set[str]], jobs: int
+    executor: Executor, modules: list[str], needs: dict[str, set[str]], jobs: int
 ) -> list[tuple[str, float]]:
-    """Run :func:`_load` of every module in ``pool``, each once the modules it needs are done.
+    """Run :func:`_load` of every module, at most ``jobs`` at a time, each once the modules
+    it needs are done.
 
     A module started while one it needs is still compiling in another process would
     compile that module's functions a second time, at the same time.  The largest ready
-    module goes first; when none is ready (a cycle of needs), the largest waiting one.
+    module goes first; when none is ready and none is running (a cycle of needs), the
+    largest waiting one.  A worker's error is raised here, as is the executor's
+    ``BrokenProcessPool`` when a worker process dies.
     """
-    Outcome = tuple[str, "tuple[str, float] | None", "BaseException | None"]
-    finished: queue.SimpleQueue[Outcome] = queue.SimpleQueue()
     waiting = list(modules)
     done: set[str] = set()
     results: list[tuple[str, float]] = []
-    running = 0
+    running: dict[Future[tuple[str, float]], str] = {}
     while waiting or running:
-        while waiting and running < jobs:
+        while waiting and len(running) < jobs:
             ready = [m for m in waiting if needs[m] <= done]
             if not ready and running:
                 break  # wait for a module it needs
             m = (ready or waiting)[0]
             waiting.remove(m)
-            pool.apply_async(
-                _load,
-                (m,),
-                callback=lambda r, m=m: finished.put((m, r, None)),
-                error_callback=lambda e, m=m: finished.put((m, None, e)),
-            )
-            running += 1
-        m, result, error = finished.get()
-        running -= 1
-        if error is not None:
-            raise error
-        assert result is not None
-        done.add(m)
-        results.append(result)
+            running[executor.submit(_load, m)] = m
+        finished, _ = wait(running, return_when=FIRST_COMPLETED)
+        for future in finished:
+            results.append(future.result())  # raises the worker's error
+            done.add(running.pop(future))
     return results

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
 import pytest
 from dmpbench.engine import compile as compile_mod
 from dmpbench.variants.compiled.entry_points import ENTRY_POINTS
@@ -32,27 +37,73 @@ def test_a_module_is_compiled_after_the_modules_whose_entry_points_it_calls() ->
         assert all(order.index(d) < order.index(m) for d in needs[m]), m
 
 
-class _Pool:
-    """A pool that runs each task when it is given, recording the order (or failing one)."""
+class _Executor:
+    """Runs a task when :func:`concurrent.futures.wait` asks for it, recording how many
+    were running at once, the order they started in, and failing one module on request."""
 
     def __init__(self, fail: str = "") -> None:
         self.started: list[str] = []
+        self.most = 0
         self.fail = fail
+        self.pending: list[tuple[Future, str]] = []
 
-    def apply_async(self, f, args, callback, error_callback):  # type: ignore[no-untyped-def]
-        (module,) = args
+    def submit(self, f, module):  # type: ignore[no-untyped-def]
         self.started.append(module)
+        future: Future = Future()
+        self.pending.append((future, module))
+        self.most = max(self.most, len(self.pending))
+        return future
+
+    def finish_first(self) -> None:
+        future, module = self.pending.pop(0)
         if module == self.fail:
-            error_callback(RuntimeError(f"compiling {module} failed"))
+            future.set_exception(RuntimeError(f"compiling {module} failed"))
         else:
-            callback((module, 0.0))
+            future.set_result((module, 0.0))
 
 
-def test_the_modules_are_shared_out_after_their_needs_and_failures_raise() -> None:
-    needs = {"a": {"c"}, "b": set(), "c": set(), "d": {"a", "b"}}
-    pool = _Pool()
-    done = compile_mod._share_out(pool, ["d", "a", "b", "c"], needs, jobs=2)
-    assert pool.started == ["b", "c", "a", "d"]  # the first ready in size order, each time
-    assert sorted(m for m, _ in done) == ["a", "b", "c", "d"]
+def _waiting_on(executor: _Executor):  # type: ignore[no-untyped-def]
+    def wait(futures, return_when):  # type: ignore[no-untyped-def]
+        executor.finish_first()
+        return {f for f in futures if f.done()}, set()
+
+    return wait
+
+
+_NEEDS = {"a": {"c"}, "b": set(), "c": set(), "d": {"a", "b"}, "e": set()}
+
+
+def test_the_modules_are_shared_out_after_their_needs(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    executor = _Executor()
+    monkeypatch.setattr(compile_mod, "wait", _waiting_on(executor))
+    done = compile_mod._share_out(executor, ["d", "a", "b", "c", "e"], _NEEDS, jobs=2)  # type: ignore[arg-type]
+    assert executor.started == ["b", "c", "e", "a", "d"]  # the first ready in size order
+    assert executor.most == 2  # never more than jobs at once
+    assert sorted(m for m, _ in done) == ["a", "b", "c", "d", "e"]
+
+
+def test_a_cycle_of_needs_starts_the_largest_waiting_module(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    executor = _Executor()
+    monkeypatch.setattr(compile_mod, "wait", _waiting_on(executor))
+    needs = {"x": {"y"}, "y": {"x"}}
+    done = compile_mod._share_out(executor, ["x", "y"], needs, jobs=2)  # type: ignore[arg-type]
+    assert executor.started == ["x", "y"] and len(done) == 2
+
+
+def test_a_worker_s_error_is_raised(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    executor = _Executor(fail="c")
+    monkeypatch.setattr(compile_mod, "wait", _waiting_on(executor))
     with pytest.raises(RuntimeError, match="compiling c failed"):
-        compile_mod._share_out(_Pool(fail="c"), ["d", "a", "b", "c"], needs, jobs=2)
+        compile_mod._share_out(executor, ["d", "a", "b", "c", "e"], _NEEDS, jobs=2)  # type: ignore[arg-type]
+
+
+def _die(module: str) -> tuple[str, float]:
+    os._exit(1)
+
+
+def test_a_worker_process_that_dies_raises_instead_of_hanging(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setattr(compile_mod, "_load", _die)
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=2, mp_context=context) as executor:
+        with pytest.raises(BrokenProcessPool):
+            compile_mod._share_out(executor, ["a", "b"], {"a": set(), "b": set()}, jobs=2)
