@@ -5,7 +5,7 @@
 regressors :func:`~.phase_search.gmp_search` gives on the same path, bit for bit.  It
 computes those distances exactly only where they can decide the answer: an approximate
 evaluation of the kernel sums (:func:`approximate_sums`, recurrences along the phases and
-the kernels, 7 ``exp`` per point instead of 3 per phase) gives every distance within
+the kernels, 8 ``exp`` per point instead of 3 per phase) gives every distance within
 a proven bound (:func:`distance_error_bound`), and only the phases whose approximate
 distance is within twice that bound of the smallest are evaluated as the full search
 evaluates them (:func:`~.phase_distances.exact_distance`).  Cases outside the bound's
@@ -65,7 +65,7 @@ def approximate_sums(
     ``exp(±h Δc (2 x_m ∓ Δc))``, change by ``exp(±2 h Δc δ)`` from phase to phase; then the
     kernels above ``K`` and below it follow, one row of phases at a time, each row the
     previous one times its ratios (each ratio ``q = exp(-2 h Δc^2)`` times the last), summed
-    as they come (vectorised over the phases).  Seven ``exp`` in all.  The relative error
+    as they come (vectorised over the phases).  Eight ``exp`` in all.  The relative error
     of each value is bounded in docs/method.md §5.10.1.  ``work`` (4, M) is scratch.
 
     Returns False (``Y`` unspecified) when an exponent would leave ``±EXP_RANGE``.
