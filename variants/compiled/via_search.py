@@ -176,15 +176,21 @@ def kernel_error(N: int, M: int, h: float) -> float:
 def distance_scale(W: FloatArray, KsT: FloatArray, identity: bool, point: FloatArray) -> float:
     """``||K_s||_F ||A||`` with ``A_j = max_i |W_ij| + |p_j|``: a bound on every distance.
 
-    ``A_j`` bounds ``|y_j - p_j|`` (``y = W^T phi`` with ``sum phi <= 1``).
+    ``A_j`` bounds ``|y_j - p_j|`` (``y = W^T phi`` with ``sum phi <= 1``).  NaN when a
+    weight, coordinate or (unless ``identity``) ``K_s`` entry is not finite or not below
+    :data:`MAGNITUDE`: then the search is not pruned.
     """
     N, n = W.shape
     a2 = 0.0
+    bounded = True  # every magnitude finite and below MAGNITUDE (False for NaN)
     for j in range(n):
         w_abs = 0.0
         for i in range(N):
-            w_abs = max(w_abs, abs(W[i, j]))
+            w = abs(W[i, j])
+            bounded = bounded and w < MAGNITUDE
+            w_abs = max(w_abs, w)
         a = w_abs + abs(point[j])
+        bounded = bounded and abs(point[j]) < MAGNITUDE
         a2 += a * a
     k2 = 0.0  # ||K_s||_F^2
     if identity:
@@ -192,8 +198,10 @@ def distance_scale(W: FloatArray, KsT: FloatArray, identity: bool, point: FloatA
     else:
         for i in range(n):
             for j in range(n):
-                k2 += KsT[i, j] * KsT[i, j]
-    return math.sqrt(k2 * a2)
+                k = KsT[i, j]
+                bounded = bounded and abs(k) < MAGNITUDE
+                k2 += k * k
+    return math.sqrt(k2 * a2) if bounded else math.nan
 
 
 @jit
@@ -212,21 +220,6 @@ def distance_error_bound(scale: float, N: int, n: int, M: int, h: float) -> floa
     # a sum of squares below the normal range is off by up to n 2^-1075 absolute, its
     # square root by sqrt(n 2^-1075): twice that for each of the two distances
     return 2.0 * 1.01 * scale * (eta + (4 * n + 7) * u) + 4.0 * math.sqrt(n * 2.0**-1074)
-
-
-@jit
-def bounded_inputs(W: FloatArray, KsT: FloatArray, point: FloatArray) -> bool:
-    """Whether every weight, ``K_s`` entry and coordinate is finite and below MAGNITUDE."""
-    for x in W.flat:
-        if not abs(x) < MAGNITUDE:  # NaN too
-            return False
-    for x in KsT.flat:
-        if not abs(x) < MAGNITUDE:
-            return False
-    for x in point:
-        if not abs(x) < MAGNITUDE:
-            return False
-    return True
 
 
 @jit
@@ -279,7 +272,7 @@ def nearest_phase(
     identity = cfg[C_IDENTITY] != 0.0
     h, eps = cfg[C_H], cfg[C_NEPS]
     lo, hi = min(grid[0], grid[M - 1]), max(grid[0], grid[M - 1])
-    scale = distance_scale(W, KsT, identity, point)  # NaN for NaN inputs
+    scale = distance_scale(W, KsT, identity, point)  # NaN for unbounded inputs
     pruned = (
         M > 2
         and scale >= SMALLEST_SCALE
@@ -289,7 +282,6 @@ def nearest_phase(
         and hi <= centers[N - 1]
         and cfg[C_SMIN] <= lo
         and hi <= cfg[C_SMAX]
-        and bounded_inputs(W, KsT, point)
         and approximate_sums(grid, centers, h, W, eps, Y, T[:4] if N >= 4 else np.empty((4, M)))
     )
     if not pruned:
