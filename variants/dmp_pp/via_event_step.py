@@ -154,9 +154,7 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
                 kept = PackedGroup(packed)
             else:  # only the variant's groups refer to it
                 kept.packed = packed
-            groups[name] = kept
-            self._active_groups.add(name)
-            self._pending_groups = {}
+            self._commit_event(name, kept)
             self._acc_valid = True
             state.t = self._cfg.item(_T)
             state.s = ph.x.item(0)
@@ -174,7 +172,11 @@ class ViaEventStep(OnlineStep, ViaPointPlacement):
             group = self._searched_group(name, phases, index, H, zw, 4)  # as above
         else:
             raise singular_error(-status - 2)
-        groups[name] = group
+        self._commit_event(name, group)
+        return self._advance(dt)
+
+    def _commit_event(self, name: str, group: PackedGroup | ViaPointGroup) -> None:
+        """The event's change committed: ``group`` is ``name``'s, nothing is pending."""
+        self._groups[name] = group
         self._active_groups.add(name)
         self._pending_groups = {}
-        return self._advance(dt)
